@@ -1,0 +1,5 @@
+//! ashlight: a low-level Vulkan renderer on ash. See docs/ARCHITECTURE.md for the map of rooms.
+
+pub mod output;
+pub mod reference;
+pub mod scene;

@@ -1,0 +1,1 @@
+//! Writing rendered images: PNG (sRGB, 8 bit) and OpenEXR (linear float), atomically. STUB: owned by the texture helper.

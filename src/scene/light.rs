@@ -1,0 +1,87 @@
+//! Lights (S3): directional, point and spot, each with its own ambient, diffuse and specular
+//! colours and strengths (S1) and attenuation 1/(a + b·d + c·d²).
+
+use glam::Vec3;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// `direction` is the direction the light travels (from the light towards the scene), unit length.
+    Directional {
+        direction: Vec3,
+    },
+    Point {
+        position: Vec3,
+    },
+    /// Full intensity inside `inner_deg` of the axis, none outside `outer_deg`, a smoothstep between.
+    Spot {
+        position: Vec3,
+        direction: Vec3,
+        inner_deg: f32,
+        outer_deg: f32,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub name: String,
+    pub kind: LightKind,
+    /// R_ia, R_id, R_is: linear RGB, may exceed 1 (HDR).
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    /// k_ia, k_id, k_is: >= 0.
+    pub k_ambient: f32,
+    pub k_diffuse: f32,
+    pub k_specular: f32,
+    /// a, b, c with a, b, c >= 0 and not all zero. Ignored for directional lights.
+    pub attenuation: [f32; 3],
+    pub cast_shadows: bool,
+    /// Draw a small unlit marker in the light's colour (point and spot lights only, S14).
+    pub marker: bool,
+}
+
+impl Light {
+    pub fn position(&self) -> Option<Vec3> {
+        match self.kind {
+            LightKind::Directional { .. } => None,
+            LightKind::Point { position } | LightKind::Spot { position, .. } => Some(position),
+        }
+    }
+
+    /// Attenuation factor 1/(a + b·d + c·d²) at distance `d` (1 for directional lights).
+    pub fn attenuation_at(&self, d: f32) -> f32 {
+        match self.kind {
+            LightKind::Directional { .. } => 1.0,
+            _ => {
+                let [a, b, c] = self.attenuation;
+                1.0 / (a + b * d + c * d * d)
+            }
+        }
+    }
+
+    /// Spot cone factor for the unit vector `to_fragment` from the light (1 for other kinds):
+    /// smoothstep from cos(outer) to cos(inner), so the edge has no hard step (S3).
+    pub fn spot_factor(&self, to_fragment: Vec3) -> f32 {
+        match self.kind {
+            LightKind::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+                ..
+            } => {
+                let cos_t = to_fragment.dot(direction);
+                let lo = outer_deg.to_radians().cos();
+                let hi = inner_deg.to_radians().cos();
+                let t = ((cos_t - lo) / (hi - lo)).clamp(0.0, 1.0);
+                t * t * (3.0 - 2.0 * t)
+            }
+            _ => 1.0,
+        }
+    }
+
+    /// The marker colour: the diffuse colour, normalised so its brightest channel is 1.
+    pub fn marker_colour(&self) -> Vec3 {
+        let m = self.diffuse.max_element();
+        if m > 0.0 { self.diffuse / m } else { Vec3::ONE }
+    }
+}

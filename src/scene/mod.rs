@@ -1,0 +1,131 @@
+//! What a scene is, independent of any GPU: the validated `Scene` value that every later stage
+//! (GPU upload, per-frame plan, CPU reference) reads. Parsing and validation live in
+//! `description`, meshes in `mesh` and `primitives`, images in `texture`.
+//!
+//! Conventions: right-handed world space, +Y up, metres are whatever the scene says; colours are
+//! linear RGB; angles in the file are degrees, here radians where the field name says `_rad`.
+
+pub mod camera;
+pub mod description;
+pub mod error;
+pub mod light;
+pub mod mesh;
+pub mod primitives;
+pub mod texture;
+
+use std::path::PathBuf;
+
+use glam::{Mat4, Vec3};
+
+pub use camera::Camera;
+pub use error::InputError;
+pub use light::{Light, LightKind};
+pub use mesh::Mesh;
+pub use texture::TextureImage;
+
+/// Which specular lobe a material uses (S2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadingModel {
+    /// `max(r·v, 0)^sn` with `r = reflect(-l, n)`.
+    Phong,
+    /// `max(n·h, 0)^sn` with `h = normalize(l + v)`.
+    #[default]
+    BlinnPhong,
+}
+
+/// A surface colour: a constant, or a texture sampled with the mesh's texture coordinates (S6).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ColourSource {
+    /// Linear RGB.
+    Constant(Vec3),
+    /// Index into `Scene::textures`; the image is sRGB-encoded and decoded to linear on sampling.
+    Texture(usize),
+}
+
+/// A material: the surface side of S1 plus transparency (S9).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// R_xd.
+    pub diffuse: ColourSource,
+    /// R_xs.
+    pub specular: ColourSource,
+    /// sn (used as sn' with Blinn-Phong). Zero is allowed: the specular term is then 1 where lit.
+    pub shininess: f32,
+    /// 0 = fully transparent, 1 = opaque. Objects with alpha < 1 are drawn blended, after opaque ones.
+    pub alpha: f32,
+    /// `None`: the scene's model.
+    pub model: Option<ShadingModel>,
+}
+
+impl Material {
+    pub fn is_transparent(&self) -> bool {
+        self.alpha < 1.0
+    }
+}
+
+/// Where an object's triangles come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSource {
+    /// An OBJ file (absolute path, already resolved against the scene file's folder).
+    Obj {
+        path: PathBuf,
+        crease_angle_deg: f32,
+    },
+    Primitive(primitives::Primitive),
+}
+
+/// One drawable thing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    pub name: String,
+    /// Index into `Scene::meshes`.
+    pub mesh: usize,
+    /// Object to world.
+    pub transform: Mat4,
+    /// Index into `Scene::materials`.
+    pub material: usize,
+    /// False: never drawn into shadow maps (S21 / shadows issue).
+    pub casts_shadows: bool,
+}
+
+/// Scene-wide shadow settings (S7, S8). The shadow implementation reads these.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowSettings {
+    /// Ambient scale inside a shadow, 0 < reduce <= 1.
+    pub reduce: f32,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        Self { reduce: 0.5 }
+    }
+}
+
+/// A validated scene with every file it names already loaded.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Where it came from (a path, or `<embedded default>`), for messages.
+    pub source: String,
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub meshes: Vec<Mesh>,
+    pub textures: Vec<TextureImage>,
+    pub objects: Vec<Object>,
+    /// Default specular model for materials that do not choose.
+    pub shading: ShadingModel,
+    pub shadows: ShadowSettings,
+    /// Linear RGB clear colour.
+    pub background: Vec3,
+    /// Draw light markers (S14).
+    pub markers: bool,
+}
+
+impl Scene {
+    /// The shading model a material resolves to.
+    pub fn model_of(&self, material: &Material) -> ShadingModel {
+        material.model.unwrap_or(self.shading)
+    }
+}
