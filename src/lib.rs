@@ -2,4 +2,6 @@
 
 pub mod output;
 pub mod reference;
+pub mod render;
 pub mod scene;
+pub mod vk;

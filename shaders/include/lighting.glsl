@@ -1,0 +1,65 @@
+// S1-S3: one light's ambient and direct (diffuse + specular) terms at a surface point.
+// Kept apart so that shadowing can weight them separately (S7, S8): a light's shadow scales only
+// that light's terms. Every division and pow is guarded so no input yields NaN or Inf.
+
+struct LightTerms {
+    vec3 ambient;
+    vec3 direct;
+};
+
+// max(r.v, 0)^sn (Phong) or max(n.h, 0)^sn (Blinn-Phong). pow(0, 0) is undefined in GLSL, so
+// shininess 0 is defined here as a constant lobe of 1, and a zero base as 0 otherwise.
+float specular_lobe(vec3 n, vec3 l, vec3 v, float shininess, bool blinn) {
+    float base;
+    if (blinn) {
+        vec3 h = l + v;
+        float len = length(h);
+        // l = -v: the half vector is undefined; the lobe is at its minimum there.
+        base = len > 1e-12 ? max(dot(n, h / len), 0.0) : 0.0;
+    } else {
+        base = max(dot(reflect(-l, n), v), 0.0);
+    }
+    if (shininess <= 0.0) {
+        return 1.0;
+    }
+    return base > 0.0 ? pow(base, shininess) : 0.0;
+}
+
+LightTerms shade_light(Light light, vec3 p, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn) {
+    LightTerms t;
+    // Ambient is neither attenuated nor limited by a spot cone (S1).
+    t.ambient = light.ambient.rgb * kd;
+    t.direct = vec3(0.0);
+    vec3 l;
+    float factor = 1.0;
+    if (light.info.x == LIGHT_DIRECTIONAL) {
+        l = -light.direction.xyz;
+    } else {
+        vec3 to_light = light.position.xyz - p;
+        float d = length(to_light);
+        // A fragment exactly at the light: light arrives along the normal.
+        l = d > 1e-12 ? to_light / d : n;
+        float denominator = light.attenuation.x + (light.attenuation.y + light.attenuation.z * d) * d;
+        factor = 1.0 / max(denominator, 1e-12);
+        if (light.info.x == LIGHT_SPOT) {
+            float c = dot(-l, light.direction.xyz);
+            float t_cone = clamp((c - light.cone.x) / max(light.cone.y - light.cone.x, 1e-7), 0.0, 1.0);
+            factor *= t_cone * t_cone * (3.0 - 2.0 * t_cone);
+        }
+    }
+    float ndl = dot(n, l);
+    // Both diffuse and specular vanish where the light is behind the surface (S1).
+    if (ndl <= 0.0 || factor <= 0.0) {
+        return t;
+    }
+    vec3 diffuse = light.diffuse.rgb * kd * ndl;
+    vec3 specular = light.specular.rgb * ks * specular_lobe(n, l, v, shininess, blinn);
+    t.direct = factor * (diffuse + specular);
+    return t;
+}
+
+// A unit vector, or `fallback` where v has no direction.
+vec3 safe_normalize(vec3 v, vec3 fallback) {
+    float len = length(v);
+    return len > 1e-20 ? v / len : fallback;
+}

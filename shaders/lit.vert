@@ -1,0 +1,21 @@
+#version 450
+// Object space to world and clip space for every lit or marker draw.
+#include "interface.glsl"
+
+layout(location = LOCATION_POSITION) in vec3 in_position;
+layout(location = LOCATION_NORMAL) in vec3 in_normal;
+layout(location = LOCATION_UV) in vec2 in_uv;
+
+layout(location = 0) out vec3 out_world;
+layout(location = 1) out vec3 out_normal;
+layout(location = 2) out vec2 out_uv;
+
+void main() {
+    vec4 world = pc.model * vec4(in_position, 1.0);
+    // Normals transform by the inverse transpose, so non-uniform scale keeps them perpendicular.
+    mat3 normal_matrix = transpose(inverse(mat3(pc.model)));
+    out_world = world.xyz;
+    out_normal = normal_matrix * in_normal;
+    out_uv = in_uv;
+    gl_Position = frame.view_proj * world;
+}

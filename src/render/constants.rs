@@ -1,0 +1,52 @@
+//! Constants shared by Rust and GLSL. Defined once here; build.rs includes this file and injects
+//! each entry of `SHADER_DEFINES` as a `#define`, so both sides agree by construction.
+//! This file must stay free of crate imports: build.rs compiles it on its own.
+
+/// Descriptor set 0: per-frame data.
+pub const SET_FRAME: u32 = 0;
+/// Descriptor set 1: one material's textures.
+pub const SET_MATERIAL: u32 = 1;
+/// Set 0 bindings.
+pub const BINDING_FRAME_UBO: u32 = 0;
+pub const BINDING_LIGHTS: u32 = 1;
+/// Set 1 bindings.
+pub const BINDING_DIFFUSE_TEXTURE: u32 = 0;
+pub const BINDING_SPECULAR_TEXTURE: u32 = 1;
+
+/// Lights are in a storage buffer, so the count is a run-time value; this is the documented
+/// maximum a scene may have (the scene loader rejects more).
+pub const MAX_LIGHTS: u32 = 1024;
+
+/// Light kinds as stored in `GpuLight::position_kind.w`.
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+
+/// Bits of `PushConstants::flags.x`.
+pub const MATERIAL_DIFFUSE_TEXTURE: u32 = 1;
+pub const MATERIAL_SPECULAR_TEXTURE: u32 = 2;
+pub const MATERIAL_BLINN_PHONG: u32 = 4;
+
+/// Vertex input locations.
+pub const LOCATION_POSITION: u32 = 0;
+pub const LOCATION_NORMAL: u32 = 1;
+pub const LOCATION_UV: u32 = 2;
+
+pub const SHADER_DEFINES: &[(&str, u32)] = &[
+    ("SET_FRAME", SET_FRAME),
+    ("SET_MATERIAL", SET_MATERIAL),
+    ("BINDING_FRAME_UBO", BINDING_FRAME_UBO),
+    ("BINDING_LIGHTS", BINDING_LIGHTS),
+    ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
+    ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
+    ("MAX_LIGHTS", MAX_LIGHTS),
+    ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
+    ("LIGHT_POINT", LIGHT_POINT),
+    ("LIGHT_SPOT", LIGHT_SPOT),
+    ("MATERIAL_DIFFUSE_TEXTURE", MATERIAL_DIFFUSE_TEXTURE),
+    ("MATERIAL_SPECULAR_TEXTURE", MATERIAL_SPECULAR_TEXTURE),
+    ("MATERIAL_BLINN_PHONG", MATERIAL_BLINN_PHONG),
+    ("LOCATION_POSITION", LOCATION_POSITION),
+    ("LOCATION_NORMAL", LOCATION_NORMAL),
+    ("LOCATION_UV", LOCATION_UV),
+];

@@ -1,0 +1,129 @@
+//! Forward shading of opaque objects (S1-S3, S16 "lit textured objects" and "lit uniform-colour
+//! objects"): one pipeline per material kind, every light evaluated per fragment.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::constants::*;
+use super::gpu_types::{PushConstants, Vertex};
+use super::{DrawContext, Shaders};
+use crate::scene::{ColourSource, Scene, ShadingModel};
+use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
+use crate::vk::{Device, Result};
+
+pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 1] =
+    [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: std::mem::size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+
+pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
+    vk::VertexInputAttributeDescription {
+        location: LOCATION_POSITION,
+        binding: 0,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: std::mem::offset_of!(Vertex, position) as u32,
+    },
+    vk::VertexInputAttributeDescription {
+        location: LOCATION_NORMAL,
+        binding: 0,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: std::mem::offset_of!(Vertex, normal) as u32,
+    },
+    vk::VertexInputAttributeDescription {
+        location: LOCATION_UV,
+        binding: 0,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: std::mem::offset_of!(Vertex, uv) as u32,
+    },
+];
+
+/// A lit pipeline: `lit.vert` with the plain or textured fragment shader.
+pub fn lit_pipeline(
+    device: &Arc<Device>,
+    ctx: &super::PipelineContext<'_>,
+    textured: bool,
+    cull: vk::CullModeFlags,
+    blend: Blend,
+) -> Result<Pipeline> {
+    let shaders: &Shaders = ctx.shaders;
+    Pipeline::graphics(
+        device,
+        &GraphicsDesc {
+            vertex: &shaders.lit_vert,
+            fragment: Some(if textured {
+                &shaders.lit_textured_frag
+            } else {
+                &shaders.lit_frag
+            }),
+            specialization: None,
+            vertex_bindings: &VERTEX_BINDINGS,
+            vertex_attributes: &VERTEX_ATTRIBUTES,
+            cull,
+            depth_test: true,
+            // Transparent surfaces are tested against opaque depth but do not occlude each other.
+            depth_write: blend != Blend::Alpha,
+            // Reversed Z: nearer is larger.
+            depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
+            dynamic_depth_bias: false,
+            depth_clamp: false,
+            blend,
+            samples: ctx.samples,
+            layout: ctx.layout,
+            render_pass: ctx.render_pass,
+        },
+    )
+}
+
+/// The push constants of one object's draw.
+pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
+    let o = &scene.objects[object];
+    let m = &scene.materials[o.material];
+    let mut flags = 0;
+    let diffuse = match m.diffuse {
+        ColourSource::Constant(c) => c,
+        ColourSource::Texture(_) => {
+            flags |= MATERIAL_DIFFUSE_TEXTURE;
+            glam::Vec3::ONE
+        }
+    };
+    let specular = match m.specular {
+        ColourSource::Constant(c) => c,
+        ColourSource::Texture(_) => {
+            flags |= MATERIAL_SPECULAR_TEXTURE;
+            glam::Vec3::ONE
+        }
+    };
+    if scene.model_of(m) == ShadingModel::BlinnPhong {
+        flags |= MATERIAL_BLINN_PHONG;
+    }
+    PushConstants {
+        model: o.transform.to_cols_array_2d(),
+        diffuse: [diffuse.x, diffuse.y, diffuse.z, m.alpha],
+        specular: [specular.x, specular.y, specular.z, m.shininess],
+        flags: [flags, 0, 0, 0],
+    }
+}
+
+pub struct Forward {
+    plain: Pipeline,
+    textured: Pipeline,
+}
+
+impl Forward {
+    pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>) -> Result<Self> {
+        // Not culled: planes and open meshes are two-sided; the fragment shader flips back-face
+        // normals towards the viewer.
+        Ok(Self {
+            plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::NONE, Blend::Opaque)?,
+            textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::NONE, Blend::Opaque)?,
+        })
+    }
+
+    /// Draw `objects` (opaque, already sorted) with the pipeline their material needs.
+    pub fn record(&self, ctx: &DrawContext<'_>, objects: &[usize]) {
+        ctx.draw_objects(objects, &self.plain, &self.textured);
+    }
+}

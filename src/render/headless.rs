@@ -1,0 +1,195 @@
+//! Rendering without a window (S17): the main pass into offscreen targets, then a copy of the
+//! resolved linear image to a host-visible buffer. Used by `ashlight render`, the tests and the
+//! benchmarks; `frame` renders without readback so frames can be timed back to back.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::Renderer;
+use super::plan::FramePlan;
+use super::targets::{Consumer, Targets};
+use crate::scene::{Camera, Scene};
+use crate::vk::frame::Frames;
+use crate::vk::query::PassTime;
+use crate::vk::{Buffer, Device, Error, Result};
+
+/// A rendered image: linear RGBA, f32, rows top to bottom.
+#[derive(Clone, Debug)]
+pub struct RenderedImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<f32>,
+}
+
+impl RenderedImage {
+    pub fn pixel(&self, x: u32, y: u32) -> [f32; 4] {
+        let i = 4 * (y as usize * self.width as usize + x as usize);
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
+    }
+
+    /// Number of components that are NaN or infinite.
+    pub fn non_finite_count(&self) -> usize {
+        self.rgba.iter().filter(|v| !v.is_finite()).count()
+    }
+}
+
+pub struct Headless {
+    readback: Buffer,
+    frames: Frames,
+    targets: Targets,
+    pub renderer: Renderer,
+    device: Arc<Device>,
+}
+
+/// Largest image side accepted for headless output (also bounded by the device's limit).
+pub const MAX_SIDE: u32 = 16384;
+
+impl Headless {
+    pub fn new(
+        device: &Arc<Device>,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        samples: u32,
+    ) -> Result<Self> {
+        let limit = device.info.max_image_dimension_2d.min(MAX_SIDE);
+        if width == 0 || height == 0 || width > limit || height > limit {
+            return Err(Error::Unsupported(format!(
+                "image size {width}×{height} is out of range: each side must be 1..={limit}"
+            )));
+        }
+        let renderer = Renderer::new(device, scene, samples, Consumer::Readback)?;
+        let extent = vk::Extent2D { width, height };
+        let targets = Targets::new(device, &renderer.pass, extent)?;
+        let frames = Frames::new(device)?;
+        // RGBA16F: 8 bytes per pixel.
+        let bytes = u64::from(width) * u64::from(height) * 8;
+        let readback = Buffer::new(
+            device,
+            "readback",
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        Ok(Self {
+            readback,
+            frames,
+            targets,
+            renderer,
+            device: device.clone(),
+        })
+    }
+
+    /// Record and submit one frame without reading it back. Returns the pass times of an earlier
+    /// frame that used the same slot (empty for the first frames).
+    pub fn frame(&mut self, scene: &Scene, camera: &Camera) -> Result<(FramePlan, Vec<PassTime>)> {
+        let (plan, times) = self.record(scene, camera, false)?;
+        self.frames.submit(None, None)?;
+        Ok((plan, times))
+    }
+
+    /// Render one frame and read it back (waits for the GPU).
+    pub fn render(&mut self, scene: &Scene, camera: &Camera) -> Result<RenderedImage> {
+        self.record(scene, camera, true)?;
+        self.frames.submit(None, None)?;
+        self.frames.wait_all()?;
+        let extent = self.targets.extent;
+        let bytes = self
+            .readback
+            .mapped()
+            .ok_or_else(|| Error::Unsupported("readback buffer is not mapped".into()))?;
+        let halves: &[half::f16] = bytemuck::cast_slice(bytes);
+        Ok(RenderedImage {
+            width: extent.width,
+            height: extent.height,
+            rgba: halves.iter().map(|h| h.to_f32()).collect(),
+        })
+    }
+
+    /// Wait for every submitted frame; returns the pass times of the last frames.
+    pub fn finish(&mut self) -> Result<()> {
+        self.frames.wait_all()
+    }
+
+    fn record(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        readback: bool,
+    ) -> Result<(FramePlan, Vec<PassTime>)> {
+        // The frame slot index picks the uniform buffer, alternating like `frames`.
+        let slot = self.frames.index();
+        let frame = self.frames.begin()?;
+        let cmd = frame.cmd;
+        let times = std::mem::take(&mut frame.last_times);
+        let slot_timestamps = frame.timestamps.as_mut();
+        let plan =
+            self.renderer
+                .record(cmd, slot, &self.targets, scene, camera, slot_timestamps)?;
+        if readback {
+            let extent = self.targets.extent;
+            let d = &self.device.raw;
+            let region = [vk::BufferImageCopy {
+                buffer_offset: 0,
+                buffer_row_length: 0,
+                buffer_image_height: 0,
+                image_subresource: vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                },
+                image_offset: vk::Offset3D::default(),
+                image_extent: vk::Extent3D {
+                    width: extent.width,
+                    height: extent.height,
+                    depth: 1,
+                },
+            }];
+            unsafe {
+                // The main pass left the resolved image in TRANSFER_SRC_OPTIMAL, and its outgoing
+                // subpass dependency orders the resolve before this copy.
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    self.targets.resolved.0.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    self.readback.raw,
+                    &region,
+                );
+                // The copy's writes must be visible to the host read after the fence.
+                let barrier = [vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ)];
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &barrier,
+                    &[],
+                    &[],
+                );
+            }
+        }
+        Ok((plan, times))
+    }
+}
+
+/// Render `scene` once at `width`×`height` with `samples` per pixel.
+pub fn render_image(
+    device: &Arc<Device>,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    samples: u32,
+) -> Result<RenderedImage> {
+    let mut headless = Headless::new(device, scene, width, height, samples)?;
+    headless.render(scene, &scene.camera)
+}

@@ -1,0 +1,373 @@
+//! Rendering techniques, one file each, above the scene-agnostic `vk` core. `Renderer` owns a
+//! scene's GPU data and pipelines and records one frame: it consumes a `FramePlan` and draws it
+//! into `Targets`. Headless rendering (`headless`) and the viewer (`crate::viewer`) both use it.
+
+pub mod constants;
+pub mod forward;
+pub mod gpu_types;
+pub mod headless;
+pub mod markers;
+pub mod plan;
+pub mod present;
+pub mod targets;
+pub mod transparent;
+pub mod upload;
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::scene::{Camera, Scene};
+use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
+use crate::vk::frame::FRAMES_IN_FLIGHT;
+use crate::vk::pipeline::{Pipeline, PipelineLayout, set_viewport};
+use crate::vk::query::Timestamps;
+use crate::vk::shader::ShaderModule;
+use crate::vk::{Buffer, Device, Result};
+use constants::*;
+use gpu_types::{FrameUniforms, PushConstants};
+use plan::FramePlan;
+use targets::{Consumer, MainPass, Targets};
+use upload::SceneGpu;
+
+macro_rules! spirv {
+    ($name:literal) => {
+        include_bytes!(concat!(env!("OUT_DIR"), "/", $name, ".spv"))
+    };
+}
+
+/// Every shader module, loaded while pipelines are built.
+pub struct Shaders {
+    pub lit_vert: ShaderModule,
+    pub lit_frag: ShaderModule,
+    pub lit_textured_frag: ShaderModule,
+    pub marker_frag: ShaderModule,
+}
+
+impl Shaders {
+    fn load(device: &Arc<Device>) -> Result<Self> {
+        Ok(Self {
+            lit_vert: ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))?,
+            lit_frag: ShaderModule::new(device, "lit.frag", spirv!("lit.frag"))?,
+            lit_textured_frag: ShaderModule::new(
+                device,
+                "lit_textured.frag",
+                spirv!("lit_textured.frag"),
+            )?,
+            marker_frag: ShaderModule::new(device, "marker.frag", spirv!("marker.frag"))?,
+        })
+    }
+}
+
+/// What every pipeline of the main pass shares.
+pub struct PipelineContext<'a> {
+    pub shaders: &'a Shaders,
+    pub layout: vk::PipelineLayout,
+    pub render_pass: vk::RenderPass,
+    pub samples: vk::SampleCountFlags,
+}
+
+/// What recording a technique needs.
+pub struct DrawContext<'a> {
+    pub device: &'a Device,
+    pub cmd: vk::CommandBuffer,
+    pub layout: vk::PipelineLayout,
+    pub scene: &'a Scene,
+    pub scene_gpu: &'a SceneGpu,
+}
+
+impl DrawContext<'_> {
+    pub fn push(&self, push: &PushConstants) {
+        unsafe {
+            self.device.raw.cmd_push_constants(
+                self.cmd,
+                self.layout,
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(push),
+            )
+        };
+    }
+
+    /// Draw objects with `plain` or, for textured materials, `textured` (binding the material's
+    /// set), rebinding a pipeline only when it changes.
+    pub fn draw_objects(&self, objects: &[usize], plain: &Pipeline, textured: &Pipeline) {
+        let d = &self.device.raw;
+        let mut bound = vk::Pipeline::null();
+        for &i in objects {
+            let o = &self.scene.objects[i];
+            let set = self
+                .scene_gpu
+                .material_sets
+                .get(o.material)
+                .copied()
+                .flatten();
+            let pipeline = if set.is_some() {
+                textured.raw
+            } else {
+                plain.raw
+            };
+            unsafe {
+                if pipeline != bound {
+                    d.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                    bound = pipeline;
+                }
+                if let Some(set) = set {
+                    d.cmd_bind_descriptor_sets(
+                        self.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.layout,
+                        SET_MATERIAL,
+                        &[set],
+                        &[],
+                    );
+                }
+            }
+            self.push(&forward::push_constants(self.scene, i));
+            self.scene_gpu.meshes[o.mesh].bind_and_draw(self.device, self.cmd);
+        }
+    }
+}
+
+/// Per frame in flight: the uniform buffer the CPU writes while the other frame is on the GPU.
+struct FrameSlot {
+    set: vk::DescriptorSet,
+    uniforms: Buffer,
+}
+
+pub struct Renderer {
+    markers: markers::Markers,
+    transparent: transparent::Transparent,
+    forward: forward::Forward,
+    slots: Vec<FrameSlot>,
+    _frame_pool: DescriptorPool,
+    pub scene_gpu: SceneGpu,
+    pub pass: MainPass,
+    pipeline_layout: PipelineLayout,
+    _frame_layout: DescriptorSetLayout,
+    _material_layout: DescriptorSetLayout,
+    scene_radius: f32,
+    device: Arc<Device>,
+}
+
+impl Renderer {
+    /// Upload `scene` and build every pipeline for `samples` (clamped to what the device supports).
+    pub fn new(
+        device: &Arc<Device>,
+        scene: &Scene,
+        samples: u32,
+        consumer: Consumer,
+    ) -> Result<Self> {
+        let samples = device.info.clamp_samples(samples);
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let frame_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                binding(
+                    BINDING_FRAME_UBO,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                    stages,
+                ),
+                binding(
+                    BINDING_LIGHTS,
+                    vk::DescriptorType::STORAGE_BUFFER,
+                    vk::ShaderStageFlags::FRAGMENT,
+                ),
+            ],
+        )?;
+        let material_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                binding(
+                    BINDING_DIFFUSE_TEXTURE,
+                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    vk::ShaderStageFlags::FRAGMENT,
+                ),
+                binding(
+                    BINDING_SPECULAR_TEXTURE,
+                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    vk::ShaderStageFlags::FRAGMENT,
+                ),
+            ],
+        )?;
+        let push_range = [vk::PushConstantRange {
+            stage_flags: stages,
+            offset: 0,
+            size: std::mem::size_of::<PushConstants>() as u32,
+        }];
+        let pipeline_layout = PipelineLayout::new(
+            device,
+            &[frame_layout.raw, material_layout.raw],
+            &push_range,
+        )?;
+        let pass = MainPass::new(device, samples, consumer)?;
+        let scene_gpu = SceneGpu::new(device, scene, &material_layout)?;
+
+        let n = FRAMES_IN_FLIGHT as u32;
+        let frame_pool = DescriptorPool::new(
+            device,
+            n,
+            &[
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER,
+                    descriptor_count: n,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: n,
+                },
+            ],
+        )?;
+        let sets = frame_pool.allocate(&vec![frame_layout.raw; FRAMES_IN_FLIGHT])?;
+        let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
+        for (i, set) in sets.into_iter().enumerate() {
+            let uniforms = Buffer::new(
+                device,
+                &format!("frame uniforms {i}"),
+                std::mem::size_of::<FrameUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            write_buffer(
+                device,
+                set,
+                BINDING_FRAME_UBO,
+                vk::DescriptorType::UNIFORM_BUFFER,
+                uniforms.raw,
+            );
+            write_buffer(
+                device,
+                set,
+                BINDING_LIGHTS,
+                vk::DescriptorType::STORAGE_BUFFER,
+                scene_gpu.lights.raw,
+            );
+            slots.push(FrameSlot { set, uniforms });
+        }
+
+        let shaders = Shaders::load(device)?;
+        let ctx = PipelineContext {
+            shaders: &shaders,
+            layout: pipeline_layout.raw,
+            render_pass: pass.raw.raw,
+            samples,
+        };
+        let forward = forward::Forward::new(device, &ctx)?;
+        let transparent = transparent::Transparent::new(device, &ctx)?;
+        let markers = markers::Markers::new(device, &ctx)?;
+
+        let scene_radius = scene
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(i, _)| plan::object_centre(scene, i).length())
+            .fold(1.0f32, f32::max);
+
+        Ok(Self {
+            markers,
+            transparent,
+            forward,
+            slots,
+            _frame_pool: frame_pool,
+            scene_gpu,
+            pass,
+            pipeline_layout,
+            _frame_layout: frame_layout,
+            _material_layout: material_layout,
+            scene_radius,
+            device: device.clone(),
+        })
+    }
+
+    pub fn samples(&self) -> u32 {
+        self.pass.samples.as_raw()
+    }
+
+    /// Record the main pass of one frame into `cmd`, using frame slot `slot` (the caller has
+    /// waited for that slot's previous frame). Timestamps mark each technique.
+    pub fn record(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        slot: usize,
+        targets: &Targets,
+        scene: &Scene,
+        camera: &Camera,
+        mut timestamps: Option<&mut Timestamps>,
+    ) -> Result<FramePlan> {
+        let plan = FramePlan::new(scene, camera.position);
+        let extent = targets.extent;
+        let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let uniforms = FrameUniforms::new(
+            camera.view_projection(aspect),
+            camera.position,
+            self.scene_gpu.light_count,
+        );
+        let frame_slot = &mut self.slots[slot % FRAMES_IN_FLIGHT];
+        frame_slot
+            .uniforms
+            .write(0, bytemuck::bytes_of(&uniforms))?;
+
+        let d = &self.device.raw;
+        let bg = scene.background;
+        let clear = [
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: [bg.x, bg.y, bg.z, 1.0],
+                },
+            },
+            // Reversed Z: the far plane is depth 0.
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 0.0,
+                    stencil: 0,
+                },
+            },
+        ];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.pass.raw.raw)
+            .framebuffer(targets.framebuffer.raw)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            })
+            .clear_values(&clear);
+        unsafe {
+            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            set_viewport(&self.device, cmd, extent);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pipeline_layout.raw,
+                SET_FRAME,
+                &[frame_slot.set],
+                &[],
+            );
+        }
+        let ctx = DrawContext {
+            device: &self.device,
+            cmd,
+            layout: self.pipeline_layout.raw,
+            scene,
+            scene_gpu: &self.scene_gpu,
+        };
+        self.forward.record(&ctx, &plan.opaque);
+        if let Some(ts) = timestamps.as_deref_mut() {
+            ts.mark(cmd, "opaque");
+        }
+        self.markers
+            .record(&ctx, scene, &plan.markers, self.scene_radius);
+        if let Some(ts) = timestamps.as_deref_mut() {
+            ts.mark(cmd, "markers");
+        }
+        self.transparent.record(&ctx, &plan.transparent);
+        if let Some(ts) = timestamps.as_deref_mut() {
+            ts.mark(cmd, "transparent");
+        }
+        unsafe { d.cmd_end_render_pass(cmd) };
+        if let Some(ts) = timestamps {
+            ts.mark(cmd, "resolve");
+        }
+        Ok(plan)
+    }
+}

@@ -1,0 +1,273 @@
+//! Scene data on the GPU: one vertex and index buffer per mesh, one sampled image per texture,
+//! one descriptor set per textured material, and the light storage buffer. Built once per scene
+//! through the staging path; everything here is immutable afterwards.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::Vec3;
+
+use super::constants::*;
+use super::gpu_types::{GpuLight, Vertex};
+use crate::scene::{ColourSource, Mesh, Scene, primitives};
+use crate::vk::commands::{upload_buffer, upload_image};
+use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, write_image};
+use crate::vk::image::ImageDesc;
+use crate::vk::{Buffer, Device, Image, ImageView, Result, Sampler};
+
+pub struct GpuMesh {
+    pub vertices: Buffer,
+    pub indices: Buffer,
+    pub index_count: u32,
+    /// Object-space bounding sphere, for sorting (and culling, later).
+    pub centre: Vec3,
+    pub radius: f32,
+}
+
+impl GpuMesh {
+    pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh) -> Result<Self> {
+        let vertices: Vec<Vertex> = mesh
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Vertex {
+                position: p.to_array(),
+                normal: mesh.normals.get(i).copied().unwrap_or(Vec3::Y).to_array(),
+                uv: mesh.uvs.get(i).map_or([0.0; 2], |uv| uv.to_array()),
+            })
+            .collect();
+        // An empty mesh still gets valid (tiny) buffers; it just draws nothing.
+        let vertex_bytes: &[u8] = if vertices.is_empty() {
+            &[0; 32]
+        } else {
+            bytemuck::cast_slice(&vertices)
+        };
+        let index_bytes: &[u8] = if mesh.indices.is_empty() {
+            &[0; 4]
+        } else {
+            bytemuck::cast_slice(&mesh.indices)
+        };
+        let (lo, hi) = mesh.positions.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let centre = if mesh.positions.is_empty() {
+            Vec3::ZERO
+        } else {
+            (lo + hi) * 0.5
+        };
+        let radius = mesh
+            .positions
+            .iter()
+            .map(|p| p.distance(centre))
+            .fold(0.0f32, f32::max);
+        Ok(Self {
+            vertices: upload_buffer(
+                device,
+                &format!("{name} vertices"),
+                vertex_bytes,
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+            )?,
+            indices: upload_buffer(
+                device,
+                &format!("{name} indices"),
+                index_bytes,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            )?,
+            index_count: mesh.indices.len() as u32,
+            centre,
+            radius,
+        })
+    }
+
+    pub fn bind_and_draw(&self, device: &Device, cmd: vk::CommandBuffer) {
+        if self.index_count == 0 {
+            return;
+        }
+        unsafe {
+            device
+                .raw
+                .cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
+            device
+                .raw
+                .cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
+            device
+                .raw
+                .cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
+        }
+    }
+}
+
+pub struct GpuTexture {
+    pub view: ImageView,
+    pub image: Image,
+}
+
+impl GpuTexture {
+    fn new(
+        device: &Arc<Device>,
+        name: &str,
+        width: u32,
+        height: u32,
+        levels: &[&[u8]],
+    ) -> Result<Self> {
+        let desc = ImageDesc::new_2d(
+            vk::Extent2D { width, height },
+            // sRGB-encoded texels, decoded to linear by the sampler before filtering (S6).
+            vk::Format::R8G8B8A8_SRGB,
+            vk::ImageUsageFlags::SAMPLED,
+        );
+        let image = upload_image(device, name, desc, levels)?;
+        let view = image.view(name)?;
+        Ok(Self { view, image })
+    }
+}
+
+pub struct SceneGpu {
+    pub meshes: Vec<GpuMesh>,
+    /// The small sphere drawn at each point/spot light.
+    pub marker_mesh: GpuMesh,
+    /// `Some` for materials with at least one texture.
+    pub material_sets: Vec<Option<vk::DescriptorSet>>,
+    pub lights: Buffer,
+    pub light_count: u32,
+    _pool: Option<DescriptorPool>,
+    _textures: Vec<GpuTexture>,
+    _white: Option<GpuTexture>,
+    _sampler: Sampler,
+}
+
+impl SceneGpu {
+    pub fn new(
+        device: &Arc<Device>,
+        scene: &Scene,
+        material_layout: &DescriptorSetLayout,
+    ) -> Result<Self> {
+        let meshes = scene
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(i, m)| GpuMesh::new(device, &format!("mesh {i} {}", m.name), m))
+            .collect::<Result<Vec<_>>>()?;
+        let marker = primitives::build(primitives::Primitive::Sphere {
+            segments: 16,
+            rings: 8,
+        });
+        let marker_mesh = GpuMesh::new(device, "light marker", &marker)?;
+
+        let textures = scene
+            .textures
+            .iter()
+            .map(|t| {
+                let levels: Vec<&[u8]> = t.levels.iter().map(|l| l.as_slice()).collect();
+                GpuTexture::new(
+                    device,
+                    &format!("texture {}", t.name),
+                    t.width,
+                    t.height,
+                    &levels,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        let sampler = Sampler::new(
+            device,
+            &vk::SamplerCreateInfo::default()
+                .mag_filter(vk::Filter::LINEAR)
+                .min_filter(vk::Filter::LINEAR)
+                .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
+                .address_mode_u(vk::SamplerAddressMode::REPEAT)
+                .address_mode_v(vk::SamplerAddressMode::REPEAT)
+                .address_mode_w(vk::SamplerAddressMode::REPEAT)
+                .max_lod(vk::LOD_CLAMP_NONE)
+                .anisotropy_enable(device.info.sampler_anisotropy)
+                .max_anisotropy(if device.info.sampler_anisotropy {
+                    8.0
+                } else {
+                    1.0
+                }),
+        )?;
+
+        let textured: Vec<usize> = scene
+            .materials
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| {
+                matches!(m.diffuse, ColourSource::Texture(_))
+                    || matches!(m.specular, ColourSource::Texture(_))
+            })
+            .map(|(i, _)| i)
+            .collect();
+        let mut material_sets = vec![None; scene.materials.len()];
+        let (pool, white) = if textured.is_empty() {
+            // No textured material: no pool, no sets, no placeholder texture (S21).
+            (None, None)
+        } else {
+            // Both samplers are statically used by the textured shader, so a material with only
+            // one texture binds this 1×1 white image for the other.
+            let white = GpuTexture::new(device, "white 1x1", 1, 1, &[&[255, 255, 255, 255]])?;
+            let n = textured.len() as u32;
+            let pool = DescriptorPool::new(
+                device,
+                n,
+                &[vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: 2 * n,
+                }],
+            )?;
+            let layouts = vec![material_layout.raw; textured.len()];
+            let sets = pool.allocate(&layouts)?;
+            for (&mi, &set) in textured.iter().zip(&sets) {
+                let m = &scene.materials[mi];
+                let view_of = |c: &ColourSource| match c {
+                    ColourSource::Texture(t) => {
+                        textures.get(*t).map_or(white.view.raw, |t| t.view.raw)
+                    }
+                    ColourSource::Constant(_) => white.view.raw,
+                };
+                write_image(
+                    device,
+                    set,
+                    BINDING_DIFFUSE_TEXTURE,
+                    view_of(&m.diffuse),
+                    sampler.raw,
+                );
+                write_image(
+                    device,
+                    set,
+                    BINDING_SPECULAR_TEXTURE,
+                    view_of(&m.specular),
+                    sampler.raw,
+                );
+                material_sets[mi] = Some(set);
+            }
+            (Some(pool), Some(white))
+        };
+
+        let mut gpu_lights: Vec<GpuLight> = scene.lights.iter().map(GpuLight::from_light).collect();
+        let light_count = gpu_lights.len() as u32;
+        if gpu_lights.is_empty() {
+            // A storage buffer cannot be empty; the shader reads none of it (count 0).
+            gpu_lights.push(bytemuck::Zeroable::zeroed());
+        }
+        let light_bytes: &[u8] = bytemuck::cast_slice(&gpu_lights);
+        let lights = upload_buffer(
+            device,
+            "lights",
+            light_bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
+
+        Ok(Self {
+            meshes,
+            marker_mesh,
+            material_sets,
+            lights,
+            light_count,
+            _pool: pool,
+            _textures: textures,
+            _white: white,
+            _sampler: sampler,
+        })
+    }
+}

@@ -1,0 +1,226 @@
+//! Command pools and one-shot submissions (uploads at load time), and the staging path that
+//! copies data into device-local buffers and images. Per-frame command buffers live in `frame`.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::image::ImageDesc;
+use super::{Buffer, Device, Image, Result, VkResultExt};
+
+pub struct CommandPool {
+    pub raw: vk::CommandPool,
+    device: Arc<Device>,
+}
+
+impl CommandPool {
+    pub fn new(device: &Arc<Device>, flags: vk::CommandPoolCreateFlags) -> Result<Self> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(device.queue_family)
+            .flags(flags);
+        let raw =
+            unsafe { device.raw.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
+        Ok(Self {
+            raw,
+            device: device.clone(),
+        })
+    }
+
+    pub fn allocate(&self, count: u32) -> Result<Vec<vk::CommandBuffer>> {
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.raw)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(count);
+        unsafe { self.device.raw.allocate_command_buffers(&info) }.vk("vkAllocateCommandBuffers")
+    }
+}
+
+impl Drop for CommandPool {
+    fn drop(&mut self) {
+        unsafe { self.device.raw.destroy_command_pool(self.raw, None) };
+    }
+}
+
+/// Record with `record`, submit, and wait for completion. For load-time work only.
+pub fn one_shot(device: &Arc<Device>, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+    let pool = CommandPool::new(device, vk::CommandPoolCreateFlags::TRANSIENT)?;
+    let cmd = pool.allocate(1)?[0];
+    let d = &device.raw;
+    unsafe {
+        d.begin_command_buffer(
+            cmd,
+            &vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+        )
+        .vk("vkBeginCommandBuffer")?;
+        record(cmd);
+        d.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
+        let fence = d
+            .create_fence(&vk::FenceCreateInfo::default(), None)
+            .vk("vkCreateFence")?;
+        let cmds = [cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        let result = d
+            .queue_submit(device.queue, &submit, fence)
+            .vk("vkQueueSubmit")
+            .and_then(|_| {
+                d.wait_for_fences(&[fence], true, u64::MAX)
+                    .vk("vkWaitForFences")
+            });
+        d.destroy_fence(fence, None);
+        result
+    }
+}
+
+/// A device-local buffer holding `data`, filled through a staging buffer.
+pub fn upload_buffer(
+    device: &Arc<Device>,
+    name: &str,
+    data: &[u8],
+    usage: vk::BufferUsageFlags,
+) -> Result<Buffer> {
+    let staging = Buffer::with_data(
+        device,
+        &format!("{name} (staging)"),
+        data,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::CpuToGpu,
+    )?;
+    let buffer = Buffer::new(
+        device,
+        name,
+        data.len() as u64,
+        usage | vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuOnly,
+    )?;
+    one_shot(device, |cmd| unsafe {
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size: data.len() as u64,
+        }];
+        device
+            .raw
+            .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region);
+        // The copy must land before any vertex/index/shader read of the buffer.
+        let barrier = [vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(
+                vk::AccessFlags::VERTEX_ATTRIBUTE_READ
+                    | vk::AccessFlags::INDEX_READ
+                    | vk::AccessFlags::SHADER_READ,
+            )];
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::VERTEX_INPUT
+                | vk::PipelineStageFlags::VERTEX_SHADER
+                | vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::DependencyFlags::empty(),
+            &barrier,
+            &[],
+            &[],
+        );
+    })?;
+    Ok(buffer)
+}
+
+/// A sampled image with every mip level given in `levels` (tightly packed texels, level 0 first),
+/// left in SHADER_READ_ONLY_OPTIMAL.
+pub fn upload_image(
+    device: &Arc<Device>,
+    name: &str,
+    desc: ImageDesc,
+    levels: &[&[u8]],
+) -> Result<Image> {
+    let total: usize = levels.iter().map(|l| l.len()).sum();
+    let mut packed = Vec::with_capacity(total);
+    let mut offsets = Vec::with_capacity(levels.len());
+    for level in levels {
+        offsets.push(packed.len() as u64);
+        packed.extend_from_slice(level);
+    }
+    let staging = Buffer::with_data(
+        device,
+        &format!("{name} (staging)"),
+        &packed,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::CpuToGpu,
+    )?;
+    let desc = ImageDesc {
+        usage: desc.usage | vk::ImageUsageFlags::TRANSFER_DST,
+        mip_levels: levels.len() as u32,
+        ..desc
+    };
+    let image = Image::new(device, name, desc)?;
+    let range = image.full_range();
+    one_shot(device, |cmd| unsafe {
+        let to_transfer = [vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::empty())
+            .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image.raw)
+            .subresource_range(range)];
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &to_transfer,
+        );
+        let regions: Vec<vk::BufferImageCopy> = offsets
+            .iter()
+            .enumerate()
+            .map(|(level, &offset)| vk::BufferImageCopy {
+                buffer_offset: offset,
+                buffer_row_length: 0,
+                buffer_image_height: 0,
+                image_subresource: vk::ImageSubresourceLayers {
+                    aspect_mask: range.aspect_mask,
+                    mip_level: level as u32,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                },
+                image_offset: vk::Offset3D::default(),
+                image_extent: vk::Extent3D {
+                    width: (desc.extent.width >> level).max(1),
+                    height: (desc.extent.height >> level).max(1),
+                    depth: 1,
+                },
+            })
+            .collect();
+        device.raw.cmd_copy_buffer_to_image(
+            cmd,
+            staging.raw,
+            image.raw,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &regions,
+        );
+        // Copies complete before fragment shaders sample the texture.
+        let to_read = [vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ)
+            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image.raw)
+            .subresource_range(range)];
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &to_read,
+        );
+    })?;
+    Ok(image)
+}

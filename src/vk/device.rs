@@ -1,0 +1,298 @@
+//! Physical-device choice (discrete > integrated > virtual > CPU, or `--device N`), the logical
+//! device with its one graphics queue, and the memory allocator. The allocator is dropped before
+//! the device (gpu-allocator requires it), which is dropped before the instance it holds.
+
+use std::ffi::CStr;
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::{Error, Instance, Result, VkResultExt};
+
+/// What to ask of the device.
+#[derive(Clone, Default)]
+pub struct DeviceRequest {
+    /// Index into the physical-device list (`ashlight info`); `None`: the best one.
+    pub index: Option<usize>,
+    /// The queue must also present to this surface.
+    pub surface: Option<(vk::SurfaceKHR, ash::khr::surface::Instance)>,
+    /// Device extensions to enable (the swapchain, when windowed).
+    pub extensions: Vec<&'static CStr>,
+}
+
+/// The facts about a physical device that the renderer relies on.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub name: String,
+    pub device_type: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+    /// Sample counts usable for both colour and depth framebuffer attachments.
+    pub sample_counts: vk::SampleCountFlags,
+    pub max_image_array_layers: u32,
+    pub max_image_dimension_2d: u32,
+    pub max_push_constants_size: u32,
+    pub max_storage_buffer_range: u32,
+    /// Nanoseconds per timestamp tick; 0 when the queue has no timestamps.
+    pub timestamp_period_ns: f32,
+    pub timestamp_valid_bits: u32,
+    pub pipeline_statistics: bool,
+    pub sampler_anisotropy: bool,
+    pub depth_bias_clamp: bool,
+    pub depth_clamp: bool,
+}
+
+impl DeviceInfo {
+    /// The largest supported sample count not above `wanted` (1 is always supported).
+    pub fn clamp_samples(&self, wanted: u32) -> vk::SampleCountFlags {
+        [64, 32, 16, 8, 4, 2]
+            .into_iter()
+            .filter(|&n| n <= wanted)
+            .map(vk::SampleCountFlags::from_raw)
+            .find(|&f| self.sample_counts.contains(f))
+            .unwrap_or(vk::SampleCountFlags::TYPE_1)
+    }
+
+    pub fn type_name(&self) -> &'static str {
+        match self.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+            vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+            vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+            vk::PhysicalDeviceType::CPU => "CPU",
+            _ => "other",
+        }
+    }
+}
+
+pub struct Device {
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub raw: ash::Device,
+    pub physical: vk::PhysicalDevice,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub info: DeviceInfo,
+    pub instance: Arc<Instance>,
+}
+
+/// Every physical device with its facts, in the loader's order (the `--device` index).
+pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>> {
+    let devices =
+        unsafe { instance.raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    Ok(devices
+        .into_iter()
+        .map(|pd| (pd, describe(instance, pd)))
+        .collect())
+}
+
+fn describe(instance: &Instance, pd: vk::PhysicalDevice) -> DeviceInfo {
+    let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
+    unsafe {
+        instance
+            .raw
+            .get_physical_device_properties2(pd, &mut props2)
+    };
+    let props = props2.properties;
+    let features = unsafe { instance.raw.get_physical_device_features(pd) };
+    let limits = props.limits;
+    let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
+    let valid_bits = families
+        .iter()
+        .find(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+        .map_or(0, |f| f.timestamp_valid_bits);
+    let driver = format!(
+        "{} {}",
+        driver_props
+            .driver_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        driver_props
+            .driver_info_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    );
+    DeviceInfo {
+        name: props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        device_type: props.device_type,
+        api_version: props.api_version,
+        driver: driver.trim().to_owned(),
+        sample_counts: limits.framebuffer_color_sample_counts
+            & limits.framebuffer_depth_sample_counts,
+        max_image_array_layers: limits.max_image_array_layers,
+        max_image_dimension_2d: limits.max_image_dimension2_d,
+        max_push_constants_size: limits.max_push_constants_size,
+        max_storage_buffer_range: limits.max_storage_buffer_range,
+        timestamp_period_ns: if valid_bits > 0 {
+            limits.timestamp_period
+        } else {
+            0.0
+        },
+        timestamp_valid_bits: valid_bits,
+        pipeline_statistics: features.pipeline_statistics_query == vk::TRUE,
+        sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
+        depth_bias_clamp: features.depth_bias_clamp == vk::TRUE,
+        depth_clamp: features.depth_clamp == vk::TRUE,
+    }
+}
+
+fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+impl Device {
+    pub fn new(instance: Arc<Instance>, request: &DeviceRequest) -> Result<Arc<Self>> {
+        let all = enumerate(&instance)?;
+        if all.is_empty() {
+            return Err(Error::NoDriver(
+                "the Vulkan loader lists no physical devices".into(),
+            ));
+        }
+        let queue_family_of = |pd: vk::PhysicalDevice| -> Option<u32> {
+            let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
+            families.iter().enumerate().find_map(|(i, f)| {
+                let i = i as u32;
+                let graphics = f.queue_flags.contains(vk::QueueFlags::GRAPHICS);
+                let present = request
+                    .surface
+                    .as_ref()
+                    .is_none_or(|(surface, loader)| unsafe {
+                        loader
+                            .get_physical_device_surface_support(pd, i, *surface)
+                            .unwrap_or(false)
+                    });
+                (graphics && present).then_some(i)
+            })
+        };
+        let (physical, info, queue_family) = match request.index {
+            Some(index) => {
+                let (pd, info) = all.get(index).cloned().ok_or(Error::DeviceIndex {
+                    index,
+                    count: all.len(),
+                })?;
+                let family = queue_family_of(pd).ok_or_else(|| {
+                    Error::NoSuitableDevice(format!(
+                        "device {index} ({}) has no graphics queue{}",
+                        info.name,
+                        if request.surface.is_some() {
+                            " that can present to the window"
+                        } else {
+                            ""
+                        }
+                    ))
+                })?;
+                (pd, info, family)
+            }
+            None => {
+                let mut candidates: Vec<_> = all
+                    .iter()
+                    .filter_map(|(pd, info)| queue_family_of(*pd).map(|f| (*pd, info.clone(), f)))
+                    .collect();
+                candidates.sort_by_key(|(_, info, _)| type_rank(info.device_type));
+                candidates.into_iter().next().ok_or_else(|| {
+                    Error::NoSuitableDevice(format!(
+                        "none of the {} device(s) has a graphics queue{}",
+                        all.len(),
+                        if request.surface.is_some() {
+                            " that can present to the window"
+                        } else {
+                            ""
+                        }
+                    ))
+                })?
+            }
+        };
+
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        // Only features the renderer uses, and only where the device has them.
+        let features = vk::PhysicalDeviceFeatures::default()
+            .sampler_anisotropy(info.sampler_anisotropy)
+            .depth_bias_clamp(info.depth_bias_clamp)
+            .depth_clamp(info.depth_clamp)
+            .pipeline_statistics_query(info.pipeline_statistics);
+        let extensions: Vec<*const i8> = request.extensions.iter().map(|e| e.as_ptr()).collect();
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_extension_names(&extensions)
+            .enabled_features(&features);
+        let raw = unsafe { instance.raw.create_device(physical, &device_info, None) }
+            .vk("vkCreateDevice")?;
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: physical,
+            debug_settings: gpu_allocator::AllocatorDebugSettings {
+                log_leaks_on_shutdown: true,
+                ..Default::default()
+            },
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(source) => {
+                unsafe { raw.destroy_device(None) };
+                return Err(Error::Alloc {
+                    name: "allocator".into(),
+                    source,
+                });
+            }
+        };
+
+        log::info!(
+            "using {} ({}), {}",
+            info.name,
+            info.type_name(),
+            info.driver
+        );
+        Ok(Arc::new(Self {
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            raw,
+            physical,
+            queue,
+            queue_family,
+            info,
+            instance,
+        }))
+    }
+
+    /// The allocator. Poisoning can only follow a panic elsewhere; recover the guard then.
+    pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Bytes currently allocated through gpu-allocator (for leak checks in long runs).
+    pub fn allocated_bytes(&self) -> u64 {
+        self.allocator().generate_report().total_allocated_bytes
+    }
+
+    pub fn wait_idle(&self) -> Result<()> {
+        unsafe { self.raw.device_wait_idle() }.vk("vkDeviceWaitIdle")
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        unsafe {
+            // Nothing may be in flight when the allocator's memory goes away.
+            let _ = self.raw.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

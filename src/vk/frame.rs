@@ -1,0 +1,184 @@
+//! Frames in flight: per frame a command buffer, the fence that says the GPU is done with it, the
+//! semaphore that swapchain acquisition signals, its timestamp queries and its garbage list.
+//! With `swapchain`, this module owns every fence and semaphore in the renderer.
+//!
+//! Objects a frame in flight may still use are not destroyed at once but handed to `defer`, and
+//! dropped after that frame's fence has signalled (Granite's `PerFrame`, kajiya's `defer_release`).
+
+use std::any::Any;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::commands::CommandPool;
+use super::query::{PassTime, Timestamps};
+use super::{Device, Result, VkResultExt};
+
+pub const FRAMES_IN_FLIGHT: usize = 2;
+const TIMESTAMPS_PER_FRAME: u32 = 64;
+
+pub struct Frame {
+    pub cmd: vk::CommandBuffer,
+    pub fence: vk::Fence,
+    /// Signalled by vkAcquireNextImageKHR, waited on by this frame's submission.
+    pub image_available: vk::Semaphore,
+    pub timestamps: Option<Timestamps>,
+    /// Pass times of the previous use of this frame slot (read without stalling).
+    pub last_times: Vec<PassTime>,
+    garbage: Vec<Box<dyn Any>>,
+    pool: CommandPool,
+}
+
+pub struct Frames {
+    frames: Vec<Frame>,
+    index: usize,
+    /// Whether the current frame's command buffer is recording.
+    recording: bool,
+    device: Arc<Device>,
+}
+
+impl Frames {
+    pub fn new(device: &Arc<Device>) -> Result<Self> {
+        let mut frames = Vec::with_capacity(FRAMES_IN_FLIGHT);
+        for _ in 0..FRAMES_IN_FLIGHT {
+            let pool = CommandPool::new(device, vk::CommandPoolCreateFlags::TRANSIENT)?;
+            let cmd = pool.allocate(1)?[0];
+            // Created signalled so the first wait on each slot returns at once.
+            let fence = unsafe {
+                device.raw.create_fence(
+                    &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
+                    None,
+                )
+            }
+            .vk("vkCreateFence")?;
+            let image_available = unsafe {
+                device
+                    .raw
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+            }
+            .vk("vkCreateSemaphore")?;
+            let timestamps = Timestamps::new(device, TIMESTAMPS_PER_FRAME)?;
+            frames.push(Frame {
+                cmd,
+                fence,
+                image_available,
+                timestamps,
+                last_times: Vec::new(),
+                garbage: Vec::new(),
+                pool,
+            });
+        }
+        Ok(Self {
+            frames,
+            index: 0,
+            recording: false,
+            device: device.clone(),
+        })
+    }
+
+    /// Wait until the GPU is done with the next frame slot, free its garbage, read its timings and
+    /// start recording its command buffer. The fence is not reset here: a viewer may still fail to
+    /// acquire an image, and a reset fence that is never submitted would deadlock the next wait.
+    pub fn begin(&mut self) -> Result<&mut Frame> {
+        let d = &self.device.raw;
+        let frame = &mut self.frames[self.index];
+        unsafe { d.wait_for_fences(&[frame.fence], true, u64::MAX) }.vk("vkWaitForFences")?;
+        frame.garbage.clear();
+        if let Some(ts) = &frame.timestamps {
+            frame.last_times = ts.read()?;
+        }
+        unsafe {
+            d.reset_command_pool(frame.pool.raw, vk::CommandPoolResetFlags::empty())
+                .vk("vkResetCommandPool")?;
+            d.begin_command_buffer(
+                frame.cmd,
+                &vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )
+            .vk("vkBeginCommandBuffer")?;
+        }
+        self.recording = true;
+        if let Some(ts) = &mut frame.timestamps {
+            ts.begin(frame.cmd);
+        }
+        Ok(frame)
+    }
+
+    /// Index of the current frame slot (0..FRAMES_IN_FLIGHT).
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// The frame being recorded.
+    pub fn current(&mut self) -> &mut Frame {
+        &mut self.frames[self.index]
+    }
+
+    /// Keep `object` alive until the GPU has finished the current frame.
+    pub fn defer(&mut self, object: impl Any) {
+        self.frames[self.index].garbage.push(Box::new(object));
+    }
+
+    /// End recording, reset the fence and submit; move on to the next slot.
+    pub fn submit(
+        &mut self,
+        wait: Option<(vk::Semaphore, vk::PipelineStageFlags)>,
+        signal: Option<vk::Semaphore>,
+    ) -> Result<()> {
+        let d = &self.device.raw;
+        let frame = &self.frames[self.index];
+        self.recording = false;
+        unsafe { d.end_command_buffer(frame.cmd) }.vk("vkEndCommandBuffer")?;
+        let cmds = [frame.cmd];
+        let (wait_sems, wait_stages): (Vec<_>, Vec<_>) = wait.into_iter().unzip();
+        let signal_sems: Vec<_> = signal.into_iter().collect();
+        let submit = [vk::SubmitInfo::default()
+            .command_buffers(&cmds)
+            .wait_semaphores(&wait_sems)
+            .wait_dst_stage_mask(&wait_stages)
+            .signal_semaphores(&signal_sems)];
+        unsafe {
+            d.reset_fences(&[frame.fence]).vk("vkResetFences")?;
+            d.queue_submit(self.device.queue, &submit, frame.fence)
+                .vk("vkQueueSubmit")?;
+        }
+        self.index = (self.index + 1) % self.frames.len();
+        Ok(())
+    }
+
+    /// Abandon the current recording (e.g. the swapchain went out of date after `begin`). The
+    /// command buffer is reset by the next `begin` of this slot; the fence stays signalled.
+    pub fn abandon(&mut self) -> Result<()> {
+        if self.recording {
+            let frame = &self.frames[self.index];
+            unsafe { self.device.raw.end_command_buffer(frame.cmd) }.vk("vkEndCommandBuffer")?;
+            self.recording = false;
+        }
+        Ok(())
+    }
+
+    /// Wait for every frame and free all garbage.
+    pub fn wait_all(&mut self) -> Result<()> {
+        let fences: Vec<_> = self.frames.iter().map(|f| f.fence).collect();
+        unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }
+            .vk("vkWaitForFences")?;
+        for f in &mut self.frames {
+            f.garbage.clear();
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Frames {
+    fn drop(&mut self) {
+        let d = &self.device.raw;
+        unsafe {
+            let _ = d.device_wait_idle();
+            for f in &mut self.frames {
+                f.garbage.clear();
+                d.destroy_fence(f.fence, None);
+                d.destroy_semaphore(f.image_available, None);
+            }
+        }
+    }
+}

@@ -1,0 +1,193 @@
+//! Pipeline layouts and graphics pipelines. `GraphicsDesc` states everything that differs between
+//! the renderer's pipelines; the rest (dynamic viewport/scissor, triangle lists) is fixed here.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::shader::ShaderModule;
+use super::{Device, Result, VkResultExt};
+
+pub struct PipelineLayout {
+    pub raw: vk::PipelineLayout,
+    device: Arc<Device>,
+}
+
+impl PipelineLayout {
+    pub fn new(
+        device: &Arc<Device>,
+        set_layouts: &[vk::DescriptorSetLayout],
+        push_constants: &[vk::PushConstantRange],
+    ) -> Result<Self> {
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(set_layouts)
+            .push_constant_ranges(push_constants);
+        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
+            .vk("vkCreatePipelineLayout")?;
+        Ok(Self {
+            raw,
+            device: device.clone(),
+        })
+    }
+}
+
+impl Drop for PipelineLayout {
+    fn drop(&mut self) {
+        unsafe { self.device.raw.destroy_pipeline_layout(self.raw, None) };
+    }
+}
+
+/// How a pipeline blends its colour output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blend {
+    /// No colour attachment (depth-only passes).
+    NoColour,
+    Opaque,
+    /// Straight alpha: src·α + dst·(1 − α).
+    Alpha,
+}
+
+/// Everything that varies between the renderer's graphics pipelines.
+pub struct GraphicsDesc<'a> {
+    pub vertex: &'a ShaderModule,
+    /// `None`: depth-only.
+    pub fragment: Option<&'a ShaderModule>,
+    pub specialization: Option<&'a vk::SpecializationInfo<'a>>,
+    pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
+    pub vertex_attributes: &'a [vk::VertexInputAttributeDescription],
+    pub cull: vk::CullModeFlags,
+    pub depth_test: bool,
+    pub depth_write: bool,
+    pub depth_compare: vk::CompareOp,
+    /// Depth bias set per draw with vkCmdSetDepthBias (shadow passes).
+    pub dynamic_depth_bias: bool,
+    pub depth_clamp: bool,
+    pub blend: Blend,
+    pub samples: vk::SampleCountFlags,
+    pub layout: vk::PipelineLayout,
+    pub render_pass: vk::RenderPass,
+}
+
+pub struct Pipeline {
+    pub raw: vk::Pipeline,
+    device: Arc<Device>,
+}
+
+impl Pipeline {
+    pub fn graphics(device: &Arc<Device>, desc: &GraphicsDesc<'_>) -> Result<Self> {
+        let mut stages = vec![
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(desc.vertex.raw)
+                .name(c"main"),
+        ];
+        if let Some(fragment) = desc.fragment {
+            let mut stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fragment.raw)
+                .name(c"main");
+            if let Some(spec) = desc.specialization {
+                stage = stage.specialization_info(spec);
+            }
+            stages.push(stage);
+        }
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(desc.vertex_bindings)
+            .vertex_attribute_descriptions(desc.vertex_attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(desc.cull)
+            // Meshes are counter-clockwise seen from the front. The projection flips y and the
+            // framebuffer's y points down: the two flips cancel, so the winding is kept.
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .depth_clamp_enable(desc.depth_clamp)
+            .depth_bias_enable(desc.dynamic_depth_bias)
+            .line_width(1.0);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(desc.depth_test)
+            .depth_write_enable(desc.depth_write)
+            .depth_compare_op(desc.depth_compare);
+        let attachment = match desc.blend {
+            Blend::NoColour | Blend::Opaque => vk::PipelineColorBlendAttachmentState::default()
+                .blend_enable(false)
+                .color_write_mask(vk::ColorComponentFlags::RGBA),
+            Blend::Alpha => vk::PipelineColorBlendAttachmentState::default()
+                .blend_enable(true)
+                .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                .alpha_blend_op(vk::BlendOp::ADD)
+                .color_write_mask(vk::ColorComponentFlags::RGBA),
+        };
+        let attachments = [attachment];
+        let blend = if desc.blend == Blend::NoColour {
+            vk::PipelineColorBlendStateCreateInfo::default()
+        } else {
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments)
+        };
+        let mut dynamic = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        if desc.dynamic_depth_bias {
+            dynamic.push(vk::DynamicState::DEPTH_BIAS);
+        }
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+        let info = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(desc.layout)
+            .render_pass(desc.render_pass)
+            .subpass(0)];
+        let raw = unsafe {
+            device
+                .raw
+                .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
+        }
+        .map_err(|(_, e)| e)
+        .vk("vkCreateGraphicsPipelines")?[0];
+        Ok(Self {
+            raw,
+            device: device.clone(),
+        })
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
+    }
+}
+
+/// Set a full-extent viewport and scissor (both dynamic in every pipeline).
+pub fn set_viewport(device: &Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+    let viewport = [vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    }];
+    let scissor = [vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent,
+    }];
+    unsafe {
+        device.raw.cmd_set_viewport(cmd, 0, &viewport);
+        device.raw.cmd_set_scissor(cmd, 0, &scissor);
+    }
+}

@@ -1,0 +1,64 @@
+//! Render pass and framebuffer objects. The passes themselves (attachments, subpass dependencies
+//! and the hazards they cover) are written next to the technique that uses them in `render/`.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::{Device, Result, VkResultExt};
+
+pub struct RenderPass {
+    pub raw: vk::RenderPass,
+    device: Arc<Device>,
+}
+
+impl RenderPass {
+    pub fn new(device: &Arc<Device>, info: &vk::RenderPassCreateInfo<'_>) -> Result<Self> {
+        let raw = unsafe { device.raw.create_render_pass(info, None) }.vk("vkCreateRenderPass")?;
+        Ok(Self {
+            raw,
+            device: device.clone(),
+        })
+    }
+}
+
+impl Drop for RenderPass {
+    fn drop(&mut self) {
+        unsafe { self.device.raw.destroy_render_pass(self.raw, None) };
+    }
+}
+
+pub struct Framebuffer {
+    pub raw: vk::Framebuffer,
+    pub extent: vk::Extent2D,
+    device: Arc<Device>,
+}
+
+impl Framebuffer {
+    pub fn new(
+        device: &Arc<Device>,
+        pass: &RenderPass,
+        attachments: &[vk::ImageView],
+        extent: vk::Extent2D,
+    ) -> Result<Self> {
+        let info = vk::FramebufferCreateInfo::default()
+            .render_pass(pass.raw)
+            .attachments(attachments)
+            .width(extent.width)
+            .height(extent.height)
+            .layers(1);
+        let raw =
+            unsafe { device.raw.create_framebuffer(&info, None) }.vk("vkCreateFramebuffer")?;
+        Ok(Self {
+            raw,
+            extent,
+            device: device.clone(),
+        })
+    }
+}
+
+impl Drop for Framebuffer {
+    fn drop(&mut self) {
+        unsafe { self.device.raw.destroy_framebuffer(self.raw, None) };
+    }
+}

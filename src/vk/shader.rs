@@ -1,0 +1,37 @@
+//! Shader modules from the SPIR-V that build.rs compiled into OUT_DIR and the binary embeds.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::{Device, Error, Result, VkResultExt};
+
+pub struct ShaderModule {
+    pub raw: vk::ShaderModule,
+    device: Arc<Device>,
+}
+
+impl ShaderModule {
+    /// `read_spv` checks the magic number and fixes the alignment of the embedded bytes.
+    pub fn new(device: &Arc<Device>, name: &str, spirv: &[u8]) -> Result<Self> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|source| {
+            Error::Shader {
+                name: name.into(),
+                source,
+            }
+        })?;
+        let info = vk::ShaderModuleCreateInfo::default().code(&words);
+        let raw =
+            unsafe { device.raw.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+        Ok(Self {
+            raw,
+            device: device.clone(),
+        })
+    }
+}
+
+impl Drop for ShaderModule {
+    fn drop(&mut self) {
+        unsafe { self.device.raw.destroy_shader_module(self.raw, None) };
+    }
+}

@@ -1,0 +1,196 @@
+//! Shared helpers for the GPU tests: a validated device on whatever driver is present (lavapipe in
+//! CI), hand-built scenes, and image comparison that writes actual/expected/diff images on failure.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use ashlight::render::headless::{RenderedImage, render_image};
+use ashlight::scene::{
+    Camera, ColourSource, Light, LightKind, Material, Mesh, Object, Scene, ShadingModel,
+    ShadowSettings,
+};
+use ashlight::vk::{Device, DeviceRequest, Instance, InstanceRequest};
+use glam::{DVec3, Mat4, Vec2, Vec3};
+
+/// GPU tests run one at a time: two lavapipe devices fighting over 2 cores make each slow, and
+/// validation counts are per instance anyway.
+static GPU_LOCK: Mutex<()> = Mutex::new(());
+
+pub struct Gpu {
+    pub device: Arc<Device>,
+    _guard: MutexGuard<'static, ()>,
+}
+
+/// A device with the validation layer and synchronisation validation on.
+pub fn gpu() -> Gpu {
+    let guard = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
+    let _ = env_logger::builder().is_test(true).try_init();
+    let instance = Instance::new(&InstanceRequest { validation: true, extensions: Vec::new() })
+        .expect("a Vulkan instance with VK_LAYER_KHRONOS_validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
+    let device = Device::new(instance, &DeviceRequest::default()).expect("a Vulkan device");
+    Gpu {
+        device,
+        _guard: guard,
+    }
+}
+
+impl Gpu {
+    /// Fails the test on any validation error or warning seen so far.
+    pub fn assert_clean(&self) {
+        let counts = self.device.instance.validation_counts();
+        assert_eq!(
+            (counts.errors(), counts.warnings()),
+            (0, 0),
+            "validation messages; first: {}",
+            counts.first_message().unwrap_or_default()
+        );
+    }
+
+    pub fn render(&self, scene: &Scene, width: u32, height: u32, samples: u32) -> RenderedImage {
+        let image = render_image(&self.device, scene, width, height, samples).expect("render");
+        self.assert_clean();
+        assert_eq!(image.non_finite_count(), 0, "NaN/Inf in the output");
+        image
+    }
+}
+
+/// A unit quad in XZ facing +Y (two CCW triangles seen from above).
+pub fn quad() -> Mesh {
+    Mesh {
+        name: "quad".into(),
+        positions: vec![
+            Vec3::new(-0.5, 0.0, -0.5),
+            Vec3::new(-0.5, 0.0, 0.5),
+            Vec3::new(0.5, 0.0, 0.5),
+            Vec3::new(0.5, 0.0, -0.5),
+        ],
+        normals: vec![Vec3::Y; 4],
+        uvs: vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+        ],
+        indices: vec![0, 1, 2, 0, 2, 3],
+        has_uvs: true,
+    }
+}
+
+pub fn material(name: &str, colour: Vec3, alpha: f32) -> Material {
+    Material {
+        name: name.into(),
+        diffuse: ColourSource::Constant(colour),
+        specular: ColourSource::Constant(Vec3::ONE),
+        shininess: 32.0,
+        alpha,
+        model: None,
+    }
+}
+
+pub fn light(kind: LightKind) -> Light {
+    Light {
+        name: "light".into(),
+        kind,
+        ambient: Vec3::new(1.0, 0.9, 0.8),
+        diffuse: Vec3::new(1.0, 0.9, 0.8),
+        specular: Vec3::new(1.0, 0.9, 0.8),
+        k_ambient: 0.125,
+        k_diffuse: 1.25,
+        k_specular: 2.375,
+        attenuation: [1.0, 0.09, 0.032],
+        cast_shadows: false,
+        marker: false,
+    }
+}
+
+/// A 20×20 grey plane at y = 0 seen from above at an angle, lit by `lights`.
+pub fn plane_scene(lights: Vec<Light>, model: ShadingModel) -> Scene {
+    Scene {
+        source: "test plane".into(),
+        camera: Camera {
+            position: Vec3::new(0.0, 4.0, 5.0),
+            target: Vec3::new(0.0, 0.0, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 50.0,
+            near: 0.1,
+        },
+        lights,
+        materials: vec![material("grey", Vec3::splat(0.4), 1.0)],
+        meshes: vec![quad()],
+        textures: Vec::new(),
+        objects: vec![Object {
+            name: "ground".into(),
+            mesh: 0,
+            transform: Mat4::from_scale(Vec3::new(20.0, 1.0, 20.0)),
+            material: 0,
+            casts_shadows: true,
+        }],
+        shading: model,
+        shadows: ShadowSettings::default(),
+        background: Vec3::ZERO,
+        markers: false,
+    }
+}
+
+/// Where test images go: target/test-output/<name>.
+pub fn output_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/test-output");
+    let _ = std::fs::create_dir_all(&dir);
+    dir
+}
+
+/// sRGB 8-bit encoding of a linear value, as the PNG writer does.
+pub fn to_srgb8(linear: f64) -> f64 {
+    let c = linear.clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0).round()
+}
+
+/// Write `actual`, `expected` and a difference image (×8) as PNG for a failing test.
+pub fn write_failure_images(
+    name: &str,
+    width: u32,
+    height: u32,
+    actual: &[DVec3],
+    expected: &[DVec3],
+) {
+    let dir = output_dir();
+    let save = |suffix: &str, data: Vec<u8>| {
+        let path = dir.join(format!("{name}-{suffix}.png"));
+        if let Some(img) = image::RgbImage::from_raw(width, height, data) {
+            let _ = img.save(&path);
+            eprintln!("wrote {}", path.display());
+        }
+    };
+    let enc = |v: &[DVec3]| {
+        v.iter()
+            .flat_map(|c| {
+                [
+                    to_srgb8(c.x) as u8,
+                    to_srgb8(c.y) as u8,
+                    to_srgb8(c.z) as u8,
+                ]
+            })
+            .collect()
+    };
+    save("actual", enc(actual));
+    save("expected", enc(expected));
+    let diff: Vec<DVec3> = actual
+        .iter()
+        .zip(expected)
+        .map(|(a, e)| (*a - *e).abs() * 8.0)
+        .collect();
+    save("diff", enc(&diff));
+}
+
+/// Linear RGB of pixel (x, y).
+pub fn rgb(image: &RenderedImage, x: u32, y: u32) -> DVec3 {
+    let p = image.pixel(x, y);
+    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
