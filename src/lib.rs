@@ -1,7 +1,9 @@
 //! ashlight: a low-level Vulkan renderer on ash. See docs/ARCHITECTURE.md for the map of rooms.
 
 pub mod output;
+pub mod profile;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod viewer;
 pub mod vk;

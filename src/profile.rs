@@ -1,0 +1,143 @@
+//! Frame timing of a scene rendered headless: wall-clock frame times with frames in flight (the
+//! throughput a viewer would see) and per-pass GPU times from timestamp queries (S22). Printed as
+//! a table by `ashlight profile` and recorded in docs/PERF.md.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::render::headless::Headless;
+use crate::scene::Scene;
+use crate::vk::{Device, Result};
+
+#[derive(Clone, Debug)]
+pub struct ProfileOptions {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub warmup: u32,
+    pub frames: u32,
+}
+
+/// Median and 95th percentile of a sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Summary {
+    pub median: f64,
+    pub p95: f64,
+}
+
+pub fn summarise(values: &[f64]) -> Summary {
+    if values.is_empty() {
+        return Summary {
+            median: f64::NAN,
+            p95: f64::NAN,
+        };
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    Summary {
+        median: at(0.5),
+        p95: at(0.95),
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct ProfileReport {
+    pub device: String,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// Wall-clock time between consecutive frame submissions, ms.
+    pub frame_ms: Vec<f64>,
+    /// GPU time per pass per frame, ms, in pass order.
+    pub passes: Vec<(&'static str, Vec<f64>)>,
+}
+
+pub fn profile(
+    device: &Arc<Device>,
+    scene: &Scene,
+    options: &ProfileOptions,
+) -> Result<ProfileReport> {
+    let mut headless = Headless::new(
+        device,
+        scene,
+        options.width,
+        options.height,
+        options.samples,
+    )?;
+    for _ in 0..options.warmup {
+        headless.frame(scene, &scene.camera)?;
+    }
+    let mut frame_ms = Vec::with_capacity(options.frames as usize);
+    let mut passes: BTreeMap<usize, (&'static str, Vec<f64>)> = BTreeMap::new();
+    let mut last = Instant::now();
+    for _ in 0..options.frames {
+        let (_, times) = headless.frame(scene, &scene.camera)?;
+        let now = Instant::now();
+        frame_ms.push(now.duration_since(last).as_secs_f64() * 1e3);
+        last = now;
+        for (i, t) in times.iter().enumerate() {
+            passes
+                .entry(i)
+                .or_insert_with(|| (t.name, Vec::new()))
+                .1
+                .push(t.ms);
+        }
+    }
+    headless.finish()?;
+    Ok(ProfileReport {
+        device: format!("{} ({})", device.info.name, device.info.driver),
+        width: options.width,
+        height: options.height,
+        samples: headless.renderer.samples(),
+        frame_ms,
+        passes: passes.into_values().collect(),
+    })
+}
+
+impl fmt::Display for ProfileReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let frame = summarise(&self.frame_ms);
+        writeln!(f, "device: {}", self.device)?;
+        writeln!(
+            f,
+            "{}×{}, {} samples, {} frames",
+            self.width,
+            self.height,
+            self.samples,
+            self.frame_ms.len()
+        )?;
+        writeln!(
+            f,
+            "frame time: median {:.3} ms ({:.1} fps), p95 {:.3} ms ({:.1} fps)",
+            frame.median,
+            1e3 / frame.median,
+            frame.p95,
+            1e3 / frame.p95
+        )?;
+        writeln!(f, "| pass | median ms | p95 ms |")?;
+        writeln!(f, "|---|---:|---:|")?;
+        for (name, values) in &self.passes {
+            let s = summarise(values);
+            writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // If this fails, the reported median/p95 would not be what the numbers say.
+    #[test]
+    fn summary_of_known_values() {
+        let v: Vec<f64> = (1..=101).map(f64::from).collect();
+        let s = summarise(&v);
+        assert_eq!(s.median, 51.0);
+        assert_eq!(s.p95, 96.0);
+        assert!(summarise(&[]).median.is_nan());
+    }
+}

@@ -1,0 +1,463 @@
+//! The desktop viewer (S15): a winit window, the swapchain recreated on resize and out-of-date,
+//! minimise pauses rendering, frames in flight, camera control, a screenshot key and per-pass GPU
+//! times in the title. `--frames N` and `--resize-every K` drive it without a person (tests).
+
+pub mod camera_control;
+
+use std::ffi::CStr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, anyhow};
+use ash::vk;
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+use crate::render::Renderer;
+use crate::render::present::Present;
+use crate::render::targets::{Consumer, Targets};
+use crate::scene::Scene;
+use crate::vk::frame::Frames;
+use crate::vk::render_pass::Framebuffer;
+use crate::vk::swapchain::{Acquire, Surface, Swapchain};
+use crate::vk::{Device, DeviceRequest, Instance, InstanceRequest};
+use camera_control::{CameraControl, Motion};
+
+#[derive(Clone, Debug)]
+pub struct ViewerOptions {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub validation: bool,
+    pub device_index: Option<usize>,
+    /// Exit after this many presented frames.
+    pub max_frames: Option<u64>,
+    /// Request a new window size every this many frames (a stress test of swapchain recreation).
+    pub resize_every: Option<u64>,
+}
+
+/// What a run did, for tests and the exit message.
+#[derive(Clone, Debug, Default)]
+pub struct ViewerStats {
+    pub frames: u64,
+    pub swapchain_recreations: u64,
+    pub validation_errors: u32,
+    pub validation_warnings: u32,
+}
+
+/// True where a window can be opened (an X11 or Wayland display is named in the environment).
+pub fn display_available() -> bool {
+    std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty())
+        || std::env::var_os("WAYLAND_DISPLAY").is_some_and(|d| !d.is_empty())
+}
+
+pub fn run(scene: Scene, options: ViewerOptions) -> anyhow::Result<ViewerStats> {
+    let event_loop = EventLoop::new().context("cannot connect to the window system")?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App {
+        scene,
+        options,
+        state: None,
+        error: None,
+        stats: ViewerStats::default(),
+    };
+    event_loop.run_app(&mut app).context("window event loop")?;
+    if let Some(e) = app.error.take() {
+        return Err(e);
+    }
+    Ok(app.stats)
+}
+
+struct App {
+    scene: Scene,
+    options: ViewerOptions,
+    state: Option<State>,
+    error: Option<anyhow::Error>,
+    stats: ViewerStats,
+}
+
+/// Field order is destruction order: `frames` waits for the GPU first, then everything the GPU
+/// used goes, then the swapchain, the surface, the device and the window.
+struct State {
+    frames: Frames,
+    framebuffers: Vec<Framebuffer>,
+    present: Present,
+    targets: Targets,
+    renderer: Renderer,
+    swapchain: Swapchain,
+    surface: Surface,
+    device: Arc<Device>,
+    window: Arc<Window>,
+    control: CameraControl,
+    motion_keys: [bool; 6],
+    dragging: bool,
+    last_cursor: Option<(f64, f64)>,
+    last_frame: Instant,
+    title_timer: Instant,
+    frame_ms: Vec<f32>,
+    needs_recreate: bool,
+    screenshot_count: u32,
+}
+
+impl App {
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<State> {
+        let attributes = Window::default_attributes()
+            .with_title("ashlight")
+            .with_inner_size(PhysicalSize::new(self.options.width, self.options.height));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .context("cannot create a window")?,
+        );
+        let display = window
+            .display_handle()
+            .map_err(|e| anyhow!("display handle: {e}"))?
+            .as_raw();
+        let handle = window
+            .window_handle()
+            .map_err(|e| anyhow!("window handle: {e}"))?
+            .as_raw();
+        let required = ash_window::enumerate_required_extensions(display)
+            .map_err(|e| anyhow!("this window system is not supported by Vulkan: {e}"))?;
+        // SAFETY: ash-window returns pointers to static NUL-terminated extension names.
+        let extensions: Vec<&'static CStr> = required
+            .iter()
+            .map(|&p| unsafe { CStr::from_ptr(p) })
+            .collect();
+        let instance = Instance::new(&InstanceRequest {
+            validation: self.options.validation,
+            extensions,
+        })?;
+        let surface = Surface::new(&instance, display, handle)?;
+        let device = Device::new(
+            instance,
+            &DeviceRequest {
+                index: self.options.device_index,
+                surface: Some((surface.raw, surface.loader.clone())),
+                extensions: vec![ash::khr::swapchain::NAME],
+            },
+        )?;
+        let size = window.inner_size();
+        let extent = vk::Extent2D {
+            width: size.width.max(1),
+            height: size.height.max(1),
+        };
+        let swapchain = Swapchain::new(&device, &surface, extent, None)?;
+        let renderer = Renderer::new(
+            &device,
+            &self.scene,
+            self.options.samples,
+            Consumer::Present,
+        )?;
+        let targets = Targets::new(&device, &renderer.pass, swapchain.extent)?;
+        let present = Present::new(&device, swapchain.format)?;
+        let framebuffers = swapchain
+            .views
+            .iter()
+            .map(|v| Framebuffer::new(&device, &present.pass, &[v.raw], swapchain.extent))
+            .collect::<crate::vk::Result<Vec<_>>>()?;
+        let frames = Frames::new(&device)?;
+        log::info!(
+            "viewer: {}×{}, {} samples",
+            swapchain.extent.width,
+            swapchain.extent.height,
+            renderer.samples()
+        );
+        Ok(State {
+            frames,
+            framebuffers,
+            present,
+            targets,
+            renderer,
+            swapchain,
+            surface,
+            device,
+            window,
+            control: CameraControl::new(self.scene.camera),
+            motion_keys: [false; 6],
+            dragging: false,
+            last_cursor: None,
+            last_frame: Instant::now(),
+            title_timer: Instant::now(),
+            frame_ms: Vec::new(),
+            needs_recreate: false,
+            screenshot_count: 0,
+        })
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        self.error.get_or_insert(e);
+        event_loop.exit();
+    }
+}
+
+impl State {
+    /// New swapchain, targets and framebuffers for the window's current size. Waits for the GPU:
+    /// the old swapchain's images and semaphores may still be in use by the presentation engine.
+    fn recreate(&mut self) -> anyhow::Result<bool> {
+        let size = self.window.inner_size();
+        if size.width == 0 || size.height == 0 {
+            return Ok(false);
+        }
+        self.frames.wait_all()?;
+        self.device.wait_idle()?;
+        let extent = vk::Extent2D {
+            width: size.width,
+            height: size.height,
+        };
+        self.framebuffers.clear();
+        let swapchain = Swapchain::new(&self.device, &self.surface, extent, Some(&self.swapchain))?;
+        self.swapchain = swapchain;
+        self.targets = Targets::new(&self.device, &self.renderer.pass, self.swapchain.extent)?;
+        self.framebuffers = self
+            .swapchain
+            .views
+            .iter()
+            .map(|v| {
+                Framebuffer::new(
+                    &self.device,
+                    &self.present.pass,
+                    &[v.raw],
+                    self.swapchain.extent,
+                )
+            })
+            .collect::<crate::vk::Result<Vec<_>>>()?;
+        self.needs_recreate = false;
+        Ok(true)
+    }
+
+    /// Render and present one frame. Ok(false): nothing was presented (minimised, or recreated).
+    fn draw(&mut self, scene: &Scene, stats: &mut ViewerStats) -> anyhow::Result<bool> {
+        let size = self.window.inner_size();
+        if size.width == 0 || size.height == 0 {
+            // Minimised: render nothing until the window has pixels again.
+            return Ok(false);
+        }
+        if self.needs_recreate
+            || size.width != self.swapchain.extent.width
+            || size.height != self.swapchain.extent.height
+        {
+            if self.recreate()? {
+                stats.swapchain_recreations += 1;
+            }
+            return Ok(false);
+        }
+        let now = Instant::now();
+        let dt = now.duration_since(self.last_frame).as_secs_f32().min(0.25);
+        self.last_frame = now;
+        let k = self.motion_keys;
+        let axis = |pos: bool, neg: bool| f32::from(u8::from(pos)) - f32::from(u8::from(neg));
+        self.control.update(
+            Motion {
+                forward: axis(k[0], k[1]),
+                right: axis(k[3], k[2]),
+                up: axis(k[5], k[4]),
+            },
+            dt,
+        );
+
+        let slot = self.frames.index();
+        let frame = self.frames.begin()?;
+        let cmd = frame.cmd;
+        let image_available = frame.image_available;
+        let pass_times = std::mem::take(&mut frame.last_times);
+        let index = match self.swapchain.acquire(image_available)? {
+            Acquire::Image(i) => i,
+            Acquire::Recreate => {
+                self.frames.abandon()?;
+                self.needs_recreate = true;
+                return Ok(false);
+            }
+        };
+        let frame = self.frames.current();
+        let mut camera = self.control.camera;
+        camera.fov_y_deg = scene.camera.fov_y_deg;
+        self.renderer.record(
+            cmd,
+            slot,
+            &self.targets,
+            scene,
+            &camera,
+            frame.timestamps.as_mut(),
+        )?;
+        self.present.record(
+            cmd,
+            slot,
+            self.targets.resolved.1.raw,
+            &self.framebuffers[index as usize],
+        );
+        if let Some(ts) = frame.timestamps.as_mut() {
+            ts.mark(cmd, "present");
+        }
+        let render_finished = self.swapchain.render_finished[index as usize];
+        self.frames.submit(
+            Some((
+                image_available,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            )),
+            Some(render_finished),
+        )?;
+        if self.swapchain.present(index)? {
+            self.needs_recreate = true;
+        }
+
+        self.frame_ms.push(dt * 1000.0);
+        if self.title_timer.elapsed() > Duration::from_millis(500) && !self.frame_ms.is_empty() {
+            let avg = self.frame_ms.iter().sum::<f32>() / self.frame_ms.len() as f32;
+            let gpu: Vec<String> = pass_times
+                .iter()
+                .map(|p| format!("{} {:.2}", p.name, p.ms))
+                .collect();
+            self.window.set_title(&format!(
+                "ashlight: {avg:.2} ms/frame ({:.0} fps) | GPU ms: {}",
+                1000.0 / avg.max(1e-3),
+                gpu.join(", ")
+            ));
+            self.frame_ms.clear();
+            self.title_timer = Instant::now();
+        }
+        Ok(true)
+    }
+
+    /// Render the current view headless at the window's size and write a PNG next to the cwd.
+    fn screenshot(&mut self, scene: &Scene) -> anyhow::Result<PathBuf> {
+        self.screenshot_count += 1;
+        let path = PathBuf::from(format!("ashlight-screenshot-{}.png", self.screenshot_count));
+        let extent = self.swapchain.extent;
+        let mut camera = self.control.camera;
+        camera.fov_y_deg = scene.camera.fov_y_deg;
+        let mut headless = crate::render::headless::Headless::new(
+            &self.device,
+            scene,
+            extent.width,
+            extent.height,
+            self.renderer.samples(),
+        )?;
+        let image = headless.render(scene, &camera)?;
+        crate::output::write_image(&path, image.width, image.height, &image.rgba)?;
+        Ok(path)
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.state.is_some() {
+            return;
+        }
+        match self.init(event_loop) {
+            Ok(state) => self.state = Some(state),
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(state) = self.state.as_mut() else {
+            return;
+        };
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(_) => state.needs_recreate = true,
+            WindowEvent::KeyboardInput { event, .. } => {
+                let pressed = event.state == ElementState::Pressed;
+                let PhysicalKey::Code(code) = event.physical_key else {
+                    return;
+                };
+                let slot = match code {
+                    KeyCode::KeyW => Some(0),
+                    KeyCode::KeyS => Some(1),
+                    KeyCode::KeyA => Some(2),
+                    KeyCode::KeyD => Some(3),
+                    KeyCode::KeyQ => Some(4),
+                    KeyCode::KeyE => Some(5),
+                    _ => None,
+                };
+                if let Some(s) = slot {
+                    state.motion_keys[s] = pressed;
+                }
+                if pressed && !event.repeat {
+                    match code {
+                        KeyCode::Escape => event_loop.exit(),
+                        KeyCode::KeyR => state.control.reset(),
+                        KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene) {
+                            Ok(path) => println!("screenshot written to {}", path.display()),
+                            Err(e) => eprintln!("screenshot failed: {e:#}"),
+                        },
+                        _ => {}
+                    }
+                }
+            }
+            WindowEvent::MouseInput {
+                state: button_state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                state.dragging = button_state == ElementState::Pressed;
+                state.last_cursor = None;
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if state.dragging {
+                    if let Some((x, y)) = state.last_cursor {
+                        state
+                            .control
+                            .look((position.x - x) as f32, (position.y - y) as f32);
+                    }
+                    state.last_cursor = Some((position.x, position.y));
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let notches = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                state.control.wheel(notches);
+            }
+            WindowEvent::RedrawRequested => {
+                match state.draw(&self.scene, &mut self.stats) {
+                    Ok(true) => self.stats.frames += 1,
+                    Ok(false) => {}
+                    Err(e) => {
+                        self.fail(event_loop, e);
+                        return;
+                    }
+                }
+                let frames = self.stats.frames;
+                if let (Some(every), Some(state)) = (self.options.resize_every, self.state.as_ref())
+                    && frames > 0
+                    && frames % every == 0
+                {
+                    let base = (self.options.width, self.options.height);
+                    let k = (frames / every) % 4;
+                    let size = PhysicalSize::new(base.0 + 16 * k as u32, base.1 + 8 * k as u32);
+                    let _ = state.window.request_inner_size(size);
+                }
+                if self.options.max_frames.is_some_and(|max| frames >= max) {
+                    event_loop.exit();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(state) = &self.state {
+            state.window.request_redraw();
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(state) = self.state.take() {
+            // Counted after teardown, so messages about destruction are included.
+            let instance = state.device.instance.clone();
+            drop(state);
+            let counts = instance.validation_counts();
+            self.stats.validation_errors = counts.errors();
+            self.stats.validation_warnings = counts.warnings();
+        }
+    }
+}
