@@ -38,6 +38,45 @@ pub struct Light {
     pub cast_shadows: bool,
     /// Draw a small unlit marker in the light's colour (point and spot lights only, S14).
     pub marker: bool,
+    /// Per-light shadow overrides of the scene's `ShadowSettings`.
+    pub shadow: LightShadow,
+}
+
+/// How the shadow fraction s̃ is filtered (S8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ShadowFilter {
+    /// One comparison per fragment at the nearest texel: s ∈ {0, 1}.
+    Hard,
+    /// size × size bilinear comparisons (size 3, 5 or 7).
+    Pcf { size: u32 },
+    /// 16 Poisson-disc taps, rotated per pixel.
+    #[default]
+    Poisson,
+    /// Percentage-closer soft shadows: the penumbra widens with the distance from the caster, as
+    /// for a light of the given `radius`.
+    Pcss,
+}
+
+/// Shadow bias (S11), in units of the shadow map's texel at the receiver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowBias {
+    /// Rasteriser slope-scaled bias factor (vkCmdSetDepthBias slopeFactor).
+    pub slope: f32,
+    /// Rasteriser constant bias (vkCmdSetDepthBias constantFactor).
+    pub constant: f32,
+    /// Receiver offset along its normal, in shadow texels.
+    pub normal_offset: f32,
+}
+
+/// Per-light shadow options; `None` means the scene's setting.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct LightShadow {
+    pub filter: Option<ShadowFilter>,
+    pub bias: Option<ShadowBias>,
+    /// Radius of the light's emitting sphere (PCSS and the reference's area light); 0 = a point.
+    pub radius: f32,
+    /// Shadow map resolution as a fraction of the scene's: 1, 1/2 or 1/4.
+    pub resolution_scale: f32,
 }
 
 impl Light {

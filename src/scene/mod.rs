@@ -19,7 +19,7 @@ use glam::{Mat4, Vec3};
 
 pub use camera::Camera;
 pub use error::InputError;
-pub use light::{Light, LightKind};
+pub use light::{Light, LightKind, LightShadow, ShadowBias, ShadowFilter};
 pub use mesh::Mesh;
 pub use texture::TextureImage;
 
@@ -90,16 +90,23 @@ pub struct Object {
     pub casts_shadows: bool,
 }
 
-/// Scene-wide shadow settings (S7, S8). The shadow implementation reads these.
+/// Scene-wide shadow settings (S7, S8, S11); lights may override filter and bias.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShadowSettings {
     /// Ambient scale inside a shadow, 0 < reduce <= 1.
     pub reduce: f32,
+    pub filter: ShadowFilter,
+    /// Side of each shadow map layer in texels.
+    pub resolution: u32,
+    pub bias: ShadowBias,
 }
+
+/// Default bias, chosen by measurement (docs/ACCURACY.md: the acne sweep).
+pub const DEFAULT_SHADOW_BIAS: ShadowBias = ShadowBias { slope: 1.5, constant: 1.0, normal_offset: 1.0 };
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        Self { reduce: 0.5 }
+        Self { reduce: 0.5, filter: ShadowFilter::default(), resolution: 2048, bias: DEFAULT_SHADOW_BIAS }
     }
 }
 

@@ -102,6 +102,7 @@ pub fn light(kind: LightKind) -> Light {
         attenuation: [1.0, 0.09, 0.032],
         cast_shadows: false,
         marker: false,
+        shadow: Default::default(),
     }
 }
 
