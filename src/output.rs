@@ -333,10 +333,8 @@ mod tests {
 
     /// A fresh empty directory under the system temp dir, unique to this test.
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!(
-            "ashlight-output-{name}-{}",
-            std::process::id()
-        ));
+        let dir =
+            std::env::temp_dir().join(format!("ashlight-output-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir
@@ -377,7 +375,11 @@ mod tests {
             let (w, h, back) = read_image_linear(&path).unwrap();
             assert_eq!((w, h, back.len()), (7, 5, px.len()));
             for (i, (&want, &got)) in px.iter().zip(&back).enumerate() {
-                let want = if want.is_nan() { 0.0 } else { want.clamp(0.0, 1.0) };
+                let want = if want.is_nan() {
+                    0.0
+                } else {
+                    want.clamp(0.0, 1.0)
+                };
                 if i % 4 == 3 {
                     assert!((want - got).abs() <= 0.5 / 255.0 + 1e-6, "alpha {i}");
                 } else {
@@ -426,7 +428,10 @@ mod tests {
         for name in ["out.jpg", "out"] {
             let e = write_image(&dir.join(name), 7, 5, &gradient(false)).unwrap_err();
             let msg = e.to_string();
-            assert!(msg.contains(name) && msg.contains(".png") && msg.contains(".exr"), "{msg}");
+            assert!(
+                msg.contains(name) && msg.contains(".png") && msg.contains(".exr"),
+                "{msg}"
+            );
         }
         assert!(entries(&dir).is_empty());
         let _ = std::fs::remove_dir_all(&dir);
@@ -438,7 +443,10 @@ mod tests {
         let dir = scratch("nodir");
         let path = dir.join("missing").join("out.png");
         let e = write_image(&path, 7, 5, &gradient(false)).unwrap_err();
-        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
+        assert!(
+            e.to_string().starts_with(&path.display().to_string()),
+            "{e}"
+        );
         assert!(entries(&dir).is_empty());
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -452,7 +460,10 @@ mod tests {
         // A wrong buffer size fails before any file is touched.
         let e = write_image(&path, 7, 5, &[0.0; 12]).unwrap_err();
         assert!(matches!(e, OutputError::BufferSize { .. }), "{e}");
-        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
+        assert!(
+            e.to_string().starts_with(&path.display().to_string()),
+            "{e}"
+        );
         // An I/O failure mid-write: the temporary name is taken by a directory.
         let blocker = dir.join(format!(".out.png.tmp-{}", std::process::id()));
         std::fs::create_dir(&blocker).unwrap();
@@ -489,7 +500,10 @@ mod tests {
         let good = encode_png_bytes(7, 5, &gradient(false)).unwrap();
         std::fs::write(&path, &good[..good.len() / 2]).unwrap();
         let e = read_image_linear(&path).unwrap_err();
-        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
+        assert!(
+            e.to_string().starts_with(&path.display().to_string()),
+            "{e}"
+        );
         std::fs::write(&path, b"definitely not an image").unwrap();
         assert!(read_image_linear(&path).is_err());
         let _ = std::fs::remove_dir_all(&dir);

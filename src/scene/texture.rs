@@ -301,7 +301,11 @@ mod tests {
         for &b in data {
             crc ^= u32::from(b);
             for _ in 0..8 {
-                crc = if crc & 1 != 0 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
+                crc = if crc & 1 != 0 {
+                    (crc >> 1) ^ 0xedb8_8320
+                } else {
+                    crc >> 1
+                };
             }
         }
         !crc
@@ -408,7 +412,10 @@ mod tests {
             })
             .collect();
         let e = decode_texture(&noise, Path::new("noise.bin")).unwrap_err();
-        assert!(e.to_string().starts_with("noise.bin: unknown image format"), "{e}");
+        assert!(
+            e.to_string().starts_with("noise.bin: unknown image format"),
+            "{e}"
+        );
         // Valid signature, garbage after it: the decoder itself must fail gracefully.
         let mut fake = b"\x89PNG\r\n\x1a\n".to_vec();
         fake.extend_from_slice(&noise);
@@ -420,7 +427,11 @@ mod tests {
     fn missing_file_names_the_path() {
         // Failing means an I/O error loses the path the user gave.
         let e = load_texture(Path::new("/nonexistent/dir/t.png")).unwrap_err();
-        assert!(e.to_string().starts_with("/nonexistent/dir/t.png: cannot read"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("/nonexistent/dir/t.png: cannot read"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -461,7 +472,9 @@ mod tests {
     fn sample_at_centres_between_texels_and_across_the_wrap() {
         // Failing means the CPU reference samples textures differently from the GPU sampler
         // (wrong texel centre, interpolating sRGB instead of linear, or clamping not repeating).
-        let rgba = vec![255, 0, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255, 255, 255, 255, 255];
+        let rgba = vec![
+            255, 0, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255, 255, 255, 255, 255,
+        ];
         let tex = texture_from(2, 2, rgba);
         let red = DVec3::X;
         let blue = DVec3::Z;
@@ -472,17 +485,47 @@ mod tests {
         assert_eq!(tex.sample_linear(DVec2::new(1.25, -0.75)), red);
         // Halfway between red and blue: the linear mean, 0.5 each (not sRGB 0.5 decoded).
         let mid = tex.sample_linear(DVec2::new(0.5, 0.25));
-        assert!((mid - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12, "{mid}");
+        assert!(
+            (mid - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12,
+            "{mid}"
+        );
         // u = 0 and u = 1 lie between the last and first columns.
         for u in [0.0, 1.0] {
             let edge = tex.sample_linear(DVec2::new(u, 0.25));
-            assert!((edge - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12, "{edge}");
+            assert!(
+                (edge - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12,
+                "{edge}"
+            );
         }
         // A grey texel (sRGB 128) interpolated with black gives half its linear value.
         let grey = texture_from(2, 1, vec![128, 128, 128, 255, 0, 0, 0, 255]);
         let half = grey.sample_linear(DVec2::new(0.5, 0.5)).x;
         assert!((half - 0.5 * f64::from(srgb_to_linear(128.0 / 255.0))).abs() < 1e-7);
-        assert_eq!(tex.sample_linear(DVec2::new(f64::NAN, 0.25)), tex.sample_linear(DVec2::new(0.0, 0.25)));
+        assert_eq!(
+            tex.sample_linear(DVec2::new(f64::NAN, 0.25)),
+            tex.sample_linear(DVec2::new(0.0, 0.25))
+        );
+    }
+
+    #[test]
+    fn generated_assets_decode() {
+        // Failing means the committed textures (made by examples/gen_textures.rs) are missing,
+        // the wrong size, or the greyscale mask does not expand to grey RGBA.
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/textures");
+        let diffuse = load_texture(&dir.join("painted_diffuse.png")).unwrap();
+        let mask = load_texture(&dir.join("specular_mask.png")).unwrap();
+        for tex in [&diffuse, &mask] {
+            assert_eq!((tex.width, tex.height, tex.levels.len()), (512, 512, 10));
+            assert_eq!(tex.levels[9].len(), 4);
+        }
+        assert!(
+            mask.levels[0]
+                .chunks_exact(4)
+                .all(|t| t[0] == t[1] && t[1] == t[2] && t[3] == 255)
+        );
+        // The mask has both dark (matte) and bright (shiny) areas.
+        assert!(mask.levels[0].chunks_exact(4).any(|t| t[0] < 40));
+        assert!(mask.levels[0].chunks_exact(4).any(|t| t[0] > 220));
     }
 
     #[test]
