@@ -132,7 +132,7 @@ fn render(
     size: &SizeArgs,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name before any work is done.
-    ashlight::output::check_output_path(output)?;
+    ashlight::output::OutputFormat::from_path(output)?;
     let scene = load(scene)?;
     let device = headless_device(args)?;
     let image = render_image(&device, &scene, size.width, size.height, size.samples)?;
