@@ -10,7 +10,13 @@ use std::path::{Path, PathBuf};
 mod constants;
 
 /// Extra outputs: (source, output stem, defines).
-const VARIANTS: &[(&str, &str, &[&str])] = &[("lit.frag", "lit_textured.frag", &["TEXTURED"])];
+const VARIANTS: &[(&str, &str, &[&str])] = &[
+    ("lit.frag", "lit_textured.frag", &["TEXTURED"]),
+    ("lit.frag", "lit_shadow.frag", &["SHADOWS"]),
+    ("lit.frag", "lit_textured_shadow.frag", &["TEXTURED", "SHADOWS"]),
+    ("lit.frag", "lit_shadow_transmit.frag", &["SHADOWS", "TRANSMITTANCE"]),
+    ("lit.frag", "lit_textured_shadow_transmit.frag", &["TEXTURED", "SHADOWS", "TRANSMITTANCE"]),
+];
 
 fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
     match path.extension()?.to_str()? {

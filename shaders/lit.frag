@@ -1,8 +1,12 @@
 #version 450
-// Forward shading of opaque and transparent surfaces: every light of the scene, S1-S3.
-// Built twice by build.rs: plain (uniform colour) and with TEXTURED (diffuse/specular textures).
+// Forward shading of opaque and transparent surfaces: every light of the scene, S1-S3, and with
+// SHADOWS each light's shadow (S7, S8) and, with TRANSMITTANCE, light through transparent
+// objects (S9, S10). build.rs compiles the variants; a scene only gets the ones it needs (S21).
 #include "interface.glsl"
 #include "lighting.glsl"
+#ifdef SHADOWS
+#include "shadow.glsl"
+#endif
 
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
@@ -35,10 +39,42 @@ void main() {
     bool blinn = (pc.flags.x & MATERIAL_BLINN_PHONG) != 0u;
     float shininess = pc.specular.a;
     vec3 colour = vec3(0.0);
+    vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
     uint count = frame.counts.x;
     for (uint i = 0u; i < count; ++i) {
-        LightTerms t = shade_light(lights[i], in_world, n, v, kd, ks, shininess, blinn);
+        Light light = lights[i];
+        LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
+#ifdef SHADOWS
+        if (light.info.z != 0u) {
+            ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
+            ShadowCoord sc = shadow_coord(sv, in_world, n);
+            if (sc.inside) {
+                float s = 1.0 - lit_fraction(light, sv, sc, sv.layers.x);
+                float st = 0.0;
+                vec3 through = vec3(0.0);
+#ifdef TRANSMITTANCE
+                // Transparent surfaces do not receive transparent shadows (so no object shadows
+                // itself); only opaque ones do.
+                if (sv.layers.y >= 0.0 && pc.diffuse.a >= 1.0) {
+                    st = 1.0 - lit_fraction(light, sv, sc, sv.layers.y);
+                    if (st > 0.0) {
+                        vec4 ab = textureLod(transmittance_map, vec3(sc.uv, sv.extra.z), 0.0);
+                        LightTerms tt = shade_light(light, light_colours(light, ab.a, ab.rgb), in_world, n, v, kd, ks, shininess, blinn);
+                        through = tt.ambient + tt.direct;
+                    }
+                }
+#endif
+                if (frame.counts.y == 1u && i == frame.counts.z) {
+                    debug = vec4(s, st, 1.0, 1.0);
+                }
+                // S10 with the corrected weights; with st = 0 it is S8's mix.
+                colour += s * frame.shading.x * t.ambient
+                    + (1.0 - s) * ((1.0 - st) * (t.ambient + t.direct) + st * through);
+                continue;
+            }
+        }
+#endif
         colour += t.ambient + t.direct;
     }
-    out_colour = vec4(colour, pc.diffuse.a);
+    out_colour = frame.counts.y == 1u ? debug : vec4(colour, pc.diffuse.a);
 }

@@ -5,18 +5,19 @@
 layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     mat4 view_proj;
     vec4 eye;       // xyz: camera position in world space
-    uvec4 counts;   // x: number of lights
+    uvec4 counts;   // x: number of lights, y: debug output (0: off, 1: shadow fractions of light z)
+    vec4 shading;   // x: shadow reduce factor for ambient (S7)
 } frame;
 
 struct Light {
     vec4 position;     // xyz: world position (point, spot)
     vec4 direction;    // xyz: unit direction the light travels (directional, spot)
-    vec4 ambient;      // rgb: R_a * k_a
-    vec4 diffuse;      // rgb: R_d * k_d
-    vec4 specular;     // rgb: R_s * k_s
+    vec4 ambient;      // rgb: R_a, w: k_a
+    vec4 diffuse;      // rgb: R_d, w: k_d
+    vec4 specular;     // rgb: R_s, w: k_s
     vec4 attenuation;  // a, b, c, range (distance beyond which the light is negligible)
-    vec4 cone;         // x: cos(outer), y: cos(inner)
-    uvec4 info;        // x: kind (LIGHT_*)
+    vec4 cone;         // x: cos(outer), y: cos(inner), z: shadow filter (FILTER_*), w: filter size
+    uvec4 info;        // x: kind (LIGHT_*), y: first shadow view, z: shadow view count (0: none)
 };
 
 layout(std430, set = SET_FRAME, binding = BINDING_LIGHTS) readonly buffer LightData {

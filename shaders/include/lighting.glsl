@@ -25,10 +25,26 @@ float specular_lobe(vec3 n, vec3 l, vec3 v, float shininess, bool blinn) {
     return base > 0.0 ? pow(base, shininess) : 0.0;
 }
 
-LightTerms shade_light(Light light, vec3 p, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn) {
+// The light's ambient, diffuse and specular colours (R·k of S1), optionally after passing
+// transparent objects: S9's light_o = A·light_i + B applied to each colour before its strength.
+struct LightColours {
+    vec3 ambient;
+    vec3 diffuse;
+    vec3 specular;
+};
+
+LightColours light_colours(Light light, float a, vec3 b) {
+    LightColours c;
+    c.ambient = (a * light.ambient.rgb + b) * light.ambient.w;
+    c.diffuse = (a * light.diffuse.rgb + b) * light.diffuse.w;
+    c.specular = (a * light.specular.rgb + b) * light.specular.w;
+    return c;
+}
+
+LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn) {
     LightTerms t;
     // Ambient is neither attenuated nor limited by a spot cone (S1).
-    t.ambient = light.ambient.rgb * kd;
+    t.ambient = colours.ambient * kd;
     t.direct = vec3(0.0);
     vec3 l;
     float factor = 1.0;
@@ -52,10 +68,20 @@ LightTerms shade_light(Light light, vec3 p, vec3 n, vec3 v, vec3 kd, vec3 ks, fl
     if (ndl <= 0.0 || factor <= 0.0) {
         return t;
     }
-    vec3 diffuse = light.diffuse.rgb * kd * ndl;
-    vec3 specular = light.specular.rgb * ks * specular_lobe(n, l, v, shininess, blinn);
+    vec3 diffuse = colours.diffuse * kd * ndl;
+    vec3 specular = colours.specular * ks * specular_lobe(n, l, v, shininess, blinn);
     t.direct = factor * (diffuse + specular);
     return t;
+}
+
+// The unit vector from p towards the light.
+vec3 light_vector(Light light, vec3 p, vec3 n) {
+    if (light.info.x == LIGHT_DIRECTIONAL) {
+        return -light.direction.xyz;
+    }
+    vec3 to_light = light.position.xyz - p;
+    float d = length(to_light);
+    return d > 1e-12 ? to_light / d : n;
 }
 
 // A unit vector, or `fallback` where v has no direction.

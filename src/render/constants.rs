@@ -9,6 +9,19 @@ pub const SET_MATERIAL: u32 = 1;
 /// Set 0 bindings.
 pub const BINDING_FRAME_UBO: u32 = 0;
 pub const BINDING_LIGHTS: u32 = 1;
+/// Descriptor set 2: shadow maps (bound only when some light casts shadows).
+pub const SET_SHADOW: u32 = 2;
+pub const BINDING_SHADOW_VIEWS: u32 = 0;
+pub const BINDING_SHADOW_MAP: u32 = 1;
+pub const BINDING_SHADOW_DEPTH: u32 = 2;
+pub const BINDING_TRANSMITTANCE: u32 = 3;
+
+/// Shadow filters as stored in `GpuLight::cone.z`.
+pub const FILTER_HARD: u32 = 0;
+pub const FILTER_PCF: u32 = 1;
+pub const FILTER_POISSON: u32 = 2;
+pub const FILTER_PCSS: u32 = 3;
+
 /// Set 1 bindings.
 pub const BINDING_DIFFUSE_TEXTURE: u32 = 0;
 pub const BINDING_SPECULAR_TEXTURE: u32 = 1;
@@ -38,6 +51,15 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_FRAME_UBO", BINDING_FRAME_UBO),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
     ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
+    ("SET_SHADOW", SET_SHADOW),
+    ("BINDING_SHADOW_VIEWS", BINDING_SHADOW_VIEWS),
+    ("BINDING_SHADOW_MAP", BINDING_SHADOW_MAP),
+    ("BINDING_SHADOW_DEPTH", BINDING_SHADOW_DEPTH),
+    ("BINDING_TRANSMITTANCE", BINDING_TRANSMITTANCE),
+    ("FILTER_HARD", FILTER_HARD),
+    ("FILTER_PCF", FILTER_PCF),
+    ("FILTER_POISSON", FILTER_POISSON),
+    ("FILTER_PCSS", FILTER_PCSS),
     ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
     ("MAX_LIGHTS", MAX_LIGHTS),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),

@@ -64,7 +64,7 @@ pub fn lit_pipeline(
             cull,
             depth_test: true,
             // Transparent surfaces are tested against opaque depth but do not occlude each other.
-            depth_write: blend != Blend::Alpha,
+            depth_write: !matches!(blend, Blend::Alpha),
             // Reversed Z: nearer is larger.
             depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
             dynamic_depth_bias: false,

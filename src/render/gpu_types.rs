@@ -24,6 +24,40 @@ pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub eye: [f32; 4],
     pub counts: [u32; 4],
+    pub shading: [f32; 4],
+}
+
+/// One element of `ShadowViewData.shadow_views[]` (std430): a light view of one layer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuShadowView {
+    pub view_proj: [[f32; 4]; 4],
+    pub params: [f32; 4],
+    pub layers: [f32; 4],
+    pub extra: [f32; 4],
+}
+
+/// `ShadowPush` (push constants of the shadow and transmittance passes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct ShadowPush {
+    pub model: [[f32; 4]; 4],
+    pub colour: [f32; 4],
+    pub view: [u32; 4],
+}
+const _: () = assert!(std::mem::size_of::<ShadowPush>() <= PUSH_CONSTANT_LIMIT);
+
+/// What the main pass needs to know about a light's shadow.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightShadowInfo {
+    /// Index of the first view in the shadow view buffer.
+    pub first_view: u32,
+    /// 0: no shadow; 1: spot or directional; 6: point.
+    pub view_count: u32,
+    /// FILTER_*.
+    pub filter: u32,
+    /// PCF kernel side, or Poisson radius in texels.
+    pub filter_size: f32,
 }
 
 /// One element of `LightData.lights[]` (std430, set 0 binding 1).
@@ -69,8 +103,9 @@ impl FrameUniforms {
 }
 
 impl GpuLight {
-    /// Colours are premultiplied by their strengths (R·k in S1), so the shader does one product.
-    pub fn from_light(light: &Light) -> Self {
+    /// Colours and strengths are kept apart: light through a transparent object changes the colour
+    /// before the strength applies (S9).
+    pub fn from_light(light: &Light, shadow: LightShadowInfo) -> Self {
         let [a, b, c] = light.attenuation;
         let (position, direction, kind, cone) = match light.kind {
             LightKind::Directional { direction } => {
@@ -94,15 +129,18 @@ impl GpuLight {
                 ],
             ),
         };
+        let mut cone = cone;
+        cone[2] = shadow.filter as f32;
+        cone[3] = shadow.filter_size;
         Self {
             position: v4(position, 1.0),
             direction: v4(direction, 0.0),
-            ambient: v4(light.ambient * light.k_ambient, 0.0),
-            diffuse: v4(light.diffuse * light.k_diffuse, 0.0),
-            specular: v4(light.specular * light.k_specular, 0.0),
-            attenuation: [a, b, c, f32::INFINITY],
+            ambient: v4(light.ambient, light.k_ambient),
+            diffuse: v4(light.diffuse, light.k_diffuse),
+            specular: v4(light.specular, light.k_specular),
+            attenuation: [a, b, c, super::light_views::light_range(light)],
             cone,
-            info: [kind, 0, 0, 0],
+            info: [kind, shadow.first_view, shadow.view_count, 0],
         }
     }
 }
@@ -205,6 +243,7 @@ mod tests {
             ("view_proj", offset_of!(FrameUniforms, view_proj)),
             ("eye", offset_of!(FrameUniforms, eye)),
             ("counts", offset_of!(FrameUniforms, counts)),
+            ("shading", offset_of!(FrameUniforms, shading)),
         ];
         for (name, offset) in expected {
             let glsl = frame
@@ -245,6 +284,39 @@ mod tests {
         }
         // std430 array stride = struct size rounded to 16.
         assert_eq!(size_of::<GpuLight>() % 16, 0);
+    }
+
+    const LIT_SHADOW_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_shadow.frag.spv"));
+    const SHADOW_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv"));
+
+    // If this fails, light views would be read with the wrong stride or fields, in the main pass
+    // or in the shadow pass.
+    #[test]
+    fn shadow_view_matches_glsl() {
+        for (spirv, block) in [(LIT_SHADOW_FRAG, "ShadowView"), (SHADOW_VERT, "ShadowViewMatrix")] {
+            let blocks = member_offsets(spirv);
+            let view = &blocks[block];
+            let expected = [
+                ("view_proj", offset_of!(GpuShadowView, view_proj)),
+                ("params", offset_of!(GpuShadowView, params)),
+                ("layers", offset_of!(GpuShadowView, layers)),
+                ("extra", offset_of!(GpuShadowView, extra)),
+            ];
+            assert_eq!(view.len(), expected.len());
+            for (name, offset) in expected {
+                let glsl = view.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
+                assert_eq!(glsl.1 as usize, offset, "{block}.{name}");
+            }
+        }
+        let push = &member_offsets(SHADOW_VERT)["ShadowPush"];
+        for (name, offset) in [
+            ("model", offset_of!(ShadowPush, model)),
+            ("colour", offset_of!(ShadowPush, colour)),
+            ("view", offset_of!(ShadowPush, view)),
+        ] {
+            let glsl = push.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
+            assert_eq!(glsl.1 as usize, offset, "ShadowPush.{name}");
+        }
     }
 
     // If this fails, the vertex attributes would read garbage.

@@ -38,13 +38,15 @@ impl Drop for PipelineLayout {
 }
 
 /// How a pipeline blends its colour output.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 pub enum Blend {
     /// No colour attachment (depth-only passes).
     NoColour,
     Opaque,
     /// Straight alpha: src·α + dst·(1 − α).
     Alpha,
+    /// Any other fixed-function blend state.
+    Custom(vk::PipelineColorBlendAttachmentState),
 }
 
 /// Everything that varies between the renderer's graphics pipelines.
@@ -127,9 +129,10 @@ impl Pipeline {
                 .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
                 .alpha_blend_op(vk::BlendOp::ADD)
                 .color_write_mask(vk::ColorComponentFlags::RGBA),
+            Blend::Custom(state) => state,
         };
         let attachments = [attachment];
-        let blend = if desc.blend == Blend::NoColour {
+        let blend = if matches!(desc.blend, Blend::NoColour) {
             vk::PipelineColorBlendStateCreateInfo::default()
         } else {
             vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments)
@@ -174,6 +177,11 @@ impl Drop for Pipeline {
 
 /// Set a full-extent viewport and scissor (both dynamic in every pipeline).
 pub fn set_viewport(device: &Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+    set_viewport_rect(device, cmd, extent);
+}
+
+/// Viewport and scissor covering `extent` from the origin (a corner of a larger attachment).
+pub fn set_viewport_rect(device: &Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
     let viewport = [vk::Viewport {
         x: 0.0,
         y: 0.0,

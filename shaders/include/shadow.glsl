@@ -1,0 +1,162 @@
+// S7-S12: shadow lookups in the one depth-image array, filtered into the shadow fraction s~ (S8),
+// and the transparent-shadow fraction s~_t with the transmittance (A, B) of S9 (TRANSMITTANCE).
+// Included by lit.frag when SHADOWS is defined. Depth is reversed (1 near the light, 0 at the far
+// plane) and the comparison sampler returns 1 where the fragment is at least as near as the
+// stored depth: 1 = lit.
+
+struct ShadowView {
+    mat4 view_proj;
+    vec4 params;  // x: texel world size at distance 1 (perspective) or texel size (orthographic),
+                  // y: 1 perspective / 0 orthographic, z: near, w: far
+    vec4 layers;  // x: depth layer, y: transparent depth layer (-1: none), z: uv scale, w: normal offset (texels)
+    vec4 extra;   // x: light radius (world; directional: tan of the angular radius), y: resolution,
+                  // z: transmittance colour layer
+};
+
+layout(std430, set = SET_SHADOW, binding = BINDING_SHADOW_VIEWS) readonly buffer ShadowViewData {
+    ShadowView shadow_views[];
+};
+layout(set = SET_SHADOW, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadow_map;
+layout(set = SET_SHADOW, binding = BINDING_SHADOW_DEPTH) uniform sampler2DArray shadow_depth;
+#ifdef TRANSMITTANCE
+layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray transmittance_map;
+#endif
+
+// The filter footprint never exceeds this many texels (light_views.rs MAX_FILTER_TEXELS minus
+// the bilinear tap and normal offset), so taps stay inside the view's margin.
+const float MAX_FILTER_RADIUS = 6.0;
+
+const vec2 POISSON[16] = vec2[](
+    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725), vec2(-0.09418410, -0.92938870),
+    vec2(0.34495938, 0.29387760), vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464),
+    vec2(-0.38277543, 0.27676845), vec2(0.97484398, 0.75648379), vec2(0.44323325, -0.97511554),
+    vec2(0.53742981, -0.47373420), vec2(-0.26496911, -0.41893023), vec2(0.79197514, 0.19090188),
+    vec2(-0.24188840, 0.99706507), vec2(-0.81409955, 0.91437590), vec2(0.19984126, 0.78641367),
+    vec2(0.14383161, -0.14100790));
+
+// Which view of `light` covers p: the cube face of p's major axis for point lights.
+uint shadow_view_index(Light light, vec3 p) {
+    if (light.info.z == 6u) {
+        vec3 d = p - light.position.xyz;
+        vec3 a = abs(d);
+        uint face;
+        if (a.x >= a.y && a.x >= a.z) {
+            face = d.x > 0.0 ? 0u : 1u;
+        } else if (a.y >= a.z) {
+            face = d.y > 0.0 ? 2u : 3u;
+        } else {
+            face = d.z > 0.0 ? 4u : 5u;
+        }
+        return light.info.y + face;
+    }
+    return light.info.y;
+}
+
+struct ShadowCoord {
+    vec2 uv;
+    float depth;
+    // Distance along the view axis (perspective) and world size of one texel there.
+    float distance;
+    float texel_world;
+    bool inside;
+};
+
+float view_distance(ShadowView sv, float depth) {
+    float n = sv.params.z;
+    float f = sv.params.w;
+    if (sv.params.y > 0.5) {
+        return n * f / max(depth * (f - n) + n, 1e-30);
+    }
+    return f - depth * (f - n);
+}
+
+ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n) {
+    vec4 c0 = sv.view_proj * vec4(p, 1.0);
+    float dist = sv.params.y > 0.5 ? max(c0.w, 0.0) : 1.0;
+    float texel = sv.params.x * dist;
+    // Normal offset (S11): move the lookup off the surface by a fixed number of shadow texels,
+    // which removes acne at grazing angles without detaching the shadow from its caster.
+    vec4 c = sv.view_proj * vec4(p + n * (sv.layers.w * texel), 1.0);
+    ShadowCoord sc;
+    vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
+    // Outside the frustum or beyond the far plane: lit (S12).
+    sc.inside = c.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0;
+    sc.uv = (ndc.xy * 0.5 + 0.5) * sv.layers.z;
+    // Between the light and its near plane nothing can occlude: clamp to the nearest depth.
+    sc.depth = min(ndc.z, 1.0);
+    sc.distance = sv.params.y > 0.5 ? max(c.w, 0.0) : view_distance(sv, clamp(ndc.z, 0.0, 1.0));
+    sc.texel_world = texel;
+    return sc;
+}
+
+float interleaved_gradient_noise(vec2 xy) {
+    return fract(52.9829189 * fract(dot(xy, vec2(0.06711056, 0.00583715))));
+}
+
+// Average of 16 rotated Poisson taps of radius `radius` texels.
+float lit_poisson(vec2 uv, float layer, float depth, float radius, float res) {
+    float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
+    mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
+    float sum = 0.0;
+    for (int i = 0; i < 16; ++i) {
+        vec2 o = rot * POISSON[i] * (radius / res);
+        sum += texture(shadow_map, vec4(uv + o, layer, depth));
+    }
+    return sum / 16.0;
+}
+
+// PCSS (Fernando 2005): average blocker depth over the light's footprint, then a Poisson filter
+// as wide as the penumbra that a light of `radius` would cast from there.
+float lit_pcss(ShadowView sv, ShadowCoord sc, float layer, float res) {
+    float radius = sv.extra.x;
+    float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
+    float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
+    mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
+    float blockers = 0.0;
+    float blocker_depth = 0.0;
+    for (int i = 0; i < 16; ++i) {
+        vec2 o = rot * POISSON[i] * (search / res);
+        float d = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
+        if (d > sc.depth) {
+            blockers += 1.0;
+            blocker_depth += d;
+        }
+    }
+    if (blockers == 0.0) {
+        return 1.0;
+    }
+    float d_blocker = view_distance(sv, blocker_depth / blockers);
+    float d_receiver = sc.distance;
+    float penumbra_world = sv.params.y > 0.5
+        ? radius * max(d_receiver - d_blocker, 0.0) / max(d_blocker, 1e-30)
+        : radius * max(d_receiver - d_blocker, 0.0);
+    float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
+    return lit_poisson(sc.uv, layer, sc.depth, filter_radius, res);
+}
+
+// The lit fraction 1 - s~ of `layer` at sc with the light's filter.
+float lit_fraction(Light light, ShadowView sv, ShadowCoord sc, float layer) {
+    float res = sv.extra.y;
+    uint filter_kind = uint(light.cone.z);
+    float size = light.cone.w;
+    if (filter_kind == FILTER_HARD) {
+        // A texel centre: the bilinear comparison there is exactly one texel's.
+        vec2 centre = (floor(sc.uv * res) + 0.5) / res;
+        return texture(shadow_map, vec4(centre, layer, sc.depth));
+    }
+    if (filter_kind == FILTER_PCF) {
+        int r = int(size) / 2;
+        float sum = 0.0;
+        for (int y = -r; y <= r; ++y) {
+            for (int x = -r; x <= r; ++x) {
+                sum += texture(shadow_map, vec4(sc.uv + vec2(x, y) / res, layer, sc.depth));
+            }
+        }
+        float side = float(2 * r + 1);
+        return sum / (side * side);
+    }
+    if (filter_kind == FILTER_PCSS) {
+        return lit_pcss(sv, sc, layer, res);
+    }
+    return lit_poisson(sc.uv, layer, sc.depth, min(size, MAX_FILTER_RADIUS), res);
+}

@@ -1,0 +1,18 @@
+#version 450
+// One transparent layer of S9 as an affine map of the light: light_o = A·light_i + B with
+// A = (1 - α)² and B = c_t·α·(1 - α). Blending (src·1 + dst·src.a for rgb, dst·src.a for alpha)
+// composes the layers in the order they are drawn, nearest the light first:
+// (A, B) <- (a·A, a·B + b).
+layout(push_constant) uniform ShadowPush {
+    mat4 model;
+    vec4 colour;
+    uvec4 view;
+} sp;
+
+layout(location = 0) out vec4 out_transmittance;
+
+void main() {
+    float alpha = clamp(sp.colour.a, 0.0, 1.0);
+    float keep = 1.0 - alpha;
+    out_transmittance = vec4(sp.colour.rgb * alpha * keep, keep * keep);
+}

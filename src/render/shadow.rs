@@ -1,0 +1,658 @@
+//! Shadows for every light (S7-S12): ONE depth image array with a layer per directional and spot
+//! light and six per point light, rendered one layer at a time through single-layer views, and
+//! sampled in the main pass through one 2D-array view with a comparison sampler (the layer is a
+//! texture coordinate, so no descriptor indexing is needed).
+//!
+//! Light through transparent objects (S9, S10): for each view that sees a transparent caster, a
+//! second layer of the same depth array holds the depth of the transparent surface nearest the
+//! light, and a layer of a colour array holds the composed transmittance (A, B) of every
+//! transparent surface along the ray (see `transmit.frag`). Exact for transparent layers that do
+//! not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::{Mat4, Vec3, Vec4};
+use gpu_allocator::MemoryLocation;
+
+use super::constants::*;
+use super::forward::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::gpu_types::{GpuShadowView, LightShadowInfo, ShadowPush};
+use super::light_views::{LightView, Projection, views_of};
+use super::upload::SceneGpu;
+use crate::scene::{ColourSource, LightKind, Scene, ShadowBias, ShadowFilter};
+use crate::vk::commands::one_shot;
+use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
+use crate::vk::image::ImageDesc;
+use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport_rect};
+use crate::vk::query::Timestamps;
+use crate::vk::render_pass::{Framebuffer, RenderPass};
+use crate::vk::shader::ShaderModule;
+use crate::vk::{Buffer, Device, Image, ImageView, Result, Sampler};
+
+pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+pub const TRANSMITTANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Default Poisson radius in texels.
+pub const POISSON_RADIUS_TEXELS: f32 = 2.5;
+
+/// One layer to render: a light view and how to render it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowLayer {
+    pub view: LightView,
+    pub bias: ShadowBias,
+    /// Side of the rendered square (resolution × the light's scale).
+    pub size: u32,
+    /// Index among transparent layers, for views that see a transparent caster.
+    pub transparent: Option<u32>,
+}
+
+/// The CPU plan of the shadow passes: which layers exist and what each light's shader data is.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShadowPlan {
+    pub resolution: u32,
+    pub layers: Vec<ShadowLayer>,
+    pub light_info: Vec<LightShadowInfo>,
+    pub transparent_layers: u32,
+}
+
+impl ShadowPlan {
+    pub fn is_empty(&self) -> bool {
+        self.layers.is_empty()
+    }
+
+    /// Layers in the depth array: opaque layers first, then transparent-depth layers.
+    pub fn depth_layers(&self) -> u32 {
+        self.layers.len() as u32 + self.transparent_layers
+    }
+}
+
+/// World-space AABB of object `i`.
+pub fn object_aabb(scene: &Scene, i: usize) -> (Vec3, Vec3) {
+    let o = &scene.objects[i];
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for p in &scene.meshes[o.mesh].positions {
+        let w = o.transform.transform_point3(*p);
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
+    (lo, hi)
+}
+
+/// True when the box lies entirely outside one clip plane of `view_proj` (conservative cull).
+pub fn aabb_outside(view_proj: Mat4, lo: Vec3, hi: Vec3) -> bool {
+    if lo.x > hi.x {
+        return true;
+    }
+    let corners: Vec<Vec4> = (0..8)
+        .map(|i| {
+            let p = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            view_proj * p.extend(1.0)
+        })
+        .collect();
+    let planes: [fn(Vec4) -> bool; 6] = [
+        |c| c.x < -c.w,
+        |c| c.x > c.w,
+        |c| c.y < -c.w,
+        |c| c.y > c.w,
+        |c| c.z < 0.0,
+        |c| c.z > c.w,
+    ];
+    planes.iter().any(|outside| corners.iter().all(|c| outside(*c)))
+}
+
+fn is_transparent_caster(scene: &Scene, i: usize) -> bool {
+    let o = &scene.objects[i];
+    o.casts_shadows && scene.materials[o.material].is_transparent()
+}
+
+fn is_opaque_caster(scene: &Scene, i: usize) -> bool {
+    let o = &scene.objects[i];
+    o.casts_shadows && !scene.materials[o.material].is_transparent()
+}
+
+/// Which layers the scene needs: lights that cast shadows and have a caster in some view.
+pub fn plan(scene: &Scene) -> ShadowPlan {
+    let resolution = scene.shadows.resolution.max(16);
+    let mut plan = ShadowPlan { resolution, light_info: vec![LightShadowInfo::default(); scene.lights.len()], ..Default::default() };
+    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+    for (li, light) in scene.lights.iter().enumerate() {
+        if !light.cast_shadows {
+            continue;
+        }
+        let views = views_of(scene, li, resolution);
+        let sees = |v: &LightView, pred: &dyn Fn(usize) -> bool| {
+            (0..scene.objects.len()).any(|i| pred(i) && !aabb_outside(v.view_proj, boxes[i].0, boxes[i].1))
+        };
+        // A light with no caster in any of its views needs no layer and no pass (S21).
+        if !views.iter().any(|v| sees(v, &|i| scene.objects[i].casts_shadows)) {
+            continue;
+        }
+        let filter = light.shadow.filter.unwrap_or(scene.shadows.filter);
+        let (kind, size) = match filter {
+            ShadowFilter::Hard => (FILTER_HARD, 1.0),
+            ShadowFilter::Pcf { size } => (FILTER_PCF, size.clamp(1, 7) as f32),
+            ShadowFilter::Poisson => (FILTER_POISSON, POISSON_RADIUS_TEXELS),
+            ShadowFilter::Pcss => (FILTER_PCSS, 0.0),
+        };
+        let scale = if light.shadow.resolution_scale > 0.0 { light.shadow.resolution_scale.clamp(0.0625, 1.0) } else { 1.0 };
+        let size_texels = ((resolution as f32 * scale) as u32).max(16);
+        plan.light_info[li] = LightShadowInfo {
+            first_view: plan.layers.len() as u32,
+            view_count: views.len() as u32,
+            filter: kind,
+            filter_size: size,
+        };
+        for v in views {
+            let transparent = if sees(&v, &|i| is_transparent_caster(scene, i)) {
+                plan.transparent_layers += 1;
+                Some(plan.transparent_layers - 1)
+            } else {
+                None
+            };
+            let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
+            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent });
+        }
+    }
+    plan
+}
+
+/// The shader's view of each layer.
+fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> {
+    let opaque = plan.layers.len() as f32;
+    plan.layers
+        .iter()
+        .enumerate()
+        .map(|(i, layer)| {
+            let v = &layer.view;
+            let light = &scene.lights[v.light];
+            let (texel, perspective) = match v.projection {
+                Projection::Perspective { fov_rad } => (2.0 * (fov_rad * 0.5).tan() / layer.size as f32, 1.0),
+                Projection::Orthographic { width } => (width / layer.size as f32, 0.0),
+            };
+            let radius = match light.kind {
+                LightKind::Directional { .. } => light.shadow.radius.to_radians().tan(),
+                _ => light.shadow.radius,
+            };
+            GpuShadowView {
+                view_proj: v.view_proj.to_cols_array_2d(),
+                params: [texel, perspective, v.near, v.far],
+                layers: [
+                    i as f32,
+                    layer.transparent.map_or(-1.0, |t| opaque + t as f32),
+                    layer.size as f32 / plan.resolution as f32,
+                    layer.bias.normal_offset,
+                ],
+                extra: [radius, plan.resolution as f32, layer.transparent.map_or(0.0, |t| t as f32), 0.0],
+            }
+        })
+        .collect()
+}
+
+/// One array image with a view per layer and a framebuffer per layer.
+struct LayeredTarget {
+    framebuffers: Vec<Framebuffer>,
+    _layer_views: Vec<ImageView>,
+    array_view: ImageView,
+    image: Image,
+}
+
+impl LayeredTarget {
+    fn new(device: &Arc<Device>, name: &str, format: vk::Format, usage: vk::ImageUsageFlags, resolution: u32, layers: u32, pass: &RenderPass) -> Result<Self> {
+        let extent = vk::Extent2D { width: resolution, height: resolution };
+        let image = Image::new(
+            device,
+            name,
+            ImageDesc { layers, ..ImageDesc::new_2d(extent, format, usage | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST) },
+        )?;
+        // Always a 2D-array view, even with one layer: the shader samples an array.
+        let range = image.full_range();
+        let array_view = ImageView::new(device, name, image.raw, format, vk::ImageViewType::TYPE_2D_ARRAY, range)?;
+        let mut layer_views = Vec::with_capacity(layers as usize);
+        let mut framebuffers = Vec::with_capacity(layers as usize);
+        for l in 0..layers {
+            let view = image.layer_view(&format!("{name} layer {l}"), l)?;
+            framebuffers.push(Framebuffer::new(device, pass, &[view.raw], extent)?);
+            layer_views.push(view);
+        }
+        Ok(Self { framebuffers, _layer_views: layer_views, array_view, image })
+    }
+
+    /// Clear every layer once and leave it readable, so layers that are never rendered (and
+    /// texels outside a smaller light's corner) read as lit and are in the sampled layout.
+    fn initialise(&self, device: &Arc<Device>, clear: vk::ClearValue) -> Result<()> {
+        let range = self.image.full_range();
+        let raw = self.image.raw;
+        let is_depth = range.aspect_mask.contains(vk::ImageAspectFlags::DEPTH);
+        one_shot(device, |cmd| unsafe {
+            let barrier = |old, new, src, dst| {
+                [vk::ImageMemoryBarrier::default()
+                    .old_layout(old)
+                    .new_layout(new)
+                    .src_access_mask(src)
+                    .dst_access_mask(dst)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(raw)
+                    .subresource_range(range)]
+            };
+            device.raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &barrier(vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
+            );
+            if is_depth {
+                device.raw.cmd_clear_depth_stencil_image(cmd, raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &clear.depth_stencil, &[range]);
+            } else {
+                device.raw.cmd_clear_color_image(cmd, raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &clear.color, &[range]);
+            }
+            device.raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &barrier(
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::AccessFlags::SHADER_READ,
+                ),
+            );
+        })
+    }
+}
+
+/// A render pass with one attachment that is cleared, rendered and left for fragment-shader reads.
+fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) -> Result<RenderPass> {
+    let attachment = [vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+    let (layout, stages, access) = if depth {
+        (
+            vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+            vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
+            vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        )
+    } else {
+        (
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        )
+    };
+    let reference = [vk::AttachmentReference { attachment: 0, layout }];
+    let mut subpass = vk::SubpassDescription::default().pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS);
+    subpass = if depth { subpass.depth_stencil_attachment(&reference[0]) } else { subpass.color_attachments(&reference) };
+    let dependencies = [
+        // Before: the previous frame's main pass sampled this layer (write-after-read).
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+            .src_access_mask(vk::AccessFlags::empty())
+            .dst_stage_mask(stages)
+            .dst_access_mask(access),
+        // After: the main pass samples what this pass wrote (read-after-write: depth or colour
+        // attachment writes, then fragment-shader reads), as Sascha Willems' shadow samples do.
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(stages)
+            .src_access_mask(access)
+            .dst_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ),
+    ];
+    let subpasses = [subpass];
+    let info = vk::RenderPassCreateInfo::default().attachments(&attachment).subpasses(&subpasses).dependencies(&dependencies);
+    RenderPass::new(device, &info)
+}
+
+pub struct Shadows {
+    depth_pipeline: Pipeline,
+    transmit_front: Option<Pipeline>,
+    transmit_back: Option<Pipeline>,
+    pipeline_layout: PipelineLayout,
+    pass_set: vk::DescriptorSet,
+    /// Set `SET_SHADOW` of the main pass.
+    pub main_set: vk::DescriptorSet,
+    _pool: DescriptorPool,
+    _pass_set_layout: DescriptorSetLayout,
+    transmittance: Option<LayeredTarget>,
+    depth: LayeredTarget,
+    depth_pass: RenderPass,
+    transmit_pass: Option<RenderPass>,
+    _views: Buffer,
+    _samplers: Vec<Sampler>,
+    pub plan: ShadowPlan,
+    device: Arc<Device>,
+}
+
+impl Shadows {
+    /// `None` when no light needs a shadow layer: then no image, pass or descriptor exists.
+    pub fn new(device: &Arc<Device>, scene: &Scene, plan: ShadowPlan, main_layout: &DescriptorSetLayout) -> Result<Option<Self>> {
+        if plan.is_empty() {
+            return Ok(None);
+        }
+        let res = plan.resolution;
+        let depth_pass = layer_pass(device, SHADOW_FORMAT, true)?;
+        let depth = LayeredTarget::new(
+            device,
+            "shadow depth array",
+            SHADOW_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            res,
+            plan.depth_layers(),
+            &depth_pass,
+        )?;
+        // Reversed depth: 0 is the far plane, so a cleared texel never occludes.
+        depth.initialise(device, vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } })?;
+        let (transmit_pass, transmittance) = if plan.transparent_layers > 0 {
+            let pass = layer_pass(device, TRANSMITTANCE_FORMAT, false)?;
+            let target = LayeredTarget::new(
+                device,
+                "transmittance array",
+                TRANSMITTANCE_FORMAT,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                res,
+                plan.transparent_layers,
+                &pass,
+            )?;
+            target.initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
+            (Some(pass), Some(target))
+        } else {
+            (None, None)
+        };
+
+        let views = gpu_views(scene, &plan);
+        let views_buffer = Buffer::with_data(
+            device,
+            "shadow views",
+            bytemuck::cast_slice(&views),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+
+        let compare = Sampler::new(
+            device,
+            &vk::SamplerCreateInfo::default()
+                .mag_filter(vk::Filter::LINEAR)
+                .min_filter(vk::Filter::LINEAR)
+                .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                // Depth 0 outside the map: the far plane, which reads as lit (S12).
+                .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK)
+                .compare_enable(true)
+                .compare_op(vk::CompareOp::GREATER_OR_EQUAL),
+        )?;
+        let raw = Sampler::new(
+            device,
+            &vk::SamplerCreateInfo::default()
+                .mag_filter(vk::Filter::NEAREST)
+                .min_filter(vk::Filter::NEAREST)
+                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK),
+        )?;
+        let colour = Sampler::new(
+            device,
+            &vk::SamplerCreateInfo::default()
+                .mag_filter(vk::Filter::LINEAR)
+                .min_filter(vk::Filter::LINEAR)
+                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                // (B, A) = (0, 1): light passes unchanged outside the map.
+                .border_color(vk::BorderColor::FLOAT_OPAQUE_BLACK),
+        )?;
+
+        let pass_set_layout = DescriptorSetLayout::new(
+            device,
+            &[binding(0, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX)],
+        )?;
+        let pool = DescriptorPool::new(
+            device,
+            2,
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 3 },
+            ],
+        )?;
+        let sets = pool.allocate(&[pass_set_layout.raw, main_layout.raw])?;
+        let (pass_set, main_set) = (sets[0], sets[1]);
+        write_buffer(device, pass_set, 0, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
+        write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
+        crate::vk::descriptors::write_image(device, main_set, BINDING_SHADOW_MAP, depth.array_view.raw, compare.raw);
+        crate::vk::descriptors::write_image(device, main_set, BINDING_SHADOW_DEPTH, depth.array_view.raw, raw.raw);
+        if let Some(t) = &transmittance {
+            crate::vk::descriptors::write_image(device, main_set, BINDING_TRANSMITTANCE, t.array_view.raw, colour.raw);
+        }
+
+        let push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: std::mem::size_of::<ShadowPush>() as u32,
+        }];
+        let pipeline_layout = PipelineLayout::new(device, &[pass_set_layout.raw], &push)?;
+        let vert = ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
+        let position_only = [VERTEX_ATTRIBUTES[0]];
+        let depth_pipeline = Pipeline::graphics(
+            device,
+            &GraphicsDesc {
+                vertex: &vert,
+                fragment: None,
+                specialization: None,
+                vertex_bindings: &VERTEX_BINDINGS,
+                vertex_attributes: &position_only,
+                // Both faces cast: open meshes and planes shadow from either side.
+                cull: vk::CullModeFlags::NONE,
+                depth_test: true,
+                depth_write: true,
+                depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
+                dynamic_depth_bias: true,
+                // Casters between the light and its near plane still cast (pancaking).
+                depth_clamp: device.info.depth_clamp,
+                blend: Blend::NoColour,
+                samples: vk::SampleCountFlags::TYPE_1,
+                layout: pipeline_layout.raw,
+                render_pass: depth_pass.raw,
+            },
+        )?;
+        let (transmit_front, transmit_back) = match &transmit_pass {
+            Some(pass) => {
+                let frag = ShaderModule::new(device, "transmit.frag", include_bytes!(concat!(env!("OUT_DIR"), "/transmit.frag.spv")))?;
+                // (A, B) <- (a·A, a·B + b) with src = (b, a).
+                let blend = vk::PipelineColorBlendAttachmentState::default()
+                    .blend_enable(true)
+                    .src_color_blend_factor(vk::BlendFactor::ONE)
+                    .dst_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                    .color_blend_op(vk::BlendOp::ADD)
+                    .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+                    .dst_alpha_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                    .alpha_blend_op(vk::BlendOp::ADD)
+                    .color_write_mask(vk::ColorComponentFlags::RGBA);
+                let make = |cull| {
+                    Pipeline::graphics(
+                        device,
+                        &GraphicsDesc {
+                            vertex: &vert,
+                            fragment: Some(&frag),
+                            specialization: None,
+                            vertex_bindings: &VERTEX_BINDINGS,
+                            vertex_attributes: &position_only,
+                            cull,
+                            depth_test: false,
+                            depth_write: false,
+                            depth_compare: vk::CompareOp::ALWAYS,
+                            dynamic_depth_bias: false,
+                            depth_clamp: false,
+                            blend: Blend::Custom(blend),
+                            samples: vk::SampleCountFlags::TYPE_1,
+                            layout: pipeline_layout.raw,
+                            render_pass: pass.raw,
+                        },
+                    )
+                };
+                // The light views flip y like the camera, so front faces face the light.
+                (Some(make(vk::CullModeFlags::BACK)?), Some(make(vk::CullModeFlags::FRONT)?))
+            }
+            None => (None, None),
+        };
+
+        Ok(Some(Self {
+            depth_pipeline,
+            transmit_front,
+            transmit_back,
+            pipeline_layout,
+            pass_set,
+            main_set,
+            _pool: pool,
+            _pass_set_layout: pass_set_layout,
+            transmittance,
+            depth,
+            depth_pass,
+            transmit_pass,
+            _views: views_buffer,
+            _samplers: vec![compare, raw, colour],
+            plan,
+            device: device.clone(),
+        }))
+    }
+
+    pub fn has_transmittance(&self) -> bool {
+        self.transmittance.is_some()
+    }
+
+    fn push(&self, cmd: vk::CommandBuffer, push: &ShadowPush) {
+        unsafe {
+            self.device.raw.cmd_push_constants(
+                cmd,
+                self.pipeline_layout.raw,
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(push),
+            )
+        };
+    }
+
+    fn draw_casters(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, view: u32, objects: &[usize]) {
+        for &i in objects {
+            let o = &scene.objects[i];
+            let m = &scene.materials[o.material];
+            let c = match m.diffuse {
+                ColourSource::Constant(c) => c,
+                ColourSource::Texture(_) => Vec3::ONE,
+            };
+            self.push(cmd, &ShadowPush { model: o.transform.to_cols_array_2d(), colour: [c.x, c.y, c.z, m.alpha], view: [view, 0, 0, 0] });
+            gpu.meshes[o.mesh].bind_and_draw(&self.device, cmd);
+        }
+    }
+
+    fn begin(&self, cmd: vk::CommandBuffer, pass: &RenderPass, framebuffer: &Framebuffer, size: u32, clear: vk::ClearValue) {
+        let extent = vk::Extent2D { width: size, height: size };
+        let clear = [clear];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(pass.raw)
+            .framebuffer(framebuffer.raw)
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: framebuffer.extent })
+            .clear_values(&clear);
+        unsafe {
+            self.device.raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            self.device.raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pipeline_layout.raw,
+                0,
+                &[self.pass_set],
+                &[],
+            );
+        }
+        set_viewport_rect(&self.device, cmd, extent);
+    }
+
+    /// Record every shadow layer: opaque depth, and where a view sees transparent casters their
+    /// nearest depth and their composed transmittance.
+    pub fn record(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, mut timestamps: Option<&mut Timestamps>) {
+        let d = &self.device.raw;
+        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
+        let opaque_layers = self.plan.layers.len();
+        for (vi, layer) in self.plan.layers.iter().enumerate() {
+            let v = &layer.view;
+            let visible = |i: &usize| {
+                let (lo, hi) = object_aabb(scene, *i);
+                !aabb_outside(v.view_proj, lo, hi)
+            };
+            let opaque: Vec<usize> = (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i)).filter(visible).collect();
+            self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
+            unsafe {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
+                // Reversed depth: pushing a caster away from the light makes its depth smaller.
+                d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
+            }
+            self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
+            unsafe { d.cmd_end_render_pass(cmd) };
+
+            if let (Some(t), Some(target), Some(pass), Some(front), Some(back)) =
+                (layer.transparent, &self.transmittance, &self.transmit_pass, &self.transmit_front, &self.transmit_back)
+            {
+                let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
+                    .filter(|&i| is_transparent_caster(scene, i))
+                    .filter(visible)
+                    .map(|i| {
+                        let (lo, hi) = object_aabb(scene, i);
+                        let centre = (lo + hi) * 0.5;
+                        let distance = match scene.lights[v.light].kind {
+                            LightKind::Directional { direction } => centre.dot(direction),
+                            _ => centre.distance(v.origin),
+                        };
+                        (distance, i)
+                    })
+                    .collect();
+                // Nearest the light first: the blend composes layers in drawing order.
+                transparent.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let ordered: Vec<usize> = transparent.iter().map(|e| e.1).collect();
+
+                self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[opaque_layers + t as usize], layer.size, depth_clear);
+                unsafe {
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
+                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
+                }
+                self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
+                unsafe { d.cmd_end_render_pass(cmd) };
+
+                let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
+                self.begin(cmd, pass, &target.framebuffers[t as usize], layer.size, clear);
+                for &i in &ordered {
+                    // Per object: the surface facing the light, then the one facing away.
+                    unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, front.raw) };
+                    self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+                    unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, back.raw) };
+                    self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+                }
+                unsafe { d.cmd_end_render_pass(cmd) };
+            }
+        }
+        if let Some(ts) = timestamps.as_deref_mut() {
+            ts.mark(cmd, "shadows");
+        }
+    }
+}
