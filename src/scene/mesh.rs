@@ -187,8 +187,8 @@ fn decode_utf8<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, InputError> 
             let line_text = good.get(line_start..).unwrap_or_default();
             let line = good.matches('\n').count() + 1;
             let column = line_text.chars().count() + 1;
-            let mut err = InputError::new(file, "not valid UTF-8 text (OBJ files are text)")
-                .at(line, column);
+            let mut err =
+                InputError::new(file, "not valid UTF-8 text (OBJ files are text)").at(line, column);
             if let Some(keyword) = line_text.split_ascii_whitespace().next() {
                 err = err.field(keyword);
             }
@@ -413,7 +413,13 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                     ));
                 }
                 if !matches!(args.len(), 3 | 4 | 6) {
-                    return Err(wrong_count(&at, kw_off, keyword, args, "3 coordinates x y z (optionally a weight w, or a colour r g b)"));
+                    return Err(wrong_count(
+                        &at,
+                        kw_off,
+                        keyword,
+                        args,
+                        "3 coordinates x y z (optionally a weight w, or a colour r g b)",
+                    ));
                 }
                 let mut xyz = [0.0f32; 3];
                 for (slot, &(off, tok)) in xyz.iter_mut().zip(args) {
@@ -430,7 +436,10 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                         return Err(at.err(
                             *w_off,
                             keyword,
-                            format!("weight w = {} would make the position non-finite", show(w_tok)),
+                            format!(
+                                "weight w = {} would make the position non-finite",
+                                show(w_tok)
+                            ),
                         ));
                     }
                     for (_, tok) in args {
@@ -456,7 +465,13 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                     ));
                 }
                 if !(1..=3).contains(&args.len()) {
-                    return Err(wrong_count(&at, kw_off, keyword, args, "1 to 3 coordinates u [v [w]]"));
+                    return Err(wrong_count(
+                        &at,
+                        kw_off,
+                        keyword,
+                        args,
+                        "1 to 3 coordinates u [v [w]]",
+                    ));
                 }
                 for &(off, tok) in args {
                     parse_coordinate(&at, off, keyword, tok)?;
@@ -481,7 +496,13 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                     ));
                 }
                 if args.len() != 3 {
-                    return Err(wrong_count(&at, kw_off, keyword, args, "3 components x y z"));
+                    return Err(wrong_count(
+                        &at,
+                        kw_off,
+                        keyword,
+                        args,
+                        "3 components x y z",
+                    ));
                 }
                 out.clean.push_str("vn");
                 for &(off, tok) in args {
@@ -588,7 +609,13 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
             }
             "s" => {
                 let [(off, tok)] = args else {
-                    return Err(wrong_count(&at, kw_off, keyword, args, "one value: a group number or `off`"));
+                    return Err(wrong_count(
+                        &at,
+                        kw_off,
+                        keyword,
+                        args,
+                        "one value: a group number or `off`",
+                    ));
                 };
                 out.has_groups = true;
                 group = if tok.eq_ignore_ascii_case("off") {
@@ -686,6 +713,9 @@ struct Geometry {
 }
 
 fn read_with_tobj(scan: &Scan, file: &Path) -> Result<Geometry, InputError> {
+    // tobj's optional features add fields; the struct update keeps this compiling if another
+    // crate in the build turns them on.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         single_index: false,
         triangulate: false,
@@ -695,11 +725,10 @@ fn read_with_tobj(scan: &Scan, file: &Path) -> Result<Geometry, InputError> {
     };
     // Materials come from the scene file: a missing or broken .mtl must not fail the model
     // (the sanitised text has no `mtllib` lines, so this is only a safeguard).
-    let (models, _materials) =
-        tobj::load_obj_buf(&mut scan.clean.as_bytes(), &options, |_| {
-            Ok(Default::default())
-        })
-        .map_err(|e| InputError::new(file, format!("OBJ reader failed after validation: {e}")))?;
+    let (models, _materials) = tobj::load_obj_buf(&mut scan.clean.as_bytes(), &options, |_| {
+        Ok(Default::default())
+    })
+    .map_err(|e| InputError::new(file, format!("OBJ reader failed after validation: {e}")))?;
 
     let mismatch = || {
         InputError::new(
@@ -735,7 +764,9 @@ fn read_with_tobj(scan: &Scan, file: &Path) -> Result<Geometry, InputError> {
         g.texcoords
             .extend(m.texcoords.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
         g.normals.extend(m.normals.chunks_exact(3).map(|c| {
-            Vec3::new(c[0], c[1], c[2])
+            // Scaled first, so that huge or tiny (but finite) normals still normalise.
+            let v = Vec3::new(c[0], c[1], c[2]);
+            (v / v.abs().max_element())
                 .try_normalize()
                 .unwrap_or(Vec3::ZERO)
         }));
@@ -951,11 +982,7 @@ fn compute_corner_normals(
             }
         }
     }
-    let position_normal = |w: u32| {
-        at_position[w as usize]
-            .try_normalize()
-            .unwrap_or(Vec3::Y)
-    };
+    let position_normal = |w: u32| at_position[w as usize].try_normalize().unwrap_or(Vec3::Y);
 
     let mut out = vec![Vec3::Y; n_tris * 3];
     if scan.has_groups {
@@ -971,8 +998,8 @@ fn compute_corner_normals(
             if group == 0 {
                 continue;
             }
-            for j in 0..3 {
-                let e = group_sum.entry((tri_welds[t][j], group)).or_default();
+            for (j, &weld) in tri_welds[t].iter().enumerate() {
+                let e = group_sum.entry((weld, group)).or_default();
                 if let Some(n) = tn.unit[t] {
                     *e += n * tn.angle[t][j];
                 }
@@ -1041,9 +1068,7 @@ fn compute_corner_normals(
     edges.sort_unstable();
     let corner_of = |t: u32, weld: u32| {
         let w = tri_welds[t as usize];
-        (0..3)
-            .find(|&j| w[j] == weld)
-            .map(|j| t * 3 + j as u32)
+        (0..3).find(|&j| w[j] == weld).map(|j| t * 3 + j as u32)
     };
     let mut start = 0;
     while start < edges.len() {
@@ -1127,7 +1152,10 @@ fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> Mesh {
     let mut first = 0usize;
     for (f, face) in scan.faces.iter().enumerate() {
         let arity = face.arity as usize;
-        let corners = &g.corners[first..first + arity];
+        // `read_with_tobj` checked that the corners add up to the faces' arities.
+        let Some(corners) = g.corners.get(first..first + arity) else {
+            break;
+        };
         points.clear();
         points.extend(corners.iter().map(|c| g.positions[c.p as usize]));
         local.clear();
@@ -1226,7 +1254,11 @@ mod tests {
     }
 
     fn parse(text: &str) -> Result<Mesh, InputError> {
-        parse_obj(text.as_bytes(), Path::new("test.obj"), DEFAULT_CREASE_ANGLE_DEG)
+        parse_obj(
+            text.as_bytes(),
+            Path::new("test.obj"),
+            DEFAULT_CREASE_ANGLE_DEG,
+        )
     }
 
     fn tri(mesh: &Mesh, t: usize) -> [usize; 3] {
@@ -1344,7 +1376,9 @@ mod tests {
         let mesh = load_obj(&path, DEFAULT_CREASE_ANGLE_DEG).unwrap();
         for uv in &mesh.uvs {
             assert!(
-                file_uvs.iter().any(|f| (*f - *uv).abs().max_element() < 1e-6),
+                file_uvs
+                    .iter()
+                    .any(|f| (*f - *uv).abs().max_element() < 1e-6),
                 "uv {uv} not from the file"
             );
         }
@@ -1388,7 +1422,10 @@ mod tests {
         for t in 0..mesh.triangle_count() {
             let v = tri(&mesh, t);
             for j in 0..3 {
-                let (a, b) = (key(mesh.positions[v[j]]), key(mesh.positions[v[(j + 1) % 3]]));
+                let (a, b) = (
+                    key(mesh.positions[v[j]]),
+                    key(mesh.positions[v[(j + 1) % 3]]),
+                );
                 edge_tris.entry((a.min(b), a.max(b))).or_default().push(t);
             }
         }
@@ -1414,7 +1451,10 @@ mod tests {
             }
         }
         assert!(sharp > 100, "only {sharp} sharp edges found");
-        assert!(smooth_edges > 10_000, "only {smooth_edges} smooth edges found");
+        assert!(
+            smooth_edges > 10_000,
+            "only {smooth_edges} smooth edges found"
+        );
         assert!(mesh.positions.len() > smooth.positions.len() + 100);
     }
 
@@ -1423,12 +1463,11 @@ mod tests {
     /// be off by more than a degree.
     #[test]
     fn computed_sphere_normals_are_radial() {
-        let mut sphere = super::super::primitives::build(
-            super::super::primitives::Primitive::Sphere {
+        let mut sphere =
+            super::super::primitives::build(super::super::primitives::Primitive::Sphere {
                 segments: 48,
                 rings: 24,
-            },
-        );
+            });
         sphere.normals.clear();
         let text = write_obj(&sphere);
         assert!(!text.contains("vn "));
@@ -1457,7 +1496,10 @@ mod tests {
             assert_eq!(mesh.triangle_count(), 12);
             assert_eq!(mesh.positions.len(), 24, "header {header:?}");
             for n in &mesh.normals {
-                assert!((n.abs().max_element() - 1.0).abs() < 1e-6, "{n} not an axis");
+                assert!(
+                    (n.abs().max_element() - 1.0).abs() < 1e-6,
+                    "{n} not an axis"
+                );
             }
             for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
                 assert!(p.dot(*n) > 0.0, "inward normal {n} at {p}");
@@ -1497,10 +1539,15 @@ mod tests {
         let mesh = parse("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
         assert_well_formed(&mesh);
         assert!(mesh.normals.iter().all(|n| *n == Vec3::Y));
-        // A zero normal in the file is replaced by a computed one.
+        // A zero normal in the file is replaced by a computed one; huge and tiny ones are
+        // normalised without overflow.
         let mesh = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\n").unwrap();
         assert_well_formed(&mesh);
         assert!(mesh.normals.iter().all(|n| (*n - Vec3::Z).length() < 1e-6));
+        let mesh =
+            parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 3e38 3e38\nvn 1e-40 0 0\nf 1//1 2//1 3//2\n")
+                .unwrap();
+        assert_well_formed(&mesh);
     }
 
     // --- Syntax --------------------------------------------------------------------------------
@@ -1519,6 +1566,8 @@ mod tests {
         assert_eq!(mesh.name, "first");
         assert_eq!(mesh.triangle_count(), 1 + 1 + 1 + 2 + 1);
         assert!(mesh.has_uvs);
+        // Corners without `vt` get (0, 0), not a neighbour's coordinate.
+        assert!(tri(&mesh, 0).iter().all(|&i| mesh.uvs[i] == Vec2::ZERO));
         // Weighted v: (1, 0, 1) / 2.
         assert!(mesh.positions.contains(&Vec3::new(0.5, 0.0, 0.5)));
         // Image convention: file (1, 1) becomes (1, 0).
@@ -1597,7 +1646,13 @@ mod tests {
         let cases: Vec<(String, usize, usize, &str, &str)> = vec![
             ("v 0 0 0\nv 1 x 0\n".into(), 2, 5, "v", "not a number"),
             ("v 0 0\n".into(), 1, 1, "v", "expected 3 coordinates"),
-            ("v 0 0 0 1 2 3 4\n".into(), 1, 15, "v", "expected 3 coordinates"),
+            (
+                "v 0 0 0 1 2 3 4\n".into(),
+                1,
+                15,
+                "v",
+                "expected 3 coordinates",
+            ),
             ("v 0 nan 0\n".into(), 1, 5, "v", "not a finite number"),
             ("v inf 0 0\n".into(), 1, 3, "v", "not a finite number"),
             ("v 1e39 0 0\n".into(), 1, 3, "v", "not a finite number"),
@@ -1609,7 +1664,13 @@ mod tests {
             (format!("{tri}f 1 2 0\n"), 4, 7, "f", "index 0"),
             (format!("{tri}f 1 2 4\n"), 4, 7, "f", "out of range"),
             (format!("{tri}f 1 2 -4\n"), 4, 7, "f", "out of range"),
-            (format!("{tri}f 1 2 1000000000000\n"), 4, 7, "f", "out of range"),
+            (
+                format!("{tri}f 1 2 1000000000000\n"),
+                4,
+                7,
+                "f",
+                "out of range",
+            ),
             (
                 format!("{tri}f 1 2 99999999999999999999999999\n"),
                 4,
@@ -1630,7 +1691,13 @@ mod tests {
                 "f",
                 "more than 3",
             ),
-            (format!("{tri}s maybe\nf 1 2 3\n"), 4, 3, "s", "smoothing group"),
+            (
+                format!("{tri}s maybe\nf 1 2 3\n"),
+                4,
+                3,
+                "s",
+                "smoothing group",
+            ),
             (format!("{tri}s\n"), 4, 1, "s", "one value"),
             ("v 0 0 0 \\\n".into(), 1, 9, "v", "line continuation"),
             // Columns count characters, not bytes.
@@ -1680,10 +1747,16 @@ mod tests {
             parse_obj_limited(text.as_bytes(), Path::new("big.obj"), 60.0, limits).unwrap_err()
         };
         let e = run("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\n");
-        assert_eq!((e.line, e.column, e.field.as_deref()), (Some(7), Some(1), Some("f")));
+        assert_eq!(
+            (e.line, e.column, e.field.as_deref()),
+            (Some(7), Some(1), Some("f"))
+        );
         assert!(e.message.contains("more than 10"), "{e}");
         let e = run("v 0 0 0\nv 0 0 0\nv 0 0 0\nv 0 0 0\n  v 0 0 0\n");
-        assert_eq!((e.line, e.column, e.field.as_deref()), (Some(5), Some(3), Some("v")));
+        assert_eq!(
+            (e.line, e.column, e.field.as_deref()),
+            (Some(5), Some(3), Some("v"))
+        );
         let e = run("vn 0 0 1\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\n");
         assert_eq!((e.line, e.field.as_deref()), (Some(5), Some("vn")));
         // One face line longer than any real polygon, with the real limits.

@@ -111,11 +111,7 @@ impl Builder {
         let right = up.cross(n);
         let corners = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)];
         let [a, b, c, d] = corners.map(|(s, t): (f32, f32)| {
-            self.vertex(
-                centre + right * s + up * t,
-                n,
-                Vec2::new(s + 0.5, 0.5 - t),
-            )
+            self.vertex(centre + right * s + up * t, n, Vec2::new(s + 0.5, 0.5 - t))
         });
         // (-,-) → (+,-) → (+,+) winds counter-clockwise seen from n, since right × up = n.
         self.triangle(a, b, c);
@@ -186,7 +182,11 @@ fn tetrahedron(b: &mut Builder) {
     for [p, q, r] in faces {
         let n = (q - p).cross(r - p);
         // Outward means away from the centroid (the origin).
-        let (q, r) = if n.dot(p + q + r) > 0.0 { (q, r) } else { (r, q) };
+        let (q, r) = if n.dot(p + q + r) > 0.0 {
+            (q, r)
+        } else {
+            (r, q)
+        };
         let n = (q - p).cross(r - p).normalize();
         let a = b.vertex(p, n, Vec2::new(0.5, 0.0));
         let c = b.vertex(q, n, Vec2::new(0.0, 1.0));
@@ -343,7 +343,10 @@ mod tests {
             assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-5, "{v}");
         }
         for uv in &mesh.uvs {
-            assert!(uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all(), "{uv}");
+            assert!(
+                uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all(),
+                "{uv}"
+            );
         }
         // Everything fits in the unit cube around the origin.
         for p in &mesh.positions {
@@ -359,7 +362,10 @@ mod tests {
             let mesh = build(p);
             assert_well_formed(&mesh);
             for (pos, n) in mesh.positions.iter().zip(&mesh.normals) {
-                assert!(n.dot(*pos) > 0.0, "{p:?}: normal {n} at {pos} points inward");
+                assert!(
+                    n.dot(*pos) > 0.0,
+                    "{p:?}: normal {n} at {pos} points inward"
+                );
             }
             for t in 0..mesh.indices.len() / 3 {
                 let [a, b, c] = corners(&mesh, t);
@@ -387,7 +393,9 @@ mod tests {
             for t in 0..mesh.indices.len() / 3 {
                 let c = corners(&mesh, t);
                 for j in 0..3 {
-                    *directed.entry((key(c[j]), key(c[(j + 1) % 3]))).or_default() += 1;
+                    *directed
+                        .entry((key(c[j]), key(c[(j + 1) % 3])))
+                        .or_default() += 1;
                 }
             }
             for (&(a, b), &count) in &directed {
@@ -405,7 +413,11 @@ mod tests {
         let tet_edge = 0.5 * 4.0 / 6f32.sqrt();
         for (p, expected, tolerance) in [
             (Primitive::Cube, 1.0, 1e-6),
-            (Primitive::Tetrahedron, tet_edge.powi(3) / (6.0 * 2f32.sqrt()), 1e-4),
+            (
+                Primitive::Tetrahedron,
+                tet_edge.powi(3) / (6.0 * 2f32.sqrt()),
+                1e-4,
+            ),
             (CLOSED[2], 4.0 / 3.0 * PI * 0.125, 0.01),
             (CLOSED[3], PI * 0.25 / 3.0, 0.01),
             (CLOSED[4], PI * 0.25, 0.01),
@@ -457,7 +469,10 @@ mod tests {
                 [a.distance(b), b.distance(c), c.distance(a)]
             })
             .collect();
-        assert!(edges.iter().all(|e| (e - edges[0]).abs() < 1e-6), "not regular");
+        assert!(
+            edges.iter().all(|e| (e - edges[0]).abs() < 1e-6),
+            "not regular"
+        );
 
         let sphere = build(CLOSED[2]);
         for (p, n) in sphere.positions.iter().zip(&sphere.normals) {
@@ -499,6 +514,26 @@ mod tests {
         }
     }
 
+    /// The committed assets/models/*.obj must be exactly what examples/gen_models writes now;
+    /// if a primitive changed without regenerating them, the default scene would draw stale
+    /// shapes. (Regenerate with `cargo run --example gen_models`.)
+    #[test]
+    fn committed_models_are_up_to_date() {
+        let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models"));
+        for (file, p) in [
+            ("sphere.obj", CLOSED[2]),
+            ("cone.obj", CLOSED[3]),
+            ("cylinder.obj", CLOSED[4]),
+        ] {
+            let committed = std::fs::read_to_string(dir.join(file)).unwrap();
+            assert!(
+                committed == super::super::mesh::write_obj(&build(p)),
+                "{file} is stale: run `cargo run --example gen_models`"
+            );
+            assert!(committed.len() < 1 << 20);
+        }
+    }
+
     /// Hostile segment counts are clamped: zero would divide by zero, a huge value would
     /// allocate gigabytes.
     #[test]
@@ -509,9 +544,7 @@ mod tests {
         });
         assert_well_formed(&tiny);
         assert!(!tiny.indices.is_empty());
-        let huge = build(Primitive::Cylinder {
-            segments: u32::MAX,
-        });
+        let huge = build(Primitive::Cylinder { segments: u32::MAX });
         assert!(huge.positions.len() < 8 * MAX_SEGMENTS as usize);
         assert_well_formed(&build(Primitive::Cone { segments: 1 }));
     }
