@@ -28,8 +28,7 @@ fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
 }
 
 fn main() {
-    let root =
-        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     let shader_dir = root.join("shaders");
     let include_dir = shader_dir.join("include");
@@ -45,31 +44,19 @@ fn main() {
         .collect();
     entries.sort();
     for path in entries {
-        let name = path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or_default()
-            .to_owned();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
         jobs.push((path, name, Vec::new()));
     }
     for (source, stem, defines) in VARIANTS {
-        jobs.push((
-            shader_dir.join(source),
-            (*stem).to_owned(),
-            defines.to_vec(),
-        ));
+        jobs.push((shader_dir.join(source), (*stem).to_owned(), defines.to_vec()));
     }
 
     let mut failed = false;
     for (path, stem, defines) in jobs {
         let Some(kind) = kind_of(&path) else { continue };
-        let source = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
+        let source = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
         let mut options = shaderc::CompileOptions::new().expect("shaderc options initialise");
-        options.set_target_env(
-            shaderc::TargetEnv::Vulkan,
-            shaderc::EnvVersion::Vulkan1_2 as u32,
-        );
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
         // No spirv-opt pass: drivers optimise SPIR-V themselves, and the names the layout test reads survive.
         options.set_optimization_level(shaderc::OptimizationLevel::Zero);
         options.set_warnings_as_errors();
@@ -82,20 +69,10 @@ fn main() {
         let include_dir = include_dir.clone();
         options.set_include_callback(move |requested, _kind, _from, _depth| {
             let full = include_dir.join(requested);
-            let content =
-                std::fs::read_to_string(&full).map_err(|e| format!("{}: {e}", full.display()))?;
-            Ok(shaderc::ResolvedInclude {
-                resolved_name: full.display().to_string(),
-                content,
-            })
+            let content = std::fs::read_to_string(&full).map_err(|e| format!("{}: {e}", full.display()))?;
+            Ok(shaderc::ResolvedInclude { resolved_name: full.display().to_string(), content })
         });
-        match compiler.compile_into_spirv(
-            &source,
-            kind,
-            &path.display().to_string(),
-            "main",
-            Some(&options),
-        ) {
+        match compiler.compile_into_spirv(&source, kind, &path.display().to_string(), "main", Some(&options)) {
             Ok(artifact) => {
                 std::fs::write(out.join(format!("{stem}.spv")), artifact.as_binary_u8())
                     .unwrap_or_else(|e| panic!("write {stem}.spv: {e}"));

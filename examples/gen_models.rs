@@ -16,25 +16,14 @@ fn main() -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models")));
     std::fs::create_dir_all(&dir)?;
     for (file, primitive) in [
-        (
-            "sphere.obj",
-            Primitive::Sphere {
-                segments: 48,
-                rings: 24,
-            },
-        ),
+        ("sphere.obj", Primitive::Sphere { segments: 48, rings: 24 }),
         ("cone.obj", Primitive::Cone { segments: 48 }),
         ("cylinder.obj", Primitive::Cylinder { segments: 48 }),
     ] {
         let mesh = build(primitive);
         let path = dir.join(file);
         std::fs::write(&path, write_obj(&mesh))?;
-        println!(
-            "{}: {} vertices, {} triangles",
-            path.display(),
-            mesh.positions.len(),
-            mesh.indices.len() / 3
-        );
+        println!("{}: {} vertices, {} triangles", path.display(), mesh.positions.len(), mesh.indices.len() / 3);
     }
     Ok(())
 }

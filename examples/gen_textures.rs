@@ -24,37 +24,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&dir)?;
 
     let painting = paint();
-    let rgb: Vec<u8> = painting
-        .iter()
-        .flat_map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
-        .collect();
-    save(
-        &dir.join("painted_diffuse.png"),
-        &rgb,
-        image::ExtendedColorType::Rgb8,
-    )?;
+    let rgb: Vec<u8> = painting.iter().flat_map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)).collect();
+    save(&dir.join("painted_diffuse.png"), &rgb, image::ExtendedColorType::Rgb8)?;
 
     let mask = draw_mask();
-    let grey: Vec<u8> = mask
-        .iter()
-        .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-        .collect();
-    save(
-        &dir.join("specular_mask.png"),
-        &grey,
-        image::ExtendedColorType::L8,
-    )?;
+    let grey: Vec<u8> = mask.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+    save(&dir.join("specular_mask.png"), &grey, image::ExtendedColorType::L8)?;
     Ok(())
 }
 
-fn save(
-    path: &Path,
-    pixels: &[u8],
-    colour: image::ExtendedColorType,
-) -> Result<(), Box<dyn std::error::Error>> {
+fn save(path: &Path, pixels: &[u8], colour: image::ExtendedColorType) -> Result<(), Box<dyn std::error::Error>> {
     let mut bytes = Vec::new();
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Best, FilterType::Adaptive)
-        .write_image(pixels, SIZE as u32, SIZE as u32, colour)?;
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Best, FilterType::Adaptive).write_image(
+        pixels,
+        SIZE as u32,
+        SIZE as u32,
+        colour,
+    )?;
     std::fs::write(path, &bytes)?;
     println!("wrote {} ({} bytes)", path.display(), bytes.len());
     Ok(())
@@ -88,9 +74,8 @@ impl Rng {
 
 /// Lattice hash in [0, 1).
 fn hash2(x: i32, y: i32, seed: u32) -> f32 {
-    let mut h = (x as u32).wrapping_mul(0x8da6_b343)
-        ^ (y as u32).wrapping_mul(0xd816_3841)
-        ^ seed.wrapping_mul(0xcb1a_b31f);
+    let mut h =
+        (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
     h ^= h >> 15;
     h = h.wrapping_mul(0x2c1b_3c6d);
     h ^= h >> 12;
@@ -113,13 +98,7 @@ fn value_noise(u: f32, v: f32, period: i32, seed: u32) -> f32 {
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (smooth(x - x0), smooth(y - y0));
     let (ix, iy) = (x0 as i32, y0 as i32);
-    let at = |dx: i32, dy: i32| {
-        hash2(
-            (ix + dx).rem_euclid(period),
-            (iy + dy).rem_euclid(period),
-            seed,
-        )
-    };
+    let at = |dx: i32, dy: i32| hash2((ix + dx).rem_euclid(period), (iy + dy).rem_euclid(period), seed);
     let top = at(0, 0) + (at(1, 0) - at(0, 0)) * fx;
     let bottom = at(0, 1) + (at(1, 1) - at(0, 1)) * fx;
     top + (bottom - top) * fy
@@ -311,17 +290,8 @@ fn draw_stroke(canvas: &mut [[f32; 3]], s: &Stroke, rng: &mut Rng) {
             // Paint left on the brush at this point along the stroke; streaky noise breaks it up.
             let progress = (sn + 1.0) * 0.5;
             let remaining = 1.0 - s.dryness * smoothstep(0.25, 1.0, progress);
-            let streak = value_noise(
-                progress * 0.5,
-                (bi as f32 + 0.5) / bristle_count as f32,
-                8,
-                seed,
-            );
-            let deposit = smoothstep(
-                -0.12,
-                0.12,
-                remaining - bristle_load * 0.8 - streak * 0.35 + 0.15,
-            );
+            let streak = value_noise(progress * 0.5, (bi as f32 + 0.5) / bristle_count as f32, 8, seed);
+            let deposit = smoothstep(-0.12, 0.12, remaining - bristle_load * 0.8 - streak * 0.35 + 0.15);
             let alpha = s.opacity * edge * deposit;
             if alpha <= 0.0 {
                 continue;
@@ -420,9 +390,7 @@ fn segment(a: (f32, f32), b: (f32, f32)) -> Vec<(f32, f32)> {
 
 fn draw_mask() -> Vec<f32> {
     let mut rng = Rng(0x0d00_d1e5_u64);
-    let mut sheet = Sheet {
-        ink: vec![0.0; SIZE * SIZE],
-    };
+    let mut sheet = Sheet { ink: vec![0.0; SIZE * SIZE] };
     let pen = |rng: &mut Rng| rng.range(2.2, 3.6);
 
     // Hatched patches: bundles of parallel wobbly strokes, some cross-hatched.
@@ -442,10 +410,7 @@ fn draw_mask() -> Vec<f32> {
                 let l = length * rng.range(0.75, 1.1);
                 let shift = rng.range(-5.0, 5.0);
                 let (mx, my) = (cx - s * off + c * shift, cy + c * off + s * shift);
-                let pts = segment(
-                    (mx - c * l * 0.5, my - s * l * 0.5),
-                    (mx + c * l * 0.5, my + s * l * 0.5),
-                );
+                let pts = segment((mx - c * l * 0.5, my - s * l * 0.5), (mx + c * l * 0.5, my + s * l * 0.5));
                 let pts = wobble(pts, rng.range(0.6, 1.6), &mut rng);
                 let w = pen(&mut rng) * 0.85;
                 sheet.line(&pts, w, intensity, &mut rng);
@@ -489,10 +454,7 @@ fn draw_mask() -> Vec<f32> {
                 // The radius drifts, so the overlap does not land on the start.
                 let drift = 1.0 + 0.08 * t;
                 let (ex, ey) = (rx * drift * a.cos(), ry * drift * a.sin());
-                (
-                    cx + ex * tilt.cos() - ey * tilt.sin(),
-                    cy + ex * tilt.sin() + ey * tilt.cos(),
-                )
+                (cx + ex * tilt.cos() - ey * tilt.sin(), cy + ex * tilt.sin() + ey * tilt.cos())
             })
             .collect();
         let pts = wobble(pts, 1.0, &mut rng);

@@ -98,17 +98,8 @@ fn validation_wanted(args: &GpuArgs) -> bool {
 }
 
 fn headless_device(args: &GpuArgs) -> anyhow::Result<Arc<Device>> {
-    let instance = Instance::new(&InstanceRequest {
-        validation: validation_wanted(args),
-        extensions: Vec::new(),
-    })?;
-    Ok(Device::new(
-        instance,
-        &DeviceRequest {
-            index: args.device,
-            ..Default::default()
-        },
-    )?)
+    let instance = Instance::new(&InstanceRequest { validation: validation_wanted(args), extensions: Vec::new() })?;
+    Ok(Device::new(instance, &DeviceRequest { index: args.device, ..Default::default() })?)
 }
 
 /// Fails when validation is on and reported anything.
@@ -125,12 +116,7 @@ fn check_validation(device: &Device) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn render(
-    args: &GpuArgs,
-    scene: Option<&Path>,
-    output: &Path,
-    size: &SizeArgs,
-) -> anyhow::Result<()> {
+fn render(args: &GpuArgs, scene: Option<&Path>, output: &Path, size: &SizeArgs) -> anyhow::Result<()> {
     // Fail on a bad output name before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
     let scene = load(scene)?;
@@ -162,9 +148,7 @@ fn view(
     resize_every: Option<u64>,
 ) -> anyhow::Result<()> {
     if !ashlight::viewer::display_available() {
-        bail!(
-            "no display: neither DISPLAY nor WAYLAND_DISPLAY is set (use `ashlight render` without a window)"
-        );
+        bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set (use `ashlight render` without a window)");
     }
     let scene = load(scene)?;
     let stats = ashlight::viewer::run(
@@ -179,10 +163,7 @@ fn view(
             resize_every,
         },
     )?;
-    println!(
-        "viewer: {} frames, {} swapchain recreations",
-        stats.frames, stats.swapchain_recreations
-    );
+    println!("viewer: {} frames, {} swapchain recreations", stats.frames, stats.swapchain_recreations);
     if stats.validation_errors + stats.validation_warnings > 0 {
         bail!(
             "the validation layer reported {} error(s) and {} warning(s)",
@@ -194,10 +175,7 @@ fn view(
 }
 
 fn info(args: &GpuArgs) -> anyhow::Result<()> {
-    let instance = Instance::new(&InstanceRequest {
-        validation: validation_wanted(args),
-        extensions: Vec::new(),
-    })?;
+    let instance = Instance::new(&InstanceRequest { validation: validation_wanted(args), extensions: Vec::new() })?;
     let devices = ashlight::vk::device::enumerate(&instance)?;
     if devices.is_empty() {
         bail!("the Vulkan loader lists no devices");
@@ -214,23 +192,14 @@ fn info(args: &GpuArgs) -> anyhow::Result<()> {
         );
         let samples: Vec<String> = [1u32, 2, 4, 8, 16, 32, 64]
             .into_iter()
-            .filter(|&n| {
-                d.sample_counts
-                    .contains(ash::vk::SampleCountFlags::from_raw(n))
-            })
+            .filter(|&n| d.sample_counts.contains(ash::vk::SampleCountFlags::from_raw(n)))
             .map(|n| n.to_string())
             .collect();
         println!("  MSAA (colour & depth):  {}", samples.join(", "));
         println!("  max image array layers: {}", d.max_image_array_layers);
         println!("  max 2D image side:      {}", d.max_image_dimension_2d);
-        println!(
-            "  max push constants:     {} bytes",
-            d.max_push_constants_size
-        );
-        println!(
-            "  max storage buffer:     {} bytes",
-            d.max_storage_buffer_range
-        );
+        println!("  max push constants:     {} bytes", d.max_push_constants_size);
+        println!("  max storage buffer:     {} bytes", d.max_storage_buffer_range);
         println!(
             "  timestamps:             {} valid bits, {} ns per tick",
             d.timestamp_valid_bits, d.timestamp_period_ns
@@ -244,32 +213,17 @@ fn info(args: &GpuArgs) -> anyhow::Result<()> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
-        Some(Command::Render {
-            scene,
-            output,
-            size,
-        }) => render(gpu, scene.as_deref(), &output, &size),
-        Some(Command::View {
-            scene,
-            size,
-            frames,
-            resize_every,
-        }) => view(gpu, scene.as_deref(), &size, frames, resize_every),
+        Some(Command::Render { scene, output, size }) => render(gpu, scene.as_deref(), &output, &size),
+        Some(Command::View { scene, size, frames, resize_every }) => {
+            view(gpu, scene.as_deref(), &size, frames, resize_every)
+        }
         Some(Command::Info) => info(gpu),
         Some(Command::Plan { scene }) => {
             let scene = load(scene.as_deref())?;
-            println!(
-                "{}",
-                ashlight::render::plan::FramePlan::new(&scene, scene.camera.position)
-            );
+            println!("{}", ashlight::render::plan::FramePlan::new(&scene, scene.camera.position));
             Ok(())
         }
-        Some(Command::Profile {
-            scene,
-            size,
-            frames,
-            warmup,
-        }) => {
+        Some(Command::Profile { scene, size, frames, warmup }) => {
             let scene = load(scene.as_deref())?;
             let device = headless_device(gpu)?;
             let options = ashlight::profile::ProfileOptions {
@@ -284,11 +238,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             check_validation(&device)
         }
         None => {
-            let size = SizeArgs {
-                width: 1280,
-                height: 720,
-                samples: 4,
-            };
+            let size = SizeArgs { width: 1280, height: 720, samples: 4 };
             if ashlight::viewer::display_available() {
                 view(gpu, None, &size, None, None)
             } else {

@@ -30,36 +30,17 @@ pub enum OutputError {
         "{}: pixel buffer holds {len} floats, but a {width}×{height} RGBA image needs {expected}",
         .path.display()
     )]
-    BufferSize {
-        path: PathBuf,
-        width: u32,
-        height: u32,
-        len: usize,
-        expected: u64,
-    },
+    BufferSize { path: PathBuf, width: u32, height: u32, len: usize, expected: u64 },
     #[error("{}: image size {width}×{height} is not allowed: {reason}", .path.display())]
-    Size {
-        path: PathBuf,
-        width: u32,
-        height: u32,
-        reason: &'static str,
-    },
+    Size { path: PathBuf, width: u32, height: u32, reason: &'static str },
     #[error("{}: cannot encode {format}: {source}", .path.display())]
-    Encode {
-        path: PathBuf,
-        format: &'static str,
-        source: ImageError,
-    },
+    Encode { path: PathBuf, format: &'static str, source: ImageError },
     #[error("{}: {format} images cannot be read back; supported: {SUPPORTED}", .path.display())]
     UnsupportedContent { path: PathBuf, format: String },
     #[error("{}: cannot decode image: {source}", .path.display())]
     Decode { path: PathBuf, source: ImageError },
     #[error("{}: {action}: {source}", .path.display())]
-    Io {
-        path: PathBuf,
-        action: &'static str,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, action: &'static str, source: std::io::Error },
 }
 
 /// What `write_image` produces, from the target's extension.
@@ -75,29 +56,18 @@ impl OutputFormat {
     /// The format a path's extension asks for (case-insensitive), so callers can reject a bad
     /// output name before spending time rendering.
     pub fn from_path(path: &Path) -> Result<Self, OutputError> {
-        let ext = path
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
         match ext.as_str() {
             "png" => Ok(Self::Png),
             "exr" => Ok(Self::Exr),
-            _ => Err(OutputError::UnsupportedExtension {
-                path: path.to_path_buf(),
-                ext,
-            }),
+            _ => Err(OutputError::UnsupportedExtension { path: path.to_path_buf(), ext }),
         }
     }
 }
 
 /// Write linear RGBA pixels (row-major, top row first) to `path`, as PNG or EXR by extension.
 /// PNG clamps to [0, 1] and writes NaN as 0 (callers check for NaN themselves, S20).
-pub fn write_image(
-    path: &Path,
-    width: u32,
-    height: u32,
-    rgba_linear: &[f32],
-) -> Result<(), OutputError> {
+pub fn write_image(path: &Path, width: u32, height: u32, rgba_linear: &[f32]) -> Result<(), OutputError> {
     let format = OutputFormat::from_path(path)?;
     let bytes = encode_image(format, width, height, rgba_linear).map_err(|e| e.at(path))?;
     write_atomically(path, &bytes)
@@ -118,19 +88,12 @@ pub fn encode_image(
 }
 
 /// PNG file bytes: sRGB-encoded 8 bit, RGB when every pixel is opaque, else RGBA (alpha linear).
-pub fn encode_png_bytes(
-    width: u32,
-    height: u32,
-    rgba_linear: &[f32],
-) -> Result<Vec<u8>, OutputError> {
+pub fn encode_png_bytes(width: u32, height: u32, rgba_linear: &[f32]) -> Result<Vec<u8>, OutputError> {
     check_buffer(width, height, rgba_linear)?;
     let rgba8 = linear_to_srgb8(rgba_linear);
     let opaque = rgba8.chunks_exact(4).all(|p| p[3] == 255);
     let (pixels, colour) = if opaque {
-        let rgb: Vec<u8> = rgba8
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect();
+        let rgb: Vec<u8> = rgba8.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         (rgb, ExtendedColorType::Rgb8)
     } else {
         (rgba8, ExtendedColorType::Rgba8)
@@ -138,30 +101,18 @@ pub fn encode_png_bytes(
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
         .write_image(&pixels, width, height, colour)
-        .map_err(|source| OutputError::Encode {
-            path: memory(),
-            format: "PNG",
-            source,
-        })?;
+        .map_err(|source| OutputError::Encode { path: memory(), format: "PNG", source })?;
     Ok(out)
 }
 
 /// OpenEXR file bytes: linear float RGBA, values as given.
-pub fn encode_exr_bytes(
-    width: u32,
-    height: u32,
-    rgba_linear: &[f32],
-) -> Result<Vec<u8>, OutputError> {
+pub fn encode_exr_bytes(width: u32, height: u32, rgba_linear: &[f32]) -> Result<Vec<u8>, OutputError> {
     check_buffer(width, height, rgba_linear)?;
     let bytes: Vec<u8> = rgba_linear.iter().flat_map(|v| v.to_ne_bytes()).collect();
     let mut out = Cursor::new(Vec::new());
     image::codecs::openexr::OpenExrEncoder::new(&mut out)
         .write_image(&bytes, width, height, ExtendedColorType::Rgba32F)
-        .map_err(|source| OutputError::Encode {
-            path: memory(),
-            format: "OpenEXR",
-            source,
-        })?;
+        .map_err(|source| OutputError::Encode { path: memory(), format: "OpenEXR", source })?;
     Ok(out.into_inner())
 }
 
@@ -171,17 +122,8 @@ pub fn linear_to_srgb8(rgba_linear: &[f32]) -> Vec<u8> {
     rgba_linear
         .chunks_exact(4)
         .flat_map(|p| {
-            let alpha = if p[3].is_nan() {
-                0
-            } else {
-                (p[3].clamp(0.0, 1.0) * 255.0).round() as u8
-            };
-            [
-                linear_to_srgb_byte(p[0]),
-                linear_to_srgb_byte(p[1]),
-                linear_to_srgb_byte(p[2]),
-                alpha,
-            ]
+            let alpha = if p[3].is_nan() { 0 } else { (p[3].clamp(0.0, 1.0) * 255.0).round() as u8 };
+            [linear_to_srgb_byte(p[0]), linear_to_srgb_byte(p[1]), linear_to_srgb_byte(p[2]), alpha]
         })
         .collect()
 }
@@ -194,16 +136,10 @@ pub fn read_image_linear(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputErro
         action: "cannot read",
         source,
     })?;
-    let decode = |source| OutputError::Decode {
-        path: path.to_path_buf(),
-        source,
-    };
+    let decode = |source| OutputError::Decode { path: path.to_path_buf(), source };
     let format = image::guess_format(&bytes).map_err(decode)?;
     if !matches!(format, ImageFormat::Png | ImageFormat::OpenExr) {
-        return Err(OutputError::UnsupportedContent {
-            path: path.to_path_buf(),
-            format: format!("{format:?}"),
-        });
+        return Err(OutputError::UnsupportedContent { path: path.to_path_buf(), format: format!("{format:?}") });
     }
     let reader = || {
         let mut reader = ImageReader::with_format(Cursor::new(bytes.as_slice()), format);
@@ -217,12 +153,7 @@ pub fn read_image_linear(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputErro
     // Header first: check the claimed size before any pixel buffer exists.
     let (width, height) = reader().into_dimensions().map_err(decode)?;
     if width == 0 || height == 0 {
-        return Err(OutputError::Size {
-            path: path.to_path_buf(),
-            width,
-            height,
-            reason: "the image is empty",
-        });
+        return Err(OutputError::Size { path: path.to_path_buf(), width, height, reason: "the image is empty" });
     }
     if u64::from(width) * u64::from(height) > MAX_READ_PIXELS {
         return Err(OutputError::Size {
@@ -257,23 +188,12 @@ pub fn read_image_linear(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputErro
 /// rename is atomic on one file system, so readers see the old file or the whole new one.
 /// No fsync: a crash may lose the new image, but never leaves a torn one under the target name.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let io = |action, source| OutputError::Io {
-        path: path.to_path_buf(),
-        action,
-        source,
-    };
+    let io = |action, source| OutputError::Io { path: path.to_path_buf(), action, source };
     let Some(name) = path.file_name() else {
-        return Err(io(
-            "not a file name",
-            std::io::Error::from(std::io::ErrorKind::InvalidInput),
-        ));
+        return Err(io("not a file name", std::io::Error::from(std::io::ErrorKind::InvalidInput)));
     };
     let dir = path.parent().unwrap_or(Path::new(""));
-    let temp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let temp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
     let result = std::fs::write(&temp, bytes)
         .map_err(|e| io("cannot write temporary file", e))
         .and_then(|()| std::fs::rename(&temp, path).map_err(|e| io("cannot replace target", e)));
@@ -287,22 +207,11 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 
 fn check_buffer(width: u32, height: u32, rgba_linear: &[f32]) -> Result<(), OutputError> {
     if width == 0 || height == 0 {
-        return Err(OutputError::Size {
-            path: memory(),
-            width,
-            height,
-            reason: "the image is empty",
-        });
+        return Err(OutputError::Size { path: memory(), width, height, reason: "the image is empty" });
     }
     let expected = u64::from(width) * u64::from(height) * 4;
     if rgba_linear.len() as u64 != expected {
-        return Err(OutputError::BufferSize {
-            path: memory(),
-            width,
-            height,
-            len: rgba_linear.len(),
-            expected,
-        });
+        return Err(OutputError::BufferSize { path: memory(), width, height, len: rgba_linear.len(), expected });
     }
     Ok(())
 }
@@ -333,18 +242,15 @@ mod tests {
 
     /// A fresh empty directory under the system temp dir, unique to this test.
     fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("ashlight-output-{name}-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("ashlight-output-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir
     }
 
     fn entries(dir: &Path) -> Vec<String> {
-        let mut names: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
+        let mut names: Vec<String> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         names.sort();
         names
     }
@@ -375,18 +281,12 @@ mod tests {
             let (w, h, back) = read_image_linear(&path).unwrap();
             assert_eq!((w, h, back.len()), (7, 5, px.len()));
             for (i, (&want, &got)) in px.iter().zip(&back).enumerate() {
-                let want = if want.is_nan() {
-                    0.0
-                } else {
-                    want.clamp(0.0, 1.0)
-                };
+                let want = if want.is_nan() { 0.0 } else { want.clamp(0.0, 1.0) };
                 if i % 4 == 3 {
                     assert!((want - got).abs() <= 0.5 / 255.0 + 1e-6, "alpha {i}");
                 } else {
-                    let (want, got) = (
-                        crate::scene::texture::linear_to_srgb(want),
-                        crate::scene::texture::linear_to_srgb(got),
-                    );
+                    let (want, got) =
+                        (crate::scene::texture::linear_to_srgb(want), crate::scene::texture::linear_to_srgb(got));
                     assert!((want - got).abs() <= 0.5 / 255.0 + 1e-6, "channel {i}");
                 }
             }
@@ -428,10 +328,7 @@ mod tests {
         for name in ["out.jpg", "out"] {
             let e = write_image(&dir.join(name), 7, 5, &gradient(false)).unwrap_err();
             let msg = e.to_string();
-            assert!(
-                msg.contains(name) && msg.contains(".png") && msg.contains(".exr"),
-                "{msg}"
-            );
+            assert!(msg.contains(name) && msg.contains(".png") && msg.contains(".exr"), "{msg}");
         }
         assert!(entries(&dir).is_empty());
         let _ = std::fs::remove_dir_all(&dir);
@@ -443,10 +340,7 @@ mod tests {
         let dir = scratch("nodir");
         let path = dir.join("missing").join("out.png");
         let e = write_image(&path, 7, 5, &gradient(false)).unwrap_err();
-        assert!(
-            e.to_string().starts_with(&path.display().to_string()),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
         assert!(entries(&dir).is_empty());
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -460,10 +354,7 @@ mod tests {
         // A wrong buffer size fails before any file is touched.
         let e = write_image(&path, 7, 5, &[0.0; 12]).unwrap_err();
         assert!(matches!(e, OutputError::BufferSize { .. }), "{e}");
-        assert!(
-            e.to_string().starts_with(&path.display().to_string()),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
         // An I/O failure mid-write: the temporary name is taken by a directory.
         let blocker = dir.join(format!(".out.png.tmp-{}", std::process::id()));
         std::fs::create_dir(&blocker).unwrap();
@@ -486,10 +377,7 @@ mod tests {
     #[test]
     fn zero_size_is_rejected() {
         // Failing means an empty image reaches the encoder (which may panic or write junk).
-        assert!(matches!(
-            encode_image(OutputFormat::Png, 0, 5, &[]),
-            Err(OutputError::Size { .. })
-        ));
+        assert!(matches!(encode_image(OutputFormat::Png, 0, 5, &[]), Err(OutputError::Size { .. })));
     }
 
     #[test]
@@ -500,10 +388,7 @@ mod tests {
         let good = encode_png_bytes(7, 5, &gradient(false)).unwrap();
         std::fs::write(&path, &good[..good.len() / 2]).unwrap();
         let e = read_image_linear(&path).unwrap_err();
-        assert!(
-            e.to_string().starts_with(&path.display().to_string()),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
         std::fs::write(&path, b"definitely not an image").unwrap();
         assert!(read_image_linear(&path).is_err());
         let _ = std::fs::remove_dir_all(&dir);

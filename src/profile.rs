@@ -29,18 +29,12 @@ pub struct Summary {
 
 pub fn summarise(values: &[f64]) -> Summary {
     if values.is_empty() {
-        return Summary {
-            median: f64::NAN,
-            p95: f64::NAN,
-        };
+        return Summary { median: f64::NAN, p95: f64::NAN };
     }
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    Summary {
-        median: at(0.5),
-        p95: at(0.95),
-    }
+    Summary { median: at(0.5), p95: at(0.95) }
 }
 
 #[derive(Clone, Debug)]
@@ -55,18 +49,8 @@ pub struct ProfileReport {
     pub passes: Vec<(&'static str, Vec<f64>)>,
 }
 
-pub fn profile(
-    device: &Arc<Device>,
-    scene: &Scene,
-    options: &ProfileOptions,
-) -> Result<ProfileReport> {
-    let mut headless = Headless::new(
-        device,
-        scene,
-        options.width,
-        options.height,
-        options.samples,
-    )?;
+pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
+    let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
     for _ in 0..options.warmup {
         headless.frame(scene, &scene.camera)?;
     }
@@ -79,11 +63,7 @@ pub fn profile(
         frame_ms.push(now.duration_since(last).as_secs_f64() * 1e3);
         last = now;
         for (i, t) in times.iter().enumerate() {
-            passes
-                .entry(i)
-                .or_insert_with(|| (t.name, Vec::new()))
-                .1
-                .push(t.ms);
+            passes.entry(i).or_insert_with(|| (t.name, Vec::new())).1.push(t.ms);
         }
     }
     headless.finish()?;
@@ -101,14 +81,7 @@ impl fmt::Display for ProfileReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let frame = summarise(&self.frame_ms);
         writeln!(f, "device: {}", self.device)?;
-        writeln!(
-            f,
-            "{}×{}, {} samples, {} frames",
-            self.width,
-            self.height,
-            self.samples,
-            self.frame_ms.len()
-        )?;
+        writeln!(f, "{}×{}, {} samples, {} frames", self.width, self.height, self.samples, self.frame_ms.len())?;
         writeln!(
             f,
             "frame time: median {:.3} ms ({:.1} fps), p95 {:.3} ms ({:.1} fps)",

@@ -22,13 +22,7 @@ fn s1(light: &Light, p: DVec3, eye: DVec3, kd: DVec3, ks: DVec3, sn: f64, blinn:
             let d = to.length();
             let [a, b, c] = light.attenuation.map(f64::from);
             let mut f = 1.0 / (a + b * d + c * d * d);
-            if let LightKind::Spot {
-                direction,
-                inner_deg,
-                outer_deg,
-                ..
-            } = light.kind
-            {
+            if let LightKind::Spot { direction, inner_deg, outer_deg, .. } = light.kind {
                 let cos_t = (-to / d).dot(direction.as_dvec3());
                 let lo = (outer_deg as f64).to_radians().cos();
                 let hi = (inner_deg as f64).to_radians().cos();
@@ -42,11 +36,8 @@ fn s1(light: &Light, p: DVec3, eye: DVec3, kd: DVec3, ks: DVec3, sn: f64, blinn:
     if ndl <= 0.0 {
         return ambient;
     }
-    let spec = if blinn {
-        n.dot((l + v).normalize()).max(0.0).powf(sn)
-    } else {
-        (2.0 * ndl * n - l).dot(v).max(0.0).powf(sn)
-    };
+    let spec =
+        if blinn { n.dot((l + v).normalize()).max(0.0).powf(sn) } else { (2.0 * ndl * n - l).dot(v).max(0.0).powf(sn) };
     let diffuse = light.diffuse.as_dvec3() * light.k_diffuse as f64 * kd * ndl;
     let specular = light.specular.as_dvec3() * light.k_specular as f64 * ks * spec;
     ambient + factor * (diffuse + specular)
@@ -55,21 +46,14 @@ fn s1(light: &Light, p: DVec3, eye: DVec3, kd: DVec3, ks: DVec3, sn: f64, blinn:
 /// The expected image of `plane_scene`: ray through each pixel centre, hit with y = 0.
 fn expected_plane(scene: &Scene, w: u32, h: u32) -> Vec<Option<DVec3>> {
     let cam = &scene.camera;
-    let inv: DMat4 = cam
-        .view_projection(w as f32 / h as f32)
-        .as_dmat4()
-        .inverse();
+    let inv: DMat4 = cam.view_projection(w as f32 / h as f32).as_dmat4().inverse();
     let eye = cam.position.as_dvec3();
     let blinn = scene.shading == ShadingModel::BlinnPhong;
     let mut out = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
-            let ndc = DVec4::new(
-                2.0 * (x as f64 + 0.5) / w as f64 - 1.0,
-                2.0 * (y as f64 + 0.5) / h as f64 - 1.0,
-                1.0,
-                1.0,
-            );
+            let ndc =
+                DVec4::new(2.0 * (x as f64 + 0.5) / w as f64 - 1.0, 2.0 * (y as f64 + 0.5) / h as f64 - 1.0, 1.0, 1.0);
             let near = inv * ndc;
             let dir = (near.truncate() / near.w - eye).normalize();
             let t = -eye.y / dir.y;
@@ -79,11 +63,7 @@ fn expected_plane(scene: &Scene, w: u32, h: u32) -> Vec<Option<DVec3>> {
                 continue;
             }
             let kd = DVec3::splat(0.4f32 as f64);
-            let c = scene
-                .lights
-                .iter()
-                .map(|l| s1(l, p, eye, kd, DVec3::ONE, 32.0, blinn))
-                .sum();
+            let c = scene.lights.iter().map(|l| s1(l, p, eye, kd, DVec3::ONE, 32.0, blinn)).sum();
             out.push(Some(c));
         }
     }
@@ -99,18 +79,12 @@ fn compare_plane(name: &str, scene: &Scene) {
     let mut worst = 0.0f64;
     let mut bad = 0;
     let mut checked = 0;
-    let actual: Vec<DVec3> = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|(x, y)| rgb(&image, x, y))
-        .collect();
+    let actual: Vec<DVec3> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| rgb(&image, x, y)).collect();
     let exp: Vec<DVec3> = expected.iter().map(|e| e.unwrap_or(DVec3::ZERO)).collect();
     for y in 1..h - 1 {
         for x in 1..w - 1 {
             let interior = (-1i32..=1).all(|dy| {
-                (-1i32..=1).all(|dx| {
-                    expected[((y as i32 + dy) as u32 * w + (x as i32 + dx) as u32) as usize]
-                        .is_some()
-                })
+                (-1i32..=1).all(|dx| expected[((y as i32 + dy) as u32 * w + (x as i32 + dx) as u32) as usize].is_some())
             });
             if !interior {
                 continue;
@@ -129,48 +103,30 @@ fn compare_plane(name: &str, scene: &Scene) {
             }
         }
     }
-    assert!(
-        checked > (w * h / 3) as usize,
-        "too few interior pixels checked: {checked}"
-    );
+    assert!(checked > (w * h / 3) as usize, "too few interior pixels checked: {checked}");
     if bad > 0 || std::env::var_os("ASHLIGHT_TEST_IMAGES").is_some() {
         write_failure_images(name, w, h, &actual, &exp);
     }
-    assert_eq!(
-        bad, 0,
-        "{bad} of {checked} interior pixels differ by more than 2/255 (worst {worst}/255)"
-    );
+    assert_eq!(bad, 0, "{bad} of {checked} interior pixels differ by more than 2/255 (worst {worst}/255)");
 }
 
 #[test]
 fn point_light_matches_s1() {
-    let scene = plane_scene(
-        vec![light(LightKind::Point {
-            position: Vec3::new(0.5, 2.0, 0.5),
-        })],
-        ShadingModel::BlinnPhong,
-    );
+    let scene =
+        plane_scene(vec![light(LightKind::Point { position: Vec3::new(0.5, 2.0, 0.5) })], ShadingModel::BlinnPhong);
     compare_plane("point_light", &scene);
 }
 
 #[test]
 fn point_light_phong_matches_s1() {
-    let scene = plane_scene(
-        vec![light(LightKind::Point {
-            position: Vec3::new(-0.5, 1.5, 1.0),
-        })],
-        ShadingModel::Phong,
-    );
+    let scene = plane_scene(vec![light(LightKind::Point { position: Vec3::new(-0.5, 1.5, 1.0) })], ShadingModel::Phong);
     compare_plane("point_light_phong", &scene);
 }
 
 #[test]
 fn directional_light_matches_s1() {
     let dir = Vec3::new(0.3, -1.0, -0.4).normalize();
-    let scene = plane_scene(
-        vec![light(LightKind::Directional { direction: dir })],
-        ShadingModel::BlinnPhong,
-    );
+    let scene = plane_scene(vec![light(LightKind::Directional { direction: dir })], ShadingModel::BlinnPhong);
     compare_plane("directional_light", &scene);
 }
 
@@ -191,13 +147,10 @@ fn many_lights_of_every_type_sum() {
     let mut lights = Vec::new();
     for i in 0..20 {
         let a = i as f32 * 0.7;
-        lights.push(light(LightKind::Point {
-            position: Vec3::new(3.0 * a.cos(), 1.0 + 0.1 * i as f32, 3.0 * a.sin()),
-        }));
+        lights
+            .push(light(LightKind::Point { position: Vec3::new(3.0 * a.cos(), 1.0 + 0.1 * i as f32, 3.0 * a.sin()) }));
     }
-    lights.push(light(LightKind::Directional {
-        direction: Vec3::new(0.0, -1.0, 0.2).normalize(),
-    }));
+    lights.push(light(LightKind::Directional { direction: Vec3::new(0.0, -1.0, 0.2).normalize() }));
     for l in &mut lights {
         l.k_diffuse *= 0.05;
         l.k_specular *= 0.05;

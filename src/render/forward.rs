@@ -12,12 +12,11 @@ use crate::scene::{ColourSource, Scene, ShadingModel};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::vk::{Device, Result};
 
-pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 1] =
-    [vk::VertexInputBindingDescription {
-        binding: 0,
-        stride: std::mem::size_of::<Vertex>() as u32,
-        input_rate: vk::VertexInputRate::VERTEX,
-    }];
+pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 1] = [vk::VertexInputBindingDescription {
+    binding: 0,
+    stride: std::mem::size_of::<Vertex>() as u32,
+    input_rate: vk::VertexInputRate::VERTEX,
+}];
 
 pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
     vk::VertexInputAttributeDescription {
@@ -49,15 +48,23 @@ pub fn lit_pipeline(
     blend: Blend,
 ) -> Result<Pipeline> {
     let shaders: &Shaders = ctx.shaders;
+    let fragment = if textured { &shaders.lit_textured_frag } else { &shaders.lit_frag };
+    lit_pipeline_with(device, ctx, fragment, cull, blend)
+}
+
+/// A lit pipeline with a given fragment shader variant.
+pub fn lit_pipeline_with(
+    device: &Arc<Device>,
+    ctx: &super::PipelineContext<'_>,
+    fragment: &crate::vk::shader::ShaderModule,
+    cull: vk::CullModeFlags,
+    blend: Blend,
+) -> Result<Pipeline> {
     Pipeline::graphics(
         device,
         &GraphicsDesc {
-            vertex: &shaders.lit_vert,
-            fragment: Some(if textured {
-                &shaders.lit_textured_frag
-            } else {
-                &shaders.lit_frag
-            }),
+            vertex: &ctx.shaders.lit_vert,
+            fragment: Some(fragment),
             specialization: None,
             vertex_bindings: &VERTEX_BINDINGS,
             vertex_attributes: &VERTEX_ATTRIBUTES,

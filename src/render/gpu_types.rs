@@ -93,11 +93,12 @@ fn v4(v: Vec3, w: f32) -> [f32; 4] {
 }
 
 impl FrameUniforms {
-    pub fn new(view_proj: Mat4, eye: Vec3, light_count: u32) -> Self {
+    pub fn new(view_proj: Mat4, eye: Vec3, light_count: u32, reduce: f32) -> Self {
         Self {
             view_proj: view_proj.to_cols_array_2d(),
             eye: v4(eye, 1.0),
             counts: [light_count, 0, 0, 0],
+            shading: [reduce, 0.0, 0.0, 0.0],
         }
     }
 }
@@ -108,25 +109,13 @@ impl GpuLight {
     pub fn from_light(light: &Light, shadow: LightShadowInfo) -> Self {
         let [a, b, c] = light.attenuation;
         let (position, direction, kind, cone) = match light.kind {
-            LightKind::Directional { direction } => {
-                (Vec3::ZERO, direction, LIGHT_DIRECTIONAL, [0.0; 4])
-            }
+            LightKind::Directional { direction } => (Vec3::ZERO, direction, LIGHT_DIRECTIONAL, [0.0; 4]),
             LightKind::Point { position } => (position, Vec3::ZERO, LIGHT_POINT, [0.0; 4]),
-            LightKind::Spot {
-                position,
-                direction,
-                inner_deg,
-                outer_deg,
-            } => (
+            LightKind::Spot { position, direction, inner_deg, outer_deg } => (
                 position,
                 direction,
                 LIGHT_SPOT,
-                [
-                    outer_deg.to_radians().cos(),
-                    inner_deg.to_radians().cos(),
-                    0.0,
-                    0.0,
-                ],
+                [outer_deg.to_radians().cos(), inner_deg.to_radians().cos(), 0.0, 0.0],
             ),
         };
         let mut cone = cone;
@@ -156,17 +145,10 @@ mod tests {
     /// Only the three instructions needed are decoded: OpName (5), OpMemberName (6) and
     /// OpMemberDecorate (72) with decoration Offset (35).
     fn member_offsets(spirv: &[u8]) -> HashMap<String, Vec<(String, u32)>> {
-        let words: Vec<u32> = spirv
-            .chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
+        let words: Vec<u32> = spirv.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
         assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
         let string = |w: &[u32]| -> String {
-            let bytes: Vec<u8> = w
-                .iter()
-                .flat_map(|x| x.to_le_bytes())
-                .take_while(|&b| b != 0)
-                .collect();
+            let bytes: Vec<u8> = w.iter().flat_map(|x| x.to_le_bytes()).take_while(|&b| b != 0).collect();
             String::from_utf8_lossy(&bytes).into_owned()
         };
         let mut names = HashMap::new();
@@ -195,12 +177,7 @@ mod tests {
                 let name = names.get(&id)?.clone();
                 let mut m: Vec<_> = members
                     .into_iter()
-                    .map(|(idx, off)| {
-                        (
-                            member_names.get(&(id, idx)).cloned().unwrap_or_default(),
-                            off,
-                        )
-                    })
+                    .map(|(idx, off)| (member_names.get(&(id, idx)).cloned().unwrap_or_default(), off))
                     .collect();
                 m.sort_by_key(|x| x.1);
                 Some((name, m))
@@ -224,10 +201,7 @@ mod tests {
             ("flags", offset_of!(PushConstants, flags)),
         ];
         for (name, offset) in expected {
-            let glsl = push
-                .iter()
-                .find(|m| m.0 == name)
-                .unwrap_or_else(|| panic!("member {name} in Push"));
+            let glsl = push.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name} in Push"));
             assert_eq!(glsl.1 as usize, offset, "Push.{name}");
         }
         assert_eq!(size_of::<PushConstants>(), 112);
@@ -246,10 +220,7 @@ mod tests {
             ("shading", offset_of!(FrameUniforms, shading)),
         ];
         for (name, offset) in expected {
-            let glsl = frame
-                .iter()
-                .find(|m| m.0 == name)
-                .unwrap_or_else(|| panic!("member {name}"));
+            let glsl = frame.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
             assert_eq!(glsl.1 as usize, offset, "FrameData.{name}");
         }
     }
@@ -269,17 +240,9 @@ mod tests {
             ("cone", offset_of!(GpuLight, cone)),
             ("info", offset_of!(GpuLight, info)),
         ];
-        assert_eq!(
-            light.len(),
-            expected.len(),
-            "Light has {} members in GLSL",
-            light.len()
-        );
+        assert_eq!(light.len(), expected.len(), "Light has {} members in GLSL", light.len());
         for (name, offset) in expected {
-            let glsl = light
-                .iter()
-                .find(|m| m.0 == name)
-                .unwrap_or_else(|| panic!("member {name}"));
+            let glsl = light.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
             assert_eq!(glsl.1 as usize, offset, "Light.{name}");
         }
         // std430 array stride = struct size rounded to 16.

@@ -26,12 +26,7 @@ pub struct RenderedImage {
 impl RenderedImage {
     pub fn pixel(&self, x: u32, y: u32) -> [f32; 4] {
         let i = 4 * (y as usize * self.width as usize + x as usize);
-        [
-            self.rgba[i],
-            self.rgba[i + 1],
-            self.rgba[i + 2],
-            self.rgba[i + 3],
-        ]
+        [self.rgba[i], self.rgba[i + 1], self.rgba[i + 2], self.rgba[i + 3]]
     }
 
     /// Number of components that are NaN or infinite.
@@ -52,13 +47,7 @@ pub struct Headless {
 pub const MAX_SIDE: u32 = 16384;
 
 impl Headless {
-    pub fn new(
-        device: &Arc<Device>,
-        scene: &Scene,
-        width: u32,
-        height: u32,
-        samples: u32,
-    ) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, samples: u32) -> Result<Self> {
         let limit = device.info.max_image_dimension_2d.min(MAX_SIDE);
         if width == 0 || height == 0 || width > limit || height > limit {
             return Err(Error::Unsupported(format!(
@@ -71,20 +60,9 @@ impl Headless {
         let frames = Frames::new(device)?;
         // RGBA16F: 8 bytes per pixel.
         let bytes = u64::from(width) * u64::from(height) * 8;
-        let readback = Buffer::new(
-            device,
-            "readback",
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
-        Ok(Self {
-            readback,
-            frames,
-            targets,
-            renderer,
-            device: device.clone(),
-        })
+        let readback =
+            Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        Ok(Self { readback, frames, targets, renderer, device: device.clone() })
     }
 
     /// Record and submit one frame without reading it back. Returns the pass times of an earlier
@@ -101,10 +79,7 @@ impl Headless {
         self.frames.submit(None, None)?;
         self.frames.wait_all()?;
         let extent = self.targets.extent;
-        let bytes = self
-            .readback
-            .mapped()
-            .ok_or_else(|| Error::Unsupported("readback buffer is not mapped".into()))?;
+        let bytes = self.readback.mapped().ok_or_else(|| Error::Unsupported("readback buffer is not mapped".into()))?;
         let halves: &[half::f16] = bytemuck::cast_slice(bytes);
         Ok(RenderedImage {
             width: extent.width,
@@ -118,21 +93,14 @@ impl Headless {
         self.frames.wait_all()
     }
 
-    fn record(
-        &mut self,
-        scene: &Scene,
-        camera: &Camera,
-        readback: bool,
-    ) -> Result<(FramePlan, Vec<PassTime>)> {
+    fn record(&mut self, scene: &Scene, camera: &Camera, readback: bool) -> Result<(FramePlan, Vec<PassTime>)> {
         // The frame slot index picks the uniform buffer, alternating like `frames`.
         let slot = self.frames.index();
         let frame = self.frames.begin()?;
         let cmd = frame.cmd;
         let times = std::mem::take(&mut frame.last_times);
         let slot_timestamps = frame.timestamps.as_mut();
-        let plan =
-            self.renderer
-                .record(cmd, slot, &self.targets, scene, camera, slot_timestamps)?;
+        let plan = self.renderer.record(cmd, slot, &self.targets, scene, camera, slot_timestamps)?;
         if readback {
             let extent = self.targets.extent;
             let d = &self.device.raw;
@@ -147,11 +115,7 @@ impl Headless {
                     layer_count: 1,
                 },
                 image_offset: vk::Offset3D::default(),
-                image_extent: vk::Extent3D {
-                    width: extent.width,
-                    height: extent.height,
-                    depth: 1,
-                },
+                image_extent: vk::Extent3D { width: extent.width, height: extent.height, depth: 1 },
             }];
             unsafe {
                 // The main pass left the resolved image in TRANSFER_SRC_OPTIMAL, and its outgoing

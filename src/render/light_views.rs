@@ -59,13 +59,18 @@ impl LightView {
 
 /// Reversed-Z perspective with a finite far plane: depth 1 at `near`, 0 at `far`.
 pub fn perspective_reversed(fov_rad: f32, near: f32, far: f32) -> Mat4 {
-    // glam maps its z_near to 0 and z_far to 1; swapping them reverses the range.
-    Mat4::perspective_rh(fov_rad, 1.0, far, near)
+    // glam maps its z_near to 0 and z_far to 1; swapping them reverses the range. y is flipped
+    // as in the camera's projection, so triangles keep the same winding in every view.
+    let mut p = Mat4::perspective_rh(fov_rad, 1.0, far, near);
+    p.y_axis.y = -p.y_axis.y;
+    p
 }
 
 /// Reversed-Z orthographic box: depth 1 at `near`, 0 at `far`.
 pub fn orthographic_reversed(half: f32, near: f32, far: f32) -> Mat4 {
-    Mat4::orthographic_rh(-half, half, -half, half, far, near)
+    let mut p = Mat4::orthographic_rh(-half, half, -half, half, far, near);
+    p.y_axis.y = -p.y_axis.y;
+    p
 }
 
 /// Distance at which the light's contribution falls below half an 8-bit step of its brightest

@@ -44,13 +44,7 @@ impl Markers {
         Ok(Self { pipeline })
     }
 
-    pub fn record(
-        &self,
-        ctx: &DrawContext<'_>,
-        scene: &Scene,
-        lights: &[usize],
-        scene_radius: f32,
-    ) {
+    pub fn record(&self, ctx: &DrawContext<'_>, scene: &Scene, lights: &[usize], scene_radius: f32) {
         if lights.is_empty() {
             return;
         }
@@ -65,8 +59,7 @@ impl Markers {
             };
             let colour = light.marker_colour();
             let push = PushConstants {
-                model: (Mat4::from_translation(position) * Mat4::from_scale(Vec3::splat(size)))
-                    .to_cols_array_2d(),
+                model: (Mat4::from_translation(position) * Mat4::from_scale(Vec3::splat(size))).to_cols_array_2d(),
                 diffuse: [colour.x, colour.y, colour.z, 1.0],
                 specular: [0.0; 4],
                 flags: [0; 4],

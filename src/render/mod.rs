@@ -6,11 +6,11 @@ pub mod constants;
 pub mod forward;
 pub mod gpu_types;
 pub mod headless;
-pub mod markers;
 pub mod light_views;
+pub mod markers;
 pub mod plan;
-pub mod shadow;
 pub mod present;
+pub mod shadow;
 pub mod targets;
 pub mod transparent;
 pub mod upload;
@@ -39,24 +39,48 @@ macro_rules! spirv {
     };
 }
 
+/// Which shader paths a scene needs; the rest are never built (S21).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Features {
+    /// Some light has a shadow layer.
+    pub shadows: bool,
+    /// Some shadow view sees a transparent caster.
+    pub transmittance: bool,
+}
+
+/// The fragment shader variant for one combination of features.
+fn lit_variant(textured: bool, shadows: bool, transmittance: bool) -> (&'static str, &'static [u8]) {
+    match (textured, shadows, transmittance && shadows) {
+        (false, false, _) => ("lit.frag", spirv!("lit.frag")),
+        (true, false, _) => ("lit_textured.frag", spirv!("lit_textured.frag")),
+        (false, true, false) => ("lit_shadow.frag", spirv!("lit_shadow.frag")),
+        (true, true, false) => ("lit_textured_shadow.frag", spirv!("lit_textured_shadow.frag")),
+        (false, true, true) => ("lit_shadow_transmit.frag", spirv!("lit_shadow_transmit.frag")),
+        (true, true, true) => ("lit_textured_shadow_transmit.frag", spirv!("lit_textured_shadow_transmit.frag")),
+    }
+}
+
 /// Every shader module, loaded while pipelines are built.
 pub struct Shaders {
     pub lit_vert: ShaderModule,
+    /// Opaque surfaces: every feature the scene uses.
     pub lit_frag: ShaderModule,
     pub lit_textured_frag: ShaderModule,
+    /// Transparent surfaces: shadows, but never transmittance (no object tints itself).
+    pub transparent_frag: ShaderModule,
+    pub transparent_textured_frag: ShaderModule,
     pub marker_frag: ShaderModule,
 }
 
 impl Shaders {
-    fn load(device: &Arc<Device>) -> Result<Self> {
+    fn load(device: &Arc<Device>, features: Features) -> Result<Self> {
+        let load = |(name, spirv): (&str, &[u8])| ShaderModule::new(device, name, spirv);
         Ok(Self {
             lit_vert: ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))?,
-            lit_frag: ShaderModule::new(device, "lit.frag", spirv!("lit.frag"))?,
-            lit_textured_frag: ShaderModule::new(
-                device,
-                "lit_textured.frag",
-                spirv!("lit_textured.frag"),
-            )?,
+            lit_frag: load(lit_variant(false, features.shadows, features.transmittance))?,
+            lit_textured_frag: load(lit_variant(true, features.shadows, features.transmittance))?,
+            transparent_frag: load(lit_variant(false, features.shadows, false))?,
+            transparent_textured_frag: load(lit_variant(true, features.shadows, false))?,
             marker_frag: ShaderModule::new(device, "marker.frag", spirv!("marker.frag"))?,
         })
     }
@@ -99,17 +123,8 @@ impl DrawContext<'_> {
         let mut bound = vk::Pipeline::null();
         for &i in objects {
             let o = &self.scene.objects[i];
-            let set = self
-                .scene_gpu
-                .material_sets
-                .get(o.material)
-                .copied()
-                .flatten();
-            let pipeline = if set.is_some() {
-                textured.raw
-            } else {
-                plain.raw
-            };
+            let set = self.scene_gpu.material_sets.get(o.material).copied().flatten();
+            let pipeline = if set.is_some() { textured.raw } else { plain.raw };
             unsafe {
                 if pipeline != bound {
                     d.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
@@ -139,6 +154,7 @@ struct FrameSlot {
 }
 
 pub struct Renderer {
+    shadows: Option<shadow::Shadows>,
     markers: markers::Markers,
     transparent: transparent::Transparent,
     forward: forward::Forward,
@@ -149,33 +165,24 @@ pub struct Renderer {
     pipeline_layout: PipelineLayout,
     _frame_layout: DescriptorSetLayout,
     _material_layout: DescriptorSetLayout,
+    _shadow_layout: DescriptorSetLayout,
+    pub features: Features,
+    /// Debug output: Some(light) writes (s~, s~_t, inside) of that light instead of colour.
+    pub debug_shadow_fractions: Option<u32>,
     scene_radius: f32,
     device: Arc<Device>,
 }
 
 impl Renderer {
     /// Upload `scene` and build every pipeline for `samples` (clamped to what the device supports).
-    pub fn new(
-        device: &Arc<Device>,
-        scene: &Scene,
-        samples: u32,
-        consumer: Consumer,
-    ) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, scene: &Scene, samples: u32, consumer: Consumer) -> Result<Self> {
         let samples = device.info.clamp_samples(samples);
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let frame_layout = DescriptorSetLayout::new(
             device,
             &[
-                binding(
-                    BINDING_FRAME_UBO,
-                    vk::DescriptorType::UNIFORM_BUFFER,
-                    stages,
-                ),
-                binding(
-                    BINDING_LIGHTS,
-                    vk::DescriptorType::STORAGE_BUFFER,
-                    vk::ShaderStageFlags::FRAGMENT,
-                ),
+                binding(BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, stages),
+                binding(BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
             ],
         )?;
         let material_layout = DescriptorSetLayout::new(
@@ -193,32 +200,39 @@ impl Renderer {
                 ),
             ],
         )?;
+        let fragment = vk::ShaderStageFlags::FRAGMENT;
+        let shadow_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
+                binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+                binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+                binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+            ],
+        )?;
         let push_range = [vk::PushConstantRange {
             stage_flags: stages,
             offset: 0,
             size: std::mem::size_of::<PushConstants>() as u32,
         }];
-        let pipeline_layout = PipelineLayout::new(
-            device,
-            &[frame_layout.raw, material_layout.raw],
-            &push_range,
-        )?;
+        let pipeline_layout =
+            PipelineLayout::new(device, &[frame_layout.raw, material_layout.raw, shadow_layout.raw], &push_range)?;
         let pass = MainPass::new(device, samples, consumer)?;
-        let scene_gpu = SceneGpu::new(device, scene, &material_layout)?;
+        let shadow_plan = shadow::plan(scene);
+        let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
+        let shadows = shadow::Shadows::new(device, scene, shadow_plan, &shadow_layout)?;
+        let features = Features {
+            shadows: shadows.is_some(),
+            transmittance: shadows.as_ref().is_some_and(|s| s.has_transmittance()),
+        };
 
         let n = FRAMES_IN_FLIGHT as u32;
         let frame_pool = DescriptorPool::new(
             device,
             n,
             &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: n,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: n,
-                },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: n },
             ],
         )?;
         let sets = frame_pool.allocate(&vec![frame_layout.raw; FRAMES_IN_FLIGHT])?;
@@ -231,30 +245,14 @@ impl Renderer {
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
                 MemoryLocation::CpuToGpu,
             )?;
-            write_buffer(
-                device,
-                set,
-                BINDING_FRAME_UBO,
-                vk::DescriptorType::UNIFORM_BUFFER,
-                uniforms.raw,
-            );
-            write_buffer(
-                device,
-                set,
-                BINDING_LIGHTS,
-                vk::DescriptorType::STORAGE_BUFFER,
-                scene_gpu.lights.raw,
-            );
+            write_buffer(device, set, BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, uniforms.raw);
+            write_buffer(device, set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, scene_gpu.lights.raw);
             slots.push(FrameSlot { set, uniforms });
         }
 
-        let shaders = Shaders::load(device)?;
-        let ctx = PipelineContext {
-            shaders: &shaders,
-            layout: pipeline_layout.raw,
-            render_pass: pass.raw.raw,
-            samples,
-        };
+        let shaders = Shaders::load(device, features)?;
+        let ctx =
+            PipelineContext { shaders: &shaders, layout: pipeline_layout.raw, render_pass: pass.raw.raw, samples };
         let forward = forward::Forward::new(device, &ctx)?;
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
@@ -267,6 +265,7 @@ impl Renderer {
             .fold(1.0f32, f32::max);
 
         Ok(Self {
+            shadows,
             markers,
             transparent,
             forward,
@@ -277,9 +276,17 @@ impl Renderer {
             pipeline_layout,
             _frame_layout: frame_layout,
             _material_layout: material_layout,
+            _shadow_layout: shadow_layout,
+            features,
+            debug_shadow_fractions: None,
             scene_radius,
             device: device.clone(),
         })
+    }
+
+    /// The shadow passes' plan (`None`: the scene renders no shadow layer).
+    pub fn shadow_plan(&self) -> Option<&shadow::ShadowPlan> {
+        self.shadows.as_ref().map(|s| &s.plan)
     }
 
     pub fn samples(&self) -> u32 {
@@ -300,39 +307,29 @@ impl Renderer {
         let plan = FramePlan::new(scene, camera.position);
         let extent = targets.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let uniforms = FrameUniforms::new(
-            camera.view_projection(aspect),
-            camera.position,
-            self.scene_gpu.light_count,
-        );
+        let mut uniforms =
+            FrameUniforms::new(camera.view_projection(aspect), camera.position, self.scene_gpu.light_count, scene.shadows.reduce);
+        if let Some(light) = self.debug_shadow_fractions {
+            uniforms.counts[1] = 1;
+            uniforms.counts[2] = light;
+        }
         let frame_slot = &mut self.slots[slot % FRAMES_IN_FLIGHT];
-        frame_slot
-            .uniforms
-            .write(0, bytemuck::bytes_of(&uniforms))?;
+        frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
 
         let d = &self.device.raw;
+        if let Some(shadows) = &self.shadows {
+            shadows.record(cmd, scene, &self.scene_gpu, timestamps.as_deref_mut());
+        }
         let bg = scene.background;
         let clear = [
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [bg.x, bg.y, bg.z, 1.0],
-                },
-            },
+            vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
             // Reversed Z: the far plane is depth 0.
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 0.0,
-                    stencil: 0,
-                },
-            },
+            vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
         ];
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.pass.raw.raw)
             .framebuffer(targets.framebuffer.raw)
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            })
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
             .clear_values(&clear);
         unsafe {
             d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
@@ -345,6 +342,16 @@ impl Renderer {
                 &[frame_slot.set],
                 &[],
             );
+            if let Some(shadows) = &self.shadows {
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipeline_layout.raw,
+                    SET_SHADOW,
+                    &[shadows.main_set],
+                    &[],
+                );
+            }
         }
         let ctx = DrawContext {
             device: &self.device,
@@ -357,8 +364,7 @@ impl Renderer {
         if let Some(ts) = timestamps.as_deref_mut() {
             ts.mark(cmd, "opaque");
         }
-        self.markers
-            .record(&ctx, scene, &plan.markers, self.scene_radius);
+        self.markers.record(&ctx, scene, &plan.markers, self.scene_radius);
         if let Some(ts) = timestamps.as_deref_mut() {
             ts.mark(cmd, "markers");
         }

@@ -26,15 +26,11 @@ pub struct FramePlan {
 pub fn object_centre(scene: &Scene, object: usize) -> Vec3 {
     let o = &scene.objects[object];
     let mesh = &scene.meshes[o.mesh];
-    let (lo, hi) = mesh.positions.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    let local = if mesh.positions.is_empty() {
-        Vec3::ZERO
-    } else {
-        (lo + hi) * 0.5
-    };
+    let (lo, hi) = mesh
+        .positions
+        .iter()
+        .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let local = if mesh.positions.is_empty() { Vec3::ZERO } else { (lo + hi) * 0.5 };
     o.transform.transform_point3(local)
 }
 
@@ -66,8 +62,7 @@ impl FramePlan {
         };
         let textured = scene.objects.iter().any(|o| {
             let m = &scene.materials[o.material];
-            matches!(m.diffuse, ColourSource::Texture(_))
-                || matches!(m.specular, ColourSource::Texture(_))
+            matches!(m.diffuse, ColourSource::Texture(_)) || matches!(m.specular, ColourSource::Texture(_))
         });
         Self {
             opaque: opaque.into_iter().map(|e| e.1).collect(),
@@ -83,16 +78,8 @@ impl fmt::Display for FramePlan {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "lights shaded:       {}", self.shaded_lights)?;
         writeln!(f, "opaque draws:        {:?} (front to back)", self.opaque)?;
-        writeln!(
-            f,
-            "transparent draws:   {:?} (back to front, back faces then front faces)",
-            self.transparent
-        )?;
+        writeln!(f, "transparent draws:   {:?} (back to front, back faces then front faces)", self.transparent)?;
         writeln!(f, "light markers:       {:?}", self.markers)?;
-        write!(
-            f,
-            "textured pipeline:   {}",
-            if self.textured { "used" } else { "not used" }
-        )
+        write!(f, "textured pipeline:   {}", if self.textured { "used" } else { "not used" })
     }
 }

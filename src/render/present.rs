@@ -33,10 +33,7 @@ impl Present {
             .store_op(vk::AttachmentStoreOp::STORE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
             .final_layout(vk::ImageLayout::PRESENT_SRC_KHR)];
-        let colour_ref = [vk::AttachmentReference {
-            attachment: 0,
-            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        }];
+        let colour_ref = [vk::AttachmentReference { attachment: 0, layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL }];
         let subpass = [vk::SubpassDescription::default()
             .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
             .color_attachments(&colour_ref)];
@@ -69,21 +66,14 @@ impl Present {
 
         let set_layout = DescriptorSetLayout::new(
             device,
-            &[binding(
-                0,
-                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                vk::ShaderStageFlags::FRAGMENT,
-            )],
+            &[binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
         )?;
         let layout = PipelineLayout::new(device, &[set_layout.raw], &[])?;
         let n = FRAMES_IN_FLIGHT as u32;
         let pool = DescriptorPool::new(
             device,
             n,
-            &[vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: n,
-            }],
+            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
         )?;
         let sets = pool.allocate(&vec![set_layout.raw; FRAMES_IN_FLIGHT])?;
         let sampler = Sampler::new(
@@ -95,16 +85,10 @@ impl Present {
                 .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
                 .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE),
         )?;
-        let vert = ShaderModule::new(
-            device,
-            "present.vert",
-            include_bytes!(concat!(env!("OUT_DIR"), "/present.vert.spv")),
-        )?;
-        let frag = ShaderModule::new(
-            device,
-            "present.frag",
-            include_bytes!(concat!(env!("OUT_DIR"), "/present.frag.spv")),
-        )?;
+        let vert =
+            ShaderModule::new(device, "present.vert", include_bytes!(concat!(env!("OUT_DIR"), "/present.vert.spv")))?;
+        let frag =
+            ShaderModule::new(device, "present.frag", include_bytes!(concat!(env!("OUT_DIR"), "/present.frag.spv")))?;
         let pipeline = Pipeline::graphics(
             device,
             &GraphicsDesc {
@@ -125,50 +109,25 @@ impl Present {
                 render_pass: pass.raw,
             },
         )?;
-        Ok(Self {
-            pipeline,
-            layout,
-            sets,
-            _pool: pool,
-            _set_layout: set_layout,
-            sampler,
-            pass,
-            device: device.clone(),
-        })
+        Ok(Self { pipeline, layout, sets, _pool: pool, _set_layout: set_layout, sampler, pass, device: device.clone() })
     }
 
     /// Record the present pass for frame slot `slot`, sampling `resolved` into `framebuffer`.
     /// The slot's set is rewritten each frame: its previous use has completed (the caller waited
     /// on that slot's fence), and the resolved image may have been recreated since.
-    pub fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        slot: usize,
-        resolved: vk::ImageView,
-        framebuffer: &Framebuffer,
-    ) {
+    pub fn record(&self, cmd: vk::CommandBuffer, slot: usize, resolved: vk::ImageView, framebuffer: &Framebuffer) {
         let d = &self.device.raw;
         let set = self.sets[slot % self.sets.len()];
         write_image(&self.device, set, 0, resolved, self.sampler.raw);
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.pass.raw)
             .framebuffer(framebuffer.raw)
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent: framebuffer.extent,
-            });
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: framebuffer.extent });
         unsafe {
             d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
             set_viewport(&self.device, cmd, framebuffer.extent);
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.layout.raw,
-                0,
-                &[set],
-                &[],
-            );
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, 0, &[set], &[]);
             d.cmd_draw(cmd, 3, 1, 0, 0);
             d.cmd_end_render_pass(cmd);
         }

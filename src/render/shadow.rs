@@ -95,14 +95,8 @@ pub fn aabb_outside(view_proj: Mat4, lo: Vec3, hi: Vec3) -> bool {
             view_proj * p.extend(1.0)
         })
         .collect();
-    let planes: [fn(Vec4) -> bool; 6] = [
-        |c| c.x < -c.w,
-        |c| c.x > c.w,
-        |c| c.y < -c.w,
-        |c| c.y > c.w,
-        |c| c.z < 0.0,
-        |c| c.z > c.w,
-    ];
+    let planes: [fn(Vec4) -> bool; 6] =
+        [|c| c.x < -c.w, |c| c.x > c.w, |c| c.y < -c.w, |c| c.y > c.w, |c| c.z < 0.0, |c| c.z > c.w];
     planes.iter().any(|outside| corners.iter().all(|c| outside(*c)))
 }
 
@@ -119,7 +113,11 @@ fn is_opaque_caster(scene: &Scene, i: usize) -> bool {
 /// Which layers the scene needs: lights that cast shadows and have a caster in some view.
 pub fn plan(scene: &Scene) -> ShadowPlan {
     let resolution = scene.shadows.resolution.max(16);
-    let mut plan = ShadowPlan { resolution, light_info: vec![LightShadowInfo::default(); scene.lights.len()], ..Default::default() };
+    let mut plan = ShadowPlan {
+        resolution,
+        light_info: vec![LightShadowInfo::default(); scene.lights.len()],
+        ..Default::default()
+    };
     let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
     for (li, light) in scene.lights.iter().enumerate() {
         if !light.cast_shadows {
@@ -140,7 +138,8 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
             ShadowFilter::Poisson => (FILTER_POISSON, POISSON_RADIUS_TEXELS),
             ShadowFilter::Pcss => (FILTER_PCSS, 0.0),
         };
-        let scale = if light.shadow.resolution_scale > 0.0 { light.shadow.resolution_scale.clamp(0.0625, 1.0) } else { 1.0 };
+        let scale =
+            if light.shadow.resolution_scale > 0.0 { light.shadow.resolution_scale.clamp(0.0625, 1.0) } else { 1.0 };
         let size_texels = ((resolution as f32 * scale) as u32).max(16);
         plan.light_info[li] = LightShadowInfo {
             first_view: plan.layers.len() as u32,
@@ -203,12 +202,27 @@ struct LayeredTarget {
 }
 
 impl LayeredTarget {
-    fn new(device: &Arc<Device>, name: &str, format: vk::Format, usage: vk::ImageUsageFlags, resolution: u32, layers: u32, pass: &RenderPass) -> Result<Self> {
+    fn new(
+        device: &Arc<Device>,
+        name: &str,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        resolution: u32,
+        layers: u32,
+        pass: &RenderPass,
+    ) -> Result<Self> {
         let extent = vk::Extent2D { width: resolution, height: resolution };
         let image = Image::new(
             device,
             name,
-            ImageDesc { layers, ..ImageDesc::new_2d(extent, format, usage | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST) },
+            ImageDesc {
+                layers,
+                ..ImageDesc::new_2d(
+                    extent,
+                    format,
+                    usage | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                )
+            },
         )?;
         // Always a 2D-array view, even with one layer: the shader samples an array.
         let range = image.full_range();
@@ -248,12 +262,29 @@ impl LayeredTarget {
                 vk::DependencyFlags::empty(),
                 &[],
                 &[],
-                &barrier(vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
+                &barrier(
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    vk::AccessFlags::empty(),
+                    vk::AccessFlags::TRANSFER_WRITE,
+                ),
             );
             if is_depth {
-                device.raw.cmd_clear_depth_stencil_image(cmd, raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &clear.depth_stencil, &[range]);
+                device.raw.cmd_clear_depth_stencil_image(
+                    cmd,
+                    raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &clear.depth_stencil,
+                    &[range],
+                );
             } else {
-                device.raw.cmd_clear_color_image(cmd, raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &clear.color, &[range]);
+                device.raw.cmd_clear_color_image(
+                    cmd,
+                    raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &clear.color,
+                    &[range],
+                );
             }
             device.raw.cmd_pipeline_barrier(
                 cmd,
@@ -299,7 +330,8 @@ fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) -> Result<R
     };
     let reference = [vk::AttachmentReference { attachment: 0, layout }];
     let mut subpass = vk::SubpassDescription::default().pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS);
-    subpass = if depth { subpass.depth_stencil_attachment(&reference[0]) } else { subpass.color_attachments(&reference) };
+    subpass =
+        if depth { subpass.depth_stencil_attachment(&reference[0]) } else { subpass.color_attachments(&reference) };
     let dependencies = [
         // Before: the previous frame's main pass sampled this layer (write-after-read).
         vk::SubpassDependency::default()
@@ -320,7 +352,8 @@ fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) -> Result<R
             .dst_access_mask(vk::AccessFlags::SHADER_READ),
     ];
     let subpasses = [subpass];
-    let info = vk::RenderPassCreateInfo::default().attachments(&attachment).subpasses(&subpasses).dependencies(&dependencies);
+    let info =
+        vk::RenderPassCreateInfo::default().attachments(&attachment).subpasses(&subpasses).dependencies(&dependencies);
     RenderPass::new(device, &info)
 }
 
@@ -346,7 +379,12 @@ pub struct Shadows {
 
 impl Shadows {
     /// `None` when no light needs a shadow layer: then no image, pass or descriptor exists.
-    pub fn new(device: &Arc<Device>, scene: &Scene, plan: ShadowPlan, main_layout: &DescriptorSetLayout) -> Result<Option<Self>> {
+    pub fn new(
+        device: &Arc<Device>,
+        scene: &Scene,
+        plan: ShadowPlan,
+        main_layout: &DescriptorSetLayout,
+    ) -> Result<Option<Self>> {
         if plan.is_empty() {
             return Ok(None);
         }
@@ -362,7 +400,10 @@ impl Shadows {
             &depth_pass,
         )?;
         // Reversed depth: 0 is the far plane, so a cleared texel never occludes.
-        depth.initialise(device, vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } })?;
+        depth.initialise(
+            device,
+            vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
+        )?;
         let (transmit_pass, transmittance) = if plan.transparent_layers > 0 {
             let pass = layer_pass(device, TRANSMITTANCE_FORMAT, false)?;
             let target = LayeredTarget::new(
@@ -374,7 +415,8 @@ impl Shadows {
                 plan.transparent_layers,
                 &pass,
             )?;
-            target.initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
+            target
+                .initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
             (Some(pass), Some(target))
         } else {
             (None, None)
@@ -453,7 +495,8 @@ impl Shadows {
             size: std::mem::size_of::<ShadowPush>() as u32,
         }];
         let pipeline_layout = PipelineLayout::new(device, &[pass_set_layout.raw], &push)?;
-        let vert = ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
+        let vert =
+            ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
         let position_only = [VERTEX_ATTRIBUTES[0]];
         let depth_pipeline = Pipeline::graphics(
             device,
@@ -479,7 +522,11 @@ impl Shadows {
         )?;
         let (transmit_front, transmit_back) = match &transmit_pass {
             Some(pass) => {
-                let frag = ShaderModule::new(device, "transmit.frag", include_bytes!(concat!(env!("OUT_DIR"), "/transmit.frag.spv")))?;
+                let frag = ShaderModule::new(
+                    device,
+                    "transmit.frag",
+                    include_bytes!(concat!(env!("OUT_DIR"), "/transmit.frag.spv")),
+                )?;
                 // (A, B) <- (a·A, a·B + b) with src = (b, a).
                 let blend = vk::PipelineColorBlendAttachmentState::default()
                     .blend_enable(true)
@@ -562,12 +609,26 @@ impl Shadows {
                 ColourSource::Constant(c) => c,
                 ColourSource::Texture(_) => Vec3::ONE,
             };
-            self.push(cmd, &ShadowPush { model: o.transform.to_cols_array_2d(), colour: [c.x, c.y, c.z, m.alpha], view: [view, 0, 0, 0] });
+            self.push(
+                cmd,
+                &ShadowPush {
+                    model: o.transform.to_cols_array_2d(),
+                    colour: [c.x, c.y, c.z, m.alpha],
+                    view: [view, 0, 0, 0],
+                },
+            );
             gpu.meshes[o.mesh].bind_and_draw(&self.device, cmd);
         }
     }
 
-    fn begin(&self, cmd: vk::CommandBuffer, pass: &RenderPass, framebuffer: &Framebuffer, size: u32, clear: vk::ClearValue) {
+    fn begin(
+        &self,
+        cmd: vk::CommandBuffer,
+        pass: &RenderPass,
+        framebuffer: &Framebuffer,
+        size: u32,
+        clear: vk::ClearValue,
+    ) {
         let extent = vk::Extent2D { width: size, height: size };
         let clear = [clear];
         let begin = vk::RenderPassBeginInfo::default()
@@ -591,7 +652,13 @@ impl Shadows {
 
     /// Record every shadow layer: opaque depth, and where a view sees transparent casters their
     /// nearest depth and their composed transmittance.
-    pub fn record(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, mut timestamps: Option<&mut Timestamps>) {
+    pub fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        mut timestamps: Option<&mut Timestamps>,
+    ) {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
@@ -601,7 +668,8 @@ impl Shadows {
                 let (lo, hi) = object_aabb(scene, *i);
                 !aabb_outside(v.view_proj, lo, hi)
             };
-            let opaque: Vec<usize> = (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i)).filter(visible).collect();
+            let opaque: Vec<usize> =
+                (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i)).filter(visible).collect();
             self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
             unsafe {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
@@ -631,7 +699,13 @@ impl Shadows {
                 transparent.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let ordered: Vec<usize> = transparent.iter().map(|e| e.1).collect();
 
-                self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[opaque_layers + t as usize], layer.size, depth_clear);
+                self.begin(
+                    cmd,
+                    &self.depth_pass,
+                    &self.depth.framebuffers[opaque_layers + t as usize],
+                    layer.size,
+                    depth_clear,
+                );
                 unsafe {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
                     d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);

@@ -31,11 +31,7 @@ pub struct MainPass {
 }
 
 impl MainPass {
-    pub fn new(
-        device: &Arc<Device>,
-        samples: vk::SampleCountFlags,
-        consumer: Consumer,
-    ) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, samples: vk::SampleCountFlags, consumer: Consumer) -> Result<Self> {
         let msaa = samples != vk::SampleCountFlags::TYPE_1;
         let final_layout = match consumer {
             Consumer::Readback => vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
@@ -46,17 +42,9 @@ impl MainPass {
             .samples(samples)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             // Multisampled colour lives only until the resolve at the end of the subpass.
-            .store_op(if msaa {
-                vk::AttachmentStoreOp::DONT_CARE
-            } else {
-                vk::AttachmentStoreOp::STORE
-            })
+            .store_op(if msaa { vk::AttachmentStoreOp::DONT_CARE } else { vk::AttachmentStoreOp::STORE })
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(if msaa {
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
-            } else {
-                final_layout
-            });
+            .final_layout(if msaa { vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL } else { final_layout });
         let depth = vk::AttachmentDescription::default()
             .format(DEPTH_FORMAT)
             .samples(samples)
@@ -77,18 +65,11 @@ impl MainPass {
         if msaa {
             attachments.push(resolve);
         }
-        let colour_ref = [vk::AttachmentReference {
-            attachment: 0,
-            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        }];
-        let depth_ref = vk::AttachmentReference {
-            attachment: 1,
-            layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-        };
-        let resolve_ref = [vk::AttachmentReference {
-            attachment: 2,
-            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        }];
+        let colour_ref = [vk::AttachmentReference { attachment: 0, layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL }];
+        let depth_ref =
+            vk::AttachmentReference { attachment: 1, layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL };
+        let resolve_ref =
+            [vk::AttachmentReference { attachment: 2, layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL }];
         let mut subpass = vk::SubpassDescription::default()
             .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
             .color_attachments(&colour_ref)
@@ -111,8 +92,7 @@ impl MainPass {
                         | vk::PipelineStageFlags::TRANSFER,
                 )
                 .src_access_mask(
-                    vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                    vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
                 )
                 .dst_stage_mask(
                     vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
@@ -132,9 +112,7 @@ impl MainPass {
                 .dst_subpass(vk::SUBPASS_EXTERNAL)
                 .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
                 .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-                .dst_stage_mask(
-                    vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::TRANSFER,
-                )
+                .dst_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::TRANSFER)
                 .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::TRANSFER_READ),
         ];
         let subpasses = [subpass];
@@ -142,11 +120,7 @@ impl MainPass {
             .attachments(&attachments)
             .subpasses(&subpasses)
             .dependencies(&dependencies);
-        Ok(Self {
-            raw: RenderPass::new(device, &info)?,
-            samples,
-            consumer,
-        })
+        Ok(Self { raw: RenderPass::new(device, &info)?, samples, consumer })
     }
 }
 
@@ -164,26 +138,13 @@ impl Targets {
     pub fn new(device: &Arc<Device>, pass: &MainPass, extent: vk::Extent2D) -> Result<Self> {
         let msaa = pass.samples != vk::SampleCountFlags::TYPE_1;
         let make = |name: &str, format, usage, samples| -> Result<(Image, ImageView)> {
-            let image = Image::new(
-                device,
-                name,
-                ImageDesc {
-                    samples,
-                    ..ImageDesc::new_2d(extent, format, usage)
-                },
-            )?;
+            let image = Image::new(device, name, ImageDesc { samples, ..ImageDesc::new_2d(extent, format, usage) })?;
             let view = image.view(name)?;
             Ok((image, view))
         };
-        let resolved_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::SAMPLED;
-        let resolved = make(
-            "resolved colour",
-            COLOUR_FORMAT,
-            resolved_usage,
-            vk::SampleCountFlags::TYPE_1,
-        )?;
+        let resolved_usage =
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::SAMPLED;
+        let resolved = make("resolved colour", COLOUR_FORMAT, resolved_usage, vk::SampleCountFlags::TYPE_1)?;
         let msaa_colour = if msaa {
             Some(make(
                 "msaa colour",
@@ -194,23 +155,12 @@ impl Targets {
         } else {
             None
         };
-        let depth = make(
-            "depth",
-            DEPTH_FORMAT,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            pass.samples,
-        )?;
+        let depth = make("depth", DEPTH_FORMAT, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT, pass.samples)?;
         let views: Vec<vk::ImageView> = match &msaa_colour {
             Some((_, colour)) => vec![colour.raw, depth.1.raw, resolved.1.raw],
             None => vec![resolved.1.raw, depth.1.raw],
         };
         let framebuffer = Framebuffer::new(device, &pass.raw, &views, extent)?;
-        Ok(Self {
-            extent,
-            framebuffer,
-            resolved,
-            _msaa_colour: msaa_colour,
-            _depth: depth,
-        })
+        Ok(Self { extent, framebuffer, resolved, _msaa_colour: msaa_colour, _depth: depth })
     }
 }

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::DrawContext;
-use super::forward::lit_pipeline;
+use super::forward::lit_pipeline_with;
 use crate::vk::pipeline::{Blend, Pipeline};
 use crate::vk::{Device, Result};
 
@@ -21,10 +21,34 @@ pub struct Transparent {
 impl Transparent {
     pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>) -> Result<Self> {
         Ok(Self {
-            back_plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::FRONT, Blend::Alpha)?,
-            back_textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::FRONT, Blend::Alpha)?,
-            front_plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::BACK, Blend::Alpha)?,
-            front_textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::BACK, Blend::Alpha)?,
+            back_plain: lit_pipeline_with(
+                device,
+                ctx,
+                &ctx.shaders.transparent_frag,
+                vk::CullModeFlags::FRONT,
+                Blend::Alpha,
+            )?,
+            back_textured: lit_pipeline_with(
+                device,
+                ctx,
+                &ctx.shaders.transparent_textured_frag,
+                vk::CullModeFlags::FRONT,
+                Blend::Alpha,
+            )?,
+            front_plain: lit_pipeline_with(
+                device,
+                ctx,
+                &ctx.shaders.transparent_frag,
+                vk::CullModeFlags::BACK,
+                Blend::Alpha,
+            )?,
+            front_textured: lit_pipeline_with(
+                device,
+                ctx,
+                &ctx.shaders.transparent_textured_frag,
+                vk::CullModeFlags::BACK,
+                Blend::Alpha,
+            )?,
         })
     }
 

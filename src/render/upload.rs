@@ -8,7 +8,7 @@ use ash::vk;
 use glam::Vec3;
 
 use super::constants::*;
-use super::gpu_types::{GpuLight, Vertex};
+use super::gpu_types::{GpuLight, LightShadowInfo, Vertex};
 use crate::scene::{ColourSource, Mesh, Scene, primitives};
 use crate::vk::commands::{upload_buffer, upload_image};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, write_image};
@@ -37,30 +37,14 @@ impl GpuMesh {
             })
             .collect();
         // An empty mesh still gets valid (tiny) buffers; it just draws nothing.
-        let vertex_bytes: &[u8] = if vertices.is_empty() {
-            &[0; 32]
-        } else {
-            bytemuck::cast_slice(&vertices)
-        };
-        let index_bytes: &[u8] = if mesh.indices.is_empty() {
-            &[0; 4]
-        } else {
-            bytemuck::cast_slice(&mesh.indices)
-        };
-        let (lo, hi) = mesh.positions.iter().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
-        let centre = if mesh.positions.is_empty() {
-            Vec3::ZERO
-        } else {
-            (lo + hi) * 0.5
-        };
-        let radius = mesh
+        let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 32] } else { bytemuck::cast_slice(&vertices) };
+        let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
+        let (lo, hi) = mesh
             .positions
             .iter()
-            .map(|p| p.distance(centre))
-            .fold(0.0f32, f32::max);
+            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let centre = if mesh.positions.is_empty() { Vec3::ZERO } else { (lo + hi) * 0.5 };
+        let radius = mesh.positions.iter().map(|p| p.distance(centre)).fold(0.0f32, f32::max);
         Ok(Self {
             vertices: upload_buffer(
                 device,
@@ -85,15 +69,9 @@ impl GpuMesh {
             return;
         }
         unsafe {
-            device
-                .raw
-                .cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
-            device
-                .raw
-                .cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
-            device
-                .raw
-                .cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
+            device.raw.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
+            device.raw.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
+            device.raw.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
         }
     }
 }
@@ -104,13 +82,7 @@ pub struct GpuTexture {
 }
 
 impl GpuTexture {
-    fn new(
-        device: &Arc<Device>,
-        name: &str,
-        width: u32,
-        height: u32,
-        levels: &[&[u8]],
-    ) -> Result<Self> {
+    fn new(device: &Arc<Device>, name: &str, width: u32, height: u32, levels: &[&[u8]]) -> Result<Self> {
         let desc = ImageDesc::new_2d(
             vk::Extent2D { width, height },
             // sRGB-encoded texels, decoded to linear by the sampler before filtering (S6).
@@ -142,6 +114,7 @@ impl SceneGpu {
         device: &Arc<Device>,
         scene: &Scene,
         material_layout: &DescriptorSetLayout,
+        shadow_info: &[LightShadowInfo],
     ) -> Result<Self> {
         let meshes = scene
             .meshes
@@ -149,10 +122,7 @@ impl SceneGpu {
             .enumerate()
             .map(|(i, m)| GpuMesh::new(device, &format!("mesh {i} {}", m.name), m))
             .collect::<Result<Vec<_>>>()?;
-        let marker = primitives::build(primitives::Primitive::Sphere {
-            segments: 16,
-            rings: 8,
-        });
+        let marker = primitives::build(primitives::Primitive::Sphere { segments: 16, rings: 8 });
         let marker_mesh = GpuMesh::new(device, "light marker", &marker)?;
 
         let textures = scene
@@ -160,13 +130,7 @@ impl SceneGpu {
             .iter()
             .map(|t| {
                 let levels: Vec<&[u8]> = t.levels.iter().map(|l| l.as_slice()).collect();
-                GpuTexture::new(
-                    device,
-                    &format!("texture {}", t.name),
-                    t.width,
-                    t.height,
-                    &levels,
-                )
+                GpuTexture::new(device, &format!("texture {}", t.name), t.width, t.height, &levels)
             })
             .collect::<Result<Vec<_>>>()?;
 
@@ -181,11 +145,7 @@ impl SceneGpu {
                 .address_mode_w(vk::SamplerAddressMode::REPEAT)
                 .max_lod(vk::LOD_CLAMP_NONE)
                 .anisotropy_enable(device.info.sampler_anisotropy)
-                .max_anisotropy(if device.info.sampler_anisotropy {
-                    8.0
-                } else {
-                    1.0
-                }),
+                .max_anisotropy(if device.info.sampler_anisotropy { 8.0 } else { 1.0 }),
         )?;
 
         let textured: Vec<usize> = scene
@@ -193,8 +153,7 @@ impl SceneGpu {
             .iter()
             .enumerate()
             .filter(|(_, m)| {
-                matches!(m.diffuse, ColourSource::Texture(_))
-                    || matches!(m.specular, ColourSource::Texture(_))
+                matches!(m.diffuse, ColourSource::Texture(_)) || matches!(m.specular, ColourSource::Texture(_))
             })
             .map(|(i, _)| i)
             .collect();
@@ -210,53 +169,36 @@ impl SceneGpu {
             let pool = DescriptorPool::new(
                 device,
                 n,
-                &[vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 2 * n,
-                }],
+                &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 * n }],
             )?;
             let layouts = vec![material_layout.raw; textured.len()];
             let sets = pool.allocate(&layouts)?;
             for (&mi, &set) in textured.iter().zip(&sets) {
                 let m = &scene.materials[mi];
                 let view_of = |c: &ColourSource| match c {
-                    ColourSource::Texture(t) => {
-                        textures.get(*t).map_or(white.view.raw, |t| t.view.raw)
-                    }
+                    ColourSource::Texture(t) => textures.get(*t).map_or(white.view.raw, |t| t.view.raw),
                     ColourSource::Constant(_) => white.view.raw,
                 };
-                write_image(
-                    device,
-                    set,
-                    BINDING_DIFFUSE_TEXTURE,
-                    view_of(&m.diffuse),
-                    sampler.raw,
-                );
-                write_image(
-                    device,
-                    set,
-                    BINDING_SPECULAR_TEXTURE,
-                    view_of(&m.specular),
-                    sampler.raw,
-                );
+                write_image(device, set, BINDING_DIFFUSE_TEXTURE, view_of(&m.diffuse), sampler.raw);
+                write_image(device, set, BINDING_SPECULAR_TEXTURE, view_of(&m.specular), sampler.raw);
                 material_sets[mi] = Some(set);
             }
             (Some(pool), Some(white))
         };
 
-        let mut gpu_lights: Vec<GpuLight> = scene.lights.iter().map(GpuLight::from_light).collect();
+        let mut gpu_lights: Vec<GpuLight> = scene
+            .lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| GpuLight::from_light(l, shadow_info.get(i).copied().unwrap_or_default()))
+            .collect();
         let light_count = gpu_lights.len() as u32;
         if gpu_lights.is_empty() {
             // A storage buffer cannot be empty; the shader reads none of it (count 0).
             gpu_lights.push(bytemuck::Zeroable::zeroed());
         }
         let light_bytes: &[u8] = bytemuck::cast_slice(&gpu_lights);
-        let lights = upload_buffer(
-            device,
-            "lights",
-            light_bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?;
+        let lights = upload_buffer(device, "lights", light_bytes, vk::BufferUsageFlags::STORAGE_BUFFER)?;
 
         Ok(Self {
             meshes,

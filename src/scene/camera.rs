@@ -17,13 +17,7 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Self {
-            position: Vec3::new(0.0, 2.0, 6.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_y_deg: 45.0,
-            near: 0.05,
-        }
+        Self { position: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.05 }
     }
 }
 
@@ -35,8 +29,7 @@ impl Camera {
 
     /// View to Vulkan clip space: reversed Z, infinite far plane, y flipped so +Y is up on screen.
     pub fn projection(&self, aspect: f32) -> Mat4 {
-        let mut p =
-            Mat4::perspective_infinite_reverse_rh(self.fov_y_deg.to_radians(), aspect, self.near);
+        let mut p = Mat4::perspective_infinite_reverse_rh(self.fov_y_deg.to_radians(), aspect, self.near);
         p.y_axis.y = -p.y_axis.y;
         p
     }

@@ -11,8 +11,5 @@ pub fn load_scene_file(path: &Path) -> Result<Scene, InputError> {
 
 /// The embedded default scene (the seed report's scene with SPEC S4's values).
 pub fn default_scene() -> Result<Scene, InputError> {
-    Err(InputError::new(
-        "<embedded default>",
-        "scene loading not implemented yet",
-    ))
+    Err(InputError::new("<embedded default>", "scene loading not implemented yet"))
 }

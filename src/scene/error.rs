@@ -18,13 +18,7 @@ pub struct InputError {
 
 impl InputError {
     pub fn new(file: impl AsRef<Path>, message: impl Into<String>) -> Self {
-        Self {
-            file: file.as_ref().to_path_buf(),
-            line: None,
-            column: None,
-            field: None,
-            message: message.into(),
-        }
+        Self { file: file.as_ref().to_path_buf(), line: None, column: None, field: None, message: message.into() }
     }
 
     pub fn at(mut self, line: usize, column: usize) -> Self {
@@ -64,16 +58,8 @@ mod tests {
 
     #[test]
     fn display_names_file_place_and_field() {
-        let e = InputError::new("scenes/a.toml", "must be > 0")
-            .at(3, 7)
-            .field("lights[0].attenuation");
-        assert_eq!(
-            e.to_string(),
-            "scenes/a.toml:3:7: field `lights[0].attenuation`: must be > 0"
-        );
-        assert_eq!(
-            InputError::new("x.png", "corrupt").to_string(),
-            "x.png: corrupt"
-        );
+        let e = InputError::new("scenes/a.toml", "must be > 0").at(3, 7).field("lights[0].attenuation");
+        assert_eq!(e.to_string(), "scenes/a.toml:3:7: field `lights[0].attenuation`: must be > 0");
+        assert_eq!(InputError::new("x.png", "corrupt").to_string(), "x.png: corrupt");
     }
 }

@@ -102,12 +102,7 @@ impl Light {
     /// smoothstep from cos(outer) to cos(inner), so the edge has no hard step (S3).
     pub fn spot_factor(&self, to_fragment: Vec3) -> f32 {
         match self.kind {
-            LightKind::Spot {
-                direction,
-                inner_deg,
-                outer_deg,
-                ..
-            } => {
+            LightKind::Spot { direction, inner_deg, outer_deg, .. } => {
                 let cos_t = to_fragment.dot(direction);
                 let lo = outer_deg.to_radians().cos();
                 let hi = inner_deg.to_radians().cos();

@@ -63,10 +63,7 @@ struct Limits {
     elements: usize,
 }
 
-const LIMITS: Limits = Limits {
-    corners: MAX_FACE_CORNERS,
-    elements: MAX_ELEMENTS,
-};
+const LIMITS: Limits = Limits { corners: MAX_FACE_CORNERS, elements: MAX_ELEMENTS };
 
 /// Polygons with more corners than this are fan-triangulated instead of ear-clipped, which keeps
 /// the (cubic worst case) ear clipper bounded on hostile input.
@@ -84,20 +81,11 @@ pub fn parse_obj(bytes: &[u8], file: &Path, crease_angle_deg: f32) -> Result<Mes
     parse_obj_limited(bytes, file, crease_angle_deg, LIMITS)
 }
 
-fn parse_obj_limited(
-    bytes: &[u8],
-    file: &Path,
-    crease_angle_deg: f32,
-    limits: Limits,
-) -> Result<Mesh, InputError> {
+fn parse_obj_limited(bytes: &[u8], file: &Path, crease_angle_deg: f32, limits: Limits) -> Result<Mesh, InputError> {
     if bytes.len() > MAX_FILE_BYTES {
         return Err(InputError::new(
             file,
-            format!(
-                "file is {} bytes; OBJ files over {} bytes are refused",
-                bytes.len(),
-                MAX_FILE_BYTES
-            ),
+            format!("file is {} bytes; OBJ files over {} bytes are refused", bytes.len(), MAX_FILE_BYTES),
         ));
     }
     let text = decode_utf8(bytes, file)?;
@@ -106,23 +94,17 @@ fn parse_obj_limited(
         return Err(InputError::new(file, "no faces (`f` lines) found"));
     }
     let geometry = read_with_tobj(&scan, file)?;
-    let crease = if crease_angle_deg.is_nan() {
-        DEFAULT_CREASE_ANGLE_DEG
-    } else {
-        crease_angle_deg.clamp(0.0, 180.0)
-    };
-    let name = scan.name.clone().unwrap_or_else(|| {
-        file.file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    });
+    let crease = if crease_angle_deg.is_nan() { DEFAULT_CREASE_ANGLE_DEG } else { crease_angle_deg.clamp(0.0, 180.0) };
+    let name = scan
+        .name
+        .clone()
+        .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
     Ok(assemble(&scan, &geometry, crease, name))
 }
 
 /// Read and parse an OBJ file from disk.
 pub fn load_obj(path: &Path, crease_angle_deg: f32) -> Result<Mesh, InputError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
     parse_obj(&bytes, path, crease_angle_deg)
 }
 
@@ -187,8 +169,7 @@ fn decode_utf8<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, InputError> 
             let line_text = good.get(line_start..).unwrap_or_default();
             let line = good.matches('\n').count() + 1;
             let column = line_text.chars().count() + 1;
-            let mut err =
-                InputError::new(file, "not valid UTF-8 text (OBJ files are text)").at(line, column);
+            let mut err = InputError::new(file, "not valid UTF-8 text (OBJ files are text)").at(line, column);
             if let Some(keyword) = line_text.split_ascii_whitespace().next() {
                 err = err.field(keyword);
             }
@@ -235,9 +216,7 @@ impl At<'_> {
     /// An error at the token starting `offset` bytes into the line.
     fn err(&self, offset: usize, field: &str, message: impl Into<String>) -> InputError {
         let column = self.text.get(..offset).map_or(0, |s| s.chars().count()) + 1;
-        InputError::new(self.file, message)
-            .at(self.number, column)
-            .field(field)
+        InputError::new(self.file, message).at(self.number, column).field(field)
     }
 }
 
@@ -286,16 +265,9 @@ fn parse_coordinate(at: &At, offset: usize, field: &str, token: &str) -> Result<
         Ok(_) => Err(at.err(
             offset,
             field,
-            format!(
-                "`{}` is not a finite number (NaN, infinity and values beyond f32 range are refused)",
-                show(token)
-            ),
+            format!("`{}` is not a finite number (NaN, infinity and values beyond f32 range are refused)", show(token)),
         )),
-        Err(_) => Err(at.err(
-            offset,
-            field,
-            format!("`{}` is not a number", show(token)),
-        )),
+        Err(_) => Err(at.err(offset, field, format!("`{}` is not a number", show(token)))),
     }
 }
 
@@ -319,24 +291,9 @@ impl IndexKind {
 
 /// A 1-based or negative (relative) OBJ index resolved against the `count` elements defined so
 /// far, as a 0-based index.
-fn resolve_index(
-    at: &At,
-    offset: usize,
-    token: &str,
-    count: usize,
-    kind: IndexKind,
-) -> Result<u32, InputError> {
+fn resolve_index(at: &At, offset: usize, token: &str, count: usize, kind: IndexKind) -> Result<u32, InputError> {
     let out_of_range = || {
-        at.err(
-            offset,
-            "f",
-            format!(
-                "index {} is out of range: {} {} defined so far",
-                show(token),
-                count,
-                kind.what()
-            ),
-        )
+        at.err(offset, "f", format!("index {} is out of range: {} {} defined so far", show(token), count, kind.what()))
     };
     let value: i64 = match token.parse() {
         Ok(v) => v,
@@ -345,11 +302,7 @@ fn resolve_index(
             if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
                 return Err(out_of_range());
             }
-            return Err(at.err(
-                offset,
-                "f",
-                format!("`{}` is not an index (expected an integer)", show(token)),
-            ));
+            return Err(at.err(offset, "f", format!("`{}` is not an index (expected an integer)", show(token))));
         }
     };
     let count_i = i64::try_from(count).unwrap_or(i64::MAX);
@@ -397,20 +350,12 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
         let Some(&(kw_off, keyword)) = tokens.first() else {
             continue;
         };
-        let at = At {
-            file,
-            number: i + 1,
-            text: line,
-        };
+        let at = At { file, number: i + 1, text: line };
         let args = tokens.get(1..).unwrap_or_default();
         match keyword {
             "v" => {
                 if n_v >= limits.elements {
-                    return Err(at.err(
-                        kw_off,
-                        keyword,
-                        format!("more than {} vertex positions", limits.elements),
-                    ));
+                    return Err(at.err(kw_off, keyword, format!("more than {} vertex positions", limits.elements)));
                 }
                 if !matches!(args.len(), 3 | 4 | 6) {
                     return Err(wrong_count(
@@ -436,10 +381,7 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                         return Err(at.err(
                             *w_off,
                             keyword,
-                            format!(
-                                "weight w = {} would make the position non-finite",
-                                show(w_tok)
-                            ),
+                            format!("weight w = {} would make the position non-finite", show(w_tok)),
                         ));
                     }
                     for (_, tok) in args {
@@ -458,20 +400,10 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
             }
             "vt" => {
                 if n_vt >= limits.elements {
-                    return Err(at.err(
-                        kw_off,
-                        keyword,
-                        format!("more than {} texture coordinates", limits.elements),
-                    ));
+                    return Err(at.err(kw_off, keyword, format!("more than {} texture coordinates", limits.elements)));
                 }
                 if !(1..=3).contains(&args.len()) {
-                    return Err(wrong_count(
-                        &at,
-                        kw_off,
-                        keyword,
-                        args,
-                        "1 to 3 coordinates u [v [w]]",
-                    ));
+                    return Err(wrong_count(&at, kw_off, keyword, args, "1 to 3 coordinates u [v [w]]"));
                 }
                 for &(off, tok) in args {
                     parse_coordinate(&at, off, keyword, tok)?;
@@ -489,20 +421,10 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
             }
             "vn" => {
                 if n_vn >= limits.elements {
-                    return Err(at.err(
-                        kw_off,
-                        keyword,
-                        format!("more than {} normals", limits.elements),
-                    ));
+                    return Err(at.err(kw_off, keyword, format!("more than {} normals", limits.elements)));
                 }
                 if args.len() != 3 {
-                    return Err(wrong_count(
-                        &at,
-                        kw_off,
-                        keyword,
-                        args,
-                        "3 components x y z",
-                    ));
+                    return Err(wrong_count(&at, kw_off, keyword, args, "3 components x y z"));
                 }
                 out.clean.push_str("vn");
                 for &(off, tok) in args {
@@ -518,27 +440,17 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                     return Err(at.err(
                         kw_off,
                         "f",
-                        format!(
-                            "a face needs at least 3 vertices, this one has {}",
-                            args.len()
-                        ),
+                        format!("a face needs at least 3 vertices, this one has {}", args.len()),
                     ));
                 }
                 if args.len() > MAX_FACE_ARITY {
-                    return Err(at.err(
-                        kw_off,
-                        "f",
-                        format!("a face may have at most {MAX_FACE_ARITY} vertices"),
-                    ));
+                    return Err(at.err(kw_off, "f", format!("a face may have at most {MAX_FACE_ARITY} vertices")));
                 }
                 if out.corner_flags.len() + args.len() > limits.corners {
                     return Err(at.err(
                         kw_off,
                         "f",
-                        format!(
-                            "more than {} face vertices in the file (size limit)",
-                            limits.corners
-                        ),
+                        format!("more than {} face vertices in the file (size limit)", limits.corners),
                     ));
                 }
                 resolved.clear();
@@ -553,11 +465,7 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                     };
                     let (v_off, v_tok) = next_part().unwrap_or((off, ""));
                     if v_tok.is_empty() {
-                        return Err(at.err(
-                            v_off,
-                            "f",
-                            format!("`{}` has no vertex index", show(tok)),
-                        ));
+                        return Err(at.err(v_off, "f", format!("`{}` has no vertex index", show(tok))));
                     }
                     let v = resolve_index(&at, v_off, v_tok, n_v, IndexKind::Position)?;
                     let mut vt = NONE;
@@ -576,10 +484,7 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                         return Err(at.err(
                             x_off,
                             "f",
-                            format!(
-                                "`{}` has more than 3 `/`-separated indices (v/vt/vn)",
-                                show(tok)
-                            ),
+                            format!("`{}` has more than 3 `/`-separated indices (v/vt/vn)", show(tok)),
                         ));
                     }
                     resolved.push((v, vt, vn));
@@ -588,11 +493,7 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                 for &(v, vt, vn) in &resolved {
                     let flags = u8::from(vt != NONE) * HAS_VT + u8::from(vn != NONE) * HAS_VN;
                     out.corner_flags.push(flags);
-                    let (v, vt, vn) = (
-                        u64::from(v) + 1,
-                        u64::from(vt).wrapping_add(1),
-                        u64::from(vn).wrapping_add(1),
-                    );
+                    let (v, vt, vn) = (u64::from(v) + 1, u64::from(vt).wrapping_add(1), u64::from(vn).wrapping_add(1));
                     // Writing to a String cannot fail.
                     let _ = match flags {
                         0 => write!(out.clean, " {v}"),
@@ -602,20 +503,11 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                     };
                 }
                 out.clean.push('\n');
-                out.faces.push(FaceInfo {
-                    arity: resolved.len() as u32,
-                    group,
-                });
+                out.faces.push(FaceInfo { arity: resolved.len() as u32, group });
             }
             "s" => {
                 let [(off, tok)] = args else {
-                    return Err(wrong_count(
-                        &at,
-                        kw_off,
-                        keyword,
-                        args,
-                        "one value: a group number or `off`",
-                    ));
+                    return Err(wrong_count(&at, kw_off, keyword, args, "one value: a group number or `off`"));
                 };
                 out.has_groups = true;
                 group = if tok.eq_ignore_ascii_case("off") {
@@ -634,13 +526,8 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
                 };
             }
             "o" | "g" => {
-                let name = line
-                    .get(kw_off + keyword.len()..)
-                    .unwrap_or_default()
-                    .split('#')
-                    .next()
-                    .unwrap_or_default()
-                    .trim();
+                let name =
+                    line.get(kw_off + keyword.len()..).unwrap_or_default().split('#').next().unwrap_or_default().trim();
                 if !name.is_empty() {
                     if keyword == "o" && out.name.is_none() {
                         out.name = Some(name.to_owned());
@@ -651,17 +538,11 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
             }
             // Materials come from the scene file; free-form geometry, points and lines are not
             // drawn. All of these are legal OBJ and tolerated.
-            "mtllib" | "usemtl" | "l" | "p" | "vp" | "cstype" | "deg" | "bmat" | "step"
-            | "curv" | "curv2" | "surf" | "parm" | "trim" | "hole" | "scrv" | "sp" | "end"
-            | "con" | "mg" | "bevel" | "c_interp" | "d_interp" | "lod" | "maplib" | "usemap"
-            | "shadow_obj" | "trace_obj" | "ctech" | "stech" | "call" | "csh" => {}
+            "mtllib" | "usemtl" | "l" | "p" | "vp" | "cstype" | "deg" | "bmat" | "step" | "curv" | "curv2" | "surf"
+            | "parm" | "trim" | "hole" | "scrv" | "sp" | "end" | "con" | "mg" | "bevel" | "c_interp" | "d_interp"
+            | "lod" | "maplib" | "usemap" | "shadow_obj" | "trace_obj" | "ctech" | "stech" | "call" | "csh" => {}
             _ => {
-                log::debug!(
-                    "{}:{}: ignoring unknown OBJ statement `{}`",
-                    file.display(),
-                    at.number,
-                    show(keyword)
-                );
+                log::debug!("{}:{}: ignoring unknown OBJ statement `{}`", file.display(), at.number, show(keyword));
             }
         }
     }
@@ -673,13 +554,7 @@ fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, InputError> {
 
 /// An error for a statement with the wrong number of components: at the first extra token
 /// where there are too many, else at the keyword.
-fn wrong_count(
-    at: &At,
-    kw_off: usize,
-    keyword: &str,
-    args: &[(usize, &str)],
-    expected: &str,
-) -> InputError {
+fn wrong_count(at: &At, kw_off: usize, keyword: &str, args: &[(usize, &str)], expected: &str) -> InputError {
     let msg = format!("expected {expected}, found {} value(s)", args.len());
     let max = match keyword {
         "v" => 6,
@@ -725,17 +600,10 @@ fn read_with_tobj(scan: &Scan, file: &Path) -> Result<Geometry, InputError> {
     };
     // Materials come from the scene file: a missing or broken .mtl must not fail the model
     // (the sanitised text has no `mtllib` lines, so this is only a safeguard).
-    let (models, _materials) = tobj::load_obj_buf(&mut scan.clean.as_bytes(), &options, |_| {
-        Ok(Default::default())
-    })
-    .map_err(|e| InputError::new(file, format!("OBJ reader failed after validation: {e}")))?;
+    let (models, _materials) = tobj::load_obj_buf(&mut scan.clean.as_bytes(), &options, |_| Ok(Default::default()))
+        .map_err(|e| InputError::new(file, format!("OBJ reader failed after validation: {e}")))?;
 
-    let mismatch = || {
-        InputError::new(
-            file,
-            "internal error: the OBJ reader's faces do not match the validated file",
-        )
-    };
+    let mismatch = || InputError::new(file, "internal error: the OBJ reader's faces do not match the validated file");
     let mut g = Geometry {
         positions: Vec::new(),
         texcoords: Vec::new(),
@@ -751,30 +619,16 @@ fn read_with_tobj(scan: &Scan, file: &Path) -> Result<Geometry, InputError> {
             return Err(mismatch());
         }
         let base = |len: usize| u32::try_from(len).map_err(|_| mismatch());
-        let (p0, t0, n0) = (
-            base(g.positions.len())?,
-            base(g.texcoords.len())?,
-            base(g.normals.len())?,
-        );
-        g.positions.extend(
-            m.positions
-                .chunks_exact(3)
-                .map(|c| Vec3::new(c[0], c[1], c[2])),
-        );
-        g.texcoords
-            .extend(m.texcoords.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
+        let (p0, t0, n0) = (base(g.positions.len())?, base(g.texcoords.len())?, base(g.normals.len())?);
+        g.positions.extend(m.positions.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        g.texcoords.extend(m.texcoords.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
         g.normals.extend(m.normals.chunks_exact(3).map(|c| {
             // Scaled first, so that huge or tiny (but finite) normals still normalise.
             let v = Vec3::new(c[0], c[1], c[2]);
-            (v / v.abs().max_element())
-                .try_normalize()
-                .unwrap_or(Vec3::ZERO)
+            (v / v.abs().max_element()).try_normalize().unwrap_or(Vec3::ZERO)
         }));
         for k in 0..corners {
-            let flags = *scan
-                .corner_flags
-                .get(g.corners.len())
-                .ok_or_else(mismatch)?;
+            let flags = *scan.corner_flags.get(g.corners.len()).ok_or_else(mismatch)?;
             let p = m.indices.get(k).ok_or_else(mismatch)?.saturating_add(p0);
             let t = match m.texcoord_indices.get(k) {
                 Some(&t) if flags & HAS_VT != 0 => t.saturating_add(t0),
@@ -815,11 +669,7 @@ fn newell_normal(points: &[Vec3]) -> Vec3 {
     let mut n = Vec3::ZERO;
     for (i, a) in points.iter().enumerate() {
         let b = points[(i + 1) % points.len()];
-        n += Vec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
+        n += Vec3::new((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y));
     }
     n
 }
@@ -845,10 +695,7 @@ fn triangulate_polygon(points: &[Vec3], out: &mut Vec<[usize; 3]>) {
     // 2D coordinates in the polygon's plane, oriented so the polygon winds counter-clockwise.
     let u = normal.any_orthonormal_vector();
     let v = normal.cross(u);
-    let p2: Vec<Vec2> = points
-        .iter()
-        .map(|p| Vec2::new(p.dot(u), p.dot(v)))
-        .collect();
+    let p2: Vec<Vec2> = points.iter().map(|p| Vec2::new(p.dot(u), p.dot(v))).collect();
     let turn = |a: usize, b: usize, c: usize| (p2[b] - p2[a]).perp_dot(p2[c] - p2[b]);
     let convex = (0..n).all(|i| turn(i, (i + 1) % n, (i + 2) % n) >= 0.0);
     if convex || n > MAX_EAR_CLIP_CORNERS {
@@ -856,9 +703,7 @@ fn triangulate_polygon(points: &[Vec3], out: &mut Vec<[usize; 3]>) {
         return;
     }
     let inside = |p: Vec2, a: Vec2, b: Vec2, c: Vec2| {
-        (b - a).perp_dot(p - a) >= 0.0
-            && (c - b).perp_dot(p - b) >= 0.0
-            && (a - c).perp_dot(p - c) >= 0.0
+        (b - a).perp_dot(p - a) >= 0.0 && (c - b).perp_dot(p - b) >= 0.0 && (a - c).perp_dot(p - c) >= 0.0
     };
     let mut ring = all;
     while ring.len() > 3 {
@@ -866,10 +711,7 @@ fn triangulate_polygon(points: &[Vec3], out: &mut Vec<[usize; 3]>) {
         let ear = (0..m).find(|&i| {
             let (a, b, c) = (ring[(i + m - 1) % m], ring[i], ring[(i + 1) % m]);
             turn(a, b, c) > 0.0
-                && ring
-                    .iter()
-                    .filter(|&&q| q != a && q != b && q != c)
-                    .all(|&q| !inside(p2[q], p2[a], p2[b], p2[c]))
+                && ring.iter().filter(|&&q| q != a && q != b && q != c).all(|&q| !inside(p2[q], p2[a], p2[b], p2[c]))
         });
         match ear {
             Some(i) => {
@@ -890,9 +732,7 @@ struct DisjointSets {
 
 impl DisjointSets {
     fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-        }
+        Self { parent: (0..n as u32).collect() }
     }
 
     fn find(&mut self, mut x: u32) -> u32 {
@@ -935,10 +775,7 @@ fn triangle_normals(tris: &[[Vec3; 3]]) -> TriangleNormals {
     for &[a, b, c] in tris {
         let cross = (b - a).cross(c - a);
         let len = cross.length();
-        let longest = (b - a)
-            .length_squared()
-            .max((c - b).length_squared())
-            .max((a - c).length_squared());
+        let longest = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
         // Relative threshold: a sliver whose height is ~1e-6 of its length has a normal made of
         // rounding noise.
         let degenerate = !(len.is_finite() && len > 1e-6 * longest);
@@ -953,8 +790,7 @@ fn triangle_normals(tris: &[[Vec3; 3]]) -> TriangleNormals {
             t.area.push(Vec3::ZERO);
         } else {
             t.unit.push(Some(cross / len));
-            t.angle
-                .push([corner(a, b, c), corner(b, c, a), corner(c, a, b)]);
+            t.angle.push([corner(a, b, c), corner(b, c, a), corner(c, a, b)]);
             t.area.push(cross);
         }
     }
@@ -1013,10 +849,7 @@ fn compute_corner_normals(
                 let n = if group == 0 {
                     face_normal
                 } else {
-                    group_sum
-                        .get(&(w, group))
-                        .and_then(|s| s.try_normalize())
-                        .or(face_normal)
+                    group_sum.get(&(w, group)).and_then(|s| s.try_normalize()).or(face_normal)
                 };
                 out[t * 3 + j] = n.unwrap_or_else(|| position_normal(w));
             }
@@ -1035,9 +868,8 @@ fn compute_corner_normals(
             end += 1;
         }
         if end - t > 1 {
-            let mut by_weld: Vec<(u32, u32)> = (t..end)
-                .flat_map(|tt| (0..3).map(move |j| (tri_welds[tt][j], (tt * 3 + j) as u32)))
-                .collect();
+            let mut by_weld: Vec<(u32, u32)> =
+                (t..end).flat_map(|tt| (0..3).map(move |j| (tri_welds[tt][j], (tt * 3 + j) as u32))).collect();
             by_weld.sort_unstable();
             for pair in by_weld.windows(2) {
                 if pair[0].0 == pair[1].0 {
@@ -1080,9 +912,7 @@ fn compute_corner_normals(
         let run = &edges[start..end];
         // Manifold edges have two faces; bound the pairing on non-manifold fans.
         let pairs: Vec<(usize, usize)> = if run.len() <= 8 {
-            (0..run.len())
-                .flat_map(|i| (i + 1..run.len()).map(move |k| (i, k)))
-                .collect()
+            (0..run.len()).flat_map(|i| (i + 1..run.len()).map(move |k| (i, k))).collect()
         } else {
             (1..run.len()).map(|i| (i - 1, i)).collect()
         };
@@ -1118,10 +948,8 @@ fn compute_corner_normals(
     for t in 0..n_tris {
         for j in 0..3 {
             let root = sets.find((t * 3 + j) as u32);
-            out[t * 3 + j] = sums[root as usize]
-                .try_normalize()
-                .or(tn.unit[t])
-                .unwrap_or_else(|| position_normal(tri_welds[t][j]));
+            out[t * 3 + j] =
+                sums[root as usize].try_normalize().or(tn.unit[t]).unwrap_or_else(|| position_normal(tri_welds[t][j]));
         }
     }
     out
@@ -1167,54 +995,28 @@ fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> Mesh {
         first += arity;
     }
 
-    let tri_welds: Vec<[u32; 3]> = tri_corners
-        .iter()
-        .map(|t| t.map(|c| weld_of_position[g.corners[c as usize].p as usize]))
-        .collect();
+    let tri_welds: Vec<[u32; 3]> =
+        tri_corners.iter().map(|t| t.map(|c| weld_of_position[g.corners[c as usize].p as usize])).collect();
     let given_normal = |c: u32| {
         let n = g.corners[c as usize].n;
-        if n == NONE {
-            None
-        } else {
-            Some(g.normals[n as usize]).filter(|v| *v != Vec3::ZERO)
-        }
+        if n == NONE { None } else { Some(g.normals[n as usize]).filter(|v| *v != Vec3::ZERO) }
     };
-    let need_computed = tri_corners
-        .iter()
-        .flatten()
-        .any(|&c| given_normal(c).is_none());
+    let need_computed = tri_corners.iter().flatten().any(|&c| given_normal(c).is_none());
     let computed = if need_computed {
-        let tris_pos: Vec<[Vec3; 3]> = tri_welds
-            .iter()
-            .map(|w| w.map(|i| weld_positions[i as usize]))
-            .collect();
-        compute_corner_normals(
-            scan,
-            &tri_welds,
-            &tri_face,
-            &tris_pos,
-            weld_positions.len(),
-            crease_deg,
-        )
+        let tris_pos: Vec<[Vec3; 3]> = tri_welds.iter().map(|w| w.map(|i| weld_positions[i as usize])).collect();
+        compute_corner_normals(scan, &tri_welds, &tri_face, &tris_pos, weld_positions.len(), crease_deg)
     } else {
         Vec::new()
     };
 
     let has_uvs = g.corners.iter().any(|c| c.t != NONE);
-    let mut mesh = Mesh {
-        name,
-        has_uvs,
-        indices: Vec::with_capacity(tri_corners.len() * 3),
-        ..Default::default()
-    };
+    let mut mesh = Mesh { name, has_uvs, indices: Vec::with_capacity(tri_corners.len() * 3), ..Default::default() };
     let mut vertex_map: HashMap<(u32, u32, [u32; 3]), u32> = HashMap::new();
     for (t, tri) in tri_corners.iter().enumerate() {
         for (j, &c) in tri.iter().enumerate() {
             let corner = g.corners[c as usize];
             let weld = tri_welds[t][j];
-            let normal = given_normal(c)
-                .or_else(|| computed.get(t * 3 + j).copied())
-                .unwrap_or(Vec3::Y);
+            let normal = given_normal(c).or_else(|| computed.get(t * 3 + j).copied()).unwrap_or(Vec3::Y);
             let key = (weld, corner.t, normal.to_array().map(f32::to_bits));
             let index = *vertex_map.entry(key).or_insert_with(|| {
                 mesh.positions.push(weld_positions[weld as usize]);
@@ -1241,9 +1043,7 @@ mod tests {
     fn testdata() -> Option<PathBuf> {
         let dir = std::env::var_os("ASHLIGHT_TESTDATA")
             .map(PathBuf::from)
-            .unwrap_or_else(|| {
-                PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata"))
-            });
+            .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata")));
         let obj = dir.join("obj");
         if obj.is_dir() {
             Some(obj)
@@ -1254,19 +1054,11 @@ mod tests {
     }
 
     fn parse(text: &str) -> Result<Mesh, InputError> {
-        parse_obj(
-            text.as_bytes(),
-            Path::new("test.obj"),
-            DEFAULT_CREASE_ANGLE_DEG,
-        )
+        parse_obj(text.as_bytes(), Path::new("test.obj"), DEFAULT_CREASE_ANGLE_DEG)
     }
 
     fn tri(mesh: &Mesh, t: usize) -> [usize; 3] {
-        [
-            mesh.indices[3 * t] as usize,
-            mesh.indices[3 * t + 1] as usize,
-            mesh.indices[3 * t + 2] as usize,
-        ]
+        [mesh.indices[3 * t] as usize, mesh.indices[3 * t + 1] as usize, mesh.indices[3 * t + 2] as usize]
     }
 
     /// Structural invariants every loaded mesh must have.
@@ -1301,12 +1093,8 @@ mod tests {
         for line in text.lines() {
             let mut w = line.split_whitespace();
             match w.next() {
-                Some("v") => v.push(Vec3::from_array(
-                    [0, 1, 2].map(|_| w.next().unwrap().parse().unwrap()),
-                )),
-                Some("vn") => vn.push(Vec3::from_array(
-                    [0, 1, 2].map(|_| w.next().unwrap().parse::<f32>().unwrap()),
-                )),
+                Some("v") => v.push(Vec3::from_array([0, 1, 2].map(|_| w.next().unwrap().parse().unwrap()))),
+                Some("vn") => vn.push(Vec3::from_array([0, 1, 2].map(|_| w.next().unwrap().parse::<f32>().unwrap()))),
                 Some("f") => match w.count() {
                     3 => tris += 1,
                     4 => quads += 1,
@@ -1320,17 +1108,11 @@ mod tests {
         // In this file vertex i uses normal i.
         let mut normal_at: HashMap<[u32; 3], Vec<Vec3>> = HashMap::new();
         for (p, n) in v.iter().zip(&vn) {
-            normal_at
-                .entry(p.to_array().map(f32::to_bits))
-                .or_default()
-                .push(n.normalize());
+            normal_at.entry(p.to_array().map(f32::to_bits)).or_default().push(n.normalize());
         }
         for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
             let file_normals = &normal_at[&p.to_array().map(f32::to_bits)];
-            assert!(
-                file_normals.iter().any(|f| f.dot(*n) > 1.0 - 1e-6),
-                "normal {n} at {p} is not one of the file's"
-            );
+            assert!(file_normals.iter().any(|f| f.dot(*n) > 1.0 - 1e-6), "normal {n} at {p} is not one of the file's");
         }
         assert!(mesh.positions.len() <= v.len());
     }
@@ -1349,8 +1131,7 @@ mod tests {
             ("fandisk.obj", 12_946, false),
         ] {
             let start = std::time::Instant::now();
-            let mesh = load_obj(&dir.join(file), DEFAULT_CREASE_ANGLE_DEG)
-                .unwrap_or_else(|e| panic!("{e}"));
+            let mesh = load_obj(&dir.join(file), DEFAULT_CREASE_ANGLE_DEG).unwrap_or_else(|e| panic!("{e}"));
             println!("{file}: {:?}", start.elapsed());
             assert_well_formed(&mesh);
             assert_eq!(mesh.triangle_count(), triangles, "{file}");
@@ -1375,12 +1156,7 @@ mod tests {
             .collect();
         let mesh = load_obj(&path, DEFAULT_CREASE_ANGLE_DEG).unwrap();
         for uv in &mesh.uvs {
-            assert!(
-                file_uvs
-                    .iter()
-                    .any(|f| (*f - *uv).abs().max_element() < 1e-6),
-                "uv {uv} not from the file"
-            );
+            assert!(file_uvs.iter().any(|f| (*f - *uv).abs().max_element() < 1e-6), "uv {uv} not from the file");
         }
     }
 
@@ -1422,10 +1198,7 @@ mod tests {
         for t in 0..mesh.triangle_count() {
             let v = tri(&mesh, t);
             for j in 0..3 {
-                let (a, b) = (
-                    key(mesh.positions[v[j]]),
-                    key(mesh.positions[v[(j + 1) % 3]]),
-                );
+                let (a, b) = (key(mesh.positions[v[j]]), key(mesh.positions[v[(j + 1) % 3]]));
                 edge_tris.entry((a.min(b), a.max(b))).or_default().push(t);
             }
         }
@@ -1433,12 +1206,7 @@ mod tests {
         for ((a, _), tris) in &edge_tris {
             let &[t1, t2] = tris.as_slice() else { continue };
             let (n1, n2) = (geometric_normal(&mesh, t1), geometric_normal(&mesh, t2));
-            let corner = |t: usize| {
-                tri(&mesh, t)
-                    .into_iter()
-                    .find(|&i| key(mesh.positions[i]) == *a)
-                    .unwrap()
-            };
+            let corner = |t: usize| tri(&mesh, t).into_iter().find(|&i| key(mesh.positions[i]) == *a).unwrap();
             let (c1, c2) = (corner(t1), corner(t2));
             if n1.dot(n2) < 60f32.to_radians().cos() - 0.05 {
                 sharp += 1;
@@ -1451,10 +1219,7 @@ mod tests {
             }
         }
         assert!(sharp > 100, "only {sharp} sharp edges found");
-        assert!(
-            smooth_edges > 10_000,
-            "only {smooth_edges} smooth edges found"
-        );
+        assert!(smooth_edges > 10_000, "only {smooth_edges} smooth edges found");
         assert!(mesh.positions.len() > smooth.positions.len() + 100);
     }
 
@@ -1464,10 +1229,7 @@ mod tests {
     #[test]
     fn computed_sphere_normals_are_radial() {
         let mut sphere =
-            super::super::primitives::build(super::super::primitives::Primitive::Sphere {
-                segments: 48,
-                rings: 24,
-            });
+            super::super::primitives::build(super::super::primitives::Primitive::Sphere { segments: 48, rings: 24 });
         sphere.normals.clear();
         let text = write_obj(&sphere);
         assert!(!text.contains("vn "));
@@ -1475,10 +1237,7 @@ mod tests {
         assert_well_formed(&mesh);
         let cos_1deg = 1f32.to_radians().cos();
         for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
-            assert!(
-                n.dot(p.normalize()) > cos_1deg,
-                "normal {n} at {p} is not radial"
-            );
+            assert!(n.dot(p.normalize()) > cos_1deg, "normal {n} at {p} is not radial");
         }
     }
 
@@ -1496,10 +1255,7 @@ mod tests {
             assert_eq!(mesh.triangle_count(), 12);
             assert_eq!(mesh.positions.len(), 24, "header {header:?}");
             for n in &mesh.normals {
-                assert!(
-                    (n.abs().max_element() - 1.0).abs() < 1e-6,
-                    "{n} not an axis"
-                );
+                assert!((n.abs().max_element() - 1.0).abs() < 1e-6, "{n} not an axis");
             }
             for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
                 assert!(p.dot(*n) > 0.0, "inward normal {n} at {p}");
@@ -1544,9 +1300,7 @@ mod tests {
         let mesh = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\n").unwrap();
         assert_well_formed(&mesh);
         assert!(mesh.normals.iter().all(|n| (*n - Vec3::Z).length() < 1e-6));
-        let mesh =
-            parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 3e38 3e38\nvn 1e-40 0 0\nf 1//1 2//1 3//2\n")
-                .unwrap();
+        let mesh = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 3e38 3e38\nvn 1e-40 0 0\nf 1//1 2//1 3//2\n").unwrap();
         assert_well_formed(&mesh);
     }
 
@@ -1606,14 +1360,7 @@ mod tests {
     #[test]
     fn write_obj_round_trips() {
         use super::super::primitives::{Primitive, build};
-        for p in [
-            Primitive::Cube,
-            Primitive::Sphere {
-                segments: 16,
-                rings: 8,
-            },
-            Primitive::Cone { segments: 12 },
-        ] {
+        for p in [Primitive::Cube, Primitive::Sphere { segments: 16, rings: 8 }, Primitive::Cone { segments: 12 }] {
             let mesh = build(p);
             let back = parse(&write_obj(&mesh)).unwrap();
             assert_eq!(back.triangle_count(), mesh.triangle_count());
@@ -1646,13 +1393,7 @@ mod tests {
         let cases: Vec<(String, usize, usize, &str, &str)> = vec![
             ("v 0 0 0\nv 1 x 0\n".into(), 2, 5, "v", "not a number"),
             ("v 0 0\n".into(), 1, 1, "v", "expected 3 coordinates"),
-            (
-                "v 0 0 0 1 2 3 4\n".into(),
-                1,
-                15,
-                "v",
-                "expected 3 coordinates",
-            ),
+            ("v 0 0 0 1 2 3 4\n".into(), 1, 15, "v", "expected 3 coordinates"),
             ("v 0 nan 0\n".into(), 1, 5, "v", "not a finite number"),
             ("v inf 0 0\n".into(), 1, 3, "v", "not a finite number"),
             ("v 1e39 0 0\n".into(), 1, 3, "v", "not a finite number"),
@@ -1664,40 +1405,16 @@ mod tests {
             (format!("{tri}f 1 2 0\n"), 4, 7, "f", "index 0"),
             (format!("{tri}f 1 2 4\n"), 4, 7, "f", "out of range"),
             (format!("{tri}f 1 2 -4\n"), 4, 7, "f", "out of range"),
-            (
-                format!("{tri}f 1 2 1000000000000\n"),
-                4,
-                7,
-                "f",
-                "out of range",
-            ),
-            (
-                format!("{tri}f 1 2 99999999999999999999999999\n"),
-                4,
-                7,
-                "f",
-                "out of range",
-            ),
+            (format!("{tri}f 1 2 1000000000000\n"), 4, 7, "f", "out of range"),
+            (format!("{tri}f 1 2 99999999999999999999999999\n"), 4, 7, "f", "out of range"),
             (format!("{tri}f 1 2\n"), 4, 1, "f", "at least 3"),
             (format!("{tri}f\n"), 4, 1, "f", "at least 3"),
             (format!("{tri}f 1 2 3/1\n"), 4, 9, "f", "texture coordinate"),
             (format!("{tri}vn 0 0 1\nf 1 2 3//2\n"), 5, 10, "f", "normal"),
             (format!("{tri}f 1 2 x\n"), 4, 7, "f", "not an index"),
             (format!("{tri}f 1 2 /1\n"), 4, 7, "f", "no vertex index"),
-            (
-                format!("{tri}vt 0 0\nvn 0 0 1\nf 1 2 3/1/1/1\n"),
-                6,
-                13,
-                "f",
-                "more than 3",
-            ),
-            (
-                format!("{tri}s maybe\nf 1 2 3\n"),
-                4,
-                3,
-                "s",
-                "smoothing group",
-            ),
+            (format!("{tri}vt 0 0\nvn 0 0 1\nf 1 2 3/1/1/1\n"), 6, 13, "f", "more than 3"),
+            (format!("{tri}s maybe\nf 1 2 3\n"), 4, 3, "s", "smoothing group"),
             (format!("{tri}s\n"), 4, 1, "s", "one value"),
             ("v 0 0 0 \\\n".into(), 1, 9, "v", "line continuation"),
             // Columns count characters, not bytes.
@@ -1739,24 +1456,13 @@ mod tests {
     /// us allocate without bound. The limits are lowered here so the test stays cheap.
     #[test]
     fn hostile_sizes_are_bounded() {
-        let limits = Limits {
-            corners: 10,
-            elements: 4,
-        };
-        let run = |text: &str| {
-            parse_obj_limited(text.as_bytes(), Path::new("big.obj"), 60.0, limits).unwrap_err()
-        };
+        let limits = Limits { corners: 10, elements: 4 };
+        let run = |text: &str| parse_obj_limited(text.as_bytes(), Path::new("big.obj"), 60.0, limits).unwrap_err();
         let e = run("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\n");
-        assert_eq!(
-            (e.line, e.column, e.field.as_deref()),
-            (Some(7), Some(1), Some("f"))
-        );
+        assert_eq!((e.line, e.column, e.field.as_deref()), (Some(7), Some(1), Some("f")));
         assert!(e.message.contains("more than 10"), "{e}");
         let e = run("v 0 0 0\nv 0 0 0\nv 0 0 0\nv 0 0 0\n  v 0 0 0\n");
-        assert_eq!(
-            (e.line, e.column, e.field.as_deref()),
-            (Some(5), Some(3), Some("v"))
-        );
+        assert_eq!((e.line, e.column, e.field.as_deref()), (Some(5), Some(3), Some("v")));
         let e = run("vn 0 0 1\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\nvn 0 0 1\n");
         assert_eq!((e.line, e.field.as_deref()), (Some(5), Some("vn")));
         // One face line longer than any real polygon, with the real limits.
@@ -1774,12 +1480,7 @@ mod tests {
     #[test]
     fn crease_angle_parameter() {
         let text = format!("{CUBE_POSITIONS}{CUBE_FACES}");
-        let at = |deg: f32| {
-            parse_obj(text.as_bytes(), Path::new("c.obj"), deg)
-                .unwrap()
-                .positions
-                .len()
-        };
+        let at = |deg: f32| parse_obj(text.as_bytes(), Path::new("c.obj"), deg).unwrap().positions.len();
         assert_eq!(at(180.0), 8);
         assert_eq!(at(95.0), 8);
         assert_eq!(at(60.0), 24);

@@ -60,11 +60,7 @@ pub fn build(p: Primitive) -> Mesh {
             "tetrahedron"
         }
         Primitive::Sphere { segments, rings } => {
-            sphere(
-                &mut b,
-                segments.clamp(MIN_SEGMENTS, MAX_SEGMENTS),
-                rings.clamp(MIN_RINGS, MAX_SEGMENTS),
-            );
+            sphere(&mut b, segments.clamp(MIN_SEGMENTS, MAX_SEGMENTS), rings.clamp(MIN_RINGS, MAX_SEGMENTS));
             "sphere"
         }
         Primitive::Cone { segments } => {
@@ -86,12 +82,7 @@ struct Builder {
 
 impl Builder {
     fn new() -> Self {
-        Self {
-            mesh: Mesh {
-                has_uvs: true,
-                ..Default::default()
-            },
-        }
+        Self { mesh: Mesh { has_uvs: true, ..Default::default() } }
     }
 
     fn vertex(&mut self, p: Vec3, n: Vec3, uv: Vec2) -> u32 {
@@ -110,9 +101,8 @@ impl Builder {
     fn square(&mut self, centre: Vec3, n: Vec3, up: Vec3) {
         let right = up.cross(n);
         let corners = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)];
-        let [a, b, c, d] = corners.map(|(s, t): (f32, f32)| {
-            self.vertex(centre + right * s + up * t, n, Vec2::new(s + 0.5, 0.5 - t))
-        });
+        let [a, b, c, d] =
+            corners.map(|(s, t): (f32, f32)| self.vertex(centre + right * s + up * t, n, Vec2::new(s + 0.5, 0.5 - t)));
         // (-,-) → (+,-) → (+,+) winds counter-clockwise seen from n, since right × up = n.
         self.triangle(a, b, c);
         self.triangle(a, c, d);
@@ -125,11 +115,7 @@ impl Builder {
         // Image top towards -Z on the top cap and +Z on the bottom cap (as the cube's faces),
         // so the texture is not mirrored seen from outside.
         let uv = |p: Vec3| {
-            if up_face {
-                Vec2::new(p.x + 0.5, p.z + 0.5)
-            } else {
-                Vec2::new(p.x + 0.5, 0.5 - p.z)
-            }
+            if up_face { Vec2::new(p.x + 0.5, p.z + 0.5) } else { Vec2::new(p.x + 0.5, 0.5 - p.z) }
         };
         let centre = self.vertex(Vec3::new(0.0, y, 0.0), n, Vec2::splat(0.5));
         let ring: Vec<u32> = (0..segments)
@@ -173,20 +159,12 @@ fn tetrahedron(b: &mut Builder) {
         let (s, c) = angle(j, 3);
         Vec3::new(radius * s, -1.0 / 6.0, radius * c)
     });
-    let faces = [
-        [apex, base[0], base[1]],
-        [apex, base[1], base[2]],
-        [apex, base[2], base[0]],
-        [base[0], base[2], base[1]],
-    ];
+    let faces =
+        [[apex, base[0], base[1]], [apex, base[1], base[2]], [apex, base[2], base[0]], [base[0], base[2], base[1]]];
     for [p, q, r] in faces {
         let n = (q - p).cross(r - p);
         // Outward means away from the centroid (the origin).
-        let (q, r) = if n.dot(p + q + r) > 0.0 {
-            (q, r)
-        } else {
-            (r, q)
-        };
+        let (q, r) = if n.dot(p + q + r) > 0.0 { (q, r) } else { (r, q) };
         let n = (q - p).cross(r - p).normalize();
         let a = b.vertex(p, n, Vec2::new(0.5, 0.0));
         let c = b.vertex(q, n, Vec2::new(0.0, 1.0));
@@ -216,21 +194,14 @@ fn sphere(b: &mut Builder, segments: u32, rings: u32) {
     for i in 1..rings {
         for j in 0..=segments {
             let n = point(i, f64::from(j));
-            let uv = Vec2::new(
-                (f64::from(j) / segs) as f32,
-                (f64::from(i) / f64::from(rings)) as f32,
-            );
+            let uv = Vec2::new((f64::from(j) / segs) as f32, (f64::from(i) / f64::from(rings)) as f32);
             b.vertex(n * 0.5, n, uv);
         }
     }
     let south: Vec<u32> = (0..segments)
         .map(|j| {
             let u = (f64::from(j) + 0.5) / segs;
-            b.vertex(
-                Vec3::new(0.0, -0.5, 0.0),
-                Vec3::NEG_Y,
-                Vec2::new(u as f32, 1.0),
-            )
+            b.vertex(Vec3::new(0.0, -0.5, 0.0), Vec3::NEG_Y, Vec2::new(u as f32, 1.0))
         })
         .collect();
     let at = |i: u32, j: u32| first_row + (i - 1) * row_len + j;
@@ -254,11 +225,7 @@ fn cone(b: &mut Builder, segments: u32) {
         .map(|j| {
             let (s, c) = angle(j, segments);
             let u = (f64::from(j) / segs) as f32;
-            b.vertex(
-                Vec3::new(0.5 * s, -0.5, 0.5 * c),
-                slant(s, c),
-                Vec2::new(u, 1.0),
-            )
+            b.vertex(Vec3::new(0.5 * s, -0.5, 0.5 * c), slant(s, c), Vec2::new(u, 1.0))
         })
         .collect();
     for j in 0..segments as usize {
@@ -266,11 +233,7 @@ fn cone(b: &mut Builder, segments: u32) {
         // vertex would have no well-defined normal.
         let mid = j as f64 + 0.5;
         let (s, c) = angle_at(mid, segments);
-        let apex = b.vertex(
-            Vec3::new(0.0, 0.5, 0.0),
-            slant(s, c),
-            Vec2::new((mid / segs) as f32, 0.0),
-        );
+        let apex = b.vertex(Vec3::new(0.0, 0.5, 0.0), slant(s, c), Vec2::new((mid / segs) as f32, 0.0));
         b.triangle(apex, base[j], base[j + 1]);
     }
     b.cap(-0.5, segments);
@@ -283,11 +246,7 @@ fn cylinder(b: &mut Builder, segments: u32) {
             .map(|j| {
                 let (s, c) = angle(j, segments);
                 let u = (f64::from(j) / segs) as f32;
-                b.vertex(
-                    Vec3::new(0.5 * s, y, 0.5 * c),
-                    Vec3::new(s, 0.0, c),
-                    Vec2::new(u, v),
-                )
+                b.vertex(Vec3::new(0.5 * s, y, 0.5 * c), Vec3::new(s, 0.0, c), Vec2::new(u, v))
             })
             .collect()
     };
@@ -309,10 +268,7 @@ mod tests {
     const CLOSED: [Primitive; 5] = [
         Primitive::Cube,
         Primitive::Tetrahedron,
-        Primitive::Sphere {
-            segments: 48,
-            rings: 24,
-        },
+        Primitive::Sphere { segments: 48, rings: 24 },
         Primitive::Cone { segments: 48 },
         Primitive::Cylinder { segments: 48 },
     ];
@@ -343,10 +299,7 @@ mod tests {
             assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-5, "{v}");
         }
         for uv in &mesh.uvs {
-            assert!(
-                uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all(),
-                "{uv}"
-            );
+            assert!(uv.cmpge(Vec2::ZERO).all() && uv.cmple(Vec2::ONE).all(), "{uv}");
         }
         // Everything fits in the unit cube around the origin.
         for p in &mesh.positions {
@@ -362,21 +315,14 @@ mod tests {
             let mesh = build(p);
             assert_well_formed(&mesh);
             for (pos, n) in mesh.positions.iter().zip(&mesh.normals) {
-                assert!(
-                    n.dot(*pos) > 0.0,
-                    "{p:?}: normal {n} at {pos} points inward"
-                );
+                assert!(n.dot(*pos) > 0.0, "{p:?}: normal {n} at {pos} points inward");
             }
             for t in 0..mesh.indices.len() / 3 {
                 let [a, b, c] = corners(&mesh, t);
-                let g = (mesh.positions[b] - mesh.positions[a])
-                    .cross(mesh.positions[c] - mesh.positions[a]);
+                let g = (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
                 assert!(g.length() > 1e-7, "{p:?}: degenerate triangle {t}");
                 for i in [a, b, c] {
-                    assert!(
-                        g.dot(mesh.normals[i]) > 0.0,
-                        "{p:?}: triangle {t} winds against its normals"
-                    );
+                    assert!(g.dot(mesh.normals[i]) > 0.0, "{p:?}: triangle {t} winds against its normals");
                 }
             }
         }
@@ -393,9 +339,7 @@ mod tests {
             for t in 0..mesh.indices.len() / 3 {
                 let c = corners(&mesh, t);
                 for j in 0..3 {
-                    *directed
-                        .entry((key(c[j]), key(c[(j + 1) % 3])))
-                        .or_default() += 1;
+                    *directed.entry((key(c[j]), key(c[(j + 1) % 3]))).or_default() += 1;
                 }
             }
             for (&(a, b), &count) in &directed {
@@ -413,20 +357,13 @@ mod tests {
         let tet_edge = 0.5 * 4.0 / 6f32.sqrt();
         for (p, expected, tolerance) in [
             (Primitive::Cube, 1.0, 1e-6),
-            (
-                Primitive::Tetrahedron,
-                tet_edge.powi(3) / (6.0 * 2f32.sqrt()),
-                1e-4,
-            ),
+            (Primitive::Tetrahedron, tet_edge.powi(3) / (6.0 * 2f32.sqrt()), 1e-4),
             (CLOSED[2], 4.0 / 3.0 * PI * 0.125, 0.01),
             (CLOSED[3], PI * 0.25 / 3.0, 0.01),
             (CLOSED[4], PI * 0.25, 0.01),
         ] {
             let v = volume(&build(p));
-            assert!(
-                (v / expected - 1.0).abs() < tolerance,
-                "{p:?}: volume {v}, expected {expected}"
-            );
+            assert!((v / expected - 1.0).abs() < tolerance, "{p:?}: volume {v}, expected {expected}");
         }
     }
 
@@ -469,10 +406,7 @@ mod tests {
                 [a.distance(b), b.distance(c), c.distance(a)]
             })
             .collect();
-        assert!(
-            edges.iter().all(|e| (e - edges[0]).abs() < 1e-6),
-            "not regular"
-        );
+        assert!(edges.iter().all(|e| (e - edges[0]).abs() < 1e-6), "not regular");
 
         let sphere = build(CLOSED[2]);
         for (p, n) in sphere.positions.iter().zip(&sphere.normals) {
@@ -520,11 +454,7 @@ mod tests {
     #[test]
     fn committed_models_are_up_to_date() {
         let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/models"));
-        for (file, p) in [
-            ("sphere.obj", CLOSED[2]),
-            ("cone.obj", CLOSED[3]),
-            ("cylinder.obj", CLOSED[4]),
-        ] {
+        for (file, p) in [("sphere.obj", CLOSED[2]), ("cone.obj", CLOSED[3]), ("cylinder.obj", CLOSED[4])] {
             let committed = std::fs::read_to_string(dir.join(file)).unwrap();
             assert!(
                 committed == super::super::mesh::write_obj(&build(p)),
@@ -538,10 +468,7 @@ mod tests {
     /// allocate gigabytes.
     #[test]
     fn segment_counts_are_clamped() {
-        let tiny = build(Primitive::Sphere {
-            segments: 0,
-            rings: 0,
-        });
+        let tiny = build(Primitive::Sphere { segments: 0, rings: 0 });
         assert_well_formed(&tiny);
         assert!(!tiny.indices.is_empty());
         let huge = build(Primitive::Cylinder { segments: u32::MAX });

@@ -32,20 +32,12 @@ const MAX_DECODE_ALLOC: u64 = MAX_TEXTURE_SIZE as u64 * MAX_TEXTURE_SIZE as u64 
 
 /// sRGB electro-optical transfer function (IEC 61966-2-1): encoded value in [0, 1] to linear.
 pub fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 /// Inverse of [`srgb_to_linear`] (IEC 61966-2-1): linear value in [0, 1] to sRGB-encoded.
 pub fn linear_to_srgb(c: f32) -> f32 {
-    if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
+    if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
 }
 
 /// Linear value of every sRGB byte: mip filtering and sampling decode millions of texels, and a
@@ -65,10 +57,7 @@ pub fn linear_to_srgb_byte(c: f32) -> u8 {
 /// Decode a PNG or JPEG. `file` is only used in error messages.
 pub fn decode_texture(bytes: &[u8], file: &Path) -> Result<TextureImage, InputError> {
     let format = image::guess_format(bytes).map_err(|_| {
-        InputError::new(
-            file,
-            "unknown image format: not a PNG or JPEG file (textures must be PNG or JPEG)",
-        )
+        InputError::new(file, "unknown image format: not a PNG or JPEG file (textures must be PNG or JPEG)")
     })?;
     if !matches!(format, ImageFormat::Png | ImageFormat::Jpeg) {
         return Err(InputError::new(
@@ -86,9 +75,7 @@ pub fn decode_texture(bytes: &[u8], file: &Path) -> Result<TextureImage, InputEr
     limits.max_image_height = Some(MAX_TEXTURE_SIZE);
     limits.max_alloc = Some(MAX_DECODE_ALLOC);
     reader.limits(limits);
-    let image = reader
-        .decode()
-        .map_err(|e| decode_error(file, format, &e))?;
+    let image = reader.decode().map_err(|e| decode_error(file, format, &e))?;
 
     let rgba = image.into_rgba8();
     let (width, height) = rgba.dimensions();
@@ -97,29 +84,17 @@ pub fn decode_texture(bytes: &[u8], file: &Path) -> Result<TextureImage, InputEr
     if level0.len() as u64 != u64::from(width) * u64::from(height) * 4 {
         return Err(InputError::new(
             file,
-            format!(
-                "decoder returned {} bytes for a {width}×{height} image",
-                level0.len()
-            ),
+            format!("decoder returned {} bytes for a {width}×{height} image", level0.len()),
         ));
     }
 
-    let name = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    Ok(TextureImage {
-        name,
-        width,
-        height,
-        levels: mip_chain(level0, width, height),
-    })
+    let name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok(TextureImage { name, width, height, levels: mip_chain(level0, width, height) })
 }
 
 /// Read and decode an image file from disk.
 pub fn load_texture(path: &Path) -> Result<TextureImage, InputError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| InputError::new(path, format!("cannot read: {e}")))?;
     decode_texture(&bytes, path)
 }
 
@@ -128,11 +103,7 @@ pub fn load_texture(path: &Path) -> Result<TextureImage, InputError> {
 /// PNG is parsed by hand: `image`'s PNG decoder reads on to the first data chunk before it
 /// reports dimensions, so a bare header claiming a huge size would fail as "truncated" instead
 /// of saying what is wrong with it. JPEG headers go through the decoder, which only parses markers.
-fn header_dimensions(
-    bytes: &[u8],
-    format: ImageFormat,
-    file: &Path,
-) -> Result<(u32, u32), InputError> {
+fn header_dimensions(bytes: &[u8], format: ImageFormat, file: &Path) -> Result<(u32, u32), InputError> {
     match format {
         ImageFormat::Png => png_header_dimensions(bytes)
             .ok_or_else(|| InputError::new(file, "corrupt PNG: missing or truncated IHDR header")),
@@ -301,11 +272,7 @@ mod tests {
         for &b in data {
             crc ^= u32::from(b);
             for _ in 0..8 {
-                crc = if crc & 1 != 0 {
-                    (crc >> 1) ^ 0xedb8_8320
-                } else {
-                    crc >> 1
-                };
+                crc = if crc & 1 != 0 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
             }
         }
         !crc
@@ -329,12 +296,7 @@ mod tests {
     }
 
     fn texture_from(width: u32, height: u32, rgba: Vec<u8>) -> TextureImage {
-        TextureImage {
-            name: "t".into(),
-            width,
-            height,
-            levels: mip_chain(rgba, width, height),
-        }
+        TextureImage { name: "t".into(), width, height, levels: mip_chain(rgba, width, height) }
     }
 
     #[test]
@@ -412,10 +374,7 @@ mod tests {
             })
             .collect();
         let e = decode_texture(&noise, Path::new("noise.bin")).unwrap_err();
-        assert!(
-            e.to_string().starts_with("noise.bin: unknown image format"),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with("noise.bin: unknown image format"), "{e}");
         // Valid signature, garbage after it: the decoder itself must fail gracefully.
         let mut fake = b"\x89PNG\r\n\x1a\n".to_vec();
         fake.extend_from_slice(&noise);
@@ -427,11 +386,7 @@ mod tests {
     fn missing_file_names_the_path() {
         // Failing means an I/O error loses the path the user gave.
         let e = load_texture(Path::new("/nonexistent/dir/t.png")).unwrap_err();
-        assert!(
-            e.to_string()
-                .starts_with("/nonexistent/dir/t.png: cannot read"),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with("/nonexistent/dir/t.png: cannot read"), "{e}");
     }
 
     #[test]
@@ -472,9 +427,7 @@ mod tests {
     fn sample_at_centres_between_texels_and_across_the_wrap() {
         // Failing means the CPU reference samples textures differently from the GPU sampler
         // (wrong texel centre, interpolating sRGB instead of linear, or clamping not repeating).
-        let rgba = vec![
-            255, 0, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255, 255, 255, 255, 255,
-        ];
+        let rgba = vec![255, 0, 0, 255, 0, 0, 255, 255, 0, 255, 0, 255, 255, 255, 255, 255];
         let tex = texture_from(2, 2, rgba);
         let red = DVec3::X;
         let blue = DVec3::Z;
@@ -485,26 +438,17 @@ mod tests {
         assert_eq!(tex.sample_linear(DVec2::new(1.25, -0.75)), red);
         // Halfway between red and blue: the linear mean, 0.5 each (not sRGB 0.5 decoded).
         let mid = tex.sample_linear(DVec2::new(0.5, 0.25));
-        assert!(
-            (mid - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12,
-            "{mid}"
-        );
+        assert!((mid - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12, "{mid}");
         // u = 0 and u = 1 lie between the last and first columns.
         for u in [0.0, 1.0] {
             let edge = tex.sample_linear(DVec2::new(u, 0.25));
-            assert!(
-                (edge - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12,
-                "{edge}"
-            );
+            assert!((edge - DVec3::new(0.5, 0.0, 0.5)).abs().max_element() < 1e-12, "{edge}");
         }
         // A grey texel (sRGB 128) interpolated with black gives half its linear value.
         let grey = texture_from(2, 1, vec![128, 128, 128, 255, 0, 0, 0, 255]);
         let half = grey.sample_linear(DVec2::new(0.5, 0.5)).x;
         assert!((half - 0.5 * f64::from(srgb_to_linear(128.0 / 255.0))).abs() < 1e-7);
-        assert_eq!(
-            tex.sample_linear(DVec2::new(f64::NAN, 0.25)),
-            tex.sample_linear(DVec2::new(0.0, 0.25))
-        );
+        assert_eq!(tex.sample_linear(DVec2::new(f64::NAN, 0.25)), tex.sample_linear(DVec2::new(0.0, 0.25)));
     }
 
     #[test]
@@ -518,11 +462,7 @@ mod tests {
             assert_eq!((tex.width, tex.height, tex.levels.len()), (512, 512, 10));
             assert_eq!(tex.levels[9].len(), 4);
         }
-        assert!(
-            mask.levels[0]
-                .chunks_exact(4)
-                .all(|t| t[0] == t[1] && t[1] == t[2] && t[3] == 255)
-        );
+        assert!(mask.levels[0].chunks_exact(4).all(|t| t[0] == t[1] && t[1] == t[2] && t[3] == 255));
         // The mask has both dark (matte) and bright (shiny) areas.
         assert!(mask.levels[0].chunks_exact(4).any(|t| t[0] < 40));
         assert!(mask.levels[0].chunks_exact(4).any(|t| t[0] > 220));

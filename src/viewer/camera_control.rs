@@ -39,17 +39,11 @@ impl CameraControl {
     }
 
     fn forward(&self) -> Vec3 {
-        Vec3::new(
-            self.pitch.cos() * self.yaw.cos(),
-            self.pitch.sin(),
-            self.pitch.cos() * self.yaw.sin(),
-        )
+        Vec3::new(self.pitch.cos() * self.yaw.cos(), self.pitch.sin(), self.pitch.cos() * self.yaw.sin())
     }
 
     fn apply(&mut self) {
-        let distance = (self.camera.target - self.camera.position)
-            .length()
-            .max(1e-3);
+        let distance = (self.camera.target - self.camera.position).length().max(1e-3);
         self.camera.target = self.camera.position + self.forward() * distance;
     }
 
@@ -57,9 +51,7 @@ impl CameraControl {
     pub fn update(&mut self, motion: Motion, dt: f32) {
         let f = self.forward();
         let right = f.cross(self.camera.up).normalize_or(Vec3::X);
-        let delta = (f * motion.forward + right * motion.right + self.camera.up * motion.up)
-            * self.speed
-            * dt;
+        let delta = (f * motion.forward + right * motion.right + self.camera.up * motion.up) * self.speed * dt;
         if delta.is_finite() && delta != Vec3::ZERO {
             self.camera.position += delta;
             self.camera.target += delta;
@@ -81,10 +73,7 @@ impl CameraControl {
     }
 
     pub fn reset(&mut self) {
-        *self = Self {
-            speed: self.initial_speed,
-            ..Self::new(self.initial)
-        };
+        *self = Self { speed: self.initial_speed, ..Self::new(self.initial) };
     }
 }
 
@@ -95,23 +84,12 @@ mod tests {
     // If this fails, a drag of zero or a reset would move the view: the camera would drift.
     #[test]
     fn look_keeps_direction_and_reset_restores() {
-        let cam = Camera {
-            position: Vec3::new(0.0, 2.0, 6.0),
-            target: Vec3::ZERO,
-            ..Camera::default()
-        };
+        let cam = Camera { position: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, ..Camera::default() };
         let mut c = CameraControl::new(cam);
         c.look(0.0, 0.0);
         assert!((c.camera.forward() - cam.forward()).length() < 1e-5);
         c.look(100.0, -40.0);
-        c.update(
-            Motion {
-                forward: 1.0,
-                right: 0.5,
-                up: 0.2,
-            },
-            0.5,
-        );
+        c.update(Motion { forward: 1.0, right: 0.5, up: 0.2 }, 0.5);
         assert!(c.camera.position != cam.position);
         c.reset();
         assert!((c.camera.position - cam.position).length() < 1e-6);
@@ -121,19 +99,9 @@ mod tests {
     // If this fails, W would not move the camera towards what it looks at.
     #[test]
     fn forward_moves_towards_target() {
-        let cam = Camera {
-            position: Vec3::new(0.0, 0.0, 5.0),
-            target: Vec3::ZERO,
-            ..Camera::default()
-        };
+        let cam = Camera { position: Vec3::new(0.0, 0.0, 5.0), target: Vec3::ZERO, ..Camera::default() };
         let mut c = CameraControl::new(cam);
-        c.update(
-            Motion {
-                forward: 1.0,
-                ..Motion::default()
-            },
-            1.0,
-        );
+        c.update(Motion { forward: 1.0, ..Motion::default() }, 1.0);
         assert!(c.camera.position.z < 5.0);
         assert!(c.camera.position.x.abs() < 1e-5);
     }

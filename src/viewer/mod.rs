@@ -60,13 +60,7 @@ pub fn display_available() -> bool {
 pub fn run(scene: Scene, options: ViewerOptions) -> anyhow::Result<ViewerStats> {
     let event_loop = EventLoop::new().context("cannot connect to the window system")?;
     event_loop.set_control_flow(ControlFlow::Poll);
-    let mut app = App {
-        scene,
-        options,
-        state: None,
-        error: None,
-        stats: ViewerStats::default(),
-    };
+    let mut app = App { scene, options, state: None, error: None, stats: ViewerStats::default() };
     event_loop.run_app(&mut app).context("window event loop")?;
     if let Some(e) = app.error.take() {
         return Err(e);
@@ -110,30 +104,14 @@ impl App {
         let attributes = Window::default_attributes()
             .with_title("ashlight")
             .with_inner_size(PhysicalSize::new(self.options.width, self.options.height));
-        let window = Arc::new(
-            event_loop
-                .create_window(attributes)
-                .context("cannot create a window")?,
-        );
-        let display = window
-            .display_handle()
-            .map_err(|e| anyhow!("display handle: {e}"))?
-            .as_raw();
-        let handle = window
-            .window_handle()
-            .map_err(|e| anyhow!("window handle: {e}"))?
-            .as_raw();
+        let window = Arc::new(event_loop.create_window(attributes).context("cannot create a window")?);
+        let display = window.display_handle().map_err(|e| anyhow!("display handle: {e}"))?.as_raw();
+        let handle = window.window_handle().map_err(|e| anyhow!("window handle: {e}"))?.as_raw();
         let required = ash_window::enumerate_required_extensions(display)
             .map_err(|e| anyhow!("this window system is not supported by Vulkan: {e}"))?;
         // SAFETY: ash-window returns pointers to static NUL-terminated extension names.
-        let extensions: Vec<&'static CStr> = required
-            .iter()
-            .map(|&p| unsafe { CStr::from_ptr(p) })
-            .collect();
-        let instance = Instance::new(&InstanceRequest {
-            validation: self.options.validation,
-            extensions,
-        })?;
+        let extensions: Vec<&'static CStr> = required.iter().map(|&p| unsafe { CStr::from_ptr(p) }).collect();
+        let instance = Instance::new(&InstanceRequest { validation: self.options.validation, extensions })?;
         let surface = Surface::new(&instance, display, handle)?;
         let device = Device::new(
             instance,
@@ -144,17 +122,9 @@ impl App {
             },
         )?;
         let size = window.inner_size();
-        let extent = vk::Extent2D {
-            width: size.width.max(1),
-            height: size.height.max(1),
-        };
+        let extent = vk::Extent2D { width: size.width.max(1), height: size.height.max(1) };
         let swapchain = Swapchain::new(&device, &surface, extent, None)?;
-        let renderer = Renderer::new(
-            &device,
-            &self.scene,
-            self.options.samples,
-            Consumer::Present,
-        )?;
+        let renderer = Renderer::new(&device, &self.scene, self.options.samples, Consumer::Present)?;
         let targets = Targets::new(&device, &renderer.pass, swapchain.extent)?;
         let present = Present::new(&device, swapchain.format)?;
         let framebuffers = swapchain
@@ -163,12 +133,7 @@ impl App {
             .map(|v| Framebuffer::new(&device, &present.pass, &[v.raw], swapchain.extent))
             .collect::<crate::vk::Result<Vec<_>>>()?;
         let frames = Frames::new(&device)?;
-        log::info!(
-            "viewer: {}×{}, {} samples",
-            swapchain.extent.width,
-            swapchain.extent.height,
-            renderer.samples()
-        );
+        log::info!("viewer: {}×{}, {} samples", swapchain.extent.width, swapchain.extent.height, renderer.samples());
         Ok(State {
             frames,
             framebuffers,
@@ -207,10 +172,7 @@ impl State {
         }
         self.frames.wait_all()?;
         self.device.wait_idle()?;
-        let extent = vk::Extent2D {
-            width: size.width,
-            height: size.height,
-        };
+        let extent = vk::Extent2D { width: size.width, height: size.height };
         self.framebuffers.clear();
         let swapchain = Swapchain::new(&self.device, &self.surface, extent, Some(&self.swapchain))?;
         self.swapchain = swapchain;
@@ -219,14 +181,7 @@ impl State {
             .swapchain
             .views
             .iter()
-            .map(|v| {
-                Framebuffer::new(
-                    &self.device,
-                    &self.present.pass,
-                    &[v.raw],
-                    self.swapchain.extent,
-                )
-            })
+            .map(|v| Framebuffer::new(&self.device, &self.present.pass, &[v.raw], self.swapchain.extent))
             .collect::<crate::vk::Result<Vec<_>>>()?;
         self.needs_recreate = false;
         Ok(true)
@@ -253,14 +208,7 @@ impl State {
         self.last_frame = now;
         let k = self.motion_keys;
         let axis = |pos: bool, neg: bool| f32::from(u8::from(pos)) - f32::from(u8::from(neg));
-        self.control.update(
-            Motion {
-                forward: axis(k[0], k[1]),
-                right: axis(k[3], k[2]),
-                up: axis(k[5], k[4]),
-            },
-            dt,
-        );
+        self.control.update(Motion { forward: axis(k[0], k[1]), right: axis(k[3], k[2]), up: axis(k[5], k[4]) }, dt);
 
         let slot = self.frames.index();
         let frame = self.frames.begin()?;
@@ -278,31 +226,14 @@ impl State {
         let frame = self.frames.current();
         let mut camera = self.control.camera;
         camera.fov_y_deg = scene.camera.fov_y_deg;
-        self.renderer.record(
-            cmd,
-            slot,
-            &self.targets,
-            scene,
-            &camera,
-            frame.timestamps.as_mut(),
-        )?;
-        self.present.record(
-            cmd,
-            slot,
-            self.targets.resolved.1.raw,
-            &self.framebuffers[index as usize],
-        );
+        self.renderer.record(cmd, slot, &self.targets, scene, &camera, frame.timestamps.as_mut())?;
+        self.present.record(cmd, slot, self.targets.resolved.1.raw, &self.framebuffers[index as usize]);
         if let Some(ts) = frame.timestamps.as_mut() {
             ts.mark(cmd, "present");
         }
         let render_finished = self.swapchain.render_finished[index as usize];
-        self.frames.submit(
-            Some((
-                image_available,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            )),
-            Some(render_finished),
-        )?;
+        self.frames
+            .submit(Some((image_available, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)), Some(render_finished))?;
         if self.swapchain.present(index)? {
             self.needs_recreate = true;
         }
@@ -310,10 +241,7 @@ impl State {
         self.frame_ms.push(dt * 1000.0);
         if self.title_timer.elapsed() > Duration::from_millis(500) && !self.frame_ms.is_empty() {
             let avg = self.frame_ms.iter().sum::<f32>() / self.frame_ms.len() as f32;
-            let gpu: Vec<String> = pass_times
-                .iter()
-                .map(|p| format!("{} {:.2}", p.name, p.ms))
-                .collect();
+            let gpu: Vec<String> = pass_times.iter().map(|p| format!("{} {:.2}", p.name, p.ms)).collect();
             self.window.set_title(&format!(
                 "ashlight: {avg:.2} ms/frame ({:.0} fps) | GPU ms: {}",
                 1000.0 / avg.max(1e-3),
@@ -392,20 +320,14 @@ impl ApplicationHandler for App {
                     }
                 }
             }
-            WindowEvent::MouseInput {
-                state: button_state,
-                button: MouseButton::Left,
-                ..
-            } => {
+            WindowEvent::MouseInput { state: button_state, button: MouseButton::Left, .. } => {
                 state.dragging = button_state == ElementState::Pressed;
                 state.last_cursor = None;
             }
             WindowEvent::CursorMoved { position, .. } => {
                 if state.dragging {
                     if let Some((x, y)) = state.last_cursor {
-                        state
-                            .control
-                            .look((position.x - x) as f32, (position.y - y) as f32);
+                        state.control.look((position.x - x) as f32, (position.y - y) as f32);
                     }
                     state.last_cursor = Some((position.x, position.y));
                 }

@@ -24,10 +24,8 @@ impl Buffer {
         usage: vk::BufferUsageFlags,
         location: MemoryLocation,
     ) -> Result<Self> {
-        let info = vk::BufferCreateInfo::default()
-            .size(size.max(4))
-            .usage(usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info =
+            vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
         let raw = unsafe { device.raw.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
@@ -41,21 +39,12 @@ impl Buffer {
             Ok(a) => a,
             Err(source) => {
                 unsafe { device.raw.destroy_buffer(raw, None) };
-                return Err(Error::Alloc {
-                    name: name.into(),
-                    source,
-                });
+                return Err(Error::Alloc { name: name.into(), source });
             }
         };
-        let buffer = Self {
-            raw,
-            size,
-            allocation: Some(allocation),
-            device: device.clone(),
-        };
+        let buffer = Self { raw, size, allocation: Some(allocation), device: device.clone() };
         if let Some(a) = &buffer.allocation {
-            unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }
-                .vk("vkBindBufferMemory")?;
+            unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }.vk("vkBindBufferMemory")?;
         }
         Ok(buffer)
     }
@@ -75,10 +64,7 @@ impl Buffer {
 
     /// The mapped bytes (host-visible buffers only).
     pub fn mapped(&self) -> Option<&[u8]> {
-        self.allocation
-            .as_ref()
-            .and_then(|a| a.mapped_slice())
-            .map(|s| &s[..self.size as usize])
+        self.allocation.as_ref().and_then(|a| a.mapped_slice()).map(|s| &s[..self.size as usize])
     }
 
     /// Copy `data` into the mapped memory at `offset`.
@@ -88,14 +74,10 @@ impl Buffer {
             .allocation
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
-            .ok_or_else(|| {
-                Error::Unsupported("write to a buffer that is not host-visible".into())
-            })?;
+            .ok_or_else(|| Error::Unsupported("write to a buffer that is not host-visible".into()))?;
         let end = offset + data.len();
         if end > size {
-            return Err(Error::Unsupported(format!(
-                "buffer write of {end} bytes past its size {size}"
-            )));
+            return Err(Error::Unsupported(format!("buffer write of {end} bytes past its size {size}")));
         }
         slice[offset..end].copy_from_slice(data);
         Ok(())

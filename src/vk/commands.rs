@@ -16,15 +16,9 @@ pub struct CommandPool {
 
 impl CommandPool {
     pub fn new(device: &Arc<Device>, flags: vk::CommandPoolCreateFlags) -> Result<Self> {
-        let info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(device.queue_family)
-            .flags(flags);
-        let raw =
-            unsafe { device.raw.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        let info = vk::CommandPoolCreateInfo::default().queue_family_index(device.queue_family).flags(flags);
+        let raw = unsafe { device.raw.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
+        Ok(Self { raw, device: device.clone() })
     }
 
     pub fn allocate(&self, count: u32) -> Result<Vec<vk::CommandBuffer>> {
@@ -50,36 +44,25 @@ pub fn one_shot(device: &Arc<Device>, record: impl FnOnce(vk::CommandBuffer)) ->
     unsafe {
         d.begin_command_buffer(
             cmd,
-            &vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
         )
         .vk("vkBeginCommandBuffer")?;
         record(cmd);
         d.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
-        let fence = d
-            .create_fence(&vk::FenceCreateInfo::default(), None)
-            .vk("vkCreateFence")?;
+        let fence = d.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
         let cmds = [cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
         let result = d
             .queue_submit(device.queue, &submit, fence)
             .vk("vkQueueSubmit")
-            .and_then(|_| {
-                d.wait_for_fences(&[fence], true, u64::MAX)
-                    .vk("vkWaitForFences")
-            });
+            .and_then(|_| d.wait_for_fences(&[fence], true, u64::MAX).vk("vkWaitForFences"));
         d.destroy_fence(fence, None);
         result
     }
 }
 
 /// A device-local buffer holding `data`, filled through a staging buffer.
-pub fn upload_buffer(
-    device: &Arc<Device>,
-    name: &str,
-    data: &[u8],
-    usage: vk::BufferUsageFlags,
-) -> Result<Buffer> {
+pub fn upload_buffer(device: &Arc<Device>, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
     let staging = Buffer::with_data(
         device,
         &format!("{name} (staging)"),
@@ -95,22 +78,12 @@ pub fn upload_buffer(
         MemoryLocation::GpuOnly,
     )?;
     one_shot(device, |cmd| unsafe {
-        let region = [vk::BufferCopy {
-            src_offset: 0,
-            dst_offset: 0,
-            size: data.len() as u64,
-        }];
-        device
-            .raw
-            .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region);
+        let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: data.len() as u64 }];
+        device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region);
         // The copy must land before any vertex/index/shader read of the buffer.
-        let barrier = [vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(
-                vk::AccessFlags::VERTEX_ATTRIBUTE_READ
-                    | vk::AccessFlags::INDEX_READ
-                    | vk::AccessFlags::SHADER_READ,
-            )];
+        let barrier = [vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::TRANSFER_WRITE).dst_access_mask(
+            vk::AccessFlags::VERTEX_ATTRIBUTE_READ | vk::AccessFlags::INDEX_READ | vk::AccessFlags::SHADER_READ,
+        )];
         device.raw.cmd_pipeline_barrier(
             cmd,
             vk::PipelineStageFlags::TRANSFER,
@@ -128,12 +101,7 @@ pub fn upload_buffer(
 
 /// A sampled image with every mip level given in `levels` (tightly packed texels, level 0 first),
 /// left in SHADER_READ_ONLY_OPTIMAL.
-pub fn upload_image(
-    device: &Arc<Device>,
-    name: &str,
-    desc: ImageDesc,
-    levels: &[&[u8]],
-) -> Result<Image> {
+pub fn upload_image(device: &Arc<Device>, name: &str, desc: ImageDesc, levels: &[&[u8]]) -> Result<Image> {
     let total: usize = levels.iter().map(|l| l.len()).sum();
     let mut packed = Vec::with_capacity(total);
     let mut offsets = Vec::with_capacity(levels.len());
@@ -148,11 +116,8 @@ pub fn upload_image(
         vk::BufferUsageFlags::TRANSFER_SRC,
         MemoryLocation::CpuToGpu,
     )?;
-    let desc = ImageDesc {
-        usage: desc.usage | vk::ImageUsageFlags::TRANSFER_DST,
-        mip_levels: levels.len() as u32,
-        ..desc
-    };
+    let desc =
+        ImageDesc { usage: desc.usage | vk::ImageUsageFlags::TRANSFER_DST, mip_levels: levels.len() as u32, ..desc };
     let image = Image::new(device, name, desc)?;
     let range = image.full_range();
     one_shot(device, |cmd| unsafe {

@@ -12,27 +12,16 @@ pub struct DescriptorSetLayout {
 }
 
 impl DescriptorSetLayout {
-    pub fn new(
-        device: &Arc<Device>,
-        bindings: &[vk::DescriptorSetLayoutBinding<'_>],
-    ) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, bindings: &[vk::DescriptorSetLayoutBinding<'_>]) -> Result<Self> {
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(bindings);
-        let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
-            .vk("vkCreateDescriptorSetLayout")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
+        Ok(Self { raw, device: device.clone() })
     }
 }
 
 impl Drop for DescriptorSetLayout {
     fn drop(&mut self) {
-        unsafe {
-            self.device
-                .raw
-                .destroy_descriptor_set_layout(self.raw, None)
-        };
+        unsafe { self.device.raw.destroy_descriptor_set_layout(self.raw, None) };
     }
 }
 
@@ -43,31 +32,15 @@ pub struct DescriptorPool {
 }
 
 impl DescriptorPool {
-    pub fn new(
-        device: &Arc<Device>,
-        max_sets: u32,
-        sizes: &[vk::DescriptorPoolSize],
-    ) -> Result<Self> {
-        let sizes: Vec<_> = sizes
-            .iter()
-            .copied()
-            .filter(|s| s.descriptor_count > 0)
-            .collect();
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(max_sets.max(1))
-            .pool_sizes(&sizes);
-        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
-            .vk("vkCreateDescriptorPool")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+    pub fn new(device: &Arc<Device>, max_sets: u32, sizes: &[vk::DescriptorPoolSize]) -> Result<Self> {
+        let sizes: Vec<_> = sizes.iter().copied().filter(|s| s.descriptor_count > 0).collect();
+        let info = vk::DescriptorPoolCreateInfo::default().max_sets(max_sets.max(1)).pool_sizes(&sizes);
+        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
+        Ok(Self { raw, device: device.clone() })
     }
 
     pub fn allocate(&self, layouts: &[vk::DescriptorSetLayout]) -> Result<Vec<vk::DescriptorSet>> {
-        let info = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(self.raw)
-            .set_layouts(layouts);
+        let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(self.raw).set_layouts(layouts);
         unsafe { self.device.raw.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")
     }
 }
@@ -99,27 +72,14 @@ pub fn write_buffer(
     kind: vk::DescriptorType,
     buffer: vk::Buffer,
 ) {
-    let info = [vk::DescriptorBufferInfo {
-        buffer,
-        offset: 0,
-        range: vk::WHOLE_SIZE,
-    }];
-    let write = [vk::WriteDescriptorSet::default()
-        .dst_set(set)
-        .dst_binding(binding)
-        .descriptor_type(kind)
-        .buffer_info(&info)];
+    let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
+    let write =
+        [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(kind).buffer_info(&info)];
     unsafe { device.raw.update_descriptor_sets(&write, &[]) };
 }
 
 /// Point `set.binding` at a sampled image in SHADER_READ_ONLY_OPTIMAL.
-pub fn write_image(
-    device: &Device,
-    set: vk::DescriptorSet,
-    binding: u32,
-    view: vk::ImageView,
-    sampler: vk::Sampler,
-) {
+pub fn write_image(device: &Device, set: vk::DescriptorSet, binding: u32, view: vk::ImageView, sampler: vk::Sampler) {
     let info = [vk::DescriptorImageInfo {
         sampler,
         image_view: view,

@@ -78,22 +78,14 @@ pub struct Device {
 
 /// Every physical device with its facts, in the loader's order (the `--device` index).
 pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>> {
-    let devices =
-        unsafe { instance.raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
-    Ok(devices
-        .into_iter()
-        .map(|pd| (pd, describe(instance, pd)))
-        .collect())
+    let devices = unsafe { instance.raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    Ok(devices.into_iter().map(|pd| (pd, describe(instance, pd))).collect())
 }
 
 fn describe(instance: &Instance, pd: vk::PhysicalDevice) -> DeviceInfo {
     let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
     let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
-    unsafe {
-        instance
-            .raw
-            .get_physical_device_properties2(pd, &mut props2)
-    };
+    unsafe { instance.raw.get_physical_device_properties2(pd, &mut props2) };
     let props = props2.properties;
     let features = unsafe { instance.raw.get_physical_device_features(pd) };
     let limits = props.limits;
@@ -104,34 +96,20 @@ fn describe(instance: &Instance, pd: vk::PhysicalDevice) -> DeviceInfo {
         .map_or(0, |f| f.timestamp_valid_bits);
     let driver = format!(
         "{} {}",
-        driver_props
-            .driver_name_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        driver_props
-            .driver_info_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default()
+        driver_props.driver_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        driver_props.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
     );
     DeviceInfo {
-        name: props
-            .device_name_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        name: props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
         device_type: props.device_type,
         api_version: props.api_version,
         driver: driver.trim().to_owned(),
-        sample_counts: limits.framebuffer_color_sample_counts
-            & limits.framebuffer_depth_sample_counts,
+        sample_counts: limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts,
         max_image_array_layers: limits.max_image_array_layers,
         max_image_dimension_2d: limits.max_image_dimension2_d,
         max_push_constants_size: limits.max_push_constants_size,
         max_storage_buffer_range: limits.max_storage_buffer_range,
-        timestamp_period_ns: if valid_bits > 0 {
-            limits.timestamp_period
-        } else {
-            0.0
-        },
+        timestamp_period_ns: if valid_bits > 0 { limits.timestamp_period } else { 0.0 },
         timestamp_valid_bits: valid_bits,
         pipeline_statistics: features.pipeline_statistics_query == vk::TRUE,
         sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
@@ -154,69 +132,48 @@ impl Device {
     pub fn new(instance: Arc<Instance>, request: &DeviceRequest) -> Result<Arc<Self>> {
         let all = enumerate(&instance)?;
         if all.is_empty() {
-            return Err(Error::NoDriver(
-                "the Vulkan loader lists no physical devices".into(),
-            ));
+            return Err(Error::NoDriver("the Vulkan loader lists no physical devices".into()));
         }
         let queue_family_of = |pd: vk::PhysicalDevice| -> Option<u32> {
             let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
             families.iter().enumerate().find_map(|(i, f)| {
                 let i = i as u32;
                 let graphics = f.queue_flags.contains(vk::QueueFlags::GRAPHICS);
-                let present = request
-                    .surface
-                    .as_ref()
-                    .is_none_or(|(surface, loader)| unsafe {
-                        loader
-                            .get_physical_device_surface_support(pd, i, *surface)
-                            .unwrap_or(false)
-                    });
+                let present = request.surface.as_ref().is_none_or(|(surface, loader)| unsafe {
+                    loader.get_physical_device_surface_support(pd, i, *surface).unwrap_or(false)
+                });
                 (graphics && present).then_some(i)
             })
         };
         let (physical, info, queue_family) = match request.index {
             Some(index) => {
-                let (pd, info) = all.get(index).cloned().ok_or(Error::DeviceIndex {
-                    index,
-                    count: all.len(),
-                })?;
+                let (pd, info) = all.get(index).cloned().ok_or(Error::DeviceIndex { index, count: all.len() })?;
                 let family = queue_family_of(pd).ok_or_else(|| {
                     Error::NoSuitableDevice(format!(
                         "device {index} ({}) has no graphics queue{}",
                         info.name,
-                        if request.surface.is_some() {
-                            " that can present to the window"
-                        } else {
-                            ""
-                        }
+                        if request.surface.is_some() { " that can present to the window" } else { "" }
                     ))
                 })?;
                 (pd, info, family)
             }
             None => {
-                let mut candidates: Vec<_> = all
-                    .iter()
-                    .filter_map(|(pd, info)| queue_family_of(*pd).map(|f| (*pd, info.clone(), f)))
-                    .collect();
+                let mut candidates: Vec<_> =
+                    all.iter().filter_map(|(pd, info)| queue_family_of(*pd).map(|f| (*pd, info.clone(), f))).collect();
                 candidates.sort_by_key(|(_, info, _)| type_rank(info.device_type));
                 candidates.into_iter().next().ok_or_else(|| {
                     Error::NoSuitableDevice(format!(
                         "none of the {} device(s) has a graphics queue{}",
                         all.len(),
-                        if request.surface.is_some() {
-                            " that can present to the window"
-                        } else {
-                            ""
-                        }
+                        if request.surface.is_some() { " that can present to the window" } else { "" }
                     ))
                 })?
             }
         };
 
         let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
+        let queue_info =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         // Only features the renderer uses, and only where the device has them.
         let features = vk::PhysicalDeviceFeatures::default()
             .sampler_anisotropy(info.sampler_anisotropy)
@@ -228,18 +185,14 @@ impl Device {
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&extensions)
             .enabled_features(&features);
-        let raw = unsafe { instance.raw.create_device(physical, &device_info, None) }
-            .vk("vkCreateDevice")?;
+        let raw = unsafe { instance.raw.create_device(physical, &device_info, None) }.vk("vkCreateDevice")?;
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.raw.clone(),
             device: raw.clone(),
             physical_device: physical,
-            debug_settings: gpu_allocator::AllocatorDebugSettings {
-                log_leaks_on_shutdown: true,
-                ..Default::default()
-            },
+            debug_settings: gpu_allocator::AllocatorDebugSettings { log_leaks_on_shutdown: true, ..Default::default() },
             buffer_device_address: false,
             allocation_sizes: Default::default(),
         });
@@ -247,19 +200,11 @@ impl Device {
             Ok(a) => a,
             Err(source) => {
                 unsafe { raw.destroy_device(None) };
-                return Err(Error::Alloc {
-                    name: "allocator".into(),
-                    source,
-                });
+                return Err(Error::Alloc { name: "allocator".into(), source });
             }
         };
 
-        log::info!(
-            "using {} ({}), {}",
-            info.name,
-            info.type_name(),
-            info.driver
-        );
+        log::info!("using {} ({}), {}", info.name, info.type_name(), info.driver);
         Ok(Arc::new(Self {
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             raw,

@@ -45,18 +45,11 @@ impl Frames {
             let cmd = pool.allocate(1)?[0];
             // Created signalled so the first wait on each slot returns at once.
             let fence = unsafe {
-                device.raw.create_fence(
-                    &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
-                    None,
-                )
+                device.raw.create_fence(&vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED), None)
             }
             .vk("vkCreateFence")?;
-            let image_available = unsafe {
-                device
-                    .raw
-                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-            }
-            .vk("vkCreateSemaphore")?;
+            let image_available = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
+                .vk("vkCreateSemaphore")?;
             let timestamps = Timestamps::new(device, TIMESTAMPS_PER_FRAME)?;
             frames.push(Frame {
                 cmd,
@@ -68,12 +61,7 @@ impl Frames {
                 pool,
             });
         }
-        Ok(Self {
-            frames,
-            index: 0,
-            recording: false,
-            device: device.clone(),
-        })
+        Ok(Self { frames, index: 0, recording: false, device: device.clone() })
     }
 
     /// Wait until the GPU is done with the next frame slot, free its garbage, read its timings and
@@ -88,12 +76,10 @@ impl Frames {
             frame.last_times = ts.read()?;
         }
         unsafe {
-            d.reset_command_pool(frame.pool.raw, vk::CommandPoolResetFlags::empty())
-                .vk("vkResetCommandPool")?;
+            d.reset_command_pool(frame.pool.raw, vk::CommandPoolResetFlags::empty()).vk("vkResetCommandPool")?;
             d.begin_command_buffer(
                 frame.cmd,
-                &vk::CommandBufferBeginInfo::default()
-                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
             )
             .vk("vkBeginCommandBuffer")?;
         }
@@ -139,8 +125,7 @@ impl Frames {
             .signal_semaphores(&signal_sems)];
         unsafe {
             d.reset_fences(&[frame.fence]).vk("vkResetFences")?;
-            d.queue_submit(self.device.queue, &submit, frame.fence)
-                .vk("vkQueueSubmit")?;
+            d.queue_submit(self.device.queue, &submit, frame.fence).vk("vkQueueSubmit")?;
         }
         self.index = (self.index + 1) % self.frames.len();
         Ok(())
@@ -160,8 +145,7 @@ impl Frames {
     /// Wait for every frame and free all garbage.
     pub fn wait_all(&mut self) -> Result<()> {
         let fences: Vec<_> = self.frames.iter().map(|f| f.fence).collect();
-        unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }
-            .vk("vkWaitForFences")?;
+        unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }.vk("vkWaitForFences")?;
         for f in &mut self.frames {
             f.garbage.clear();
         }

@@ -21,14 +21,7 @@ pub struct ImageDesc {
 
 impl ImageDesc {
     pub fn new_2d(extent: vk::Extent2D, format: vk::Format, usage: vk::ImageUsageFlags) -> Self {
-        Self {
-            extent,
-            format,
-            usage,
-            samples: vk::SampleCountFlags::TYPE_1,
-            mip_levels: 1,
-            layers: 1,
-        }
+        Self { extent, format, usage, samples: vk::SampleCountFlags::TYPE_1, mip_levels: 1, layers: 1 }
     }
 }
 
@@ -41,9 +34,7 @@ pub struct Image {
 
 pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
     match format {
-        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => {
-            vk::ImageAspectFlags::DEPTH
-        }
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
         vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
             vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
         }
@@ -56,11 +47,7 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
-            .extent(vk::Extent3D {
-                width: desc.extent.width,
-                height: desc.extent.height,
-                depth: 1,
-            })
+            .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
             .mip_levels(desc.mip_levels)
             .array_layers(desc.layers)
             .samples(desc.samples)
@@ -81,21 +68,12 @@ impl Image {
             Ok(a) => a,
             Err(source) => {
                 unsafe { device.raw.destroy_image(raw, None) };
-                return Err(Error::Alloc {
-                    name: name.into(),
-                    source,
-                });
+                return Err(Error::Alloc { name: name.into(), source });
             }
         };
-        let image = Self {
-            raw,
-            desc,
-            allocation: Some(allocation),
-            device: device.clone(),
-        };
+        let image = Self { raw, desc, allocation: Some(allocation), device: device.clone() };
         if let Some(a) = &image.allocation {
-            unsafe { device.raw.bind_image_memory(raw, a.memory(), a.offset()) }
-                .vk("vkBindImageMemory")?;
+            unsafe { device.raw.bind_image_memory(raw, a.memory(), a.offset()) }.vk("vkBindImageMemory")?;
         }
         Ok(image)
     }
@@ -117,19 +95,9 @@ impl Image {
 
     /// A view of all levels; `D2_ARRAY` when the image has several layers.
     pub fn view(&self, name: &str) -> Result<ImageView> {
-        let view_type = if self.desc.layers > 1 {
-            vk::ImageViewType::TYPE_2D_ARRAY
-        } else {
-            vk::ImageViewType::TYPE_2D
-        };
-        ImageView::new(
-            &self.device,
-            name,
-            self.raw,
-            self.desc.format,
-            view_type,
-            self.full_range(),
-        )
+        let view_type =
+            if self.desc.layers > 1 { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D };
+        ImageView::new(&self.device, name, self.raw, self.desc.format, view_type, self.full_range())
     }
 
     /// A single-layer, single-level view (a render target for one layer of an array).
@@ -141,14 +109,7 @@ impl Image {
             base_array_layer: layer,
             layer_count: 1,
         };
-        ImageView::new(
-            &self.device,
-            name,
-            self.raw,
-            self.desc.format,
-            vk::ImageViewType::TYPE_2D,
-            range,
-        )
+        ImageView::new(&self.device, name, self.raw, self.desc.format, vk::ImageViewType::TYPE_2D, range)
     }
 }
 
@@ -181,10 +142,7 @@ impl ImageView {
             .format(format)
             .subresource_range(range);
         let raw = unsafe { device.raw.create_image_view(&info, None) }.vk("vkCreateImageView")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        Ok(Self { raw, device: device.clone() })
     }
 }
 
@@ -202,10 +160,7 @@ pub struct Sampler {
 impl Sampler {
     pub fn new(device: &Arc<Device>, info: &vk::SamplerCreateInfo<'_>) -> Result<Self> {
         let raw = unsafe { device.raw.create_sampler(info, None) }.vk("vkCreateSampler")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        Ok(Self { raw, device: device.clone() })
     }
 }
 

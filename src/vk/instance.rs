@@ -76,10 +76,8 @@ unsafe extern "system" fn debug_callback(
             .unwrap_or_default()
     };
     let counts = unsafe { (user as *const ValidationCounts).as_ref() };
-    let counted = severity.intersects(
-        vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
-            | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
-    );
+    let counted = severity
+        .intersects(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING);
     if counted {
         if let Some(counts) = counts {
             counts.record(severity, &text);
@@ -97,15 +95,12 @@ impl Instance {
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::NoDriver(e.to_string()))?;
 
         let mut layers: Vec<*const i8> = Vec::new();
-        let mut extensions: Vec<*const i8> =
-            request.extensions.iter().map(|e| e.as_ptr()).collect();
+        let mut extensions: Vec<*const i8> = request.extensions.iter().map(|e| e.as_ptr()).collect();
         let validation = request.validation;
         if validation {
-            let available = unsafe { entry.enumerate_instance_layer_properties() }
-                .vk("vkEnumerateInstanceLayerProperties")?;
-            let has_layer = available
-                .iter()
-                .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+            let available =
+                unsafe { entry.enumerate_instance_layer_properties() }.vk("vkEnumerateInstanceLayerProperties")?;
+            let has_layer = available.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
             if !has_layer {
                 return Err(Error::Unsupported(
                     "validation requested but VK_LAYER_KHRONOS_validation is not installed \
@@ -137,8 +132,7 @@ impl Instance {
             .pfn_user_callback(Some(debug_callback))
             .user_data(Arc::as_ptr(&counts) as *mut c_void);
         let enabled = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
-        let mut features =
-            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled);
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled);
 
         let mut info = vk::InstanceCreateInfo::default()
             .application_info(&app)
@@ -149,13 +143,10 @@ impl Instance {
             info = info.push_next(&mut messenger_info).push_next(&mut features);
         }
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDriver(
-                "the Vulkan loader found no compatible driver (ERROR_INCOMPATIBLE_DRIVER)".into(),
-            ),
-            result => Error::Vk {
-                call: "vkCreateInstance",
-                result,
-            },
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                Error::NoDriver("the Vulkan loader found no compatible driver (ERROR_INCOMPATIBLE_DRIVER)".into())
+            }
+            result => Error::Vk { call: "vkCreateInstance", result },
         })?;
 
         let debug = if validation {
@@ -169,23 +160,14 @@ impl Instance {
                 Ok(m) => Some((loader, m)),
                 Err(result) => {
                     unsafe { raw.destroy_instance(None) };
-                    return Err(Error::Vk {
-                        call: "vkCreateDebugUtilsMessengerEXT",
-                        result,
-                    });
+                    return Err(Error::Vk { call: "vkCreateDebugUtilsMessengerEXT", result });
                 }
             }
         } else {
             None
         };
 
-        Ok(Arc::new(Self {
-            debug,
-            counts,
-            raw,
-            entry,
-            validation,
-        }))
+        Ok(Arc::new(Self { debug, counts, raw, entry, validation }))
     }
 
     /// Validation messages counted so far (always zero without validation).

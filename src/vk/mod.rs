@@ -34,10 +34,7 @@ pub enum Error {
     #[error("device index {index} out of range: {count} device(s) found (see `ashlight info`)")]
     DeviceIndex { index: usize, count: usize },
     #[error("Vulkan call {call} failed: {result}")]
-    Vk {
-        call: &'static str,
-        result: vk::Result,
-    },
+    Vk { call: &'static str, result: vk::Result },
     #[error("GPU memory allocation `{name}` failed: {source}")]
     Alloc {
         name: String,

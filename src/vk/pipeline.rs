@@ -19,15 +19,10 @@ impl PipelineLayout {
         set_layouts: &[vk::DescriptorSetLayout],
         push_constants: &[vk::PushConstantRange],
     ) -> Result<Self> {
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(set_layouts)
-            .push_constant_ranges(push_constants);
-        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
-            .vk("vkCreatePipelineLayout")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        let info =
+            vk::PipelineLayoutCreateInfo::default().set_layouts(set_layouts).push_constant_ranges(push_constants);
+        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
+        Ok(Self { raw, device: device.clone() })
     }
 }
 
@@ -96,11 +91,9 @@ impl Pipeline {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(desc.vertex_bindings)
             .vertex_attribute_descriptions(desc.vertex_attributes);
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
+        let assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull)
@@ -110,8 +103,7 @@ impl Pipeline {
             .depth_clamp_enable(desc.depth_clamp)
             .depth_bias_enable(desc.dynamic_depth_bias)
             .line_width(1.0);
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_test)
             .depth_write_enable(desc.depth_write)
@@ -155,17 +147,10 @@ impl Pipeline {
             .layout(desc.layout)
             .render_pass(desc.render_pass)
             .subpass(0)];
-        let raw = unsafe {
-            device
-                .raw
-                .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
-        }
-        .map_err(|(_, e)| e)
-        .vk("vkCreateGraphicsPipelines")?[0];
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) }
+            .map_err(|(_, e)| e)
+            .vk("vkCreateGraphicsPipelines")?[0];
+        Ok(Self { raw, device: device.clone() })
     }
 }
 
@@ -190,10 +175,7 @@ pub fn set_viewport_rect(device: &Device, cmd: vk::CommandBuffer, extent: vk::Ex
         min_depth: 0.0,
         max_depth: 1.0,
     }];
-    let scissor = [vk::Rect2D {
-        offset: vk::Offset2D::default(),
-        extent,
-    }];
+    let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
     unsafe {
         device.raw.cmd_set_viewport(cmd, 0, &viewport);
         device.raw.cmd_set_scissor(cmd, 0, &scissor);

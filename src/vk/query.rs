@@ -28,26 +28,15 @@ impl Timestamps {
         if device.info.timestamp_valid_bits == 0 {
             return Ok(None);
         }
-        let info = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(capacity);
+        let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(capacity);
         let pool = unsafe { device.raw.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
-        Ok(Some(Self {
-            pool,
-            capacity,
-            names: Vec::new(),
-            device: device.clone(),
-        }))
+        Ok(Some(Self { pool, capacity, names: Vec::new(), device: device.clone() }))
     }
 
     /// Start of a command buffer: reset the pool and write the frame's first mark.
     pub fn begin(&mut self, cmd: vk::CommandBuffer) {
         self.names.clear();
-        unsafe {
-            self.device
-                .raw
-                .cmd_reset_query_pool(cmd, self.pool, 0, self.capacity)
-        };
+        unsafe { self.device.raw.cmd_reset_query_pool(cmd, self.pool, 0, self.capacity) };
         self.mark(cmd, "begin");
     }
 
@@ -58,14 +47,7 @@ impl Timestamps {
             return;
         }
         self.names.push(name);
-        unsafe {
-            self.device.raw.cmd_write_timestamp(
-                cmd,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                self.pool,
-                index,
-            )
-        };
+        unsafe { self.device.raw.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.pool, index) };
     }
 
     /// The pass times of the frame last recorded into this pool. Call only after its fence signalled.
@@ -75,28 +57,15 @@ impl Timestamps {
             return Ok(Vec::new());
         }
         let mut ticks = vec![0u64; n];
-        unsafe {
-            self.device.raw.get_query_pool_results(
-                self.pool,
-                0,
-                &mut ticks,
-                vk::QueryResultFlags::TYPE_64,
-            )
-        }
-        .vk("vkGetQueryPoolResults")?;
+        unsafe { self.device.raw.get_query_pool_results(self.pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64) }
+            .vk("vkGetQueryPoolResults")?;
         let bits = self.device.info.timestamp_valid_bits;
-        let mask = if bits >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << bits) - 1
-        };
+        let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
         let period = f64::from(self.device.info.timestamp_period_ns);
         Ok((1..n)
             .map(|i| PassTime {
                 name: self.names[i],
-                ms: ((ticks[i] & mask).wrapping_sub(ticks[i - 1] & mask) & mask) as f64
-                    * period
-                    * 1e-6,
+                ms: ((ticks[i] & mask).wrapping_sub(ticks[i - 1] & mask) & mask) as f64 * period * 1e-6,
             })
             .collect())
     }

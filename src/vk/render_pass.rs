@@ -15,10 +15,7 @@ pub struct RenderPass {
 impl RenderPass {
     pub fn new(device: &Arc<Device>, info: &vk::RenderPassCreateInfo<'_>) -> Result<Self> {
         let raw = unsafe { device.raw.create_render_pass(info, None) }.vk("vkCreateRenderPass")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        Ok(Self { raw, device: device.clone() })
     }
 }
 
@@ -47,13 +44,8 @@ impl Framebuffer {
             .width(extent.width)
             .height(extent.height)
             .layers(1);
-        let raw =
-            unsafe { device.raw.create_framebuffer(&info, None) }.vk("vkCreateFramebuffer")?;
-        Ok(Self {
-            raw,
-            extent,
-            device: device.clone(),
-        })
+        let raw = unsafe { device.raw.create_framebuffer(&info, None) }.vk("vkCreateFramebuffer")?;
+        Ok(Self { raw, extent, device: device.clone() })
     }
 }
 

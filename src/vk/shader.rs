@@ -14,19 +14,11 @@ pub struct ShaderModule {
 impl ShaderModule {
     /// `read_spv` checks the magic number and fixes the alignment of the embedded bytes.
     pub fn new(device: &Arc<Device>, name: &str, spirv: &[u8]) -> Result<Self> {
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|source| {
-            Error::Shader {
-                name: name.into(),
-                source,
-            }
-        })?;
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+            .map_err(|source| Error::Shader { name: name.into(), source })?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
-        let raw =
-            unsafe { device.raw.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
-        Ok(Self {
-            raw,
-            device: device.clone(),
-        })
+        let raw = unsafe { device.raw.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+        Ok(Self { raw, device: device.clone() })
     }
 }
 

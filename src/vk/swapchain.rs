@@ -22,16 +22,10 @@ impl Surface {
         display: raw_window_handle::RawDisplayHandle,
         window: raw_window_handle::RawWindowHandle,
     ) -> Result<Self> {
-        let raw = unsafe {
-            ash_window::create_surface(&instance.entry, &instance.raw, display, window, None)
-        }
-        .vk("vkCreate*SurfaceKHR")?;
+        let raw = unsafe { ash_window::create_surface(&instance.entry, &instance.raw, display, window, None) }
+            .vk("vkCreate*SurfaceKHR")?;
         let loader = ash::khr::surface::Instance::new(&instance.entry, &instance.raw);
-        Ok(Self {
-            raw,
-            loader,
-            _instance: instance.clone(),
-        })
+        Ok(Self { raw, loader, _instance: instance.clone() })
     }
 }
 
@@ -60,44 +54,23 @@ pub struct Swapchain {
 
 impl Swapchain {
     /// A swapchain for `surface` of about `wanted` pixels; `old` is retired by the new one.
-    pub fn new(
-        device: &Arc<Device>,
-        surface: &Surface,
-        wanted: vk::Extent2D,
-        old: Option<&Swapchain>,
-    ) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, surface: &Surface, wanted: vk::Extent2D, old: Option<&Swapchain>) -> Result<Self> {
         let pd = device.physical;
-        let caps = unsafe {
-            surface
-                .loader
-                .get_physical_device_surface_capabilities(pd, surface.raw)
-        }
-        .vk("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?;
-        let formats = unsafe {
-            surface
-                .loader
-                .get_physical_device_surface_formats(pd, surface.raw)
-        }
-        .vk("vkGetPhysicalDeviceSurfaceFormatsKHR")?;
+        let caps = unsafe { surface.loader.get_physical_device_surface_capabilities(pd, surface.raw) }
+            .vk("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?;
+        let formats = unsafe { surface.loader.get_physical_device_surface_formats(pd, surface.raw) }
+            .vk("vkGetPhysicalDeviceSurfaceFormatsKHR")?;
         // An sRGB swapchain: the hardware encodes linear shading results once (S13).
         let format = formats
             .iter()
             .find(|f| {
-                matches!(
-                    f.format,
-                    vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB
-                ) && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
+                matches!(f.format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB)
+                    && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
             })
             .copied()
-            .ok_or_else(|| {
-                Error::Unsupported("the window surface offers no 8-bit sRGB format".into())
-            })?;
-        let modes = unsafe {
-            surface
-                .loader
-                .get_physical_device_surface_present_modes(pd, surface.raw)
-        }
-        .vk("vkGetPhysicalDeviceSurfacePresentModesKHR")?;
+            .ok_or_else(|| Error::Unsupported("the window surface offers no 8-bit sRGB format".into()))?;
+        let modes = unsafe { surface.loader.get_physical_device_surface_present_modes(pd, surface.raw) }
+            .vk("vkGetPhysicalDeviceSurfacePresentModesKHR")?;
         // MAILBOX when available (low latency without tearing), FIFO (always supported) otherwise.
         let mode = if modes.contains(&vk::PresentModeKHR::MAILBOX) {
             vk::PresentModeKHR::MAILBOX
@@ -108,12 +81,8 @@ impl Swapchain {
             caps.current_extent
         } else {
             vk::Extent2D {
-                width: wanted
-                    .width
-                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: wanted
-                    .height
-                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+                width: wanted.width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+                height: wanted.height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
             }
         };
         let mut count = caps.min_image_count + 1;
@@ -163,22 +132,15 @@ impl Swapchain {
                 vk::ImageViewType::TYPE_2D,
                 range,
             )?);
-            let sem = unsafe {
-                device
-                    .raw
-                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-            }
-            .vk("vkCreateSemaphore")?;
+            let sem = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
+                .vk("vkCreateSemaphore")?;
             swapchain.render_finished.push(sem);
         }
         Ok(swapchain)
     }
 
     pub fn acquire(&self, signal: vk::Semaphore) -> Result<Acquire> {
-        match unsafe {
-            self.loader
-                .acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null())
-        } {
+        match unsafe { self.loader.acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null()) } {
             // A suboptimal image is still presentable; `present` reports it so the caller recreates.
             Ok((index, _suboptimal)) => Ok(Acquire::Image(index)),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquire::Recreate),
@@ -191,10 +153,7 @@ impl Swapchain {
         let wait = [self.render_finished[index as usize]];
         let swapchains = [self.raw];
         let indices = [index];
-        let info = vk::PresentInfoKHR::default()
-            .wait_semaphores(&wait)
-            .swapchains(&swapchains)
-            .image_indices(&indices);
+        let info = vk::PresentInfoKHR::default().wait_semaphores(&wait).swapchains(&swapchains).image_indices(&indices);
         match unsafe { self.loader.queue_present(self.device.queue, &info) } {
             Ok(suboptimal) => Ok(suboptimal),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(true),

@@ -8,8 +8,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use ashlight::render::headless::{RenderedImage, render_image};
 use ashlight::scene::{
-    Camera, ColourSource, Light, LightKind, Material, Mesh, Object, Scene, ShadingModel,
-    ShadowSettings,
+    Camera, ColourSource, Light, LightKind, Material, Mesh, Object, Scene, ShadingModel, ShadowSettings,
 };
 use ashlight::vk::{Device, DeviceRequest, Instance, InstanceRequest};
 use glam::{DVec3, Mat4, Vec2, Vec3};
@@ -27,13 +26,11 @@ pub struct Gpu {
 pub fn gpu() -> Gpu {
     let guard = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
     let _ = env_logger::builder().is_test(true).try_init();
-    let instance = Instance::new(&InstanceRequest { validation: true, extensions: Vec::new() })
-        .expect("a Vulkan instance with VK_LAYER_KHRONOS_validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
+    let instance = Instance::new(&InstanceRequest { validation: true, extensions: Vec::new() }).expect(
+        "a Vulkan instance with VK_LAYER_KHRONOS_validation (install mesa-vulkan-drivers and vulkan-validationlayers)",
+    );
     let device = Device::new(instance, &DeviceRequest::default()).expect("a Vulkan device");
-    Gpu {
-        device,
-        _guard: guard,
-    }
+    Gpu { device, _guard: guard }
 }
 
 impl Gpu {
@@ -67,12 +64,7 @@ pub fn quad() -> Mesh {
             Vec3::new(0.5, 0.0, -0.5),
         ],
         normals: vec![Vec3::Y; 4],
-        uvs: vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(0.0, 1.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(1.0, 0.0),
-        ],
+        uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(1.0, 0.0)],
         indices: vec![0, 1, 2, 0, 2, 3],
         has_uvs: true,
     }
@@ -145,22 +137,12 @@ pub fn output_dir() -> PathBuf {
 /// sRGB 8-bit encoding of a linear value, as the PNG writer does.
 pub fn to_srgb8(linear: f64) -> f64 {
     let c = linear.clamp(0.0, 1.0);
-    let s = if c <= 0.003_130_8 {
-        12.92 * c
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
+    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0).round()
 }
 
 /// Write `actual`, `expected` and a difference image (×8) as PNG for a failing test.
-pub fn write_failure_images(
-    name: &str,
-    width: u32,
-    height: u32,
-    actual: &[DVec3],
-    expected: &[DVec3],
-) {
+pub fn write_failure_images(name: &str, width: u32, height: u32, actual: &[DVec3], expected: &[DVec3]) {
     let dir = output_dir();
     let save = |suffix: &str, data: Vec<u8>| {
         let path = dir.join(format!("{name}-{suffix}.png"));
@@ -169,24 +151,11 @@ pub fn write_failure_images(
             eprintln!("wrote {}", path.display());
         }
     };
-    let enc = |v: &[DVec3]| {
-        v.iter()
-            .flat_map(|c| {
-                [
-                    to_srgb8(c.x) as u8,
-                    to_srgb8(c.y) as u8,
-                    to_srgb8(c.z) as u8,
-                ]
-            })
-            .collect()
-    };
+    let enc =
+        |v: &[DVec3]| v.iter().flat_map(|c| [to_srgb8(c.x) as u8, to_srgb8(c.y) as u8, to_srgb8(c.z) as u8]).collect();
     save("actual", enc(actual));
     save("expected", enc(expected));
-    let diff: Vec<DVec3> = actual
-        .iter()
-        .zip(expected)
-        .map(|(a, e)| (*a - *e).abs() * 8.0)
-        .collect();
+    let diff: Vec<DVec3> = actual.iter().zip(expected).map(|(a, e)| (*a - *e).abs() * 8.0).collect();
     save("diff", enc(&diff));
 }
 
