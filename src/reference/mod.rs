@@ -27,7 +27,7 @@ pub use shading::{
 pub use tracer::{Hit, Ray, SurfaceGeom, Tracer};
 pub use visibility::{ObjectFlags, Occluders, Receiver};
 
-use crate::scene::{ColourSource, Material, Scene, ShadingModel};
+use crate::scene::{ColourSource, Material, Scene};
 use shading::Rng;
 
 /// What to render and how.
@@ -44,6 +44,10 @@ pub struct Options {
     pub light_radius: Vec<Option<f64>>,
     /// Shadow rays per area light per shading point.
     pub light_samples: u32,
+    /// Start shadow rays from smooth-shaded triangles at the smooth surface their vertex
+    /// normals describe (`SurfaceGeom::shadow_origin`), so tessellated curved objects do not
+    /// self-shadow facet by facet at their terminators. Flat geometry is unaffected.
+    pub smooth_terminator: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
     /// Seed of the area-light sampling (the pixel sample pattern has its own fixed seed).
@@ -59,6 +63,7 @@ impl Default for Options {
             shadows: true,
             light_radius: Vec::new(),
             light_samples: 64,
+            smooth_terminator: true,
             progress: false,
             seed: 0,
         }
@@ -115,16 +120,14 @@ pub struct Reference<'a> {
 }
 
 /// Stand-in for a material index past the end (a validated scene has none): mid grey, opaque.
-fn fallback_material() -> Material {
-    Material {
-        name: "<missing>".into(),
-        diffuse: ColourSource::Constant(Vec3::splat(0.5)),
-        specular: ColourSource::Constant(Vec3::ZERO),
-        shininess: 1.0,
-        alpha: 1.0,
-        model: None,
-    }
-}
+static FALLBACK_MATERIAL: Material = Material {
+    name: String::new(),
+    diffuse: ColourSource::Constant(Vec3::splat(0.5)),
+    specular: ColourSource::Constant(Vec3::ZERO),
+    shininess: 1.0,
+    alpha: 1.0,
+    model: None,
+};
 
 impl<'a> Reference<'a> {
     pub fn new(scene: &'a Scene, options: Options) -> Self {
@@ -172,13 +175,12 @@ impl<'a> Reference<'a> {
             })
     }
 
-    fn material(&self, object: u32) -> Material {
+    fn material(&self, object: u32) -> &Material {
         self.scene
             .objects
             .get(object as usize)
             .and_then(|o| self.scene.materials.get(o.material))
-            .cloned()
-            .unwrap_or_else(fallback_material)
+            .unwrap_or(&FALLBACK_MATERIAL)
     }
 
     /// The S1 surface description at a hit seen along `ray_dir`.
@@ -192,19 +194,24 @@ impl<'a> Reference<'a> {
             diffuse: surface_colour(self.scene, &m.diffuse, geom.uv),
             specular: surface_colour(self.scene, &m.specular, geom.uv),
             shininess: f64::from(m.shininess),
-            model: self.model_of(&m),
+            model: self.scene.model_of(m),
         };
         (sp, geom)
     }
 
-    fn model_of(&self, m: &Material) -> ShadingModel {
-        self.scene.model_of(m)
-    }
-
     /// The receiver description of a hit, for `Occluders` queries.
     pub fn receiver(&self, hit: &Hit, ray_dir: DVec3) -> Receiver {
+        let geom = self.tracer.surface(self.scene, hit, ray_dir);
+        self.receiver_of(hit, &geom)
+    }
+
+    fn receiver_of(&self, hit: &Hit, geom: &SurfaceGeom) -> Receiver {
         Receiver {
-            position: self.tracer.surface(self.scene, hit, ray_dir).position,
+            position: if self.options.smooth_terminator {
+                geom.shadow_origin
+            } else {
+                geom.position
+            },
             object: hit.object,
             triangle: hit.triangle,
             transparent: !self.flag(hit.object).opaque,
@@ -214,13 +221,8 @@ impl<'a> Reference<'a> {
     /// Sum over lights of S1 with shadows at `hit`. `rng_key` decorrelates area-light samples
     /// between pixels, samples and layers.
     pub fn shade(&self, hit: &Hit, ray_dir: DVec3, rng_key: (u64, u64, u64)) -> DVec3 {
-        let (sp, _) = self.surface_point(hit, ray_dir);
-        let receiver = Receiver {
-            position: sp.position,
-            object: hit.object,
-            triangle: hit.triangle,
-            transparent: !self.flag(hit.object).opaque,
-        };
+        let (sp, geom) = self.surface_point(hit, ray_dir);
+        let receiver = self.receiver_of(hit, &geom);
         let occ = self.occluders();
         let reduce = f64::from(self.scene.shadows.reduce);
         let mut sum = DVec3::ZERO;

@@ -5,7 +5,7 @@
 use glam::{DVec2, DVec3, Mat4, Vec2, Vec3};
 
 use super::*;
-use crate::scene::{Camera, Light, LightKind, Mesh, Object, ShadowSettings};
+use crate::scene::{Camera, Light, LightKind, Mesh, Object, ShadingModel, ShadowSettings};
 
 /// One quad face: centre `c`, half-axes `u`, `v` with u × v along the front normal (CCW).
 fn push_face(m: &mut Mesh, c: Vec3, u: Vec3, v: Vec3) {
@@ -844,4 +844,60 @@ fn speed_256_spp4_10k_triangles() {
     assert!(r.tracer.triangle_count() > 9_000);
     assert!(img.pixels.iter().all(|p| p.is_finite()));
     assert!(total.as_secs_f64() < 10.0, "{total:?}");
+}
+
+#[test]
+fn smooth_terminator_removes_facet_self_shadowing() {
+    // A tessellated sphere under a point light: with exact polygon visibility, points whose
+    // shading normal faces the light (n·l > 0.1) but whose facet tilts away are shadowed by
+    // neighbouring facets (the dotted terminator); with the smooth-terminator origin none are.
+    // If this fails, the lift is missing, points the wrong way, or the option is ignored.
+    let light = point_light(Vec3::new(3.0, 1.0, 0.5));
+    let s = scene(
+        vec![(
+            sphere(Vec3::ZERO, 1.0, 16, 8),
+            material(grey(), 1.0, ShadingModel::Phong),
+        )],
+        vec![light.clone()],
+        look(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO),
+    );
+    let count = |smooth: bool| {
+        let r = Reference::new(
+            &s,
+            Options {
+                smooth_terminator: smooth,
+                ..Options::default()
+            },
+        );
+        let occ = r.occluders();
+        let mut bad = 0;
+        let mut lit = 0;
+        for a in 0..80 {
+            for b in 0..80 {
+                let ray = primary_ray(&s.camera, 80, 80, a, b, 0.5, 0.5);
+                let Some(hit) = r.tracer.intersect(&ray, f64::INFINITY) else {
+                    continue;
+                };
+                let geom = r.tracer.surface(&s, &hit, ray.dir);
+                let l = (light.position().expect("point").as_dvec3() - geom.position).normalize();
+                if geom.shading_normal.dot(l) > 0.1 {
+                    lit += 1;
+                    if occ
+                        .point_visibility(&light, &r.receiver(&hit, ray.dir))
+                        .blocked
+                        > 0.0
+                    {
+                        bad += 1;
+                    }
+                }
+            }
+        }
+        assert!(lit > 200, "{lit}");
+        bad
+    };
+    assert!(
+        count(false) > 0,
+        "exact polygon visibility should show the artefact here"
+    );
+    assert_eq!(count(true), 0);
 }

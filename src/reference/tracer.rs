@@ -71,6 +71,13 @@ pub struct SurfaceGeom {
     /// True when the face's front (CCW side) faces the viewer.
     pub front_facing: bool,
     pub uv: DVec2,
+    /// Where shadow rays start for smooth-shaded triangles: the point lifted onto the curved
+    /// surface the vertex normals describe (Hanika 2021, "Hacking the shadow terminator": the
+    /// barycentric blend of the point's projections onto the three vertex tangent planes),
+    /// applied only where it moves outwards. Without it a tessellated sphere shadows itself
+    /// facet by facet along each terminator, a dotted line that is an artefact of the
+    /// tessellation and not of the shape. Equal to `position` on flat-shaded triangles.
+    pub shadow_origin: DVec3,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -487,13 +494,39 @@ impl Tracer {
             .filter(|n| *n != DVec3::ZERO)
             .unwrap_or(ng);
         // The GPU flips the shading normal for back faces (gl_FrontFacing); do the same.
-        let shading_normal = if front_facing { n } else { -n };
+        let side = if front_facing { 1.0 } else { -1.0 };
+        let shading_normal = n * side;
+        let vertex_normals = mesh.zip(info).and_then(|(m, info)| {
+            let world = |i: usize| {
+                m.normals
+                    .get(i)
+                    .map(|n| (info.normal_matrix * n.as_dvec3()).normalize_or_zero() * side)
+            };
+            Some([world(i0)?, world(i1)?, world(i2)?])
+        });
+        let shadow_origin = vertex_normals
+            .map(|ns| {
+                let verts = [tri.p0, tri.p0 + tri.e1, tri.p0 + tri.e2];
+                let lifted = [b0, hit.b1, hit.b2]
+                    .iter()
+                    .zip(verts.iter().zip(ns.iter()))
+                    .fold(DVec3::ZERO, |acc, (&b, (&v, &nv))| {
+                        acc + b * (position - (position - v).dot(nv) * nv)
+                    });
+                if (lifted - position).dot(ng * side) > 0.0 && lifted.is_finite() {
+                    lifted
+                } else {
+                    position
+                }
+            })
+            .unwrap_or(position);
         SurfaceGeom {
             position,
             geometric_normal: ng,
             shading_normal,
             front_facing,
             uv,
+            shadow_origin,
         }
     }
 }
@@ -627,6 +660,10 @@ pub(crate) mod tests {
         // Through the shared corner vertex as well.
         let ray = Ray::new(DVec3::new(-1.0, -1.0, -1.0), DVec3::Y);
         assert_eq!(tracer.all_hits(&ray, f64::INFINITY).len(), 2);
+        // Flat shading (vertex normals = face normal): shadow rays start at the hit itself.
+        let h = tracer.intersect(&ray, f64::INFINITY).expect("hit");
+        let g = tracer.surface(&scene, &h, ray.dir);
+        assert!((g.shadow_origin - g.position).length() < 1e-12);
     }
 
     #[test]
@@ -660,6 +697,8 @@ pub(crate) mod tests {
         // inverse-transpose of diag(4,1,1) is diag(1/4,1,1): (1,1,0) -> (1/4,1,0).
         let expect = DVec3::new(0.25, 1.0, 0.0).normalize();
         assert!((s.shading_normal - expect).length() < 1e-7);
+        // Tilted vertex normals lift the smooth-terminator origin off the plane, outwards only.
+        assert!((s.shadow_origin - s.position).dot(s.geometric_normal) >= 0.0);
         // uv at x = 3/4 of the way, z = 0.75 of the way: u = 0.875, v = 0.75.
         assert!(
             (s.uv - DVec2::new(0.875, 0.75)).length() < 1e-7,
@@ -696,6 +735,7 @@ pub(crate) mod tests {
         let hit = tracer.intersect(&ray, f64::INFINITY).expect("hit");
         let s = tracer.surface(&scene, &hit, ray.dir);
         assert!(s.shading_normal.is_finite());
+        assert!(s.shadow_origin.is_finite());
         assert!((s.shading_normal.length() - 1.0).abs() < 1e-12);
         assert_eq!(s.uv, DVec2::ZERO);
     }

@@ -26,6 +26,7 @@ pub const SHADOW_EPSILON: f64 = 1e-7;
 /// The surface being shaded, so shadow rays can skip it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Receiver {
+    /// Where shadow rays start (the hit point, or its smooth-terminator lift).
     pub position: DVec3,
     /// Index into `Scene::objects`.
     pub object: u32,
