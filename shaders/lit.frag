@@ -45,7 +45,10 @@ void main() {
         Light light = lights[i];
         LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
 #ifdef SHADOWS
-        if (light.info.z != 0u) {
+        // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
+        // its frustum is a little wider than the cone for the filter's margin.
+        bool in_cone = light.info.x != LIGHT_SPOT || dot(-light_vector(light, in_world, n), light.direction.xyz) > light.cone.x;
+        if (light.info.z != 0u && in_cone) {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
             ShadowCoord sc = shadow_coord(sv, in_world, n);
             if (sc.inside) {

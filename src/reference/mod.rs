@@ -291,6 +291,32 @@ impl<'a> Reference<'a> {
         }
     }
 
+    /// Per pixel centre: the visibility of light `light` at the nearest opaque surface, as
+    /// (s̃ blocked by opaque casters, share of the unblocked light that crossed a transparent
+    /// caster); `None` where the pixel sees no opaque surface. For shadow tests and metrics.
+    pub fn shadow_image(&self, light: usize) -> Vec<Option<(f64, bool)>> {
+        let (w, h) = (self.options.width, self.options.height);
+        let Some(l) = self.scene.lights.get(light) else { return vec![None; (w * h) as usize] };
+        let occ = self.occluders();
+        (0..h)
+            .into_par_iter()
+            .flat_map_iter(|py| {
+                let occ = &occ;
+                (0..w).map(move |px| {
+                    let ray = primary_ray(&self.scene.camera, w, h, px, py, 0.5, 0.5);
+                    let hit = self.tracer.intersect_filtered(&ray, f64::INFINITY, |h| self.flag(h.object).opaque)?;
+                    let receiver = self.receiver(&hit, ray.dir);
+                    let radius = self.options.light_radius.get(light).copied().flatten();
+                    let mut rng = Rng::for_key(self.options.seed, u64::from(py * w + px), 0, light as u64);
+                    let vis = occ.visibility(l, &receiver, radius, self.options.light_samples, &mut rng);
+                    let lit = LightColours::of(l);
+                    let tinted = vis.through.diffuse.distance(lit.diffuse) > 1e-9;
+                    Some((vis.blocked, tinted))
+                })
+            })
+            .collect()
+    }
+
     /// Render the whole image (rows in parallel). A zero width or height gives an empty image.
     pub fn render(&self) -> RefImage {
         let (w, h) = (self.options.width, self.options.height);

@@ -48,6 +48,11 @@ pub struct LightView {
 }
 
 impl LightView {
+    /// World size of one texel of a map of `resolution` at world point `p`.
+    pub fn texel_world_at(&self, p: Vec3, resolution: u32) -> f32 {
+        self.texel_world(-self.view.transform_point3(p).z, resolution)
+    }
+
     /// World size of one texel at distance `d` along the view axis, for a map of `resolution`.
     pub fn texel_world(&self, d: f32, resolution: u32) -> f32 {
         match self.projection {

@@ -201,15 +201,18 @@ impl Renderer {
             ],
         )?;
         let fragment = vk::ShaderStageFlags::FRAGMENT;
-        let shadow_layout = DescriptorSetLayout::new(
-            device,
-            &[
-                binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
-                binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
-                binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
-                binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
-            ],
-        )?;
+        let shadow_plan = shadow::plan(scene);
+        // Every binding of a bound set is written: the transmittance binding exists only when
+        // the scene has transmittance layers (lavapipe also reads all bindings of a bound set).
+        let mut shadow_bindings = vec![
+            binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
+            binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+            binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+        ];
+        if shadow_plan.transparent_layers > 0 {
+            shadow_bindings.push(binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment));
+        }
+        let shadow_layout = DescriptorSetLayout::new(device, &shadow_bindings)?;
         let push_range = [vk::PushConstantRange {
             stage_flags: stages,
             offset: 0,
@@ -218,7 +221,6 @@ impl Renderer {
         let pipeline_layout =
             PipelineLayout::new(device, &[frame_layout.raw, material_layout.raw, shadow_layout.raw], &push_range)?;
         let pass = MainPass::new(device, samples, consumer)?;
-        let shadow_plan = shadow::plan(scene);
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let shadows = shadow::Shadows::new(device, scene, shadow_plan, &shadow_layout)?;
         let features = Features {
