@@ -1,18 +1,275 @@
-//! Scene files (TOML) to a validated `Scene`. STUB: owned by the scene-description helper.
+//! Scene files (TOML, documented key by key in docs/SCENE.md) to a validated `Scene`.
+//!
+//! Three stages, each testable alone: `raw` reads the file with serde (unknown keys and wrong
+//! types are errors there), `validate` checks ranges and cross-field rules and resolves names and
+//! paths into a `SceneDescription`, and `SceneDescription::load` reads every model and texture
+//! once through a `FileSource` (the disk, or the files embedded in the binary). Every error is an
+//! `InputError` naming the file, line, column and field (S23); no input can make this panic, and
+//! sizes are bounded before anything big is built.
 
-use std::path::Path;
+mod locate;
+mod raw;
+mod validate;
 
-use super::{InputError, Scene};
+#[cfg(test)]
+mod tests;
+
+use std::io::{self, Read};
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use super::{
+    Camera, InputError, Light, Material, MeshSource, Object, Scene, ShadingModel, ShadowSettings,
+    mesh, primitives, texture,
+};
+
+/// Scene files larger than this are refused before parsing: a real scene is a few kilobytes, and
+/// parsing builds a tree proportional to the text.
+pub const MAX_SCENE_FILE_BYTES: u64 = 16 << 20;
+/// Most `[[lights]]` a scene may have (each may need up to six shadow layers).
+pub const MAX_LIGHTS: usize = 4096;
+/// Most `[[materials]]`.
+pub const MAX_MATERIALS: usize = 4096;
+/// Most `[[objects]]`.
+pub const MAX_OBJECTS: usize = 16384;
+/// Largest model or texture file `DiskFiles` reads.
+pub const MAX_ASSET_BYTES: u64 = 512 << 20;
+/// Every number in a scene file must be finite and at most this in magnitude, so sums and
+/// products of a few of them stay finite in f32.
+pub const MAX_MAGNITUDE: f32 = 1.0e7;
+/// Range of each scale factor: zero would collapse a mesh (and its normal matrix), negative
+/// would mirror it and turn its triangles inside out.
+pub const MIN_SCALE: f32 = 1.0e-6;
+pub const MAX_SCALE: f32 = 1.0e6;
+/// Spot cone half-angles must stay below this: a perspective shadow view needs fov < 180°.
+pub const MAX_SPOT_OUTER_DEG: f32 = 90.0;
+/// `outer_deg` when a spot light gives none; `inner_deg` defaults to this fraction of outer.
+pub const DEFAULT_SPOT_OUTER_DEG: f32 = 30.0;
+pub const SPOT_INNER_FRACTION: f32 = 0.75;
+/// Segments around and rings top to bottom of round primitives, and their bounds (which bound
+/// the vertex count whatever a file asks for).
+pub const DEFAULT_SEGMENTS: u32 = 32;
+pub const DEFAULT_RINGS: u32 = 16;
+pub const MIN_PRIMITIVE_SEGMENTS: u32 = 3;
+pub const MIN_PRIMITIVE_RINGS: u32 = 2;
+pub const MAX_PRIMITIVE_SEGMENTS: u32 = 1024;
+
+/// S4's light defaults: colour (1.0, 0.9, 0.8), strengths ambient/diffuse/specular, attenuation.
+pub const DEFAULT_LIGHT_COLOUR: [f32; 3] = [1.0, 0.9, 0.8];
+pub const DEFAULT_STRENGTHS: [f32; 3] = [0.125, 1.25, 2.375];
+pub const DEFAULT_ATTENUATION: [f32; 3] = [1.0, 0.09, 0.032];
+/// S4's material defaults: untextured colour (255, 227, 132)/255 and shininess 32.
+pub const DEFAULT_SURFACE_COLOUR: [f32; 3] = [1.0, 227.0 / 255.0, 132.0 / 255.0];
+pub const DEFAULT_SHININESS: f32 = 32.0;
+/// The material an object without `material` uses; built in unless the scene defines one.
+pub const DEFAULT_MATERIAL_NAME: &str = "default";
+
+/// Where models and textures come from: the disk, or bytes compiled into the binary.
+pub trait FileSource {
+    /// The whole file at `path` (already resolved against the scene file's folder).
+    fn read(&self, path: &Path) -> io::Result<Vec<u8>>;
+}
+
+/// Reads files from the file system, refusing any larger than `MAX_ASSET_BYTES`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DiskFiles;
+
+impl FileSource for DiskFiles {
+    fn read(&self, path: &Path) -> io::Result<Vec<u8>> {
+        read_bounded(path, MAX_ASSET_BYTES)
+    }
+}
+
+/// Reads at most `limit` bytes, failing (without reading further) on a longer file.
+fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
+    let file = std::fs::File::open(path)?;
+    let len = file.metadata()?.len();
+    if len > limit {
+        return Err(io::Error::other(format!(
+            "file is {len} bytes, more than the {limit} allowed"
+        )));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+    // A file growing while we read is still cut off at the limit.
+    file.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(io::Error::other(format!(
+            "file is more than the {limit} bytes allowed"
+        )));
+    }
+    Ok(bytes)
+}
+
+/// A model or texture a scene names, with the place of its first mention (for read errors).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AssetRef<T> {
+    pub source: T,
+    pub line: usize,
+    pub column: usize,
+    /// e.g. `objects[3].model` or `materials[0].diffuse`.
+    pub field: String,
+}
+
+/// A validated scene whose models and textures are named (and de-duplicated) but not yet read.
+/// `objects[i].mesh` indexes `meshes`, `ColourSource::Texture(i)` indexes `textures`, and
+/// `load` keeps those orders, so a `Scene`'s indices are the same.
+#[derive(Clone, Debug)]
+pub struct SceneDescription {
+    /// For messages: the scene file as given.
+    pub source: String,
+    pub file: PathBuf,
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub objects: Vec<Object>,
+    pub meshes: Vec<AssetRef<MeshSource>>,
+    /// Resolved texture paths.
+    pub textures: Vec<AssetRef<PathBuf>>,
+    pub shading: ShadingModel,
+    pub shadows: ShadowSettings,
+    pub background: Vec3,
+    pub markers: bool,
+}
+
+impl SceneDescription {
+    /// Read and decode every model and texture once. A file that cannot be read is reported at
+    /// the scene field that names it; a file that fails to parse reports its own place.
+    pub fn load(self, files: &dyn FileSource) -> Result<Scene, InputError> {
+        let at = |asset_line: usize, asset_column: usize, field: &str, message: String| {
+            InputError::new(&self.file, message)
+                .at(asset_line, asset_column)
+                .field(field)
+        };
+        let mut meshes = Vec::with_capacity(self.meshes.len());
+        for m in &self.meshes {
+            let mesh = match &m.source {
+                MeshSource::Obj {
+                    path,
+                    crease_angle_deg,
+                } => {
+                    let bytes = files.read(path).map_err(|e| {
+                        at(
+                            m.line,
+                            m.column,
+                            &m.field,
+                            format!("cannot read model `{}`: {e}", path.display()),
+                        )
+                    })?;
+                    mesh::parse_obj(&bytes, path, *crease_angle_deg)?
+                }
+                MeshSource::Primitive(p) => primitives::build(*p),
+            };
+            meshes.push(mesh);
+        }
+        let mut textures = Vec::with_capacity(self.textures.len());
+        for t in &self.textures {
+            let bytes = files.read(&t.source).map_err(|e| {
+                at(
+                    t.line,
+                    t.column,
+                    &t.field,
+                    format!("cannot read texture `{}`: {e}", t.source.display()),
+                )
+            })?;
+            textures.push(texture::decode_texture(&bytes, &t.source)?);
+        }
+        Ok(Scene {
+            source: self.source,
+            camera: self.camera,
+            lights: self.lights,
+            materials: self.materials,
+            meshes,
+            textures,
+            objects: self.objects,
+            shading: self.shading,
+            shadows: self.shadows,
+            background: self.background,
+            markers: self.markers,
+        })
+    }
+}
+
+/// Parse and validate scene text without reading any model or texture. `source` names the file
+/// in messages, and its folder is where relative paths in the scene start.
+pub fn parse_scene_str(text: &str, source: &Path) -> Result<SceneDescription, InputError> {
+    if text.len() as u64 > MAX_SCENE_FILE_BYTES {
+        return Err(too_large(source, text.len() as u64));
+    }
+    let raw: raw::RawFile = toml::from_str(text).map_err(|e| {
+        let mut message = e.message().trim().replace('\n', "; ");
+        if message.is_empty() {
+            message = "invalid TOML: a value is missing or malformed here".to_owned();
+        }
+        locate_error(text, source, e.span(), message)
+    })?;
+    validate::validate(raw, text, source).map_err(|f| locate_error(text, source, f.span, f.message))
+}
+
+/// Parse, validate and load a scene given as text; models and textures come from `files`.
+pub fn load_scene_str(
+    text: &str,
+    source: &Path,
+    files: &dyn FileSource,
+) -> Result<Scene, InputError> {
+    parse_scene_str(text, source)?.load(files)
+}
 
 /// Read, parse, validate a scene file and load every model and texture it names.
 pub fn load_scene_file(path: &Path) -> Result<Scene, InputError> {
-    Err(InputError::new(path, "scene loading not implemented yet"))
+    let bytes = read_bounded(path, MAX_SCENE_FILE_BYTES).map_err(|e| {
+        if e.kind() == io::ErrorKind::Other {
+            InputError::new(path, format!("refused: {e} for a scene file"))
+        } else {
+            InputError::new(path, format!("cannot read scene file: {e}"))
+        }
+    })?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
+        // The prefix is valid UTF-8 by definition; lossy keeps this free of unwraps.
+        let prefix = String::from_utf8_lossy(valid);
+        let (line, column) = locate::LineIndex::new(&prefix).line_column(prefix.len());
+        InputError::new(path, "scene files must be UTF-8 text").at(line, column)
+    })?;
+    load_scene_str(text, path, &DiskFiles)
 }
 
 /// The embedded default scene (the seed report's scene with SPEC S4's values).
 pub fn default_scene() -> Result<Scene, InputError> {
-    Err(InputError::new(
-        "<embedded default>",
-        "scene loading not implemented yet",
-    ))
+    load_scene_str(
+        super::assets::DEFAULT_SCENE_TOML,
+        Path::new(super::assets::DEFAULT_SCENE_SOURCE),
+        &super::assets::EmbeddedFiles::default_assets(),
+    )
+}
+
+fn too_large(source: &Path, len: u64) -> InputError {
+    InputError::new(
+        source,
+        format!(
+            "refused: the scene file is {len} bytes, more than the {MAX_SCENE_FILE_BYTES} allowed"
+        ),
+    )
+}
+
+fn locate_error(
+    text: &str,
+    source: &Path,
+    span: Option<std::ops::Range<usize>>,
+    message: String,
+) -> InputError {
+    let mut err = InputError::new(source, message);
+    if let Some(span) = span {
+        let (line, column) = locate::LineIndex::new(text).line_column(span.start);
+        err = err.at(line, column);
+        if let Some(field) = locate::field_at(text, &span) {
+            err = err.field(field);
+        }
+    }
+    err
+}
+
+/// Lexically resolved (`.` and `..` removed) form of a path, as scene paths are stored.
+pub fn normalise_path(path: &Path) -> PathBuf {
+    validate::normalise(path)
 }

@@ -5,6 +5,7 @@
 //! Conventions: right-handed world space, +Y up, metres are whatever the scene says; colours are
 //! linear RGB; angles in the file are degrees, here radians where the field name says `_rad`.
 
+pub mod assets;
 pub mod camera;
 pub mod description;
 pub mod error;

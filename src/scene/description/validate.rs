@@ -1,0 +1,675 @@
+//! From what serde read (`raw`) to a `SceneDescription`: defaults filled in, every range and
+//! cross-field rule of docs/SCENE.md checked, directions normalised, transforms composed, names
+//! resolved to indices, and each model and texture path resolved against the scene's folder and
+//! listed once. A failure carries the byte span of the value at fault; `description` turns it
+//! into `file:line:column: field ...`.
+
+use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Mat4, Vec3};
+use toml::Spanned;
+
+use super::locate::LineIndex;
+use super::raw::{
+    LightType, PrimitiveKind, RawCamera, RawFile, RawLight, RawMaterial, RawObject, Surface, Vector,
+};
+use super::{
+    AssetRef, DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_MATERIAL_NAME, DEFAULT_RINGS,
+    DEFAULT_SEGMENTS, DEFAULT_SHININESS, DEFAULT_SPOT_OUTER_DEG, DEFAULT_STRENGTHS,
+    DEFAULT_SURFACE_COLOUR, MAX_PRIMITIVE_SEGMENTS, MAX_SPOT_OUTER_DEG, MIN_PRIMITIVE_RINGS,
+    MIN_PRIMITIVE_SEGMENTS, SPOT_INNER_FRACTION, SceneDescription,
+};
+use crate::scene::mesh::DEFAULT_CREASE_ANGLE_DEG;
+use crate::scene::primitives::Primitive;
+use crate::scene::{
+    Camera, ColourSource, Light, LightKind, Material, MeshSource, Object, ShadingModel,
+    ShadowSettings,
+};
+
+/// A validation failure: the span of the offending value (or of its table) and what is wrong.
+#[derive(Debug)]
+pub(super) struct Fail {
+    pub span: Option<Range<usize>>,
+    pub message: String,
+}
+
+fn fail<T>(span: Range<usize>, message: impl Into<String>) -> Result<T, Fail> {
+    Err(Fail {
+        span: Some(span),
+        message: message.into(),
+    })
+}
+
+/// Rejects a key that the light or object kind does not use, rather than silently ignoring it.
+fn forbid<T>(value: &Option<Spanned<T>>, message: impl FnOnce() -> String) -> Result<(), Fail> {
+    match value {
+        Some(v) => fail(v.span(), message()),
+        None => Ok(()),
+    }
+}
+
+fn vec3(v: [f32; 3]) -> Vec3 {
+    Vec3::from_array(v)
+}
+
+/// Unit vector in double precision (so tiny but non-zero inputs survive), `None` for zero.
+fn unit(v: [f32; 3]) -> Option<Vec3> {
+    let d = DVec3::from_array(v.map(f64::from));
+    let len = d.length();
+    (len > 0.0 && len.is_finite()).then(|| (d / len).as_vec3())
+}
+
+fn unit_at(v: &Spanned<Vector>, what: &str) -> Result<Vec3, Fail> {
+    unit(v.get_ref().0).map_or_else(
+        || fail(v.span(), format!("{what} must not be the zero vector")),
+        Ok,
+    )
+}
+
+/// Lexical `.`/`..` removal: resolved paths are compared for de-duplication and looked up in
+/// embedded tables, where the file system cannot canonicalise for us.
+pub(super) fn normalise(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                let last_is_normal =
+                    matches!(out.components().next_back(), Some(Component::Normal(_)));
+                if last_is_normal {
+                    out.pop();
+                } else if !matches!(
+                    out.components().next_back(),
+                    Some(Component::RootDir | Component::Prefix(_))
+                ) {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
+#[derive(Hash, PartialEq, Eq)]
+enum MeshKey {
+    Obj(PathBuf, u32),
+    Primitive(PrimitiveKind, u32, u32),
+}
+
+/// Everything validation needs that outlives one table.
+struct Ctx<'a> {
+    lines: LineIndex<'a>,
+    base: PathBuf,
+    meshes: Vec<AssetRef<MeshSource>>,
+    mesh_index: HashMap<MeshKey, usize>,
+    textures: Vec<AssetRef<PathBuf>>,
+    texture_index: HashMap<PathBuf, usize>,
+}
+
+impl Ctx<'_> {
+    fn place<T>(&self, source: T, span: &Range<usize>, field: String) -> AssetRef<T> {
+        let (line, column) = self.lines.line_column(span.start);
+        AssetRef {
+            source,
+            line,
+            column,
+            field,
+        }
+    }
+
+    fn resolve(&self, relative: &str) -> PathBuf {
+        normalise(&self.base.join(relative))
+    }
+
+    fn mesh(
+        &mut self,
+        key: MeshKey,
+        source: MeshSource,
+        span: &Range<usize>,
+        field: String,
+    ) -> usize {
+        match self.mesh_index.entry(key) {
+            Entry::Occupied(e) => *e.get(),
+            Entry::Vacant(e) => {
+                let (line, column) = self.lines.line_column(span.start);
+                self.meshes.push(AssetRef {
+                    source,
+                    line,
+                    column,
+                    field,
+                });
+                *e.insert(self.meshes.len() - 1)
+            }
+        }
+    }
+
+    fn texture(&mut self, relative: &str, span: &Range<usize>, field: String) -> usize {
+        let path = self.resolve(relative);
+        if let Some(&i) = self.texture_index.get(&path) {
+            return i;
+        }
+        let asset = self.place(path.clone(), span, field);
+        self.textures.push(asset);
+        self.texture_index.insert(path, self.textures.len() - 1);
+        self.textures.len() - 1
+    }
+}
+
+pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneDescription, Fail> {
+    let mut ctx = Ctx {
+        lines: LineIndex::new(text),
+        base: source.parent().map(Path::to_path_buf).unwrap_or_default(),
+        meshes: Vec::new(),
+        mesh_index: HashMap::new(),
+        textures: Vec::new(),
+        texture_index: HashMap::new(),
+    };
+
+    let mut shading = ShadingModel::default();
+    let mut background = Vec3::ZERO;
+    let mut markers = true;
+    let mut shadows = ShadowSettings::default();
+    if let Some(scene) = raw.scene {
+        shading = scene.shading.unwrap_or(shading);
+        background = scene.background.map_or(background, |c| vec3(c.0));
+        markers = scene.markers.unwrap_or(markers);
+        if let Some(reduce) = scene.shadows.and_then(|s| s.reduce) {
+            let r = reduce.get_ref().0;
+            if !(r > 0.0 && r <= 1.0) {
+                return fail(
+                    reduce.span(),
+                    format!("must lie in (0, 1] (the ambient scale inside a shadow), found {r}"),
+                );
+            }
+            shadows.reduce = r;
+        }
+    }
+
+    let camera = camera(raw.camera)?;
+
+    let lights = raw
+        .lights
+        .0
+        .into_iter()
+        .enumerate()
+        .map(|(i, l)| light(i, l))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut materials = Vec::with_capacity(raw.materials.0.len());
+    let mut by_name: HashMap<String, (usize, Range<usize>)> = HashMap::new();
+    for (i, m) in raw.materials.0.into_iter().enumerate() {
+        let material = material(i, m.into_inner(), &mut ctx, &mut by_name)?;
+        materials.push(material);
+    }
+
+    let mut objects = Vec::with_capacity(raw.objects.0.len());
+    let mut default_material = by_name.get(DEFAULT_MATERIAL_NAME).map(|&(i, _)| i);
+    for (i, o) in raw.objects.0.into_iter().enumerate() {
+        let span = o.span();
+        let o = o.into_inner();
+        let material = match &o.material {
+            Some(name) => match by_name.get(name.get_ref()) {
+                Some(&(m, _)) => m,
+                None => return fail(name.span(), unknown_material(name.get_ref(), &materials)),
+            },
+            None => *default_material.get_or_insert_with(|| {
+                materials.push(builtin_default_material());
+                materials.len() - 1
+            }),
+        };
+        objects.push(object(i, o, span, material, &mut ctx)?);
+    }
+
+    Ok(SceneDescription {
+        source: source.display().to_string(),
+        file: source.to_path_buf(),
+        camera,
+        lights,
+        materials,
+        objects,
+        meshes: ctx.meshes,
+        textures: ctx.textures,
+        shading,
+        shadows,
+        background,
+        markers,
+    })
+}
+
+fn unknown_material(name: &str, materials: &[Material]) -> String {
+    const LISTED: usize = 8;
+    let mut known: Vec<String> = materials
+        .iter()
+        .take(LISTED)
+        .map(|m| format!("`{}`", m.name))
+        .collect();
+    if materials.len() > LISTED {
+        known.push(format!("and {} more", materials.len() - LISTED));
+    }
+    if known.is_empty() {
+        format!("no material named `{name}`: the scene defines no [[materials]]")
+    } else {
+        format!(
+            "no material named `{name}`; the scene defines {}",
+            known.join(", ")
+        )
+    }
+}
+
+/// The material objects get when they name none and the scene defines no `default`: S4's
+/// untextured colour.
+fn builtin_default_material() -> Material {
+    let c = Vec3::from_array(DEFAULT_SURFACE_COLOUR);
+    Material {
+        name: DEFAULT_MATERIAL_NAME.to_owned(),
+        diffuse: ColourSource::Constant(c),
+        specular: ColourSource::Constant(c),
+        shininess: DEFAULT_SHININESS,
+        alpha: 1.0,
+        model: None,
+    }
+}
+
+fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
+    let d = Camera::default();
+    let Some(raw) = raw else {
+        return Ok(d);
+    };
+    let get = |v: &Option<Spanned<Vector>>, default: Vec3| {
+        v.as_ref().map_or(default, |v| vec3(v.get_ref().0))
+    };
+    let position = get(&raw.position, d.position);
+    let target = get(&raw.target, d.target);
+    let mut up = d.up;
+
+    let mut fov_y_deg = d.fov_y_deg;
+    if let Some(f) = &raw.fov_y_deg {
+        fov_y_deg = f.get_ref().0;
+        if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
+            return fail(
+                f.span(),
+                format!("must lie strictly between 0 and 180 degrees, found {fov_y_deg}"),
+            );
+        }
+    }
+    let mut near = d.near;
+    if let Some(n) = &raw.near {
+        near = n.get_ref().0;
+        if near <= 0.0 {
+            return fail(n.span(), format!("must be > 0, found {near}"));
+        }
+    }
+
+    // Blame the key the user wrote; the defaults alone never coincide.
+    let view_span = raw
+        .target
+        .as_ref()
+        .or(raw.position.as_ref())
+        .map(Spanned::span)
+        .unwrap_or(0..0);
+    let Some(forward) = unit((target - position).to_array()) else {
+        return fail(
+            view_span,
+            "camera position and target are the same point, so there is no view direction",
+        );
+    };
+    if let Some(u) = &raw.up {
+        up = unit_at(u, "up")?;
+    }
+    if forward.cross(up).length() < 1.0e-3 {
+        let span = raw.up.as_ref().map(Spanned::span).unwrap_or(view_span);
+        return fail(
+            span,
+            "camera up is parallel to the view direction (target - position), so the view has no roll defined; choose another `up`",
+        );
+    }
+    Ok(Camera {
+        position,
+        target,
+        up,
+        fov_y_deg,
+        near,
+    })
+}
+
+fn non_negative(v: &Option<Spanned<super::raw::Num>>, default: f32) -> Result<f32, Fail> {
+    match v {
+        None => Ok(default),
+        Some(s) if s.get_ref().0 < 0.0 => {
+            fail(s.span(), format!("must be >= 0, found {}", s.get_ref().0))
+        }
+        Some(s) => Ok(s.get_ref().0),
+    }
+}
+
+fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
+    let span = raw.span();
+    let l = raw.into_inner();
+    let name = l.name.clone().unwrap_or_else(|| format!("light {index}"));
+
+    let kind = match l.kind {
+        LightType::Directional => {
+            forbid(&l.position, || {
+                "directional lights have no position: they shine along `direction` from infinitely far away".into()
+            })?;
+            forbid(&l.attenuation, || {
+                "directional lights are not attenuated (they have no distance)".into()
+            })?;
+            forbid(&l.inner_deg, || "only spot lights have `inner_deg`".into())?;
+            forbid(&l.outer_deg, || "only spot lights have `outer_deg`".into())?;
+            if let Some(m) = &l.marker
+                && *m.get_ref()
+            {
+                return fail(
+                    m.span(),
+                    "directional lights have no marker (markers are drawn at a light's position)",
+                );
+            }
+            let Some(direction) = &l.direction else {
+                return fail(
+                    span,
+                    "a directional light needs `direction = [x, y, z]` (the way its light travels)",
+                );
+            };
+            LightKind::Directional {
+                direction: unit_at(direction, "direction")?,
+            }
+        }
+        LightType::Point => {
+            forbid(&l.direction, || {
+                "point lights shine in every direction and take no `direction` (use type = \"spot\")".into()
+            })?;
+            forbid(&l.inner_deg, || "only spot lights have `inner_deg`".into())?;
+            forbid(&l.outer_deg, || "only spot lights have `outer_deg`".into())?;
+            let Some(position) = &l.position else {
+                return fail(span, "a point light needs `position = [x, y, z]`");
+            };
+            LightKind::Point {
+                position: vec3(position.get_ref().0),
+            }
+        }
+        LightType::Spot => {
+            let Some(position) = &l.position else {
+                return fail(span, "a spot light needs `position = [x, y, z]`");
+            };
+            let Some(direction) = &l.direction else {
+                return fail(
+                    span,
+                    "a spot light needs `direction = [x, y, z]` (its cone's axis)",
+                );
+            };
+            let direction = unit_at(direction, "direction")?;
+            let outer_deg = l
+                .outer_deg
+                .as_ref()
+                .map_or(DEFAULT_SPOT_OUTER_DEG, |o| o.get_ref().0);
+            if let Some(o) = &l.outer_deg
+                && !(outer_deg > 0.0 && outer_deg < MAX_SPOT_OUTER_DEG)
+            {
+                return fail(
+                    o.span(),
+                    format!(
+                        "must lie strictly between 0 and {MAX_SPOT_OUTER_DEG} degrees (the cone's half-angle), found {outer_deg}"
+                    ),
+                );
+            }
+            let inner_deg = l
+                .inner_deg
+                .as_ref()
+                .map_or(outer_deg * SPOT_INNER_FRACTION, |i| i.get_ref().0);
+            if inner_deg < 0.0 || inner_deg >= outer_deg {
+                let span = l
+                    .inner_deg
+                    .as_ref()
+                    .or(l.outer_deg.as_ref())
+                    .map(Spanned::span)
+                    .unwrap_or(span);
+                return fail(
+                    span,
+                    format!(
+                        "spot angles need 0 <= inner_deg < outer_deg (a soft edge between them), found inner_deg = {inner_deg}, outer_deg = {outer_deg}"
+                    ),
+                );
+            }
+            LightKind::Spot {
+                position: vec3(position.get_ref().0),
+                direction,
+                inner_deg,
+                outer_deg,
+            }
+        }
+    };
+
+    let mut attenuation = DEFAULT_ATTENUATION;
+    if let Some(a) = &l.attenuation {
+        let v = a.get_ref().0;
+        if v.iter().any(|&c| c < 0.0) {
+            return fail(
+                a.span(),
+                format!("attenuation coefficients [a, b, c] must be >= 0, found {v:?}"),
+            );
+        }
+        if v.iter().all(|&c| c == 0.0) {
+            return fail(
+                a.span(),
+                "attenuation [a, b, c] must not be all zero: 1/(a + b·d + c·d²) would be infinite",
+            );
+        }
+        attenuation = v;
+    }
+
+    let base = l.colour.map_or(DEFAULT_LIGHT_COLOUR, |c| c.0);
+    let [ka, kd, ks] = DEFAULT_STRENGTHS;
+    Ok(Light {
+        name,
+        kind,
+        ambient: vec3(l.ambient.map_or(base, |c| c.0)),
+        diffuse: vec3(l.diffuse.map_or(base, |c| c.0)),
+        specular: vec3(l.specular.map_or(base, |c| c.0)),
+        k_ambient: non_negative(&l.ambient_strength, ka)?,
+        k_diffuse: non_negative(&l.diffuse_strength, kd)?,
+        k_specular: non_negative(&l.specular_strength, ks)?,
+        attenuation,
+        cast_shadows: l.cast_shadows.unwrap_or(true),
+        marker: l
+            .marker
+            .map_or(l.kind != LightType::Directional, Spanned::into_inner),
+    })
+}
+
+fn material(
+    index: usize,
+    m: RawMaterial,
+    ctx: &mut Ctx,
+    by_name: &mut HashMap<String, (usize, Range<usize>)>,
+) -> Result<Material, Fail> {
+    let name_span = m.name.span();
+    let name = m.name.into_inner();
+    if name.trim().is_empty() {
+        return fail(name_span, "a material name must not be empty");
+    }
+    if let Some((_, first)) = by_name.get(&name) {
+        let (line, _) = ctx.lines.line_column(first.start);
+        return fail(
+            name_span,
+            format!("material `{name}` is already defined (line {line}); names must be unique"),
+        );
+    }
+    by_name.insert(name.clone(), (index, name_span));
+
+    let mut surface = |s: &Spanned<Surface>, key: &str| match s.get_ref() {
+        Surface::Colour(c) => ColourSource::Constant(vec3(*c)),
+        Surface::Texture(path) => {
+            ColourSource::Texture(ctx.texture(path, &s.span(), format!("materials[{index}].{key}")))
+        }
+    };
+    let diffuse = m.diffuse.as_ref().map_or(
+        ColourSource::Constant(Vec3::from_array(DEFAULT_SURFACE_COLOUR)),
+        |s| surface(s, "diffuse"),
+    );
+    let specular = m
+        .specular
+        .as_ref()
+        .map_or_else(|| diffuse.clone(), |s| surface(s, "specular"));
+
+    let shininess = non_negative(&m.shininess, DEFAULT_SHININESS)?;
+    let mut alpha = 1.0;
+    if let Some(a) = &m.alpha {
+        alpha = a.get_ref().0;
+        if !(0.0..=1.0).contains(&alpha) {
+            return fail(
+                a.span(),
+                format!("must lie in [0, 1] (0 = fully transparent, 1 = opaque), found {alpha}"),
+            );
+        }
+    }
+    Ok(Material {
+        name,
+        diffuse,
+        specular,
+        shininess,
+        alpha,
+        model: m.model,
+    })
+}
+
+fn count(v: &Spanned<i64>, min: u32, max: u32, what: &str) -> Result<u32, Fail> {
+    let n = *v.get_ref();
+    match u32::try_from(n) {
+        Ok(n) if (min..=max).contains(&n) => Ok(n),
+        _ => fail(
+            v.span(),
+            format!("{what} must be an integer in [{min}, {max}], found {n}"),
+        ),
+    }
+}
+
+fn object(
+    index: usize,
+    o: RawObject,
+    span: Range<usize>,
+    material: usize,
+    ctx: &mut Ctx,
+) -> Result<Object, Fail> {
+    let mesh = match (&o.model, &o.primitive) {
+        (Some(_), Some(p)) => {
+            return fail(
+                p.span(),
+                "an object takes either `model` or `primitive`, not both",
+            );
+        }
+        (None, None) => {
+            return fail(
+                span,
+                "an object needs `model = \"file.obj\"` or `primitive = \"cube\"` (or plane, tetrahedron, sphere, cone, cylinder)",
+            );
+        }
+        (Some(model), None) => {
+            forbid(&o.segments, || "only primitives have `segments`".into())?;
+            forbid(&o.rings, || "only primitives have `rings`".into())?;
+            let mut crease = DEFAULT_CREASE_ANGLE_DEG;
+            if let Some(c) = &o.crease_angle_deg {
+                crease = c.get_ref().0;
+                if !(0.0..=180.0).contains(&crease) {
+                    return fail(
+                        c.span(),
+                        format!("must lie in [0, 180] degrees, found {crease}"),
+                    );
+                }
+            }
+            if model.get_ref().trim().is_empty() {
+                return fail(model.span(), "a model path must not be empty");
+            }
+            let path = ctx.resolve(model.get_ref());
+            // `+ 0.0` folds -0 into 0 so the two share one mesh.
+            let key = MeshKey::Obj(path.clone(), (crease + 0.0).to_bits());
+            ctx.mesh(
+                key,
+                MeshSource::Obj {
+                    path,
+                    crease_angle_deg: crease,
+                },
+                &model.span(),
+                format!("objects[{index}].model"),
+            )
+        }
+        (None, Some(p)) => {
+            forbid(&o.crease_angle_deg, || {
+                "only OBJ models have `crease_angle_deg` (primitives have their own normals)".into()
+            })?;
+            let kind = *p.get_ref();
+            let round = matches!(
+                kind,
+                PrimitiveKind::Sphere | PrimitiveKind::Cone | PrimitiveKind::Cylinder
+            );
+            if !round {
+                forbid(&o.segments, || {
+                    "only sphere, cone and cylinder primitives have `segments`".into()
+                })?;
+            }
+            if kind != PrimitiveKind::Sphere {
+                forbid(&o.rings, || "only sphere primitives have `rings`".into())?;
+            }
+            let segments = match &o.segments {
+                Some(s) => count(
+                    s,
+                    MIN_PRIMITIVE_SEGMENTS,
+                    MAX_PRIMITIVE_SEGMENTS,
+                    "segments",
+                )?,
+                None => DEFAULT_SEGMENTS,
+            };
+            let rings = match &o.rings {
+                Some(r) => count(r, MIN_PRIMITIVE_RINGS, MAX_PRIMITIVE_SEGMENTS, "rings")?,
+                None => DEFAULT_RINGS,
+            };
+            let primitive = match kind {
+                PrimitiveKind::Plane => Primitive::Plane,
+                PrimitiveKind::Cube => Primitive::Cube,
+                PrimitiveKind::Tetrahedron => Primitive::Tetrahedron,
+                PrimitiveKind::Sphere => Primitive::Sphere { segments, rings },
+                PrimitiveKind::Cone => Primitive::Cone { segments },
+                PrimitiveKind::Cylinder => Primitive::Cylinder { segments },
+            };
+            // Parameters a primitive does not use are fixed so equal shapes share a key.
+            let key = match primitive {
+                Primitive::Sphere { .. } => MeshKey::Primitive(kind, segments, rings),
+                Primitive::Cone { .. } | Primitive::Cylinder { .. } => {
+                    MeshKey::Primitive(kind, segments, 0)
+                }
+                _ => MeshKey::Primitive(kind, 0, 0),
+            };
+            ctx.mesh(
+                key,
+                MeshSource::Primitive(primitive),
+                &p.span(),
+                format!("objects[{index}].primitive"),
+            )
+        }
+    };
+
+    let position = vec3(o.position.map_or([0.0; 3], |v| v.0));
+    let [rx, ry, rz] = o
+        .rotation_deg
+        .map_or([0.0; 3], |v| v.0)
+        .map(f32::to_radians);
+    let scale = vec3(o.scale.map_or([1.0; 3], |s| s.0));
+    let transform = Mat4::from_translation(position)
+        * Mat4::from_rotation_z(rz)
+        * Mat4::from_rotation_y(ry)
+        * Mat4::from_rotation_x(rx)
+        * Mat4::from_scale(scale);
+
+    Ok(Object {
+        name: o.name.unwrap_or_else(|| format!("object {index}")),
+        mesh,
+        transform,
+        material,
+        casts_shadows: o.cast_shadows.unwrap_or(true),
+    })
+}
