@@ -77,26 +77,42 @@ pub struct DiskFiles;
 
 impl FileSource for DiskFiles {
     fn read(&self, path: &Path) -> io::Result<Vec<u8>> {
-        read_bounded(path, MAX_ASSET_BYTES)
+        read_bounded(path, MAX_ASSET_BYTES).map_err(|e| match e {
+            ReadError::Io(e) => e,
+            too_large => io::Error::other(too_large.to_string()),
+        })
+    }
+}
+
+/// Why `read_bounded` failed: the size refusal is told apart from I/O errors.
+enum ReadError {
+    Io(io::Error),
+    TooLarge { limit: u64 },
+}
+
+impl std::fmt::Display for ReadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Io(e) => write!(f, "{e}"),
+            Self::TooLarge { limit } => write!(f, "refused: the file is larger than {limit} bytes"),
+        }
     }
 }
 
 /// Reads at most `limit` bytes, failing (without reading further) on a longer file.
-fn read_bounded(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
-    let file = std::fs::File::open(path)?;
-    let len = file.metadata()?.len();
+fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+    let file = std::fs::File::open(path).map_err(ReadError::Io)?;
+    let len = file.metadata().map_err(ReadError::Io)?.len();
     if len > limit {
-        return Err(io::Error::other(format!(
-            "file is {len} bytes, more than the {limit} allowed"
-        )));
+        return Err(ReadError::TooLarge { limit });
     }
     let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
     // A file growing while we read is still cut off at the limit.
-    file.take(limit + 1).read_to_end(&mut bytes)?;
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(ReadError::Io)?;
     if bytes.len() as u64 > limit {
-        return Err(io::Error::other(format!(
-            "file is more than the {limit} bytes allowed"
-        )));
+        return Err(ReadError::TooLarge { limit });
     }
     Ok(bytes)
 }
@@ -217,11 +233,10 @@ pub fn load_scene_str(
 
 /// Read, parse, validate a scene file and load every model and texture it names.
 pub fn load_scene_file(path: &Path) -> Result<Scene, InputError> {
-    let bytes = read_bounded(path, MAX_SCENE_FILE_BYTES).map_err(|e| {
-        if e.kind() == io::ErrorKind::Other {
-            InputError::new(path, format!("refused: {e} for a scene file"))
-        } else {
-            InputError::new(path, format!("cannot read scene file: {e}"))
+    let bytes = read_bounded(path, MAX_SCENE_FILE_BYTES).map_err(|e| match e {
+        ReadError::Io(e) => InputError::new(path, format!("cannot read scene file: {e}")),
+        ReadError::TooLarge { .. } => {
+            InputError::new(path, format!("{e} (the limit for scene files)"))
         }
     })?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {

@@ -822,3 +822,28 @@ fn default_scene_loads_when_assets_are_real() {
     assert_eq!(scene.textures.len(), 2);
     assert!(scene.meshes.iter().all(|m| !m.indices.is_empty()));
 }
+
+/// Deep nesting must give an error, not overflow the stack (in the parser or in our walk that
+/// names the field).
+#[test]
+fn deep_nesting_is_an_error_not_a_crash() {
+    for depth in [50, 100, 100_000] {
+        let arrays = format!(
+            "[camera]\nposition = {}{}\n",
+            "[".repeat(depth),
+            "]".repeat(depth)
+        );
+        let e = err(&arrays);
+        assert!(!e.message.is_empty(), "{e}");
+        let tables = format!(
+            "[camera]\nposition = {}{}\n",
+            "{a = ".repeat(depth),
+            "}".repeat(depth)
+        );
+        let e = err(&tables);
+        assert!(!e.message.is_empty(), "{e}");
+        let keys = format!("{} = 1\n", vec!["k"; depth].join("."));
+        let e = err(&keys);
+        assert!(!e.message.is_empty(), "{e}");
+    }
+}
