@@ -847,3 +847,20 @@ fn deep_nesting_is_an_error_not_a_crash() {
         assert!(!e.message.is_empty(), "{e}");
     }
 }
+
+/// Dotted keys and inline tables are ordinary TOML; they must parse the same, and errors in
+/// them must still be placed (tables written with dotted keys carry no span of their own).
+#[test]
+fn dotted_keys_and_inline_tables_work() {
+    let text = "camera.position = [0, 3, 6]\nscene.shadows.reduce = 0.25\n\
+                lights = [{ type = \"point\", position = [0, 2, 0] }, { type = \"directional\", direction = [0, -1, 0] }]\n";
+    let d = parse(text).map_err(|e| e.to_string());
+    let Ok(d) = d else { panic!("{d:?}") };
+    assert_eq!(d.camera.position, Vec3::new(0.0, 3.0, 6.0));
+    assert_eq!(d.shadows.reduce, 0.25);
+    assert_eq!(d.lights.len(), 2);
+    let e = err("camera.fov_y_deg = 0\n");
+    check(&e, 1, 20, "camera.fov_y_deg", "between 0 and 180");
+    let e = err("lights = [{ type = \"point\" }]\n");
+    check(&e, 1, 11, "lights[0]", "needs `position");
+}
