@@ -47,10 +47,11 @@ void main() {
 #ifdef SHADOWS
         // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
         // its frustum is a little wider than the cone for the filter's margin.
-        bool in_cone = light.info.x != LIGHT_SPOT || dot(-light_vector(light, in_world, n), light.direction.xyz) > light.cone.x;
+        vec3 l = light_vector(light, in_world, n);
+        bool in_cone = light.info.x != LIGHT_SPOT || dot(-l, light.direction.xyz) > light.cone.x;
         if (light.info.z != 0u && in_cone) {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
-            ShadowCoord sc = shadow_coord(sv, in_world, n);
+            ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             if (sc.inside) {
                 float s = 1.0 - lit_fraction(light, sv, sc, sv.layers.x);
                 float st = 0.0;

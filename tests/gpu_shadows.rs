@@ -54,6 +54,9 @@ fn edge_distance(r: &Reference, scene: &Scene, p: DVec3, q: DVec3) -> f64 {
         occ.point_visibility(light, &receiver).blocked > 0.5
     };
     let class = shadowed(p);
+    if shadowed(q) == class {
+        return p.distance(q);
+    }
     let (mut a, mut b) = (0.0f64, 1.0f64);
     for _ in 0..30 {
         let m = 0.5 * (a + b);
@@ -86,16 +89,20 @@ fn cube_scene(kind: LightKind, filter: ShadowFilter, floating: bool) -> Scene {
     scene
 }
 
-/// The texel size of the light view that covers `p`.
-fn texel_at(plan: &ShadowPlan, p: DVec3) -> f64 {
-    let pf = p.as_vec3();
+/// Distance between two world points in shadow-map texels of the layer that covers `p` (for a
+/// point light, the finest of the faces that contain it).
+fn texel_distance(plan: &ShadowPlan, p: DVec3, q: DVec3) -> f64 {
+    let texel = |layer: &ashlight::render::shadow::ShadowLayer, x: DVec3| {
+        let c = layer.view.view_proj.as_dmat4() * x.extend(1.0);
+        (c.truncate().truncate() / c.w * 0.5 + 0.5) * layer.size as f64
+    };
     plan.layers
         .iter()
         .filter(|l| {
-            let c = l.view.view_proj * pf.extend(1.0);
+            let c = l.view.view_proj * p.as_vec3().extend(1.0);
             c.w > 0.0 && c.x.abs() <= c.w && c.y.abs() <= c.w
         })
-        .map(|l| l.view.texel_world_at(pf, l.size) as f64)
+        .map(|l| texel(l, p).distance(texel(l, q)))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -131,7 +138,6 @@ fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> Ed
                 continue;
             }
             // Distance to the nearest pixel on the ground with the other reference class.
-            let texel = texel_at(plan, p);
             let mut nearest = f64::INFINITY;
             let mut nearest_q = p;
             for dy in -24..=24 {
@@ -152,12 +158,29 @@ fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> Ed
                     }
                 }
             }
-            let texels = if nearest.is_finite() { edge_distance(&r, scene, p, nearest_q) } else { nearest } / texel;
+            // The true edge may be nearer in another direction (at a corner of the shadow):
+            // search 64 directions on the ground within the pixel's distance to `nearest_q`.
+            let mut texels = f64::INFINITY;
+            if nearest.is_finite() {
+                for k in 0..64 {
+                    let a = k as f64 * std::f64::consts::TAU / 64.0;
+                    let q = p + DVec3::new(a.cos(), 0.0, a.sin()) * nearest;
+                    let t = edge_distance(&r, scene, p, q) / nearest;
+                    if t < 0.999 {
+                        texels = texels.min(texel_distance(plan, p, p.lerp(q, t)));
+                    }
+                }
+                let t = edge_distance(&r, scene, p, nearest_q) / nearest;
+                texels = texels.min(texel_distance(plan, p, p.lerp(nearest_q, t)));
+            }
             report.worst_texels = report.worst_texels.max(texels);
             if texels > margin_texels {
                 report.wrong_far += 1;
                 picture[i] = DVec3::new(0.0, 0.0, 1.0);
-                eprintln!("wrong at ({x}, {y}) p = {p:.3} gpu s = {:.3} ref = {v:.3} dist = {texels:.2} texels", fr.s[i][0]);
+                eprintln!(
+                    "wrong at ({x}, {y}) p = {p:.3} gpu s = {:.3} ref = {v:.3} dist = {texels:.2} texels",
+                    fr.s[i][0]
+                );
             }
         }
     }
@@ -187,19 +210,24 @@ fn light_kinds() -> Vec<(&'static str, LightKind)> {
 // If this fails, shadows are in the wrong place for some light type (wrong light view, wrong
 // lookup, wrong face): every pixel farther than the filter radius + 1 texels from the true edge
 // must be classified as the ray cast says. With `hard`, every mismatch lies within 1 texel
-// (plus half a texel for the pixel's own footprint) of the true edge, including at the contact
+// of the true edge, including at the contact
 // line of a cube standing on the ground (no peter-panning).
 #[test]
 fn cube_shadow_matches_ray_cast_for_every_light_type() {
     let gpu = gpu();
     for (name, kind) in light_kinds() {
-        for (filter, radius) in [(ShadowFilter::Hard, 0.0), (ShadowFilter::Pcf { size: 5 }, 2.0), (ShadowFilter::Poisson, 2.5)] {
+        for (filter, radius) in
+            [(ShadowFilter::Hard, 0.0), (ShadowFilter::Pcf { size: 5 }, 2.0), (ShadowFilter::Poisson, 2.5)]
+        {
             for floating in [false, true] {
-                eprintln!("case {name} {filter:?} floating={floating}");
                 let scene = cube_scene(kind, filter, floating);
                 let fr = gpu_fractions(&gpu, &scene, 0);
                 let margin = radius + 1.0;
                 let r = classify(&format!("shadow-{name}-{filter:?}-{floating}"), &scene, &fr, margin);
+                eprintln!(
+                    "  {name} {filter:?} floating={floating}: worst mismatch {:.2} texels from the edge, {} checked",
+                    r.worst_texels, r.checked
+                );
                 assert!(r.checked > 5000, "{name}: too few ground pixels ({})", r.checked);
                 assert_eq!(
                     r.wrong_far, 0,
@@ -207,7 +235,11 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
                     r.wrong_far, r.worst_texels
                 );
                 if filter == ShadowFilter::Hard {
-                    assert!(r.worst_texels <= 1.5, "{name} hard floating={floating}: edge off by {:.2} texels", r.worst_texels);
+                    assert!(
+                        r.worst_texels <= 1.0,
+                        "{name} hard floating={floating}: edge off by {:.2} texels",
+                        r.worst_texels
+                    );
                 }
             }
         }

@@ -70,13 +70,15 @@ float view_distance(ShadowView sv, float depth) {
     return f - depth * (f - n);
 }
 
-ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n) {
+ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     vec4 c0 = sv.view_proj * vec4(p, 1.0);
     float dist = sv.params.y > 0.5 ? max(c0.w, 0.0) : 1.0;
     float texel = sv.params.x * dist;
-    // Normal offset (S11): move the lookup off the surface by a fixed number of shadow texels,
-    // which removes acne at grazing angles without detaching the shadow from its caster.
-    vec4 c = sv.view_proj * vec4(p + n * (sv.layers.w * texel), 1.0);
+    // Normal offset (S11): move the lookup off the surface by a number of shadow texels scaled
+    // by sin(angle to the light): nothing where the light is head-on (no acne there, and no shift
+    // of the shadow), a full texel count at grazing angles where the depth slope is largest.
+    float sin_theta = sqrt(max(1.0 - ndl * ndl, 0.0));
+    vec4 c = sv.view_proj * vec4(p + n * (sv.layers.w * texel * sin_theta), 1.0);
     ShadowCoord sc;
     vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
     // Outside the frustum or beyond the far plane: lit (S12).

@@ -9,12 +9,8 @@ use super::tracer::Ray;
 use crate::scene::Camera;
 
 /// The standard Vulkan sample positions for 4× MSAA (VkPhysicalDeviceLimits::standardSampleLocations).
-pub const VULKAN_MSAA4: [DVec2; 4] = [
-    DVec2::new(0.375, 0.125),
-    DVec2::new(0.875, 0.375),
-    DVec2::new(0.125, 0.625),
-    DVec2::new(0.625, 0.875),
-];
+pub const VULKAN_MSAA4: [DVec2; 4] =
+    [DVec2::new(0.375, 0.125), DVec2::new(0.875, 0.375), DVec2::new(0.125, 0.625), DVec2::new(0.625, 0.875)];
 
 /// Fixed seed of the stratified pattern used for sample counts other than 1 and 4, so every
 /// run (and every pixel) uses the same positions, as a hardware MSAA pattern would.
@@ -29,15 +25,7 @@ pub fn inverse_view_projection(camera: &Camera, width: u32, height: u32) -> DMat
 /// The ray from the eye through sample (sx, sy) ∈ [0,1)² of pixel (px, py). `dir` is unit
 /// length; `t_min` is the distance to the near plane along it, so geometry the GPU would clip
 /// is not seen here either.
-pub fn primary_ray(
-    camera: &Camera,
-    width: u32,
-    height: u32,
-    px: u32,
-    py: u32,
-    sx: f64,
-    sy: f64,
-) -> Ray {
+pub fn primary_ray(camera: &Camera, width: u32, height: u32, px: u32, py: u32, sx: f64, sy: f64) -> Ray {
     primary_ray_with(
         &inverse_view_projection(camera, width, height),
         camera.position.as_dvec3(),
@@ -49,29 +37,15 @@ pub fn primary_ray(
 
 /// `primary_ray` with the inverse matrix computed once; `pixel` is the sample position in
 /// pixel units (i + sx, j + sy).
-pub fn primary_ray_with(
-    inv_view_proj: &DMat4,
-    eye: DVec3,
-    width: u32,
-    height: u32,
-    pixel: DVec2,
-) -> Ray {
+pub fn primary_ray_with(inv_view_proj: &DMat4, eye: DVec3, width: u32, height: u32, pixel: DVec2) -> Ray {
     let ndc_x = 2.0 * pixel.x / width.max(1) as f64 - 1.0;
     let ndc_y = 2.0 * pixel.y / height.max(1) as f64 - 1.0;
     let h = *inv_view_proj * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
     let near_point = h.truncate() / h.w;
     let to_near = near_point - eye;
     let t_near = to_near.length();
-    let dir = if t_near > 0.0 && t_near.is_finite() {
-        to_near / t_near
-    } else {
-        DVec3::NEG_Z
-    };
-    Ray {
-        origin: eye,
-        dir,
-        t_min: if t_near.is_finite() { t_near } else { 0.0 },
-    }
+    let dir = if t_near > 0.0 && t_near.is_finite() { to_near / t_near } else { DVec3::NEG_Z };
+    Ray { origin: eye, dir, t_min: if t_near.is_finite() { t_near } else { 0.0 } }
 }
 
 /// Sample offsets within a pixel for `spp` samples: the centre for 1, the Vulkan MSAA pattern
@@ -88,10 +62,7 @@ pub fn sample_offsets(spp: u32) -> Vec<DVec2> {
 /// `n` points in [0,1)², one in each cell of an a×b grid and one in each of n rows and n columns.
 pub fn multi_jitter(n: u32, seed: u64) -> Vec<DVec2> {
     let n = n.max(1) as usize;
-    let a = (1..=n.isqrt())
-        .rev()
-        .find(|&d| n.is_multiple_of(d))
-        .unwrap_or(1);
+    let a = (1..=n.isqrt()).rev().find(|&d| n.is_multiple_of(d)).unwrap_or(1);
     let (m, rows) = (n / a, a); // m columns, `rows` rows
     let mut rng = super::shading::Rng::new(seed);
     let mut p = vec![DVec2::ZERO; n];
@@ -148,11 +119,7 @@ mod tests {
             h,
             DVec2::new(32.0, 16.0),
         );
-        assert!(
-            (centre.dir - DVec3::NEG_Z).length() < 1e-6,
-            "{:?}",
-            centre.dir
-        );
+        assert!((centre.dir - DVec3::NEG_Z).length() < 1e-6, "{:?}", centre.dir);
         assert!((centre.t_min - 0.1).abs() < 1e-6);
         // Top edge of the image (pixel y = 0): 30° above the axis.
         let top = primary_ray_with(

@@ -21,9 +21,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 pub use camera_rays::{primary_ray, sample_offsets};
-pub use shading::{
-    LightColours, SurfacePoint, Visibility, light_terms, shade_light, surface_colour, transmit,
-};
+pub use shading::{LightColours, SurfacePoint, Visibility, light_terms, shade_light, surface_colour, transmit};
 pub use tracer::{Hit, Ray, SurfaceGeom, Tracer};
 pub use visibility::{ObjectFlags, Occluders, Receiver};
 
@@ -88,16 +86,11 @@ impl RefImage {
     /// RGBA f32, alpha 1, channels clamped to the f32 range (an f64 above f32::MAX would be ∞).
     pub fn to_rgba_f32(&self) -> Vec<f32> {
         let c = |x: f64| x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
-        self.pixels
-            .iter()
-            .flat_map(|p| [c(p.x), c(p.y), c(p.z), 1.0])
-            .collect()
+        self.pixels.iter().flat_map(|p| [c(p.x), c(p.y), c(p.z), 1.0]).collect()
     }
 
     pub fn pixel(&self, x: u32, y: u32) -> Option<DVec3> {
-        self.pixels
-            .get(y as usize * self.width as usize + x as usize)
-            .copied()
+        self.pixels.get(y as usize * self.width as usize + x as usize).copied()
     }
 }
 
@@ -136,43 +129,24 @@ impl<'a> Reference<'a> {
             .objects
             .iter()
             .map(|o| {
-                let alpha = scene
-                    .materials
-                    .get(o.material)
-                    .map_or(1.0, |m| f64::from(m.alpha).clamp(0.0, 1.0));
-                ObjectFlags {
-                    opaque: alpha >= 1.0,
-                    alpha,
-                    casts_shadows: o.casts_shadows,
-                }
+                let alpha = scene.materials.get(o.material).map_or(1.0, |m| f64::from(m.alpha).clamp(0.0, 1.0));
+                ObjectFlags { opaque: alpha >= 1.0, alpha, casts_shadows: o.casts_shadows }
             })
             .collect();
-        Self {
-            scene,
-            tracer,
-            options,
-            flags,
-        }
+        Self { scene, tracer, options, flags }
     }
 
     /// The shadow-ray queries over this renderer's scene.
     pub fn occluders(&self) -> Occluders<'_> {
-        Occluders {
-            scene: self.scene,
-            tracer: &self.tracer,
-            flags: &self.flags,
-        }
+        Occluders { scene: self.scene, tracer: &self.tracer, flags: &self.flags }
     }
 
     fn flag(&self, object: u32) -> ObjectFlags {
-        self.flags
-            .get(object as usize)
-            .copied()
-            .unwrap_or(ObjectFlags {
-                opaque: true,
-                alpha: 1.0,
-                casts_shadows: false,
-            })
+        self.flags.get(object as usize).copied().unwrap_or(ObjectFlags {
+            opaque: true,
+            alpha: 1.0,
+            casts_shadows: false,
+        })
     }
 
     fn material(&self, object: u32) -> &Material {
@@ -207,11 +181,7 @@ impl<'a> Reference<'a> {
 
     fn receiver_of(&self, hit: &Hit, geom: &SurfaceGeom) -> Receiver {
         Receiver {
-            position: if self.options.smooth_terminator {
-                geom.shadow_origin
-            } else {
-                geom.position
-            },
+            position: if self.options.smooth_terminator { geom.shadow_origin } else { geom.position },
             object: hit.object,
             triangle: hit.triangle,
             transparent: !self.flag(hit.object).opaque,
@@ -239,13 +209,7 @@ impl<'a> Reference<'a> {
                     rng_key.1,
                     rng_key.2.wrapping_mul(65_537).wrapping_add(i as u64),
                 );
-                occ.visibility(
-                    light,
-                    &receiver,
-                    radius,
-                    self.options.light_samples,
-                    &mut rng,
-                )
+                occ.visibility(light, &receiver, radius, self.options.light_samples, &mut rng)
             } else {
                 Visibility::lit(light)
             };
@@ -257,17 +221,13 @@ impl<'a> Reference<'a> {
     /// Trace one camera ray: opaque base, then transparent layers composited far to near.
     /// `key` = (pixel index, sample index) seeds area-light sampling.
     pub fn trace(&self, ray: &Ray, key: (u64, u64)) -> SampleResult {
-        let opaque = self
-            .tracer
-            .intersect_filtered(ray, f64::INFINITY, |h| self.flag(h.object).opaque);
+        let opaque = self.tracer.intersect_filtered(ray, f64::INFINITY, |h| self.flag(h.object).opaque);
         let t_opaque = opaque.map_or(f64::INFINITY, |h| h.t);
         let mut colour = match &opaque {
             Some(h) => self.shade(h, ray.dir, (key.0, key.1, 0)),
             None => self.scene.background.as_dvec3(),
         };
-        let layers = self
-            .tracer
-            .all_hits_filtered(ray, t_opaque, |h| !self.flag(h.object).opaque);
+        let layers = self.tracer.all_hits_filtered(ray, t_opaque, |h| !self.flag(h.object).opaque);
         for (i, h) in layers.iter().enumerate().rev() {
             let a = self.flag(h.object).alpha;
             let c = self.shade(h, ray.dir, (key.0, key.1, i as u64 + 1));
@@ -278,17 +238,11 @@ impl<'a> Reference<'a> {
         let ids = layers
             .iter()
             .map(|h| u64::from(h.object))
-            .chain(std::iter::once(
-                opaque.map_or(u64::MAX, |h| u64::from(h.object)),
-            ));
+            .chain(std::iter::once(opaque.map_or(u64::MAX, |h| u64::from(h.object))));
         for id in ids {
             hash = (hash ^ id).wrapping_mul(0x0000_0100_0000_01b3);
         }
-        SampleResult {
-            colour,
-            nearest: layers.first().or(opaque.as_ref()).map(|h| h.object),
-            coverage_key: hash,
-        }
+        SampleResult { colour, nearest: layers.first().or(opaque.as_ref()).map(|h| h.object), coverage_key: hash }
     }
 
     /// Per pixel centre: the visibility of light `light` at the nearest opaque surface, as
@@ -321,22 +275,14 @@ impl<'a> Reference<'a> {
     pub fn render(&self) -> RefImage {
         let (w, h) = (self.options.width, self.options.height);
         if w == 0 || h == 0 {
-            return RefImage {
-                width: w,
-                height: h,
-                pixels: Vec::new(),
-                pure: Vec::new(),
-                hit_object: Vec::new(),
-            };
+            return RefImage { width: w, height: h, pixels: Vec::new(), pure: Vec::new(), hit_object: Vec::new() };
         }
         let offsets = sample_offsets(self.options.spp);
         let inv = camera_rays::inverse_view_projection(&self.scene.camera, w, h);
         let eye = self.scene.camera.position.as_dvec3();
         let bar = if self.options.progress {
             let b = ProgressBar::new(u64::from(h));
-            if let Ok(style) =
-                ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, eta {eta}")
-            {
+            if let Ok(style) = ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, eta {eta}") {
                 b.set_style(style);
             }
             Some(b)

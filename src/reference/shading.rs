@@ -18,10 +18,7 @@ const MIN_ATTENUATION_DENOMINATOR: f64 = 1e-12;
 pub fn surface_colour(scene: &Scene, source: &ColourSource, uv: DVec2) -> DVec3 {
     match source {
         ColourSource::Constant(c) => c.as_dvec3(),
-        ColourSource::Texture(i) => scene
-            .textures
-            .get(*i)
-            .map_or(DVec3::ZERO, |t| t.sample_linear(uv)),
+        ColourSource::Texture(i) => scene.textures.get(*i).map_or(DVec3::ZERO, |t| t.sample_linear(uv)),
     }
 }
 
@@ -52,11 +49,7 @@ impl LightColours {
     }
 
     fn scaled(&self, s: f64) -> Self {
-        Self {
-            ambient: self.ambient * s,
-            diffuse: self.diffuse * s,
-            specular: self.specular * s,
-        }
+        Self { ambient: self.ambient * s, diffuse: self.diffuse * s, specular: self.specular * s }
     }
 
     fn plus(&self, o: &Self) -> Self {
@@ -88,18 +81,12 @@ pub struct Visibility {
 impl Visibility {
     /// Nothing in the way.
     pub fn lit(light: &Light) -> Self {
-        Self {
-            blocked: 0.0,
-            through: LightColours::of(light),
-        }
+        Self { blocked: 0.0, through: LightColours::of(light) }
     }
 
     /// Fully blocked by an opaque caster.
     pub fn shadowed(light: &Light) -> Self {
-        Self {
-            blocked: 1.0,
-            through: LightColours::of(light),
-        }
+        Self { blocked: 1.0, through: LightColours::of(light) }
     }
 
     /// The average of per-sample visibilities (area lights): each sample is either blocked
@@ -113,14 +100,8 @@ impl Visibility {
         let through = if open.is_empty() {
             LightColours::of(light)
         } else {
-            let zero = LightColours {
-                ambient: DVec3::ZERO,
-                diffuse: DVec3::ZERO,
-                specular: DVec3::ZERO,
-            };
-            open.iter()
-                .fold(zero, |acc, c| acc.plus(c))
-                .scaled(1.0 / open.len() as f64)
+            let zero = LightColours { ambient: DVec3::ZERO, diffuse: DVec3::ZERO, specular: DVec3::ZERO };
+            open.iter().fold(zero, |acc, c| acc.plus(c)).scaled(1.0 / open.len() as f64)
         };
         Self { blocked, through }
     }
@@ -153,11 +134,7 @@ pub fn light_direction(light: &Light, position: DVec3, normal: DVec3) -> (DVec3,
         LightKind::Point { position: lp } | LightKind::Spot { position: lp, .. } => {
             let to = lp.as_dvec3() - position;
             let d = to.length();
-            if d > 0.0 && d.is_finite() {
-                (to / d, d)
-            } else {
-                (normal, 0.0)
-            }
+            if d > 0.0 && d.is_finite() { (to / d, d) } else { (normal, 0.0) }
         }
     }
 }
@@ -169,11 +146,7 @@ pub fn attenuation(light: &Light, d: f64) -> f64 {
         _ => {
             let [a, b, c] = light.attenuation.map(f64::from);
             let den = a + b * d + c * d * d;
-            if den.is_finite() {
-                1.0 / den.max(MIN_ATTENUATION_DENOMINATOR)
-            } else {
-                0.0
-            }
+            if den.is_finite() { 1.0 / den.max(MIN_ATTENUATION_DENOMINATOR) } else { 0.0 }
         }
     }
 }
@@ -183,12 +156,7 @@ pub fn attenuation(light: &Light, d: f64) -> f64 {
 /// rather than 0/0.
 pub fn spot_factor(light: &Light, to_fragment: DVec3) -> f64 {
     match light.kind {
-        LightKind::Spot {
-            direction,
-            inner_deg,
-            outer_deg,
-            ..
-        } => {
+        LightKind::Spot { direction, inner_deg, outer_deg, .. } => {
             let axis = direction.as_dvec3().normalize_or_zero();
             let cos_t = to_fragment.dot(axis);
             let lo = f64::from(outer_deg).to_radians().cos();
@@ -240,18 +208,13 @@ pub fn light_terms(light: &Light, colours: &LightColours, surface: &SurfacePoint
     let (l, d) = light_direction(light, surface.position, n);
     let ambient = colours.ambient * f64::from(light.k_ambient) * surface.diffuse;
     let scale = attenuation(light, d) * spot_factor(light, -l);
-    let diffuse =
-        colours.diffuse * f64::from(light.k_diffuse) * surface.diffuse * l.dot(n).max(0.0) * scale;
+    let diffuse = colours.diffuse * f64::from(light.k_diffuse) * surface.diffuse * l.dot(n).max(0.0) * scale;
     let specular = colours.specular
         * f64::from(light.k_specular)
         * surface.specular
         * specular_lobe(surface.model, l, n, surface.view, surface.shininess)
         * scale;
-    LightTerms {
-        ambient,
-        diffuse,
-        specular,
-    }
+    LightTerms { ambient, diffuse, specular }
 }
 
 /// One light's contribution (S1 with S7–S10): the blocked fraction gets `reduce`·ambient (with the
@@ -306,11 +269,7 @@ impl Rng {
 
     /// Uniform integer in [0, n) (0 for n = 0).
     pub fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            0
-        } else {
-            ((self.next_f64() * n as f64) as usize).min(n - 1)
-        }
+        if n == 0 { 0 } else { ((self.next_f64() * n as f64) as usize).min(n - 1) }
     }
 }
 
@@ -373,12 +332,7 @@ mod tests {
     fn spot_factor_inside_outside_and_between() {
         // If this fails, the cone is inverted, hard-edged, or differs from Light::spot_factor.
         let mut light = point_light(Vec3::ZERO);
-        light.kind = LightKind::Spot {
-            position: Vec3::ZERO,
-            direction: Vec3::NEG_Y,
-            inner_deg: 20.0,
-            outer_deg: 30.0,
-        };
+        light.kind = LightKind::Spot { position: Vec3::ZERO, direction: Vec3::NEG_Y, inner_deg: 20.0, outer_deg: 30.0 };
         let at = |deg: f64| {
             let r = deg.to_radians();
             DVec3::new(r.sin(), -r.cos(), 0.0)
@@ -391,12 +345,7 @@ mod tests {
         assert!(mid > 0.0 && mid < 1.0);
         assert!((mid - f64::from(light.spot_factor(at(25.0).as_vec3()))).abs() < 1e-5);
         // Equal angles: a step, not NaN.
-        light.kind = LightKind::Spot {
-            position: Vec3::ZERO,
-            direction: Vec3::NEG_Y,
-            inner_deg: 25.0,
-            outer_deg: 25.0,
-        };
+        light.kind = LightKind::Spot { position: Vec3::ZERO, direction: Vec3::NEG_Y, inner_deg: 25.0, outer_deg: 25.0 };
         assert_eq!(spot_factor(&light, at(24.0)), 1.0);
         assert_eq!(spot_factor(&light, at(26.0)), 0.0);
     }
@@ -469,10 +418,7 @@ mod tests {
                 let s = surface(DVec3::new(1.0, 2.0, 3.0), n, DVec3::Y, model);
                 let c = shade_light(&light, &s, &Visibility::lit(&light), 0.5);
                 assert!(c.is_finite(), "{c:?}");
-                let s = SurfacePoint {
-                    view: DVec3::ZERO,
-                    ..surface(DVec3::ZERO, n, DVec3::ZERO, model)
-                };
+                let s = SurfacePoint { view: DVec3::ZERO, ..surface(DVec3::ZERO, n, DVec3::ZERO, model) };
                 assert!(shade_light(&light, &s, &Visibility::lit(&light), 0.5).is_finite());
             }
         }

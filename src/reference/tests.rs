@@ -21,8 +21,7 @@ fn push_face(m: &mut Mesh, c: Vec3, u: Vec3, v: Vec3) {
         m.normals.push(n);
         m.uvs.push(t);
     }
-    m.indices
-        .extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    m.indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
 }
 
 /// A horizontal quad at height `y`, facing +Y, half-size `s` (x and z in [-s, s]).
@@ -54,28 +53,16 @@ fn sphere(centre: Vec3, r: f32, segments: u32, rings: u32) -> Mesh {
         let theta = std::f32::consts::PI * j as f32 / rings as f32;
         for i in 0..=segments {
             let phi = std::f32::consts::TAU * i as f32 / segments as f32;
-            let n = Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                -theta.sin() * phi.sin(),
-            );
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
             m.positions.push(centre + n * r);
             m.normals.push(n);
-            m.uvs.push(Vec2::new(
-                i as f32 / segments as f32,
-                j as f32 / rings as f32,
-            ));
+            m.uvs.push(Vec2::new(i as f32 / segments as f32, j as f32 / rings as f32));
         }
     }
     let row = segments + 1;
     for j in 0..rings {
         for i in 0..segments {
-            let (a, b, c, d) = (
-                j * row + i,
-                j * row + i + 1,
-                (j + 1) * row + i,
-                (j + 1) * row + i + 1,
-            );
+            let (a, b, c, d) = (j * row + i, j * row + i + 1, (j + 1) * row + i, (j + 1) * row + i + 1);
             if j > 0 {
                 m.indices.extend([a, c, b]);
             }
@@ -147,12 +134,7 @@ fn scene(parts: Vec<(Mesh, Material)>, lights: Vec<Light>, camera: Camera) -> Sc
 }
 
 fn opts(w: u32, h: u32, spp: u32) -> Options {
-    Options {
-        width: w,
-        height: h,
-        spp,
-        ..Options::default()
-    }
+    Options { width: w, height: h, spp, ..Options::default() }
 }
 
 fn grey() -> Vec3 {
@@ -180,36 +162,21 @@ fn s1_by_hand(light: &Light, p: DVec3, n: DVec3, eye: DVec3, rd: DVec3, phong: b
     };
     let col = light.diffuse.as_dvec3();
     col * f64::from(light.k_ambient) * rd
-        + (col * f64::from(light.k_diffuse) * rd * ln.max(0.0)
-            + col * f64::from(light.k_specular) * rs * spec)
-            * att
+        + (col * f64::from(light.k_diffuse) * rd * ln.max(0.0) + col * f64::from(light.k_specular) * rs * spec) * att
 }
 
 fn look(position: Vec3, target: Vec3) -> Camera {
-    Camera {
-        position,
-        target,
-        up: Vec3::Y,
-        fov_y_deg: 50.0,
-        near: 0.05,
-    }
+    Camera { position, target, up: Vec3::Y, fov_y_deg: 50.0, near: 0.05 }
 }
 
 #[test]
 fn plane_under_point_light_matches_s1_by_hand() {
     // Pixel colours of a lit plane against S1 computed from the ray-plane intersection.
     // If this fails, the image layout, the primary rays or some S1 factor is wrong.
-    for (model, phong) in [
-        (ShadingModel::Phong, true),
-        (ShadingModel::BlinnPhong, false),
-    ] {
+    for (model, phong) in [(ShadingModel::Phong, true), (ShadingModel::BlinnPhong, false)] {
         let light = point_light(Vec3::new(0.7, 1.5, 0.4));
         let cam = look(Vec3::new(0.0, 3.0, 5.0), Vec3::ZERO);
-        let s = scene(
-            vec![(floor(0.0, 20.0), material(grey(), 1.0, model))],
-            vec![light.clone()],
-            cam,
-        );
+        let s = scene(vec![(floor(0.0, 20.0), material(grey(), 1.0, model))], vec![light.clone()], cam);
         let (w, h) = (40, 30);
         let img = render(&s, &opts(w, h, 1));
         let eye = cam.position.as_dvec3();
@@ -221,10 +188,7 @@ fn plane_under_point_light_matches_s1_by_hand() {
             let p = ray.at(t);
             let expect = s1_by_hand(&light, p, DVec3::Y, eye, DVec3::splat(0.4), phong);
             let got = img.pixel(i, j).expect("in image");
-            assert!(
-                (got - expect).length() < 1e-5,
-                "{model:?} ({i},{j}): {got:?} vs {expect:?}"
-            );
+            assert!((got - expect).length() < 1e-5, "{model:?} ({i},{j}): {got:?} vs {expect:?}");
             assert_eq!(img.hit_object[(j * w + i) as usize], Some(0));
             checked += 1;
         }
@@ -240,21 +204,10 @@ fn phong_and_blinn_images_differ_at_the_highlight() {
     // If this fails, the material's model is ignored.
     let light = point_light(Vec3::new(0.0, 1.0, 0.0));
     let cam = look(Vec3::new(0.0, 1.0, 2.0), Vec3::new(0.0, 0.0, 0.0));
-    let mk = |m| {
-        scene(
-            vec![(floor(0.0, 20.0), material(grey(), 1.0, m))],
-            vec![light.clone()],
-            cam,
-        )
-    };
+    let mk = |m| scene(vec![(floor(0.0, 20.0), material(grey(), 1.0, m))], vec![light.clone()], cam);
     let a = render(&mk(ShadingModel::Phong), &opts(32, 32, 1));
     let b = render(&mk(ShadingModel::BlinnPhong), &opts(32, 32, 1));
-    let max_diff = a
-        .pixels
-        .iter()
-        .zip(&b.pixels)
-        .map(|(x, y)| (*x - *y).abs().max_element())
-        .fold(0.0, f64::max);
+    let max_diff = a.pixels.iter().zip(&b.pixels).map(|(x, y)| (*x - *y).abs().max_element()).fold(0.0, f64::max);
     assert!(max_diff > 0.1, "max difference {max_diff}");
 }
 
@@ -264,11 +217,7 @@ fn two_sided_back_face_is_lit_from_behind() {
     // faces, so diffuse light must appear. If this fails, back faces are shaded with n·l < 0.
     let light = point_light(Vec3::new(0.0, -1.0, 0.0));
     let cam = look(Vec3::new(0.0, -2.0, 0.01), Vec3::ZERO);
-    let s = scene(
-        vec![(floor(0.0, 5.0), material(grey(), 1.0, ShadingModel::Phong))],
-        vec![light.clone()],
-        cam,
-    );
+    let s = scene(vec![(floor(0.0, 5.0), material(grey(), 1.0, ShadingModel::Phong))], vec![light.clone()], cam);
     let img = render(&s, &opts(9, 9, 1));
     let c = img.pixel(4, 4).expect("centre");
     let ambient = 0.125 * 0.4 * light.ambient.as_dvec3();
@@ -318,10 +267,7 @@ fn polygon_distance(poly: &[DVec2], q: DVec2) -> f64 {
 /// the way.
 fn floor_receiver(r: &Reference, x: f64, z: f64) -> Receiver {
     let ray = Ray::new(DVec3::new(x, -1.0, z), DVec3::Y);
-    let hit = r
-        .tracer
-        .intersect_filtered(&ray, 1.5, |h| h.object == 0)
-        .expect("floor below");
+    let hit = r.tracer.intersect_filtered(&ray, 1.5, |h| h.object == 0).expect("floor below");
     r.receiver(&hit, ray.dir)
 }
 
@@ -335,10 +281,7 @@ fn box_shadow_matches_projected_outline() {
     let s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
-            (
-                cuboid(bmin, bmax),
-                material(grey(), 1.0, ShadingModel::Phong),
-            ),
+            (cuboid(bmin, bmax), material(grey(), 1.0, ShadingModel::Phong)),
         ],
         vec![point_light(lp)],
         Camera::default(),
@@ -383,10 +326,7 @@ fn shadowed_pixel_gets_reduced_ambient_only() {
     let mut s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
-            (
-                cuboid(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 1.2, 0.5)),
-                material(grey(), 1.0, ShadingModel::Phong),
-            ),
+            (cuboid(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 1.2, 0.5)), material(grey(), 1.0, ShadingModel::Phong)),
         ],
         vec![point_light(lp)],
         cam,
@@ -394,30 +334,15 @@ fn shadowed_pixel_gets_reduced_ambient_only() {
     s.shadows.reduce = 0.3;
     // The box hides its own shadow from above, so shade a floor point under it directly.
     let r = Reference::new(&s, Options::default());
-    let ray = Ray::new(
-        DVec3::new(0.05, 3.0, 0.02),
-        DVec3::new(0.03, -1.0, 0.01).normalize(),
-    );
-    let hit = r
-        .tracer
-        .intersect_filtered(&ray, 10.0, |h| h.object == 0)
-        .expect("floor");
+    let ray = Ray::new(DVec3::new(0.05, 3.0, 0.02), DVec3::new(0.03, -1.0, 0.01).normalize());
+    let hit = r.tracer.intersect_filtered(&ray, 10.0, |h| h.object == 0).expect("floor");
     let p = ray.at(hit.t);
-    assert!(
-        p.x.abs() < 0.45 && p.z.abs() < 0.45,
-        "under the umbra: {p:?}"
-    );
+    assert!(p.x.abs() < 0.45 && p.z.abs() < 0.45, "under the umbra: {p:?}");
     let c = r.shade(&hit, ray.dir, (0, 0, 0));
     let expect = 0.3 * 0.125 * 0.4 * s.lights[0].ambient.as_dvec3();
     assert!((c - expect).length() < 1e-6, "{c:?} vs {expect:?}");
     // With shadows off, the same point is fully lit.
-    let r = Reference::new(
-        &s,
-        Options {
-            shadows: false,
-            ..Options::default()
-        },
-    );
+    let r = Reference::new(&s, Options { shadows: false, ..Options::default() });
     let lit = r.shade(&hit, ray.dir, (0, 0, 0));
     assert!(lit.x > 10.0 * expect.x);
 }
@@ -433,14 +358,8 @@ fn s9_through_one_and_two_slabs() {
     let s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
-            (
-                cuboid(Vec3::new(-1.0, 1.0, -1.0), Vec3::new(1.0, 1.1, 1.0)),
-                material(red, a1, ShadingModel::Phong),
-            ),
-            (
-                cuboid(Vec3::new(-1.0, 2.0, -1.0), Vec3::new(1.0, 2.1, 1.0)),
-                material(green, a2, ShadingModel::Phong),
-            ),
+            (cuboid(Vec3::new(-1.0, 1.0, -1.0), Vec3::new(1.0, 1.1, 1.0)), material(red, a1, ShadingModel::Phong)),
+            (cuboid(Vec3::new(-1.0, 2.0, -1.0), Vec3::new(1.0, 2.1, 1.0)), material(green, a2, ShadingModel::Phong)),
         ],
         vec![point_light(lp)],
         Camera::default(),
@@ -452,25 +371,12 @@ fn s9_through_one_and_two_slabs() {
     let r = Reference::new(&s, Options::default());
     let rec = floor_receiver(&r, 0.1, -0.2);
     let got = r.occluders().point_visibility(light, &rec);
-    let expect = c0
-        .through(green, a2)
-        .through(green, a2)
-        .through(red, a1)
-        .through(red, a1);
+    let expect = c0.through(green, a2).through(green, a2).through(red, a1).through(red, a1);
     assert_eq!(got.blocked, 0.0);
-    assert!(
-        (got.through.diffuse - expect.diffuse).length() < 1e-12,
-        "{:?} vs {:?}",
-        got.through,
-        expect
-    );
+    assert!((got.through.diffuse - expect.diffuse).length() < 1e-12, "{:?} vs {:?}", got.through, expect);
     assert!((got.through.ambient - expect.ambient).length() < 1e-12);
     // Composition order matters here, so the check above can see an order mistake.
-    let wrong = c0
-        .through(red, a1)
-        .through(red, a1)
-        .through(green, a2)
-        .through(green, a2);
+    let wrong = c0.through(red, a1).through(red, a1).through(green, a2).through(green, a2);
     assert!((wrong.diffuse - expect.diffuse).length() > 1e-3);
     // Hand-expanded S9 for one layer, to pin `through` to the formula itself.
     let one = (1.0 - a2) * (c0.diffuse * (1.0 - a2) + green * a2);
@@ -480,45 +386,25 @@ fn s9_through_one_and_two_slabs() {
     let mut s1 = s.clone();
     s1.objects[2].casts_shadows = false;
     let r1 = Reference::new(&s1, Options::default());
-    let got = r1
-        .occluders()
-        .point_visibility(light, &floor_receiver(&r1, 0.1, -0.2));
+    let got = r1.occluders().point_visibility(light, &floor_receiver(&r1, 0.1, -0.2));
     let expect = c0.through(red, a1).through(red, a1);
     assert!((got.through.specular - expect.specular).length() < 1e-12);
 
     // The floor's shaded colour uses the transmitted colours for all three terms.
     let ray = Ray::new(DVec3::new(0.1, -1.0, -0.2), DVec3::Y);
-    let hit = r1
-        .tracer
-        .intersect_filtered(&ray, 1.5, |h| h.object == 0)
-        .expect("floor");
+    let hit = r1.tracer.intersect_filtered(&ray, 1.5, |h| h.object == 0).expect("floor");
     let (sp, _) = r1.surface_point(&hit, DVec3::new(0.0, -1.0, 0.0));
     let shaded = r1.shade(&hit, DVec3::new(0.0, -1.0, 0.0), (0, 0, 0));
-    let by_hand = shade_light(
-        light,
-        &sp,
-        &Visibility {
-            blocked: 0.0,
-            through: expect,
-        },
-        0.5,
-    );
+    let by_hand = shade_light(light, &sp, &Visibility { blocked: 0.0, through: expect }, 0.5);
     assert!((shaded - by_hand).length() < 1e-12);
 
     // A point on the red slab's underside ignores its own object: only green's two faces count.
     let up = Ray::new(DVec3::new(0.3, 0.5, 0.3), DVec3::Y);
     let hit = r.tracer.intersect(&up, 10.0).expect("red underside");
     assert_eq!(hit.object, 1);
-    let got = r
-        .occluders()
-        .point_visibility(light, &r.receiver(&hit, up.dir));
+    let got = r.occluders().point_visibility(light, &r.receiver(&hit, up.dir));
     let expect = c0.through(green, a2).through(green, a2);
-    assert!(
-        (got.through.diffuse - expect.diffuse).length() < 1e-12,
-        "{:?} vs {:?}",
-        got.through,
-        expect
-    );
+    assert!((got.through.diffuse - expect.diffuse).length() < 1e-12, "{:?} vs {:?}", got.through, expect);
 }
 
 #[test]
@@ -527,22 +413,14 @@ fn opaque_shadow_ignores_transparency() {
     let s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
-            (
-                cuboid(Vec3::new(-1.0, 1.0, -1.0), Vec3::new(1.0, 1.1, 1.0)),
-                material(grey(), 1.0, ShadingModel::Phong),
-            ),
-            (
-                cuboid(Vec3::new(-1.0, 2.0, -1.0), Vec3::new(1.0, 2.1, 1.0)),
-                material(Vec3::X, 0.5, ShadingModel::Phong),
-            ),
+            (cuboid(Vec3::new(-1.0, 1.0, -1.0), Vec3::new(1.0, 1.1, 1.0)), material(grey(), 1.0, ShadingModel::Phong)),
+            (cuboid(Vec3::new(-1.0, 2.0, -1.0), Vec3::new(1.0, 2.1, 1.0)), material(Vec3::X, 0.5, ShadingModel::Phong)),
         ],
         vec![point_light(Vec3::new(0.0, 5.0, 0.0))],
         Camera::default(),
     );
     let r = Reference::new(&s, Options::default());
-    let v = r
-        .occluders()
-        .point_visibility(&s.lights[0], &floor_receiver(&r, 0.0, 0.0));
+    let v = r.occluders().point_visibility(&s.lights[0], &floor_receiver(&r, 0.0, 0.0));
     assert_eq!(v, Visibility::shadowed(&s.lights[0]));
 }
 
@@ -560,12 +438,7 @@ fn penumbra_of_a_spherical_light_behind_an_edge() {
     // fails, area-light samples are not spread over the sphere's solid angle or are biased.
     let (big_h, h, r) = (3.0f64, 1.0f64, 0.2f64);
     let mut occluder = Mesh::default();
-    push_face(
-        &mut occluder,
-        Vec3::new(-5.0, h as f32, 0.0),
-        Vec3::Z * 5.0,
-        Vec3::X * 5.0,
-    );
+    push_face(&mut occluder, Vec3::new(-5.0, h as f32, 0.0), Vec3::Z * 5.0, Vec3::X * 5.0);
     let s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
@@ -577,14 +450,10 @@ fn penumbra_of_a_spherical_light_behind_an_edge() {
     let rf = Reference::new(&s, Options::default());
     let occ = rf.occluders();
     let edge = r * h / ((big_h - h).powi(2) - r * r).sqrt();
-    assert!(
-        (edge - 2.0 * r * h / (big_h - h) / 2.0).abs() < 0.002,
-        "near the similar-triangles width"
-    );
+    assert!((edge - 2.0 * r * h / (big_h - h) / 2.0).abs() < 0.002, "near the similar-triangles width");
     let frac = |x: f64, n: u32, seed: u64| {
         let mut rng = Rng::new(seed);
-        occ.sphere_visibility(&s.lights[0], &floor_receiver(&rf, x, 0.3), r, n, &mut rng)
-            .blocked
+        occ.sphere_visibility(&s.lights[0], &floor_receiver(&rf, x, 0.3), r, n, &mut rng).blocked
     };
     // Outside the penumbra: all or nothing.
     assert_eq!(frac(1.05 * edge, 256, 1), 0.0);
@@ -597,11 +466,7 @@ fn penumbra_of_a_spherical_light_behind_an_edge() {
     let f = frac(-0.9 * edge, 1024, 6);
     assert!(f < 1.0 && f > 0.9, "{f}");
     // The profile: distance of the light centre from the plane through the edge and the point.
-    for (k, x) in [-0.5, -0.25, 0.0, 0.25, 0.5]
-        .map(|t| t * edge)
-        .into_iter()
-        .enumerate()
-    {
+    for (k, x) in [-0.5, -0.25, 0.0, 0.25, 0.5].map(|t| t * edge).into_iter().enumerate() {
         let dist = x.abs() * (big_h - h) / (h * h + x * x).sqrt();
         let d = (x * x + big_h * big_h).sqrt();
         let o = (dist / d).asin() / (r / d).asin();
@@ -634,10 +499,7 @@ fn transparent_layers_composite_far_to_near() {
     let r = Reference::new(&s, opts(16, 16, 1));
     let ray = primary_ray(&cam, 16, 16, 8, 8, 0.5, 0.5);
     let hits = r.tracer.all_hits(&ray, f64::INFINITY);
-    assert_eq!(
-        hits.iter().map(|h| h.object).collect::<Vec<_>>(),
-        vec![1, 1, 0]
-    );
+    assert_eq!(hits.iter().map(|h| h.object).collect::<Vec<_>>(), vec![1, 1, 0]);
     let sh = |h: &Hit| r.shade(h, ray.dir, (0, 0, 0));
     let a = f64::from(alpha);
     let expect = a * sh(&hits[0]) + (1.0 - a) * (a * sh(&hits[1]) + (1.0 - a) * sh(&hits[2]));
@@ -645,9 +507,7 @@ fn transparent_layers_composite_far_to_near() {
     assert!((got - expect).length() < 1e-12, "{got:?} vs {expect:?}");
     assert_eq!(img.hit_object[8 * 16 + 8], Some(1));
     // The floor under the transparent box is tinted, not black: transparency casts no opaque shadow.
-    let v = r
-        .occluders()
-        .point_visibility(&s.lights[0], &r.receiver(&hits[2], ray.dir));
+    let v = r.occluders().point_visibility(&s.lights[0], &r.receiver(&hits[2], ray.dir));
     assert_eq!(v.blocked, 0.0);
 }
 
@@ -656,35 +516,17 @@ fn coverage_purity_marks_edges() {
     // A quad on the background covering the left half of the image exactly up to pixel column
     // 8's middle: column 8 is impure at spp 4, the others pure. If this fails, edge masks
     // would hide the wrong pixels in GPU comparisons.
-    let cam = Camera {
-        position: Vec3::new(0.0, 0.0, 1.0),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y_deg: 90.0,
-        near: 0.01,
-    };
+    let cam =
+        Camera { position: Vec3::new(0.0, 0.0, 1.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 90.0, near: 0.01 };
     // At z = 0 the view spans x ∈ [-1, 1] over 16 pixels; pixel 8 spans [0, 0.125].
     let mut quad = Mesh::default();
-    push_face(
-        &mut quad,
-        Vec3::new(-0.9375, 0.0, 0.0),
-        Vec3::X,
-        Vec3::Y * 5.0,
-    );
-    let s = scene(
-        vec![(quad, material(grey(), 1.0, ShadingModel::Phong))],
-        vec![],
-        cam,
-    );
+    push_face(&mut quad, Vec3::new(-0.9375, 0.0, 0.0), Vec3::X, Vec3::Y * 5.0);
+    let s = scene(vec![(quad, material(grey(), 1.0, ShadingModel::Phong))], vec![], cam);
     let img = render(&s, &opts(16, 16, 4));
     for i in 0..16u32 {
         let k = (8 * 16 + i) as usize;
         assert_eq!(img.pure[k], i != 8, "column {i}");
-        assert_eq!(
-            img.hit_object[k],
-            if i <= 8 { Some(0) } else { None },
-            "column {i}"
-        );
+        assert_eq!(img.hit_object[k], if i <= 8 { Some(0) } else { None }, "column {i}");
     }
     // spp 4, column 8: samples at x offsets 0.375, 0.875, 0.125, 0.625 of [0, 0.125]; the edge at
     // 0.0625 (offset 0.5) splits them 2/2: colour halfway between background and ambient-only
@@ -703,10 +545,7 @@ fn no_nan_at_a_light_or_with_zero_normals() {
     let cam = look(Vec3::new(0.0, 3.0, 0.001), Vec3::ZERO);
     let s = scene(
         vec![
-            (
-                floor(0.0, 5.0),
-                material(grey(), 1.0, ShadingModel::BlinnPhong),
-            ),
+            (floor(0.0, 5.0), material(grey(), 1.0, ShadingModel::BlinnPhong)),
             (zero, material(grey(), 0.5, ShadingModel::Phong)),
         ],
         vec![light],
@@ -717,10 +556,7 @@ fn no_nan_at_a_light_or_with_zero_normals() {
     // The exact point under the light.
     let r = Reference::new(&s, Options::default());
     let ray = Ray::new(DVec3::new(0.0, 1.0, 0.0), DVec3::NEG_Y);
-    let hit = r
-        .tracer
-        .intersect_filtered(&ray, 2.0, |h| h.object == 0)
-        .expect("floor");
+    let hit = r.tracer.intersect_filtered(&ray, 2.0, |h| h.object == 0).expect("floor");
     assert!(r.shade(&hit, ray.dir, (0, 0, 0)).is_finite());
     assert!(img.to_rgba_f32().iter().all(|v| v.is_finite()));
 }
@@ -732,19 +568,11 @@ fn spot_cone_limits_light_and_outside_is_unshadowed() {
     // shadow rule is wrong.
     let pos = Vec3::new(0.0, 3.0, 0.0);
     let mut spot = point_light(pos);
-    spot.kind = LightKind::Spot {
-        position: pos,
-        direction: Vec3::NEG_Y,
-        inner_deg: 10.0,
-        outer_deg: 20.0,
-    };
+    spot.kind = LightKind::Spot { position: pos, direction: Vec3::NEG_Y, inner_deg: 10.0, outer_deg: 20.0 };
     let s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
-            (
-                cuboid(Vec3::new(2.0, 0.5, -0.5), Vec3::new(2.5, 5.0, 0.5)),
-                material(grey(), 1.0, ShadingModel::Phong),
-            ),
+            (cuboid(Vec3::new(2.0, 0.5, -0.5), Vec3::new(2.5, 5.0, 0.5)), material(grey(), 1.0, ShadingModel::Phong)),
         ],
         vec![spot.clone()],
         Camera::default(),
@@ -752,10 +580,7 @@ fn spot_cone_limits_light_and_outside_is_unshadowed() {
     let r = Reference::new(&s, Options::default());
     let shade_at = |x: f64| {
         let ray = Ray::new(DVec3::new(x, -1.0, 0.0), DVec3::Y);
-        let hit = r
-            .tracer
-            .intersect_filtered(&ray, 1.5, |h| h.object == 0)
-            .expect("floor");
+        let hit = r.tracer.intersect_filtered(&ray, 1.5, |h| h.object == 0).expect("floor");
         // Shade as if seen from above, so the normal faces the light.
         r.shade(&hit, DVec3::NEG_Y, (0, 0, 0))
     };
@@ -786,19 +611,12 @@ fn render_is_deterministic_with_area_lights() {
     let s = scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::Phong)),
-            (
-                cuboid(Vec3::new(-0.5, 0.5, -0.5), Vec3::new(0.5, 1.0, 0.5)),
-                material(grey(), 1.0, ShadingModel::Phong),
-            ),
+            (cuboid(Vec3::new(-0.5, 0.5, -0.5), Vec3::new(0.5, 1.0, 0.5)), material(grey(), 1.0, ShadingModel::Phong)),
         ],
         vec![point_light(Vec3::new(0.5, 3.0, 0.5))],
         look(Vec3::new(0.0, 4.0, 3.0), Vec3::ZERO),
     );
-    let o = Options {
-        light_radius: vec![Some(0.3)],
-        light_samples: 16,
-        ..opts(24, 24, 2)
-    };
+    let o = Options { light_radius: vec![Some(0.3)], light_samples: 16, ..opts(24, 24, 2) };
     let a = render(&s, &o);
     let b = render(&s, &o);
     assert_eq!(a, b);
@@ -811,10 +629,7 @@ fn speed_256_spp4_10k_triangles() {
     // A ~10k-triangle scene at 256×256, spp 4, two lights with shadows: a few seconds in release.
     let s = scene(
         vec![
-            (
-                floor(0.0, 20.0),
-                material(grey(), 1.0, ShadingModel::BlinnPhong),
-            ),
+            (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::BlinnPhong)),
             (
                 sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, 72, 70),
                 material(Vec3::new(1.0, 0.89, 0.52), 1.0, ShadingModel::BlinnPhong),
@@ -824,10 +639,7 @@ fn speed_256_spp4_10k_triangles() {
                 material(Vec3::X, 0.2, ShadingModel::BlinnPhong),
             ),
         ],
-        vec![
-            point_light(Vec3::new(2.0, 4.0, 2.0)),
-            point_light(Vec3::new(-2.0, 3.0, 1.0)),
-        ],
+        vec![point_light(Vec3::new(2.0, 4.0, 2.0)), point_light(Vec3::new(-2.0, 3.0, 1.0))],
         look(Vec3::new(0.0, 2.0, 6.0), Vec3::new(0.0, 0.7, 0.0)),
     );
     let start = std::time::Instant::now();
@@ -855,21 +667,12 @@ fn smooth_terminator_removes_facet_self_shadowing() {
     // If this fails, the lift is missing, points the wrong way, or the option is ignored.
     let light = point_light(Vec3::new(3.0, 1.0, 0.5));
     let s = scene(
-        vec![(
-            sphere(Vec3::ZERO, 1.0, 16, 8),
-            material(grey(), 1.0, ShadingModel::Phong),
-        )],
+        vec![(sphere(Vec3::ZERO, 1.0, 16, 8), material(grey(), 1.0, ShadingModel::Phong))],
         vec![light.clone()],
         look(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO),
     );
     let count = |smooth: bool| {
-        let r = Reference::new(
-            &s,
-            Options {
-                smooth_terminator: smooth,
-                ..Options::default()
-            },
-        );
+        let r = Reference::new(&s, Options { smooth_terminator: smooth, ..Options::default() });
         let occ = r.occluders();
         let mut bad = 0;
         let mut lit = 0;
@@ -883,11 +686,7 @@ fn smooth_terminator_removes_facet_self_shadowing() {
                 let l = (light.position().expect("point").as_dvec3() - geom.position).normalize();
                 if geom.shading_normal.dot(l) > 0.1 {
                     lit += 1;
-                    if occ
-                        .point_visibility(&light, &r.receiver(&hit, ray.dir))
-                        .blocked
-                        > 0.0
-                    {
+                    if occ.point_visibility(&light, &r.receiver(&hit, ray.dir)).blocked > 0.0 {
                         bad += 1;
                     }
                 }
@@ -896,9 +695,6 @@ fn smooth_terminator_removes_facet_self_shadowing() {
         assert!(lit > 200, "{lit}");
         bad
     };
-    assert!(
-        count(false) > 0,
-        "exact polygon visibility should show the artefact here"
-    );
+    assert!(count(false) > 0, "exact polygon visibility should show the artefact here");
     assert_eq!(count(true), 0);
 }

@@ -32,11 +32,7 @@ pub struct Ray {
 
 impl Ray {
     pub fn new(origin: DVec3, dir: DVec3) -> Self {
-        Self {
-            origin,
-            dir,
-            t_min: 0.0,
-        }
+        Self { origin, dir, t_min: 0.0 }
     }
 
     pub fn at(&self, t: f64) -> DVec3 {
@@ -135,10 +131,7 @@ pub struct Aabb {
 }
 
 impl Aabb {
-    pub const EMPTY: Self = Self {
-        min: DVec3::splat(f64::INFINITY),
-        max: DVec3::splat(f64::NEG_INFINITY),
-    };
+    pub const EMPTY: Self = Self { min: DVec3::splat(f64::INFINITY), max: DVec3::splat(f64::NEG_INFINITY) };
 
     fn grow(&mut self, p: DVec3) {
         self.min = self.min.min(p);
@@ -146,10 +139,7 @@ impl Aabb {
     }
 
     fn union(&self, o: &Aabb) -> Aabb {
-        Aabb {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
+        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -158,11 +148,7 @@ impl Aabb {
 
     /// Length of the diagonal (0 for an empty box): the scene's scale, for relative epsilons.
     pub fn diagonal(&self) -> f64 {
-        if self.is_empty() {
-            0.0
-        } else {
-            (self.max - self.min).length()
-        }
+        if self.is_empty() { 0.0 } else { (self.max - self.min).length() }
     }
 
     /// Slab test; returns the entry distance if the ray meets the box within (t_min, t_max).
@@ -221,29 +207,16 @@ impl Tracer {
         for (k, obj) in scene.objects.iter().enumerate() {
             let m = obj.transform.as_dmat4();
             let normal_matrix = DMat3::from_mat4(m).inverse().transpose();
-            let normal_matrix = if normal_matrix.is_finite() {
-                normal_matrix
-            } else {
-                DMat3::IDENTITY
-            };
-            objects.push(ObjectInfo {
-                mesh: obj.mesh,
-                normal_matrix,
-            });
+            let normal_matrix = if normal_matrix.is_finite() { normal_matrix } else { DMat3::IDENTITY };
+            objects.push(ObjectInfo { mesh: obj.mesh, normal_matrix });
             let Some(mesh) = scene.meshes.get(obj.mesh) else {
                 continue;
             };
-            let world: Vec<DVec3> = mesh
-                .positions
-                .iter()
-                .map(|p| m.transform_point3(p.as_dvec3()))
-                .collect();
+            let world: Vec<DVec3> = mesh.positions.iter().map(|p| m.transform_point3(p.as_dvec3())).collect();
             for tri in mesh.indices.chunks_exact(3) {
-                let (Some(&a), Some(&b), Some(&c)) = (
-                    world.get(tri[0] as usize),
-                    world.get(tri[1] as usize),
-                    world.get(tri[2] as usize),
-                ) else {
+                let (Some(&a), Some(&b), Some(&c)) =
+                    (world.get(tri[0] as usize), world.get(tri[1] as usize), world.get(tri[2] as usize))
+                else {
                     continue;
                 };
                 if !(a.is_finite() && b.is_finite() && c.is_finite()) {
@@ -258,12 +231,7 @@ impl Tracer {
                 });
             }
         }
-        let mut tracer = Tracer {
-            triangles,
-            nodes: Vec::new(),
-            objects,
-            bounds: Aabb::EMPTY,
-        };
+        let mut tracer = Tracer { triangles, nodes: Vec::new(), objects, bounds: Aabb::EMPTY };
         tracer.build();
         tracer
     }
@@ -292,22 +260,10 @@ impl Tracer {
     }
 
     /// Builds the subtree over `order` (which starts at triangle `offset`) and returns its index.
-    fn build_node(
-        &mut self,
-        order: &mut [usize],
-        offset: usize,
-        bounds: &[Aabb],
-        centroids: &[DVec3],
-    ) -> usize {
-        let b = order
-            .iter()
-            .fold(Aabb::EMPTY, |acc, &i| acc.union(&bounds[i]));
+    fn build_node(&mut self, order: &mut [usize], offset: usize, bounds: &[Aabb], centroids: &[DVec3]) -> usize {
+        let b = order.iter().fold(Aabb::EMPTY, |acc, &i| acc.union(&bounds[i]));
         let index = self.nodes.len();
-        self.nodes.push(Node {
-            bounds: b,
-            start_or_right: offset as u32,
-            count: order.len() as u32,
-        });
+        self.nodes.push(Node { bounds: b, start_or_right: offset as u32, count: order.len() as u32 });
         if order.len() <= LEAF_SIZE {
             return index;
         }
@@ -324,9 +280,7 @@ impl Tracer {
             2
         };
         let mid = order.len() / 2;
-        order.select_nth_unstable_by(mid, |&a, &b| {
-            centroids[a][axis].total_cmp(&centroids[b][axis])
-        });
+        order.select_nth_unstable_by(mid, |&a, &b| centroids[a][axis].total_cmp(&centroids[b][axis]));
         let (left, right) = order.split_at_mut(mid);
         self.build_node(left, offset, bounds, centroids);
         let r = self.build_node(right, offset + mid, bounds, centroids);
@@ -347,11 +301,7 @@ impl Tracer {
         stack.push(0);
         while let Some(ni) = stack.pop() {
             let node = self.nodes[ni];
-            if node
-                .bounds
-                .hit(ray.origin, inv_dir, ray.t_min, t_max)
-                .is_none()
-            {
+            if node.bounds.hit(ray.origin, inv_dir, ray.t_min, t_max).is_none() {
                 continue;
             }
             if node.count > 0 {
@@ -365,12 +315,8 @@ impl Tracer {
             } else {
                 let l = ni + 1;
                 let r = node.start_or_right as usize;
-                let tl = self.nodes[l]
-                    .bounds
-                    .hit(ray.origin, inv_dir, ray.t_min, t_max);
-                let tr = self.nodes[r]
-                    .bounds
-                    .hit(ray.origin, inv_dir, ray.t_min, t_max);
+                let tl = self.nodes[l].bounds.hit(ray.origin, inv_dir, ray.t_min, t_max);
+                let tr = self.nodes[r].bounds.hit(ray.origin, inv_dir, ray.t_min, t_max);
                 // Nearer child on top of the stack so closest-hit searches shrink t_max early.
                 match (tl, tr) {
                     (Some(a), Some(b)) if a <= b => {
@@ -391,13 +337,7 @@ impl Tracer {
 
     fn hit_of(&self, ti: u32, ray: &Ray, t_max: f64) -> Option<Hit> {
         let tri = &self.triangles[ti as usize];
-        tri.intersect(ray, t_max).map(|(t, b1, b2)| Hit {
-            t,
-            object: tri.object,
-            triangle: ti,
-            b1,
-            b2,
-        })
+        tri.intersect(ray, t_max).map(|(t, b1, b2)| Hit { t, object: tri.object, triangle: ti, b1, b2 })
     }
 
     /// The nearest hit with `ray.t_min < t < t_max`.
@@ -406,12 +346,7 @@ impl Tracer {
     }
 
     /// The nearest hit accepted by `accept`.
-    pub fn intersect_filtered(
-        &self,
-        ray: &Ray,
-        t_max: f64,
-        accept: impl Fn(&Hit) -> bool,
-    ) -> Option<Hit> {
+    pub fn intersect_filtered(&self, ray: &Ray, t_max: f64, accept: impl Fn(&Hit) -> bool) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         self.traverse(ray, t_max, |ti, tm| {
             if let Some(h) = self.hit_of(ti, ray, tm).filter(|h| accept(h)) {
@@ -442,12 +377,7 @@ impl Tracer {
     }
 
     /// Every crossing accepted by `accept`, nearest first.
-    pub fn all_hits_filtered(
-        &self,
-        ray: &Ray,
-        t_max: f64,
-        accept: impl Fn(&Hit) -> bool,
-    ) -> Vec<Hit> {
+    pub fn all_hits_filtered(&self, ray: &Ray, t_max: f64, accept: impl Fn(&Hit) -> bool) -> Vec<Hit> {
         let mut hits = Vec::new();
         self.traverse(ray, t_max, |ti, tm| {
             if let Some(h) = self.hit_of(ti, ray, tm).filter(|h| accept(h)) {
@@ -461,9 +391,7 @@ impl Tracer {
         // surface crossing, not several, or transparent layers would count twice.
         let scale = ray.origin.length();
         let len = ray.dir.length();
-        hits.dedup_by(|b, a| {
-            a.object == b.object && (b.t - a.t) * len <= SAME_POINT_RELATIVE * (scale + b.t * len)
-        });
+        hits.dedup_by(|b, a| a.object == b.object && (b.t - a.t) * len <= SAME_POINT_RELATIVE * (scale + b.t * len));
         hits
     }
 
@@ -497,11 +425,8 @@ impl Tracer {
         let side = if front_facing { 1.0 } else { -1.0 };
         let shading_normal = n * side;
         let vertex_normals = mesh.zip(info).and_then(|(m, info)| {
-            let world = |i: usize| {
-                m.normals
-                    .get(i)
-                    .map(|n| (info.normal_matrix * n.as_dvec3()).normalize_or_zero() * side)
-            };
+            let world =
+                |i: usize| m.normals.get(i).map(|n| (info.normal_matrix * n.as_dvec3()).normalize_or_zero() * side);
             Some([world(i0)?, world(i1)?, world(i2)?])
         });
         let shadow_origin = vertex_normals
@@ -510,33 +435,18 @@ impl Tracer {
                 let lifted = [b0, hit.b1, hit.b2]
                     .iter()
                     .zip(verts.iter().zip(ns.iter()))
-                    .fold(DVec3::ZERO, |acc, (&b, (&v, &nv))| {
-                        acc + b * (position - (position - v).dot(nv) * nv)
-                    });
-                if (lifted - position).dot(ng * side) > 0.0 && lifted.is_finite() {
-                    lifted
-                } else {
-                    position
-                }
+                    .fold(DVec3::ZERO, |acc, (&b, (&v, &nv))| acc + b * (position - (position - v).dot(nv) * nv));
+                if (lifted - position).dot(ng * side) > 0.0 && lifted.is_finite() { lifted } else { position }
             })
             .unwrap_or(position);
-        SurfaceGeom {
-            position,
-            geometric_normal: ng,
-            shading_normal,
-            front_facing,
-            uv,
-            shadow_origin,
-        }
+        SurfaceGeom { position, geometric_normal: ng, shading_normal, front_facing, uv, shadow_origin }
     }
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::scene::{
-        Camera, ColourSource, Material, Mesh, Object, ShadingModel, ShadowSettings,
-    };
+    use crate::scene::{Camera, ColourSource, Material, Mesh, Object, ShadingModel, ShadowSettings};
     use glam::{Mat4, Vec2, Vec3};
 
     /// A scene with the given meshes, one object per mesh with the identity transform.
@@ -574,9 +484,7 @@ pub(crate) mod tests {
 
     /// Deterministic pseudo-random numbers for test data.
     fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -586,22 +494,19 @@ pub(crate) mod tests {
         for i in 0..n {
             let c = Vec3::new(lcg(&mut s) as f32, lcg(&mut s) as f32, lcg(&mut s) as f32) * 10.0;
             for _ in 0..3 {
-                let d = Vec3::new(lcg(&mut s) as f32, lcg(&mut s) as f32, lcg(&mut s) as f32)
-                    - Vec3::splat(0.5);
+                let d = Vec3::new(lcg(&mut s) as f32, lcg(&mut s) as f32, lcg(&mut s) as f32) - Vec3::splat(0.5);
                 m.positions.push(c + d);
                 m.normals.push(Vec3::Y);
                 m.uvs.push(Vec2::ZERO);
             }
-            m.indices
-                .extend([3 * i as u32, 3 * i as u32 + 1, 3 * i as u32 + 2]);
+            m.indices.extend([3 * i as u32, 3 * i as u32 + 1, 3 * i as u32 + 2]);
         }
         m
     }
 
     fn brute(tracer: &Tracer, ray: &Ray, t_max: f64) -> Vec<Hit> {
-        let mut v: Vec<Hit> = (0..tracer.triangles.len() as u32)
-            .filter_map(|ti| tracer.hit_of(ti, ray, t_max))
-            .collect();
+        let mut v: Vec<Hit> =
+            (0..tracer.triangles.len() as u32).filter_map(|ti| tracer.hit_of(ti, ray, t_max)).collect();
         v.sort_by(|a, b| a.t.total_cmp(&b.t));
         v
     }
@@ -653,10 +558,7 @@ pub(crate) mod tests {
         let tracer = Tracer::new(&scene);
         let ray = Ray::new(DVec3::new(0.3, -1.0, 0.3), DVec3::new(-0.1, 1.0, -0.1));
         let hits = tracer.all_hits(&ray, f64::INFINITY);
-        assert_eq!(
-            hits.iter().map(|h| h.object).collect::<Vec<_>>(),
-            vec![0, 1]
-        );
+        assert_eq!(hits.iter().map(|h| h.object).collect::<Vec<_>>(), vec![0, 1]);
         // Through the shared corner vertex as well.
         let ray = Ray::new(DVec3::new(-1.0, -1.0, -1.0), DVec3::Y);
         assert_eq!(tracer.all_hits(&ray, f64::INFINITY).len(), 2);
@@ -684,13 +586,11 @@ pub(crate) mod tests {
             has_uvs: true,
         };
         let mut scene = scene_of(vec![quad]);
-        scene.objects[0].transform = Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0))
-            * Mat4::from_scale(Vec3::new(4.0, 1.0, 1.0));
+        scene.objects[0].transform =
+            Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0)) * Mat4::from_scale(Vec3::new(4.0, 1.0, 1.0));
         let tracer = Tracer::new(&scene);
         let ray = Ray::new(DVec3::new(3.0, 5.0, 0.5), DVec3::NEG_Y);
-        let hit = tracer
-            .intersect(&ray, f64::INFINITY)
-            .expect("hits the quad");
+        let hit = tracer.intersect(&ray, f64::INFINITY).expect("hits the quad");
         assert!((hit.t - 3.0).abs() < 1e-12);
         let s = tracer.surface(&scene, &hit, ray.dir);
         assert!(s.front_facing);
@@ -700,11 +600,7 @@ pub(crate) mod tests {
         // Tilted vertex normals lift the smooth-terminator origin off the plane, outwards only.
         assert!((s.shadow_origin - s.position).dot(s.geometric_normal) >= 0.0);
         // uv at x = 3/4 of the way, z = 0.75 of the way: u = 0.875, v = 0.75.
-        assert!(
-            (s.uv - DVec2::new(0.875, 0.75)).length() < 1e-7,
-            "{:?}",
-            s.uv
-        );
+        assert!((s.uv - DVec2::new(0.875, 0.75)).length() < 1e-7, "{:?}", s.uv);
         // Seen from below, the face is a back face and the shading normal flips.
         let up = Ray::new(DVec3::new(3.0, -5.0, 0.5), DVec3::Y);
         let h = tracer.intersect(&up, f64::INFINITY).expect("two-sided");
@@ -725,10 +621,7 @@ pub(crate) mod tests {
             has_uvs: false,
         };
         let mut scene = scene_of(vec![mesh]);
-        scene.objects.push(Object {
-            mesh: 42,
-            ..scene.objects[0].clone()
-        });
+        scene.objects.push(Object { mesh: 42, ..scene.objects[0].clone() });
         let tracer = Tracer::new(&scene);
         assert_eq!(tracer.triangle_count(), 1);
         let ray = Ray::new(DVec3::new(0.2, 1.0, 0.2), DVec3::NEG_Y);

@@ -53,24 +53,17 @@ pub struct Occluders<'a> {
 
 impl Occluders<'_> {
     fn flag(&self, object: u32) -> ObjectFlags {
-        self.flags
-            .get(object as usize)
-            .copied()
-            .unwrap_or(ObjectFlags {
-                opaque: true,
-                alpha: 1.0,
-                casts_shadows: false,
-            })
+        self.flags.get(object as usize).copied().unwrap_or(ObjectFlags {
+            opaque: true,
+            alpha: 1.0,
+            casts_shadows: false,
+        })
     }
 
     /// c_t of S9: the diffuse colour of the hit object's material at the hit.
     fn transparent_colour(&self, hit: &Hit, dir: DVec3) -> DVec3 {
         let uv = self.tracer.surface(self.scene, hit, dir).uv;
-        let material = self
-            .scene
-            .objects
-            .get(hit.object as usize)
-            .and_then(|o| self.scene.materials.get(o.material));
+        let material = self.scene.objects.get(hit.object as usize).and_then(|o| self.scene.materials.get(o.material));
         material.map_or(DVec3::ZERO, |m| surface_colour(self.scene, &m.diffuse, uv))
     }
 
@@ -93,10 +86,7 @@ impl Occluders<'_> {
         }
         let layers = self.tracer.all_hits_filtered(ray, t_max, |h| {
             let f = self.flag(h.object);
-            not_self(h)
-                && f.casts_shadows
-                && !f.opaque
-                && !(receiver.transparent && h.object == receiver.object)
+            not_self(h) && f.casts_shadows && !f.opaque && !(receiver.transparent && h.object == receiver.object)
         });
         // Nearest the light first: the largest t along the ray from the receiver.
         Some(layers.iter().rev().fold(colours, |c, h| {
@@ -113,29 +103,15 @@ impl Occluders<'_> {
             LightKind::Directional { .. } => {
                 let (l, _) = light_direction(light, p, DVec3::Y);
                 let scale = self.tracer.bounds().diagonal().max(p.length()).max(1e-30);
-                (
-                    Ray {
-                        origin: p,
-                        dir: l,
-                        t_min: SHADOW_EPSILON * scale,
-                    },
-                    f64::INFINITY,
-                )
+                (Ray { origin: p, dir: l, t_min: SHADOW_EPSILON * scale }, f64::INFINITY)
             }
             LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                let ray = Ray {
-                    origin: p,
-                    dir: position.as_dvec3() - p,
-                    t_min: SHADOW_EPSILON,
-                };
+                let ray = Ray { origin: p, dir: position.as_dvec3() - p, t_min: SHADOW_EPSILON };
                 (ray, 1.0 - SHADOW_EPSILON)
             }
         };
         match self.transmission(colours, &ray, t_max, receiver) {
-            Some(through) => Visibility {
-                blocked: 0.0,
-                through,
-            },
+            Some(through) => Visibility { blocked: 0.0, through },
             None => Visibility::shadowed(light),
         }
     }
@@ -178,11 +154,7 @@ impl Occluders<'_> {
                 let b = dist * cos_t;
                 let disc = (radius * radius - dist * dist * sin_t * sin_t).max(0.0);
                 let s_hit = b - disc.sqrt();
-                let ray = Ray {
-                    origin: p,
-                    dir: dir * s_hit,
-                    t_min: SHADOW_EPSILON,
-                };
+                let ray = Ray { origin: p, dir: dir * s_hit, t_min: SHADOW_EPSILON };
                 self.transmission(colours, &ray, 1.0 - SHADOW_EPSILON, receiver)
             })
             .collect();
@@ -220,8 +192,5 @@ fn orthonormal_basis(w: DVec3) -> (DVec3, DVec3) {
     let sign = 1f64.copysign(w.z);
     let a = -1.0 / (sign + w.z);
     let b = w.x * w.y * a;
-    (
-        DVec3::new(1.0 + sign * w.x * w.x * a, sign * b, -sign * w.x),
-        DVec3::new(b, sign + w.y * w.y * a, -w.y),
-    )
+    (DVec3::new(1.0 + sign * w.x * w.x * a, sign * b, -sign * w.x), DVec3::new(b, sign + w.y * w.y * a, -w.y))
 }

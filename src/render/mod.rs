@@ -309,8 +309,12 @@ impl Renderer {
         let plan = FramePlan::new(scene, camera.position);
         let extent = targets.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let mut uniforms =
-            FrameUniforms::new(camera.view_projection(aspect), camera.position, self.scene_gpu.light_count, scene.shadows.reduce);
+        let mut uniforms = FrameUniforms::new(
+            camera.view_projection(aspect),
+            camera.position,
+            self.scene_gpu.light_count,
+            scene.shadows.reduce,
+        );
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.counts[1] = 1;
             uniforms.counts[2] = light;

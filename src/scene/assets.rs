@@ -19,26 +19,11 @@ pub const DEFAULT_SCENE_TOML: &str = include_str!("../../assets/scenes/default.t
 /// Paths relative to `assets/`, as the default scene reaches them from `scenes/`.
 const DEFAULT_FILES: &[(&str, &[u8])] = &[
     ("scenes/default.toml", DEFAULT_SCENE_TOML.as_bytes()),
-    (
-        "models/sphere.obj",
-        include_bytes!("../../assets/models/sphere.obj"),
-    ),
-    (
-        "models/cone.obj",
-        include_bytes!("../../assets/models/cone.obj"),
-    ),
-    (
-        "models/cylinder.obj",
-        include_bytes!("../../assets/models/cylinder.obj"),
-    ),
-    (
-        "textures/painted_diffuse.png",
-        include_bytes!("../../assets/textures/painted_diffuse.png"),
-    ),
-    (
-        "textures/specular_mask.png",
-        include_bytes!("../../assets/textures/specular_mask.png"),
-    ),
+    ("models/sphere.obj", include_bytes!("../../assets/models/sphere.obj")),
+    ("models/cone.obj", include_bytes!("../../assets/models/cone.obj")),
+    ("models/cylinder.obj", include_bytes!("../../assets/models/cylinder.obj")),
+    ("textures/painted_diffuse.png", include_bytes!("../../assets/textures/painted_diffuse.png")),
+    ("textures/specular_mask.png", include_bytes!("../../assets/textures/specular_mask.png")),
 ];
 
 /// A read-only set of in-memory files under one root folder.
@@ -68,11 +53,10 @@ impl EmbeddedFiles {
 impl FileSource for EmbeddedFiles {
     fn read(&self, path: &Path) -> io::Result<Vec<u8>> {
         let path = normalise_path(path);
-        let found = path.strip_prefix(self.root).ok().and_then(|relative| {
-            self.files
-                .iter()
-                .find(|(name, _)| Path::new(name) == relative)
-        });
+        let found = path
+            .strip_prefix(self.root)
+            .ok()
+            .and_then(|relative| self.files.iter().find(|(name, _)| Path::new(name) == relative));
         match found {
             Some((_, bytes)) => Ok(bytes.to_vec()),
             None => Err(io::Error::new(
@@ -92,37 +76,20 @@ mod tests {
     #[test]
     fn embedded_lookup_resolves_relative_paths() {
         let files = EmbeddedFiles::default_assets();
-        let via_scene = Path::new(DEFAULT_SCENE_SOURCE)
-            .parent()
-            .map(|p| p.join("../models/sphere.obj"));
+        let via_scene = Path::new(DEFAULT_SCENE_SOURCE).parent().map(|p| p.join("../models/sphere.obj"));
         assert!(via_scene.is_some_and(|p| files.read(&p).is_ok()));
-        assert!(
-            files
-                .read(Path::new("<embedded default>/models/cone.obj"))
-                .is_ok()
-        );
+        assert!(files.read(Path::new("<embedded default>/models/cone.obj")).is_ok());
         let missing = files.read(Path::new("<embedded default>/models/teapot.obj"));
-        assert_eq!(
-            missing.map_err(|e| e.kind()).err(),
-            Some(io::ErrorKind::NotFound)
-        );
+        assert_eq!(missing.map_err(|e| e.kind()).err(), Some(io::ErrorKind::NotFound));
         // Files outside the root are not served even when the tail matches.
-        assert!(
-            files
-                .read(Path::new("/elsewhere/models/sphere.obj"))
-                .is_err()
-        );
+        assert!(files.read(Path::new("/elsewhere/models/sphere.obj")).is_err());
     }
 
     /// Every embedded file is listed once, so a typo in the table would show as a duplicate or
     /// a missing name here.
     #[test]
     fn default_table_lists_each_named_file() {
-        let names: Vec<&str> = EmbeddedFiles::default_assets()
-            .files()
-            .iter()
-            .map(|(n, _)| *n)
-            .collect();
+        let names: Vec<&str> = EmbeddedFiles::default_assets().files().iter().map(|(n, _)| *n).collect();
         for want in [
             "models/sphere.obj",
             "models/cone.obj",

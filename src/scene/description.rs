@@ -20,8 +20,8 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 
 use super::{
-    Camera, InputError, Light, Material, MeshSource, Object, Scene, ShadingModel, ShadowSettings,
-    mesh, primitives, texture,
+    Camera, InputError, Light, Material, MeshSource, Object, Scene, ShadingModel, ShadowSettings, mesh, primitives,
+    texture,
 };
 
 /// Scene files larger than this are refused before parsing: a real scene is a few kilobytes, and
@@ -108,9 +108,7 @@ fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     }
     let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
     // A file growing while we read is still cut off at the limit.
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(ReadError::Io)?;
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(ReadError::Io)?;
     if bytes.len() as u64 > limit {
         return Err(ReadError::TooLarge { limit });
     }
@@ -153,24 +151,14 @@ impl SceneDescription {
     /// the scene field that names it; a file that fails to parse reports its own place.
     pub fn load(self, files: &dyn FileSource) -> Result<Scene, InputError> {
         let at = |asset_line: usize, asset_column: usize, field: &str, message: String| {
-            InputError::new(&self.file, message)
-                .at(asset_line, asset_column)
-                .field(field)
+            InputError::new(&self.file, message).at(asset_line, asset_column).field(field)
         };
         let mut meshes = Vec::with_capacity(self.meshes.len());
         for m in &self.meshes {
             let mesh = match &m.source {
-                MeshSource::Obj {
-                    path,
-                    crease_angle_deg,
-                } => {
+                MeshSource::Obj { path, crease_angle_deg } => {
                     let bytes = files.read(path).map_err(|e| {
-                        at(
-                            m.line,
-                            m.column,
-                            &m.field,
-                            format!("cannot read model `{}`: {e}", path.display()),
-                        )
+                        at(m.line, m.column, &m.field, format!("cannot read model `{}`: {e}", path.display()))
                     })?;
                     mesh::parse_obj(&bytes, path, *crease_angle_deg)?
                 }
@@ -181,12 +169,7 @@ impl SceneDescription {
         let mut textures = Vec::with_capacity(self.textures.len());
         for t in &self.textures {
             let bytes = files.read(&t.source).map_err(|e| {
-                at(
-                    t.line,
-                    t.column,
-                    &t.field,
-                    format!("cannot read texture `{}`: {e}", t.source.display()),
-                )
+                at(t.line, t.column, &t.field, format!("cannot read texture `{}`: {e}", t.source.display()))
             })?;
             textures.push(texture::decode_texture(&bytes, &t.source)?);
         }
@@ -223,11 +206,7 @@ pub fn parse_scene_str(text: &str, source: &Path) -> Result<SceneDescription, In
 }
 
 /// Parse, validate and load a scene given as text; models and textures come from `files`.
-pub fn load_scene_str(
-    text: &str,
-    source: &Path,
-    files: &dyn FileSource,
-) -> Result<Scene, InputError> {
+pub fn load_scene_str(text: &str, source: &Path, files: &dyn FileSource) -> Result<Scene, InputError> {
     parse_scene_str(text, source)?.load(files)
 }
 
@@ -235,9 +214,7 @@ pub fn load_scene_str(
 pub fn load_scene_file(path: &Path) -> Result<Scene, InputError> {
     let bytes = read_bounded(path, MAX_SCENE_FILE_BYTES).map_err(|e| match e {
         ReadError::Io(e) => InputError::new(path, format!("cannot read scene file: {e}")),
-        ReadError::TooLarge { .. } => {
-            InputError::new(path, format!("{e} (the limit for scene files)"))
-        }
+        ReadError::TooLarge { .. } => InputError::new(path, format!("{e} (the limit for scene files)")),
     })?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
@@ -261,18 +238,11 @@ pub fn default_scene() -> Result<Scene, InputError> {
 fn too_large(source: &Path, len: u64) -> InputError {
     InputError::new(
         source,
-        format!(
-            "refused: the scene file is {len} bytes, more than the {MAX_SCENE_FILE_BYTES} allowed"
-        ),
+        format!("refused: the scene file is {len} bytes, more than the {MAX_SCENE_FILE_BYTES} allowed"),
     )
 }
 
-fn locate_error(
-    text: &str,
-    source: &Path,
-    span: Option<std::ops::Range<usize>>,
-    message: String,
-) -> InputError {
+fn locate_error(text: &str, source: &Path, span: Option<std::ops::Range<usize>>, message: String) -> InputError {
     let mut err = InputError::new(source, message);
     if let Some(span) = span {
         let (line, column) = locate::LineIndex::new(text).line_column(span.start);

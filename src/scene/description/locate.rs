@@ -15,12 +15,7 @@ pub(super) struct LineIndex<'a> {
 impl<'a> LineIndex<'a> {
     pub(super) fn new(text: &'a str) -> Self {
         let mut starts = vec![0];
-        starts.extend(
-            text.bytes()
-                .enumerate()
-                .filter(|&(_, b)| b == b'\n')
-                .map(|(i, _)| i + 1),
-        );
+        starts.extend(text.bytes().enumerate().filter(|&(_, b)| b == b'\n').map(|(i, _)| i + 1));
         Self { text, starts }
     }
 
@@ -31,14 +26,8 @@ impl<'a> LineIndex<'a> {
         // `starts[0] == 0`, so the partition point is at least 1.
         let line = self.starts.partition_point(|&s| s <= offset).max(1);
         let start = self.starts.get(line - 1).copied().unwrap_or(0);
-        let column = self
-            .text
-            .get(start..)
-            .unwrap_or("")
-            .char_indices()
-            .take_while(|&(i, _)| start + i < offset)
-            .count()
-            + 1;
+        let column =
+            self.text.get(start..).unwrap_or("").char_indices().take_while(|&(i, _)| start + i < offset).count() + 1;
         (line, column)
     }
 }
@@ -47,11 +36,7 @@ impl<'a> LineIndex<'a> {
 /// text does not parse (a syntax error has no field) or nothing holds it.
 pub(super) fn field_at(text: &str, span: &Range<usize>) -> Option<String> {
     let doc = ImDocument::parse(text).ok()?;
-    let mut best = Best {
-        target: span.clone(),
-        len: usize::MAX,
-        path: None,
-    };
+    let mut best = Best { target: span.clone(), len: usize::MAX, path: None };
     walk_table(doc.as_table(), "", &mut best);
     best.path
 }
@@ -77,20 +62,9 @@ impl Best {
 }
 
 fn child(parent: &str, key: &str) -> String {
-    let bare = !key.is_empty()
-        && key
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-    let key = if bare {
-        key.to_owned()
-    } else {
-        format!("{key:?}")
-    };
-    if parent.is_empty() {
-        key
-    } else {
-        format!("{parent}.{key}")
-    }
+    let bare = !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    let key = if bare { key.to_owned() } else { format!("{key:?}") };
+    if parent.is_empty() { key } else { format!("{parent}.{key}") }
 }
 
 fn walk_table(table: &Table, path: &str, best: &mut Best) {

@@ -168,9 +168,7 @@ fn check_number<E: de::Error>(v: f64) -> Result<f32, E> {
         return Err(E::custom(format!("must be a finite number, found {v}")));
     }
     if v.abs() > f64::from(MAX_MAGNITUDE) {
-        return Err(E::custom(format!(
-            "{v} is out of range: numbers in a scene must lie within ±{MAX_MAGNITUDE:e}"
-        )));
+        return Err(E::custom(format!("{v} is out of range: numbers in a scene must lie within ±{MAX_MAGNITUDE:e}")));
     }
     // In range, so the conversion neither overflows nor loses more than rounding.
     Ok(v as f32)
@@ -245,9 +243,7 @@ fn visit_three<'de, A: SeqAccess<'de>>(
         *slot = v;
     }
     if seq.next_element::<de::IgnoredAny>()?.is_some() {
-        return Err(de::Error::custom(format!(
-            "expected {what}, found more than 3 values"
-        )));
+        return Err(de::Error::custom(format!("expected {what}, found more than 3 values")));
     }
     Ok(out)
 }
@@ -274,9 +270,7 @@ impl<'de> Deserialize<'de> for Vector {
 
 fn check_colour_component(v: f32) -> Result<(), String> {
     if v < 0.0 {
-        Err(format!(
-            "colour components must be >= 0 (linear RGB; values above 1 are allowed), found {v}"
-        ))
+        Err(format!("colour components must be >= 0 (linear RGB; values above 1 are allowed), found {v}"))
     } else {
         Ok(())
     }
@@ -324,12 +318,8 @@ impl<'de> Deserialize<'de> for Surface {
                 Ok(Surface::Texture(v.to_owned()))
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Surface, A::Error> {
-                visit_three(
-                    seq,
-                    &"a colour [r, g, b] or a texture path string",
-                    check_colour_component,
-                )
-                .map(Surface::Colour)
+                visit_three(seq, &"a colour [r, g, b] or a texture path string", check_colour_component)
+                    .map(Surface::Colour)
             }
         }
         d.deserialize_any(V)
@@ -356,9 +346,7 @@ impl<'de> Deserialize<'de> for Scale {
         struct V;
         impl V {
             fn uniform<E: de::Error>(v: f64) -> Result<Scale, E> {
-                NumVisitor(check_scale_component)
-                    .accept(v)
-                    .map(|v| Scale([v; 3]))
+                NumVisitor(check_scale_component).accept(v).map(|v| Scale([v; 3]))
             }
         }
         impl<'de> Visitor<'de> for V {
@@ -406,9 +394,7 @@ impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Limited<T, N
                 let mut out = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(N).min(256));
                 while let Some(item) = seq.next_element()? {
                     if out.len() == N {
-                        return Err(de::Error::custom(format!(
-                            "too many entries: a scene may have at most {N}"
-                        )));
+                        return Err(de::Error::custom(format!("too many entries: a scene may have at most {N}")));
                     }
                     out.push(item);
                 }

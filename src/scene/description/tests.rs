@@ -45,10 +45,7 @@ impl MemFiles {
 
 impl FileSource for MemFiles {
     fn read(&self, path: &Path) -> io::Result<Vec<u8>> {
-        self.0
-            .get(path)
-            .cloned()
-            .ok_or_else(|| io::Error::new(io::ErrorKind::NotFound, "no such file"))
+        self.0.get(path).cloned().ok_or_else(|| io::Error::new(io::ErrorKind::NotFound, "no such file"))
     }
 }
 
@@ -141,13 +138,7 @@ fn negative_attenuation_is_rejected() {
 fn negative_strength_is_rejected() {
     for key in ["ambient_strength", "diffuse_strength", "specular_strength"] {
         let e = err(&format!("{POINT}{key} = -0.5\n"));
-        check(
-            &e,
-            4,
-            key.len() + 4,
-            &format!("lights[0].{key}"),
-            "must be >= 0",
-        );
+        check(&e, 4, key.len() + 4, &format!("lights[0].{key}"), "must be >= 0");
     }
 }
 
@@ -226,8 +217,7 @@ fn camera_position_equal_to_target_is_rejected() {
 fn zero_direction_is_rejected() {
     let e = err("[[lights]]\ntype = \"directional\"\ndirection = [0, 0, 0]\n");
     check(&e, 3, 13, "lights[0].direction", "zero vector");
-    let e =
-        err("[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\ndirection = [0.0, -0.0, 0.0]\n");
+    let e = err("[[lights]]\ntype = \"spot\"\nposition = [0, 1, 0]\ndirection = [0.0, -0.0, 0.0]\n");
     check(&e, 4, 13, "lights[0].direction", "zero vector");
 }
 
@@ -237,13 +227,7 @@ fn zero_direction_is_rejected() {
 fn unknown_material_is_rejected() {
     let text = "[[materials]]\nname = \"stone\"\n\n[[objects]]\nprimitive = \"cube\"\nmaterial = \"stones\"\n";
     let e = err(text);
-    check(
-        &e,
-        6,
-        12,
-        "objects[0].material",
-        "no material named `stones`",
-    );
+    check(&e, 6, 12, "objects[0].material", "no material named `stones`");
     assert!(e.message.contains("`stone`"), "{e}");
     let e = err("[[objects]]\nprimitive = \"cube\"\nmaterial = \"x\"\n");
     check(&e, 3, 12, "objects[0].material", "defines no [[materials]]");
@@ -252,8 +236,7 @@ fn unknown_material_is_rejected() {
 /// Two materials of one name would make `material = "name"` ambiguous.
 #[test]
 fn duplicate_material_names_are_rejected() {
-    let text =
-        "[[materials]]\nname = \"a\"\n[[materials]]\nname = \"b\"\n[[materials]]\nname = \"a\"\n";
+    let text = "[[materials]]\nname = \"a\"\n[[materials]]\nname = \"b\"\n[[materials]]\nname = \"a\"\n";
     let e = err(text);
     check(&e, 6, 8, "materials[2].name", "already defined (line 2)");
 }
@@ -266,13 +249,7 @@ fn missing_model_names_field_and_path() {
         Ok(_) => panic!("a missing model must fail"),
         Err(e) => e,
     };
-    check(
-        &e,
-        3,
-        9,
-        "objects[0].model",
-        "cannot read model `models/teapot.obj`",
-    );
+    check(&e, 3, 9, "objects[0].model", "cannot read model `models/teapot.obj`");
     assert!(e.message.contains("no such file"), "{e}");
 }
 
@@ -284,22 +261,14 @@ fn missing_texture_names_field_and_path() {
         Ok(_) => panic!("a missing texture must fail"),
         Err(e) => e,
     };
-    check(
-        &e,
-        4,
-        12,
-        "materials[0].specular",
-        "cannot read texture `scenes/tex/mask.png`",
-    );
+    check(&e, 4, 12, "materials[0].specular", "cannot read texture `scenes/tex/mask.png`");
 }
 
 /// A model or texture that is there but broken reports its own file (the OBJ or image
 /// loader's error, passed through), not the scene.
 #[test]
 fn broken_model_and_texture_report_their_own_file() {
-    let files = MemFiles::default()
-        .with("scenes/bad.obj", b"v 0 0 0\nf 1 2 9\n")
-        .with("scenes/bad.png", b"not a png");
+    let files = MemFiles::default().with("scenes/bad.obj", b"v 0 0 0\nf 1 2 9\n").with("scenes/bad.png", b"not a png");
     let model = "[[objects]]\nmodel = \"bad.obj\"\n";
     let e = match load_scene_str(model, Path::new(SOURCE), &files) {
         Ok(_) => panic!("a broken model must fail"),
@@ -342,27 +311,18 @@ fn oversized_and_non_utf8_scene_files_are_rejected() {
     let file = std::fs::File::create(&big).map(|f| f.set_len(MAX_SCENE_FILE_BYTES + 1));
     assert!(matches!(file, Ok(Ok(()))));
     let e = load_scene_file(&big).err();
-    assert!(
-        e.as_ref().is_some_and(|e| e.message.contains("refused")),
-        "{e:?}"
-    );
+    assert!(e.as_ref().is_some_and(|e| e.message.contains("refused")), "{e:?}");
 
     let latin1 = dir.join("latin1.toml");
     assert!(std::fs::write(&latin1, b"[scene]\n# caf\xe9\n").is_ok());
     let e = load_scene_file(&latin1).err();
     assert!(
-        e.as_ref().is_some_and(|e| e.message.contains("UTF-8")
-            && e.line == Some(2)
-            && e.column == Some(6)),
+        e.as_ref().is_some_and(|e| e.message.contains("UTF-8") && e.line == Some(2) && e.column == Some(6)),
         "{e:?}"
     );
 
     let e = load_scene_file(&dir.join("absent.toml")).err();
-    assert!(
-        e.as_ref()
-            .is_some_and(|e| e.message.contains("cannot read")),
-        "{e:?}"
-    );
+    assert!(e.as_ref().is_some_and(|e| e.message.contains("cannot read")), "{e:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -379,12 +339,9 @@ fn message_format_names_file_place_and_field() {
 /// Keys a light or object kind does not use are errors, not silently ignored.
 #[test]
 fn keys_of_the_wrong_kind_are_rejected() {
-    let e =
-        err("[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nposition = [0, 1, 0]\n");
+    let e = err("[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nposition = [0, 1, 0]\n");
     check(&e, 4, 12, "lights[0].position", "no position");
-    let e = err(
-        "[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nattenuation = [1, 0, 0]\n",
-    );
+    let e = err("[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nattenuation = [1, 0, 0]\n");
     check(&e, 4, 15, "lights[0].attenuation", "not attenuated");
     let e = err("[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nmarker = true\n");
     check(&e, 4, 10, "lights[0].marker", "no marker");
@@ -406,13 +363,7 @@ fn keys_of_the_wrong_kind_are_rejected() {
     let e = err("[[objects]]\nname = \"nothing\"\n");
     check(&e, 1, 1, "objects[0]", "needs `model");
     let e = err("[[objects]]\nprimitive = \"cube\"\nsegments = 8\n");
-    check(
-        &e,
-        3,
-        12,
-        "objects[0].segments",
-        "only sphere, cone and cylinder",
-    );
+    check(&e, 3, 12, "objects[0].segments", "only sphere, cone and cylinder");
     let e = err("[[objects]]\nprimitive = \"cone\"\nrings = 8\n");
     check(&e, 3, 9, "objects[0].rings", "only sphere");
     let e = err("[[objects]]\nprimitive = \"cube\"\ncrease_angle_deg = 30\n");
@@ -451,8 +402,12 @@ fn negative_colours_and_bad_scales_are_rejected() {
     check(&e, 2, 10, "scene.shadows.reduce", "(0, 1]");
     let e = err("[scene.shadows]\nreduce = 1.01\n");
     check(&e, 2, 10, "scene.shadows.reduce", "(0, 1]");
-    let e = err("[scene.shadows]\nresolution = 1024\n");
-    check(&e, 2, 1, "scene.shadows.resolution", "unknown field");
+    let e = err("[scene.shadows]\nresolution = 8\n");
+    check(&e, 2, 14, "scene.shadows.resolution", "shadow map resolution");
+    let e = err("[scene.shadows]\nfilter = \"blurry\"\n");
+    check(&e, 2, 10, "scene.shadows.filter", "unknown variant");
+    let e = err("[scene.shadows]\nbias = { slope = -1 }\n");
+    check(&e, 2, 18, "scene.shadows.bias.slope", "[0, 64]");
 }
 
 // ---- what a valid file gives -----------------------------------------------------------------
@@ -480,34 +435,16 @@ fn light_defaults_are_s4() {
     );
     let d = parse(&text).map_err(|e| e.to_string());
     let Ok(d) = d else { panic!("{d:?}") };
-    let [p, dl, s] = d.lights.as_slice() else {
-        panic!("three lights expected")
-    };
+    let [p, dl, s] = d.lights.as_slice() else { panic!("three lights expected") };
     let colour = Vec3::new(1.0, 0.9, 0.8);
     assert_eq!((p.ambient, p.diffuse, p.specular), (colour, colour, colour));
-    assert_eq!(
-        (p.k_ambient, p.k_diffuse, p.k_specular),
-        (0.125, 1.25, 2.375)
-    );
+    assert_eq!((p.k_ambient, p.k_diffuse, p.k_specular), (0.125, 1.25, 2.375));
     assert_eq!(p.attenuation, [1.0, 0.09, 0.032]);
     assert!(p.cast_shadows && p.marker && !dl.marker && s.marker);
     assert_eq!(p.name, "light 0");
     // Directions come out unit length.
-    assert_eq!(
-        dl.kind,
-        LightKind::Directional {
-            direction: Vec3::NEG_Y
-        }
-    );
-    let LightKind::Spot {
-        direction,
-        inner_deg,
-        outer_deg,
-        ..
-    } = s.kind
-    else {
-        panic!("spot expected")
-    };
+    assert_eq!(dl.kind, LightKind::Directional { direction: Vec3::NEG_Y });
+    let LightKind::Spot { direction, inner_deg, outer_deg, .. } = s.kind else { panic!("spot expected") };
     assert!((direction - Vec3::new(0.6, 0.0, 0.8)).length() < 1e-6);
     assert_eq!((inner_deg, outer_deg), (22.5, 30.0));
 }
@@ -515,9 +452,7 @@ fn light_defaults_are_s4() {
 /// `colour` sets all three light colours, and each named colour overrides it; HDR is allowed.
 #[test]
 fn colour_shorthand_and_overrides() {
-    let text = format!(
-        "{POINT}colour = [2, 3, 4]\nspecular = [0.5, 0.5, 0.5]\nmarker = false\ncast_shadows = false\n"
-    );
+    let text = format!("{POINT}colour = [2, 3, 4]\nspecular = [0.5, 0.5, 0.5]\nmarker = false\ncast_shadows = false\n");
     let d = parse(&text).map_err(|e| e.to_string());
     let Ok(d) = d else { panic!("{d:?}") };
     let l = &d.lights[0];
@@ -543,10 +478,7 @@ fn material_defaults_and_builtin_default_material() {
     assert_eq!(red.model, Some(ShadingModel::Phong));
     let default = &d.materials[1];
     assert_eq!(default.name, "default");
-    assert_eq!(
-        default.diffuse,
-        ColourSource::Constant(Vec3::new(1.0, 227.0 / 255.0, 132.0 / 255.0))
-    );
+    assert_eq!(default.diffuse, ColourSource::Constant(Vec3::new(1.0, 227.0 / 255.0, 132.0 / 255.0)));
     let mats: Vec<usize> = d.objects.iter().map(|o| o.material).collect();
     assert_eq!(mats, [1, 0, 1]);
 
@@ -569,16 +501,10 @@ fn transform_is_translate_rotate_scale() {
     let m = d.objects[0].transform;
     // +Y scaled to (0, 3, 0); about X by 90° to (0, 0, 3); about Y by 90° to (3, 0, 0); moved.
     let p = m * Vec4::new(0.0, 1.0, 0.0, 1.0);
-    assert!(
-        (p.truncate() - Vec3::new(13.0, 0.0, 0.0)).length() < 1e-5,
-        "{p}"
-    );
+    assert!((p.truncate() - Vec3::new(13.0, 0.0, 0.0)).length() < 1e-5, "{p}");
     // +X scaled to (2, 0, 0); X rotation keeps it; Y by 90° takes +X to -Z.
     let p = m * Vec4::new(1.0, 0.0, 0.0, 1.0);
-    assert!(
-        (p.truncate() - Vec3::new(10.0, 0.0, -2.0)).length() < 1e-5,
-        "{p}"
-    );
+    assert!((p.truncate() - Vec3::new(10.0, 0.0, -2.0)).length() < 1e-5, "{p}");
     assert_eq!(d.objects[1].transform, Mat4::from_scale(Vec3::splat(2.0)));
     assert_eq!(d.objects[1].name, "object 1");
 }
@@ -598,55 +524,35 @@ fn assets_are_resolved_and_deduplicated() {
     let d = parse_scene_str(text, Path::new("/data/scenes/s.toml")).map_err(|e| e.to_string());
     let Ok(d) = d else { panic!("{d:?}") };
     let textures: Vec<&Path> = d.textures.iter().map(|t| t.source.as_path()).collect();
-    assert_eq!(
-        textures,
-        [
-            Path::new("/data/textures/t.png"),
-            Path::new("/data/textures/u.png")
-        ]
-    );
+    assert_eq!(textures, [Path::new("/data/textures/t.png"), Path::new("/data/textures/u.png")]);
     assert_eq!(d.materials[0].specular, ColourSource::Texture(0));
     assert_eq!(d.materials[1].diffuse, ColourSource::Texture(1));
     assert_eq!(d.materials[1].specular, ColourSource::Texture(0));
     let meshes: Vec<&MeshSource> = d.meshes.iter().map(|m| &m.source).collect();
-    let obj = |c: f32| MeshSource::Obj {
-        path: PathBuf::from("/data/models/m.obj"),
-        crease_angle_deg: c,
-    };
+    let obj = |c: f32| MeshSource::Obj { path: PathBuf::from("/data/models/m.obj"), crease_angle_deg: c };
     assert_eq!(
         meshes,
         [
             &obj(mesh::DEFAULT_CREASE_ANGLE_DEG),
             &obj(10.0),
-            &MeshSource::Primitive(Primitive::Sphere {
-                segments: 32,
-                rings: 16
-            }),
-            &MeshSource::Primitive(Primitive::Sphere {
-                segments: 8,
-                rings: 16
-            }),
+            &MeshSource::Primitive(Primitive::Sphere { segments: 32, rings: 16 }),
+            &MeshSource::Primitive(Primitive::Sphere { segments: 8, rings: 16 }),
         ]
     );
     let used: Vec<usize> = d.objects.iter().map(|o| o.mesh).collect();
     assert_eq!(used, [0, 0, 1, 2, 2, 3]);
     // The first mention is where a read error will point.
-    assert_eq!(
-        (d.meshes[0].line, d.meshes[0].field.as_str()),
-        (10, "objects[0].model")
-    );
+    assert_eq!((d.meshes[0].line, d.meshes[0].field.as_str()), (10, "objects[0].model"));
 }
 
 /// The order of stages: loading keeps the description's indices, and primitives come from
 /// `primitives::build`.
 #[test]
 fn load_keeps_indices() {
-    let text = "[[objects]]\nprimitive = \"cube\"\n[[objects]]\nprimitive = \"plane\"\n[[objects]]\nprimitive = \"cube\"\n";
-    let scene =
-        load_scene_str(text, Path::new(SOURCE), &MemFiles::default()).map_err(|e| e.to_string());
-    let Ok(scene) = scene else {
-        panic!("{scene:?}")
-    };
+    let text =
+        "[[objects]]\nprimitive = \"cube\"\n[[objects]]\nprimitive = \"plane\"\n[[objects]]\nprimitive = \"cube\"\n";
+    let scene = load_scene_str(text, Path::new(SOURCE), &MemFiles::default()).map_err(|e| e.to_string());
+    let Ok(scene) = scene else { panic!("{scene:?}") };
     assert_eq!(scene.meshes.len(), 2);
     assert_eq!(scene.meshes[0], primitives::build(Primitive::Cube));
     assert_eq!(scene.meshes[1], primitives::build(Primitive::Plane));
@@ -663,28 +569,13 @@ fn no_panics_on_truncated_or_corrupted_files() {
             assert!(!e.message.is_empty());
         }
     }
-    let junk = [
-        "= [",
-        "nan",
-        "[[lights]]",
-        "\"",
-        "x = {",
-        "1e999",
-        "[a.b]\nc = [[[1]]]",
-        "é = -inf",
-    ];
+    let junk = ["= [", "nan", "[[lights]]", "\"", "x = {", "1e999", "[a.b]\nc = [[[1]]]", "é = -inf"];
     for (n, line) in text.lines().enumerate() {
         for j in junk {
             let corrupted: String = text
                 .lines()
                 .enumerate()
-                .map(|(k, l)| {
-                    if k == n {
-                        format!("{l}{j}\n")
-                    } else {
-                        format!("{l}\n")
-                    }
-                })
+                .map(|(k, l)| if k == n { format!("{l}{j}\n") } else { format!("{l}\n") })
                 .collect();
             if let Err(e) = parse(&corrupted) {
                 assert!(!e.message.is_empty(), "{line}");
@@ -712,9 +603,7 @@ fn shipped_scenes_parse_with_expected_counts() {
     ];
     let mut seen = Vec::new();
     let entries = std::fs::read_dir(scenes_dir()).map(|d| d.flatten().collect::<Vec<_>>());
-    let Ok(entries) = entries else {
-        panic!("assets/scenes is missing")
-    };
+    let Ok(entries) = entries else { panic!("assets/scenes is missing") };
     for entry in entries {
         let path = entry.path();
         if path.extension().is_none_or(|e| e != "toml") {
@@ -724,18 +613,11 @@ fn shipped_scenes_parse_with_expected_counts() {
         let text = std::fs::read_to_string(&path).unwrap_or_default();
         let d = parse_scene_str(&text, &path).map_err(|e| e.to_string());
         let Ok(d) = d else { panic!("{name}: {d:?}") };
-        let Some(&(_, lights, objects, meshes, textures)) =
-            expected.iter().find(|(n, ..)| *n == name)
-        else {
+        let Some(&(_, lights, objects, meshes, textures)) = expected.iter().find(|(n, ..)| *n == name) else {
             panic!("{name} is not listed in this test")
         };
         assert_eq!(
-            (
-                d.lights.len(),
-                d.objects.len(),
-                d.meshes.len(),
-                d.textures.len()
-            ),
+            (d.lights.len(), d.objects.len(), d.meshes.len(), d.textures.len()),
             (lights, objects, meshes, textures),
             "{name}"
         );
@@ -748,36 +630,22 @@ fn shipped_scenes_parse_with_expected_counts() {
 /// untextured colour, the red transparent object, shininess 32, textured polyhedra.
 #[test]
 fn default_scene_has_s4_values() {
-    let d = parse_scene_str(
-        assets::DEFAULT_SCENE_TOML,
-        Path::new(assets::DEFAULT_SCENE_SOURCE),
-    )
-    .map_err(|e| e.to_string());
+    let d =
+        parse_scene_str(assets::DEFAULT_SCENE_TOML, Path::new(assets::DEFAULT_SCENE_SOURCE)).map_err(|e| e.to_string());
     let Ok(d) = d else { panic!("{d:?}") };
     assert_eq!(d.lights.len(), 2);
     for l in &d.lights {
         assert!(matches!(l.kind, LightKind::Point { .. }) && l.marker);
         assert_eq!(l.diffuse, Vec3::new(1.0, 0.9, 0.8));
-        assert_eq!(
-            (l.k_ambient, l.k_diffuse, l.k_specular),
-            (0.125, 1.25, 2.375)
-        );
+        assert_eq!((l.k_ambient, l.k_diffuse, l.k_specular), (0.125, 1.25, 2.375));
         assert_eq!(l.attenuation, [1.0, 0.09, 0.032]);
     }
     let by_name = |n: &str| d.materials.iter().find(|m| m.name == n);
-    assert_eq!(
-        by_name("ground").map(|m| m.diffuse.clone()),
-        Some(ColourSource::Constant(Vec3::splat(0.4)))
-    );
+    assert_eq!(by_name("ground").map(|m| m.diffuse.clone()), Some(ColourSource::Constant(Vec3::splat(0.4))));
     let glass = by_name("red glass");
-    assert_eq!(
-        glass.map(|m| (m.diffuse.clone(), m.alpha)),
-        Some((ColourSource::Constant(Vec3::X), 0.2))
-    );
+    assert_eq!(glass.map(|m| (m.diffuse.clone(), m.alpha)), Some((ColourSource::Constant(Vec3::X), 0.2)));
     let untextured = by_name("untextured").map(|m| m.diffuse.clone());
-    let Some(ColourSource::Constant(c)) = untextured else {
-        panic!("untextured colour")
-    };
+    let Some(ColourSource::Constant(c)) = untextured else { panic!("untextured colour") };
     assert!((c - Vec3::from_array(DEFAULT_SURFACE_COLOUR)).length() < 1e-5);
     let painted = by_name("painted");
     assert_eq!(
@@ -815,9 +683,7 @@ fn default_scene_loads_when_assets_are_real() {
         return;
     }
     let scene = default_scene().map_err(|e| e.to_string());
-    let Ok(scene) = scene else {
-        panic!("{scene:?}")
-    };
+    let Ok(scene) = scene else { panic!("{scene:?}") };
     assert_eq!(scene.objects.len(), 8);
     assert_eq!(scene.textures.len(), 2);
     assert!(scene.meshes.iter().all(|m| !m.indices.is_empty()));
@@ -828,18 +694,10 @@ fn default_scene_loads_when_assets_are_real() {
 #[test]
 fn deep_nesting_is_an_error_not_a_crash() {
     for depth in [50, 100, 100_000] {
-        let arrays = format!(
-            "[camera]\nposition = {}{}\n",
-            "[".repeat(depth),
-            "]".repeat(depth)
-        );
+        let arrays = format!("[camera]\nposition = {}{}\n", "[".repeat(depth), "]".repeat(depth));
         let e = err(&arrays);
         assert!(!e.message.is_empty(), "{e}");
-        let tables = format!(
-            "[camera]\nposition = {}{}\n",
-            "{a = ".repeat(depth),
-            "}".repeat(depth)
-        );
+        let tables = format!("[camera]\nposition = {}{}\n", "{a = ".repeat(depth), "}".repeat(depth));
         let e = err(&tables);
         assert!(!e.message.is_empty(), "{e}");
         let keys = format!("{} = 1\n", vec!["k"; depth].join("."));

@@ -18,10 +18,10 @@ use super::raw::{
     RawResolutionClass, Surface, Vector,
 };
 use super::{
-    AssetRef, DEFAULT_ATTENUATION, MAX_MAGNITUDE, DEFAULT_LIGHT_COLOUR, DEFAULT_MATERIAL_NAME, DEFAULT_RINGS,
-    DEFAULT_SEGMENTS, DEFAULT_SHININESS, DEFAULT_SPOT_OUTER_DEG, DEFAULT_STRENGTHS,
-    DEFAULT_SURFACE_COLOUR, MAX_PRIMITIVE_SEGMENTS, MAX_SPOT_OUTER_DEG, MIN_PRIMITIVE_RINGS,
-    MIN_PRIMITIVE_SEGMENTS, SPOT_INNER_FRACTION, SceneDescription,
+    AssetRef, DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_MATERIAL_NAME, DEFAULT_RINGS, DEFAULT_SEGMENTS,
+    DEFAULT_SHININESS, DEFAULT_SPOT_OUTER_DEG, DEFAULT_STRENGTHS, DEFAULT_SURFACE_COLOUR, MAX_MAGNITUDE,
+    MAX_PRIMITIVE_SEGMENTS, MAX_SPOT_OUTER_DEG, MIN_PRIMITIVE_RINGS, MIN_PRIMITIVE_SEGMENTS, SPOT_INNER_FRACTION,
+    SceneDescription,
 };
 use crate::scene::mesh::DEFAULT_CREASE_ANGLE_DEG;
 use crate::scene::primitives::Primitive;
@@ -38,10 +38,7 @@ pub(super) struct Fail {
 }
 
 fn fail<T>(span: Range<usize>, message: impl Into<String>) -> Result<T, Fail> {
-    Err(Fail {
-        span: Some(span),
-        message: message.into(),
-    })
+    Err(Fail { span: Some(span), message: message.into() })
 }
 
 /// Rejects a key that the light or object kind does not use, rather than silently ignoring it.
@@ -64,10 +61,7 @@ fn unit(v: [f32; 3]) -> Option<Vec3> {
 }
 
 fn unit_at(v: &Spanned<Vector>, what: &str) -> Result<Vec3, Fail> {
-    unit(v.get_ref().0).map_or_else(
-        || fail(v.span(), format!("{what} must not be the zero vector")),
-        Ok,
-    )
+    unit(v.get_ref().0).map_or_else(|| fail(v.span(), format!("{what} must not be the zero vector")), Ok)
 }
 
 /// Lexical `.`/`..` removal: resolved paths are compared for de-duplication and looked up in
@@ -79,14 +73,10 @@ pub(super) fn normalise(path: &Path) -> PathBuf {
         match c {
             Component::CurDir => {}
             Component::ParentDir => {
-                let last_is_normal =
-                    matches!(out.components().next_back(), Some(Component::Normal(_)));
+                let last_is_normal = matches!(out.components().next_back(), Some(Component::Normal(_)));
                 if last_is_normal {
                     out.pop();
-                } else if !matches!(
-                    out.components().next_back(),
-                    Some(Component::RootDir | Component::Prefix(_))
-                ) {
+                } else if !matches!(out.components().next_back(), Some(Component::RootDir | Component::Prefix(_))) {
                     out.push("..");
                 }
             }
@@ -115,35 +105,19 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     fn place<T>(&self, source: T, span: &Range<usize>, field: String) -> AssetRef<T> {
         let (line, column) = self.lines.line_column(span.start);
-        AssetRef {
-            source,
-            line,
-            column,
-            field,
-        }
+        AssetRef { source, line, column, field }
     }
 
     fn resolve(&self, relative: &str) -> PathBuf {
         normalise(&self.base.join(relative))
     }
 
-    fn mesh(
-        &mut self,
-        key: MeshKey,
-        source: MeshSource,
-        span: &Range<usize>,
-        field: String,
-    ) -> usize {
+    fn mesh(&mut self, key: MeshKey, source: MeshSource, span: &Range<usize>, field: String) -> usize {
         match self.mesh_index.entry(key) {
             Entry::Occupied(e) => *e.get(),
             Entry::Vacant(e) => {
                 let (line, column) = self.lines.line_column(span.start);
-                self.meshes.push(AssetRef {
-                    source,
-                    line,
-                    column,
-                    field,
-                });
+                self.meshes.push(AssetRef { source, line, column, field });
                 *e.insert(self.meshes.len() - 1)
             }
         }
@@ -213,13 +187,7 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
 
     let camera = camera(raw.camera)?;
 
-    let lights = raw
-        .lights
-        .0
-        .into_iter()
-        .enumerate()
-        .map(|(i, l)| light(i, l))
-        .collect::<Result<Vec<_>, _>>()?;
+    let lights = raw.lights.0.into_iter().enumerate().map(|(i, l)| light(i, l)).collect::<Result<Vec<_>, _>>()?;
 
     let mut materials = Vec::with_capacity(raw.materials.0.len());
     let mut by_name: HashMap<String, (usize, Range<usize>)> = HashMap::new();
@@ -264,21 +232,14 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
 
 fn unknown_material(name: &str, materials: &[Material]) -> String {
     const LISTED: usize = 8;
-    let mut known: Vec<String> = materials
-        .iter()
-        .take(LISTED)
-        .map(|m| format!("`{}`", m.name))
-        .collect();
+    let mut known: Vec<String> = materials.iter().take(LISTED).map(|m| format!("`{}`", m.name)).collect();
     if materials.len() > LISTED {
         known.push(format!("and {} more", materials.len() - LISTED));
     }
     if known.is_empty() {
         format!("no material named `{name}`: the scene defines no [[materials]]")
     } else {
-        format!(
-            "no material named `{name}`; the scene defines {}",
-            known.join(", ")
-        )
+        format!("no material named `{name}`; the scene defines {}", known.join(", "))
     }
 }
 
@@ -301,9 +262,7 @@ fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
     let Some(raw) = raw else {
         return Ok(d);
     };
-    let get = |v: &Option<Spanned<Vector>>, default: Vec3| {
-        v.as_ref().map_or(default, |v| vec3(v.get_ref().0))
-    };
+    let get = |v: &Option<Spanned<Vector>>, default: Vec3| v.as_ref().map_or(default, |v| vec3(v.get_ref().0));
     let position = get(&raw.position, d.position);
     let target = get(&raw.target, d.target);
     let mut up = d.up;
@@ -312,10 +271,7 @@ fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
     if let Some(f) = &raw.fov_y_deg {
         fov_y_deg = f.get_ref().0;
         if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-            return fail(
-                f.span(),
-                format!("must lie strictly between 0 and 180 degrees, found {fov_y_deg}"),
-            );
+            return fail(f.span(), format!("must lie strictly between 0 and 180 degrees, found {fov_y_deg}"));
         }
     }
     let mut near = d.near;
@@ -327,17 +283,9 @@ fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
     }
 
     // Blame the key the user wrote; the defaults alone never coincide.
-    let view_span = raw
-        .target
-        .as_ref()
-        .or(raw.position.as_ref())
-        .map(Spanned::span)
-        .unwrap_or(0..0);
+    let view_span = raw.target.as_ref().or(raw.position.as_ref()).map(Spanned::span).unwrap_or(0..0);
     let Some(forward) = unit((target - position).to_array()) else {
-        return fail(
-            view_span,
-            "camera position and target are the same point, so there is no view direction",
-        );
+        return fail(view_span, "camera position and target are the same point, so there is no view direction");
     };
     if let Some(u) = &raw.up {
         up = unit_at(u, "up")?;
@@ -349,21 +297,13 @@ fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
             "camera up is parallel to the view direction (target - position), so the view has no roll defined; choose another `up`",
         );
     }
-    Ok(Camera {
-        position,
-        target,
-        up,
-        fov_y_deg,
-        near,
-    })
+    Ok(Camera { position, target, up, fov_y_deg, near })
 }
 
 fn non_negative(v: &Option<Spanned<super::raw::Num>>, default: f32) -> Result<f32, Fail> {
     match v {
         None => Ok(default),
-        Some(s) if s.get_ref().0 < 0.0 => {
-            fail(s.span(), format!("must be >= 0, found {}", s.get_ref().0))
-        }
+        Some(s) if s.get_ref().0 < 0.0 => fail(s.span(), format!("must be >= 0, found {}", s.get_ref().0)),
         Some(s) => Ok(s.get_ref().0),
     }
 }
@@ -378,28 +318,18 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
             forbid(&l.position, || {
                 "directional lights have no position: they shine along `direction` from infinitely far away".into()
             })?;
-            forbid(&l.attenuation, || {
-                "directional lights are not attenuated (they have no distance)".into()
-            })?;
+            forbid(&l.attenuation, || "directional lights are not attenuated (they have no distance)".into())?;
             forbid(&l.inner_deg, || "only spot lights have `inner_deg`".into())?;
             forbid(&l.outer_deg, || "only spot lights have `outer_deg`".into())?;
             if let Some(m) = &l.marker
                 && *m.get_ref()
             {
-                return fail(
-                    m.span(),
-                    "directional lights have no marker (markers are drawn at a light's position)",
-                );
+                return fail(m.span(), "directional lights have no marker (markers are drawn at a light's position)");
             }
             let Some(direction) = &l.direction else {
-                return fail(
-                    span,
-                    "a directional light needs `direction = [x, y, z]` (the way its light travels)",
-                );
+                return fail(span, "a directional light needs `direction = [x, y, z]` (the way its light travels)");
             };
-            LightKind::Directional {
-                direction: unit_at(direction, "direction")?,
-            }
+            LightKind::Directional { direction: unit_at(direction, "direction")? }
         }
         LightType::Point => {
             forbid(&l.direction, || {
@@ -410,25 +340,17 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
             let Some(position) = &l.position else {
                 return fail(span, "a point light needs `position = [x, y, z]`");
             };
-            LightKind::Point {
-                position: vec3(position.get_ref().0),
-            }
+            LightKind::Point { position: vec3(position.get_ref().0) }
         }
         LightType::Spot => {
             let Some(position) = &l.position else {
                 return fail(span, "a spot light needs `position = [x, y, z]`");
             };
             let Some(direction) = &l.direction else {
-                return fail(
-                    span,
-                    "a spot light needs `direction = [x, y, z]` (its cone's axis)",
-                );
+                return fail(span, "a spot light needs `direction = [x, y, z]` (its cone's axis)");
             };
             let direction = unit_at(direction, "direction")?;
-            let outer_deg = l
-                .outer_deg
-                .as_ref()
-                .map_or(DEFAULT_SPOT_OUTER_DEG, |o| o.get_ref().0);
+            let outer_deg = l.outer_deg.as_ref().map_or(DEFAULT_SPOT_OUTER_DEG, |o| o.get_ref().0);
             if let Some(o) = &l.outer_deg
                 && !(outer_deg > 0.0 && outer_deg < MAX_SPOT_OUTER_DEG)
             {
@@ -439,17 +361,9 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
                     ),
                 );
             }
-            let inner_deg = l
-                .inner_deg
-                .as_ref()
-                .map_or(outer_deg * SPOT_INNER_FRACTION, |i| i.get_ref().0);
+            let inner_deg = l.inner_deg.as_ref().map_or(outer_deg * SPOT_INNER_FRACTION, |i| i.get_ref().0);
             if inner_deg < 0.0 || inner_deg >= outer_deg {
-                let span = l
-                    .inner_deg
-                    .as_ref()
-                    .or(l.outer_deg.as_ref())
-                    .map(Spanned::span)
-                    .unwrap_or(span);
+                let span = l.inner_deg.as_ref().or(l.outer_deg.as_ref()).map(Spanned::span).unwrap_or(span);
                 return fail(
                     span,
                     format!(
@@ -457,12 +371,7 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
                     ),
                 );
             }
-            LightKind::Spot {
-                position: vec3(position.get_ref().0),
-                direction,
-                inner_deg,
-                outer_deg,
-            }
+            LightKind::Spot { position: vec3(position.get_ref().0), direction, inner_deg, outer_deg }
         }
     };
 
@@ -470,16 +379,10 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
     if let Some(a) = &l.attenuation {
         let v = a.get_ref().0;
         if v.iter().any(|&c| c < 0.0) {
-            return fail(
-                a.span(),
-                format!("attenuation coefficients [a, b, c] must be >= 0, found {v:?}"),
-            );
+            return fail(a.span(), format!("attenuation coefficients [a, b, c] must be >= 0, found {v:?}"));
         }
         if v.iter().all(|&c| c == 0.0) {
-            return fail(
-                a.span(),
-                "attenuation [a, b, c] must not be all zero: 1/(a + b·d + c·d²) would be infinite",
-            );
+            return fail(a.span(), "attenuation [a, b, c] must not be all zero: 1/(a + b·d + c·d²) would be infinite");
         }
         attenuation = v;
     }
@@ -497,9 +400,7 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
         k_specular: non_negative(&l.specular_strength, ks)?,
         attenuation,
         cast_shadows: l.cast_shadows.unwrap_or(true),
-        marker: l
-            .marker
-            .map_or(l.kind != LightType::Directional, Spanned::into_inner),
+        marker: l.marker.map_or(l.kind != LightType::Directional, Spanned::into_inner),
         shadow: LightShadow {
             filter: l.shadow_filter.map(filter),
             bias: match &l.shadow_bias {
@@ -554,7 +455,10 @@ fn bias(raw: &RawBias, base: ShadowBias) -> Result<ShadowBias, Fail> {
             Some(n) => {
                 let x = n.get_ref().0;
                 if !(0.0..=64.0).contains(&x) {
-                    return fail(n.span(), format!("bias factors are in shadow texels and must lie in [0, 64], found {x}"));
+                    return fail(
+                        n.span(),
+                        format!("bias factors are in shadow texels and must lie in [0, 64], found {x}"),
+                    );
                 }
                 Ok(x)
             }
@@ -581,10 +485,7 @@ fn material(
     }
     if let Some((_, first)) = by_name.get(&name) {
         let (line, _) = ctx.lines.line_column(first.start);
-        return fail(
-            name_span,
-            format!("material `{name}` is already defined (line {line}); names must be unique"),
-        );
+        return fail(name_span, format!("material `{name}` is already defined (line {line}); names must be unique"));
     }
     by_name.insert(name.clone(), (index, name_span));
 
@@ -594,60 +495,35 @@ fn material(
             ColourSource::Texture(ctx.texture(path, &s.span(), format!("materials[{index}].{key}")))
         }
     };
-    let diffuse = m.diffuse.as_ref().map_or(
-        ColourSource::Constant(Vec3::from_array(DEFAULT_SURFACE_COLOUR)),
-        |s| surface(s, "diffuse"),
-    );
-    let specular = m
-        .specular
+    let diffuse = m
+        .diffuse
         .as_ref()
-        .map_or_else(|| diffuse.clone(), |s| surface(s, "specular"));
+        .map_or(ColourSource::Constant(Vec3::from_array(DEFAULT_SURFACE_COLOUR)), |s| surface(s, "diffuse"));
+    let specular = m.specular.as_ref().map_or_else(|| diffuse.clone(), |s| surface(s, "specular"));
 
     let shininess = non_negative(&m.shininess, DEFAULT_SHININESS)?;
     let mut alpha = 1.0;
     if let Some(a) = &m.alpha {
         alpha = a.get_ref().0;
         if !(0.0..=1.0).contains(&alpha) {
-            return fail(
-                a.span(),
-                format!("must lie in [0, 1] (0 = fully transparent, 1 = opaque), found {alpha}"),
-            );
+            return fail(a.span(), format!("must lie in [0, 1] (0 = fully transparent, 1 = opaque), found {alpha}"));
         }
     }
-    Ok(Material {
-        name,
-        diffuse,
-        specular,
-        shininess,
-        alpha,
-        model: m.model,
-    })
+    Ok(Material { name, diffuse, specular, shininess, alpha, model: m.model })
 }
 
 fn count(v: &Spanned<i64>, min: u32, max: u32, what: &str) -> Result<u32, Fail> {
     let n = *v.get_ref();
     match u32::try_from(n) {
         Ok(n) if (min..=max).contains(&n) => Ok(n),
-        _ => fail(
-            v.span(),
-            format!("{what} must be an integer in [{min}, {max}], found {n}"),
-        ),
+        _ => fail(v.span(), format!("{what} must be an integer in [{min}, {max}], found {n}")),
     }
 }
 
-fn object(
-    index: usize,
-    o: RawObject,
-    span: Range<usize>,
-    material: usize,
-    ctx: &mut Ctx,
-) -> Result<Object, Fail> {
+fn object(index: usize, o: RawObject, span: Range<usize>, material: usize, ctx: &mut Ctx) -> Result<Object, Fail> {
     let mesh = match (&o.model, &o.primitive) {
         (Some(_), Some(p)) => {
-            return fail(
-                p.span(),
-                "an object takes either `model` or `primitive`, not both",
-            );
+            return fail(p.span(), "an object takes either `model` or `primitive`, not both");
         }
         (None, None) => {
             return fail(
@@ -662,10 +538,7 @@ fn object(
             if let Some(c) = &o.crease_angle_deg {
                 crease = c.get_ref().0;
                 if !(0.0..=180.0).contains(&crease) {
-                    return fail(
-                        c.span(),
-                        format!("must lie in [0, 180] degrees, found {crease}"),
-                    );
+                    return fail(c.span(), format!("must lie in [0, 180] degrees, found {crease}"));
                 }
             }
             if model.get_ref().trim().is_empty() {
@@ -676,10 +549,7 @@ fn object(
             let key = MeshKey::Obj(path.clone(), (crease + 0.0).to_bits());
             ctx.mesh(
                 key,
-                MeshSource::Obj {
-                    path,
-                    crease_angle_deg: crease,
-                },
+                MeshSource::Obj { path, crease_angle_deg: crease },
                 &model.span(),
                 format!("objects[{index}].model"),
             )
@@ -689,25 +559,15 @@ fn object(
                 "only OBJ models have `crease_angle_deg` (primitives have their own normals)".into()
             })?;
             let kind = *p.get_ref();
-            let round = matches!(
-                kind,
-                PrimitiveKind::Sphere | PrimitiveKind::Cone | PrimitiveKind::Cylinder
-            );
+            let round = matches!(kind, PrimitiveKind::Sphere | PrimitiveKind::Cone | PrimitiveKind::Cylinder);
             if !round {
-                forbid(&o.segments, || {
-                    "only sphere, cone and cylinder primitives have `segments`".into()
-                })?;
+                forbid(&o.segments, || "only sphere, cone and cylinder primitives have `segments`".into())?;
             }
             if kind != PrimitiveKind::Sphere {
                 forbid(&o.rings, || "only sphere primitives have `rings`".into())?;
             }
             let segments = match &o.segments {
-                Some(s) => count(
-                    s,
-                    MIN_PRIMITIVE_SEGMENTS,
-                    MAX_PRIMITIVE_SEGMENTS,
-                    "segments",
-                )?,
+                Some(s) => count(s, MIN_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_SEGMENTS, "segments")?,
                 None => DEFAULT_SEGMENTS,
             };
             let rings = match &o.rings {
@@ -725,25 +585,15 @@ fn object(
             // Parameters a primitive does not use are fixed so equal shapes share a key.
             let key = match primitive {
                 Primitive::Sphere { .. } => MeshKey::Primitive(kind, segments, rings),
-                Primitive::Cone { .. } | Primitive::Cylinder { .. } => {
-                    MeshKey::Primitive(kind, segments, 0)
-                }
+                Primitive::Cone { .. } | Primitive::Cylinder { .. } => MeshKey::Primitive(kind, segments, 0),
                 _ => MeshKey::Primitive(kind, 0, 0),
             };
-            ctx.mesh(
-                key,
-                MeshSource::Primitive(primitive),
-                &p.span(),
-                format!("objects[{index}].primitive"),
-            )
+            ctx.mesh(key, MeshSource::Primitive(primitive), &p.span(), format!("objects[{index}].primitive"))
         }
     };
 
     let position = vec3(o.position.map_or([0.0; 3], |v| v.0));
-    let [rx, ry, rz] = o
-        .rotation_deg
-        .map_or([0.0; 3], |v| v.0)
-        .map(f32::to_radians);
+    let [rx, ry, rz] = o.rotation_deg.map_or([0.0; 3], |v| v.0).map(f32::to_radians);
     let scale = vec3(o.scale.map_or([1.0; 3], |s| s.0));
     let transform = Mat4::from_translation(position)
         * Mat4::from_rotation_z(rz)
