@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::{Context, bail};
 use clap::{Args, Parser, Subcommand};
 
-use ashlight::render::headless::render_image;
+use ashlight::render::headless::Headless;
 use ashlight::scene::Scene;
 use ashlight::scene::description::{default_scene, load_scene_file};
 use ashlight::vk::{Device, DeviceRequest, Instance, InstanceRequest};
@@ -57,6 +57,9 @@ enum Command {
         output: PathBuf,
         #[command(flatten)]
         size: SizeArgs,
+        /// Write depth layer N of the shadow-map array instead of the image (white = near the light).
+        #[arg(long, value_name = "LAYER")]
+        debug_shadow: Option<u32>,
     },
     /// Open the interactive viewer.
     View {
@@ -116,12 +119,57 @@ fn check_validation(device: &Device) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn render(args: &GpuArgs, scene: Option<&Path>, output: &Path, size: &SizeArgs) -> anyhow::Result<()> {
+fn render(
+    args: &GpuArgs,
+    scene: Option<&Path>,
+    output: &Path,
+    size: &SizeArgs,
+    debug_shadow: Option<u32>,
+) -> anyhow::Result<()> {
     // Fail on a bad output name before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
     let scene = load(scene)?;
     let device = headless_device(args)?;
-    let image = render_image(&device, &scene, size.width, size.height, size.samples)?;
+    let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
+    let image = headless.render(&scene, &scene.camera)?;
+    if let Some(layer) = debug_shadow {
+        let layers = headless.renderer.shadow_plan().map_or(0, |p| p.depth_layers());
+        let Some((side, depth)) = headless.renderer.read_shadow_layer(layer)? else {
+            bail!("--debug-shadow {layer}: the scene has {layers} shadow layer(s) (`ashlight plan` lists them)");
+        };
+        // Reversed depth is tiny far from the light; show linear distance instead:
+        // white at the light, black at the far plane (and where nothing was drawn).
+        let plan = headless.renderer.shadow_plan().cloned().unwrap_or_default();
+        let opaque = plan.layers.len() as u32;
+        let view_layer = if layer < opaque {
+            layer as usize
+        } else {
+            plan.layers.iter().position(|l| l.transparent == Some(layer - opaque)).unwrap_or(0)
+        };
+        let (near, far, perspective) = plan.layers.get(view_layer).map_or((0.0, 1.0, false), |l| {
+            (
+                l.view.near,
+                l.view.far,
+                matches!(l.view.projection, ashlight::render::light_views::Projection::Perspective { .. }),
+            )
+        });
+        let rgba: Vec<f32> = depth
+            .iter()
+            .flat_map(|&z| {
+                let distance = if perspective {
+                    near * far / (z * (far - near) + near).max(1e-30)
+                } else {
+                    far - z * (far - near)
+                };
+                let v = (1.0 - distance / far).clamp(0.0, 1.0);
+                [v, v, v, 1.0]
+            })
+            .collect();
+        ashlight::output::write_image(output, side, side, &rgba)?;
+        check_validation(&device)?;
+        println!("wrote shadow layer {layer} of {layers} ({side}×{side}) to {}", output.display());
+        return Ok(());
+    }
     let bad = image.non_finite_count();
     if bad > 0 {
         bail!("{bad} non-finite values in the rendered image (a renderer bug); nothing written");
@@ -213,7 +261,9 @@ fn info(args: &GpuArgs) -> anyhow::Result<()> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
-        Some(Command::Render { scene, output, size }) => render(gpu, scene.as_deref(), &output, &size),
+        Some(Command::Render { scene, output, size, debug_shadow }) => {
+            render(gpu, scene.as_deref(), &output, &size, debug_shadow)
+        }
         Some(Command::View { scene, size, frames, resize_every }) => {
             view(gpu, scene.as_deref(), &size, frames, resize_every)
         }
@@ -221,6 +271,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Plan { scene }) => {
             let scene = load(scene.as_deref())?;
             println!("{}", ashlight::render::plan::FramePlan::new(&scene, scene.camera.position));
+            print!("{}", ashlight::render::shadow::plan(&scene));
             Ok(())
         }
         Some(Command::Profile { scene, size, frames, warmup }) => {
@@ -245,7 +296,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"
                 );
-                render(gpu, None, Path::new("ashlight.png"), &size)
+                render(gpu, None, Path::new("ashlight.png"), &size, None)
             }
         }
     }

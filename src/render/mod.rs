@@ -286,6 +286,14 @@ impl Renderer {
         })
     }
 
+    /// Depth layer `layer` of the shadow array as (side, values), for `--debug-shadow`.
+    pub fn read_shadow_layer(&self, layer: u32) -> Result<Option<(u32, Vec<f32>)>> {
+        match &self.shadows {
+            Some(s) if layer < s.plan.depth_layers() => Ok(Some(s.read_layer(layer)?)),
+            _ => Ok(None),
+        }
+    }
+
     /// The shadow passes' plan (`None`: the scene renders no shadow layer).
     pub fn shadow_plan(&self) -> Option<&shadow::ShadowPlan> {
         self.shadows.as_ref().map(|s| &s.plan)

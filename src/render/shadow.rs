@@ -67,6 +67,39 @@ impl ShadowPlan {
     }
 }
 
+impl std::fmt::Display for ShadowPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.layers.is_empty() {
+            return write!(f, "shadow layers:       none (no light casts a shadow onto anything: no array, no pass)");
+        }
+        writeln!(
+            f,
+            "shadow layers:       {} opaque + {} transparent depth, {} transmittance, {}² texels",
+            self.layers.len(),
+            self.transparent_layers,
+            self.transparent_layers,
+            self.resolution
+        )?;
+        for (i, l) in self.layers.iter().enumerate() {
+            let kind = match l.view.projection {
+                Projection::Perspective { fov_rad } => format!("perspective {:.1}°", fov_rad.to_degrees()),
+                Projection::Orthographic { width } => format!("orthographic {width:.2} wide"),
+            };
+            writeln!(
+                f,
+                "  layer {i:3}: light {} face {} {kind}, near {:.4} far {:.3}, {}², transparent {}",
+                l.view.light,
+                l.view.face,
+                l.view.near,
+                l.view.far,
+                l.size,
+                l.transparent.map_or("-".to_string(), |t| t.to_string())
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// World-space AABB of object `i`.
 pub fn object_aabb(scene: &Scene, i: usize) -> (Vec3, Vec3) {
     let o = &scene.objects[i];
@@ -220,7 +253,10 @@ impl LayeredTarget {
                 ..ImageDesc::new_2d(
                     extent,
                     format,
-                    usage | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                    usage
+                        | vk::ImageUsageFlags::SAMPLED
+                        | vk::ImageUsageFlags::TRANSFER_DST
+                        | vk::ImageUsageFlags::TRANSFER_SRC,
                 )
             },
         )?;
@@ -583,6 +619,89 @@ impl Shadows {
             plan,
             device: device.clone(),
         }))
+    }
+
+    /// Read back depth layer `layer` (after the frame that rendered it has completed), as
+    /// linear depth values in [0, 1] (1 = at the light's near plane). For `--debug-shadow`.
+    pub fn read_layer(&self, layer: u32) -> Result<(u32, Vec<f32>)> {
+        let res = self.plan.resolution;
+        let bytes = u64::from(res) * u64::from(res) * 4;
+        let buffer = Buffer::new(
+            &self.device,
+            "shadow layer readback",
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let range = vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: layer,
+            layer_count: 1,
+        };
+        let image = self.depth.image.raw;
+        let d = &self.device.raw;
+        one_shot(&self.device, |cmd| unsafe {
+            let barrier = |old, new, src, dst| {
+                [vk::ImageMemoryBarrier::default()
+                    .old_layout(old)
+                    .new_layout(new)
+                    .src_access_mask(src)
+                    .dst_access_mask(dst)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(image)
+                    .subresource_range(range)]
+            };
+            // The earlier frame finished (the caller waited); only layouts change here.
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &barrier(
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::AccessFlags::empty(),
+                    vk::AccessFlags::TRANSFER_READ,
+                ),
+            );
+            let region = [vk::BufferImageCopy {
+                buffer_offset: 0,
+                buffer_row_length: 0,
+                buffer_image_height: 0,
+                image_subresource: vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::DEPTH,
+                    mip_level: 0,
+                    base_array_layer: layer,
+                    layer_count: 1,
+                },
+                image_offset: vk::Offset3D::default(),
+                image_extent: vk::Extent3D { width: res, height: res, depth: 1 },
+            }];
+            d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &region);
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ)],
+                &[],
+                &barrier(
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    vk::AccessFlags::empty(),
+                    vk::AccessFlags::SHADER_READ,
+                ),
+            );
+        })?;
+        let data = buffer.mapped().map(|b| bytemuck::cast_slice::<u8, f32>(b).to_vec()).unwrap_or_default();
+        Ok((res, data))
     }
 
     pub fn has_transmittance(&self) -> bool {

@@ -107,7 +107,7 @@ pub const DEFAULT_SHADOW_BIAS: ShadowBias = ShadowBias { slope: 1.5, constant: 1
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        Self { reduce: 0.5, filter: ShadowFilter::default(), resolution: 2048, bias: DEFAULT_SHADOW_BIAS }
+        Self { reduce: 0.5, filter: ShadowFilter::default(), resolution: 1024, bias: DEFAULT_SHADOW_BIAS }
     }
 }
 
