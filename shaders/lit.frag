@@ -53,18 +53,19 @@ void main() {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
             ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             if (sc.inside) {
-                float s = 1.0 - lit_fraction(light, sv, sc, sv.layers.x);
+                float s = 1.0 - filter_taps(light, sv, sc, sv.layers.x, -1.0).lit;
                 float st = 0.0;
                 vec3 through = vec3(0.0);
 #ifdef TRANSMITTANCE
                 // Transparent surfaces do not receive transparent shadows (so no object shadows
                 // itself); only opaque ones do.
                 if (sv.layers.y >= 0.0 && pc.diffuse.a >= 1.0) {
-                    st = 1.0 - lit_fraction(light, sv, sc, sv.layers.y);
-                    if (st > 0.0) {
-                        vec4 ab = textureLod(transmittance_map, vec3(sc.uv, sv.extra.z), 0.0);
-                        LightTerms tt = shade_light(light, light_colours(light, ab.a, ab.rgb), in_world, n, v, kd, ks, shininess, blinn);
-                        through = tt.ambient + tt.direct;
+                    Taps tt = filter_taps(light, sv, sc, sv.layers.y, sv.extra.z);
+                    st = 1.0 - tt.lit;
+                    if (st > 0.0 && tt.weight > 0.0) {
+                        vec4 ab = tt.ab / tt.weight;
+                        LightTerms t_o = shade_light(light, light_colours(light, ab.a, ab.rgb), in_world, n, v, kd, ks, shininess, blinn);
+                        through = t_o.ambient + t_o.direct;
                     }
                 }
 #endif

@@ -6,42 +6,9 @@
 
 mod common;
 
-use ashlight::scene::{Light, LightKind, Scene, ShadingModel};
+use ashlight::scene::{LightKind, Scene, ShadingModel};
 use common::*;
 use glam::{DMat4, DVec3, DVec4, Vec3};
-
-/// S1 for one light at a point on the plane (normal +Y), in f64, written from the spec.
-fn s1(light: &Light, p: DVec3, eye: DVec3, kd: DVec3, ks: DVec3, sn: f64, blinn: bool) -> DVec3 {
-    let n = DVec3::Y;
-    let v = (eye - p).normalize();
-    let ambient = light.ambient.as_dvec3() * light.k_ambient as f64 * kd;
-    let (l, factor) = match light.kind {
-        LightKind::Directional { direction } => (-direction.as_dvec3(), 1.0),
-        LightKind::Point { position } | LightKind::Spot { position, .. } => {
-            let to = position.as_dvec3() - p;
-            let d = to.length();
-            let [a, b, c] = light.attenuation.map(f64::from);
-            let mut f = 1.0 / (a + b * d + c * d * d);
-            if let LightKind::Spot { direction, inner_deg, outer_deg, .. } = light.kind {
-                let cos_t = (-to / d).dot(direction.as_dvec3());
-                let lo = (outer_deg as f64).to_radians().cos();
-                let hi = (inner_deg as f64).to_radians().cos();
-                let t = ((cos_t - lo) / (hi - lo)).clamp(0.0, 1.0);
-                f *= t * t * (3.0 - 2.0 * t);
-            }
-            (to / d, f)
-        }
-    };
-    let ndl = n.dot(l);
-    if ndl <= 0.0 {
-        return ambient;
-    }
-    let spec =
-        if blinn { n.dot((l + v).normalize()).max(0.0).powf(sn) } else { (2.0 * ndl * n - l).dot(v).max(0.0).powf(sn) };
-    let diffuse = light.diffuse.as_dvec3() * light.k_diffuse as f64 * kd * ndl;
-    let specular = light.specular.as_dvec3() * light.k_specular as f64 * ks * spec;
-    ambient + factor * (diffuse + specular)
-}
 
 /// The expected image of `plane_scene`: ray through each pixel centre, hit with y = 0.
 fn expected_plane(scene: &Scene, w: u32, h: u32) -> Vec<Option<DVec3>> {

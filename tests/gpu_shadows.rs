@@ -245,3 +245,295 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
         }
     }
 }
+
+// If this fails, the default bias leaves acne: a lone plane that shadows nothing but itself,
+// lit from 0° to 85° incidence in 5° steps, must have no pixel with any shadow (s~ > 0.02).
+#[test]
+fn no_acne_from_0_to_85_degrees_at_default_bias() {
+    let gpu = gpu();
+    let mut worst = Vec::new();
+    for step in 0..=17 {
+        let theta = (step as f32 * 5.0).to_radians();
+        for kind in [
+            LightKind::Directional { direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0) },
+            LightKind::Spot {
+                position: Vec3::new(4.0 * theta.sin(), 4.0 * theta.cos(), 0.0),
+                direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0),
+                inner_deg: 50.0,
+                outer_deg: 60.0,
+            },
+        ] {
+            let mut l = light(kind);
+            l.cast_shadows = true;
+            let scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
+            let fr = gpu_fractions(&gpu, &scene, 0);
+            assert!(fr.plan.is_some(), "the plane casts onto itself, so it has a shadow layer");
+            let acne = fr.s.iter().filter(|s| s[2] > 0.5 && s[0] > 0.02).count();
+            let max = fr.s.iter().map(|s| s[0]).fold(0.0f32, f32::max);
+            worst.push((step * 5, acne, max));
+            assert_eq!(acne, 0, "{kind:?} at {}°: {acne} pixels with acne (max s~ {max})", step * 5);
+        }
+    }
+    eprintln!("incidence°, acne pixels, max s~: {worst:?}");
+}
+
+// If this fails, a point light's cube faces leave a seam, gap or double shadow: a ring of
+// casters around the light, straddling the face boundaries, must shadow the ground exactly as
+// the ray cast says away from the true edges.
+#[test]
+fn point_light_faces_have_no_seams() {
+    let gpu = gpu();
+    let mut l = light(LightKind::Point { position: Vec3::new(0.0, 1.2, 0.0) });
+    l.cast_shadows = true;
+    let mut scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
+    scene.camera.position = Vec3::new(0.3, 9.0, 4.0);
+    scene.meshes.push(primitives::build(primitives::Primitive::Cube));
+    scene.materials.push(material("caster", Vec3::splat(0.7), 1.0));
+    for k in 0..12 {
+        // Every 30°: on the ±X/±Z face boundaries (45°) and across them.
+        let a = (k as f32 * 30.0 + 15.0).to_radians();
+        scene.objects.push(Object {
+            name: format!("ring {k}"),
+            mesh: 1,
+            transform: Mat4::from_translation(Vec3::new(1.3 * a.cos(), 0.9, 1.3 * a.sin()))
+                * Mat4::from_rotation_y(-a)
+                * Mat4::from_scale(Vec3::new(0.15, 0.5, 0.35)),
+            material: 1,
+            casts_shadows: true,
+        });
+    }
+    for filter in [ShadowFilter::Hard, ShadowFilter::Pcf { size: 3 }] {
+        scene.shadows.filter = filter;
+        let fr = gpu_fractions(&gpu, &scene, 0);
+        let margin = if filter == ShadowFilter::Hard { 1.0 } else { 2.0 };
+        let r = classify(&format!("ring-{filter:?}"), &scene, &fr, margin);
+        assert!(r.checked > 5000);
+        assert_eq!(
+            r.wrong_far, 0,
+            "{filter:?}: {} misclassified pixels (worst {:.2} texels)",
+            r.wrong_far, r.worst_texels
+        );
+    }
+}
+
+// If this fails, something outside a light's shadow frustum is shadowed (S12): a receiver outside
+// a spot light's cone, or beyond a point light's far plane (its range), must read as lit.
+#[test]
+fn outside_the_frustum_and_beyond_far_is_lit() {
+    let gpu = gpu();
+    // A narrow spot pointing straight down; an occluder beside the cone, between the light and
+    // ground that the cone does not reach.
+    let mut spot = light(LightKind::Spot {
+        position: Vec3::new(0.0, 3.0, 0.0),
+        direction: Vec3::NEG_Y,
+        inner_deg: 10.0,
+        outer_deg: 15.0,
+    });
+    spot.cast_shadows = true;
+    let mut scene = cube_scene(spot.kind, ShadowFilter::Poisson, true);
+    scene.lights = vec![spot];
+    scene.objects[1].transform = Mat4::from_translation(Vec3::new(1.2, 2.0, 0.0)) * Mat4::from_scale(Vec3::splat(0.5));
+    let fr = gpu_fractions(&gpu, &scene, 0);
+    let shadowed = fr.s.iter().filter(|s| s[0] > 0.0).count();
+    assert_eq!(shadowed, 0, "{shadowed} pixels shadowed by a caster outside the spot's cone");
+
+    // A point light with a short range: ground beyond it is outside the far plane.
+    let mut point = light(LightKind::Point { position: Vec3::new(0.0, 0.6, 0.0) });
+    point.attenuation = [1.0, 0.0, 2000.0];
+    point.cast_shadows = true;
+    let range = ashlight::render::light_views::light_range(&point);
+    let mut scene = cube_scene(point.kind, ShadowFilter::Hard, true);
+    scene.lights = vec![point];
+    scene.objects[1].transform = Mat4::from_translation(Vec3::new(0.3, 0.4, 0.0)) * Mat4::from_scale(Vec3::splat(0.1));
+    let fr = gpu_fractions(&gpu, &scene, 0);
+    let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() });
+    let (points, _) = reference_fractions(&r, &scene, 0);
+    let mut beyond = 0;
+    for (i, p) in points.iter().enumerate() {
+        if let Some(p) = p
+            // The far plane of a cube face is perpendicular to its axis: the major component.
+            && (*p - DVec3::new(0.0, 0.6, 0.0)).abs().max_element() > range as f64 * 1.01
+        {
+            beyond += 1;
+            assert_eq!(fr.s[i][0], 0.0, "shadowed beyond the far plane at {p}");
+        }
+    }
+    assert!(beyond > 1000, "the test must see ground beyond the range ({beyond} pixels, range {range})");
+}
+
+/// A white ground under one light, with transparent quads (colour, alpha, height) above it.
+fn coloured_scene(panes: &[(Vec3, f32, f32)], filter: ShadowFilter) -> Scene {
+    let mut l = light(LightKind::Point { position: Vec3::new(-1.5, 4.0, -0.5) });
+    l.cast_shadows = true;
+    let mut scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
+    scene.materials[0] = material("white", Vec3::ONE, 1.0);
+    scene.camera.position = Vec3::new(0.5, 5.0, 5.5);
+    scene.camera.target = Vec3::new(0.8, 0.0, 0.4);
+    for (k, &(colour, alpha, height)) in panes.iter().enumerate() {
+        scene.materials.push(material(&format!("pane {k}"), colour, alpha));
+        scene.objects.push(Object {
+            name: format!("pane {k}"),
+            mesh: 0,
+            transform: Mat4::from_translation(Vec3::new(-0.6, height, -0.2))
+                * Mat4::from_rotation_y(0.3 + 0.4 * k as f32)
+                * Mat4::from_scale(Vec3::new(1.2, 1.0, 1.2)),
+            material: k + 1,
+            casts_shadows: true,
+        });
+    }
+    scene.shadows.filter = filter;
+    scene.shadows.resolution = 512;
+    scene
+}
+
+// If this fails, light through transparent objects is not S9's: on a white plane in the shadow
+// of one red α = 0.2 pane, and of a red and a green pane in a row, the GPU colour must match the
+// reference (which composes S9 along each shadow ray in double precision) within 2/255 at every
+// ground pixel away from the shadow's edge and not seen through a pane.
+#[test]
+fn coloured_shadows_match_s9() {
+    let gpu = gpu();
+    for (name, panes) in [
+        ("one red pane", vec![(Vec3::new(1.0, 0.0, 0.0), 0.2, 1.0)]),
+        ("red then green", vec![(Vec3::new(1.0, 0.0, 0.0), 0.2, 1.6), (Vec3::new(0.0, 1.0, 0.0), 0.5, 1.0)]),
+    ] {
+        let scene = coloured_scene(&panes, ShadowFilter::Hard);
+        let image = gpu.render(&scene, W, H, 1);
+        let fr = gpu_fractions(&gpu, &scene, 0);
+        let reference = ashlight::reference::render(
+            &scene,
+            &Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() },
+        );
+        let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() });
+        let shadow = r.shadow_image(0);
+        let mut tinted = 0;
+        let mut checked = 0;
+        let mut bad = 0;
+        let mut worst = 0.0f64;
+        for y in 2..H - 2 {
+            for x in 2..W - 2 {
+                let i = (y * W + x) as usize;
+                // Ground seen directly (the reference's nearest object is the ground, object 0).
+                if reference.hit_object[i] != Some(0) {
+                    continue;
+                }
+                // Away from the transparent shadow's edge: the whole 5×5 neighbourhood agrees.
+                let class = |j: usize| shadow[j].map(|v| v.1);
+                let c = class(i);
+                let uniform = (-2i32..=2).all(|dy| {
+                    (-2i32..=2).all(|dx| class(((y as i32 + dy) as u32 * W + (x as i32 + dx) as u32) as usize) == c)
+                });
+                if !uniform || fr.s[i][0] != 0.0 {
+                    continue;
+                }
+                if c == Some(true) {
+                    tinted += 1;
+                }
+                checked += 1;
+                let a = rgb(&image, x, y);
+                let e = reference.pixels[i];
+                let diff = (0..3).map(|k| (to_srgb8(a[k]) - to_srgb8(e[k])).abs()).fold(0.0, f64::max);
+                worst = worst.max(diff);
+                if diff > 2.0 {
+                    bad += 1;
+                }
+            }
+        }
+        assert!(tinted > 300, "{name}: the pane's shadow must be in view ({tinted} pixels)");
+        // Isolated pixels whose shadow ray runs exactly along a pane's shared triangle edge
+        // (where rasteriser and ray-cast tie-breaking differ) are allowed, at most 1 in 500.
+        assert!(bad * 500 <= checked, "{name}: {bad} of {checked} pixels off by more than 2/255 (worst {worst}/255)");
+        eprintln!("{name}: {bad} of {checked} pixels off by more than 2/255 ({tinted} in coloured shadow)");
+    }
+}
+
+// If this fails, S10's three-region mix is wrong: where an opaque shadow's penumbra crosses a
+// transparent shadow's penumbra, the colour must be s~·reduce·amb + (1−s~)(1−s~_t)·full +
+// (1−s~)·s~_t·full|light_o, computed on the CPU from the GPU's own s~ and s~_t, within 2/255.
+#[test]
+fn three_region_mix_matches_s10() {
+    let gpu = gpu();
+    let mut scene = coloured_scene(&[(Vec3::new(1.0, 0.0, 0.0), 0.2, 1.0)], ShadowFilter::Pcf { size: 7 });
+    // An opaque bar whose shadow crosses the pane's shadow.
+    scene.meshes.push(primitives::build(primitives::Primitive::Cube));
+    scene.materials.push(material("bar", Vec3::splat(0.6), 1.0));
+    scene.objects.push(Object {
+        name: "bar".into(),
+        mesh: 1,
+        transform: Mat4::from_translation(Vec3::new(-0.2, 1.3, -0.2)) * Mat4::from_scale(Vec3::new(0.2, 0.05, 2.0)),
+        material: 2,
+        casts_shadows: true,
+    });
+    scene.shadows.resolution = 128;
+    let image = gpu.render(&scene, W, H, 1);
+    let fr = gpu_fractions(&gpu, &scene, 0);
+    let reference = ashlight::reference::render(
+        &scene,
+        &Options { width: W, height: H, spp: 1, shadows: false, ..Options::default() },
+    );
+    let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, ..Options::default() });
+    let l = &scene.lights[0];
+    let eye = scene.camera.position.as_dvec3();
+    let (alpha, c_t) = (0.2f64, DVec3::new(1.0, 0.0, 0.0));
+    let (a, b) = ((1.0 - alpha) * (1.0 - alpha), c_t * alpha * (1.0 - alpha));
+    let mut mixed = 0;
+    let mut bad = 0;
+    let mut worst = 0.0f64;
+    for y in 0..H {
+        for x in 0..W {
+            let i = (y * W + x) as usize;
+            if reference.hit_object[i] != Some(0) {
+                continue;
+            }
+            let [s, st, inside] = fr.s[i];
+            if inside < 0.5 || !(s > 0.02 && s < 0.98 && st > 0.02 && st < 0.98) {
+                continue;
+            }
+            mixed += 1;
+            let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
+            let Some(hit) = r.tracer.intersect(&ray, f64::INFINITY) else { continue };
+            let p = ray.origin + ray.dir * hit.t;
+            let kd = DVec3::ONE;
+            let ks = DVec3::ONE;
+            let full = s1(l, p, eye, kd, ks, 32.0, true);
+            let through = s1_through(l, a, b, p, eye, kd, ks, 32.0, true);
+            let amb = l.ambient.as_dvec3() * l.k_ambient as f64 * kd;
+            let (s, st) = (s as f64, st as f64);
+            let expected = s * 0.5 * amb + (1.0 - s) * (1.0 - st) * full + (1.0 - s) * st * through;
+            let got = rgb(&image, x, y);
+            let diff = (0..3).map(|k| (to_srgb8(got[k]) - to_srgb8(expected[k])).abs()).fold(0.0, f64::max);
+            worst = worst.max(diff);
+            if diff > 2.0 {
+                bad += 1;
+            }
+        }
+    }
+    assert!(mixed > 20, "the two penumbrae must cross in view ({mixed} pixels)");
+    assert_eq!(bad, 0, "{bad} of {mixed} mixed pixels off by more than 2/255 (worst {worst}/255)");
+}
+
+// If this fails, shadow machinery changes a scene that casts no shadow (S21): with every light's
+// cast_shadows off, or with no object casting, no shadow array exists and the image equals the
+// unshadowed render exactly.
+#[test]
+fn no_shadow_work_changes_nothing() {
+    let gpu = gpu();
+    let mut off = cube_scene(LightKind::Point { position: Vec3::new(0.8, 3.5, 0.6) }, ShadowFilter::Poisson, true);
+    off.lights[0].cast_shadows = false;
+    let mut no_casters = off.clone();
+    no_casters.lights[0].cast_shadows = true;
+    for o in &mut no_casters.objects {
+        o.casts_shadows = false;
+    }
+    let mut baseline = off.clone();
+    baseline.lights.iter_mut().for_each(|l| l.cast_shadows = false);
+    for (name, scene) in [("cast_shadows = false", &off), ("no casters", &no_casters)] {
+        let mut h = Headless::new(&gpu.device, scene, W, H, 4).expect("renderer");
+        assert!(h.renderer.shadow_plan().is_none(), "{name}: a shadow array exists");
+        assert!(!h.renderer.features.shadows, "{name}: the shadow shader variant is used");
+        let a = h.render(scene, &scene.camera).expect("render");
+        drop(h);
+        let b = gpu.render(&baseline, W, H, 4);
+        assert!(a.rgba == b.rgba, "{name}: the image differs from the unshadowed render");
+    }
+}

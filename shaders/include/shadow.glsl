@@ -95,21 +95,43 @@ float interleaved_gradient_noise(vec2 xy) {
     return fract(52.9829189 * fract(dot(xy, vec2(0.06711056, 0.00583715))));
 }
 
-// Average of 16 rotated Poisson taps of radius `radius` texels.
-float lit_poisson(vec2 uv, float layer, float depth, float radius, float res) {
+// What a filter accumulates: the lit fraction of its taps and, for the transparent layer, the
+// transmittance (A, B) of S9 averaged over the taps that are behind a transparent surface,
+// weighted by how far behind (so light_o is the colour inside the transparent shadow even at its
+// penumbra, where the centre texel alone may already be outside the object).
+struct Taps {
+    float lit;
+    vec4 ab;
+    float weight;
+};
+
+void add_tap(inout Taps t, vec2 uv, float layer, float depth, float t_layer) {
+    float lit = texture(shadow_map, vec4(uv, layer, depth));
+    t.lit += lit;
+#ifdef TRANSMITTANCE
+    if (t_layer >= 0.0) {
+        float w = 1.0 - lit;
+        t.ab += w * textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
+        t.weight += w;
+    }
+#endif
+}
+
+// 16 rotated Poisson taps of radius `radius` texels.
+Taps poisson_taps(vec2 uv, float layer, float depth, float radius, float res, float t_layer) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
-    float sum = 0.0;
+    Taps t = Taps(0.0, vec4(0.0), 0.0);
     for (int i = 0; i < 16; ++i) {
-        vec2 o = rot * POISSON[i] * (radius / res);
-        sum += texture(shadow_map, vec4(uv + o, layer, depth));
+        add_tap(t, uv + rot * POISSON[i] * (radius / res), layer, depth, t_layer);
     }
-    return sum / 16.0;
+    t.lit /= 16.0;
+    return t;
 }
 
 // PCSS (Fernando 2005): average blocker depth over the light's footprint, then a Poisson filter
 // as wide as the penumbra that a light of `radius` would cast from there.
-float lit_pcss(ShadowView sv, ShadowCoord sc, float layer, float res) {
+Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_layer) {
     float radius = sv.extra.x;
     float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
@@ -125,7 +147,7 @@ float lit_pcss(ShadowView sv, ShadowCoord sc, float layer, float res) {
         }
     }
     if (blockers == 0.0) {
-        return 1.0;
+        return Taps(1.0, vec4(0.0), 0.0);
     }
     float d_blocker = view_distance(sv, blocker_depth / blockers);
     float d_receiver = sc.distance;
@@ -133,32 +155,35 @@ float lit_pcss(ShadowView sv, ShadowCoord sc, float layer, float res) {
         ? radius * max(d_receiver - d_blocker, 0.0) / max(d_blocker, 1e-30)
         : radius * max(d_receiver - d_blocker, 0.0);
     float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
-    return lit_poisson(sc.uv, layer, sc.depth, filter_radius, res);
+    return poisson_taps(sc.uv, layer, sc.depth, filter_radius, res, t_layer);
 }
 
-// The lit fraction 1 - s~ of `layer` at sc with the light's filter.
-float lit_fraction(Light light, ShadowView sv, ShadowCoord sc, float layer) {
+// The light's filter over `layer` at sc: the lit fraction 1 - s~ and, when `t_layer` >= 0 (a
+// transmittance colour layer), the (A, B) accumulated over the transparent-shadow taps.
+Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float t_layer) {
     float res = sv.extra.y;
     uint filter_kind = uint(light.cone.z);
     float size = light.cone.w;
     if (filter_kind == FILTER_HARD) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
-        vec2 centre = (floor(sc.uv * res) + 0.5) / res;
-        return texture(shadow_map, vec4(centre, layer, sc.depth));
+        Taps t = Taps(0.0, vec4(0.0), 0.0);
+        add_tap(t, (floor(sc.uv * res) + 0.5) / res, layer, sc.depth, t_layer);
+        return t;
     }
     if (filter_kind == FILTER_PCF) {
         int r = int(size) / 2;
-        float sum = 0.0;
+        Taps t = Taps(0.0, vec4(0.0), 0.0);
         for (int y = -r; y <= r; ++y) {
             for (int x = -r; x <= r; ++x) {
-                sum += texture(shadow_map, vec4(sc.uv + vec2(x, y) / res, layer, sc.depth));
+                add_tap(t, sc.uv + vec2(x, y) / res, layer, sc.depth, t_layer);
             }
         }
         float side = float(2 * r + 1);
-        return sum / (side * side);
+        t.lit /= side * side;
+        return t;
     }
     if (filter_kind == FILTER_PCSS) {
-        return lit_pcss(sv, sc, layer, res);
+        return pcss_taps(sv, sc, layer, res, t_layer);
     }
-    return lit_poisson(sc.uv, layer, sc.depth, min(size, MAX_FILTER_RADIUS), res);
+    return poisson_taps(sc.uv, layer, sc.depth, min(size, MAX_FILTER_RADIUS), res, t_layer);
 }

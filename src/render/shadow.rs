@@ -35,6 +35,8 @@ pub const TRANSMITTANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
 /// Default Poisson radius in texels.
 pub const POISSON_RADIUS_TEXELS: f32 = 2.5;
+/// The widest PCSS filter radius in texels (`MAX_FILTER_RADIUS` in shadow.glsl).
+pub const MAX_FILTER_RADIUS: f32 = 6.0;
 
 /// One layer to render: a light view and how to render it.
 #[derive(Clone, Debug, PartialEq)]
@@ -45,6 +47,10 @@ pub struct ShadowLayer {
     pub size: u32,
     /// Index among transparent layers, for views that see a transparent caster.
     pub transparent: Option<u32>,
+    /// How far (texels) the light's filter reads from the centre tap. A tap r texels away on a
+    /// receiver sloped against the light sees the receiver's own depth change by r × slope, so
+    /// the slope-scaled bias grows by this much (a receiver-plane bias, done in the rasteriser).
+    pub filter_extent: f32,
 }
 
 /// The CPU plan of the shadow passes: which layers exist and what each light's shader data is.
@@ -171,6 +177,14 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
             ShadowFilter::Poisson => (FILTER_POISSON, POISSON_RADIUS_TEXELS),
             ShadowFilter::Pcss => (FILTER_PCSS, 0.0),
         };
+        // The farthest texel centre a filter compares against: its radius, plus one texel for
+        // the bilinear footprint of each comparison tap.
+        let filter_extent = match filter {
+            ShadowFilter::Hard => 0.0,
+            ShadowFilter::Pcf { size } => (size.clamp(1, 7) / 2) as f32 + 1.0,
+            ShadowFilter::Poisson => POISSON_RADIUS_TEXELS + 1.0,
+            ShadowFilter::Pcss => MAX_FILTER_RADIUS + 1.0,
+        };
         let scale =
             if light.shadow.resolution_scale > 0.0 { light.shadow.resolution_scale.clamp(0.0625, 1.0) } else { 1.0 };
         let size_texels = ((resolution as f32 * scale) as u32).max(16);
@@ -188,7 +202,7 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
                 None
             };
             let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
-            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent });
+            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, filter_extent });
         }
     }
     plan
@@ -793,7 +807,7 @@ impl Shadows {
             unsafe {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
                 // Reversed depth: pushing a caster away from the light makes its depth smaller.
-                d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
+                d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent));
             }
             self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
             unsafe { d.cmd_end_render_pass(cmd) };
@@ -827,7 +841,7 @@ impl Shadows {
                 );
                 unsafe {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
+                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent));
                 }
                 self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
                 unsafe { d.cmd_end_render_pass(cmd) };

@@ -164,3 +164,52 @@ pub fn rgb(image: &RenderedImage, x: u32, y: u32) -> DVec3 {
     let p = image.pixel(x, y);
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }
+
+/// S1 for one light at a point on the plane (normal +Y), in f64, written from the spec.
+pub fn s1(light: &Light, p: DVec3, eye: DVec3, kd: DVec3, ks: DVec3, sn: f64, blinn: bool) -> DVec3 {
+    s1_through(light, 1.0, DVec3::ZERO, p, eye, kd, ks, sn, blinn)
+}
+
+/// S1 with the light's colours transformed by S9 (light_o = A·light + B) before the strengths.
+#[allow(clippy::too_many_arguments)]
+pub fn s1_through(
+    light: &Light,
+    a: f64,
+    b: DVec3,
+    p: DVec3,
+    eye: DVec3,
+    kd: DVec3,
+    ks: DVec3,
+    sn: f64,
+    blinn: bool,
+) -> DVec3 {
+    let n = DVec3::Y;
+    let v = (eye - p).normalize();
+    let ambient = (a * light.ambient.as_dvec3() + b) * light.k_ambient as f64 * kd;
+    let (l, factor) = match light.kind {
+        LightKind::Directional { direction } => (-direction.as_dvec3(), 1.0),
+        LightKind::Point { position } | LightKind::Spot { position, .. } => {
+            let to = position.as_dvec3() - p;
+            let d = to.length();
+            let [a, b, c] = light.attenuation.map(f64::from);
+            let mut f = 1.0 / (a + b * d + c * d * d);
+            if let LightKind::Spot { direction, inner_deg, outer_deg, .. } = light.kind {
+                let cos_t = (-to / d).dot(direction.as_dvec3());
+                let lo = (outer_deg as f64).to_radians().cos();
+                let hi = (inner_deg as f64).to_radians().cos();
+                let t = ((cos_t - lo) / (hi - lo)).clamp(0.0, 1.0);
+                f *= t * t * (3.0 - 2.0 * t);
+            }
+            (to / d, f)
+        }
+    };
+    let ndl = n.dot(l);
+    if ndl <= 0.0 {
+        return ambient;
+    }
+    let spec =
+        if blinn { n.dot((l + v).normalize()).max(0.0).powf(sn) } else { (2.0 * ndl * n - l).dot(v).max(0.0).powf(sn) };
+    let diffuse = (a * light.diffuse.as_dvec3() + b) * light.k_diffuse as f64 * kd * ndl;
+    let specular = (a * light.specular.as_dvec3() + b) * light.k_specular as f64 * ks * spec;
+    ambient + factor * (diffuse + specular)
+}
