@@ -86,6 +86,9 @@ enum Command {
         frames: u32,
         #[arg(long, default_value_t = 30)]
         warmup: u32,
+        /// Re-render shadow maps every frame instead of once for a static scene.
+        #[arg(long)]
+        rerender_shadows: bool,
     },
 }
 
@@ -274,7 +277,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", ashlight::render::shadow::plan(&scene));
             Ok(())
         }
-        Some(Command::Profile { scene, size, frames, warmup }) => {
+        Some(Command::Profile { scene, size, frames, warmup, rerender_shadows }) => {
             let scene = load(scene.as_deref())?;
             let device = headless_device(gpu)?;
             let options = ashlight::profile::ProfileOptions {
@@ -283,6 +286,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 samples: size.samples,
                 warmup,
                 frames: frames.max(1),
+                rerender_shadows,
             };
             let report = ashlight::profile::profile(&device, &scene, &options)?;
             print!("{report}");

@@ -2,7 +2,6 @@
 //! throughput a viewer would see) and per-pass GPU times from timestamp queries (S22). Printed as
 //! a table by `ashlight profile` and recorded in docs/PERF.md.
 
-use std::collections::BTreeMap;
 use std::fmt;
 use std::sync::Arc;
 use std::time::Instant;
@@ -18,6 +17,8 @@ pub struct ProfileOptions {
     pub samples: u32,
     pub warmup: u32,
     pub frames: u32,
+    /// Re-render the shadow maps every frame (what a scene with moving lights or casters costs).
+    pub rerender_shadows: bool,
 }
 
 /// Median and 95th percentile of a sample.
@@ -51,19 +52,24 @@ pub struct ProfileReport {
 
 pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
+    headless.renderer.cache_shadows = !options.rerender_shadows;
     for _ in 0..options.warmup {
         headless.frame(scene, &scene.camera)?;
     }
     let mut frame_ms = Vec::with_capacity(options.frames as usize);
-    let mut passes: BTreeMap<usize, (&'static str, Vec<f64>)> = BTreeMap::new();
+    // Keyed by name in order of first appearance: a cached pass (shadows) is absent from later frames.
+    let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
     let mut last = Instant::now();
     for _ in 0..options.frames {
         let (_, times) = headless.frame(scene, &scene.camera)?;
         let now = Instant::now();
         frame_ms.push(now.duration_since(last).as_secs_f64() * 1e3);
         last = now;
-        for (i, t) in times.iter().enumerate() {
-            passes.entry(i).or_insert_with(|| (t.name, Vec::new())).1.push(t.ms);
+        for t in &times {
+            match passes.iter_mut().find(|p| p.0 == t.name) {
+                Some(p) => p.1.push(t.ms),
+                None => passes.push((t.name, vec![t.ms])),
+            }
         }
     }
     headless.finish()?;
@@ -73,7 +79,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         height: options.height,
         samples: headless.renderer.samples(),
         frame_ms,
-        passes: passes.into_values().collect(),
+        passes,
     })
 }
 

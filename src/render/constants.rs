@@ -28,7 +28,7 @@ pub const BINDING_SPECULAR_TEXTURE: u32 = 1;
 
 /// Lights are in a storage buffer, so the count is a run-time value; this is the documented
 /// maximum a scene may have (the scene loader rejects more).
-pub const MAX_LIGHTS: u32 = 1024;
+pub const MAX_LIGHTS: u32 = 4096;
 
 /// Light kinds as stored in `GpuLight::position_kind.w`.
 pub const LIGHT_DIRECTIONAL: u32 = 0;

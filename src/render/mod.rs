@@ -169,6 +169,12 @@ pub struct Renderer {
     pub features: Features,
     /// Debug output: Some(light) writes (s~, s~_t, inside) of that light instead of colour.
     pub debug_shadow_fractions: Option<u32>,
+    /// Re-render shadow maps only when they are out of date (true by default; false re-renders
+    /// every frame, to measure the shadow passes).
+    pub cache_shadows: bool,
+    shadow_maps_valid: bool,
+    /// Depth layers rendered by the last recorded frame (0 when the cache was used).
+    pub shadow_layers_rendered: u32,
     scene_radius: f32,
     device: Arc<Device>,
 }
@@ -281,9 +287,17 @@ impl Renderer {
             _shadow_layout: shadow_layout,
             features,
             debug_shadow_fractions: None,
+            cache_shadows: true,
+            shadow_maps_valid: false,
+            shadow_layers_rendered: 0,
             scene_radius,
             device: device.clone(),
         })
+    }
+
+    /// Mark the shadow maps out of date (a light or caster moved): the next frame re-renders them.
+    pub fn invalidate_shadows(&mut self) {
+        self.shadow_maps_valid = false;
     }
 
     /// Depth layer `layer` of the shadow array as (side, values), for `--debug-shadow`.
@@ -331,8 +345,15 @@ impl Renderer {
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
 
         let d = &self.device.raw;
-        if let Some(shadows) = &self.shadows {
+        // Shadow maps depend on the lights and casters only, never on the camera (the
+        // directional box is camera-independent), so a static scene renders them once (S21).
+        self.shadow_layers_rendered = 0;
+        if let Some(shadows) = &self.shadows
+            && (!self.shadow_maps_valid || !self.cache_shadows)
+        {
             shadows.record(cmd, scene, &self.scene_gpu, timestamps.as_deref_mut());
+            self.shadow_maps_valid = true;
+            self.shadow_layers_rendered = shadows.plan.depth_layers();
         }
         let bg = scene.background;
         let clear = [

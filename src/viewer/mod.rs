@@ -253,6 +253,17 @@ impl State {
         Ok(true)
     }
 
+    /// Rebuild the renderer after a shadow setting changed (filter or bias live keys). Waits for
+    /// the GPU: the old pipelines and shadow maps may be in use by frames in flight.
+    fn rebuild(&mut self, scene: &Scene) -> anyhow::Result<()> {
+        self.frames.wait_all()?;
+        let debug = self.renderer.debug_shadow_fractions;
+        self.renderer = Renderer::new(&self.device, scene, self.renderer.samples(), Consumer::Present)?;
+        self.renderer.debug_shadow_fractions = debug;
+        self.targets = Targets::new(&self.device, &self.renderer.pass, self.swapchain.extent)?;
+        Ok(())
+    }
+
     /// Render the current view headless at the window's size and write a PNG next to the cwd.
     fn screenshot(&mut self, scene: &Scene) -> anyhow::Result<PathBuf> {
         self.screenshot_count += 1;
@@ -312,6 +323,44 @@ impl ApplicationHandler for App {
                     match code {
                         KeyCode::Escape => event_loop.exit(),
                         KeyCode::KeyR => state.control.reset(),
+                        KeyCode::KeyF => {
+                            use crate::scene::ShadowFilter::*;
+                            let next = match self.scene.shadows.filter {
+                                Hard => Pcf { size: 3 },
+                                Pcf { size: 3 } => Pcf { size: 5 },
+                                Pcf { size: 5 } => Pcf { size: 7 },
+                                Pcf { .. } => Poisson,
+                                Poisson => Pcss,
+                                Pcss => Hard,
+                            };
+                            self.scene.shadows.filter = next;
+                            // Lights that override the filter keep their own.
+                            println!("shadow filter: {next:?}");
+                            if let Err(e) = state.rebuild(&self.scene) {
+                                self.fail(event_loop, e);
+                                return;
+                            }
+                        }
+                        KeyCode::KeyB | KeyCode::KeyN => {
+                            let step = if code == KeyCode::KeyB { 0.5 } else { -0.5 };
+                            let bias = &mut self.scene.shadows.bias;
+                            bias.slope = (bias.slope + step).clamp(0.0, 64.0);
+                            println!("shadow bias: {bias:?}");
+                            if let Err(e) = state.rebuild(&self.scene) {
+                                self.fail(event_loop, e);
+                                return;
+                            }
+                        }
+                        KeyCode::KeyL => {
+                            // Cycle: colour → s~/s~_t of light 0 → light 1 → … → colour.
+                            let n = self.scene.lights.len() as u32;
+                            state.renderer.debug_shadow_fractions = match state.renderer.debug_shadow_fractions {
+                                None if n > 0 => Some(0),
+                                Some(i) if i + 1 < n => Some(i + 1),
+                                _ => None,
+                            };
+                            println!("shadow view: {:?}", state.renderer.debug_shadow_fractions);
+                        }
                         KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene) {
                             Ok(path) => println!("screenshot written to {}", path.display()),
                             Err(e) => eprintln!("screenshot failed: {e:#}"),
