@@ -48,14 +48,20 @@ impl Present {
                 .src_access_mask(vk::AccessFlags::empty())
                 .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
                 .dst_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE),
-            // The next frame's main pass overwrites the resolved image this pass samples
-            // (write-after-read); an execution dependency is enough.
+            // After: (1) the transition to PRESENT_SRC must follow our colour writes
+            // (write-after-write with the layout transition); (2) the next frame's main pass
+            // overwrites the resolved image this pass samples (write-after-read). Presentation
+            // itself waits on the render-finished semaphore.
             vk::SubpassDependency::default()
                 .src_subpass(0)
                 .dst_subpass(vk::SUBPASS_EXTERNAL)
-                .src_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
-                .src_access_mask(vk::AccessFlags::empty())
-                .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+                .src_stage_mask(
+                    vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                )
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_stage_mask(
+                    vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                )
                 .dst_access_mask(vk::AccessFlags::empty()),
         ];
         let info = vk::RenderPassCreateInfo::default()
