@@ -26,12 +26,14 @@ layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray
 // the bilinear tap and normal offset), so taps stay inside the view's margin.
 const float MAX_FILTER_RADIUS = 6.0;
 
+// The first four taps lie near the rim in four directions: when they agree, the fragment is far
+// from any edge and the other twelve are skipped (early bail-out; the answer is 0 or 1 anyway).
 const vec2 POISSON[16] = vec2[](
-    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725), vec2(-0.09418410, -0.92938870),
-    vec2(0.34495938, 0.29387760), vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464),
-    vec2(-0.38277543, 0.27676845), vec2(0.97484398, 0.75648379), vec2(0.44323325, -0.97511554),
-    vec2(0.53742981, -0.47373420), vec2(-0.26496911, -0.41893023), vec2(0.79197514, 0.19090188),
-    vec2(-0.24188840, 0.99706507), vec2(-0.81409955, 0.91437590), vec2(0.19984126, 0.78641367),
+    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725), vec2(0.97484398, 0.75648379),
+    vec2(-0.24188840, 0.99706507), vec2(-0.09418410, -0.92938870), vec2(0.34495938, 0.29387760),
+    vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464), vec2(-0.38277543, 0.27676845),
+    vec2(0.44323325, -0.97511554), vec2(0.53742981, -0.47373420), vec2(-0.26496911, -0.41893023),
+    vec2(0.79197514, 0.19090188), vec2(-0.81409955, 0.91437590), vec2(0.19984126, 0.78641367),
     vec2(0.14383161, -0.14100790));
 
 // Which view of `light` covers p: the cube face of p's major axis for point lights.
@@ -109,8 +111,8 @@ void add_tap(inout Taps t, vec2 uv, float layer, float depth, float t_layer) {
     float lit = texture(shadow_map, vec4(uv, layer, depth));
     t.lit += lit;
 #ifdef TRANSMITTANCE
-    if (t_layer >= 0.0) {
-        float w = 1.0 - lit;
+    float w = 1.0 - lit;
+    if (t_layer >= 0.0 && w > 0.0) {
         t.ab += w * textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
         t.weight += w;
     }
@@ -122,7 +124,14 @@ Taps poisson_taps(vec2 uv, float layer, float depth, float radius, float res, fl
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
     Taps t = Taps(0.0, vec4(0.0), 0.0);
-    for (int i = 0; i < 16; ++i) {
+    for (int i = 0; i < 4; ++i) {
+        add_tap(t, uv + rot * POISSON[i] * (radius / res), layer, depth, t_layer);
+    }
+    if (t.lit == 0.0 || t.lit == 4.0) {
+        t.lit /= 4.0;
+        return t;
+    }
+    for (int i = 4; i < 16; ++i) {
         add_tap(t, uv + rot * POISSON[i] * (radius / res), layer, depth, t_layer);
     }
     t.lit /= 16.0;
@@ -172,6 +181,16 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     }
     if (filter_kind == FILTER_PCF) {
         int r = int(size) / 2;
+        // The four corners first: when they agree, the whole kernel does (away from edges).
+        Taps corners = Taps(0.0, vec4(0.0), 0.0);
+        for (int c = 0; c < 4; ++c) {
+            vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
+            add_tap(corners, sc.uv + o / res, layer, sc.depth, t_layer);
+        }
+        if (r > 0 && (corners.lit == 0.0 || corners.lit == 4.0)) {
+            corners.lit /= 4.0;
+            return corners;
+        }
         Taps t = Taps(0.0, vec4(0.0), 0.0);
         for (int y = -r; y <= r; ++y) {
             for (int x = -r; x <= r; ++x) {
