@@ -46,6 +46,48 @@ struct SizeArgs {
     samples: u32,
 }
 
+/// Overrides of the scene's shadow settings, for measuring one setting against another.
+#[derive(Args, Debug, Clone, Default)]
+struct ShadowArgs {
+    /// Shadow filter for every light: hard, pcf3, pcf5, pcf7, poisson, pcss.
+    #[arg(long, value_name = "NAME", value_parser = parse_filter)]
+    filter: Option<ashlight::scene::ShadowFilter>,
+    /// Side of each shadow-map layer in texels.
+    #[arg(long, value_name = "TEXELS", value_parser = clap::value_parser!(u32).range(16..=8192))]
+    shadow_resolution: Option<u32>,
+    /// Render without shadows (every light's cast_shadows off).
+    #[arg(long)]
+    no_shadows: bool,
+}
+
+fn parse_filter(name: &str) -> Result<ashlight::scene::ShadowFilter, String> {
+    use ashlight::scene::ShadowFilter::*;
+    Ok(match name {
+        "hard" => Hard,
+        "pcf3" => Pcf { size: 3 },
+        "pcf5" => Pcf { size: 5 },
+        "pcf7" => Pcf { size: 7 },
+        "poisson" => Poisson,
+        "pcss" => Pcss,
+        _ => return Err(format!("unknown filter `{name}` (hard, pcf3, pcf5, pcf7, poisson, pcss)")),
+    })
+}
+
+impl ShadowArgs {
+    fn apply(&self, scene: &mut Scene) {
+        if let Some(f) = self.filter {
+            scene.shadows.filter = f;
+            scene.lights.iter_mut().for_each(|l| l.shadow.filter = None);
+        }
+        if let Some(r) = self.shadow_resolution {
+            scene.shadows.resolution = r;
+        }
+        if self.no_shadows {
+            scene.lights.iter_mut().for_each(|l| l.cast_shadows = false);
+        }
+    }
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render a scene without a window to a PNG (sRGB, 8 bit) or OpenEXR (linear float) file.
@@ -60,6 +102,8 @@ enum Command {
         /// Write depth layer N of the shadow-map array instead of the image (white = near the light).
         #[arg(long, value_name = "LAYER")]
         debug_shadow: Option<u32>,
+        #[command(flatten)]
+        shadows: ShadowArgs,
     },
     /// Open the interactive viewer.
     View {
@@ -89,6 +133,8 @@ enum Command {
         /// Re-render shadow maps every frame instead of once for a static scene.
         #[arg(long)]
         rerender_shadows: bool,
+        #[command(flatten)]
+        shadows: ShadowArgs,
     },
 }
 
@@ -128,10 +174,12 @@ fn render(
     output: &Path,
     size: &SizeArgs,
     debug_shadow: Option<u32>,
+    shadows: &ShadowArgs,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
-    let scene = load(scene)?;
+    let mut scene = load(scene)?;
+    shadows.apply(&mut scene);
     let device = headless_device(args)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
     let image = headless.render(&scene, &scene.camera)?;
@@ -264,8 +312,8 @@ fn info(args: &GpuArgs) -> anyhow::Result<()> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
-        Some(Command::Render { scene, output, size, debug_shadow }) => {
-            render(gpu, scene.as_deref(), &output, &size, debug_shadow)
+        Some(Command::Render { scene, output, size, debug_shadow, shadows }) => {
+            render(gpu, scene.as_deref(), &output, &size, debug_shadow, &shadows)
         }
         Some(Command::View { scene, size, frames, resize_every }) => {
             view(gpu, scene.as_deref(), &size, frames, resize_every)
@@ -277,8 +325,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", ashlight::render::shadow::plan(&scene));
             Ok(())
         }
-        Some(Command::Profile { scene, size, frames, warmup, rerender_shadows }) => {
-            let scene = load(scene.as_deref())?;
+        Some(Command::Profile { scene, size, frames, warmup, rerender_shadows, shadows }) => {
+            let mut scene = load(scene.as_deref())?;
+            shadows.apply(&mut scene);
             let device = headless_device(gpu)?;
             let options = ashlight::profile::ProfileOptions {
                 width: size.width,
@@ -300,7 +349,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"
                 );
-                render(gpu, None, Path::new("ashlight.png"), &size, None)
+                render(gpu, None, Path::new("ashlight.png"), &size, None, &ShadowArgs::default())
             }
         }
     }
