@@ -87,6 +87,78 @@ enum Command {
         #[arg(long, default_value_t = 30)]
         warmup: u32,
     },
+    /// Render the CPU ground truth (f64, exact ray-cast shadows) to an OpenEXR (linear float) or PNG file.
+    Reference {
+        /// Scene file (TOML); the embedded default scene when omitted.
+        scene: Option<PathBuf>,
+        /// Output file: .exr (linear float, for `compare`) or .png.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        #[arg(long, default_value_t = 720)]
+        height: u32,
+        /// Samples per pixel (1 = pixel centre, 4 = the Vulkan MSAA positions, else multi-jittered).
+        #[arg(long, default_value_t = 16)]
+        spp: u32,
+        /// Shadow rays per area light (a light with a `radius`) per shading point.
+        #[arg(long, default_value_t = 64)]
+        light_samples: u32,
+    },
+    /// Compare image A with the reference B (PNG or EXR): RMSE, PSNR, FLIP, share over 2/255.
+    Compare {
+        a: PathBuf,
+        /// The reference.
+        b: PathBuf,
+        /// Write the FLIP heat map here (.png or .exr).
+        #[arg(long, value_name = "FILE")]
+        diff: Option<PathBuf>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Also report the pixels inside and outside this mask (red > 0.5 = inside).
+        #[arg(long, value_name = "FILE")]
+        mask: Option<PathBuf>,
+    },
+    /// Sweep shadow quality settings and measure GPU time against error to the CPU reference (S19).
+    ///
+    /// Writes DIR/bench.csv, DIR/bench.md, DIR/passes.csv, DIR/plot-<scene>.png and caches the
+    /// reference as DIR/ref-<scene>.exr. SCENE is a TOML file or `default` (the embedded scene).
+    Bench {
+        /// Scene files, or `default` for the embedded default scene (the default).
+        #[arg(value_name = "SCENE")]
+        scenes: Vec<String>,
+        /// AXIS=V1,V2,...: resolution (16..=8192), filter (hard, pcf3, pcf5, pcf7, poisson, pcss),
+        /// samples (1, 2, 4, ...), bias (none, low, default, high, or SLOPE:CONSTANT:NORMAL_OFFSET).
+        /// Repeat for several axes; unnamed axes keep their defaults.
+        #[arg(long = "sweep", value_name = "AXIS=VALUES")]
+        sweep: Vec<String>,
+        /// Small default axes for a CPU Vulkan driver: resolution=512,1024,2048, filter=hard,pcf3,poisson,pcss,
+        /// samples=1, bias=default (otherwise 512..4096 × 6 filters × samples 1,4 × biases default,low,high).
+        #[arg(long)]
+        quick: bool,
+        /// Output folder (created if missing).
+        #[arg(short, long, value_name = "DIR")]
+        output: PathBuf,
+        /// Image width [default: 256 on a CPU device such as lavapipe, else 1280].
+        #[arg(long)]
+        width: Option<u32>,
+        /// Image height [default: 256 on a CPU device such as lavapipe, else 720].
+        #[arg(long)]
+        height: Option<u32>,
+        /// Timed frames per point (median and p95 are taken over these).
+        #[arg(long, default_value_t = 50)]
+        frames: u32,
+        /// Untimed frames per point before timing.
+        #[arg(long, default_value_t = 10)]
+        warmup: u32,
+        /// Samples per pixel of the CPU reference.
+        #[arg(long, default_value_t = 16)]
+        spp: u32,
+        /// Also write each point's GPU image as DIR/gpu-<scene>-<point>.png.
+        #[arg(long)]
+        save_images: bool,
+    },
 }
 
 fn load(scene: Option<&Path>) -> anyhow::Result<Scene> {
@@ -258,6 +330,49 @@ fn info(args: &GpuArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn reference(
+    scene: Option<&Path>,
+    output: &Path,
+    width: u32,
+    height: u32,
+    spp: u32,
+    light_samples: u32,
+) -> anyhow::Result<()> {
+    // Fail on a bad output name or size before the (long) render.
+    ashlight::output::OutputFormat::from_path(output)?;
+    const MAX_SIDE: u32 = 16384;
+    if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
+        bail!("image size {width}×{height}: each side must be in 1..={MAX_SIDE}");
+    }
+    if !(1..=ashlight::bench::run::MAX_SPP).contains(&spp) {
+        bail!("--spp {spp}: must be in 1..={}", ashlight::bench::run::MAX_SPP);
+    }
+    if !(1..=4096).contains(&light_samples) {
+        bail!("--light-samples {light_samples}: must be in 1..=4096");
+    }
+    let scene = load(scene)?;
+    let options = ashlight::reference::Options {
+        width,
+        height,
+        spp,
+        light_samples,
+        shadows: true,
+        progress: true,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let image = ashlight::reference::render(&scene, &options);
+    ashlight::output::write_image(output, width, height, &image.to_rgba_f32())
+        .with_context(|| format!("writing {}", output.display()))?;
+    println!(
+        "wrote {} ({width}×{height}, {spp} spp, CPU reference of {}, {:.1} s)",
+        output.display(),
+        scene.source,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
@@ -287,6 +402,53 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let report = ashlight::profile::profile(&device, &scene, &options)?;
             print!("{report}");
             check_validation(&device)
+        }
+        Some(Command::Reference { scene, output, width, height, spp, light_samples }) => {
+            reference(scene.as_deref(), &output, width, height, spp, light_samples)
+        }
+        Some(Command::Compare { a, b, diff, json, mask }) => {
+            print!("{}", ashlight::bench::run_compare(&a, &b, diff.as_deref(), json, mask.as_deref())?);
+            Ok(())
+        }
+        Some(Command::Bench { scenes, sweep, quick, output, width, height, frames, warmup, spp, save_images }) => {
+            let spec = ashlight::bench::SweepSpec::parse(&sweep, quick)?;
+            let scenes = if scenes.is_empty() { vec![ashlight::bench::run::DEFAULT_SCENE_NAME.to_string()] } else { scenes };
+            let scenes =
+                scenes.iter().map(|s| ashlight::bench::load_bench_scene(s)).collect::<anyhow::Result<Vec<_>>>()?;
+            if frames < 50 {
+                eprintln!("note: --frames {frames} is below the 50 timed frames the benchmark is specified with");
+            }
+            let device = headless_device(gpu)?;
+            if validation_wanted(gpu) {
+                eprintln!("note: validation is on, so GPU and frame times include its overhead");
+            }
+            // A CPU driver renders the GPU side on the same cores as the reference: keep it small.
+            let cpu = device.info.device_type == ash::vk::PhysicalDeviceType::CPU;
+            let options = ashlight::bench::BenchOptions {
+                width: width.unwrap_or(if cpu { 256 } else { 1280 }),
+                height: height.unwrap_or(if cpu { 256 } else { 720 }),
+                frames,
+                warmup,
+                spp,
+                out_dir: output,
+                save_images,
+            };
+            println!(
+                "bench: {} scene(s) × {} point(s) at {}×{} on {}",
+                scenes.len(),
+                spec.len(),
+                options.width,
+                options.height,
+                device.info.name
+            );
+            let run = ashlight::bench::run_bench(&device, &scenes, &spec, &options)?;
+            check_validation(&device)?;
+            let pareto = run.results.iter().filter(|r| r.pareto).count();
+            println!("{} point(s) measured, {pareto} on a Pareto front; wrote:", run.results.len());
+            for file in &run.files {
+                println!("  {}", file.display());
+            }
+            Ok(())
         }
         None => {
             let size = SizeArgs { width: 1280, height: 720, samples: 4 };
