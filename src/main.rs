@@ -412,7 +412,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Some(Command::Bench { scenes, sweep, quick, output, width, height, frames, warmup, spp, save_images }) => {
             let spec = ashlight::bench::SweepSpec::parse(&sweep, quick)?;
-            let scenes = if scenes.is_empty() { vec![ashlight::bench::run::DEFAULT_SCENE_NAME.to_string()] } else { scenes };
+            let scenes =
+                if scenes.is_empty() { vec![ashlight::bench::run::DEFAULT_SCENE_NAME.to_string()] } else { scenes };
             let scenes =
                 scenes.iter().map(|s| ashlight::bench::load_bench_scene(s)).collect::<anyhow::Result<Vec<_>>>()?;
             if frames < 50 {

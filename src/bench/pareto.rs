@@ -32,15 +32,15 @@ mod tests {
     #[test]
     fn known_front() {
         let points = [
-            (1.0, 0.50), // 0: fastest: front
-            (2.0, 0.30), // 1: front
-            (2.5, 0.35), // 2: dominated by 1
-            (3.0, 0.10), // 3: front
-            (3.0, 0.20), // 4: dominated by 3 (same time, more error)
-            (4.0, 0.10), // 5: dominated by 3 (same error, slower)
-            (5.0, 0.05), // 6: most accurate: front
-            (2.0, 0.30), // 7: equal to 1: front too
-            (f64::NAN, 0.0), // 8: unmeasured: never on the front
+            (1.0, 0.50),          // 0: fastest: front
+            (2.0, 0.30),          // 1: front
+            (2.5, 0.35),          // 2: dominated by 1
+            (3.0, 0.10),          // 3: front
+            (3.0, 0.20),          // 4: dominated by 3 (same time, more error)
+            (4.0, 0.10),          // 5: dominated by 3 (same error, slower)
+            (5.0, 0.05),          // 6: most accurate: front
+            (2.0, 0.30),          // 7: equal to 1: front too
+            (f64::NAN, 0.0),      // 8: unmeasured: never on the front
             (0.5, f64::INFINITY), // 9: unmeasured error: never on the front
         ];
         let front = pareto_front(&points);

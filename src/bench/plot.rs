@@ -49,7 +49,8 @@ fn draw(title: &str, points: &[PlotPoint]) -> DrawResult<Vec<u8>> {
     // Time from 0, so ratios can be read off the axis; error over the measured range.
     let max_time = finite.iter().map(|p| p.time_ms).fold(0.0f64, f64::max);
     let x_range = 0.0..if max_time > 0.0 { max_time * 1.08 } else { 1.0 };
-    let (lo, hi) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.error), hi.max(p.error)));
+    let (lo, hi) =
+        finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.error), hi.max(p.error)));
     let y_range = if lo.is_finite() && hi > lo {
         let pad = (hi - lo) * 0.1;
         (lo - pad).max(0.0)..hi + pad
@@ -72,12 +73,10 @@ fn draw(title: &str, points: &[PlotPoint]) -> DrawResult<Vec<u8>> {
 
         let x_ticks = ticks(x_range.start, x_range.end);
         let y_ticks = ticks(y_range.start, y_range.end);
-        chart.draw_series(
-            x_ticks.iter().map(|&x| PathElement::new(vec![(x, y_range.start), (x, y_range.end)], GRID)),
-        )?;
-        chart.draw_series(
-            y_ticks.iter().map(|&y| PathElement::new(vec![(x_range.start, y), (x_range.end, y)], GRID)),
-        )?;
+        chart
+            .draw_series(x_ticks.iter().map(|&x| PathElement::new(vec![(x, y_range.start), (x, y_range.end)], GRID)))?;
+        chart
+            .draw_series(y_ticks.iter().map(|&y| PathElement::new(vec![(x_range.start, y), (x_range.end, y)], GRID)))?;
         let (x0, y0) = chart.backend_coord(&(x_range.start, y_range.start));
         let (x1, y1) = chart.backend_coord(&(x_range.end, y_range.end));
         root.draw(&Rectangle::new([(x0, y1), (x1, y0)], INK.stroke_width(1)))?;
@@ -187,7 +186,13 @@ fn text_at<DB: DrawingBackend>(
                 if bits & (0b10000 >> col) != 0 {
                     let px = cx + col * scale;
                     let py = y + r as i32 * scale;
-                    area.draw(&Rectangle::new([(px, py), (px + scale - 1, py + scale - 1)], colour.filled()))?;
+                    // Pixel by pixel: plotters' filled rectangles of one or two pixels come out
+                    // short of their corners.
+                    for dy in 0..scale {
+                        for dx in 0..scale {
+                            area.draw_pixel((px + dx, py + dy), &colour)?;
+                        }
+                    }
                 }
             }
         }

@@ -216,7 +216,13 @@ pub fn run_bench(
                 time_ms: r.gpu_ms.median,
                 error: r.metrics.flip_mean,
                 pareto: r.pareto,
-                label: format!("{} {} S{} {}", r.point.resolution, super::sweep::filter_name(r.point.filter), r.samples_used, r.point.bias),
+                label: format!(
+                    "{} {} S{} {}",
+                    r.point.resolution,
+                    super::sweep::filter_name(r.point.filter),
+                    r.samples_used,
+                    r.point.bias
+                ),
             })
             .collect();
         let title = format!("{scene}: GPU time vs FLIP ({}x{})", options.width, options.height);
@@ -441,8 +447,7 @@ mod tests {
     #[test]
     fn bench_scenes_parse_and_validate() {
         let files = bench_scene_files();
-        let names: Vec<String> =
-            files.iter().map(|p| p.file_stem().unwrap().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> = files.iter().map(|p| p.file_stem().unwrap().to_string_lossy().into_owned()).collect();
         for wanted in ["grazing", "many-lights", "coloured-shadow", "soft-shadow", "large-scale"] {
             assert!(names.iter().any(|n| n == wanted), "assets/scenes/bench/{wanted}.toml is missing: {names:?}");
         }
@@ -462,7 +467,11 @@ mod tests {
                 assert!(shadowed_lights(scene) <= 8, "{}", file.display());
             }
         }
-        let by_name = |n: &str| load_bench_scene(files.iter().find(|p| p.ends_with(format!("{n}.toml"))).unwrap().to_str().unwrap()).unwrap().scene;
+        let by_name = |n: &str| {
+            load_bench_scene(files.iter().find(|p| p.ends_with(format!("{n}.toml"))).unwrap().to_str().unwrap())
+                .unwrap()
+                .scene
+        };
         // The soft-shadow scene needs area-sized lights; the coloured one two transparent objects.
         assert!(by_name("soft-shadow").lights.iter().any(|l| l.shadow.radius > 0.0));
         let coloured = by_name("coloured-shadow");

@@ -256,8 +256,7 @@ fn parse_list<T: PartialEq>(
 ) -> Result<Vec<T>, SpecError> {
     let mut out: Vec<T> = Vec::with_capacity(items.len());
     for &item in items {
-        let value =
-            parse(item).map_err(|reason| SpecError::Value { axis, value: item.to_string(), reason })?;
+        let value = parse(item).map_err(|reason| SpecError::Value { axis, value: item.to_string(), reason })?;
         if out.contains(&value) {
             return Err(SpecError::RepeatedValue { axis, value: item.to_string() });
         }
@@ -302,7 +301,8 @@ fn parse_bias(text: &str) -> Result<BiasPreset, String> {
         "default" => BiasPreset::Default,
         "high" => BiasPreset::High,
         custom => {
-            let usage = "expected none, low, default, high or SLOPE:CONSTANT:NORMAL_OFFSET (shadow texels, each in [0, 64])";
+            let usage =
+                "expected none, low, default, high or SLOPE:CONSTANT:NORMAL_OFFSET (shadow texels, each in [0, 64])";
             let parts: Vec<&str> = custom.split(':').collect();
             let [slope, constant, normal_offset] = parts.as_slice() else {
                 return Err(usage.into());
@@ -335,12 +335,8 @@ mod tests {
         let points = spec.points();
         assert_eq!(points.len(), 8);
         assert_eq!(spec.len(), 8);
-        let expected_first = SweepPoint {
-            resolution: 512,
-            filter: ShadowFilter::Hard,
-            samples: 1,
-            bias: BiasPreset::Default,
-        };
+        let expected_first =
+            SweepPoint { resolution: 512, filter: ShadowFilter::Hard, samples: 1, bias: BiasPreset::Default };
         assert_eq!(points[0], expected_first);
         assert_eq!(points[1], SweepPoint { samples: 4, ..expected_first });
         assert_eq!(points[2], SweepPoint { filter: ShadowFilter::Pcf { size: 3 }, ..expected_first });
@@ -404,12 +400,8 @@ mod tests {
         let mut scene = crate::scene::description::default_scene().unwrap();
         scene.lights[0].shadow.filter = Some(ShadowFilter::Pcss);
         scene.lights[0].shadow.bias = Some(DEFAULT_SHADOW_BIAS);
-        let point = SweepPoint {
-            resolution: 2048,
-            filter: ShadowFilter::Pcf { size: 5 },
-            samples: 4,
-            bias: BiasPreset::Low,
-        };
+        let point =
+            SweepPoint { resolution: 2048, filter: ShadowFilter::Pcf { size: 5 }, samples: 4, bias: BiasPreset::Low };
         point.apply(&mut scene);
         assert_eq!(scene.shadows.resolution, 2048);
         assert_eq!(scene.shadows.filter, ShadowFilter::Pcf { size: 5 });
