@@ -150,11 +150,10 @@ fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> Ed
                     if let (Some(q), Some(w)) = (points[j], vis[j])
                         && q.y.abs() < 1e-6
                         && (w > 0.5) != reference_shadowed
+                        && p.distance(q) < nearest
                     {
-                        if p.distance(q) < nearest {
-                            nearest = p.distance(q);
-                            nearest_q = q;
-                        }
+                        nearest = p.distance(q);
+                        nearest_q = q;
                     }
                 }
             }

@@ -243,7 +243,7 @@ impl Renderer {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: n },
             ],
         )?;
-        let sets = frame_pool.allocate(&vec![frame_layout.raw; FRAMES_IN_FLIGHT])?;
+        let sets = frame_pool.allocate(&[frame_layout.raw; FRAMES_IN_FLIGHT])?;
         let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
         for (i, set) in sets.into_iter().enumerate() {
             let uniforms = Buffer::new(

@@ -81,7 +81,7 @@ impl Present {
             n,
             &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
         )?;
-        let sets = pool.allocate(&vec![set_layout.raw; FRAMES_IN_FLIGHT])?;
+        let sets = pool.allocate(&[set_layout.raw; FRAMES_IN_FLIGHT])?;
         let sampler = Sampler::new(
             device,
             &vk::SamplerCreateInfo::default()

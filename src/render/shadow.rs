@@ -785,13 +785,7 @@ impl Shadows {
 
     /// Record every shadow layer: opaque depth, and where a view sees transparent casters their
     /// nearest depth and their composed transmittance.
-    pub fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        scene: &Scene,
-        gpu: &SceneGpu,
-        mut timestamps: Option<&mut Timestamps>,
-    ) {
+    pub fn record(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, timestamps: Option<&mut Timestamps>) {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
@@ -858,7 +852,7 @@ impl Shadows {
                 unsafe { d.cmd_end_render_pass(cmd) };
             }
         }
-        if let Some(ts) = timestamps.as_deref_mut() {
+        if let Some(ts) = timestamps {
             ts.mark(cmd, "shadows");
         }
     }

@@ -338,7 +338,6 @@ impl ApplicationHandler for App {
                             println!("shadow filter: {next:?}");
                             if let Err(e) = state.rebuild(&self.scene) {
                                 self.fail(event_loop, e);
-                                return;
                             }
                         }
                         KeyCode::KeyB | KeyCode::KeyN => {
@@ -348,7 +347,6 @@ impl ApplicationHandler for App {
                             println!("shadow bias: {bias:?}");
                             if let Err(e) = state.rebuild(&self.scene) {
                                 self.fail(event_loop, e);
-                                return;
                             }
                         }
                         KeyCode::KeyL => {
@@ -373,13 +371,11 @@ impl ApplicationHandler for App {
                 state.dragging = button_state == ElementState::Pressed;
                 state.last_cursor = None;
             }
-            WindowEvent::CursorMoved { position, .. } => {
-                if state.dragging {
-                    if let Some((x, y)) = state.last_cursor {
-                        state.control.look((position.x - x) as f32, (position.y - y) as f32);
-                    }
-                    state.last_cursor = Some((position.x, position.y));
+            WindowEvent::CursorMoved { position, .. } if state.dragging => {
+                if let Some((x, y)) = state.last_cursor {
+                    state.control.look((position.x - x) as f32, (position.y - y) as f32);
                 }
+                state.last_cursor = Some((position.x, position.y));
             }
             WindowEvent::MouseWheel { delta, .. } => {
                 let notches = match delta {
@@ -400,7 +396,7 @@ impl ApplicationHandler for App {
                 let frames = self.stats.frames;
                 if let (Some(every), Some(state)) = (self.options.resize_every, self.state.as_ref())
                     && frames > 0
-                    && frames % every == 0
+                    && frames.is_multiple_of(every)
                 {
                     let base = (self.options.width, self.options.height);
                     let k = (frames / every) % 4;
