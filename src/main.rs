@@ -133,6 +133,9 @@ enum Command {
         /// Re-render shadow maps every frame instead of once for a static scene.
         #[arg(long)]
         rerender_shadows: bool,
+        /// Render all opaque shadow layers in one layered pass (gl_Layer) instead of one per layer.
+        #[arg(long)]
+        layered_shadows: bool,
         #[command(flatten)]
         shadows: ShadowArgs,
     },
@@ -440,7 +443,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{}", ashlight::render::shadow::plan(&scene));
             Ok(())
         }
-        Some(Command::Profile { scene, size, frames, warmup, rerender_shadows, shadows }) => {
+        Some(Command::Profile { scene, size, frames, warmup, rerender_shadows, layered_shadows, shadows }) => {
             let mut scene = load(scene.as_deref())?;
             shadows.apply(&mut scene);
             let device = headless_device(gpu)?;
@@ -451,6 +454,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 warmup,
                 frames: frames.max(1),
                 rerender_shadows,
+                layered_shadows,
             };
             let report = ashlight::profile::profile(&device, &scene, &options)?;
             print!("{report}");

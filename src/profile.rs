@@ -19,6 +19,8 @@ pub struct ProfileOptions {
     pub frames: u32,
     /// Re-render the shadow maps every frame (what a scene with moving lights or casters costs).
     pub rerender_shadows: bool,
+    /// Render opaque shadow layers in one layered pass (where supported).
+    pub layered_shadows: bool,
 }
 
 /// Median and 95th percentile of a sample.
@@ -53,6 +55,9 @@ pub struct ProfileReport {
 pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
     headless.renderer.cache_shadows = !options.rerender_shadows;
+    if options.layered_shadows && !headless.renderer.set_layered_shadows(true) {
+        log::warn!("layered shadow pass not supported here (needs shaderOutputLayer); using one pass per layer");
+    }
     for _ in 0..options.warmup {
         headless.frame(scene, &scene.camera)?;
     }

@@ -14,7 +14,15 @@ use ashlight::scene::description::default_scene;
 fn profiler_reports_every_pass_consistently() {
     let scene = default_scene().expect("default scene");
     let gpu = common::gpu();
-    let options = ProfileOptions { width: 96, height: 64, samples: 4, warmup: 2, frames: 8, rerender_shadows: true };
+    let options = ProfileOptions {
+        width: 96,
+        height: 64,
+        samples: 4,
+        warmup: 2,
+        frames: 8,
+        rerender_shadows: true,
+        layered_shadows: false,
+    };
     let report = profile(&gpu.device, &scene, &options).expect("profile");
     gpu.assert_clean();
     let names: Vec<&str> = report.passes.iter().map(|p| p.0).collect();

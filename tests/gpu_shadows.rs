@@ -536,3 +536,25 @@ fn no_shadow_work_changes_nothing() {
         assert!(a.rgba == b.rgba, "{name}: the image differs from the unshadowed render");
     }
 }
+
+// If this fails, the layered shadow pass (one instanced draw per caster and light, gl_Layer per
+// view) renders different shadow maps from the pass-per-layer path it is measured against.
+#[test]
+fn layered_pass_matches_per_layer_pass() {
+    let gpu = gpu();
+    let scene =
+        cube_scene(LightKind::Point { position: Vec3::new(0.8, 3.5, 0.6) }, ShadowFilter::Pcf { size: 3 }, true);
+    let mut images = Vec::new();
+    for layered in [false, true] {
+        let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
+        if layered && !h.renderer.set_layered_shadows(true) {
+            eprintln!("skipped: this device has no shaderOutputLayer");
+            return;
+        }
+        h.renderer.debug_shadow_fractions = Some(0);
+        images.push(h.render(&scene, &scene.camera).expect("render").rgba);
+    }
+    gpu.assert_clean();
+    let differ = images[0].iter().zip(&images[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+    assert_eq!(differ, 0, "{differ} values differ between the layered and per-layer shadow passes");
+}

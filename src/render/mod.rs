@@ -295,6 +295,19 @@ impl Renderer {
         })
     }
 
+    /// Render opaque shadow layers in one layered pass (gl_Layer) instead of one pass per layer.
+    /// Returns whether the device supports it (Vulkan 1.2 `shaderOutputLayer`).
+    pub fn set_layered_shadows(&mut self, on: bool) -> bool {
+        match &mut self.shadows {
+            Some(s) if s.supports_layered() => {
+                s.use_layered = on;
+                self.shadow_maps_valid = false;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Mark the shadow maps out of date (a light or caster moved): the next frame re-renders them.
     pub fn invalidate_shadows(&mut self) {
         self.shadow_maps_valid = false;

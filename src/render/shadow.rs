@@ -407,7 +407,17 @@ fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) -> Result<R
     RenderPass::new(device, &info)
 }
 
+/// The layered alternative to one render pass per layer (measured in docs/PERF.md).
+struct Layered {
+    pipeline: Pipeline,
+    framebuffer: Framebuffer,
+    _view: ImageView,
+}
+
 pub struct Shadows {
+    layered: Option<Layered>,
+    /// Render opaque layers in one layered pass instead of one pass per layer.
+    pub use_layered: bool,
     depth_pipeline: Pipeline,
     transmit_front: Option<Pipeline>,
     transmit_back: Option<Pipeline>,
@@ -570,6 +580,54 @@ impl Shadows {
                 render_pass: depth_pass.raw,
             },
         )?;
+        let layered = if device.info.shader_output_layer {
+            let vert = ShaderModule::new(
+                device,
+                "shadow_layered.vert",
+                include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
+            )?;
+            let pipeline = Pipeline::graphics(
+                device,
+                &GraphicsDesc {
+                    vertex: &vert,
+                    fragment: None,
+                    specialization: None,
+                    vertex_bindings: &VERTEX_BINDINGS,
+                    vertex_attributes: &position_only,
+                    cull: vk::CullModeFlags::NONE,
+                    depth_test: true,
+                    depth_write: true,
+                    depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
+                    dynamic_depth_bias: true,
+                    depth_clamp: device.info.depth_clamp,
+                    blend: Blend::NoColour,
+                    samples: vk::SampleCountFlags::TYPE_1,
+                    layout: pipeline_layout.raw,
+                    render_pass: depth_pass.raw,
+                },
+            )?;
+            let n = plan.layers.len() as u32;
+            let range = vk::ImageSubresourceRange {
+                aspect_mask: vk::ImageAspectFlags::DEPTH,
+                base_mip_level: 0,
+                level_count: 1,
+                base_array_layer: 0,
+                layer_count: n,
+            };
+            let view = ImageView::new(
+                device,
+                "shadow opaque layers",
+                depth.image.raw,
+                SHADOW_FORMAT,
+                vk::ImageViewType::TYPE_2D_ARRAY,
+                range,
+            )?;
+            let extent = vk::Extent2D { width: res, height: res };
+            let framebuffer = Framebuffer::layered(device, &depth_pass, &[view.raw], extent, n)?;
+            Some(Layered { pipeline, framebuffer, _view: view })
+        } else {
+            None
+        };
         let (transmit_front, transmit_back) = match &transmit_pass {
             Some(pass) => {
                 let frag = ShaderModule::new(
@@ -616,6 +674,8 @@ impl Shadows {
         };
 
         Ok(Some(Self {
+            layered,
+            use_layered: false,
             depth_pipeline,
             transmit_front,
             transmit_back,
@@ -718,6 +778,36 @@ impl Shadows {
         Ok((res, data))
     }
 
+    /// Every opaque layer in one render pass: per light, one instanced draw per caster covers all
+    /// of that light's views (the instance index is the view, gl_Layer its layer).
+    fn record_layered(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, layered: &Layered) {
+        let d = &self.device.raw;
+        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
+        self.begin(cmd, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
+        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, layered.pipeline.raw) };
+        let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+        for info in self.plan.light_info.iter().filter(|i| i.view_count > 0) {
+            let first = info.first_view as usize;
+            let views = &self.plan.layers[first..first + info.view_count as usize];
+            let layer = &views[0];
+            set_viewport_rect(&self.device, cmd, vk::Extent2D { width: layer.size, height: layer.size });
+            unsafe { d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent)) };
+            for (i, o) in scene.objects.iter().enumerate() {
+                let seen = views.iter().any(|v| !aabb_outside(v.view.view_proj, boxes[i].0, boxes[i].1));
+                if !is_opaque_caster(scene, i) || !seen {
+                    continue;
+                }
+                self.push(cmd, &ShadowPush { model: o.transform.to_cols_array_2d(), colour: [0.0; 4], view: [0; 4] });
+                gpu.meshes[o.mesh].draw_instanced(&self.device, cmd, info.view_count, info.first_view);
+            }
+        }
+        unsafe { d.cmd_end_render_pass(cmd) };
+    }
+
+    pub fn supports_layered(&self) -> bool {
+        self.layered.is_some()
+    }
+
     pub fn has_transmittance(&self) -> bool {
         self.transmittance.is_some()
     }
@@ -789,22 +879,28 @@ impl Shadows {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
+        let layered = self.layered.as_ref().filter(|_| self.use_layered);
+        if let Some(layered) = layered {
+            self.record_layered(cmd, scene, gpu, layered);
+        }
         for (vi, layer) in self.plan.layers.iter().enumerate() {
             let v = &layer.view;
             let visible = |i: &usize| {
                 let (lo, hi) = object_aabb(scene, *i);
                 !aabb_outside(v.view_proj, lo, hi)
             };
-            let opaque: Vec<usize> =
-                (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i)).filter(visible).collect();
-            self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
-            unsafe {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                // Reversed depth: pushing a caster away from the light makes its depth smaller.
-                d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent));
+            if layered.is_none() {
+                let opaque: Vec<usize> =
+                    (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i)).filter(visible).collect();
+                self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
+                unsafe {
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
+                    // Reversed depth: pushing a caster away from the light makes its depth smaller.
+                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent));
+                }
+                self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
+                unsafe { d.cmd_end_render_pass(cmd) };
             }
-            self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
-            unsafe { d.cmd_end_render_pass(cmd) };
 
             if let (Some(t), Some(target), Some(pass), Some(front), Some(back)) =
                 (layer.transparent, &self.transmittance, &self.transmit_pass, &self.transmit_front, &self.transmit_back)

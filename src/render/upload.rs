@@ -65,13 +65,18 @@ impl GpuMesh {
     }
 
     pub fn bind_and_draw(&self, device: &Device, cmd: vk::CommandBuffer) {
+        self.draw_instanced(device, cmd, 1, 0);
+    }
+
+    /// `count` instances starting at `first` (the layered shadow pass: one per light view).
+    pub fn draw_instanced(&self, device: &Device, cmd: vk::CommandBuffer, count: u32, first: u32) {
         if self.index_count == 0 {
             return;
         }
         unsafe {
             device.raw.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             device.raw.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
-            device.raw.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
+            device.raw.cmd_draw_indexed(cmd, self.index_count, count, 0, 0, first);
         }
     }
 }

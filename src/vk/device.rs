@@ -42,6 +42,8 @@ pub struct DeviceInfo {
     pub sampler_anisotropy: bool,
     pub depth_bias_clamp: bool,
     pub depth_clamp: bool,
+    /// Vulkan 1.2 `shaderOutputLayer`: a vertex shader may write gl_Layer (layered shadow pass).
+    pub shader_output_layer: bool,
 }
 
 impl DeviceInfo {
@@ -88,6 +90,12 @@ fn describe(instance: &Instance, pd: vk::PhysicalDevice) -> DeviceInfo {
     unsafe { instance.raw.get_physical_device_properties2(pd, &mut props2) };
     let props = props2.properties;
     let features = unsafe { instance.raw.get_physical_device_features(pd) };
+    let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
+    if props.api_version >= vk::API_VERSION_1_2 {
+        unsafe { instance.raw.get_physical_device_features2(pd, &mut features2) };
+    }
+    let shader_output_layer = v12.shader_output_layer == vk::TRUE;
     let limits = props.limits;
     let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
     let valid_bits = families
@@ -115,6 +123,7 @@ fn describe(instance: &Instance, pd: vk::PhysicalDevice) -> DeviceInfo {
         sampler_anisotropy: features.sampler_anisotropy == vk::TRUE,
         depth_bias_clamp: features.depth_bias_clamp == vk::TRUE,
         depth_clamp: features.depth_clamp == vk::TRUE,
+        shader_output_layer,
     }
 }
 
@@ -181,10 +190,14 @@ impl Device {
             .depth_clamp(info.depth_clamp)
             .pipeline_statistics_query(info.pipeline_statistics);
         let extensions: Vec<*const i8> = request.extensions.iter().map(|e| e.as_ptr()).collect();
-        let device_info = vk::DeviceCreateInfo::default()
+        let mut v12 = vk::PhysicalDeviceVulkan12Features::default().shader_output_layer(info.shader_output_layer);
+        let mut device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&extensions)
             .enabled_features(&features);
+        if info.api_version >= vk::API_VERSION_1_2 {
+            device_info = device_info.push_next(&mut v12);
+        }
         let raw = unsafe { instance.raw.create_device(physical, &device_info, None) }.vk("vkCreateDevice")?;
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 

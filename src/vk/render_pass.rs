@@ -38,12 +38,23 @@ impl Framebuffer {
         attachments: &[vk::ImageView],
         extent: vk::Extent2D,
     ) -> Result<Self> {
+        Self::layered(device, pass, attachments, extent, 1)
+    }
+
+    /// A framebuffer over `layers` array layers (a vertex shader picks one with gl_Layer).
+    pub fn layered(
+        device: &Arc<Device>,
+        pass: &RenderPass,
+        attachments: &[vk::ImageView],
+        extent: vk::Extent2D,
+        layers: u32,
+    ) -> Result<Self> {
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(pass.raw)
             .attachments(attachments)
             .width(extent.width)
             .height(extent.height)
-            .layers(1);
+            .layers(layers);
         let raw = unsafe { device.raw.create_framebuffer(&info, None) }.vk("vkCreateFramebuffer")?;
         Ok(Self { raw, extent, device: device.clone() })
     }
