@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use clap::{Args, Parser, Subcommand};
 
 use ashlight::render::headless::Headless;
@@ -126,8 +126,13 @@ fn render(
     size: &SizeArgs,
     debug_shadow: Option<u32>,
 ) -> anyhow::Result<()> {
-    // Fail on a bad output name before any work is done.
+    // Fail on a bad output name, or a folder that is not there, before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("{}: the output folder `{}` does not exist", output.display(), dir.display());
+    }
     let scene = load(scene)?;
     let device = headless_device(args)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
@@ -174,8 +179,8 @@ fn render(
     if bad > 0 {
         bail!("{bad} non-finite values in the rendered image (a renderer bug); nothing written");
     }
-    ashlight::output::write_image(output, image.width, image.height, &image.rgba)
-        .with_context(|| format!("writing {}", output.display()))?;
+    // The error names the output file itself.
+    ashlight::output::write_image(output, image.width, image.height, &image.rgba)?;
     check_validation(&device)?;
     println!(
         "wrote {} ({}×{}, {} from {})",
@@ -308,8 +313,23 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_message(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes joined by `: `, leaving out a cause whose text the message already
+/// ends with: errors such as `OutputError::Io` print their source themselves, and `{:#}` would
+/// repeat it.
+fn error_message(e: &anyhow::Error) -> String {
+    let mut message = e.to_string();
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if !message.ends_with(&text) {
+            message.push_str(": ");
+            message.push_str(&text);
+        }
+    }
+    message
 }
