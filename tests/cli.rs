@@ -194,7 +194,8 @@ fn every_shipped_scene_renders_validated() {
     let dir = tempfile::tempdir().expect("a temporary folder");
     for scene in &scenes {
         let scene = scene.to_str().expect("a UTF-8 path");
-        let out = ashlight(dir.path(), &["--validate", "render", scene, "-o", "s.png", "--width", "64", "--height", "64"]);
+        let out =
+            ashlight(dir.path(), &["--validate", "render", scene, "-o", "s.png", "--width", "64", "--height", "64"]);
         assert_success(&out, &format!("--validate render {scene}"));
         let img = image::open(dir.path().join("s.png")).expect("the PNG decodes").to_rgb8();
         let first = *img.get_pixel(0, 0);
@@ -257,7 +258,10 @@ fn infinity_is_rejected() {
 fn zero_attenuation_is_rejected() {
     // Failing means 1/(a + b·d + c·d²) = 1/0 could reach the shader.
     let dir = scene_dir("[[lights]]\ntype = \"point\"\nposition = [1.0, 3.0, 1.0]\nattenuation = [0, 0, 0]\n");
-    assert_scene_fails(&dir, &["scene.toml:4:15: field `lights[0].attenuation`: attenuation [a, b, c] must not be all zero"]);
+    assert_scene_fails(
+        &dir,
+        &["scene.toml:4:15: field `lights[0].attenuation`: attenuation [a, b, c] must not be all zero"],
+    );
 }
 
 #[test]
@@ -431,8 +435,12 @@ fn output_folder_that_does_not_exist() {
     // repeats itself or hides the path.
     let dir = tempfile::tempdir().expect("a temporary folder");
     let out = ashlight(dir.path(), &["render", "-o", "nodir/out.png", "--width", "32", "--height", "32"]);
-    let stderr =
-        assert_clean_failure(dir.path(), &out, "nodir", &["error: nodir/out.png: the output folder `nodir` does not exist"]);
+    let stderr = assert_clean_failure(
+        dir.path(),
+        &out,
+        "nodir",
+        &["error: nodir/out.png: the output folder `nodir` does not exist"],
+    );
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(entries(dir.path()).is_empty());
 }
@@ -460,7 +468,8 @@ fn zero_width_is_rejected() {
 fn debug_shadow_layer_out_of_range_is_a_clear_error() {
     // Failing means a layer past the shadow array panics, reads out of bounds or writes a file.
     let dir = tempfile::tempdir().expect("a temporary folder");
-    let out = ashlight(dir.path(), &["render", "-o", "d.png", "--width", "32", "--height", "32", "--debug-shadow", "999"]);
+    let out =
+        ashlight(dir.path(), &["render", "-o", "d.png", "--width", "32", "--height", "32", "--debug-shadow", "999"]);
     assert_clean_failure(dir.path(), &out, "d.png", &["--debug-shadow 999", "shadow layer(s)", "ashlight plan"]);
 }
 

@@ -14,6 +14,8 @@ mod validate;
 #[cfg(test)]
 mod tests;
 
+pub use validate::primitive_vertex_bound;
+
 use std::io::{self, Read};
 use std::path::{Path, PathBuf};
 
@@ -54,6 +56,9 @@ pub const DEFAULT_RINGS: u32 = 16;
 pub const MIN_PRIMITIVE_SEGMENTS: u32 = 3;
 pub const MIN_PRIMITIVE_RINGS: u32 = 2;
 pub const MAX_PRIMITIVE_SEGMENTS: u32 = 1024;
+/// Most vertices all distinct primitives of a scene may have together (about 16.8 million,
+/// roughly 1 GiB of mesh data): fifteen spheres at the finest `segments` and `rings`.
+pub const MAX_PRIMITIVE_VERTICES: u64 = 1 << 24;
 
 /// S4's light defaults: colour (1.0, 0.9, 0.8), strengths ambient/diffuse/specular, attenuation.
 pub const DEFAULT_LIGHT_COLOUR: [f32; 3] = [1.0, 0.9, 0.8];

@@ -20,8 +20,8 @@ use super::raw::{
 use super::{
     AssetRef, DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_MATERIAL_NAME, DEFAULT_RINGS, DEFAULT_SEGMENTS,
     DEFAULT_SHININESS, DEFAULT_SPOT_OUTER_DEG, DEFAULT_STRENGTHS, DEFAULT_SURFACE_COLOUR, MAX_MAGNITUDE,
-    MAX_PRIMITIVE_SEGMENTS, MAX_SPOT_OUTER_DEG, MIN_PRIMITIVE_RINGS, MIN_PRIMITIVE_SEGMENTS, SPOT_INNER_FRACTION,
-    SceneDescription,
+    MAX_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_VERTICES, MAX_SPOT_OUTER_DEG, MIN_PRIMITIVE_RINGS, MIN_PRIMITIVE_SEGMENTS,
+    SPOT_INNER_FRACTION, SceneDescription,
 };
 use crate::scene::mesh::DEFAULT_CREASE_ANGLE_DEG;
 use crate::scene::primitives::Primitive;
@@ -100,6 +100,8 @@ struct Ctx<'a> {
     mesh_index: HashMap<MeshKey, usize>,
     textures: Vec<AssetRef<PathBuf>>,
     texture_index: HashMap<PathBuf, usize>,
+    /// Upper bound on the vertices of the distinct primitives so far (see `MAX_PRIMITIVE_VERTICES`).
+    primitive_vertices: u64,
 }
 
 impl Ctx<'_> {
@@ -143,6 +145,7 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
         mesh_index: HashMap::new(),
         textures: Vec::new(),
         texture_index: HashMap::new(),
+        primitive_vertices: 0,
     };
 
     let mut shading = ShadingModel::default();
@@ -520,6 +523,15 @@ fn count(v: &Spanned<i64>, min: u32, max: u32, what: &str) -> Result<u32, Fail> 
     }
 }
 
+/// At least as many vertices as `primitives::build(p)` makes (tests/fuzz_inputs.rs checks it).
+pub fn primitive_vertex_bound(p: Primitive) -> u64 {
+    match p {
+        Primitive::Sphere { segments, rings } => (u64::from(segments) + 1) * (u64::from(rings) + 1),
+        Primitive::Cone { segments } | Primitive::Cylinder { segments } => 6 * (u64::from(segments) + 1) + 2,
+        Primitive::Plane | Primitive::Cube | Primitive::Tetrahedron => 64,
+    }
+}
+
 fn object(index: usize, o: RawObject, span: Range<usize>, material: usize, ctx: &mut Ctx) -> Result<Object, Fail> {
     let mesh = match (&o.model, &o.primitive) {
         (Some(_), Some(p)) => {
@@ -588,7 +600,24 @@ fn object(index: usize, o: RawObject, span: Range<usize>, material: usize, ctx: 
                 Primitive::Cone { .. } | Primitive::Cylinder { .. } => MeshKey::Primitive(kind, segments, 0),
                 _ => MeshKey::Primitive(kind, 0, 0),
             };
-            ctx.mesh(key, MeshSource::Primitive(primitive), &p.span(), format!("objects[{index}].primitive"))
+            let distinct = ctx.meshes.len();
+            let mesh =
+                ctx.mesh(key, MeshSource::Primitive(primitive), &p.span(), format!("objects[{index}].primitive"));
+            // Each distinct segments/rings pair is its own mesh: without a budget, a few kilobytes
+            // of spheres with different `rings` would ask for gigabytes.
+            if ctx.meshes.len() > distinct {
+                ctx.primitive_vertices += primitive_vertex_bound(primitive);
+                if ctx.primitive_vertices > MAX_PRIMITIVE_VERTICES {
+                    return fail(
+                        p.span(),
+                        format!(
+                            "the scene's distinct primitives would have over {MAX_PRIMITIVE_VERTICES} vertices together; \
+                             use fewer different `segments`/`rings` values (objects with equal values share one mesh)"
+                        ),
+                    );
+                }
+            }
+            mesh
         }
     };
 
