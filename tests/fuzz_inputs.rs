@@ -1383,3 +1383,24 @@ fn primitive_vertex_bound_covers_what_build_makes() {
         assert!(bound <= 2 * built + 64, "{p:?}: bound {bound} is far above {built}");
     }
 }
+
+#[test]
+fn camera_fov_too_small_for_f32_is_refused() {
+    // Failing means `fov_y_deg = 1e-45` (positive, so it passed "> 0") reaches the camera: it is
+    // 0 radians in f32, 1/tan(0) is infinite, and every pixel would be NaN (S20). Found by
+    // fuzz_scene_mutations (all-keys.toml with `45.0` replaced by `1e-45`); fixed by
+    // MIN_FOV_Y_DEG in validate.rs.
+    for fov in ["1e-45", "1e-30", "1e-7", "0.001"] {
+        let text = format!("[camera]\nfov_y_deg = {fov}\n");
+        let e = parse_scene_str(&text, Path::new("/fuzz/fov.toml")).expect_err("refused");
+        assert!(e.to_string().starts_with("/fuzz/fov.toml:2:13: field `camera.fov_y_deg`: "), "{fov}: {e}");
+    }
+    // The smallest accepted angle and the widest, with the smallest near plane, stay finite.
+    for (fov, near) in [("0.01", "1e-45"), ("179.999", "1e-45"), ("0.01", "1e7"), ("45", "1e-38")] {
+        let text = format!("[camera]\nfov_y_deg = {fov}\nnear = {near}\n");
+        let d = parse_scene_str(&text, Path::new("/fuzz/fov.toml")).unwrap_or_else(|e| panic!("{fov}, {near}: {e}"));
+        for aspect in [1.0 / 16384.0, 1.0, 16384.0] {
+            assert!(d.camera.view_projection(aspect).is_finite(), "fov {fov}, near {near}, aspect {aspect}");
+        }
+    }
+}

@@ -44,6 +44,9 @@ pub const MAX_MAGNITUDE: f32 = 1.0e7;
 /// would mirror it and turn its triangles inside out.
 pub const MIN_SCALE: f32 = 1.0e-6;
 pub const MAX_SCALE: f32 = 1.0e6;
+/// Smallest accepted `camera.fov_y_deg`: narrower views make the projection's 1/tan(fov/2)
+/// overflow f32 (or divide by zero once the angle underflows to 0 radians).
+pub const MIN_FOV_Y_DEG: f32 = 0.01;
 /// Spot cone half-angles must stay below this: a perspective shadow view needs fov < 180°.
 pub const MAX_SPOT_OUTER_DEG: f32 = 90.0;
 /// `outer_deg` when a spot light gives none; `inner_deg` defaults to this fraction of outer.

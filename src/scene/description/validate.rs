@@ -20,8 +20,8 @@ use super::raw::{
 use super::{
     AssetRef, DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_MATERIAL_NAME, DEFAULT_RINGS, DEFAULT_SEGMENTS,
     DEFAULT_SHININESS, DEFAULT_SPOT_OUTER_DEG, DEFAULT_STRENGTHS, DEFAULT_SURFACE_COLOUR, MAX_MAGNITUDE,
-    MAX_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_VERTICES, MAX_SPOT_OUTER_DEG, MIN_PRIMITIVE_RINGS, MIN_PRIMITIVE_SEGMENTS,
-    SPOT_INNER_FRACTION, SceneDescription,
+    MAX_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_VERTICES, MAX_SPOT_OUTER_DEG, MIN_FOV_Y_DEG, MIN_PRIMITIVE_RINGS,
+    MIN_PRIMITIVE_SEGMENTS, SPOT_INNER_FRACTION, SceneDescription,
 };
 use crate::scene::mesh::DEFAULT_CREASE_ANGLE_DEG;
 use crate::scene::primitives::Primitive;
@@ -273,8 +273,15 @@ fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
     let mut fov_y_deg = d.fov_y_deg;
     if let Some(f) = &raw.fov_y_deg {
         fov_y_deg = f.get_ref().0;
-        if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-            return fail(f.span(), format!("must lie strictly between 0 and 180 degrees, found {fov_y_deg}"));
+        // A tiny positive angle is not enough: below MIN_FOV_Y_DEG, 1/tan(fov/2) overflows f32
+        // (1e-45 degrees is 0 radians in f32) and the projection turns infinite (S20).
+        if !(fov_y_deg >= MIN_FOV_Y_DEG && fov_y_deg < 180.0) {
+            return fail(
+                f.span(),
+                format!(
+                    "must lie strictly between 0 and 180 degrees (and be at least {MIN_FOV_Y_DEG}), found {fov_y_deg}"
+                ),
+            );
         }
     }
     let mut near = d.near;
