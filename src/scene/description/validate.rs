@@ -275,7 +275,7 @@ fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
         fov_y_deg = f.get_ref().0;
         // A tiny positive angle is not enough: below MIN_FOV_Y_DEG, 1/tan(fov/2) overflows f32
         // (1e-45 degrees is 0 radians in f32) and the projection turns infinite (S20).
-        if !(fov_y_deg >= MIN_FOV_Y_DEG && fov_y_deg < 180.0) {
+        if !(MIN_FOV_Y_DEG..180.0).contains(&fov_y_deg) {
             return fail(
                 f.span(),
                 format!(
