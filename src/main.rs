@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use clap::{Args, Parser, Subcommand};
 
 use ashlight::render::headless::Headless;
@@ -251,8 +251,13 @@ fn render(
     debug_shadow: Option<u32>,
     shadows: &ShadowArgs,
 ) -> anyhow::Result<()> {
-    // Fail on a bad output name before any work is done.
+    // Fail on a bad output name, or a folder that is not there, before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("{}: the output folder `{}` does not exist", output.display(), dir.display());
+    }
     let mut scene = load(scene)?;
     shadows.apply(&mut scene);
     let device = headless_device(args)?;
@@ -300,8 +305,8 @@ fn render(
     if bad > 0 {
         bail!("{bad} non-finite values in the rendered image (a renderer bug); nothing written");
     }
-    ashlight::output::write_image(output, image.width, image.height, &image.rgba)
-        .with_context(|| format!("writing {}", output.display()))?;
+    // The error names the output file itself.
+    ashlight::output::write_image(output, image.width, image.height, &image.rgba)?;
     check_validation(&device)?;
     println!(
         "wrote {} ({}×{}, {} from {})",
@@ -528,8 +533,23 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_message(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes joined by `: `, leaving out a cause whose text the message already
+/// ends with: errors such as `OutputError::Io` print their source themselves, and `{:#}` would
+/// repeat it.
+fn error_message(e: &anyhow::Error) -> String {
+    let mut message = e.to_string();
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if !message.ends_with(&text) {
+            message.push_str(": ");
+            message.push_str(&text);
+        }
+    }
+    message
 }

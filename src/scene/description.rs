@@ -14,6 +14,8 @@ mod validate;
 #[cfg(test)]
 mod tests;
 
+pub use validate::primitive_vertex_bound;
+
 use std::io::{self, Read};
 use std::path::{Path, PathBuf};
 
@@ -42,6 +44,9 @@ pub const MAX_MAGNITUDE: f32 = 1.0e7;
 /// would mirror it and turn its triangles inside out.
 pub const MIN_SCALE: f32 = 1.0e-6;
 pub const MAX_SCALE: f32 = 1.0e6;
+/// Smallest accepted `camera.fov_y_deg`: narrower views make the projection's 1/tan(fov/2)
+/// overflow f32 (or divide by zero once the angle underflows to 0 radians).
+pub const MIN_FOV_Y_DEG: f32 = 0.01;
 /// Spot cone half-angles must stay below this: a perspective shadow view needs fov < 180°.
 pub const MAX_SPOT_OUTER_DEG: f32 = 90.0;
 /// `outer_deg` when a spot light gives none; `inner_deg` defaults to this fraction of outer.
@@ -54,6 +59,9 @@ pub const DEFAULT_RINGS: u32 = 16;
 pub const MIN_PRIMITIVE_SEGMENTS: u32 = 3;
 pub const MIN_PRIMITIVE_RINGS: u32 = 2;
 pub const MAX_PRIMITIVE_SEGMENTS: u32 = 1024;
+/// Most vertices all distinct primitives of a scene may have together (about 16.8 million,
+/// roughly 1 GiB of mesh data): fifteen spheres at the finest `segments` and `rings`.
+pub const MAX_PRIMITIVE_VERTICES: u64 = 1 << 24;
 
 /// S4's light defaults: colour (1.0, 0.9, 0.8), strengths ambient/diffuse/specular, attenuation.
 pub const DEFAULT_LIGHT_COLOUR: [f32; 3] = [1.0, 0.9, 0.8];
