@@ -421,8 +421,7 @@ fn reference(
     };
     let start = std::time::Instant::now();
     let image = ashlight::reference::render(&scene, &options);
-    ashlight::output::write_image(output, width, height, &image.to_rgba_f32())
-        .with_context(|| format!("writing {}", output.display()))?;
+    ashlight::output::write_image(output, width, height, &image.to_rgba_f32())?;
     println!(
         "wrote {} ({width}×{height}, {spp} spp, CPU reference of {}, {:.1} s)",
         output.display(),
