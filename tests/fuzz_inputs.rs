@@ -894,7 +894,7 @@ const OBJ_SUBSTITUTES: &[&str] = &[
 /// Mesh invariants every consumer relies on.
 fn check_mesh(m: &Mesh) -> Result<(), TestCaseError> {
     let n = m.positions.len();
-    require(!m.indices.is_empty() && m.indices.len() % 3 == 0, || format!("{} indices", m.indices.len()))?;
+    require(!m.indices.is_empty() && m.indices.len().is_multiple_of(3), || format!("{} indices", m.indices.len()))?;
     require(m.normals.len() == n && m.uvs.len() == n, || {
         format!("{n} positions, {} normals, {} uvs", m.normals.len(), m.uvs.len())
     })?;
