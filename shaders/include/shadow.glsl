@@ -26,15 +26,14 @@ layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray
 // the bilinear tap and normal offset), so taps stay inside the view's margin.
 const float MAX_FILTER_RADIUS = 6.0;
 
-// The first four taps lie near the rim in four directions: when they agree, the fragment is far
-// from any edge and the other twelve are skipped (early bail-out; the answer is 0 or 1 anyway).
-const vec2 POISSON[16] = vec2[](
-    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725), vec2(0.97484398, 0.75648379),
-    vec2(-0.24188840, 0.99706507), vec2(-0.09418410, -0.92938870), vec2(0.34495938, 0.29387760),
-    vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464), vec2(-0.38277543, 0.27676845),
-    vec2(0.44323325, -0.97511554), vec2(0.53742981, -0.47373420), vec2(-0.26496911, -0.41893023),
-    vec2(0.79197514, 0.19090188), vec2(-0.81409955, 0.91437590), vec2(0.19984126, 0.78641367),
-    vec2(0.14383161, -0.14100790));
+// Tap i of n on a Vogel (golden-angle) disc of unit radius, rotated by `angle`. Computed rather
+// than read from a constant array: a dynamically indexed array becomes per-invocation scratch
+// memory on some drivers (lavapipe), which cost more than the taps themselves.
+vec2 disc_tap(int i, int n, float angle) {
+    float r = sqrt((float(i) + 0.5) / float(n));
+    float a = float(i) * 2.39996323 + angle;
+    return r * vec2(cos(a), sin(a));
+}
 
 // Which view of `light` covers p: the cube face of p's major axis for point lights.
 uint shadow_view_index(Light light, vec3 p) {
@@ -119,20 +118,21 @@ void add_tap(inout Taps t, vec2 uv, float layer, float depth, float t_layer) {
 #endif
 }
 
-// 16 rotated Poisson taps of radius `radius` texels.
+// 16 taps on a disc of radius `radius` texels, rotated per pixel. The four outermost taps (at
+// golden-angle steps, so in four different directions) go first: when they agree the fragment
+// is far from any edge and the other twelve are skipped (early bail-out).
 Taps poisson_taps(vec2 uv, float layer, float depth, float radius, float res, float t_layer) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
-    mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
     Taps t = Taps(0.0, vec4(0.0), 0.0);
-    for (int i = 0; i < 4; ++i) {
-        add_tap(t, uv + rot * POISSON[i] * (radius / res), layer, depth, t_layer);
+    for (int i = 12; i < 16; ++i) {
+        add_tap(t, uv + disc_tap(i, 16, angle) * (radius / res), layer, depth, t_layer);
     }
     if (t.lit == 0.0 || t.lit == 4.0) {
         t.lit /= 4.0;
         return t;
     }
-    for (int i = 4; i < 16; ++i) {
-        add_tap(t, uv + rot * POISSON[i] * (radius / res), layer, depth, t_layer);
+    for (int i = 0; i < 12; ++i) {
+        add_tap(t, uv + disc_tap(i, 16, angle) * (radius / res), layer, depth, t_layer);
     }
     t.lit /= 16.0;
     return t;
@@ -144,11 +144,10 @@ Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_la
     float radius = sv.extra.x;
     float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
-    mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
     float blockers = 0.0;
     float blocker_depth = 0.0;
     for (int i = 0; i < 16; ++i) {
-        vec2 o = rot * POISSON[i] * (search / res);
+        vec2 o = disc_tap(i, 16, angle) * (search / res);
         float d = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
         if (d > sc.depth) {
             blockers += 1.0;
