@@ -345,6 +345,8 @@ fn measure_point(
     let mut scene = base.scene.clone();
     point.apply(&mut scene);
     let mut headless = Headless::new(device, &scene, options.width, options.height, point.samples)?;
+    // The sweep measures what each setting costs, shadow passes included: no caching.
+    headless.renderer.cache_shadows = false;
     let samples_used = headless.renderer.samples();
     let image = headless.render(&scene, &scene.camera)?;
     let metrics = compare(&image.rgba, reference, image.width, image.height, None)?;
