@@ -21,7 +21,7 @@ use super::gpu_types::{GpuShadowView, LightShadowInfo, ShadowPush};
 use super::light_views::{LightView, Projection, views_of};
 use super::upload::SceneGpu;
 use crate::scene::{ColourSource, LightKind, Scene, ShadowBias, ShadowFilter};
-use crate::vk::commands::one_shot;
+use crate::vk::commands::{ImageState, image_barrier, one_shot};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
 use crate::vk::image::ImageDesc;
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport_rect};
@@ -294,31 +294,7 @@ impl LayeredTarget {
         let raw = self.image.raw;
         let is_depth = range.aspect_mask.contains(vk::ImageAspectFlags::DEPTH);
         one_shot(device, |cmd| unsafe {
-            let barrier = |old, new, src, dst| {
-                [vk::ImageMemoryBarrier::default()
-                    .old_layout(old)
-                    .new_layout(new)
-                    .src_access_mask(src)
-                    .dst_access_mask(dst)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .image(raw)
-                    .subresource_range(range)]
-            };
-            device.raw.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &barrier(
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::TRANSFER_WRITE,
-                ),
-            );
+            image_barrier(device, cmd, raw, range, ImageState::UNDEFINED, ImageState::TRANSFER_DST);
             if is_depth {
                 device.raw.cmd_clear_depth_stencil_image(
                     cmd,
@@ -336,20 +312,7 @@ impl LayeredTarget {
                     &[range],
                 );
             }
-            device.raw.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &barrier(
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::SHADER_READ,
-                ),
-            );
+            image_barrier(device, cmd, raw, range, ImageState::TRANSFER_DST, ImageState::SAMPLED);
         })
     }
 }
@@ -558,54 +521,39 @@ impl Shadows {
         let vert =
             ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
         let position_only = [VERTEX_ATTRIBUTES[0]];
-        let depth_pipeline = Pipeline::graphics(
-            device,
-            &GraphicsDesc {
-                vertex: &vert,
-                fragment: None,
-                specialization: None,
-                vertex_bindings: &VERTEX_BINDINGS,
-                vertex_attributes: &position_only,
-                // Both faces cast: open meshes and planes shadow from either side.
-                cull: vk::CullModeFlags::NONE,
-                depth_test: true,
-                depth_write: true,
-                depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
-                dynamic_depth_bias: true,
-                // Casters between the light and its near plane still cast (pancaking).
-                depth_clamp: device.info.depth_clamp,
-                blend: Blend::NoColour,
-                samples: vk::SampleCountFlags::TYPE_1,
-                layout: pipeline_layout.raw,
-                render_pass: depth_pass.raw,
-            },
-        )?;
-        let layered = if device.info.shader_output_layer {
-            let vert = ShaderModule::new(
-                device,
-                "shadow_layered.vert",
-                include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
-            )?;
-            let pipeline = Pipeline::graphics(
+        // The depth-only pipeline, for the pass-per-layer vertex shader or the layered one.
+        let depth_only = |vertex: &ShaderModule| {
+            Pipeline::graphics(
                 device,
                 &GraphicsDesc {
-                    vertex: &vert,
+                    vertex,
                     fragment: None,
                     specialization: None,
                     vertex_bindings: &VERTEX_BINDINGS,
                     vertex_attributes: &position_only,
+                    // Both faces cast: open meshes and planes shadow from either side.
                     cull: vk::CullModeFlags::NONE,
                     depth_test: true,
                     depth_write: true,
                     depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
                     dynamic_depth_bias: true,
+                    // Casters between the light and its near plane still cast (pancaking).
                     depth_clamp: device.info.depth_clamp,
                     blend: Blend::NoColour,
                     samples: vk::SampleCountFlags::TYPE_1,
                     layout: pipeline_layout.raw,
                     render_pass: depth_pass.raw,
                 },
+            )
+        };
+        let depth_pipeline = depth_only(&vert)?;
+        let layered = if device.info.shader_output_layer {
+            let vert = ShaderModule::new(
+                device,
+                "shadow_layered.vert",
+                include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
             )?;
+            let pipeline = depth_only(&vert)?;
             let n = plan.layers.len() as u32;
             let range = vk::ImageSubresourceRange {
                 aspect_mask: vk::ImageAspectFlags::DEPTH,
@@ -717,32 +665,9 @@ impl Shadows {
         let image = self.depth.image.raw;
         let d = &self.device.raw;
         one_shot(&self.device, |cmd| unsafe {
-            let barrier = |old, new, src, dst| {
-                [vk::ImageMemoryBarrier::default()
-                    .old_layout(old)
-                    .new_layout(new)
-                    .src_access_mask(src)
-                    .dst_access_mask(dst)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .image(image)
-                    .subresource_range(range)]
-            };
-            // The earlier frame finished (the caller waited); only layouts change here.
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &barrier(
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::TRANSFER_READ,
-                ),
-            );
+            // The earlier frame finished (the caller waited); the copy only waits for layouts.
+            let sampled_before = ImageState { access: vk::AccessFlags::empty(), ..ImageState::SAMPLED };
+            image_barrier(&self.device, cmd, image, range, sampled_before, ImageState::TRANSFER_SRC);
             let region = [vk::BufferImageCopy {
                 buffer_offset: 0,
                 buffer_row_length: 0,
@@ -757,22 +682,21 @@ impl Shadows {
                 image_extent: vk::Extent3D { width: res, height: res, depth: 1 },
             }];
             d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &region);
+            // The copy's writes reach the host; the layer goes back to being sampled.
+            let host = [vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)];
             d.cmd_pipeline_barrier(
                 cmd,
                 vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::HOST,
+                vk::PipelineStageFlags::HOST,
                 vk::DependencyFlags::empty(),
-                &[vk::MemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::HOST_READ)],
+                &host,
                 &[],
-                &barrier(
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::SHADER_READ,
-                ),
+                &[],
             );
+            let read_done = ImageState { access: vk::AccessFlags::empty(), ..ImageState::TRANSFER_SRC };
+            image_barrier(&self.device, cmd, image, range, read_done, ImageState::SAMPLED);
         })?;
         let data = buffer.mapped().map(|b| bytemuck::cast_slice::<u8, f32>(b).to_vec()).unwrap_or_default();
         Ok((res, data))

@@ -61,6 +61,66 @@ pub fn one_shot(device: &Arc<Device>, record: impl FnOnce(vk::CommandBuffer)) ->
     }
 }
 
+/// One side of an image layout transition: the layout, and the stage and access that must
+/// finish before it (source side) or wait for it (destination side).
+#[derive(Clone, Copy, Debug)]
+pub struct ImageState {
+    pub layout: vk::ImageLayout,
+    pub stage: vk::PipelineStageFlags,
+    pub access: vk::AccessFlags,
+}
+
+impl ImageState {
+    /// Contents discarded: the first use of an image.
+    pub const UNDEFINED: Self = Self {
+        layout: vk::ImageLayout::UNDEFINED,
+        stage: vk::PipelineStageFlags::TOP_OF_PIPE,
+        access: vk::AccessFlags::empty(),
+    };
+    /// Written by a copy or clear.
+    pub const TRANSFER_DST: Self = Self {
+        layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        stage: vk::PipelineStageFlags::TRANSFER,
+        access: vk::AccessFlags::TRANSFER_WRITE,
+    };
+    /// Read by a copy.
+    pub const TRANSFER_SRC: Self = Self {
+        layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        stage: vk::PipelineStageFlags::TRANSFER,
+        access: vk::AccessFlags::TRANSFER_READ,
+    };
+    /// Sampled by fragment shaders.
+    pub const SAMPLED: Self = Self {
+        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        stage: vk::PipelineStageFlags::FRAGMENT_SHADER,
+        access: vk::AccessFlags::SHADER_READ,
+    };
+}
+
+/// The one helper for image barriers outside render passes (render-pass hazards are subpass
+/// dependencies next to their pass).
+pub fn image_barrier(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    from: ImageState,
+    to: ImageState,
+) {
+    let barrier = [vk::ImageMemoryBarrier::default()
+        .src_access_mask(from.access)
+        .dst_access_mask(to.access)
+        .old_layout(from.layout)
+        .new_layout(to.layout)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(range)];
+    unsafe {
+        device.raw.cmd_pipeline_barrier(cmd, from.stage, to.stage, vk::DependencyFlags::empty(), &[], &[], &barrier)
+    };
+}
+
 /// A device-local buffer holding `data`, filled through a staging buffer.
 pub fn upload_buffer(device: &Arc<Device>, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
     let staging = Buffer::with_data(
@@ -121,24 +181,7 @@ pub fn upload_image(device: &Arc<Device>, name: &str, desc: ImageDesc, levels: &
     let image = Image::new(device, name, desc)?;
     let range = image.full_range();
     one_shot(device, |cmd| unsafe {
-        let to_transfer = [vk::ImageMemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::empty())
-            .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .old_layout(vk::ImageLayout::UNDEFINED)
-            .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(image.raw)
-            .subresource_range(range)];
-        device.raw.cmd_pipeline_barrier(
-            cmd,
-            vk::PipelineStageFlags::TOP_OF_PIPE,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::DependencyFlags::empty(),
-            &[],
-            &[],
-            &to_transfer,
-        );
+        image_barrier(device, cmd, image.raw, range, ImageState::UNDEFINED, ImageState::TRANSFER_DST);
         let regions: Vec<vk::BufferImageCopy> = offsets
             .iter()
             .enumerate()
@@ -168,24 +211,7 @@ pub fn upload_image(device: &Arc<Device>, name: &str, desc: ImageDesc, levels: &
             &regions,
         );
         // Copies complete before fragment shaders sample the texture.
-        let to_read = [vk::ImageMemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ)
-            .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-            .new_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(image.raw)
-            .subresource_range(range)];
-        device.raw.cmd_pipeline_barrier(
-            cmd,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::PipelineStageFlags::FRAGMENT_SHADER,
-            vk::DependencyFlags::empty(),
-            &[],
-            &[],
-            &to_read,
-        );
+        image_barrier(device, cmd, image.raw, range, ImageState::TRANSFER_DST, ImageState::SAMPLED);
     })?;
     Ok(image)
 }
