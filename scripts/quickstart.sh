@@ -25,12 +25,13 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then
-  if [ -x "$HOME/.cargo/bin/cargo" ]; then
-    export PATH="$HOME/.cargo/bin:$PATH"
-  else
-    echo "cargo not found: install Rust (https://rustup.rs), then run this again" >&2
-    exit 1
+  if [ ! -x "$HOME/.cargo/bin/cargo" ]; then
+    # A fresh machine: install the Rust toolchain this project is built with, for this user.
+    command -v curl >/dev/null 2>&1 || { sudo=""; [ "$(id -u)" -ne 0 ] && sudo="sudo"; $sudo apt-get install -y -qq curl ca-certificates; }
+    echo "installing Rust 1.95 with rustup (https://rustup.rs) into $HOME/.cargo"
+    curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal --default-toolchain 1.95.0
   fi
+  export PATH="$HOME/.cargo/bin:$PATH"
 fi
 
 case "$mode" in
