@@ -484,3 +484,22 @@ fn failed_render_keeps_the_existing_output() {
     assert_eq!(std::fs::read(&target).expect("the marker is there"), b"marker: the previous image");
     assert_eq!(entries(dir.path()), ["out.png", "scene.toml"]);
 }
+
+// If this fails, a machine without a Vulkan driver gets a confusing failure instead of one clear
+// message naming the package to install (and a render would leave a file or panic).
+#[test]
+fn no_vulkan_driver_says_what_to_install() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for args in [&["info"][..], &["render", "-o", "out.png", "--width", "32", "--height", "32"][..]] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ashlight"))
+            .args(args)
+            .current_dir(dir.path())
+            // Point the loader at driver manifests that do not exist: no driver at all.
+            .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+            .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+            .env_remove("ASHLIGHT_VALIDATION")
+            .output()
+            .expect("the ashlight binary runs");
+        assert_clean_failure(dir.path(), &out, "out.png", &["no Vulkan driver", "mesa-vulkan-drivers"]);
+    }
+}

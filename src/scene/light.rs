@@ -119,3 +119,58 @@ impl Light {
         if m > 0.0 { self.diffuse / m } else { Vec3::ONE }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spot() -> Light {
+        Light {
+            name: "s".into(),
+            kind: LightKind::Spot { position: Vec3::ZERO, direction: Vec3::NEG_Y, inner_deg: 20.0, outer_deg: 30.0 },
+            ambient: Vec3::ONE,
+            diffuse: Vec3::ONE,
+            specular: Vec3::ONE,
+            k_ambient: 0.1,
+            k_diffuse: 1.0,
+            k_specular: 1.0,
+            attenuation: [1.0, 0.09, 0.032],
+            cast_shadows: false,
+            marker: false,
+            shadow: LightShadow::default(),
+        }
+    }
+
+    // If this fails, lights fall off with distance differently from S1's 1/(a + b·d + c·d²).
+    #[test]
+    fn attenuation_is_the_quadratic_of_s1() {
+        let l = spot();
+        assert_eq!(l.attenuation_at(0.0), 1.0);
+        let d = 3.0f32;
+        assert!((l.attenuation_at(d) - 1.0 / (1.0 + 0.09 * d + 0.032 * d * d)).abs() < 1e-7);
+        let sun = Light { kind: LightKind::Directional { direction: Vec3::NEG_Y }, ..spot() };
+        assert_eq!(sun.attenuation_at(1e6), 1.0, "directional lights are not attenuated");
+    }
+
+    // If this fails, the spot cone has a hard edge or the wrong extent (S3): full inside the
+    // inner angle, nothing outside the outer angle, a smooth monotonic step between.
+    #[test]
+    fn spot_falloff_is_smooth_between_inner_and_outer() {
+        let l = spot();
+        let at = |deg: f32| {
+            let a = deg.to_radians();
+            l.spot_factor(Vec3::new(a.sin(), -a.cos(), 0.0))
+        };
+        assert_eq!(at(0.0), 1.0);
+        assert_eq!(at(19.9), 1.0);
+        assert_eq!(at(30.1), 0.0);
+        let mut last = 1.0;
+        for tenth in 200..=300 {
+            let f = at(tenth as f32 / 10.0);
+            assert!(f <= last + 1e-6, "monotonic at {}°", tenth as f32 / 10.0);
+            last = f;
+        }
+        // Smoothstep: zero slope at both ends, half way at the middle of the cosines.
+        assert!(at(20.2) > 0.99 && at(29.8) < 0.01);
+    }
+}
