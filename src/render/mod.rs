@@ -176,6 +176,8 @@ pub struct Renderer {
     /// Depth layers rendered by the last recorded frame (0 when the cache was used).
     pub shadow_layers_rendered: u32,
     scene_radius: f32,
+    /// World-space object centres, computed once (the plan sorts by them every frame).
+    centres: Vec<glam::Vec3>,
     device: Arc<Device>,
 }
 
@@ -265,12 +267,8 @@ impl Renderer {
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
 
-        let scene_radius = scene
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(i, _)| plan::object_centre(scene, i).length())
-            .fold(1.0f32, f32::max);
+        let centres: Vec<glam::Vec3> = (0..scene.objects.len()).map(|i| plan::object_centre(scene, i)).collect();
+        let scene_radius = centres.iter().map(|c| c.length()).fold(1.0f32, f32::max);
 
         Ok(Self {
             shadows,
@@ -291,6 +289,7 @@ impl Renderer {
             shadow_maps_valid: false,
             shadow_layers_rendered: 0,
             scene_radius,
+            centres,
             device: device.clone(),
         })
     }
@@ -341,7 +340,7 @@ impl Renderer {
         camera: &Camera,
         mut timestamps: Option<&mut Timestamps>,
     ) -> Result<FramePlan> {
-        let plan = FramePlan::new(scene, camera.position);
+        let plan = FramePlan::with_centres(scene, camera.position, &self.centres);
         let extent = targets.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         let mut uniforms = FrameUniforms::new(

@@ -36,7 +36,13 @@ pub fn object_centre(scene: &Scene, object: usize) -> Vec3 {
 
 impl FramePlan {
     pub fn new(scene: &Scene, eye: Vec3) -> Self {
-        let distance = |i: usize| object_centre(scene, i).distance_squared(eye);
+        let centres: Vec<Vec3> = (0..scene.objects.len()).map(|i| object_centre(scene, i)).collect();
+        Self::with_centres(scene, eye, &centres)
+    }
+
+    /// The plan from precomputed object centres (the renderer computes them once per scene).
+    pub fn with_centres(scene: &Scene, eye: Vec3, centres: &[Vec3]) -> Self {
+        let distance = |i: usize| centres[i].distance_squared(eye);
         let mut opaque: Vec<(f32, usize)> = Vec::new();
         let mut transparent: Vec<(f32, usize)> = Vec::new();
         for (i, o) in scene.objects.iter().enumerate() {

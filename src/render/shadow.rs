@@ -397,6 +397,9 @@ pub struct Shadows {
     _views: Buffer,
     _samplers: Vec<Sampler>,
     pub plan: ShadowPlan,
+    /// World-space bounds of every object, computed once: culling casters per view must not walk
+    /// every vertex every frame.
+    bounds: Vec<(Vec3, Vec3)>,
     device: Arc<Device>,
 }
 
@@ -639,6 +642,7 @@ impl Shadows {
             _views: views_buffer,
             _samplers: vec![compare, raw, colour],
             plan,
+            bounds: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(),
             device: device.clone(),
         }))
     }
@@ -709,7 +713,7 @@ impl Shadows {
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         self.begin(cmd, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
         unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, layered.pipeline.raw) };
-        let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+        let boxes = &self.bounds;
         for info in self.plan.light_info.iter().filter(|i| i.view_count > 0) {
             let first = info.first_view as usize;
             let views = &self.plan.layers[first..first + info.view_count as usize];
@@ -810,7 +814,7 @@ impl Shadows {
         for (vi, layer) in self.plan.layers.iter().enumerate() {
             let v = &layer.view;
             let visible = |i: &usize| {
-                let (lo, hi) = object_aabb(scene, *i);
+                let (lo, hi) = self.bounds[*i];
                 !aabb_outside(v.view_proj, lo, hi)
             };
             if layered.is_none() {
@@ -833,7 +837,7 @@ impl Shadows {
                     .filter(|&i| is_transparent_caster(scene, i))
                     .filter(visible)
                     .map(|i| {
-                        let (lo, hi) = object_aabb(scene, i);
+                        let (lo, hi) = self.bounds[i];
                         let centre = (lo + hi) * 0.5;
                         let distance = match scene.lights[v.light].kind {
                             LightKind::Directional { direction } => centre.dot(direction),
