@@ -116,6 +116,9 @@ enum Command {
         /// Change the window size every K frames (swapchain recreation stress test).
         #[arg(long, value_name = "K")]
         resize_every: Option<u64>,
+        /// Render continuously instead of only when something changed (for profiling).
+        #[arg(long)]
+        continuous: bool,
     },
     /// List Vulkan devices and the limits the renderer relies on.
     Info,
@@ -325,6 +328,7 @@ fn view(
     size: &SizeArgs,
     frames: Option<u64>,
     resize_every: Option<u64>,
+    continuous: bool,
 ) -> anyhow::Result<()> {
     if !ashlight::viewer::display_available() {
         bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set (use `ashlight render` without a window)");
@@ -340,6 +344,7 @@ fn view(
             device_index: args.device,
             max_frames: frames,
             resize_every,
+            continuous,
         },
     )?;
     println!("viewer: {} frames, {} swapchain recreations", stats.frames, stats.swapchain_recreations);
@@ -437,8 +442,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Render { scene, output, size, debug_shadow, shadows }) => {
             render(gpu, scene.as_deref(), &output, &size, debug_shadow, &shadows)
         }
-        Some(Command::View { scene, size, frames, resize_every }) => {
-            view(gpu, scene.as_deref(), &size, frames, resize_every)
+        Some(Command::View { scene, size, frames, resize_every, continuous }) => {
+            view(gpu, scene.as_deref(), &size, frames, resize_every, continuous)
         }
         Some(Command::Info) => info(gpu),
         Some(Command::Plan { scene }) => {
@@ -515,7 +520,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         None => {
             let size = SizeArgs { width: 1280, height: 720, samples: 4 };
             if ashlight::viewer::display_available() {
-                view(gpu, None, &size, None, None)
+                view(gpu, None, &size, None, None, false)
             } else {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"

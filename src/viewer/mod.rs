@@ -40,6 +40,16 @@ pub struct ViewerOptions {
     pub max_frames: Option<u64>,
     /// Request a new window size every this many frames (a stress test of swapchain recreation).
     pub resize_every: Option<u64>,
+    /// Render every frame even when nothing changed (profiling); otherwise a frame is rendered
+    /// only after input, a resize, or while a movement key is held (S21).
+    pub continuous: bool,
+}
+
+impl ViewerOptions {
+    /// Driven runs (a frame count or resizes) and profiling render every frame.
+    fn continuous(&self) -> bool {
+        self.continuous || self.max_frames.is_some() || self.resize_every.is_some()
+    }
 }
 
 /// What a run did, for tests and the exit message.
@@ -59,7 +69,7 @@ pub fn display_available() -> bool {
 
 pub fn run(scene: Scene, options: ViewerOptions) -> anyhow::Result<ViewerStats> {
     let event_loop = EventLoop::new().context("cannot connect to the window system")?;
-    event_loop.set_control_flow(ControlFlow::Poll);
+    event_loop.set_control_flow(if options.continuous() { ControlFlow::Poll } else { ControlFlow::Wait });
     let mut app = App { scene, options, state: None, error: None, stats: ViewerStats::default() };
     event_loop.run_app(&mut app).context("window event loop")?;
     if let Some(e) = app.error.take() {
@@ -96,6 +106,8 @@ struct State {
     title_timer: Instant,
     frame_ms: Vec<f32>,
     needs_recreate: bool,
+    /// Something changed since the last frame (input, camera, settings): render one more.
+    dirty: bool,
     screenshot_count: u32,
 }
 
@@ -152,6 +164,7 @@ impl App {
             title_timer: Instant::now(),
             frame_ms: Vec::new(),
             needs_recreate: false,
+            dirty: true,
             screenshot_count: 0,
         })
     }
@@ -299,6 +312,9 @@ impl ApplicationHandler for App {
         let Some(state) = self.state.as_mut() else {
             return;
         };
+        if !matches!(event, WindowEvent::RedrawRequested) {
+            state.dirty = true;
+        }
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(_) => state.needs_recreate = true,
@@ -386,7 +402,10 @@ impl ApplicationHandler for App {
             }
             WindowEvent::RedrawRequested => {
                 match state.draw(&self.scene, &mut self.stats) {
-                    Ok(true) => self.stats.frames += 1,
+                    Ok(true) => {
+                        self.stats.frames += 1;
+                        state.dirty = false;
+                    }
                     Ok(false) => {}
                     Err(e) => {
                         self.fail(event_loop, e);
@@ -412,7 +431,10 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(state) = &self.state {
+        let continuous = self.options.continuous();
+        if let Some(state) = &self.state
+            && (continuous || state.motion_keys.iter().any(|&k| k) || state.needs_recreate || state.dirty)
+        {
             state.window.request_redraw();
         }
     }
