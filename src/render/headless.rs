@@ -11,6 +11,7 @@ use super::Renderer;
 use super::plan::FramePlan;
 use super::targets::{Consumer, Targets};
 use crate::scene::{Camera, Scene};
+use crate::vk::commands::transfer_to_host_barrier;
 use crate::vk::frame::Frames;
 use crate::vk::query::PassTime;
 use crate::vk::{Buffer, Device, Error, Result};
@@ -127,20 +128,9 @@ impl Headless {
                     self.readback.raw,
                     &region,
                 );
-                // The copy's writes must be visible to the host read after the fence.
-                let barrier = [vk::MemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::HOST_READ)];
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::HOST,
-                    vk::DependencyFlags::empty(),
-                    &barrier,
-                    &[],
-                    &[],
-                );
             }
+            // The copy's writes must be visible to the host read after the fence.
+            transfer_to_host_barrier(&self.device, cmd);
         }
         Ok((plan, times))
     }

@@ -130,10 +130,11 @@ pub fn cube_face_fov(resolution: u32, margin_texels: f32) -> f32 {
     2.0 * (1.0 + 2.0 * margin_texels / resolution as f32).atan()
 }
 
-/// The views of light `index` for a map of `resolution` texels.
-pub fn views_of(scene: &Scene, index: usize, resolution: u32) -> Vec<LightView> {
+/// The views of light `index` for a map of `resolution` texels; `bounds` is `scene_bounds(scene)`
+/// (computed once by the caller for all lights: it walks every vertex).
+pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32)) -> Vec<LightView> {
     let light = &scene.lights[index];
-    let (centre, radius) = scene_bounds(scene);
+    let (centre, radius) = bounds;
     match light.kind {
         LightKind::Spot { position, direction, outer_deg, .. } => {
             let far = far_plane(light, position, centre, radius);

@@ -18,10 +18,10 @@ use gpu_allocator::MemoryLocation;
 use super::constants::*;
 use super::forward::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::gpu_types::{GpuShadowView, LightShadowInfo, ShadowPush};
-use super::light_views::{LightView, Projection, views_of};
+use super::light_views::{LightView, Projection, scene_bounds, views_of};
 use super::upload::SceneGpu;
 use crate::scene::{ColourSource, LightKind, Scene, ShadowBias, ShadowFilter};
-use crate::vk::commands::{ImageState, image_barrier, one_shot};
+use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
 use crate::vk::image::ImageDesc;
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport_rect};
@@ -158,11 +158,12 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
         ..Default::default()
     };
     let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+    let bounds = scene_bounds(scene);
     for (li, light) in scene.lights.iter().enumerate() {
         if !light.cast_shadows {
             continue;
         }
-        let views = views_of(scene, li, resolution);
+        let views = views_of(scene, li, resolution, bounds);
         let sees = |v: &LightView, pred: &dyn Fn(usize) -> bool| {
             (0..scene.objects.len()).any(|i| pred(i) && !aabb_outside(v.view_proj, boxes[i].0, boxes[i].1))
         };
@@ -687,18 +688,7 @@ impl Shadows {
             }];
             d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &region);
             // The copy's writes reach the host; the layer goes back to being sampled.
-            let host = [vk::MemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ)];
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &host,
-                &[],
-                &[],
-            );
+            transfer_to_host_barrier(&self.device, cmd);
             let read_done = ImageState { access: vk::AccessFlags::empty(), ..ImageState::TRANSFER_SRC };
             image_barrier(&self.device, cmd, image, range, read_done, ImageState::SAMPLED);
         })?;

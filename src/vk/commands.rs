@@ -121,6 +121,24 @@ pub fn image_barrier(
     };
 }
 
+/// Copies into host-visible memory become visible to host reads after the fence (readbacks).
+pub fn transfer_to_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
+    let barrier = [vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ)];
+    unsafe {
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::HOST,
+            vk::DependencyFlags::empty(),
+            &barrier,
+            &[],
+            &[],
+        )
+    };
+}
+
 /// A device-local buffer holding `data`, filled through a staging buffer.
 pub fn upload_buffer(device: &Arc<Device>, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
     let staging = Buffer::with_data(
