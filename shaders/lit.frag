@@ -38,11 +38,21 @@ void main() {
 #endif
     bool blinn = (pc.flags.x & MATERIAL_BLINN_PHONG) != 0u;
     float shininess = pc.specular.a;
-    vec3 colour = vec3(0.0);
+    // Lights culled by the plan (their range misses the view) still add their ambient, which S1
+    // does not attenuate; beyond its range a light's direct term is under half an 8-bit step.
+    vec3 colour = frame.shading.yzw * kd;
     vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
     uint count = frame.counts.x;
-    for (uint i = 0u; i < count; ++i) {
+    for (uint k = 0u; k < count; ++k) {
+        uint i = light_indices[k];
         Light light = lights[i];
+        // Beyond its range a light is also beyond its shadow view's far plane (unshadowed), so
+        // only the direct term, below half an 8-bit step there, is dropped.
+        if (frame.counts.w != 0u && light.info.x != LIGHT_DIRECTIONAL
+            && distance(light.position.xyz, in_world) > light.attenuation.w) {
+            colour += light.ambient.rgb * light.ambient.w * kd;
+            continue;
+        }
         LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
 #ifdef SHADOWS
         // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
@@ -81,5 +91,8 @@ void main() {
 #endif
         colour += t.ambient + t.direct;
     }
-    out_colour = frame.counts.y == 1u ? debug : vec4(colour, pc.diffuse.a);
+    if (frame.counts.y == 2u) {
+        debug = vec4(1.0);
+    }
+    out_colour = frame.counts.y != 0u ? debug : vec4(colour, pc.diffuse.a);
 }

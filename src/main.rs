@@ -60,6 +60,28 @@ struct ShadowArgs {
     no_shadows: bool,
 }
 
+/// Work-skipping decisions of the frame plan to switch off, to measure what each saves or to check
+/// that it changes nothing (S21).
+#[derive(Args, Debug, Clone, Default)]
+struct SkipArgs {
+    /// Turn one skip off (repeatable): light-culling, light-range, object-culling, front-to-back, all.
+    #[arg(long = "skip-off", value_name = "NAME", value_parser = parse_skip)]
+    skip_off: Vec<String>,
+}
+
+fn parse_skip(name: &str) -> Result<String, String> {
+    match ashlight::render::plan::Skips::ALL.without(name) {
+        Some(_) => Ok(name.to_string()),
+        None => Err(format!("unknown skip `{name}` ({}, all)", ashlight::render::plan::Skips::NAMES.join(", "))),
+    }
+}
+
+impl SkipArgs {
+    fn skips(&self) -> ashlight::render::plan::Skips {
+        self.skip_off.iter().fold(ashlight::render::plan::Skips::ALL, |s, n| s.without(n).unwrap_or(s))
+    }
+}
+
 fn parse_filter(name: &str) -> Result<ashlight::scene::ShadowFilter, String> {
     use ashlight::scene::ShadowFilter::*;
     Ok(match name {
@@ -104,6 +126,8 @@ enum Command {
         debug_shadow: Option<u32>,
         #[command(flatten)]
         shadows: ShadowArgs,
+        #[command(flatten)]
+        skips: SkipArgs,
     },
     /// Open the interactive viewer.
     View {
@@ -123,7 +147,13 @@ enum Command {
     /// List Vulkan devices and the limits the renderer relies on.
     Info,
     /// Print the per-frame plan for a scene (what is drawn, in which order).
-    Plan { scene: Option<PathBuf> },
+    Plan {
+        scene: Option<PathBuf>,
+        #[command(flatten)]
+        size: SizeArgs,
+        #[command(flatten)]
+        skips: SkipArgs,
+    },
     /// Render frames headless and print frame time and per-pass GPU time (median, p95).
     Profile {
         scene: Option<PathBuf>,
@@ -139,8 +169,13 @@ enum Command {
         /// Render all opaque shadow layers in one layered pass (gl_Layer) instead of one per layer.
         #[arg(long)]
         layered_shadows: bool,
+        /// Also write a Chrome trace (chrome://tracing, Perfetto) of CPU and GPU scopes.
+        #[arg(long, value_name = "FILE")]
+        trace: Option<PathBuf>,
         #[command(flatten)]
         shadows: ShadowArgs,
+        #[command(flatten)]
+        skips: SkipArgs,
     },
     /// Render the CPU ground truth (f64, exact ray-cast shadows) to an OpenEXR (linear float) or PNG file.
     Reference {
@@ -253,6 +288,7 @@ fn render(
     size: &SizeArgs,
     debug_shadow: Option<u32>,
     shadows: &ShadowArgs,
+    skips: &SkipArgs,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name, or a folder that is not there, before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
@@ -265,6 +301,7 @@ fn render(
     shadows.apply(&mut scene);
     let device = headless_device(args)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
+    headless.renderer.skips = skips.skips();
     let image = headless.render(&scene, &scene.camera)?;
     if let Some(layer) = debug_shadow {
         let layers = headless.renderer.shadow_plan().map_or(0, |p| p.depth_layers());
@@ -439,20 +476,37 @@ fn reference(
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
-        Some(Command::Render { scene, output, size, debug_shadow, shadows }) => {
-            render(gpu, scene.as_deref(), &output, &size, debug_shadow, &shadows)
+        Some(Command::Render { scene, output, size, debug_shadow, shadows, skips }) => {
+            render(gpu, scene.as_deref(), &output, &size, debug_shadow, &shadows, &skips)
         }
         Some(Command::View { scene, size, frames, resize_every, continuous }) => {
             view(gpu, scene.as_deref(), &size, frames, resize_every, continuous)
         }
         Some(Command::Info) => info(gpu),
-        Some(Command::Plan { scene }) => {
+        Some(Command::Plan { scene, size, skips }) => {
             let scene = load(scene.as_deref())?;
-            println!("{}", ashlight::render::plan::FramePlan::new(&scene, scene.camera.position));
-            print!("{}", ashlight::render::shadow::plan(&scene));
+            let aspect = size.width as f32 / size.height.max(1) as f32;
+            let bounds = ashlight::render::plan::SceneBounds::new(&scene);
+            println!(
+                "{}",
+                ashlight::render::plan::FramePlan::build(&scene, &scene.camera, aspect, &bounds, skips.skips())
+            );
+            let shadow_plan = ashlight::render::shadow::plan(&scene);
+            println!("{}", ashlight::render::Features::of(&shadow_plan));
+            print!("{shadow_plan}");
             Ok(())
         }
-        Some(Command::Profile { scene, size, frames, warmup, rerender_shadows, layered_shadows, shadows }) => {
+        Some(Command::Profile {
+            scene,
+            size,
+            frames,
+            warmup,
+            rerender_shadows,
+            layered_shadows,
+            trace,
+            shadows,
+            skips,
+        }) => {
             let mut scene = load(scene.as_deref())?;
             shadows.apply(&mut scene);
             let device = headless_device(gpu)?;
@@ -464,9 +518,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 frames: frames.max(1),
                 rerender_shadows,
                 layered_shadows,
+                skips: skips.skips(),
             };
             let report = ashlight::profile::profile(&device, &scene, &options)?;
             print!("{report}");
+            if let Some(path) = trace {
+                ashlight::output::write_atomically(&path, report.chrome_trace().as_bytes())?;
+                println!("wrote {}", path.display());
+            }
             check_validation(&device)
         }
         Some(Command::Reference { scene, output, width, height, spp, light_samples }) => {
@@ -525,7 +584,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"
                 );
-                render(gpu, None, Path::new("ashlight.png"), &size, None, &ShadowArgs::default())
+                render(gpu, None, Path::new("ashlight.png"), &size, None, &ShadowArgs::default(), &SkipArgs::default())
             }
         }
     }

@@ -187,7 +187,7 @@ pub fn read_image_linear(path: &Path) -> Result<(u32, u32, Vec<f32>), OutputErro
 /// Write `bytes` to a hidden temporary file beside `path`, then rename it onto `path`. The
 /// rename is atomic on one file system, so readers see the old file or the whole new one.
 /// No fsync: a crash may lose the new image, but never leaves a torn one under the target name.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let io = |action, source| OutputError::Io { path: path.to_path_buf(), action, source };
     let Some(name) = path.file_name() else {
         return Err(io("not a file name", std::io::Error::from(std::io::ErrorKind::InvalidInput)));

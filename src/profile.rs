@@ -1,13 +1,16 @@
 //! Frame timing of a scene rendered headless: wall-clock frame times with frames in flight (the
-//! throughput a viewer would see) and per-pass GPU times from timestamp queries (S22). Printed as
-//! a table by `ashlight profile` and recorded in docs/PERF.md.
+//! throughput a viewer would see), per-pass GPU times from timestamp queries, shader invocation
+//! counts from pipeline-statistics queries and the overdraw factor they give (S22). Printed as a
+//! table by `ashlight profile`, written as a Chrome trace with `--trace`, recorded in docs/PERF.md.
 
 use std::fmt;
 use std::sync::Arc;
 use std::time::Instant;
 
 use crate::render::headless::Headless;
+use crate::render::plan::Skips;
 use crate::scene::Scene;
+use crate::vk::frame::FRAMES_IN_FLIGHT;
 use crate::vk::{Device, Result};
 
 #[derive(Clone, Debug)]
@@ -21,6 +24,31 @@ pub struct ProfileOptions {
     pub rerender_shadows: bool,
     /// Render opaque shadow layers in one layered pass (where supported).
     pub layered_shadows: bool,
+    /// The plan's work-skipping decisions.
+    pub skips: Skips,
+}
+
+impl Default for ProfileOptions {
+    fn default() -> Self {
+        Self {
+            width: 1280,
+            height: 720,
+            samples: 4,
+            warmup: 30,
+            frames: 200,
+            rerender_shadows: false,
+            layered_shadows: false,
+            skips: Skips::ALL,
+        }
+    }
+}
+
+/// A span on the trace's timeline, µs from the start of the measured frames.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scope {
+    pub name: String,
+    pub start_us: f64,
+    pub duration_us: f64,
 }
 
 /// Median and 95th percentile of a sample.
@@ -50,11 +78,30 @@ pub struct ProfileReport {
     pub frame_ms: Vec<f64>,
     /// GPU time per pass per frame, ms, in pass order.
     pub passes: Vec<(&'static str, Vec<f64>)>,
+    /// Fragment-shader invocations per pass per frame (empty without pipeline statistics).
+    pub fragment_invocations: Vec<(&'static str, Vec<u64>)>,
+    /// Vertex-shader invocations per pass per frame.
+    pub vertex_invocations: Vec<(&'static str, Vec<u64>)>,
+    /// Pixels covered by opaque surfaces (fractional at MSAA edges), from one coverage frame.
+    pub covered_pixels: f64,
+    /// CPU scopes (one per frame: wait for the slot, record, submit) and GPU scopes (one per pass).
+    pub cpu_scopes: Vec<Scope>,
+    pub gpu_scopes: Vec<Scope>,
+}
+
+/// Append `value` to the series called `name`, creating it in order of first appearance (a cached
+/// pass, such as the shadows, is absent from later frames).
+fn push_series<T>(series: &mut Vec<(&'static str, Vec<T>)>, name: &'static str, value: T) {
+    match series.iter_mut().find(|p| p.0 == name) {
+        Some(p) => p.1.push(value),
+        None => series.push((name, vec![value])),
+    }
 }
 
 pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
     headless.renderer.cache_shadows = !options.rerender_shadows;
+    headless.renderer.skips = options.skips;
     if options.layered_shadows && !headless.renderer.set_layered_shadows(true) {
         log::warn!("layered shadow pass not supported here (needs shaderOutputLayer); using one pass per layer");
     }
@@ -62,21 +109,49 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         headless.frame(scene, &scene.camera)?;
     }
     let mut frame_ms = Vec::with_capacity(options.frames as usize);
-    // Keyed by name in order of first appearance: a cached pass (shadows) is absent from later frames.
     let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
-    let mut last = Instant::now();
-    for _ in 0..options.frames {
+    let mut fragment_invocations: Vec<(&'static str, Vec<u64>)> = Vec::new();
+    let mut vertex_invocations: Vec<(&'static str, Vec<u64>)> = Vec::new();
+    let mut cpu_scopes = Vec::new();
+    // Per measured frame: when its submission ended on the CPU (µs), and its GPU pass times,
+    // which arrive FRAMES_IN_FLIGHT frames later (read without stalling).
+    let mut submitted_us: Vec<f64> = Vec::new();
+    let mut gpu_frames = Vec::new();
+    let origin = Instant::now();
+    let mut last = origin;
+    for frame in 0..options.frames as usize {
         let (_, times) = headless.frame(scene, &scene.camera)?;
         let now = Instant::now();
         frame_ms.push(now.duration_since(last).as_secs_f64() * 1e3);
+        let start_us = last.duration_since(origin).as_secs_f64() * 1e6;
+        let end_us = now.duration_since(origin).as_secs_f64() * 1e6;
+        cpu_scopes.push(Scope {
+            name: format!("frame {frame}: wait, record, submit"),
+            start_us,
+            duration_us: end_us - start_us,
+        });
+        submitted_us.push(end_us);
         last = now;
         for t in &times {
-            match passes.iter_mut().find(|p| p.0 == t.name) {
-                Some(p) => p.1.push(t.ms),
-                None => passes.push((t.name, vec![t.ms])),
-            }
+            push_series(&mut passes, t.name, t.ms);
+        }
+        for s in headless.last_stats() {
+            push_series(&mut fragment_invocations, s.name, s.fragment_invocations);
+            push_series(&mut vertex_invocations, s.name, s.vertex_invocations);
+        }
+        // Times read at measured frame `frame` belong to frame `frame - FRAMES_IN_FLIGHT`.
+        if let Some(of) = frame.checked_sub(FRAMES_IN_FLIGHT).filter(|_| !times.is_empty()) {
+            gpu_frames.push((of, times));
         }
     }
+    headless.finish()?;
+    let gpu_scopes = gpu_timeline(&gpu_frames, &submitted_us);
+
+    // One frame that writes coverage instead of colour: the area the opaque pass must shade once.
+    headless.renderer.debug_coverage = true;
+    let coverage = headless.render(scene, &scene.camera)?;
+    headless.renderer.debug_coverage = false;
+    let covered_pixels = coverage.rgba.chunks_exact(4).map(|p| f64::from(p[0])).sum();
     headless.finish()?;
     Ok(ProfileReport {
         device: format!("{} ({})", device.info.name, device.info.driver),
@@ -85,7 +160,35 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         samples: headless.renderer.samples(),
         frame_ms,
         passes,
+        fragment_invocations,
+        vertex_invocations,
+        covered_pixels,
+        cpu_scopes,
+        gpu_scopes,
     })
+}
+
+/// GPU pass scopes on the CPU's timeline. Both clocks run at the same rate, so one offset maps GPU
+/// time to CPU time; it is the smallest that starts no frame's GPU work before that frame was
+/// submitted (the GPU may start later, never earlier).
+fn gpu_timeline(frames: &[(usize, Vec<crate::vk::query::PassTime>)], submitted_us: &[f64]) -> Vec<Scope> {
+    let offset = frames
+        .iter()
+        .filter_map(|(of, times)| Some(submitted_us.get(*of)? - times.first()?.start_ms * 1e3))
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !offset.is_finite() {
+        return Vec::new();
+    }
+    frames
+        .iter()
+        .flat_map(|(of, times)| {
+            times.iter().map(move |t| Scope {
+                name: format!("{} (frame {of})", t.name),
+                start_us: t.start_ms * 1e3 + offset,
+                duration_us: t.ms * 1e3,
+            })
+        })
+        .collect()
 }
 
 impl fmt::Display for ProfileReport {
@@ -107,7 +210,59 @@ impl fmt::Display for ProfileReport {
             let s = summarise(values);
             writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
         }
-        Ok(())
+        if self.fragment_invocations.is_empty() {
+            return writeln!(f, "shader invocations: no pipeline-statistics queries on this device");
+        }
+        writeln!(f, "| pass | vertex invocations | fragment invocations |")?;
+        writeln!(f, "|---|---:|---:|")?;
+        for ((name, fragment), (_, vertex)) in self.fragment_invocations.iter().zip(&self.vertex_invocations) {
+            writeln!(f, "| {name} | {} | {} |", median_count(vertex), median_count(fragment))?;
+        }
+        match self.overdraw() {
+            Some(o) => writeln!(
+                f,
+                "overdraw (opaque): {o:.3} fragment invocations per covered pixel ({:.0} pixels covered, \
+                 {:.3} per covered sample)",
+                self.covered_pixels,
+                o / f64::from(self.samples)
+            ),
+            None => writeln!(f, "overdraw (opaque): nothing covered"),
+        }
+    }
+}
+
+fn median_count(values: &[u64]) -> u64 {
+    let mut v = values.to_vec();
+    v.sort_unstable();
+    v.get(v.len() / 2).copied().unwrap_or(0)
+}
+
+impl ProfileReport {
+    /// Median opaque-pass fragment invocations per pixel covered by opaque surfaces: 1 when every
+    /// covered pixel is shaded once (MSAA shades per pixel, not per sample).
+    pub fn overdraw(&self) -> Option<f64> {
+        let opaque = self.fragment_invocations.iter().find(|p| p.0 == "opaque")?;
+        (self.covered_pixels > 0.0).then(|| median_count(&opaque.1) as f64 / self.covered_pixels)
+    }
+
+    /// The run as a Chrome trace (JSON "Trace Event Format": chrome://tracing, Perfetto): one
+    /// track of CPU frame scopes and one of GPU passes.
+    pub fn chrome_trace(&self) -> String {
+        let event = |s: &Scope, tid: u32| {
+            serde_json::json!({
+                "name": s.name, "cat": if tid == 1 { "cpu" } else { "gpu" }, "ph": "X",
+                "ts": s.start_us, "dur": s.duration_us, "pid": 1, "tid": tid,
+            })
+        };
+        let meta = |tid: u32, name: &str| serde_json::json!({"name": "thread_name", "ph": "M", "pid": 1, "tid": tid, "args": {"name": name}});
+        let mut events = vec![
+            serde_json::json!({"name": "process_name", "ph": "M", "pid": 1, "args": {"name": format!("ashlight: {}", self.device)}}),
+            meta(1, "CPU"),
+            meta(2, "GPU"),
+        ];
+        events.extend(self.cpu_scopes.iter().map(|s| event(s, 1)));
+        events.extend(self.gpu_scopes.iter().map(|s| event(s, 2)));
+        serde_json::json!({ "traceEvents": events, "displayTimeUnit": "ms" }).to_string()
     }
 }
 

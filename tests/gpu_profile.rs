@@ -21,7 +21,7 @@ fn profiler_reports_every_pass_consistently() {
         warmup: 2,
         frames: 8,
         rerender_shadows: true,
-        layered_shadows: false,
+        ..Default::default()
     };
     let report = profile(&gpu.device, &scene, &options).expect("profile");
     gpu.assert_clean();
@@ -62,4 +62,63 @@ fn a_static_scene_renders_its_shadow_maps_once() {
     h.finish().expect("finish");
     drop(h);
     gpu.assert_clean();
+}
+
+/// Two screen-filling planes, the far one first in scene order, seen from straight above.
+fn stacked_planes() -> ashlight::scene::Scene {
+    use glam::{Mat4, Vec3};
+    let mut scene = common::plane_scene(
+        vec![common::light(ashlight::scene::LightKind::Directional { direction: Vec3::NEG_Y })],
+        ashlight::scene::ShadingModel::Phong,
+    );
+    scene.camera.position = Vec3::new(0.0, 5.0, 0.0);
+    scene.camera.up = Vec3::NEG_Z;
+    let mut near = scene.objects[0].clone();
+    near.name = "near".into();
+    near.transform = Mat4::from_translation(Vec3::Y) * Mat4::from_scale(Vec3::new(100.0, 1.0, 100.0));
+    scene.objects[0].transform = Mat4::from_scale(Vec3::new(100.0, 1.0, 100.0));
+    scene.objects.push(near);
+    scene
+}
+
+// If this fails, the pipeline-statistics counts or the overdraw factor are wrong on scenes whose
+// answer is known. One screen-filling plane covers every pixel once: at least one invocation per
+// pixel, and at most what the rasteriser's granularity adds (helper invocations may be counted;
+// llvmpipe counts whole 4×4 blocks per triangle). Two stacked planes drawn back to front shade
+// every pixel twice; drawn front to back, early depth testing can only lower the count (llvmpipe
+// tests depth inside the shader, after counting, so there it stays the same).
+#[test]
+fn fragment_invocations_match_known_overdraw() {
+    use ashlight::render::plan::Skips;
+    let two = stacked_planes();
+    let mut one = two.clone();
+    one.objects.truncate(1);
+    let gpu = common::gpu();
+    if !gpu.device.info.pipeline_statistics {
+        println!("skipped: no pipeline-statistics queries on this device");
+        return;
+    }
+    let (w, h) = (64u32, 48u32);
+    let run = |scene: &ashlight::scene::Scene, skips: Skips| {
+        let options =
+            ProfileOptions { width: w, height: h, samples: 1, warmup: 1, frames: 4, skips, ..Default::default() };
+        profile(&gpu.device, scene, &options).expect("profile")
+    };
+    let single = run(&one, Skips::ALL);
+    let front_to_back = run(&two, Skips::ALL);
+    let back_to_front = run(&two, Skips::ALL.without("front-to-back").expect("skip name"));
+    gpu.assert_clean();
+    let pixels = f64::from(w * h);
+    assert_eq!(single.covered_pixels, pixels, "one screen-filling plane covers every pixel");
+    let (s, f, b) = (
+        single.overdraw().expect("counts"),
+        front_to_back.overdraw().expect("counts"),
+        back_to_front.overdraw().expect("counts"),
+    );
+    println!(
+        "fragment invocations per covered pixel: one plane {s:.4}, two front to back {f:.4}, back to front {b:.4}"
+    );
+    assert!((1.0..1.35).contains(&s), "one plane: {s}");
+    assert!(b >= 2.0 && b <= 2.0 * s + 1e-9, "back to front: {b} (one plane {s})");
+    assert!(f >= 1.0 && f <= b, "front to back {f} is between 1 and back to front {b}");
 }

@@ -5,8 +5,9 @@
 layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     mat4 view_proj;
     vec4 eye;       // xyz: camera position in world space
-    uvec4 counts;   // x: number of lights, y: debug output (0: off, 1: shadow fractions of light z)
-    vec4 shading;   // x: shadow reduce factor for ambient (S7)
+    uvec4 counts;   // x: lights shaded (light_indices), y: debug output (0: off, 1: shadow
+                    // fractions of light z), w: 1 = skip lights beyond their range per fragment
+    vec4 shading;   // x: shadow reduce factor for ambient (S7), yzw: ambient of the culled lights
 } frame;
 
 struct Light {
@@ -22,6 +23,11 @@ struct Light {
 
 layout(std430, set = SET_FRAME, binding = BINDING_LIGHTS) readonly buffer LightData {
     Light lights[];
+};
+
+// The lights the frame's plan shades, as indices into `lights` (the others are out of view).
+layout(std430, set = SET_FRAME, binding = BINDING_LIGHT_INDICES) readonly buffer LightIndexData {
+    uint light_indices[];
 };
 
 layout(push_constant) uniform Push {

@@ -9,6 +9,7 @@ pub const SET_MATERIAL: u32 = 1;
 /// Set 0 bindings.
 pub const BINDING_FRAME_UBO: u32 = 0;
 pub const BINDING_LIGHTS: u32 = 1;
+pub const BINDING_LIGHT_INDICES: u32 = 2;
 /// Descriptor set 2: shadow maps (bound only when some light casts shadows).
 pub const SET_SHADOW: u32 = 2;
 pub const BINDING_SHADOW_VIEWS: u32 = 0;
@@ -50,6 +51,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SET_MATERIAL", SET_MATERIAL),
     ("BINDING_FRAME_UBO", BINDING_FRAME_UBO),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
+    ("BINDING_LIGHT_INDICES", BINDING_LIGHT_INDICES),
     ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
     ("SET_SHADOW", SET_SHADOW),
     ("BINDING_SHADOW_VIEWS", BINDING_SHADOW_VIEWS),

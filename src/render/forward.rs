@@ -115,7 +115,7 @@ pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
 }
 
 pub struct Forward {
-    plain: Pipeline,
+    pub plain: Pipeline,
     textured: Pipeline,
 }
 

@@ -13,7 +13,7 @@ use super::targets::{Consumer, Targets};
 use crate::scene::{Camera, Scene};
 use crate::vk::commands::transfer_to_host_barrier;
 use crate::vk::frame::Frames;
-use crate::vk::query::PassTime;
+use crate::vk::query::{PassStats, PassTime};
 use crate::vk::{Buffer, Device, Error, Result};
 
 /// A rendered image: linear RGBA, f32, rows top to bottom.
@@ -41,6 +41,8 @@ pub struct Headless {
     frames: Frames,
     targets: Targets,
     pub renderer: Renderer,
+    /// Shader invocation counts of the frame whose pass times `frame` last returned.
+    last_stats: Vec<PassStats>,
     device: Arc<Device>,
 }
 
@@ -63,7 +65,7 @@ impl Headless {
         let bytes = u64::from(width) * u64::from(height) * 8;
         let readback =
             Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-        Ok(Self { readback, frames, targets, renderer, device: device.clone() })
+        Ok(Self { readback, frames, targets, renderer, last_stats: Vec::new(), device: device.clone() })
     }
 
     /// Record and submit one frame without reading it back. Returns the pass times of an earlier
@@ -89,6 +91,12 @@ impl Headless {
         })
     }
 
+    /// Shader invocation counts (pipeline statistics) of the frame whose pass times the last call
+    /// of `frame` returned; empty where the device has no pipeline-statistics queries.
+    pub fn last_stats(&self) -> &[PassStats] {
+        &self.last_stats
+    }
+
     /// Wait for every submitted frame; returns the pass times of the last frames.
     pub fn finish(&mut self) -> Result<()> {
         self.frames.wait_all()
@@ -100,6 +108,7 @@ impl Headless {
         let frame = self.frames.begin()?;
         let cmd = frame.cmd;
         let times = std::mem::take(&mut frame.last_times);
+        self.last_stats = std::mem::take(&mut frame.last_stats);
         let slot_timestamps = frame.timestamps.as_mut();
         let plan = self.renderer.record(cmd, slot, &self.targets, scene, camera, slot_timestamps)?;
         if readback {

@@ -29,7 +29,7 @@ use crate::vk::shader::ShaderModule;
 use crate::vk::{Buffer, Device, Result};
 use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
-use plan::FramePlan;
+use plan::{FramePlan, SceneBounds, Skips};
 use targets::{Consumer, MainPass, Targets};
 use upload::SceneGpu;
 
@@ -46,6 +46,26 @@ pub struct Features {
     pub shadows: bool,
     /// Some shadow view sees a transparent caster.
     pub transmittance: bool,
+}
+
+impl Features {
+    /// The features a scene's shadow plan needs: shadows where some light has a layer, and
+    /// transmittance where some layer sees a transparent caster.
+    pub fn of(plan: &shadow::ShadowPlan) -> Self {
+        Self { shadows: !plan.is_empty(), transmittance: !plan.is_empty() && plan.transparent_layers > 0 }
+    }
+
+    /// The fragment shader variants the opaque pass uses: (untextured, textured).
+    pub fn opaque_variants(self) -> (&'static str, &'static str) {
+        (lit_variant(false, self.shadows, self.transmittance).0, lit_variant(true, self.shadows, self.transmittance).0)
+    }
+}
+
+impl std::fmt::Display for Features {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (plain, textured) = self.opaque_variants();
+        write!(f, "shader variants:     {plain}, {textured} (opaque); transparent without transmittance")
+    }
 }
 
 /// The fragment shader variant for one combination of features.
@@ -147,10 +167,12 @@ impl DrawContext<'_> {
     }
 }
 
-/// Per frame in flight: the uniform buffer the CPU writes while the other frame is on the GPU.
+/// Per frame in flight: the buffers the CPU writes while the other frame is on the GPU.
 struct FrameSlot {
     set: vk::DescriptorSet,
     uniforms: Buffer,
+    /// Indices of the lights the plan shades this frame (`LightIndexData`).
+    light_indices: Buffer,
 }
 
 pub struct Renderer {
@@ -169,15 +191,21 @@ pub struct Renderer {
     pub features: Features,
     /// Debug output: Some(light) writes (s~, s~_t, inside) of that light instead of colour.
     pub debug_shadow_fractions: Option<u32>,
+    /// Debug output: opaque surfaces write 1 and nothing else is drawn, so the resolved image's
+    /// red channel summed over pixels is the covered area in pixels (for the overdraw factor).
+    pub debug_coverage: bool,
     /// Re-render shadow maps only when they are out of date (true by default; false re-renders
     /// every frame, to measure the shadow passes).
     pub cache_shadows: bool,
-    shadow_maps_valid: bool,
+    /// The plan's work-skipping decisions (all on by default; off to measure them).
+    pub skips: Skips,
+    /// Per light: its shadow layers hold the current scene (false until first rendered).
+    shadow_valid: Vec<bool>,
     /// Depth layers rendered by the last recorded frame (0 when the cache was used).
     pub shadow_layers_rendered: u32,
     scene_radius: f32,
-    /// World-space object centres, computed once (the plan sorts by them every frame).
-    centres: Vec<glam::Vec3>,
+    /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
+    bounds: SceneBounds,
     device: Arc<Device>,
 }
 
@@ -191,6 +219,7 @@ impl Renderer {
             &[
                 binding(BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, stages),
                 binding(BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
+                binding(BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
             ],
         )?;
         let material_layout = DescriptorSetLayout::new(
@@ -210,6 +239,7 @@ impl Renderer {
         )?;
         let fragment = vk::ShaderStageFlags::FRAGMENT;
         let shadow_plan = shadow::plan(scene);
+        let features = Features::of(&shadow_plan);
         // Every binding of a bound set is written: the transmittance binding exists only when
         // the scene has transmittance layers (lavapipe also reads all bindings of a bound set).
         let mut shadow_bindings = vec![
@@ -231,10 +261,6 @@ impl Renderer {
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let shadows = shadow::Shadows::new(device, scene, shadow_plan, &shadow_layout)?;
-        let features = Features {
-            shadows: shadows.is_some(),
-            transmittance: shadows.as_ref().is_some_and(|s| s.has_transmittance()),
-        };
 
         let n = FRAMES_IN_FLIGHT as u32;
         let frame_pool = DescriptorPool::new(
@@ -242,7 +268,7 @@ impl Renderer {
             n,
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: n },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n },
             ],
         )?;
         let sets = frame_pool.allocate(&[frame_layout.raw; FRAMES_IN_FLIGHT])?;
@@ -257,7 +283,16 @@ impl Renderer {
             )?;
             write_buffer(device, set, BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, uniforms.raw);
             write_buffer(device, set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, scene_gpu.lights.raw);
-            slots.push(FrameSlot { set, uniforms });
+            // At least one element: a zero-sized buffer is not allowed.
+            let light_indices = Buffer::new(
+                device,
+                &format!("light indices {i}"),
+                4 * scene.lights.len().max(1) as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            write_buffer(device, set, BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, light_indices.raw);
+            slots.push(FrameSlot { set, uniforms, light_indices });
         }
 
         let shaders = Shaders::load(device, features)?;
@@ -267,8 +302,8 @@ impl Renderer {
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
 
-        let centres: Vec<glam::Vec3> = (0..scene.objects.len()).map(|i| plan::object_centre(scene, i)).collect();
-        let scene_radius = centres.iter().map(|c| c.length()).fold(1.0f32, f32::max);
+        let bounds = SceneBounds::new(scene);
+        let scene_radius = (0..scene.objects.len()).map(|i| bounds.centre(scene, i).length()).fold(1.0f32, f32::max);
 
         Ok(Self {
             shadows,
@@ -285,11 +320,13 @@ impl Renderer {
             _shadow_layout: shadow_layout,
             features,
             debug_shadow_fractions: None,
+            debug_coverage: false,
             cache_shadows: true,
-            shadow_maps_valid: false,
+            skips: Skips::ALL,
+            shadow_valid: vec![false; scene.lights.len()],
             shadow_layers_rendered: 0,
             scene_radius,
-            centres,
+            bounds,
             device: device.clone(),
         })
     }
@@ -300,7 +337,7 @@ impl Renderer {
         match &mut self.shadows {
             Some(s) if s.supports_layered() => {
                 s.use_layered = on;
-                self.shadow_maps_valid = false;
+                self.invalidate_shadows();
                 true
             }
             _ => false,
@@ -309,7 +346,7 @@ impl Renderer {
 
     /// Mark the shadow maps out of date (a light or caster moved): the next frame re-renders them.
     pub fn invalidate_shadows(&mut self) {
-        self.shadow_maps_valid = false;
+        self.shadow_valid.iter_mut().for_each(|v| *v = false);
     }
 
     /// Depth layer `layer` of the shadow array as (side, values), for `--debug-shadow`.
@@ -323,6 +360,36 @@ impl Renderer {
     /// The shadow passes' plan (`None`: the scene renders no shadow layer).
     pub fn shadow_plan(&self) -> Option<&shadow::ShadowPlan> {
         self.shadows.as_ref().map(|s| &s.plan)
+    }
+
+    /// Render the shadow layers this frame needs: those of the lights the plan shades whose
+    /// layers are out of date. Shadow maps depend on the lights and casters only, never on the
+    /// camera (the directional box is camera-independent), so a static scene renders each light's
+    /// layers once, when it first comes into view (S21).
+    fn record_shadows(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        scene: &Scene,
+        plan: &FramePlan,
+        timestamps: Option<&mut Timestamps>,
+    ) {
+        self.shadow_layers_rendered = 0;
+        let Some(shadows) = &self.shadows else { return };
+        let has_layers = |l: usize| shadows.plan.light_info[l].view_count > 0;
+        let stale = |l: usize| !self.shadow_valid[l] || !self.cache_shadows;
+        if !plan.lights.iter().any(|&l| has_layers(l) && stale(l)) {
+            return;
+        }
+        // The layered pass clears every layer, so it re-renders every shaded light at once; one
+        // pass per layer re-renders only the stale ones.
+        let render: Vec<bool> = (0..scene.lights.len())
+            .map(|l| has_layers(l) && plan.shades(l) && (shadows.use_layered || stale(l)))
+            .collect();
+        shadows.record(cmd, scene, &self.scene_gpu, &render, timestamps);
+        self.shadow_layers_rendered = shadows.plan.layers_of(&render);
+        for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
+            *valid = *rendered || (*valid && !shadows.use_layered);
+        }
     }
 
     pub fn samples(&self) -> u32 {
@@ -340,34 +407,33 @@ impl Renderer {
         camera: &Camera,
         mut timestamps: Option<&mut Timestamps>,
     ) -> Result<FramePlan> {
-        let plan = FramePlan::with_centres(scene, camera.position, &self.centres);
         let extent = targets.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let plan = FramePlan::build(scene, camera, aspect, &self.bounds, self.skips);
         let mut uniforms = FrameUniforms::new(
             camera.view_projection(aspect),
             camera.position,
-            self.scene_gpu.light_count,
+            plan.lights.len() as u32,
             scene.shadows.reduce,
         );
+        uniforms.counts[3] = u32::from(plan.per_fragment_range);
+        uniforms.shading[1..4].copy_from_slice(&plan.culled_ambient.to_array());
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.counts[1] = 1;
             uniforms.counts[2] = light;
         }
+        if self.debug_coverage {
+            uniforms.counts[1] = 2;
+        }
         let frame_slot = &mut self.slots[slot % FRAMES_IN_FLIGHT];
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
+        let indices: Vec<u32> = plan.lights.iter().map(|&i| i as u32).collect();
+        frame_slot.light_indices.write(0, bytemuck::cast_slice(&indices))?;
+        let frame_set = frame_slot.set;
 
+        self.record_shadows(cmd, scene, &plan, timestamps.as_deref_mut());
         let d = &self.device.raw;
-        // Shadow maps depend on the lights and casters only, never on the camera (the
-        // directional box is camera-independent), so a static scene renders them once (S21).
-        self.shadow_layers_rendered = 0;
-        if let Some(shadows) = &self.shadows
-            && (!self.shadow_maps_valid || !self.cache_shadows)
-        {
-            shadows.record(cmd, scene, &self.scene_gpu, timestamps.as_deref_mut());
-            self.shadow_maps_valid = true;
-            self.shadow_layers_rendered = shadows.plan.depth_layers();
-        }
-        let bg = scene.background;
+        let bg = if self.debug_coverage { glam::Vec3::ZERO } else { scene.background };
         let clear = [
             vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
             // Reversed Z: the far plane is depth 0.
@@ -386,7 +452,7 @@ impl Renderer {
                 vk::PipelineBindPoint::GRAPHICS,
                 self.pipeline_layout.raw,
                 SET_FRAME,
-                &[frame_slot.set],
+                &[frame_set],
                 &[],
             );
             if let Some(shadows) = &self.shadows {
@@ -407,18 +473,25 @@ impl Renderer {
             scene,
             scene_gpu: &self.scene_gpu,
         };
-        self.forward.record(&ctx, &plan.opaque);
-        if let Some(ts) = timestamps.as_deref_mut() {
-            ts.mark(cmd, "opaque");
-        }
-        self.markers.record(&ctx, scene, &plan.markers, self.scene_radius);
-        if let Some(ts) = timestamps.as_deref_mut() {
-            ts.mark(cmd, "markers");
-        }
-        self.transparent.record(&ctx, &plan.transparent);
-        if let Some(ts) = timestamps.as_deref_mut() {
-            ts.mark(cmd, "transparent");
-        }
+        let (markers, transparent) =
+            if self.debug_coverage { (&[][..], &[][..]) } else { (&plan.markers[..], &plan.transparent[..]) };
+        let mut pass = |name: &'static str, draw: &dyn Fn()| {
+            if let Some(ts) = timestamps.as_deref_mut() {
+                ts.begin_stats(cmd, name);
+            }
+            draw();
+            if let Some(ts) = timestamps.as_deref_mut() {
+                ts.end_stats(cmd);
+                ts.mark(cmd, name);
+            }
+        };
+        // Mesa 22.3's lavapipe crashes when a pipeline-statistics query begins in a command buffer
+        // that has bound no graphics pipeline yet (a frame whose shadow maps are cached), so one
+        // is bound before the first query; the opaque pass binds its own again.
+        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.forward.plain.raw) };
+        pass("opaque", &|| self.forward.record(&ctx, &plan.opaque));
+        pass("markers", &|| self.markers.record(&ctx, scene, markers, self.scene_radius));
+        pass("transparent", &|| self.transparent.record(&ctx, transparent));
         unsafe { d.cmd_end_render_pass(cmd) };
         if let Some(ts) = timestamps {
             ts.mark(cmd, "resolve");

@@ -71,6 +71,12 @@ impl ShadowPlan {
     pub fn depth_layers(&self) -> u32 {
         self.layers.len() as u32 + self.transparent_layers
     }
+
+    /// Depth layers (opaque and transparent) of the lights marked in `lights`.
+    pub fn layers_of(&self, lights: &[bool]) -> u32 {
+        let rendered = |l: &ShadowLayer| lights.get(l.view.light).copied().unwrap_or(false);
+        self.layers.iter().filter(|l| rendered(l)).map(|l| 1 + u32::from(l.transparent.is_some())).sum()
+    }
 }
 
 impl std::fmt::Display for ShadowPlan {
@@ -698,13 +704,23 @@ impl Shadows {
 
     /// Every opaque layer in one render pass: per light, one instanced draw per caster covers all
     /// of that light's views (the instance index is the view, gl_Layer its layer).
-    fn record_layered(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, layered: &Layered) {
+    fn record_layered(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        layered: &Layered,
+        lights: &[bool],
+    ) {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         self.begin(cmd, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
         unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, layered.pipeline.raw) };
         let boxes = &self.bounds;
-        for info in self.plan.light_info.iter().filter(|i| i.view_count > 0) {
+        let rendered = |l: &usize| lights.get(*l).copied().unwrap_or(false);
+        for info in
+            self.plan.light_info.iter().enumerate().filter(|(l, i)| i.view_count > 0 && rendered(l)).map(|e| e.1)
+        {
             let first = info.first_view as usize;
             let views = &self.plan.layers[first..first + info.view_count as usize];
             let layer = &views[0];
@@ -793,16 +809,27 @@ impl Shadows {
 
     /// Record every shadow layer: opaque depth, and where a view sees transparent casters their
     /// nearest depth and their composed transmittance.
-    pub fn record(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, timestamps: Option<&mut Timestamps>) {
+    /// Record the layers of the lights marked in `lights` (indexed by light).
+    pub fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        lights: &[bool],
+        timestamps: Option<&mut Timestamps>,
+    ) {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
         let layered = self.layered.as_ref().filter(|_| self.use_layered);
         if let Some(layered) = layered {
-            self.record_layered(cmd, scene, gpu, layered);
+            self.record_layered(cmd, scene, gpu, layered, lights);
         }
         for (vi, layer) in self.plan.layers.iter().enumerate() {
             let v = &layer.view;
+            if !lights.get(v.light).copied().unwrap_or(false) {
+                continue;
+            }
             let visible = |i: &usize| {
                 let (lo, hi) = self.bounds[*i];
                 !aabb_outside(v.view_proj, lo, hi)

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::commands::CommandPool;
-use super::query::{PassTime, Timestamps};
+use super::query::{PassStats, PassTime, Timestamps};
 use super::{Device, Result, VkResultExt};
 
 pub const FRAMES_IN_FLIGHT: usize = 2;
@@ -25,6 +25,8 @@ pub struct Frame {
     pub timestamps: Option<Timestamps>,
     /// Pass times of the previous use of this frame slot (read without stalling).
     pub last_times: Vec<PassTime>,
+    /// Shader invocation counts of the previous use of this frame slot.
+    pub last_stats: Vec<PassStats>,
     garbage: Vec<Box<dyn Any>>,
     pool: CommandPool,
 }
@@ -57,6 +59,7 @@ impl Frames {
                 image_available,
                 timestamps,
                 last_times: Vec::new(),
+                last_stats: Vec::new(),
                 garbage: Vec::new(),
                 pool,
             });
@@ -74,6 +77,7 @@ impl Frames {
         frame.garbage.clear();
         if let Some(ts) = &frame.timestamps {
             frame.last_times = ts.read()?;
+            frame.last_stats = ts.read_stats()?;
         }
         unsafe {
             d.reset_command_pool(frame.pool.raw, vk::CommandPoolResetFlags::empty()).vk("vkResetCommandPool")?;

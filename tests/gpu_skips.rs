@@ -1,0 +1,126 @@
+//! The plan's work skipping (S21) on the GPU: every skip on renders the image every skip off
+//! renders, within the stated culling error (a culled light's direct term is below half an 8-bit
+//! step, S21's range), and a light out of view renders no shadow pass.
+
+mod common;
+
+use std::path::Path;
+
+use ashlight::render::Features;
+use ashlight::render::headless::{Headless, RenderedImage};
+use ashlight::render::plan::Skips;
+use ashlight::scene::description::{default_scene, load_scene_file};
+use ashlight::scene::{LightKind, Scene};
+use glam::{DVec3, Vec3};
+
+/// Half an 8-bit step: the most one culled light may change a channel (linear).
+const HALF_STEP: f32 = 0.5 / 255.0;
+
+fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Features) {
+    let mut h = Headless::new(&gpu.device, scene, 96, 54, 1).expect("renderer");
+    h.renderer.skips = skips;
+    let image = h.render(scene, &scene.camera).expect("render");
+    let features = h.renderer.features;
+    drop(h);
+    gpu.assert_clean();
+    assert_eq!(image.non_finite_count(), 0);
+    (image, features)
+}
+
+fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
+    a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
+fn shipped_scenes() -> Vec<(String, Scene)> {
+    let mut scenes = vec![("default".to_string(), default_scene().expect("default scene"))];
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    for dir in [root.clone(), root.join("bench")] {
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .expect("scene folder")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml") && !p.ends_with("default.toml"))
+            .collect();
+        files.sort();
+        for f in files {
+            let scene = load_scene_file(&f).expect("shipped scene loads");
+            scenes.push((f.file_name().unwrap_or_default().to_string_lossy().into_owned(), scene));
+        }
+    }
+    scenes
+}
+
+// If this fails, a skip changes the picture by more than the culling error it is allowed (or a
+// renderer's features differ from what the CPU-side plan says it compiles).
+#[test]
+fn every_skip_on_renders_what_every_skip_off_renders() {
+    let gpu = common::gpu();
+    for (name, scene) in shipped_scenes() {
+        let (on, features) = render(&gpu, &scene, Skips::ALL);
+        let (off, _) = render(&gpu, &scene, Skips::NONE);
+        assert_eq!(features, Features::of(&ashlight::render::shadow::plan(&scene)), "{name}: features");
+        let diff = max_difference(&on, &off);
+        println!("{name}: max |skips on − skips off| = {diff:.6} (bound {:.6})", HALF_STEP * scene.lights.len() as f32);
+        // Each light dropped beyond its range changes a channel by under half a step.
+        assert!(diff <= HALF_STEP * scene.lights.len() as f32, "{name}: {diff}");
+    }
+}
+
+/// The many-lights bench scene plus `far` copies of a shadowed spot light placed behind the
+/// camera, each aimed at a caster of its own beyond its range from the view.
+fn with_lights_out_of_view(far: usize) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/bench/many-lights.toml");
+    let mut scene = load_scene_file(&path).expect("bench scene");
+    let spot = scene
+        .lights
+        .iter()
+        .find(|l| matches!(l.kind, LightKind::Spot { .. }) && l.cast_shadows)
+        .expect("a shadowed spot")
+        .clone();
+    let back = (scene.camera.position - scene.camera.target).normalize();
+    let range = ashlight::render::light_views::light_range(&spot);
+    let caster = scene.objects[1].clone();
+    for i in 0..far {
+        let centre = scene.camera.position + back * (3.0 * range + 10.0) + Vec3::X * (i as f32 * 4.0);
+        let mut light = spot.clone();
+        light.name = format!("far spot {i}");
+        light.kind = LightKind::Spot {
+            position: centre + Vec3::Y * 3.0,
+            direction: Vec3::NEG_Y,
+            inner_deg: 20.0,
+            outer_deg: 30.0,
+        };
+        scene.lights.push(light);
+        let mut object = caster.clone();
+        object.name = format!("far caster {i}");
+        object.transform = glam::Mat4::from_translation(centre);
+        scene.objects.push(object);
+    }
+    scene
+}
+
+// If this fails, a light whose range misses the view is still shaded or shadowed (wasted work,
+// S21), or culling it changes the picture beyond the culling error.
+#[test]
+fn lights_out_of_view_get_no_shadow_pass_and_change_nothing() {
+    let scene = with_lights_out_of_view(3);
+    let gpu = common::gpu();
+    let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+    let plan = h.renderer.shadow_plan().expect("shadows").clone();
+    let far_layers: u32 = plan.layers.iter().filter(|l| l.view.light >= 16).count() as u32;
+    assert_eq!(far_layers, 3, "each far spot has a caster, so a layer");
+    let on = h.render(&scene, &scene.camera).expect("render");
+    assert_eq!(h.renderer.shadow_layers_rendered, plan.depth_layers() - far_layers, "far spots render no layer");
+    h.renderer.skips = Skips::NONE;
+    h.renderer.invalidate_shadows();
+    let off = h.render(&scene, &scene.camera).expect("render");
+    assert_eq!(h.renderer.shadow_layers_rendered, plan.depth_layers(), "without culling every layer renders");
+    drop(h);
+    gpu.assert_clean();
+    let diff = max_difference(&on, &off);
+    println!("3 lights out of view: max difference {diff:.6}");
+    assert!(diff <= HALF_STEP * 3.0, "{diff}");
+    let mean = |img: &RenderedImage| {
+        img.rgba.chunks_exact(4).map(|p| DVec3::new(p[0].into(), p[1].into(), p[2].into())).sum::<DVec3>()
+    };
+    assert!((mean(&on) - mean(&off)).length() / f64::from(96 * 54) < 1e-4, "ambient of culled lights kept");
+}
