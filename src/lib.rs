@@ -6,5 +6,6 @@ pub mod profile;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod stress;
 pub mod viewer;
 pub mod vk;

@@ -214,6 +214,12 @@ enum Command {
         #[arg(long)]
         save_images: bool,
     },
+    /// Run the stress suite (S20) with validation on and print a Markdown report; exit 1 if any case fails.
+    Stress {
+        /// Also write the report to this file.
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
 }
 
 fn load(scene: Option<&Path>) -> anyhow::Result<Scene> {
@@ -514,6 +520,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("{} point(s) measured, {pareto} on a Pareto front; wrote:", run.results.len());
             for file in &run.files {
                 println!("  {}", file.display());
+            }
+            Ok(())
+        }
+        Some(Command::Stress { output }) => {
+            if !ashlight::stress::command(gpu.device, output.as_deref())? {
+                bail!("some stress cases failed (see the report)");
             }
             Ok(())
         }

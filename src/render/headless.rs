@@ -49,21 +49,29 @@ pub const MAX_SIDE: u32 = 16384;
 
 impl Headless {
     pub fn new(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, samples: u32) -> Result<Self> {
-        let limit = device.info.max_image_dimension_2d.min(MAX_SIDE);
-        if width == 0 || height == 0 || width > limit || height > limit {
-            return Err(Error::Unsupported(format!(
-                "image size {width}×{height} is out of range: each side must be 1..={limit}"
-            )));
-        }
+        check_size(device, width, height)?;
         let renderer = Renderer::new(device, scene, samples, Consumer::Readback)?;
         let extent = vk::Extent2D { width, height };
         let targets = Targets::new(device, &renderer.pass, extent)?;
         let frames = Frames::new(device)?;
-        // RGBA16F: 8 bytes per pixel.
-        let bytes = u64::from(width) * u64::from(height) * 8;
-        let readback =
-            Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        let readback = readback_buffer(device, extent)?;
         Ok(Self { readback, frames, targets, renderer, device: device.clone() })
+    }
+
+    /// Render at `width`×`height` from now on. Waits for every frame in flight, then recreates
+    /// the main pass's targets as the viewer does on a window resize (`Targets::new` with the
+    /// renderer's pass; the old targets are dropped when replaced) and the readback buffer.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        check_size(&self.device, width, height)?;
+        self.frames.wait_all()?;
+        let extent = vk::Extent2D { width, height };
+        self.targets = Targets::new(&self.device, &self.renderer.pass, extent)?;
+        self.readback = readback_buffer(&self.device, extent)?;
+        Ok(())
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.targets.extent
     }
 
     /// Record and submit one frame without reading it back. Returns the pass times of an earlier
@@ -134,6 +142,20 @@ impl Headless {
         }
         Ok((plan, times))
     }
+}
+
+fn check_size(device: &Device, width: u32, height: u32) -> Result<()> {
+    let limit = device.info.max_image_dimension_2d.min(MAX_SIDE);
+    if width == 0 || height == 0 || width > limit || height > limit {
+        return Err(Error::Unsupported(format!("image size {width}×{height} is out of range: each side must be 1..={limit}")));
+    }
+    Ok(())
+}
+
+/// Host-visible buffer for one resolved RGBA16F image (8 bytes per pixel).
+fn readback_buffer(device: &Arc<Device>, extent: vk::Extent2D) -> Result<Buffer> {
+    let bytes = u64::from(extent.width) * u64::from(extent.height) * 8;
+    Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
 }
 
 /// Render `scene` once at `width`×`height` with `samples` per pixel.

@@ -123,6 +123,10 @@ impl Frames {
             .wait_semaphores(&wait_sems)
             .wait_dst_stage_mask(&wait_stages)
             .signal_semaphores(&signal_sems)];
+        if super::fault("device-lost") {
+            // Injected before the fence is reset, so later waits on it still return.
+            return Err(vk::Result::ERROR_DEVICE_LOST).vk("vkQueueSubmit");
+        }
         unsafe {
             d.reset_fences(&[frame.fence]).vk("vkResetFences")?;
             d.queue_submit(self.device.queue, &submit, frame.fence).vk("vkQueueSubmit")?;

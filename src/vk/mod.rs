@@ -41,7 +41,11 @@ pub enum Error {
         #[source]
         source: gpu_allocator::AllocationError,
     },
-    #[error("the GPU device was lost (driver crash or reset) during {0}")]
+    #[error(
+        "the GPU device was lost (driver crash, GPU reset or hang) during {0}. Nothing was written. Run again; if it \
+         happens again, lower the load (--shadow-resolution, image size, --samples), run with --validate to look for \
+         a renderer bug, and update the GPU driver"
+    )]
     DeviceLost(&'static str),
     #[error("invalid SPIR-V for shader `{name}`: {source}")]
     Shader {
@@ -49,6 +53,10 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A resource the scene asks for does not fit the device's limits or memory (the text names
+    /// the request, the limit and what to change).
+    #[error("not enough GPU memory or device limits exceeded: {0}")]
+    OutOfMemory(String),
     #[error("window system: {0}")]
     Window(String),
     #[error("{0}")]
@@ -56,6 +64,14 @@ pub enum Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// Fault injection for tests (docs/RELIABILITY.md): `ASHLIGHT_FAULT=device-lost` makes every queue
+/// submission fail with `VK_ERROR_DEVICE_LOST`, which no real GPU can be made to do on demand.
+/// Read once per process; unset (the normal case) costs one comparison per submit.
+pub(crate) fn fault(name: &str) -> bool {
+    static FAULT: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
+    FAULT.get_or_init(|| std::env::var("ASHLIGHT_FAULT").ok()).as_deref() == Some(name)
+}
 
 /// Turns a `vk::Result` into our error, naming the call; a lost device gets its own variant so
 /// callers can say so plainly.
