@@ -289,9 +289,8 @@ fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
 /// Pixel (x, y) of world point `p` seen by `camera` in a `width`×`height` image, if in front.
 fn project(camera: &Camera, width: u32, height: u32, p: Vec3) -> Option<Vec2> {
     let clip = camera.view_projection(width as f32 / height as f32) * p.extend(1.0);
-    (clip.w > 0.0).then(|| {
-        Vec2::new((clip.x / clip.w * 0.5 + 0.5) * width as f32, (clip.y / clip.w * 0.5 + 0.5) * height as f32)
-    })
+    (clip.w > 0.0)
+        .then(|| Vec2::new((clip.x / clip.w * 0.5 + 0.5) * width as f32, (clip.y / clip.w * 0.5 + 0.5) * height as f32))
 }
 
 /// `scene` with every length multiplied by `s`, attenuation rescaled so that light falls off the
@@ -414,7 +413,7 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "hdr-light-colours",
-            property: "light colours of 50 (HDR): finite after the MSAA resolve, > 1 in linear output, clamped to 255 in PNG",
+            property: "light colours of 50 and 10⁶ (HDR): finite after the MSAA resolve, > 1 in linear output, clamped to 255 in PNG",
             width: 128,
             height: 96,
             samples: 4,
@@ -431,10 +430,7 @@ fn grazing_scene() -> Result<Scene, String> {
     let dir = Vec3::new(-theta.sin(), -theta.cos(), 0.0);
     Ok(ground_scene(vec![
         lamp(LightKind::Directional { direction: dir }, true),
-        lamp(
-            LightKind::Spot { position: -dir * 4.0, direction: dir, inner_deg: 50.0, outer_deg: 60.0 },
-            true,
-        ),
+        lamp(LightKind::Spot { position: -dir * 4.0, direction: dir, inner_deg: 50.0, outer_deg: 60.0 }, true),
     ]))
 }
 
@@ -559,8 +555,7 @@ fn camera_inside_scene() -> Result<Scene, String> {
     scene.objects.clear();
     scene.meshes = vec![primitives::build(Primitive::Sphere { segments: 64, rings: 32 })];
     scene.objects.push(object("sphere", 0, Mat4::from_scale(Vec3::splat(2.0)), 0));
-    scene.camera =
-        Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 90.0, near: 0.05 };
+    scene.camera = Camera { position: Vec3::ZERO, target: Vec3::NEG_Z, up: Vec3::Y, fov_y_deg: 90.0, near: 0.05 };
     Ok(scene)
 }
 
@@ -584,7 +579,9 @@ fn camera_inside_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) 
              (a grazing band of at most 3% up to 1.25 × ambient): direct light leaks in"
         ));
     }
-    Ok(format!("coverage {covered}/{total} px, red in [{lo:.4}, {hi:.4}]; {leaks} px above ambient at the grazing circle"))
+    Ok(format!(
+        "coverage {covered}/{total} px, red in [{lo:.4}, {hi:.4}]; {leaks} px above ambient at the grazing circle"
+    ))
 }
 
 // --- degenerate triangles
@@ -689,13 +686,19 @@ fn scale_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> R
 const MILLION_DISTANCE: f32 = 4.0;
 
 fn million_scene() -> Result<Scene, String> {
-    let mut scene = ground_scene(vec![lamp(LightKind::Directional { direction: Vec3::new(-0.3, -0.4, -1.0).normalize() }, false)]);
+    let mut scene =
+        ground_scene(vec![lamp(LightKind::Directional { direction: Vec3::new(-0.3, -0.4, -1.0).normalize() }, false)]);
     scene.objects.clear();
     scene.meshes = vec![primitives::build(Primitive::Sphere { segments: 1024, rings: 512 })];
     // Radius 1 at the origin.
     scene.objects.push(object("sphere", 0, Mat4::from_scale(Vec3::splat(2.0)), 0));
-    scene.camera =
-        Camera { position: Vec3::new(0.0, 0.0, MILLION_DISTANCE), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 40.0, near: 0.1 };
+    scene.camera = Camera {
+        position: Vec3::new(0.0, 0.0, MILLION_DISTANCE),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y_deg: 40.0,
+        near: 0.1,
+    };
     Ok(scene)
 }
 
@@ -784,7 +787,9 @@ fn many_lights_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) ->
     }
     let limit = (w * h) as usize / 200;
     if worst > limit {
-        return Err(format!("light {worst_light}: {worst} px away from an edge disagree with the ray casts (limit {limit})"));
+        return Err(format!(
+            "light {worst_light}: {worst} px away from an edge disagree with the ray casts (limit {limit})"
+        ));
     }
     Ok(format!(
         "{LIGHTS}/{LIGHTS} shadows present (smallest {smallest} px); worst light {worst_light}: {worst} px off-edge disagree"
@@ -885,7 +890,7 @@ fn hdr_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn hdr_check(_: &mut Probe<'_>, _: &Scene, image: &RenderedImage) -> Result<String, String> {
+fn hdr_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let max = image.rgba.iter().fold(0.0f32, |m, &v| m.max(v));
     if max <= 1.0 {
         return Err(format!("linear output peaks at {max}: HDR values were clamped before the output"));
@@ -896,7 +901,16 @@ fn hdr_check(_: &mut Probe<'_>, _: &Scene, image: &RenderedImage) -> Result<Stri
         return Err(format!("linear {} encodes to {} in PNG, not 255", image.rgba[i], srgb[i]));
     }
     let pixels = over.len();
-    Ok(format!("linear max {max:.1}; {pixels} channels ≥ 1 all 255 in PNG"))
+    // Colours of 10⁶ (scene files allow up to 10⁷) shade to about 10⁶, past the 65504 an RGBA16F
+    // target holds: the conversion must not produce Inf (the probe fails on any).
+    let mut extreme = scene.clone();
+    let l = &mut extreme.lights[0];
+    (l.ambient, l.diffuse, l.specular) = (Vec3::splat(1e6), Vec3::splat(1e6), Vec3::splat(1e6));
+    let huge = probe.render(&extreme)?;
+    let huge_max = huge.rgba.iter().fold(0.0f32, |m, &v| m.max(v));
+    Ok(format!(
+        "colours 50: linear max {max:.1}, {pixels} channels ≥ 1 all 255 in PNG; colours 10⁶: finite, max {huge_max}"
+    ))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -987,7 +1001,7 @@ pub fn long_run(device: &Arc<Device>, frames: u64, recreations: u64) -> Result<L
     let (mut first_cycle, mut peak) = (start, start);
     let mut done = 0u64;
     for frame in 1..=frames {
-        if frame % every == 0 && done < recreations {
+        if frame.is_multiple_of(every) && done < recreations {
             done += 1;
             let (w, h) = LONG_RUN_SIZES[(done % cycle) as usize];
             headless.resize(w, h).map_err(|e| format!("resize {done} to {w}×{h}: {e}"))?;
@@ -1018,11 +1032,89 @@ pub fn long_run(device: &Arc<Device>, frames: u64, recreations: u64) -> Result<L
         end,
         after_drop,
     };
-    if done >= cycle && done % cycle == 0 && (end.allocated > first_cycle.allocated || end.reserved > first_cycle.reserved) {
+    if done >= cycle
+        && done.is_multiple_of(cycle)
+        && (end.allocated > first_cycle.allocated || end.reserved > first_cycle.reserved)
+    {
         return Err(format!("the allocator grew between the first cycle of sizes and the end: {run:?}"));
     }
     if after_drop.allocated > 0 {
         return Err(format!("{} bytes still allocated after the renderer was dropped: {run:?}", after_drop.allocated));
     }
     Ok(run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // If this fails, the report loses a case, marks a failure as a pass, breaks its table on a `|`
+    // in a message, or miscounts.
+    #[test]
+    fn report_lists_every_case_and_counts_failures() {
+        let results = [
+            CaseResult { name: "a", property: "p", outcome: Ok("1 px".into()), seconds: 0.5 },
+            CaseResult { name: "b", property: "q", outcome: Err("max |Δ| 2".into()), seconds: 1.0 },
+        ];
+        let text = report("dev", &results);
+        assert!(text.contains("| a | p | 1 px | pass | 0.50 s |"), "{text}");
+        assert!(text.contains("| b | q | max \\|Δ\\| 2 | **FAIL** | 1.00 s |"), "{text}");
+        assert!(text.contains("1 of 2 cases passed, 1 failed"), "{text}");
+    }
+
+    // If this fails, the degenerate-triangles case no longer adds what it claims: triangles of zero
+    // area, or indices into the duplicated vertices, or it indexes out of range.
+    #[test]
+    fn degenerate_grid_adds_only_zero_area_triangles() {
+        let clean = grid(8);
+        let mesh = degenerate_grid();
+        assert!(mesh.indices.iter().all(|&i| (i as usize) < mesh.positions.len()));
+        let area = |t: &[u32]| {
+            let [a, b, c] = [0, 1, 2].map(|k| mesh.positions[t[k] as usize]);
+            (b - a).cross(c - a).length()
+        };
+        let tris: Vec<&[u32]> = mesh.indices.chunks_exact(3).collect();
+        let (grid_part, extra) = tris.split_at(clean.triangle_count());
+        assert!(extra.iter().all(|t| area(t) == 0.0), "an added triangle has area");
+        assert!(grid_part.iter().all(|t| area(t) > 0.0));
+        assert!(grid_part.iter().step_by(2).all(|t| t.iter().all(|&i| i as usize >= clean.positions.len())));
+        assert_eq!(extra.len(), 315);
+    }
+
+    // If this fails, uniform scaling no longer keeps the light falloff relative to the scene, so the
+    // scale case compares different scenes.
+    #[test]
+    fn scaled_keeps_attenuation_relative() {
+        let scene = ground_scene(vec![lamp(LightKind::Point { position: Vec3::new(1.0, 2.0, 3.0) }, true)]);
+        let s = 1e3;
+        let big = scaled(&scene, s);
+        let [a, b, c] = scene.lights[0].attenuation;
+        let [a2, b2, c2] = big.lights[0].attenuation;
+        let d = 2.5;
+        let rel = |x: f32, y: f32| ((x - y) / y).abs();
+        assert!(rel(a2 + b2 * d * s + c2 * (d * s).powi(2), a + b * d + c * d * d) < 1e-5);
+        assert_eq!(big.camera.position, scene.camera.position * s);
+    }
+
+    // If this fails, `project` disagrees with the camera's convention (y down), and the
+    // light-on-surface case looks for the brightest pixel in the wrong place.
+    #[test]
+    fn project_puts_the_target_at_the_centre_and_up_at_the_top() {
+        let camera = Camera::default();
+        let centre = project(&camera, 100, 50, camera.target).expect("in front");
+        assert!(centre.distance(Vec2::new(50.0, 25.0)) < 1e-3, "{centre}");
+        let above = project(&camera, 100, 50, camera.target + Vec3::Y * 0.1).expect("in front");
+        assert!(above.y < centre.y);
+    }
+
+    // If this fails, a case was renamed to a name the tests cannot find, or two share one.
+    #[test]
+    fn case_names_are_unique_and_found() {
+        let all = cases();
+        for c in &all {
+            assert!(case(c.name).is_some());
+            assert_eq!(all.iter().filter(|d| d.name == c.name).count(), 1, "{}", c.name);
+            assert!(c.width <= 128 && c.height <= 128, "{} is larger than 128×128", c.name);
+        }
+    }
 }

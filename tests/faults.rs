@@ -100,7 +100,8 @@ fn no_vulkan_driver_fails_the_stress_command_clearly() {
 #[test]
 fn device_index_out_of_range_is_a_clear_error() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let out = ashlight(dir.path(), &["render", "-o", "out.png", "--width", "32", "--height", "32", "--device", "99"], &[]);
+    let out =
+        ashlight(dir.path(), &["render", "-o", "out.png", "--width", "32", "--height", "32", "--device", "99"], &[]);
     assert_clean_failure(dir.path(), &out, &["device index 99 out of range", "device(s) found", "ashlight info"]);
 }
 

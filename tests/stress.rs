@@ -5,7 +5,8 @@ mod common;
 
 use ashlight::bench::compare;
 use ashlight::scene::description::default_scene;
-use ashlight::scene::{LightKind, Object, Scene, ShadingModel};
+use ashlight::scene::{LightKind, Object, ShadingModel};
+use ashlight::stress::scaled;
 use common::*;
 use glam::{Mat4, Vec3};
 
@@ -55,28 +56,6 @@ fn parallel_planes_stay_ordered_far_away() {
             );
         }
     }
-}
-
-/// `scene` with every length multiplied by `s`, attenuation rescaled so that light falls off the
-/// same way relative to the scene (b/s, c/s²), light radii scaled; bias is in texels already.
-fn scaled(scene: &Scene, s: f32) -> Scene {
-    let mut out = scene.clone();
-    out.camera.position *= s;
-    out.camera.target *= s;
-    out.camera.near *= s;
-    for o in &mut out.objects {
-        o.transform = Mat4::from_scale(Vec3::splat(s)) * o.transform;
-    }
-    for l in &mut out.lights {
-        match &mut l.kind {
-            LightKind::Point { position } | LightKind::Spot { position, .. } => *position *= s,
-            LightKind::Directional { .. } => {}
-        }
-        l.attenuation[1] /= s;
-        l.attenuation[2] /= s * s;
-        l.shadow.radius *= s;
-    }
-    out
 }
 
 // If this fails, the renderer depends on the scene's absolute scale (S20): the default scene

@@ -147,7 +147,9 @@ impl Headless {
 fn check_size(device: &Device, width: u32, height: u32) -> Result<()> {
     let limit = device.info.max_image_dimension_2d.min(MAX_SIDE);
     if width == 0 || height == 0 || width > limit || height > limit {
-        return Err(Error::Unsupported(format!("image size {width}×{height} is out of range: each side must be 1..={limit}")));
+        return Err(Error::Unsupported(format!(
+            "image size {width}×{height} is out of range: each side must be 1..={limit}"
+        )));
     }
     Ok(())
 }

@@ -147,8 +147,7 @@ impl DrawContext<'_> {
     }
 }
 
-const SHADOW_ADVICE: &str =
-    "lower the shadow resolution (--shadow-resolution or [shadows] resolution) or cast fewer shadows \
+const SHADOW_ADVICE: &str = "lower the shadow resolution (--shadow-resolution or [shadows] resolution) or cast fewer shadows \
      (a point light takes 6 layers, `ashlight plan` lists them)";
 
 /// Refuses a shadow-map array the device cannot hold before anything is created: a side over
