@@ -102,6 +102,10 @@ enum Command {
         /// Write depth layer N of the shadow-map array instead of the image (white = near the light).
         #[arg(long, value_name = "LAYER")]
         debug_shadow: Option<u32>,
+        /// Write light LIGHT's shadow visibility instead of the image: s̃ in red, s̃_t in green,
+        /// inside the shadow frustum in blue; one sample per pixel, no markers (for `compare --shadow`).
+        #[arg(long, value_name = "LIGHT", conflicts_with = "debug_shadow")]
+        visibility: Option<usize>,
         #[command(flatten)]
         shadows: ShadowArgs,
     },
@@ -159,6 +163,11 @@ enum Command {
         /// Shadow rays per area light (a light with a `radius`) per shading point.
         #[arg(long, default_value_t = 64)]
         light_samples: u32,
+        /// Write light LIGHT's exact visibility at the pixel centres instead of the image: s̃ in
+        /// red, tinted by a transparent caster in green, measured (an opaque surface seen
+        /// directly) in blue.
+        #[arg(long, value_name = "LIGHT")]
+        visibility: Option<usize>,
     },
     /// Compare image A with the reference B (PNG or EXR): RMSE, PSNR, FLIP, share over 2/255.
     Compare {
@@ -174,6 +183,10 @@ enum Command {
         /// Also report the pixels inside and outside this mask (red > 0.5 = inside).
         #[arg(long, value_name = "FILE")]
         mask: Option<PathBuf>,
+        /// A is `render --visibility`, B `reference --visibility` output: report the share wrongly
+        /// in shadow (acne), wrongly lit (leaking) and the mean penumbra error instead.
+        #[arg(long, conflicts_with_all = ["diff", "mask"])]
+        shadow: bool,
     },
     /// Sweep shadow quality settings and measure GPU time against error to the CPU reference (S19).
     ///
@@ -252,6 +265,7 @@ fn render(
     output: &Path,
     size: &SizeArgs,
     debug_shadow: Option<u32>,
+    visibility: Option<usize>,
     shadows: &ShadowArgs,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name, or a folder that is not there, before any work is done.
@@ -263,6 +277,15 @@ fn render(
     }
     let mut scene = load(scene)?;
     shadows.apply(&mut scene);
+    if let Some(light) = visibility {
+        ashlight::bench::visibility::check_light(&scene, light)?;
+        let device = headless_device(args)?;
+        let rgba = ashlight::bench::visibility::gpu_visibility(&device, &scene, size.width, size.height, light)?;
+        check_validation(&device)?;
+        ashlight::output::write_image(output, size.width, size.height, &rgba)?;
+        println!("wrote the GPU visibility of light {light} ({}×{}) to {}", size.width, size.height, output.display());
+        return Ok(());
+    }
     let device = headless_device(args)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
     let image = headless.render(&scene, &scene.camera)?;
@@ -401,6 +424,7 @@ fn reference(
     height: u32,
     spp: u32,
     light_samples: u32,
+    visibility: Option<usize>,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name or size before the (long) render.
     ashlight::output::OutputFormat::from_path(output)?;
@@ -415,6 +439,12 @@ fn reference(
         bail!("--light-samples {light_samples}: must be in 1..=4096");
     }
     let scene = load(scene)?;
+    if let Some(light) = visibility {
+        let rgba = ashlight::bench::visibility::reference_visibility(&scene, width, height, light, light_samples)?;
+        ashlight::output::write_image(output, width, height, &rgba)?;
+        println!("wrote the reference visibility of light {light} ({width}×{height}) to {}", output.display());
+        return Ok(());
+    }
     let options = ashlight::reference::Options {
         width,
         height,
@@ -439,8 +469,8 @@ fn reference(
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
-        Some(Command::Render { scene, output, size, debug_shadow, shadows }) => {
-            render(gpu, scene.as_deref(), &output, &size, debug_shadow, &shadows)
+        Some(Command::Render { scene, output, size, debug_shadow, visibility, shadows }) => {
+            render(gpu, scene.as_deref(), &output, &size, debug_shadow, visibility, &shadows)
         }
         Some(Command::View { scene, size, frames, resize_every, continuous }) => {
             view(gpu, scene.as_deref(), &size, frames, resize_every, continuous)
@@ -469,11 +499,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             print!("{report}");
             check_validation(&device)
         }
-        Some(Command::Reference { scene, output, width, height, spp, light_samples }) => {
-            reference(scene.as_deref(), &output, width, height, spp, light_samples)
+        Some(Command::Reference { scene, output, width, height, spp, light_samples, visibility }) => {
+            reference(scene.as_deref(), &output, width, height, spp, light_samples, visibility)
         }
-        Some(Command::Compare { a, b, diff, json, mask }) => {
-            print!("{}", ashlight::bench::run_compare(&a, &b, diff.as_deref(), json, mask.as_deref())?);
+        Some(Command::Compare { a, b, diff, json, mask, shadow }) => {
+            if shadow {
+                print!("{}", ashlight::bench::visibility::run_shadow_compare(&a, &b, json)?);
+            } else {
+                print!("{}", ashlight::bench::run_compare(&a, &b, diff.as_deref(), json, mask.as_deref())?);
+            }
             Ok(())
         }
         Some(Command::Bench { scenes, sweep, quick, output, width, height, frames, warmup, spp, save_images }) => {
@@ -525,7 +559,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"
                 );
-                render(gpu, None, Path::new("ashlight.png"), &size, None, &ShadowArgs::default())
+                render(gpu, None, Path::new("ashlight.png"), &size, None, None, &ShadowArgs::default())
             }
         }
     }

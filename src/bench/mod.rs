@@ -2,7 +2,8 @@
 //! the CPU reference (`metrics`), the `ashlight compare` runner that reads two image files
 //! and reports them (`compare`), and the `ashlight bench` quality/time sweep: its `--sweep`
 //! grid (`sweep`), the driver (`run`), the Pareto front (`pareto`), the CSV and Markdown
-//! outputs (`report`) and the time-against-error plot (`plot`).
+//! outputs (`report`) and the time-against-error plot (`plot`); and per-light shadow visibility
+//! images from both renderers with their shadow errors (`visibility`).
 
 pub mod compare;
 pub mod metrics;
@@ -11,6 +12,7 @@ pub mod plot;
 pub mod report;
 pub mod run;
 pub mod sweep;
+pub mod visibility;
 
 pub use compare::run_compare;
 pub use metrics::{
