@@ -15,7 +15,7 @@
 mod common;
 
 use ashlight::bench::metrics::{ImageMetrics, compare};
-use ashlight::bench::visibility::{gpu_visibility, reference_visibility};
+use ashlight::bench::visibility::{gpu_visibility, reference_visibility, visibility_errors};
 use ashlight::bench::{load_bench_scene, shadow_errors};
 use ashlight::reference::{Hit, Options, Receiver, Reference, primary_ray};
 use ashlight::render::shadow::ShadowPlan;
@@ -97,7 +97,29 @@ fn every_scene_is_near_the_reference_at_default_settings() {
         let off_gpu = gpu.render(&unshadowed, W, H, 4);
         let off_ref = ashlight::reference::render(&unshadowed, &Options { shadows: false, ..options }).to_rgba_f32();
         let off = compare(&off_gpu.rgba, &off_ref, W, H, None).expect("metrics");
-        eprintln!("{:<16} {:>9.5} {:>9.5} {:>8.5} {:>7.2}%  (shadows off in both)", "", off.flip_mean, off.flip_p99, off.rmse, 100.0 * off.share_over_2_255);
+        eprintln!(
+            "{:<16} {:>9.5} {:>9.5} {:>8.5} {:>7.2}%  (shadows off in both)",
+            "",
+            off.flip_mean,
+            off.flip_p99,
+            off.rmse,
+            100.0 * off.share_over_2_255
+        );
+        // Shadow-specific errors of each shadowed light at these settings, for docs/ACCURACY.md.
+        for light in (0..scene.lights.len()).filter(|&l| scene.lights[l].cast_shadows) {
+            let g = gpu_visibility(&gpu.device, &scene, W, H, light).expect("GPU visibility");
+            let v = reference_visibility(&scene, W, H, light, 64).expect("reference visibility");
+            let e = visibility_errors(&g, &v).expect("shadow errors");
+            eprintln!(
+                "{:<16} light {light:>2}: acne {:.3}%, leaking {:.3}%, penumbra error {:.4} over {} pixels",
+                "",
+                100.0 * e.wrongly_shadowed_share,
+                100.0 * e.wrongly_lit_share,
+                e.penumbra_mean_error,
+                e.penumbra_pixels
+            );
+        }
+        gpu.assert_clean();
         if m.flip_mean > threshold || images_wanted() {
             write_failure_images(&format!("reference-{name}"), W, H, &to_dvec3(&image.rgba), &to_dvec3(&reference));
         }
