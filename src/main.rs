@@ -60,6 +60,15 @@ struct ShadowArgs {
     no_shadows: bool,
 }
 
+/// What `render` may change in the scene's settings before rendering.
+#[derive(Args, Debug, Clone, Default)]
+struct Overrides {
+    #[command(flatten)]
+    shadows: ShadowArgs,
+    #[command(flatten)]
+    skips: SkipArgs,
+}
+
 /// Work-skipping decisions of the frame plan to switch off, to measure what each saves or to check
 /// that it changes nothing (S21).
 #[derive(Args, Debug, Clone, Default)]
@@ -124,10 +133,12 @@ enum Command {
         /// Write depth layer N of the shadow-map array instead of the image (white = near the light).
         #[arg(long, value_name = "LAYER")]
         debug_shadow: Option<u32>,
+        /// Write light LIGHT's shadow visibility instead of the image: s̃ in red, s̃_t in green,
+        /// inside the shadow frustum in blue; one sample per pixel, no markers (for `compare --shadow`).
+        #[arg(long, value_name = "LIGHT", conflicts_with = "debug_shadow")]
+        visibility: Option<usize>,
         #[command(flatten)]
-        shadows: ShadowArgs,
-        #[command(flatten)]
-        skips: SkipArgs,
+        overrides: Overrides,
     },
     /// Open the interactive viewer.
     View {
@@ -194,6 +205,11 @@ enum Command {
         /// Shadow rays per area light (a light with a `radius`) per shading point.
         #[arg(long, default_value_t = 64)]
         light_samples: u32,
+        /// Write light LIGHT's exact visibility at the pixel centres instead of the image: s̃ in
+        /// red, tinted by a transparent caster in green, measured (an opaque surface seen
+        /// directly) in blue.
+        #[arg(long, value_name = "LIGHT")]
+        visibility: Option<usize>,
     },
     /// Compare image A with the reference B (PNG or EXR): RMSE, PSNR, FLIP, share over 2/255.
     Compare {
@@ -209,6 +225,10 @@ enum Command {
         /// Also report the pixels inside and outside this mask (red > 0.5 = inside).
         #[arg(long, value_name = "FILE")]
         mask: Option<PathBuf>,
+        /// A is `render --visibility`, B `reference --visibility` output: report the share wrongly
+        /// in shadow (acne), wrongly lit (leaking) and the mean penumbra error instead.
+        #[arg(long, conflicts_with_all = ["diff", "mask"])]
+        shadow: bool,
     },
     /// Sweep shadow quality settings and measure GPU time against error to the CPU reference (S19).
     ///
@@ -293,8 +313,8 @@ fn render(
     output: &Path,
     size: &SizeArgs,
     debug_shadow: Option<u32>,
-    shadows: &ShadowArgs,
-    skips: &SkipArgs,
+    visibility: Option<usize>,
+    overrides: &Overrides,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name, or a folder that is not there, before any work is done.
     ashlight::output::OutputFormat::from_path(output)?;
@@ -304,10 +324,19 @@ fn render(
         bail!("{}: the output folder `{}` does not exist", output.display(), dir.display());
     }
     let mut scene = load(scene)?;
-    shadows.apply(&mut scene);
+    overrides.shadows.apply(&mut scene);
+    if let Some(light) = visibility {
+        ashlight::bench::visibility::check_light(&scene, light)?;
+        let device = headless_device(args)?;
+        let rgba = ashlight::bench::visibility::gpu_visibility(&device, &scene, size.width, size.height, light)?;
+        check_validation(&device)?;
+        ashlight::output::write_image(output, size.width, size.height, &rgba)?;
+        println!("wrote the GPU visibility of light {light} ({}×{}) to {}", size.width, size.height, output.display());
+        return Ok(());
+    }
     let device = headless_device(args)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
-    headless.renderer.skips = skips.skips();
+    headless.renderer.skips = overrides.skips.skips();
     let image = headless.render(&scene, &scene.camera)?;
     if let Some(layer) = debug_shadow {
         let layers = headless.renderer.shadow_plan().map_or(0, |p| p.depth_layers());
@@ -444,6 +473,7 @@ fn reference(
     height: u32,
     spp: u32,
     light_samples: u32,
+    visibility: Option<usize>,
 ) -> anyhow::Result<()> {
     // Fail on a bad output name or size before the (long) render.
     ashlight::output::OutputFormat::from_path(output)?;
@@ -458,6 +488,12 @@ fn reference(
         bail!("--light-samples {light_samples}: must be in 1..=4096");
     }
     let scene = load(scene)?;
+    if let Some(light) = visibility {
+        let rgba = ashlight::bench::visibility::reference_visibility(&scene, width, height, light, light_samples)?;
+        ashlight::output::write_image(output, width, height, &rgba)?;
+        println!("wrote the reference visibility of light {light} ({width}×{height}) to {}", output.display());
+        return Ok(());
+    }
     let options = ashlight::reference::Options {
         width,
         height,
@@ -482,8 +518,8 @@ fn reference(
 fn run(cli: Cli) -> anyhow::Result<()> {
     let gpu = &cli.gpu;
     match cli.command {
-        Some(Command::Render { scene, output, size, debug_shadow, shadows, skips }) => {
-            render(gpu, scene.as_deref(), &output, &size, debug_shadow, &shadows, &skips)
+        Some(Command::Render { scene, output, size, debug_shadow, visibility, overrides }) => {
+            render(gpu, scene.as_deref(), &output, &size, debug_shadow, visibility, &overrides)
         }
         Some(Command::View { scene, size, frames, resize_every, continuous }) => {
             view(gpu, scene.as_deref(), &size, frames, resize_every, continuous)
@@ -534,11 +570,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             check_validation(&device)
         }
-        Some(Command::Reference { scene, output, width, height, spp, light_samples }) => {
-            reference(scene.as_deref(), &output, width, height, spp, light_samples)
+        Some(Command::Reference { scene, output, width, height, spp, light_samples, visibility }) => {
+            reference(scene.as_deref(), &output, width, height, spp, light_samples, visibility)
         }
-        Some(Command::Compare { a, b, diff, json, mask }) => {
-            print!("{}", ashlight::bench::run_compare(&a, &b, diff.as_deref(), json, mask.as_deref())?);
+        Some(Command::Compare { a, b, diff, json, mask, shadow }) => {
+            if shadow {
+                print!("{}", ashlight::bench::visibility::run_shadow_compare(&a, &b, json)?);
+            } else {
+                print!("{}", ashlight::bench::run_compare(&a, &b, diff.as_deref(), json, mask.as_deref())?);
+            }
             Ok(())
         }
         Some(Command::Bench { scenes, sweep, quick, output, width, height, frames, warmup, spp, save_images }) => {
@@ -596,7 +636,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"
                 );
-                render(gpu, None, Path::new("ashlight.png"), &size, None, &ShadowArgs::default(), &SkipArgs::default())
+                render(gpu, None, Path::new("ashlight.png"), &size, None, None, &Overrides::default())
             }
         }
     }
