@@ -111,7 +111,20 @@ struct EdgeReport {
     wrong_far: usize,
     /// Largest distance (in texels) of a misclassified pixel from the true edge.
     worst_texels: f64,
+    /// Peter-panning: the largest distance (texels) from the true edge of a pixel the GPU calls
+    /// lit and the ray cast shadowed, within 4 texels of the cube's footprint on the ground.
+    gap_texels: f64,
     checked: usize,
+}
+
+/// Where the cube of `cube_scene` stands on the ground: the point of its footprint (a unit
+/// square rotated by 0.4 about y) nearest `p`.
+fn footprint_nearest(p: DVec3) -> DVec3 {
+    let (s, c) = 0.4f64.sin_cos();
+    // Into the cube's frame (rotation by -0.4 about y), clamp to the square, and back.
+    let local = DVec3::new(c * p.x - s * p.z, 0.0, s * p.x + c * p.z);
+    let q = DVec3::new(local.x.clamp(-0.5, 0.5), 0.0, local.z.clamp(-0.5, 0.5));
+    DVec3::new(c * q.x + s * q.z, 0.0, -s * q.x + c * q.z)
 }
 
 /// Compare GPU classification (s~ > 0.5) with the reference on the plane's pixels.
@@ -120,7 +133,7 @@ fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> Ed
     let r = Reference::new(scene, Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() });
     let (points, vis) = reference_fractions(&r, scene, 0);
     let idx = |x: i32, y: i32| (y as u32 * W + x as u32) as usize;
-    let mut report = EdgeReport { wrong_far: 0, worst_texels: 0.0, checked: 0 };
+    let mut report = EdgeReport { wrong_far: 0, worst_texels: 0.0, gap_texels: 0.0, checked: 0 };
     let mut picture = vec![DVec3::ZERO; (W * H) as usize];
     for y in 0..H as i32 {
         for x in 0..W as i32 {
@@ -173,6 +186,9 @@ fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> Ed
                 texels = texels.min(texel_distance(plan, p, p.lerp(nearest_q, t)));
             }
             report.worst_texels = report.worst_texels.max(texels);
+            if reference_shadowed && texel_distance(plan, p, footprint_nearest(p)) <= 4.0 {
+                report.gap_texels = report.gap_texels.max(texels);
+            }
             if texels > margin_texels {
                 report.wrong_far += 1;
                 picture[i] = DVec3::new(0.0, 0.0, 1.0);
@@ -208,24 +224,34 @@ fn light_kinds() -> Vec<(&'static str, LightKind)> {
 
 // If this fails, shadows are in the wrong place for some light type (wrong light view, wrong
 // lookup, wrong face): every pixel farther than the filter radius + 1 texels from the true edge
-// must be classified as the ray cast says. With `hard`, every mismatch lies within 1 texel
-// of the true edge, including at the contact
-// line of a cube standing on the ground (no peter-panning).
+// must be classified as the ray cast says. With `hard`, every mismatch lies within 1 texel of
+// the true edge. Standing on the ground, with every filter, the gap between the cube's base and
+// its shadow (peter-panning) is at most 1.5 shadow texels, the issue's limit.
 #[test]
 fn cube_shadow_matches_ray_cast_for_every_light_type() {
     let gpu = gpu();
+    let filters = [
+        (ShadowFilter::Hard, 0.0, true),
+        (ShadowFilter::Pcf { size: 3 }, 1.0, false),
+        (ShadowFilter::Pcf { size: 5 }, 2.0, true),
+        (ShadowFilter::Pcf { size: 7 }, 3.0, false),
+        (ShadowFilter::Poisson, 2.5, true),
+        (ShadowFilter::Pcss, 6.0, false),
+    ];
     for (name, kind) in light_kinds() {
-        for (filter, radius) in
-            [(ShadowFilter::Hard, 0.0), (ShadowFilter::Pcf { size: 5 }, 2.0), (ShadowFilter::Poisson, 2.5)]
-        {
+        for (filter, radius, with_floating) in filters {
             for floating in [false, true] {
+                if floating && !with_floating {
+                    continue;
+                }
                 let scene = cube_scene(kind, filter, floating);
                 let fr = gpu_fractions(&gpu, &scene, 0);
                 let margin = radius + 1.0;
                 let r = classify(&format!("shadow-{name}-{filter:?}-{floating}"), &scene, &fr, margin);
                 eprintln!(
-                    "  {name} {filter:?} floating={floating}: worst mismatch {:.2} texels from the edge, {} checked",
-                    r.worst_texels, r.checked
+                    "  {name} {filter:?} floating={floating}: worst mismatch {:.2} texels from the edge, \
+                     contact gap {:.2} texels, {} checked",
+                    r.worst_texels, r.gap_texels, r.checked
                 );
                 assert!(r.checked > 5000, "{name}: too few ground pixels ({})", r.checked);
                 assert_eq!(
@@ -240,18 +266,47 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
                         r.worst_texels
                     );
                 }
+                if !floating {
+                    assert!(
+                        r.gap_texels <= 1.5,
+                        "{name} {filter:?}: peter-panning, the shadow starts {:.2} texels from the cube's base",
+                        r.gap_texels
+                    );
+                }
             }
         }
     }
 }
 
 // If this fails, the default bias leaves acne: a lone plane that shadows nothing but itself,
-// lit from 0° to 85° incidence in 5° steps, must have no pixel with any shadow (s~ > 0.02).
+// lit from 0° to 85° incidence in 5° steps, must have no pixel with any shadow (s~ > 0.02), with
+// every filter.
 #[test]
 fn no_acne_from_0_to_85_degrees_at_default_bias() {
     let gpu = gpu();
+    for filter in [
+        ShadowFilter::Hard,
+        ShadowFilter::Pcf { size: 3 },
+        ShadowFilter::Pcf { size: 5 },
+        ShadowFilter::Pcf { size: 7 },
+        ShadowFilter::Poisson,
+        ShadowFilter::Pcss,
+    ] {
+        let worst = acne_sweep(&gpu, filter);
+        let acne: usize = worst.iter().map(|w| w.1).sum();
+        let max = worst.iter().map(|w| w.2).fold(0.0f32, f32::max);
+        eprintln!("{filter:?}: {acne} acne pixels over every angle, max s~ {max}");
+        eprintln!("  incidence°, acne pixels, max s~: {worst:?}");
+        for (deg, n, m) in worst {
+            assert_eq!(n, 0, "{filter:?} at {deg}°: {n} pixels with acne (max s~ {m})");
+        }
+    }
+}
+
+/// The acne sweep for one filter: (incidence°, acne pixels, max s~) per angle and light kind.
+fn acne_sweep(gpu: &Gpu, filter: ShadowFilter) -> Vec<(u32, usize, f32)> {
     let mut worst = Vec::new();
-    for step in 0..=17 {
+    for step in 0..=17u32 {
         let theta = (step as f32 * 5.0).to_radians();
         for kind in [
             LightKind::Directional { direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0) },
@@ -264,16 +319,16 @@ fn no_acne_from_0_to_85_degrees_at_default_bias() {
         ] {
             let mut l = light(kind);
             l.cast_shadows = true;
-            let scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
-            let fr = gpu_fractions(&gpu, &scene, 0);
+            let mut scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
+            scene.shadows.filter = filter;
+            let fr = gpu_fractions(gpu, &scene, 0);
             assert!(fr.plan.is_some(), "the plane casts onto itself, so it has a shadow layer");
             let acne = fr.s.iter().filter(|s| s[2] > 0.5 && s[0] > 0.02).count();
             let max = fr.s.iter().map(|s| s[0]).fold(0.0f32, f32::max);
             worst.push((step * 5, acne, max));
-            assert_eq!(acne, 0, "{kind:?} at {}°: {acne} pixels with acne (max s~ {max})", step * 5);
         }
     }
-    eprintln!("incidence°, acne pixels, max s~: {worst:?}");
+    worst
 }
 
 // If this fails, a point light's cube faces leave a seam, gap or double shadow: a ring of

@@ -59,6 +59,8 @@ struct ShadowCoord {
     // Distance along the view axis (perspective) and world size of one texel there.
     float distance;
     float texel_world;
+    // Receiver plane (see receiver_plane): the receiver's own depth change per unit of uv.
+    vec2 dz_duv;
     bool inside;
 };
 
@@ -71,7 +73,36 @@ float view_distance(ShadowView sv, float depth) {
     return f - depth * (f - n);
 }
 
-ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
+// World-space step `d` at the point with clip coordinates `c` (ndc = c.xyz / c.w), as a step in
+// (uv, depth): the projection's Jacobian there.
+vec3 shadow_step(ShadowView sv, vec4 c, vec3 ndc, vec3 d) {
+    vec4 dc = sv.view_proj * vec4(d, 0.0);
+    vec3 dn = (dc.xyz - ndc * dc.w) / c.w;
+    return vec3(dn.xy * (0.5 * sv.layers.z), dn.z);
+}
+
+// Receiver-plane depth bias (Isidoro, "Receiver plane depth bias", GDC 2006; Microsoft's
+// CascadedShadowMaps11 sample): a filter tap `o` away (in uv) from the centre compares against
+// the receiver's own depth there, depth + dot(dz_duv, o), instead of the centre's depth, so a
+// wide filter on a receiver sloped against the light neither sees its own slope (acne) nor needs
+// a rasteriser bias as wide as its footprint (peter-panning). The plane is the triangle's own,
+// from its screen-space tangents dp/dx and dp/dy mapped into this view through the projection's
+// Jacobian at the lookup point: a projective map keeps planes planar, so on a planar receiver the
+// gradient is exact over the whole footprint, and because the world-space tangents are taken in
+// uniform control flow, a neighbouring pixel that picked another cube face does not spoil it.
+vec2 receiver_plane(ShadowView sv, vec4 c, vec3 ndc, vec3 dpdx, vec3 dpdy) {
+    vec3 a = shadow_step(sv, c, ndc, dpdx);
+    vec3 b = shadow_step(sv, c, ndc, dpdy);
+    float det = a.x * b.y - a.y * b.x;
+    // A receiver seen edge-on by the light projects to a line: no plane to follow (and no
+    // light on it either); the rasteriser's slope bias alone applies there.
+    if (abs(det) <= 1e-4 * length(a.xy) * length(b.xy)) {
+        return vec2(0.0);
+    }
+    return vec2(a.z * b.y - b.z * a.y, a.x * b.z - b.x * a.z) / det;
+}
+
+ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl, vec3 dpdx, vec3 dpdy) {
     vec4 c0 = sv.view_proj * vec4(p, 1.0);
     float dist = sv.params.y > 0.5 ? max(c0.w, 0.0) : 1.0;
     float texel = sv.params.x * dist;
@@ -89,6 +120,7 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     sc.depth = min(ndc.z, 1.0);
     sc.distance = sv.params.y > 0.5 ? max(c.w, 0.0) : view_distance(sv, clamp(ndc.z, 0.0, 1.0));
     sc.texel_world = texel;
+    sc.dz_duv = receiver_plane(sv, c, ndc, dpdx, dpdy);
     return sc;
 }
 
@@ -106,8 +138,15 @@ struct Taps {
     float weight;
 };
 
-void add_tap(inout Taps t, vec2 uv, float layer, float depth, float t_layer) {
-    float lit = texture(shadow_map, vec4(uv, layer, depth));
+// The receiver's own depth at `uv` on its plane through the lookup point, kept between the near
+// plane (nearer, nothing can occlude) and the far plane (a tap whose plane runs past the far
+// plane must still read an empty texel, depth 0, as lit).
+float receiver_depth(ShadowCoord sc, vec2 uv) {
+    return clamp(sc.depth + dot(sc.dz_duv, uv - sc.uv), 0.0, 1.0);
+}
+
+void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer) {
+    float lit = texture(shadow_map, vec4(uv, layer, receiver_depth(sc, uv)));
     t.lit += lit;
 #ifdef TRANSMITTANCE
     float w = 1.0 - lit;
@@ -121,18 +160,18 @@ void add_tap(inout Taps t, vec2 uv, float layer, float depth, float t_layer) {
 // 16 taps on a disc of radius `radius` texels, rotated per pixel. The four outermost taps (at
 // golden-angle steps, so in four different directions) go first: when they agree the fragment
 // is far from any edge and the other twelve are skipped (early bail-out).
-Taps poisson_taps(vec2 uv, float layer, float depth, float radius, float res, float t_layer) {
+Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_layer) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     Taps t = Taps(0.0, vec4(0.0), 0.0);
     for (int i = 12; i < 16; ++i) {
-        add_tap(t, uv + disc_tap(i, 16, angle) * (radius / res), layer, depth, t_layer);
+        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer);
     }
     if (t.lit == 0.0 || t.lit == 4.0) {
         t.lit /= 4.0;
         return t;
     }
     for (int i = 0; i < 12; ++i) {
-        add_tap(t, uv + disc_tap(i, 16, angle) * (radius / res), layer, depth, t_layer);
+        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer);
     }
     t.lit /= 16.0;
     return t;
@@ -149,7 +188,7 @@ Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_la
     for (int i = 0; i < 16; ++i) {
         vec2 o = disc_tap(i, 16, angle) * (search / res);
         float d = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
-        if (d > sc.depth) {
+        if (d > receiver_depth(sc, sc.uv + o)) {
             blockers += 1.0;
             blocker_depth += d;
         }
@@ -163,7 +202,7 @@ Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_la
         ? radius * max(d_receiver - d_blocker, 0.0) / max(d_blocker, 1e-30)
         : radius * max(d_receiver - d_blocker, 0.0);
     float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
-    return poisson_taps(sc.uv, layer, sc.depth, filter_radius, res, t_layer);
+    return poisson_taps(sc, layer, filter_radius, res, t_layer);
 }
 
 // The light's filter over `layer` at sc: the lit fraction 1 - s~ and, when `t_layer` >= 0 (a
@@ -175,7 +214,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     if (filter_kind == FILTER_HARD) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
         Taps t = Taps(0.0, vec4(0.0), 0.0);
-        add_tap(t, (floor(sc.uv * res) + 0.5) / res, layer, sc.depth, t_layer);
+        add_tap(t, sc, (floor(sc.uv * res) + 0.5) / res, layer, t_layer);
         return t;
     }
     if (filter_kind == FILTER_PCF) {
@@ -184,7 +223,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         Taps corners = Taps(0.0, vec4(0.0), 0.0);
         for (int c = 0; c < 4; ++c) {
             vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
-            add_tap(corners, sc.uv + o / res, layer, sc.depth, t_layer);
+            add_tap(corners, sc, sc.uv + o / res, layer, t_layer);
         }
         if (r > 0 && (corners.lit == 0.0 || corners.lit == 4.0)) {
             corners.lit /= 4.0;
@@ -193,7 +232,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         Taps t = Taps(0.0, vec4(0.0), 0.0);
         for (int y = -r; y <= r; ++y) {
             for (int x = -r; x <= r; ++x) {
-                add_tap(t, sc.uv + vec2(x, y) / res, layer, sc.depth, t_layer);
+                add_tap(t, sc, sc.uv + vec2(x, y) / res, layer, t_layer);
             }
         }
         float side = float(2 * r + 1);
@@ -203,5 +242,5 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     if (filter_kind == FILTER_PCSS) {
         return pcss_taps(sv, sc, layer, res, t_layer);
     }
-    return poisson_taps(sc.uv, layer, sc.depth, min(size, MAX_FILTER_RADIUS), res, t_layer);
+    return poisson_taps(sc, layer, min(size, MAX_FILTER_RADIUS), res, t_layer);
 }

@@ -709,7 +709,7 @@ impl Shadows {
             let views = &self.plan.layers[first..first + info.view_count as usize];
             let layer = &views[0];
             set_viewport_rect(&self.device, cmd, vk::Extent2D { width: layer.size, height: layer.size });
-            unsafe { d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent)) };
+            unsafe { d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope) };
             for (i, o) in scene.objects.iter().enumerate() {
                 let seen = views.iter().any(|v| !aabb_outside(v.view.view_proj, boxes[i].0, boxes[i].1));
                 if !is_opaque_caster(scene, i) || !seen {
@@ -814,7 +814,7 @@ impl Shadows {
                 unsafe {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
                     // Reversed depth: pushing a caster away from the light makes its depth smaller.
-                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent));
+                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
                 }
                 self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
                 unsafe { d.cmd_end_render_pass(cmd) };
@@ -849,7 +849,7 @@ impl Shadows {
                 );
                 unsafe {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -(layer.bias.slope + layer.filter_extent));
+                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
                 }
                 self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
                 unsafe { d.cmd_end_render_pass(cmd) };
