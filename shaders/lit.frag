@@ -41,12 +41,6 @@ void main() {
     vec3 colour = vec3(0.0);
     vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
     uint count = frame.counts.x;
-#ifdef SHADOWS
-    // The receiver's plane for the shadow filters' receiver-plane bias, taken here in uniform
-    // control flow (derivatives inside the per-light branches would be undefined).
-    vec3 dpdx = dFdx(in_world);
-    vec3 dpdy = dFdy(in_world);
-#endif
     for (uint i = 0u; i < count; ++i) {
         Light light = lights[i];
         LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
@@ -57,7 +51,7 @@ void main() {
         bool in_cone = light.info.x != LIGHT_SPOT || dot(-l, light.direction.xyz) > light.cone.x;
         if (light.info.z != 0u && in_cone) {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
-            ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0), dpdx, dpdy);
+            ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             if (sc.inside) {
                 float s = 1.0 - filter_taps(light, sv, sc, sv.layers.x, -1.0).lit;
                 float st = 0.0;

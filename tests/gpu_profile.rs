@@ -6,6 +6,7 @@ mod common;
 
 use ashlight::profile::{ProfileOptions, profile};
 use ashlight::render::headless::Headless;
+use ashlight::render::light_views::Projection;
 use ashlight::scene::description::default_scene;
 
 // If this fails, the profiler misses a pass or reports times that cannot be (passes summing to
@@ -41,20 +42,33 @@ fn profiler_reports_every_pass_consistently() {
 }
 
 // If this fails, a static scene re-renders its shadow maps every frame (wasted work, S21), or the
-// cache is never filled.
+// cache is never filled: from a still camera no frame after the first renders a layer, and a
+// moved camera re-renders at most the directional lights' layers (their box follows the view).
 #[test]
 fn a_static_scene_renders_its_shadow_maps_once() {
     let scene = default_scene().expect("default scene");
     let gpu = common::gpu();
     let mut h = Headless::new(&gpu.device, &scene, 64, 48, 1).expect("renderer");
-    let layers = h.renderer.shadow_plan().expect("the default scene has shadows").depth_layers();
+    let plan = h.renderer.shadow_plan().expect("the default scene has shadows");
+    let layers = plan.depth_layers();
+    let directional: u32 = plan
+        .layers
+        .iter()
+        .filter(|l| matches!(l.view.projection, Projection::Orthographic { .. }))
+        .map(|l| 1 + u32::from(l.transparent.is_some()))
+        .sum();
     h.frame(&scene, &scene.camera).expect("frame");
     assert_eq!(h.renderer.shadow_layers_rendered, layers, "the first frame renders every layer");
     for _ in 0..4 {
+        h.frame(&scene, &scene.camera).expect("frame");
+        assert_eq!(h.renderer.shadow_layers_rendered, 0, "a still camera does not re-render shadows");
+    }
+    for k in 1..=4 {
         let mut camera = scene.camera;
-        camera.position.x += 0.3;
+        camera.position.x += 0.3 * k as f32;
         h.frame(&scene, &camera).expect("frame");
-        assert_eq!(h.renderer.shadow_layers_rendered, 0, "a moved camera does not re-render shadows");
+        let n = h.renderer.shadow_layers_rendered;
+        assert!(n <= directional, "a moved camera re-rendered {n} layers, more than the {directional} directional");
     }
     h.renderer.invalidate_shadows();
     h.frame(&scene, &scene.camera).expect("frame");

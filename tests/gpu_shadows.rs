@@ -247,6 +247,13 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
                 let scene = cube_scene(kind, filter, floating);
                 let fr = gpu_fractions(&gpu, &scene, 0);
                 let margin = radius + 1.0;
+                if filter == ShadowFilter::Hard
+                    && !floating
+                    && let Some(plan) = &fr.plan
+                {
+                    let clamps: Vec<f32> = plan.layers.iter().map(|l| l.bias_clamp).collect();
+                    eprintln!("  {name}: depth-bias clamp per layer {clamps:?}");
+                }
                 let r = classify(&format!("shadow-{name}-{filter:?}-{floating}"), &scene, &fr, margin);
                 eprintln!(
                     "  {name} {filter:?} floating={floating}: worst mismatch {:.2} texels from the edge, \

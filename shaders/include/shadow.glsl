@@ -85,24 +85,27 @@ vec3 shadow_step(ShadowView sv, vec4 c, vec3 ndc, vec3 d) {
 // CascadedShadowMaps11 sample): a filter tap `o` away (in uv) from the centre compares against
 // the receiver's own depth there, depth + dot(dz_duv, o), instead of the centre's depth, so a
 // wide filter on a receiver sloped against the light neither sees its own slope (acne) nor needs
-// a rasteriser bias as wide as its footprint (peter-panning). The plane is the triangle's own,
-// from its screen-space tangents dp/dx and dp/dy mapped into this view through the projection's
-// Jacobian at the lookup point: a projective map keeps planes planar, so on a planar receiver the
-// gradient is exact over the whole footprint, and because the world-space tangents are taken in
-// uniform control flow, a neighbouring pixel that picked another cube face does not spoil it.
-vec2 receiver_plane(ShadowView sv, vec4 c, vec3 ndc, vec3 dpdx, vec3 dpdy) {
-    vec3 a = shadow_step(sv, c, ndc, dpdx);
-    vec3 b = shadow_step(sv, c, ndc, dpdy);
+// a rasteriser bias as wide as its footprint (peter-panning). The plane is the receiver's tangent
+// plane (normal n) through the lookup point, mapped into this view through the projection's
+// Jacobian there: a projective map keeps planes planar, so on a planar receiver the gradient is
+// exact over the whole footprint. Isidoro takes the plane from screen-space derivatives instead;
+// the normal needs no derivatives (so no uniform control flow, no helper lanes, and no trouble
+// where neighbouring pixels pick different cube faces) and follows a smooth surface's tangent.
+vec2 receiver_plane(ShadowView sv, vec4 c, vec3 ndc, vec3 n) {
+    vec3 t1 = normalize(cross(n, abs(n.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+    vec3 t2 = cross(n, t1);
+    vec3 a = shadow_step(sv, c, ndc, t1);
+    vec3 b = shadow_step(sv, c, ndc, t2);
     float det = a.x * b.y - a.y * b.x;
     // A receiver seen edge-on by the light projects to a line: no plane to follow (and no
     // light on it either); the rasteriser's slope bias alone applies there.
-    if (abs(det) <= 1e-4 * length(a.xy) * length(b.xy)) {
+    if (!(abs(det) > 1e-4 * length(a.xy) * length(b.xy))) {
         return vec2(0.0);
     }
     return vec2(a.z * b.y - b.z * a.y, a.x * b.z - b.x * a.z) / det;
 }
 
-ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl, vec3 dpdx, vec3 dpdy) {
+ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     vec4 c0 = sv.view_proj * vec4(p, 1.0);
     float dist = sv.params.y > 0.5 ? max(c0.w, 0.0) : 1.0;
     float texel = sv.params.x * dist;
@@ -120,7 +123,7 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl, vec3 dpdx, ve
     sc.depth = min(ndc.z, 1.0);
     sc.distance = sv.params.y > 0.5 ? max(c.w, 0.0) : view_distance(sv, clamp(ndc.z, 0.0, 1.0));
     sc.texel_world = texel;
-    sc.dz_duv = receiver_plane(sv, c, ndc, dpdx, dpdy);
+    sc.dz_duv = receiver_plane(sv, c, ndc, n);
     return sc;
 }
 

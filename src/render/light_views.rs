@@ -1,14 +1,16 @@
 //! Light views for shadow mapping (S12), pure maths testable without a GPU: a perspective
 //! frustum for each spot light (its outer cone), six 90°-plus-margin faces for each point light,
-//! and a texel-snapped orthographic box for each directional light. Also each light's range: the
-//! distance beyond which its attenuated contribution is below half an 8-bit step.
+//! and a texel-snapped orthographic box for each directional light, either around the whole
+//! scene (`views_of`) or fitted to what a camera sees of it (`views_for_camera`). Also each
+//! light's range: the distance beyond which its attenuated contribution is below half an 8-bit
+//! step.
 //!
 //! Depth is reversed in every view (1 at the near plane, 0 at the far plane) with a float depth
 //! buffer, the scheme that keeps precision at distance; beyond the far plane reads as lit.
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 
-use crate::scene::{Light, LightKind, Scene};
+use crate::scene::{Camera, Light, LightKind, Scene};
 
 /// Faces of a point light, in the order the shader picks them by major axis: +X, −X, +Y, −Y, +Z, −Z.
 pub const CUBE_FACES: [(Vec3, Vec3); 6] = [
@@ -207,6 +209,153 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
     }
 }
 
+/// Axis-aligned bounds (lo, hi) of every object in world space; an empty scene gives an empty box
+/// (lo > hi).
+pub fn scene_box(scene: &Scene) -> (Vec3, Vec3) {
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for o in &scene.objects {
+        for p in &scene.meshes[o.mesh].positions {
+            let w = o.transform.transform_point3(*p);
+            lo = lo.min(w);
+            hi = hi.max(w);
+        }
+    }
+    (lo, hi)
+}
+
+/// The fitted box's centre moves in steps of this many texels: a camera move re-renders a
+/// directional map at most once per step, for a margin of half a step on each side.
+pub const FIT_SNAP_TEXELS: f32 = 4.0;
+
+/// The views of light `index` for a camera with aspect ratio `aspect` (width / height): as
+/// `views_of`, except that a directional light's box is fitted to the part of `scene_box` that
+/// the camera can see (its infinite frustum cut off by the scene's bounds) when that is smaller
+/// than the whole scene. The box keeps the whole-scene depth range, so casters outside the camera's
+/// view but between the light and the visible region still cast. It is stable: its half-width is
+/// quantised to steps of 2^(1/4) and its centre snapped to `FIT_SNAP_TEXELS` texels in the
+/// light's fixed basis, so it changes only when the visible region crosses a step, never by a
+/// fraction of a texel (no shimmering edges).
+pub fn views_for_camera(
+    scene: &Scene,
+    index: usize,
+    resolution: u32,
+    bounds: (Vec3, f32),
+    scene_box: (Vec3, Vec3),
+    camera: &Camera,
+    aspect: f32,
+) -> Vec<LightView> {
+    let whole = views_of(scene, index, resolution, bounds);
+    let LightKind::Directional { direction } = scene.lights[index].kind else { return whole };
+    let (centre, radius) = bounds;
+    let res = resolution as f32;
+    let factor = 1.0 - (2.0 * MAX_FILTER_TEXELS + FIT_SNAP_TEXELS) / res;
+    let points = visible_region(camera, aspect, scene_box);
+    if points.is_empty() || factor < 0.5 {
+        return whole;
+    }
+    let basis = Mat4::look_at_rh(Vec3::ZERO, direction, up_for(direction));
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for p in &points {
+        let l = basis.transform_point3(p.as_vec3());
+        lo = lo.min(l);
+        hi = hi.max(l);
+    }
+    let needed = 0.5 * (hi.x - lo.x).max(hi.y - lo.y);
+    // Room for the filter margin and half a snap step on each side of the visible region.
+    let half = (needed / factor).max(radius * 1e-4);
+    let half = ((4.0 * half.log2()).ceil() * 0.25).exp2();
+    let whole_half = radius * (1.0 + 2.0 * MAX_FILTER_TEXELS / res);
+    if !half.is_finite() || half >= whole_half {
+        return whole;
+    }
+    let step = FIT_SNAP_TEXELS * 2.0 * half / res;
+    let mid = (lo + hi) * 0.5;
+    let c = basis.transform_point3(centre);
+    let eye_light = Vec3::new((mid.x / step).round() * step, (mid.y / step).round() * step, c.z + 2.0 * radius);
+    let eye = basis.inverse().transform_point3(eye_light);
+    let view = Mat4::look_at_rh(eye, eye + direction, up_for(direction));
+    let (near, far) = (radius * 1e-3, 4.0 * radius);
+    let proj = orthographic_reversed(half, near, far);
+    vec![LightView {
+        light: index,
+        face: 0,
+        view,
+        view_proj: proj * view,
+        projection: Projection::Orthographic { width: 2.0 * half },
+        near,
+        far,
+        origin: eye,
+    }]
+}
+
+/// The corners of the camera's view inside `scene_box`: the convex polytope bounded by the
+/// frustum's near and side planes, a far plane at the box's farthest corner (the camera's own far
+/// plane is at infinity) and the box's six faces, as the points where three of its planes meet.
+/// Empty when the camera sees nothing of the box.
+pub fn visible_region(camera: &Camera, aspect: f32, scene_box: (Vec3, Vec3)) -> Vec<DVec3> {
+    let (lo, hi) = (scene_box.0.as_dvec3(), scene_box.1.as_dvec3());
+    if lo.x > hi.x || aspect.is_nan() || aspect <= 0.0 {
+        return Vec::new();
+    }
+    let pos = camera.position.as_dvec3();
+    let f = camera.forward().as_dvec3();
+    let r = f.cross(camera.up.as_dvec3()).normalize_or(DVec3::X);
+    let u = r.cross(f);
+    let tan_y = (f64::from(camera.fov_y_deg).to_radians() * 0.5).tan();
+    let tan_x = tan_y * f64::from(aspect);
+    let corners = (0..8).map(|k| {
+        DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    });
+    let far = corners.map(|c| (c - pos).dot(f)).fold(f64::MIN, f64::max);
+    let near = f64::from(camera.near);
+    if far <= near {
+        return Vec::new();
+    }
+    // Planes n·x + d >= 0 inside, unit normals.
+    let through = |n: DVec3| {
+        let n = n.normalize();
+        (n, -n.dot(pos))
+    };
+    let planes = [
+        (f, -(f.dot(pos) + near)),
+        (-f, f.dot(pos) + far),
+        through(f * tan_x - r),
+        through(f * tan_x + r),
+        through(f * tan_y - u),
+        through(f * tan_y + u),
+        (DVec3::X, -lo.x),
+        (DVec3::NEG_X, hi.x),
+        (DVec3::Y, -lo.y),
+        (DVec3::NEG_Y, hi.y),
+        (DVec3::Z, -lo.z),
+        (DVec3::NEG_Z, hi.z),
+    ];
+    let eps = 1e-9 * ((hi - lo).length() + far + pos.length());
+    let mut points = Vec::new();
+    for i in 0..planes.len() {
+        for j in i + 1..planes.len() {
+            for k in j + 1..planes.len() {
+                let ((a, da), (b, db), (c, dc)) = (planes[i], planes[j], planes[k]);
+                let det = a.dot(b.cross(c));
+                if det.abs() < 1e-12 {
+                    continue;
+                }
+                let x = -(b.cross(c) * da + c.cross(a) * db + a.cross(b) * dc) / det;
+                if planes.iter().all(|(n, d)| n.dot(x) + d >= -eps) {
+                    points.push(x);
+                }
+            }
+        }
+    }
+    points
+}
+
 /// The far plane of a positional light: its range, or the far side of the scene if nearer.
 fn far_plane(light: &Light, position: Vec3, centre: Vec3, radius: f32) -> f32 {
     let scene_far = position.distance(centre) + radius;
@@ -285,6 +434,112 @@ mod tests {
             // At least 95% of the margin left between the face's own 90° and the map's edge.
             let limit = 1.0 - 2.0 * (MAX_FILTER_TEXELS * 0.95) / 512.0;
             assert!(uv.max_element() <= limit, "direction {d} face {face} at {uv}");
+        }
+    }
+
+    fn large_scale() -> Scene {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/bench/large-scale.toml");
+        crate::scene::description::load_scene_file(std::path::Path::new(path)).expect("the bench scene loads")
+    }
+
+    fn sun_views(scene: &Scene, camera: &Camera) -> (LightView, LightView) {
+        let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
+        let bounds = scene_bounds(scene);
+        let whole = views_of(scene, sun, 1024, bounds)[0];
+        let fitted = views_for_camera(scene, sun, 1024, bounds, scene_box(scene), camera, 16.0 / 9.0)[0];
+        (whole, fitted)
+    }
+
+    fn width(v: &LightView) -> f32 {
+        match v.projection {
+            Projection::Orthographic { width } => width,
+            Projection::Perspective { .. } => f32::NAN,
+        }
+    }
+
+    // If this fails, the directional box is not fitted to the camera: on the large-scale bench
+    // scene (a 120 m block seen from its corner) the fitted box must be smaller than the box
+    // around the whole scene, so each texel covers less ground.
+    #[test]
+    fn fitted_box_is_smaller_than_the_whole_scene_box() {
+        let scene = large_scale();
+        let (whole, fitted) = sun_views(&scene, &scene.camera);
+        let ratio = width(&fitted) / width(&whole);
+        eprintln!(
+            "large-scale: whole-scene texel {:.4} m, fitted texel {:.4} m, ratio {ratio:.3}",
+            width(&whole) / 1024.0,
+            width(&fitted) / 1024.0
+        );
+        assert!(ratio < 0.9, "fitted box {} vs whole {}", width(&fitted), width(&whole));
+    }
+
+    // If this fails, the fitted box moves with sub-texel camera motion (shadow edges shimmer and
+    // the map re-renders every frame): a camera move smaller than a texel must give the
+    // identical view matrix. The box changes only when the visible region crosses a snap step
+    // (every FIT_SNAP_TEXELS texels), so of 40 moves of 0.05 to 0.95 texel in different
+    // directions at most a few may land on a step; each of those must move by whole texels.
+    #[test]
+    fn sub_texel_camera_moves_keep_the_view() {
+        let scene = large_scale();
+        let (_, fitted) = sun_views(&scene, &scene.camera);
+        let texel = width(&fitted) / 1024.0;
+        let mut changed = 0;
+        for k in 0..40 {
+            let a = k as f32 * 2.399_963;
+            let d = Vec3::new(a.cos(), 0.3 * (k as f32).sin(), a.sin()) * texel * (0.05 + 0.9 * (k as f32 / 39.0));
+            let mut camera = scene.camera;
+            camera.position += d;
+            camera.target += d;
+            let (_, moved) = sun_views(&scene, &camera);
+            if moved.view != fitted.view || moved.projection != fitted.projection {
+                changed += 1;
+                assert_eq!(moved.projection, fitted.projection, "a sub-texel move changed the box size");
+                let shift = moved.view.transform_point3(Vec3::ZERO) - fitted.view.transform_point3(Vec3::ZERO);
+                for s in [shift.x, shift.y] {
+                    let steps = s / texel;
+                    assert!((steps - steps.round()).abs() < 1e-2, "shifted by {steps} texels");
+                }
+            }
+        }
+        eprintln!("sub-texel moves that changed the view: {changed} of 40");
+        assert!(changed <= 4, "{changed} of 40 sub-texel moves changed the view");
+    }
+
+    // If this fails, something the camera sees is outside the directional light's map (it would
+    // read as lit, S12): points on a barycentric grid over every triangle of the scene (vertices
+    // included) inside the camera's frustum must project inside the fitted box, depth in [0, 1].
+    #[test]
+    fn every_visible_receiver_is_inside_the_fitted_box() {
+        let scene = large_scale();
+        for camera in [
+            scene.camera,
+            Camera { position: Vec3::new(30.0, 1.8, -20.0), target: Vec3::new(25.0, 1.0, -30.0), ..scene.camera },
+            Camera { position: Vec3::new(0.0, 60.0, 0.1), target: Vec3::ZERO, ..scene.camera },
+        ] {
+            let (_, fitted) = sun_views(&scene, &camera);
+            let vp = camera.view_projection(16.0 / 9.0);
+            let mut seen = 0;
+            for o in &scene.objects {
+                let m = &scene.meshes[o.mesh];
+                let w: Vec<Vec3> = m.positions.iter().map(|p| o.transform.transform_point3(*p)).collect();
+                for t in m.indices.chunks(3) {
+                    let [a, b, c] = [w[t[0] as usize], w[t[1] as usize], w[t[2] as usize]];
+                    let grid = (0..=12u32).flat_map(|i| (0..=12 - i).map(move |j| (i as f32 / 12.0, j as f32 / 12.0)));
+                    for p in grid.map(|(i, j)| a + (b - a) * i + (c - a) * j) {
+                        let q = vp * p.extend(1.0);
+                        if q.w <= 0.0 || q.x.abs() > q.w || q.y.abs() > q.w || q.z > q.w {
+                            continue;
+                        }
+                        seen += 1;
+                        let l = fitted.view_proj * p.extend(1.0);
+                        assert!(
+                            l.x.abs() <= 1.0 && l.y.abs() <= 1.0 && (0.0..=1.0).contains(&l.z),
+                            "visible point {p} outside the box at {l}"
+                        );
+                    }
+                }
+            }
+            assert!(seen > 100, "the camera must see part of the scene ({seen} points)");
         }
     }
 }

@@ -357,15 +357,20 @@ impl Renderer {
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
 
         let d = &self.device.raw;
-        // Shadow maps depend on the lights and casters only, never on the camera (the
-        // directional box is camera-independent), so a static scene renders them once (S21).
+        // Shadow maps depend on the lights and casters, and a directional light's also on the
+        // camera (its box is fitted to the view, and changes only in whole steps): a static
+        // scene seen from a still camera renders them once (S21); a moving camera re-renders
+        // the directional layers whose box changed, and only those.
         self.shadow_layers_rendered = 0;
-        if let Some(shadows) = &self.shadows
-            && (!self.shadow_maps_valid || !self.cache_shadows)
-        {
-            shadows.record(cmd, scene, &self.scene_gpu, timestamps.as_deref_mut());
-            self.shadow_maps_valid = true;
-            self.shadow_layers_rendered = shadows.plan.depth_layers();
+        if let Some(shadows) = &mut self.shadows {
+            let moved = shadows.fit_to_camera(cmd, scene, camera, aspect);
+            let all = !self.shadow_maps_valid || !self.cache_shadows;
+            if all || !moved.is_empty() {
+                let only = if all { None } else { Some(moved.as_slice()) };
+                let ts = timestamps.as_deref_mut();
+                self.shadow_layers_rendered = shadows.record_layers(cmd, scene, &self.scene_gpu, ts, only);
+                self.shadow_maps_valid = true;
+            }
         }
         let bg = scene.background;
         let clear = [

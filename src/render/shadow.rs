@@ -18,9 +18,9 @@ use gpu_allocator::MemoryLocation;
 use super::constants::*;
 use super::forward::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::gpu_types::{GpuShadowView, LightShadowInfo, ShadowPush};
-use super::light_views::{LightView, Projection, scene_bounds, views_of};
+use super::light_views::{LightView, Projection, scene_bounds, scene_box, views_for_camera, views_of};
 use super::upload::SceneGpu;
-use crate::scene::{ColourSource, LightKind, Scene, ShadowBias, ShadowFilter};
+use crate::scene::{Camera, ColourSource, LightKind, Scene, ShadowBias, ShadowFilter};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
 use crate::vk::image::ImageDesc;
@@ -48,9 +48,64 @@ pub struct ShadowLayer {
     /// Index among transparent layers, for views that see a transparent caster.
     pub transparent: Option<u32>,
     /// How far (texels) the light's filter reads from the centre tap. A tap r texels away on a
-    /// receiver sloped against the light sees the receiver's own depth change by r × slope, so
-    /// the slope-scaled bias grows by this much (a receiver-plane bias, done in the rasteriser).
+    /// receiver sloped against the light sees the receiver's own depth change by r × slope; the
+    /// shader's receiver-plane bias follows that slope per tap (shadow.glsl `receiver_plane`), so
+    /// this no longer widens the rasteriser's slope bias (it did, at the cost of peter-panning).
     pub filter_extent: f32,
+    /// Largest depth bias (depth units, ≥ 0) the rasteriser may add to this layer's casters: the
+    /// slope-scaled bias of a surface at `BIAS_CLAMP_DEGREES` to the light at the nearest caster
+    /// distance (see `bias_clamp`). Applied where the device has `depthBiasClamp`.
+    pub bias_clamp: f32,
+}
+
+/// The slope-scaled bias stops growing at this angle between a caster's surface and the light's
+/// view direction. The slope term is slope × tan θ texels of depth, unbounded as a face turns
+/// edge-on (θ → 90°): such faces would be pushed back by many texels and their shadows detach
+/// (light leaks under thin or grazing casters). 87° (tan 87° ≈ 19 texels of depth per texel) lies
+/// beyond the 85° that the acne test covers, so every receiver the test sweeps keeps its full
+/// bias (measured: zero acne pixels at every angle and filter, docs/ACCURACY.md).
+pub const BIAS_CLAMP_DEGREES: f32 = 87.0;
+
+/// The depth-bias clamp of a layer rendered at `size` texels with `bias` (see `ShadowLayer::bias_clamp`).
+/// `nearest` is the smallest view-axis distance of any caster in the view (perspective only).
+///
+/// Orthographic: depth is linear, one world unit is 1 / (far − near) of depth, and a surface at θ
+/// changes depth by tan θ × texel width per texel. Perspective (reversed Z): depth = n·(f − d) /
+/// (d·(f − n)), whose derivative n·f / (d²·(f − n)) times the texel width d × 2·tan(fov/2) / size
+/// gives the per-texel depth change tan θ × 2·tan(fov/2)·n·f / (size·d·(f − n)), largest for the
+/// nearest caster; 1 / cos²(fov/2) covers the wider texels at the edge of the view.
+pub fn bias_clamp(view: &LightView, size: u32, bias: &ShadowBias, nearest: f32) -> f32 {
+    let tan_max = BIAS_CLAMP_DEGREES.to_radians().tan();
+    let per_texel = match view.projection {
+        Projection::Orthographic { width } => width / size as f32 / (view.far - view.near).max(1e-30),
+        Projection::Perspective { fov_rad } => {
+            let t = (fov_rad * 0.5).tan();
+            let (n, f) = (view.near, view.far);
+            2.0 * t * n * f / (size as f32 * nearest.max(n) * (f - n).max(1e-30)) * (1.0 + t * t)
+        }
+    };
+    // The constant term (a few units of D32's 2^-23-relative step) is far below this; the factor
+    // 2 keeps the clamp clear of the max(|dz/dx|, |dz/dy|) or length approximation of m.
+    2.0 * bias.slope.max(0.0) * tan_max * per_texel
+}
+
+/// The smallest view-axis distance (≥ the near plane) of any box corner in `boxes` that the view sees.
+fn nearest_caster(view: &LightView, boxes: &[(Vec3, Vec3)], casts: impl Fn(usize) -> bool) -> f32 {
+    let mut nearest = view.far;
+    for (i, &(lo, hi)) in boxes.iter().enumerate() {
+        if !casts(i) || aabb_outside(view.view_proj, lo, hi) {
+            continue;
+        }
+        for k in 0..8 {
+            let p = Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            nearest = nearest.min(-view.view.transform_point3(p).z);
+        }
+    }
+    nearest.max(view.near)
 }
 
 /// The CPU plan of the shadow passes: which layers exist and what each light's shader data is.
@@ -203,7 +258,9 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
                 None
             };
             let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
-            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, filter_extent });
+            let nearest = nearest_caster(&v, &boxes, |i| scene.objects[i].casts_shadows);
+            let bias_clamp = bias_clamp(&v, size_texels, &bias, nearest);
+            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, filter_extent, bias_clamp });
         }
     }
     plan
@@ -395,7 +452,10 @@ pub struct Shadows {
     depth: LayeredTarget,
     depth_pass: RenderPass,
     transmit_pass: Option<RenderPass>,
-    _views: Buffer,
+    views: Buffer,
+    /// The scene's bounding sphere and box, for refitting directional boxes to the camera.
+    scene_sphere: (Vec3, f32),
+    scene_box: (Vec3, Vec3),
     _samplers: Vec<Sampler>,
     pub plan: ShadowPlan,
     /// World-space bounds of every object, computed once: culling casters per view must not walk
@@ -454,7 +514,8 @@ impl Shadows {
             device,
             "shadow views",
             bytemuck::cast_slice(&views),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            // Transfer destination: directional views are refitted inside the command buffer.
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::CpuToGpu,
         )?;
 
@@ -640,12 +701,75 @@ impl Shadows {
             depth,
             depth_pass,
             transmit_pass,
-            _views: views_buffer,
+            views: views_buffer,
+            scene_sphere: scene_bounds(scene),
+            scene_box: scene_box(scene),
             _samplers: vec![compare, raw, colour],
             plan,
             bounds: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(),
             device: device.clone(),
         }))
+    }
+
+    /// Fit every directional light's box to `camera` (aspect = width / height). Layers whose view
+    /// changed get their new view written into the views buffer, recorded into `cmd` (ordered
+    /// after earlier frames' reads and before this frame's passes), and are returned: they need
+    /// re-rendering. Stable boxes (light_views::views_for_camera) make this empty for small moves.
+    pub fn fit_to_camera(&mut self, cmd: vk::CommandBuffer, scene: &Scene, camera: &Camera, aspect: f32) -> Vec<usize> {
+        let mut changed = Vec::new();
+        for (i, layer) in self.plan.layers.iter_mut().enumerate() {
+            let li = layer.view.light;
+            if !matches!(scene.lights.get(li).map(|l| l.kind), Some(LightKind::Directional { .. })) {
+                continue;
+            }
+            let res = self.plan.resolution;
+            let fitted = views_for_camera(scene, li, res, self.scene_sphere, self.scene_box, camera, aspect);
+            let Some(view) = fitted.first() else { continue };
+            if *view != layer.view {
+                layer.view = *view;
+                // Orthographic: the clamp does not depend on the nearest caster.
+                layer.bias_clamp = bias_clamp(view, layer.size, &layer.bias, view.near);
+                changed.push(i);
+            }
+        }
+        if changed.is_empty() {
+            return changed;
+        }
+        let views = gpu_views(scene, &self.plan);
+        let d = &self.device.raw;
+        let shaders = vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER;
+        let before = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_READ)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
+        let after = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ);
+        let size = std::mem::size_of::<GpuShadowView>();
+        unsafe {
+            // Earlier frames (same queue, earlier submissions) may still read the old views.
+            d.cmd_pipeline_barrier(
+                cmd,
+                shaders,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[before],
+                &[],
+                &[],
+            );
+            for &i in &changed {
+                d.cmd_update_buffer(cmd, self.views.raw, (i * size) as u64, bytemuck::bytes_of(&views[i]));
+            }
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                shaders,
+                vk::DependencyFlags::empty(),
+                &[after],
+                &[],
+                &[],
+            );
+        }
+        changed
     }
 
     /// Read back depth layer `layer` (after the frame that rendered it has completed), as
@@ -709,7 +833,7 @@ impl Shadows {
             let views = &self.plan.layers[first..first + info.view_count as usize];
             let layer = &views[0];
             set_viewport_rect(&self.device, cmd, vk::Extent2D { width: layer.size, height: layer.size });
-            unsafe { d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope) };
+            self.set_depth_bias(cmd, layer);
             for (i, o) in scene.objects.iter().enumerate() {
                 let seen = views.iter().any(|v| !aabb_outside(v.view.view_proj, boxes[i].0, boxes[i].1));
                 if !is_opaque_caster(scene, i) || !seen {
@@ -720,6 +844,14 @@ impl Shadows {
             }
         }
         unsafe { d.cmd_end_render_pass(cmd) };
+    }
+
+    /// The layer's rasteriser bias. Reversed depth: pushing a caster away from the light makes
+    /// its depth smaller, so every term is negative, and so is the clamp (a floor on the sum).
+    /// Without the `depthBiasClamp` feature the clamp must be 0 (none).
+    fn set_depth_bias(&self, cmd: vk::CommandBuffer, layer: &ShadowLayer) {
+        let clamp = if self.device.info.depth_bias_clamp { -layer.bias_clamp } else { 0.0 };
+        unsafe { self.device.raw.cmd_set_depth_bias(cmd, -layer.bias.constant, clamp, -layer.bias.slope) };
     }
 
     pub fn supports_layered(&self) -> bool {
@@ -794,14 +926,32 @@ impl Shadows {
     /// Record every shadow layer: opaque depth, and where a view sees transparent casters their
     /// nearest depth and their composed transmittance.
     pub fn record(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, timestamps: Option<&mut Timestamps>) {
+        self.record_layers(cmd, scene, gpu, timestamps, None);
+    }
+
+    /// As `record`, for only the opaque layers in `only` (None: all) and their transparent
+    /// layers; the layered pass renders every opaque layer. Returns the depth layers rendered.
+    pub fn record_layers(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        timestamps: Option<&mut Timestamps>,
+        only: Option<&[usize]>,
+    ) -> u32 {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
         let layered = self.layered.as_ref().filter(|_| self.use_layered);
+        let mut rendered = 0;
         if let Some(layered) = layered {
             self.record_layered(cmd, scene, gpu, layered);
+            rendered += opaque_layers as u32;
         }
         for (vi, layer) in self.plan.layers.iter().enumerate() {
+            if only.is_some_and(|o| !o.contains(&vi)) {
+                continue;
+            }
             let v = &layer.view;
             let visible = |i: &usize| {
                 let (lo, hi) = self.bounds[*i];
@@ -813,11 +963,11 @@ impl Shadows {
                 self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
                 unsafe {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                    // Reversed depth: pushing a caster away from the light makes its depth smaller.
-                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
+                    self.set_depth_bias(cmd, layer);
                 }
                 self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
                 unsafe { d.cmd_end_render_pass(cmd) };
+                rendered += 1;
             }
 
             if let (Some(t), Some(target), Some(pass), Some(front), Some(back)) =
@@ -849,11 +999,12 @@ impl Shadows {
                 );
                 unsafe {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                    d.cmd_set_depth_bias(cmd, -layer.bias.constant, 0.0, -layer.bias.slope);
+                    self.set_depth_bias(cmd, layer);
                 }
                 self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
                 unsafe { d.cmd_end_render_pass(cmd) };
 
+                rendered += 1;
                 let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
                 self.begin(cmd, pass, &target.framebuffers[t as usize], layer.size, clear);
                 for &i in &ordered {
@@ -869,5 +1020,6 @@ impl Shadows {
         if let Some(ts) = timestamps {
             ts.mark(cmd, "shadows");
         }
+        rendered
     }
 }
