@@ -431,18 +431,25 @@ impl Renderer {
     }
 
     /// Render the shadow layers this frame needs: those of the lights the plan shades whose
-    /// layers are out of date. Shadow maps depend on the lights and casters only, never on the
-    /// camera (the directional box is camera-independent), so a static scene renders each light's
-    /// layers once, when it first comes into view (S21).
+    /// layers are out of date. Shadow maps depend on the lights and casters, and a directional
+    /// light's also on the camera (its box is fitted to the view and changes only in whole
+    /// steps), so a static scene seen from a still camera renders each light's layers once, when
+    /// it first comes into view (S21); a moving camera re-renders the directional layers whose
+    /// box changed.
     fn record_shadows(
         &mut self,
         cmd: vk::CommandBuffer,
         scene: &Scene,
+        camera: &Camera,
+        aspect: f32,
         plan: &FramePlan,
         timestamps: Option<&mut Timestamps>,
     ) {
         self.shadow_layers_rendered = 0;
-        let Some(shadows) = &self.shadows else { return };
+        let Some(shadows) = &mut self.shadows else { return };
+        for moved in shadows.fit_to_camera(cmd, scene, camera, aspect) {
+            self.shadow_valid[shadows.plan.layers[moved].view.light] = false;
+        }
         let has_layers = |l: usize| shadows.plan.light_info[l].view_count > 0;
         let stale = |l: usize| !self.shadow_valid[l] || !self.cache_shadows;
         if !plan.lights.iter().any(|&l| has_layers(l) && stale(l)) {
@@ -453,8 +460,8 @@ impl Renderer {
         let render: Vec<bool> = (0..scene.lights.len())
             .map(|l| has_layers(l) && plan.shades(l) && (shadows.use_layered || stale(l)))
             .collect();
-        shadows.record(cmd, scene, &self.scene_gpu, &render, timestamps);
-        self.shadow_layers_rendered = shadows.plan.layers_of(&render);
+        let layers: Vec<bool> = shadows.plan.layers.iter().map(|layer| render[layer.view.light]).collect();
+        self.shadow_layers_rendered = shadows.record(cmd, scene, &self.scene_gpu, &layers, timestamps);
         for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
             *valid = *rendered || (*valid && !shadows.use_layered);
         }
@@ -499,7 +506,7 @@ impl Renderer {
         frame_slot.light_indices.write(0, bytemuck::cast_slice(&indices))?;
         let frame_set = frame_slot.set;
 
-        self.record_shadows(cmd, scene, &plan, timestamps.as_deref_mut());
+        self.record_shadows(cmd, scene, camera, aspect, &plan, timestamps.as_deref_mut());
         let d = &self.device.raw;
         let bg = if self.debug_coverage { glam::Vec3::ZERO } else { scene.background };
         let clear = [
