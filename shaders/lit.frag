@@ -94,5 +94,8 @@ void main() {
     if (frame.counts.y == 2u) {
         debug = vec4(1.0);
     }
+    // The largest half float: a brighter HDR value would round to infinity in the RGBA16F target
+    // on some GPUs (lavapipe clamps), and the MSAA resolve would spread it.
+    colour = min(colour, vec3(65504.0));
     out_colour = frame.counts.y != 0u ? debug : vec4(colour, pc.diffuse.a);
 }

@@ -177,9 +177,10 @@ enum Command {
         /// Re-render shadow maps every frame instead of once for a static scene.
         #[arg(long)]
         rerender_shadows: bool,
-        /// Render all opaque shadow layers in one layered pass (gl_Layer) instead of one per layer.
+        /// Render shadow layers one pass per layer, not in one layered pass (gl_Layer, the default
+        /// where supported when every layer is re-rendered).
         #[arg(long)]
-        layered_shadows: bool,
+        per_layer_shadows: bool,
         /// Also write a Chrome trace (chrome://tracing, Perfetto) of CPU and GPU scopes.
         #[arg(long, value_name = "FILE")]
         trace: Option<PathBuf>,
@@ -544,7 +545,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             frames,
             warmup,
             rerender_shadows,
-            layered_shadows,
+            per_layer_shadows,
             trace,
             shadows,
             skips,
@@ -559,7 +560,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 warmup,
                 frames: frames.max(1),
                 rerender_shadows,
-                layered_shadows,
+                per_layer_shadows,
                 skips: skips.skips(),
             };
             let report = ashlight::profile::profile(&device, &scene, &options)?;

@@ -22,8 +22,8 @@ pub struct ProfileOptions {
     pub frames: u32,
     /// Re-render the shadow maps every frame (what a scene with moving lights or casters costs).
     pub rerender_shadows: bool,
-    /// Render opaque shadow layers in one layered pass (where supported).
-    pub layered_shadows: bool,
+    /// Render shadow layers one pass per layer even where the layered pass is supported.
+    pub per_layer_shadows: bool,
     /// The plan's work-skipping decisions.
     pub skips: Skips,
 }
@@ -37,7 +37,7 @@ impl Default for ProfileOptions {
             warmup: 30,
             frames: 200,
             rerender_shadows: false,
-            layered_shadows: false,
+            per_layer_shadows: false,
             skips: Skips::ALL,
         }
     }
@@ -102,8 +102,8 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
     headless.renderer.cache_shadows = !options.rerender_shadows;
     headless.renderer.skips = options.skips;
-    if options.layered_shadows && !headless.renderer.set_layered_shadows(true) {
-        log::warn!("layered shadow pass not supported here (needs shaderOutputLayer); using one pass per layer");
+    if options.per_layer_shadows {
+        headless.renderer.set_layered_shadows(false);
     }
     for _ in 0..options.warmup {
         headless.frame(scene, &scene.camera)?;

@@ -609,7 +609,7 @@ fn layered_pass_matches_per_layer_pass() {
     let mut images = Vec::new();
     for layered in [false, true] {
         let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
-        if layered && !h.renderer.set_layered_shadows(true) {
+        if !h.renderer.set_layered_shadows(layered) {
             eprintln!("skipped: this device has no shaderOutputLayer");
             return;
         }

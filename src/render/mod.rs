@@ -399,8 +399,9 @@ impl Renderer {
         })
     }
 
-    /// Render opaque shadow layers in one layered pass (gl_Layer) instead of one pass per layer.
-    /// Returns whether the device supports it (Vulkan 1.2 `shaderOutputLayer`).
+    /// Whether opaque shadow layers are rendered in one layered pass (gl_Layer) when all of them
+    /// are re-rendered (the default where supported), or always one pass per layer. Returns
+    /// whether the device supports the layered pass (Vulkan 1.2 `shaderOutputLayer`).
     pub fn set_layered_shadows(&mut self, on: bool) -> bool {
         match &mut self.shadows {
             Some(s) if s.supports_layered() => {
@@ -455,15 +456,11 @@ impl Renderer {
         if !plan.lights.iter().any(|&l| has_layers(l) && stale(l)) {
             return;
         }
-        // The layered pass clears every layer, so it re-renders every shaded light at once; one
-        // pass per layer re-renders only the stale ones.
-        let render: Vec<bool> = (0..scene.lights.len())
-            .map(|l| has_layers(l) && plan.shades(l) && (shadows.use_layered || stale(l)))
-            .collect();
+        let render: Vec<bool> = (0..scene.lights.len()).map(|l| has_layers(l) && plan.shades(l) && stale(l)).collect();
         let layers: Vec<bool> = shadows.plan.layers.iter().map(|layer| render[layer.view.light]).collect();
         self.shadow_layers_rendered = shadows.record(cmd, scene, &self.scene_gpu, &layers, timestamps);
         for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
-            *valid = *rendered || (*valid && !shadows.use_layered);
+            *valid |= *rendered;
         }
     }
 

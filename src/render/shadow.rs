@@ -443,7 +443,9 @@ struct Layered {
 
 pub struct Shadows {
     layered: Option<Layered>,
-    /// Render opaque layers in one layered pass instead of one pass per layer.
+    /// Render opaque layers in one layered pass, instead of one pass per layer, when every layer
+    /// is re-rendered (on by default where supported: measured faster, docs/PERF.md). A subset
+    /// (a light coming into view, a refitted directional box) always renders layer by layer.
     pub use_layered: bool,
     depth_pipeline: Pipeline,
     transmit_front: Option<Pipeline>,
@@ -693,8 +695,8 @@ impl Shadows {
         };
 
         Ok(Some(Self {
+            use_layered: layered.is_some(),
             layered,
-            use_layered: false,
             depth_pipeline,
             transmit_front,
             transmit_back,
@@ -939,11 +941,9 @@ impl Shadows {
         set_viewport_rect(&self.device, cmd, extent);
     }
 
-    /// Record every shadow layer: opaque depth, and where a view sees transparent casters their
-    /// nearest depth and their composed transmittance.
-    /// Record the opaque layers marked in `layers` (indexed like `plan.layers`) and their
-    /// transparent layers. The layered pass renders every layer of each light with a marked
-    /// layer (it clears the others). Returns the depth layers rendered.
+    /// Record the opaque depth layers marked in `layers` (indexed like `plan.layers`) and their
+    /// transparent layers (nearest transparent depth and composed transmittance, where the view
+    /// sees transparent casters). Returns the depth layers rendered.
     pub fn record(
         &self,
         cmd: vk::CommandBuffer,
@@ -955,7 +955,8 @@ impl Shadows {
         let d = &self.device.raw;
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
-        let layered = self.layered.as_ref().filter(|_| self.use_layered);
+        let every_layer = layers.len() == self.plan.layers.len() && layers.iter().all(|&m| m);
+        let layered = self.layered.as_ref().filter(|_| self.use_layered && every_layer);
         let mut rendered = 0;
         if let Some(layered) = layered {
             let lights: Vec<bool> = (0..scene.lights.len())
