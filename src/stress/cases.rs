@@ -1,322 +1,14 @@
-//! The stress suite (S20, S23): valid but hostile scenes, each rendered on the GPU and checked for
-//! one property, shared by `tests/stress_suite.rs` (one test per case) and `ashlight stress` (all
-//! cases, a Markdown report). Every case also requires zero NaN/Inf pixels in every image it
-//! renders and no new validation-layer message.
-//!
-//! A case is a name, the property it targets, a scene builder (the camera is the scene's) and a
-//! check on the rendered image that returns the measured figure or what is wrong. A check may
-//! render further images (variants, other views) through its [`Probe`], which applies the same
-//! NaN and validation checks to each of them.
-
-use std::path::Path;
-use std::sync::Arc;
-use std::time::Instant;
+//! The stress cases themselves: for each, the scene it builds and the check on what the GPU
+//! rendered (the list is `cases()`).
 
 use glam::{Mat4, Vec2, Vec3};
 
-use crate::render::headless::{Headless, RenderedImage};
+use crate::render::headless::RenderedImage;
 use crate::scene::primitives::{self, Primitive};
-use crate::scene::{
-    Camera, ColourSource, Light, LightKind, Material, Mesh, Object, Scene, ShadingModel, ShadowFilter, ShadowSettings,
-};
-use crate::vk::{Device, DeviceRequest, Instance, InstanceRequest};
+use crate::scene::{Camera, ColourSource, LightKind, Mesh, Scene, ShadowFilter};
 
-/// One stress case.
-pub struct Case {
-    pub name: &'static str,
-    /// What the case targets, for the report.
-    pub property: &'static str,
-    pub width: u32,
-    pub height: u32,
-    pub samples: u32,
-    pub scene: fn() -> Result<Scene, String>,
-    /// Given the probe (to render more), the scene and its image: the measured figure, or the fault.
-    pub check: fn(&mut Probe<'_>, &Scene, &RenderedImage) -> Result<String, String>,
-}
-
-/// What one case measured.
-#[derive(Clone, Debug)]
-pub struct CaseResult {
-    pub name: &'static str,
-    pub property: &'static str,
-    /// Ok(measured figure) or Err(what is wrong).
-    pub outcome: Result<String, String>,
-    pub seconds: f64,
-}
-
-impl CaseResult {
-    pub fn passed(&self) -> bool {
-        self.outcome.is_ok()
-    }
-}
-
-/// Renders for a case's check at the case's size, with the NaN and validation checks applied.
-pub struct Probe<'a> {
-    pub device: &'a Arc<Device>,
-    pub width: u32,
-    pub height: u32,
-    pub samples: u32,
-    /// Validation messages seen before the case started.
-    messages_before: u32,
-}
-
-fn messages(device: &Device) -> u32 {
-    let c = device.instance.validation_counts();
-    c.errors() + c.warnings()
-}
-
-impl Probe<'_> {
-    /// `scene` from its own camera at the case's size.
-    pub fn render(&mut self, scene: &Scene) -> Result<RenderedImage, String> {
-        self.render_with(scene, &scene.camera, self.width, self.height, self.samples)
-    }
-
-    pub fn render_with(
-        &mut self,
-        scene: &Scene,
-        camera: &Camera,
-        width: u32,
-        height: u32,
-        samples: u32,
-    ) -> Result<RenderedImage, String> {
-        let mut headless =
-            Headless::new(self.device, scene, width, height, samples).map_err(|e| format!("renderer: {e}"))?;
-        let image = headless.render(scene, camera).map_err(|e| format!("render: {e}"))?;
-        drop(headless);
-        self.clean()?;
-        let bad = image.non_finite_count();
-        if bad > 0 {
-            return Err(format!("{bad} NaN/Inf values in a {width}×{height} image"));
-        }
-        Ok(image)
-    }
-
-    /// Per light in `lights`: (s̃, s̃_t, inside the light's shadow frustum) per pixel, from the
-    /// renderer's debug output, at one sample per pixel. One renderer serves every light, so the
-    /// shadow maps are rendered once.
-    pub fn shadow_fractions(&mut self, scene: &Scene, lights: &[u32]) -> Result<Vec<Vec<[f32; 3]>>, String> {
-        let mut headless =
-            Headless::new(self.device, scene, self.width, self.height, 1).map_err(|e| format!("renderer: {e}"))?;
-        let mut out = Vec::with_capacity(lights.len());
-        for &light in lights {
-            headless.renderer.debug_shadow_fractions = Some(light);
-            let image = headless.render(scene, &scene.camera).map_err(|e| format!("render: {e}"))?;
-            if image.non_finite_count() > 0 {
-                return Err(format!("NaN/Inf in the shadow fractions of light {light}"));
-            }
-            out.push(image.rgba.chunks_exact(4).map(|p| [p[0], p[1], p[2]]).collect());
-        }
-        drop(headless);
-        self.clean()?;
-        Ok(out)
-    }
-
-    /// Err with the first message if the validation layer reported anything since the case began.
-    pub fn clean(&self) -> Result<(), String> {
-        let now = messages(self.device);
-        if now > self.messages_before {
-            let first = self.device.instance.validation_counts().first_message().unwrap_or_default();
-            return Err(format!("{} validation message(s); first: {first}", now - self.messages_before));
-        }
-        Ok(())
-    }
-}
-
-/// Run one case: build, render, check.
-pub fn run_case(device: &Arc<Device>, case: &Case) -> CaseResult {
-    let start = Instant::now();
-    let mut probe = Probe {
-        device,
-        width: case.width,
-        height: case.height,
-        samples: case.samples,
-        messages_before: messages(device),
-    };
-    let outcome = (case.scene)().and_then(|scene| {
-        let image = probe.render(&scene)?;
-        (case.check)(&mut probe, &scene, &image)
-    });
-    let outcome = outcome.and_then(|figure| probe.clean().map(|()| figure));
-    CaseResult { name: case.name, property: case.property, outcome, seconds: start.elapsed().as_secs_f64() }
-}
-
-/// The case named `name`.
-pub fn case(name: &str) -> Option<Case> {
-    cases().into_iter().find(|c| c.name == name)
-}
-
-/// A Markdown table of `results`, with a summary line.
-pub fn report(device: &str, results: &[CaseResult]) -> String {
-    let failed = results.iter().filter(|r| !r.passed()).count();
-    let total: f64 = results.iter().map(|r| r.seconds).sum();
-    let mut out = String::from("# ashlight stress report\n\n");
-    out.push_str(&format!(
-        "Device: {device}. Validation layer on. Every case also requires zero NaN/Inf pixels and no validation message.\n\n"
-    ));
-    out.push_str("| case | property | measured | result | time |\n|---|---|---|---|---|\n");
-    let cell = |s: &str| s.replace('|', "\\|").replace('\n', " ");
-    for r in results {
-        let (figure, verdict) = match &r.outcome {
-            Ok(f) => (f.as_str(), "pass"),
-            Err(e) => (e.as_str(), "**FAIL**"),
-        };
-        out.push_str(&format!(
-            "| {} | {} | {} | {verdict} | {:.2} s |\n",
-            r.name,
-            cell(r.property),
-            cell(figure),
-            r.seconds
-        ));
-    }
-    out.push_str(&format!(
-        "\n{} of {} cases passed, {failed} failed, {total:.1} s in all.\n",
-        results.len() - failed,
-        results.len()
-    ));
-    out
-}
-
-/// `ashlight stress`: every case on a validated device; prints the report and writes it to
-/// `output`. Ok(false) when a case failed.
-pub fn command(device_index: Option<usize>, output: Option<&Path>) -> anyhow::Result<bool> {
-    if let Some(dir) = output.and_then(Path::parent).filter(|d| !d.as_os_str().is_empty())
-        && !dir.is_dir()
-    {
-        anyhow::bail!("{}: the output folder `{}` does not exist", output.unwrap_or(dir).display(), dir.display());
-    }
-    let instance = Instance::new(&InstanceRequest { validation: true, extensions: Vec::new() })?;
-    let device = Device::new(instance, &DeviceRequest { index: device_index, ..Default::default() })?;
-    let mut results = Vec::new();
-    for case in cases() {
-        let r = run_case(&device, &case);
-        eprintln!(
-            "{:<28} {} ({:.2} s)",
-            r.name,
-            match &r.outcome {
-                Ok(f) => format!("ok: {f}"),
-                Err(e) => format!("FAILED: {e}"),
-            },
-            r.seconds
-        );
-        results.push(r);
-    }
-    let text = report(&format!("{} ({})", device.info.name, device.info.driver), &results);
-    print!("{text}");
-    if let Some(path) = output {
-        std::fs::write(path, &text).map_err(|e| anyhow::anyhow!("{}: cannot write the report: {e}", path.display()))?;
-    }
-    Ok(results.iter().all(CaseResult::passed))
-}
-
-// ---------------------------------------------------------------------------------------------
-// Scene parts
-
-fn material(name: &str, colour: Vec3, alpha: f32) -> Material {
-    Material {
-        name: name.into(),
-        diffuse: ColourSource::Constant(colour),
-        specular: ColourSource::Constant(Vec3::ONE),
-        shininess: 32.0,
-        alpha,
-        model: None,
-    }
-}
-
-/// SPEC S4's light colour and strengths.
-fn lamp(kind: LightKind, shadows: bool) -> Light {
-    Light {
-        name: "light".into(),
-        kind,
-        ambient: Vec3::new(1.0, 0.9, 0.8),
-        diffuse: Vec3::new(1.0, 0.9, 0.8),
-        specular: Vec3::new(1.0, 0.9, 0.8),
-        k_ambient: 0.125,
-        k_diffuse: 1.25,
-        k_specular: 2.375,
-        attenuation: [1.0, 0.09, 0.032],
-        cast_shadows: shadows,
-        marker: false,
-        shadow: Default::default(),
-    }
-}
-
-/// Red channel of a light's unshadowed ambient term on a grey 0.4 surface (S1): 1·0.125·0.4.
-const AMBIENT_RED: f32 = 0.05;
-
-/// A 20×20 grey (0.4) ground at y = 0 (mesh 0, material 0), seen from (0, 4, 5).
-fn ground_scene(lights: Vec<Light>) -> Scene {
-    Scene {
-        source: "stress".into(),
-        camera: Camera {
-            position: Vec3::new(0.0, 4.0, 5.0),
-            target: Vec3::ZERO,
-            up: Vec3::Y,
-            fov_y_deg: 50.0,
-            near: 0.1,
-        },
-        lights,
-        materials: vec![material("grey", Vec3::splat(0.4), 1.0)],
-        meshes: vec![primitives::build(Primitive::Plane)],
-        textures: Vec::new(),
-        objects: vec![object("ground", 0, Mat4::from_scale(Vec3::new(20.0, 1.0, 20.0)), 0)],
-        shading: ShadingModel::BlinnPhong,
-        shadows: ShadowSettings::default(),
-        background: Vec3::ZERO,
-        markers: false,
-    }
-}
-
-fn object(name: &str, mesh: usize, transform: Mat4, material: usize) -> Object {
-    Object { name: name.into(), mesh, transform, material, casts_shadows: true }
-}
-
-/// Adds `mesh` to the scene and an object of it; returns the object's index.
-fn add(scene: &mut Scene, name: &str, mesh: Mesh, transform: Mat4, material: usize) -> usize {
-    scene.meshes.push(mesh);
-    scene.objects.push(object(name, scene.meshes.len() - 1, transform, material));
-    scene.objects.len() - 1
-}
-
-fn red(image: &RenderedImage) -> impl Iterator<Item = f32> + '_ {
-    image.rgba.chunks_exact(4).map(|p| p[0])
-}
-
-/// Largest component difference between two images of one size.
-fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
-    a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
-}
-
-/// Pixel (x, y) of world point `p` seen by `camera` in a `width`×`height` image, if in front.
-fn project(camera: &Camera, width: u32, height: u32, p: Vec3) -> Option<Vec2> {
-    let clip = camera.view_projection(width as f32 / height as f32) * p.extend(1.0);
-    (clip.w > 0.0)
-        .then(|| Vec2::new((clip.x / clip.w * 0.5 + 0.5) * width as f32, (clip.y / clip.w * 0.5 + 0.5) * height as f32))
-}
-
-/// `scene` with every length multiplied by `s`, attenuation rescaled so that light falls off the
-/// same way relative to the scene (b/s, c/s²), light radii scaled; bias is in texels already.
-pub fn scaled(scene: &Scene, s: f32) -> Scene {
-    let mut out = scene.clone();
-    out.camera.position *= s;
-    out.camera.target *= s;
-    out.camera.near *= s;
-    for o in &mut out.objects {
-        o.transform = Mat4::from_scale(Vec3::splat(s)) * o.transform;
-    }
-    for l in &mut out.lights {
-        match &mut l.kind {
-            LightKind::Point { position } | LightKind::Spot { position, .. } => *position *= s,
-            LightKind::Directional { .. } => {}
-        }
-        l.attenuation[1] /= s;
-        l.attenuation[2] /= s * s;
-        l.shadow.radius *= s;
-    }
-    out
-}
-
-// ---------------------------------------------------------------------------------------------
-// The cases
+use super::builders::*;
+use super::{Case, Probe};
 
 /// Every case, in report order.
 pub fn cases() -> Vec<Case> {
@@ -425,7 +117,7 @@ pub fn cases() -> Vec<Case> {
 
 // --- grazing light
 
-fn grazing_scene() -> Result<Scene, String> {
+pub(super) fn grazing_scene() -> Result<Scene, String> {
     let theta = 89f32.to_radians();
     let dir = Vec3::new(-theta.sin(), -theta.cos(), 0.0);
     Ok(ground_scene(vec![
@@ -434,7 +126,7 @@ fn grazing_scene() -> Result<Scene, String> {
     ]))
 }
 
-fn grazing_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) -> Result<String, String> {
+pub(super) fn grazing_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) -> Result<String, String> {
     let fractions = probe.shadow_fractions(scene, &[0, 1])?;
     let mut figures = Vec::new();
     for (name, fr) in ["directional", "spot"].iter().zip(&fractions) {
@@ -454,9 +146,9 @@ fn grazing_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) -> Res
 
 // --- light inside a closed cube
 
-const CUBE_CENTRE: Vec3 = Vec3::new(0.0, 1.5, 0.0);
+pub(super) const CUBE_CENTRE: Vec3 = Vec3::new(0.0, 1.5, 0.0);
 
-fn inside_cube_scene() -> Result<Scene, String> {
+pub(super) fn inside_cube_scene() -> Result<Scene, String> {
     let mut scene = ground_scene(vec![lamp(LightKind::Point { position: CUBE_CENTRE }, true)]);
     scene.camera.position = Vec3::new(0.0, 4.0, 6.0);
     scene.camera.target = Vec3::new(0.0, 1.0, 0.0);
@@ -465,7 +157,7 @@ fn inside_cube_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn inside_cube_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn inside_cube_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     // Outside: every surface sees the light only through the cube's walls, so nothing may be
     // brighter than the unshadowed ambient term (f16 rounding allowed).
     let bound = AMBIENT_RED * 1.01 + 1e-3;
@@ -503,13 +195,13 @@ fn inside_cube_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage
 // --- light on a surface
 
 /// Diffuse only (no ambient or specular), so the brightest pixel is where n·l/att peaks.
-fn on_surface_scene() -> Result<Scene, String> {
+pub(super) fn on_surface_scene() -> Result<Scene, String> {
     let mut l = lamp(LightKind::Point { position: Vec3::ZERO }, true);
     (l.k_ambient, l.k_specular) = (0.0, 0.0);
     Ok(ground_scene(vec![l]))
 }
 
-fn on_surface_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn on_surface_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let (w, h) = (image.width, image.height);
     let brightest = |img: &RenderedImage| {
         let (i, v) = red(img).enumerate().fold((0, f32::MIN), |best, (i, r)| if r > best.1 { (i, r) } else { best });
@@ -550,7 +242,7 @@ fn on_surface_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage)
 
 // --- camera inside an object
 
-fn camera_inside_scene() -> Result<Scene, String> {
+pub(super) fn camera_inside_scene() -> Result<Scene, String> {
     let mut scene = ground_scene(vec![lamp(LightKind::Point { position: Vec3::new(3.0, 0.0, 0.0) }, true)]);
     scene.objects.clear();
     scene.meshes = vec![primitives::build(Primitive::Sphere { segments: 64, rings: 32 })];
@@ -559,7 +251,7 @@ fn camera_inside_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn camera_inside_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn camera_inside_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     // The background is black; the inner surface shows at least reduce · ambient.
     let shadowed = scene.shadows.reduce * AMBIENT_RED;
     let total = (image.width * image.height) as usize;
@@ -587,7 +279,7 @@ fn camera_inside_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) 
 // --- degenerate triangles
 
 /// An n×n grid of quads over [-0.5, 0.5]² in XY facing +Z, exact in f32 (k/n with n a power of 2).
-fn grid(n: u32) -> Mesh {
+pub(super) fn grid(n: u32) -> Mesh {
     let mut mesh = Mesh { name: "grid".into(), has_uvs: true, ..Default::default() };
     for j in 0..=n {
         for i in 0..=n {
@@ -609,7 +301,7 @@ fn grid(n: u32) -> Mesh {
 /// `grid(8)` plus zero-area triangles (one index three times, two equal indices, three collinear
 /// vertices, two duplicated vertices at one position) and every other quad drawn from
 /// duplicated vertices instead of the originals.
-fn degenerate_grid() -> Mesh {
+pub(super) fn degenerate_grid() -> Mesh {
     let n = 8;
     let mut mesh = grid(n);
     let count = mesh.positions.len() as u32;
@@ -637,7 +329,7 @@ fn degenerate_grid() -> Mesh {
     mesh
 }
 
-fn degenerate_scene() -> Result<Scene, String> {
+pub(super) fn degenerate_scene() -> Result<Scene, String> {
     let mut scene = ground_scene(vec![lamp(LightKind::Point { position: Vec3::new(1.5, 3.0, 2.5) }, true)]);
     let transform = Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)) * Mat4::from_scale(Vec3::splat(2.0));
     scene.materials.push(material("wall", Vec3::new(0.9, 0.5, 0.2), 1.0));
@@ -645,7 +337,7 @@ fn degenerate_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn degenerate_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn degenerate_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let mut clean = scene.clone();
     let mesh = &mut clean.meshes[1];
     let degenerate = mesh.triangle_count() - grid(8).triangle_count();
@@ -660,12 +352,12 @@ fn degenerate_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage)
 
 // --- uniform scale
 
-fn scale_scene() -> Result<Scene, String> {
+pub(super) fn scale_scene() -> Result<Scene, String> {
     let scene = crate::scene::description::default_scene().map_err(|e| e.to_string())?;
     Ok(scaled(&scene, 1e6))
 }
 
-fn scale_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn scale_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let base_scene = scaled(scene, 1e-6);
     let base = probe.render(&base_scene)?;
     let small = probe.render(&scaled(&base_scene, 1e-6))?;
@@ -683,9 +375,9 @@ fn scale_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> R
 
 // --- a million triangles
 
-const MILLION_DISTANCE: f32 = 4.0;
+pub(super) const MILLION_DISTANCE: f32 = 4.0;
 
-fn million_scene() -> Result<Scene, String> {
+pub(super) fn million_scene() -> Result<Scene, String> {
     let mut scene =
         ground_scene(vec![lamp(LightKind::Directional { direction: Vec3::new(-0.3, -0.4, -1.0).normalize() }, false)]);
     scene.objects.clear();
@@ -702,7 +394,7 @@ fn million_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn million_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn million_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let triangles = scene.meshes[0].triangle_count();
     if triangles < 1_000_000 {
         return Err(format!("the mesh has {triangles} triangles, fewer than 10⁶"));
@@ -723,9 +415,9 @@ fn million_check(_: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Res
 
 // --- 64 shadowed lights
 
-const LIGHTS: usize = 64;
+pub(super) const LIGHTS: usize = 64;
 
-fn many_lights_scene() -> Result<Scene, String> {
+pub(super) fn many_lights_scene() -> Result<Scene, String> {
     let caster = Vec3::new(0.0, 0.75, 0.0);
     let lights = (0..LIGHTS)
         .map(|i| {
@@ -754,7 +446,7 @@ fn many_lights_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn many_lights_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) -> Result<String, String> {
+pub(super) fn many_lights_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) -> Result<String, String> {
     let (w, h) = (probe.width, probe.height);
     let lights: Vec<u32> = (0..LIGHTS as u32).collect();
     let gpu = probe.shadow_fractions(scene, &lights)?;
@@ -798,7 +490,7 @@ fn many_lights_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) ->
 
 // --- shininess
 
-fn shininess_scene() -> Result<Scene, String> {
+pub(super) fn shininess_scene() -> Result<Scene, String> {
     let mut l = lamp(LightKind::Point { position: Vec3::new(0.0, 2.0, -2.0) }, false);
     l.specular = Vec3::ONE;
     (l.k_ambient, l.k_diffuse, l.k_specular) = (0.0, 0.0, 1.0);
@@ -811,7 +503,7 @@ fn shininess_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn shininess_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn shininess_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let mut areas = Vec::new();
     for sn in [0.0f32, 1.0, 1e4] {
         let img = if sn == 1.0 {
@@ -836,7 +528,7 @@ fn shininess_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) 
 
 // --- alpha 0 and 1
 
-fn alpha_scene() -> Result<Scene, String> {
+pub(super) fn alpha_scene() -> Result<Scene, String> {
     let mut scene = ground_scene(vec![lamp(LightKind::Point { position: Vec3::new(1.0, 4.0, 1.0) }, true)]);
     scene.materials.push(material("glass", Vec3::new(1.0, 0.0, 0.0), 0.0));
     let transform = Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)) * Mat4::from_scale(Vec3::splat(1.5));
@@ -844,7 +536,7 @@ fn alpha_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn alpha_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn alpha_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let mut without = scene.clone();
     without.objects.pop();
     let empty = probe.render(&without)?;
@@ -880,7 +572,7 @@ fn alpha_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> R
 
 // --- HDR light colours
 
-fn hdr_scene() -> Result<Scene, String> {
+pub(super) fn hdr_scene() -> Result<Scene, String> {
     let mut l = lamp(LightKind::Point { position: Vec3::new(1.0, 3.0, 1.0) }, true);
     (l.ambient, l.diffuse, l.specular) = (Vec3::splat(5.0), Vec3::splat(50.0), Vec3::splat(50.0));
     let mut scene = ground_scene(vec![l]);
@@ -890,7 +582,7 @@ fn hdr_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
-fn hdr_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
+pub(super) fn hdr_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let max = image.rgba.iter().fold(0.0f32, |m, &v| m.max(v));
     if max <= 1.0 {
         return Err(format!("linear output peaks at {max}: HDR values were clamped before the output"));
@@ -911,210 +603,4 @@ fn hdr_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Res
     Ok(format!(
         "colours 50: linear max {max:.1}, {pixels} channels ≥ 1 all 255 in PNG; colours 10⁶: finite, max {huge_max}"
     ))
-}
-
-// ---------------------------------------------------------------------------------------------
-// The long run
-
-/// Allocator totals at one moment.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct AllocatorBytes {
-    /// Bytes in live allocations.
-    pub allocated: u64,
-    /// Bytes in memory blocks gpu-allocator holds from the driver (used or not).
-    pub reserved: u64,
-}
-
-impl AllocatorBytes {
-    pub fn now(device: &Device) -> Self {
-        let report = device.allocator().generate_report();
-        Self { allocated: report.total_allocated_bytes, reserved: report.total_reserved_bytes }
-    }
-
-    fn max(self, other: Self) -> Self {
-        Self { allocated: self.allocated.max(other.allocated), reserved: self.reserved.max(other.reserved) }
-    }
-}
-
-/// What a long run measured.
-#[derive(Clone, Debug)]
-pub struct LongRun {
-    pub frames: u64,
-    pub recreations: u64,
-    pub seconds: f64,
-    /// After the renderer was created, before the first frame.
-    pub start: AllocatorBytes,
-    /// At the end of the first full cycle of sizes (the same size as `end`).
-    pub first_cycle: AllocatorBytes,
-    /// Largest values seen after any recreation.
-    pub peak: AllocatorBytes,
-    /// After the last frame, renderer still alive.
-    pub end: AllocatorBytes,
-    /// After the renderer was dropped: what is left is held by nobody but the allocator.
-    pub after_drop: AllocatorBytes,
-}
-
-/// The sizes the long run cycles through (small, so a CPU driver keeps up). It starts at the
-/// first; after each full cycle it is back there, so with a multiple of 10 recreations the first
-/// cycle's end and the run's end are at the same size.
-pub const LONG_RUN_SIZES: [(u32, u32); 10] =
-    [(64, 48), (96, 32), (33, 77), (128, 96), (17, 9), (80, 80), (47, 113), (120, 24), (1, 1), (100, 60)];
-
-/// A light scene with every pass: a shadowing point light and spot light, an opaque cube and a
-/// transparent sphere (transmittance layers), MSAA. (The default scene's 70k-triangle models cost
-/// a CPU driver 45 ms a frame, too slow for 10,000 frames in CI.)
-pub fn long_run_scene() -> Scene {
-    let mut scene = ground_scene(vec![
-        lamp(LightKind::Point { position: Vec3::new(1.0, 3.0, 1.0) }, true),
-        lamp(
-            LightKind::Spot {
-                position: Vec3::new(-2.0, 3.0, 1.0),
-                direction: Vec3::new(0.5, -1.0, -0.3).normalize(),
-                inner_deg: 20.0,
-                outer_deg: 35.0,
-            },
-            true,
-        ),
-    ]);
-    scene.shadows.resolution = 512;
-    scene.materials.push(material("glass", Vec3::new(1.0, 0.2, 0.1), 0.4));
-    let cube = Mat4::from_translation(Vec3::new(-0.8, 0.5, 0.0));
-    add(&mut scene, "cube", primitives::build(Primitive::Cube), cube, 0);
-    let ball = Mat4::from_translation(Vec3::new(0.8, 0.6, 0.3)) * Mat4::from_scale(Vec3::splat(1.2));
-    add(&mut scene, "ball", primitives::build(Primitive::Sphere { segments: 32, rings: 16 }), ball, 1);
-    scene
-}
-
-/// Render `frames` frames of [`long_run_scene`] headless, changing the target size `recreations`
-/// times through [`Headless::resize`] (the viewer's target recreation), cycling through
-/// [`LONG_RUN_SIZES`]. Every resize is followed by a read-back frame checked for NaN/Inf. Fails
-/// if the allocator holds more after the run than after the first cycle of sizes, or anything is
-/// still allocated after the renderer is dropped.
-pub fn long_run(device: &Arc<Device>, frames: u64, recreations: u64) -> Result<LongRun, String> {
-    let scene = long_run_scene();
-    let start_time = Instant::now();
-    let cycle = LONG_RUN_SIZES.len() as u64;
-    let every = (frames / recreations.max(1)).max(1);
-    let (w0, h0) = LONG_RUN_SIZES[0];
-    let mut headless = Headless::new(device, &scene, w0, h0, 4).map_err(|e| e.to_string())?;
-    let start = AllocatorBytes::now(device);
-    let (mut first_cycle, mut peak) = (start, start);
-    let mut done = 0u64;
-    for frame in 1..=frames {
-        if frame.is_multiple_of(every) && done < recreations {
-            done += 1;
-            let (w, h) = LONG_RUN_SIZES[(done % cycle) as usize];
-            headless.resize(w, h).map_err(|e| format!("resize {done} to {w}×{h}: {e}"))?;
-            let image = headless.render(&scene, &scene.camera).map_err(|e| format!("frame {frame}: {e}"))?;
-            if image.non_finite_count() > 0 {
-                return Err(format!("frame {frame} at {w}×{h}: {} NaN/Inf values", image.non_finite_count()));
-            }
-            let now = AllocatorBytes::now(device);
-            peak = peak.max(now);
-            if done == cycle {
-                first_cycle = now;
-            }
-        } else {
-            headless.frame(&scene, &scene.camera).map_err(|e| format!("frame {frame}: {e}"))?;
-        }
-    }
-    headless.finish().map_err(|e| e.to_string())?;
-    let end = AllocatorBytes::now(device);
-    drop(headless);
-    let after_drop = AllocatorBytes::now(device);
-    let run = LongRun {
-        frames,
-        recreations: done,
-        seconds: start_time.elapsed().as_secs_f64(),
-        start,
-        first_cycle,
-        peak,
-        end,
-        after_drop,
-    };
-    if done >= cycle
-        && done.is_multiple_of(cycle)
-        && (end.allocated > first_cycle.allocated || end.reserved > first_cycle.reserved)
-    {
-        return Err(format!("the allocator grew between the first cycle of sizes and the end: {run:?}"));
-    }
-    if after_drop.allocated > 0 {
-        return Err(format!("{} bytes still allocated after the renderer was dropped: {run:?}", after_drop.allocated));
-    }
-    Ok(run)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    // If this fails, the report loses a case, marks a failure as a pass, breaks its table on a `|`
-    // in a message, or miscounts.
-    #[test]
-    fn report_lists_every_case_and_counts_failures() {
-        let results = [
-            CaseResult { name: "a", property: "p", outcome: Ok("1 px".into()), seconds: 0.5 },
-            CaseResult { name: "b", property: "q", outcome: Err("max |Δ| 2".into()), seconds: 1.0 },
-        ];
-        let text = report("dev", &results);
-        assert!(text.contains("| a | p | 1 px | pass | 0.50 s |"), "{text}");
-        assert!(text.contains("| b | q | max \\|Δ\\| 2 | **FAIL** | 1.00 s |"), "{text}");
-        assert!(text.contains("1 of 2 cases passed, 1 failed"), "{text}");
-    }
-
-    // If this fails, the degenerate-triangles case no longer adds what it claims: triangles of zero
-    // area, or indices into the duplicated vertices, or it indexes out of range.
-    #[test]
-    fn degenerate_grid_adds_only_zero_area_triangles() {
-        let clean = grid(8);
-        let mesh = degenerate_grid();
-        assert!(mesh.indices.iter().all(|&i| (i as usize) < mesh.positions.len()));
-        let area = |t: &[u32]| {
-            let [a, b, c] = [0, 1, 2].map(|k| mesh.positions[t[k] as usize]);
-            (b - a).cross(c - a).length()
-        };
-        let tris: Vec<&[u32]> = mesh.indices.chunks_exact(3).collect();
-        let (grid_part, extra) = tris.split_at(clean.triangle_count());
-        assert!(extra.iter().all(|t| area(t) == 0.0), "an added triangle has area");
-        assert!(grid_part.iter().all(|t| area(t) > 0.0));
-        assert!(grid_part.iter().step_by(2).all(|t| t.iter().all(|&i| i as usize >= clean.positions.len())));
-        assert_eq!(extra.len(), 315);
-    }
-
-    // If this fails, uniform scaling no longer keeps the light falloff relative to the scene, so the
-    // scale case compares different scenes.
-    #[test]
-    fn scaled_keeps_attenuation_relative() {
-        let scene = ground_scene(vec![lamp(LightKind::Point { position: Vec3::new(1.0, 2.0, 3.0) }, true)]);
-        let s = 1e3;
-        let big = scaled(&scene, s);
-        let [a, b, c] = scene.lights[0].attenuation;
-        let [a2, b2, c2] = big.lights[0].attenuation;
-        let d = 2.5;
-        let rel = |x: f32, y: f32| ((x - y) / y).abs();
-        assert!(rel(a2 + b2 * d * s + c2 * (d * s).powi(2), a + b * d + c * d * d) < 1e-5);
-        assert_eq!(big.camera.position, scene.camera.position * s);
-    }
-
-    // If this fails, `project` disagrees with the camera's convention (y down), and the
-    // light-on-surface case looks for the brightest pixel in the wrong place.
-    #[test]
-    fn project_puts_the_target_at_the_centre_and_up_at_the_top() {
-        let camera = Camera::default();
-        let centre = project(&camera, 100, 50, camera.target).expect("in front");
-        assert!(centre.distance(Vec2::new(50.0, 25.0)) < 1e-3, "{centre}");
-        let above = project(&camera, 100, 50, camera.target + Vec3::Y * 0.1).expect("in front");
-        assert!(above.y < centre.y);
-    }
-
-    // If this fails, a case was renamed to a name the tests cannot find, or two share one.
-    #[test]
-    fn case_names_are_unique_and_found() {
-        let all = cases();
-        for c in &all {
-            assert!(case(c.name).is_some());
-            assert_eq!(all.iter().filter(|d| d.name == c.name).count(), 1, "{}", c.name);
-            assert!(c.width <= 128 && c.height <= 128, "{} is larger than 128×128", c.name);
-        }
-    }
 }
