@@ -3,6 +3,7 @@
 // SHADOWS each light's shadow (S7, S8) and, with TRANSMITTANCE, light through transparent
 // objects (S9, S10). build.rs compiles the variants; a scene only gets the ones it needs (S21).
 #include "interface.glsl"
+#include "specialisation.glsl"
 #include "lighting.glsl"
 #ifdef SHADOWS
 #include "shadow.glsl"
@@ -48,7 +49,7 @@ void main() {
         Light light = lights[i];
         // Beyond its range a light is also beyond its shadow view's far plane (unshadowed), so
         // only the direct term, below half an 8-bit step there, is dropped.
-        if (frame.counts.w != 0u && light.info.x != LIGHT_DIRECTIONAL
+        if (frame.counts.w != 0u && !is_kind(light, LIGHT_DIRECTIONAL)
             && distance(light.position.xyz, in_world) > light.attenuation.w) {
             colour += light.ambient.rgb * light.ambient.w * kd;
             continue;
@@ -58,7 +59,7 @@ void main() {
         // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
         // its frustum is a little wider than the cone for the filter's margin.
         vec3 l = light_vector(light, in_world, n);
-        bool in_cone = light.info.x != LIGHT_SPOT || dot(-l, light.direction.xyz) > light.cone.x;
+        bool in_cone = !is_kind(light, LIGHT_SPOT) || dot(-l, light.direction.xyz) > light.cone.x;
         if (light.info.z != 0u && in_cone) {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
             ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));

@@ -181,6 +181,10 @@ enum Command {
         /// where supported when every layer is re-rendered).
         #[arg(long)]
         per_layer_shadows: bool,
+        /// Keep every light-kind and filter path of the lit shader instead of specialising it for
+        /// the scene's (`ashlight plan` prints the masks), to measure what specialising saves.
+        #[arg(long)]
+        no_specialise: bool,
         /// Also write a Chrome trace (chrome://tracing, Perfetto) of CPU and GPU scopes.
         #[arg(long, value_name = "FILE")]
         trace: Option<PathBuf>,
@@ -536,6 +540,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             let shadow_plan = ashlight::render::shadow::plan(&scene);
             println!("{}", ashlight::render::Features::of(&shadow_plan));
+            println!("{}", ashlight::render::specialisation::Specialisation::of(&scene, &shadow_plan));
             print!("{shadow_plan}");
             Ok(())
         }
@@ -546,6 +551,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             warmup,
             rerender_shadows,
             per_layer_shadows,
+            no_specialise,
             trace,
             shadows,
             skips,
@@ -562,6 +568,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 rerender_shadows,
                 per_layer_shadows,
                 skips: skips.skips(),
+                specialise: !no_specialise,
             };
             let report = ashlight::profile::profile(&device, &scene, &options)?;
             print!("{report}");

@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use crate::render::headless::Headless;
 use crate::render::plan::Skips;
+use crate::render::shadow::is_shadow_pass;
 use crate::scene::Scene;
 use crate::vk::frame::FRAMES_IN_FLIGHT;
 use crate::vk::{Device, Result};
@@ -26,6 +27,9 @@ pub struct ProfileOptions {
     pub per_layer_shadows: bool,
     /// The plan's work-skipping decisions.
     pub skips: Skips,
+    /// Specialise the lit pipelines for the scene's light kinds and shadow filters (the default);
+    /// false keeps every shader path, to measure what specialising saves.
+    pub specialise: bool,
 }
 
 impl Default for ProfileOptions {
@@ -39,6 +43,7 @@ impl Default for ProfileOptions {
             rerender_shadows: false,
             per_layer_shadows: false,
             skips: Skips::ALL,
+            specialise: true,
         }
     }
 }
@@ -76,8 +81,11 @@ pub struct ProfileReport {
     pub samples: u32,
     /// Wall-clock time between consecutive frame submissions, ms.
     pub frame_ms: Vec<f64>,
-    /// GPU time per pass per frame, ms, in pass order.
+    /// GPU time per pass per frame, ms, in pass order. The shadow passes are timed per group
+    /// (`render::shadow::SHADOW_GROUPS`).
     pub passes: Vec<(&'static str, Vec<f64>)>,
+    /// Per frame that rendered shadow layers: the sum of its shadow groups, ms.
+    pub shadow_total_ms: Vec<f64>,
     /// Fragment-shader invocations per pass per frame (empty without pipeline statistics).
     pub fragment_invocations: Vec<(&'static str, Vec<u64>)>,
     /// Vertex-shader invocations per pass per frame.
@@ -105,11 +113,13 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
     if options.per_layer_shadows {
         headless.renderer.set_layered_shadows(false);
     }
+    headless.renderer.set_specialised(options.specialise)?;
     for _ in 0..options.warmup {
         headless.frame(scene, &scene.camera)?;
     }
     let mut frame_ms = Vec::with_capacity(options.frames as usize);
     let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
+    let mut shadow_total_ms = Vec::new();
     let mut fragment_invocations: Vec<(&'static str, Vec<u64>)> = Vec::new();
     let mut vertex_invocations: Vec<(&'static str, Vec<u64>)> = Vec::new();
     let mut cpu_scopes = Vec::new();
@@ -134,6 +144,10 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         last = now;
         for t in &times {
             push_series(&mut passes, t.name, t.ms);
+        }
+        let shadows: Vec<f64> = times.iter().filter(|t| is_shadow_pass(t.name)).map(|t| t.ms).collect();
+        if !shadows.is_empty() {
+            shadow_total_ms.push(shadows.iter().sum());
         }
         for s in headless.last_stats() {
             push_series(&mut fragment_invocations, s.name, s.fragment_invocations);
@@ -160,6 +174,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         samples: headless.renderer.samples(),
         frame_ms,
         passes,
+        shadow_total_ms,
         fragment_invocations,
         vertex_invocations,
         covered_pixels,
@@ -206,9 +221,17 @@ impl fmt::Display for ProfileReport {
         )?;
         writeln!(f, "| pass | median ms | p95 ms |")?;
         writeln!(f, "|---|---:|---:|")?;
-        for (name, values) in &self.passes {
+        let mut total_written = false;
+        for (i, (name, values)) in self.passes.iter().enumerate() {
             let s = summarise(values);
             writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
+            // After the last shadow group: their sum per frame (medians do not add up).
+            let next_is_shadow = self.passes.get(i + 1).is_some_and(|p| is_shadow_pass(p.0));
+            if is_shadow_pass(name) && !next_is_shadow && !total_written && !self.shadow_total_ms.is_empty() {
+                let t = summarise(&self.shadow_total_ms);
+                writeln!(f, "| shadows (total) | {:.3} | {:.3} |", t.median, t.p95)?;
+                total_written = true;
+            }
         }
         if self.fragment_invocations.is_empty() {
             return writeln!(f, "shader invocations: no pipeline-statistics queries on this device");
@@ -278,5 +301,35 @@ mod tests {
         assert_eq!(s.median, 51.0);
         assert_eq!(s.p95, 96.0);
         assert!(summarise(&[]).median.is_nan());
+    }
+
+    // If this fails, `ashlight profile` hides the shadow groups' sum (or prints it where it is
+    // not the last shadow group's neighbour): the per-frame total follows the last group.
+    #[test]
+    fn shadow_total_follows_the_groups() {
+        let report = ProfileReport {
+            device: "test".into(),
+            width: 2,
+            height: 2,
+            samples: 1,
+            frame_ms: vec![10.0; 3],
+            passes: vec![
+                ("shadows: point", vec![1.0, 2.0, 3.0]),
+                ("shadows: transmittance", vec![1.0, 1.0, 1.0]),
+                ("opaque", vec![4.0, 4.0, 4.0]),
+            ],
+            shadow_total_ms: vec![2.0, 3.0, 4.0],
+            fragment_invocations: Vec::new(),
+            vertex_invocations: Vec::new(),
+            covered_pixels: 0.0,
+            cpu_scopes: Vec::new(),
+            gpu_scopes: Vec::new(),
+        };
+        let text = report.to_string();
+        let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| pass")).collect();
+        assert_eq!(rows.len(), 4, "{text}");
+        assert!(rows[1].starts_with("| shadows: transmittance |"), "{text}");
+        assert_eq!(rows[2], "| shadows (total) | 3.000 | 4.000 |", "{text}");
+        assert!(rows[3].starts_with("| opaque |"), "{text}");
     }
 }

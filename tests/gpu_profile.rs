@@ -1,44 +1,90 @@
-//! The profiler and the shadow cache (S21, S22) on the GPU: every pass has a timestamp, the pass
-//! times add up to no more than the frame's wall time, and a static scene renders its shadow maps
-//! once.
+//! The profiler and the shadow cache (S21, S22) on the GPU: every pass has a timestamp (the
+//! shadow passes one per group of layers), the pass times add up to no more than the frame's wall
+//! time, and a static scene renders its shadow maps once.
 
 mod common;
 
 use ashlight::profile::{ProfileOptions, profile};
 use ashlight::render::headless::Headless;
 use ashlight::render::light_views::Projection;
+use ashlight::render::shadow::is_shadow_pass;
 use ashlight::scene::description::default_scene;
 
+/// Names of the shadow groups a report has.
+fn shadow_groups(report: &ashlight::profile::ProfileReport) -> Vec<&'static str> {
+    report.passes.iter().map(|p| p.0).filter(|n| is_shadow_pass(n)).collect()
+}
+
 // If this fails, the profiler misses a pass or reports times that cannot be (passes summing to
-// more than the wall time between frames).
+// more than the wall time between frames), or the shadow passes are not timed per group: the
+// default scene's two point lights render as one layered pass where the device supports it, as a
+// "point" group one pass per layer otherwise or when asked, and its transparent pane's layers as
+// a transmittance group; the shadow total is the sum of the groups.
 #[test]
 fn profiler_reports_every_pass_consistently() {
     let scene = default_scene().expect("default scene");
     let gpu = common::gpu();
+    for per_layer_shadows in [false, true] {
+        let options = ProfileOptions {
+            width: 96,
+            height: 64,
+            samples: 4,
+            warmup: 2,
+            frames: 8,
+            rerender_shadows: true,
+            per_layer_shadows,
+            ..Default::default()
+        };
+        let report = profile(&gpu.device, &scene, &options).expect("profile");
+        gpu.assert_clean();
+        let names: Vec<&str> = report.passes.iter().map(|p| p.0).collect();
+        for pass in ["opaque", "markers", "transparent", "resolve"] {
+            assert!(names.contains(&pass), "pass {pass} missing from {names:?}");
+        }
+        let layered = !per_layer_shadows && gpu.device.info.shader_output_layer;
+        let opaque_group = if layered { "shadows: layered" } else { "shadows: point" };
+        assert_eq!(shadow_groups(&report), [opaque_group, "shadows: transmittance"], "per layer: {per_layer_shadows}");
+        let frames = report.frame_ms.len();
+        assert_eq!(frames, 8);
+        // Frames in flight: the times of frame i are read when its slot comes round again, so the
+        // last frames have none; every reported frame's passes fit inside the total wall time.
+        let total_wall: f64 = report.frame_ms.iter().sum();
+        let total_gpu: f64 = report.passes.iter().flat_map(|p| p.1.iter()).sum();
+        assert!(total_gpu > 0.0, "GPU times are measured");
+        assert!(total_gpu <= total_wall * 1.05, "passes {total_gpu:.2} ms exceed wall time {total_wall:.2} ms");
+        assert!(report.passes.iter().all(|p| p.1.iter().all(|t| t.is_finite() && *t >= 0.0)));
+        // Every timed frame rendered both groups, so the totals add up to the groups' times.
+        let groups: f64 = report.passes.iter().filter(|p| is_shadow_pass(p.0)).flat_map(|p| p.1.iter()).sum();
+        let totals: f64 = report.shadow_total_ms.iter().sum();
+        assert!((groups - totals).abs() <= 1e-9 * groups.max(1.0), "groups {groups} ms, totals {totals} ms");
+        assert!(format!("{report}").contains("| shadows (total) |"), "{report}");
+    }
+}
+
+// If this fails, layers are timed in the wrong group: the grazing bench scene has one
+// directional and one spot light, each casting, and no point light or transparent caster.
+#[test]
+fn shadow_layers_are_timed_per_light_kind() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/bench/grazing.toml");
+    let mut scene = ashlight::scene::description::load_scene_file(&path).expect("bench scene");
+    scene.shadows.resolution = 256;
+    let gpu = common::gpu();
     let options = ProfileOptions {
-        width: 96,
-        height: 64,
-        samples: 4,
-        warmup: 2,
-        frames: 8,
+        width: 64,
+        height: 36,
+        samples: 1,
+        warmup: 1,
+        frames: 4,
         rerender_shadows: true,
+        per_layer_shadows: true,
         ..Default::default()
     };
     let report = profile(&gpu.device, &scene, &options).expect("profile");
     gpu.assert_clean();
-    let names: Vec<&str> = report.passes.iter().map(|p| p.0).collect();
-    for pass in ["shadows", "opaque", "markers", "transparent", "resolve"] {
-        assert!(names.contains(&pass), "pass {pass} missing from {names:?}");
-    }
-    let frames = report.frame_ms.len();
-    assert_eq!(frames, 8);
-    // Frames in flight: the times of frame i are read when its slot comes round again, so the
-    // last frames have none; every reported frame's passes fit inside the total wall time.
+    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot"]);
     let total_wall: f64 = report.frame_ms.iter().sum();
     let total_gpu: f64 = report.passes.iter().flat_map(|p| p.1.iter()).sum();
-    assert!(total_gpu > 0.0, "GPU times are measured");
     assert!(total_gpu <= total_wall * 1.05, "passes {total_gpu:.2} ms exceed wall time {total_wall:.2} ms");
-    assert!(report.passes.iter().all(|p| p.1.iter().all(|t| t.is_finite() && *t >= 0.0)));
 }
 
 // If this fails, a static scene re-renders its shadow maps every frame (wasted work, S21), or the

@@ -9,6 +9,7 @@ use std::path::Path;
 use ashlight::render::Features;
 use ashlight::render::headless::{Headless, RenderedImage};
 use ashlight::render::plan::Skips;
+use ashlight::render::specialisation::Specialisation;
 use ashlight::scene::description::{default_scene, load_scene_file};
 use ashlight::scene::{LightKind, Scene};
 use glam::{DVec3, Vec3};
@@ -123,4 +124,60 @@ fn lights_out_of_view_get_no_shadow_pass_and_change_nothing() {
         img.rgba.chunks_exact(4).map(|p| DVec3::new(p[0].into(), p[1].into(), p[2].into())).sum::<DVec3>()
     };
     assert!((mean(&on) - mean(&off)).length() / f64::from(96 * 54) < 1e-4, "ambient of culled lights kept");
+}
+
+// If this fails, specialising the lit pipelines for the light kinds and shadow filters a scene
+// uses (S21) changes its picture: a kind or filter the scene uses was compiled out, or the folded
+// code computes something else than the shader with every path kept. Exactly equal, on scenes
+// with point lights and transmittance (default), spot lights only, a directional light only,
+// point + spot lights with PCSS, and mixed filters (hard, PCF, Poisson) on one scene.
+#[test]
+fn specialised_pipelines_render_what_the_full_shader_renders() {
+    let gpu = common::gpu();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    let load = |p: &str| load_scene_file(&root.join(p)).expect("shipped scene loads");
+    let mut mixed = load("bench/many-lights.toml");
+    let shadowed: Vec<usize> = (0..mixed.lights.len()).filter(|&i| mixed.lights[i].cast_shadows).collect();
+    mixed.lights[shadowed[0]].shadow.filter = Some(ashlight::scene::ShadowFilter::Hard);
+    mixed.lights[shadowed[1]].shadow.filter = Some(ashlight::scene::ShadowFilter::Pcf { size: 5 });
+    let scenes = [
+        ("default", default_scene().expect("default scene")),
+        ("spot.toml", load("spot.toml")),
+        ("directional.toml", load("directional.toml")),
+        ("soft-shadow.toml", load("bench/soft-shadow.toml")),
+        ("many-lights, mixed filters", mixed),
+    ];
+    for (name, scene) in scenes {
+        let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+        let masks = h.renderer.specialisation;
+        assert_ne!(masks, Specialisation::ALL, "{name}: nothing to specialise away");
+        let specialised = h.render(&scene, &scene.camera).expect("render");
+        h.renderer.set_specialised(false).expect("unspecialised pipelines");
+        let full = h.render(&scene, &scene.camera).expect("render");
+        drop(h);
+        gpu.assert_clean();
+        let differing = specialised.rgba.iter().zip(&full.rgba).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        println!("{name} ({masks}): {differing} components differ");
+        assert_eq!(differing, 0, "{name}: max difference {}", max_difference(&specialised, &full));
+    }
+}
+
+// If this fails, the specialisation constants never reach the driver (the test above would then
+// pass whatever the masks say): pipelines specialised as if the default scene's point lights
+// were directional must render something else.
+#[test]
+fn specialisation_constants_reach_the_shader() {
+    let gpu = common::gpu();
+    let scene = default_scene().expect("default scene");
+    let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+    let right = h.render(&scene, &scene.camera).expect("render");
+    h.renderer.set_specialised(false).expect("unspecialised pipelines");
+    h.renderer.specialisation.light_kinds = 1 << ashlight::render::constants::LIGHT_DIRECTIONAL;
+    h.renderer.set_specialised(true).expect("wrongly specialised pipelines");
+    let wrong = h.render(&scene, &scene.camera).expect("render");
+    drop(h);
+    gpu.assert_clean();
+    let diff = max_difference(&right, &wrong);
+    println!("point lights shaded as directional: max difference {diff:.4}");
+    assert!(diff > 0.05, "{diff}");
 }

@@ -1,6 +1,7 @@
 // S1-S3: one light's ambient and direct (diffuse + specular) terms at a surface point.
 // Kept apart so that shadowing can weight them separately (S7, S8): a light's shadow scales only
-// that light's terms. Every division and pow is guarded so no input yields NaN or Inf.
+// that light's terms. Every division and pow is guarded so no input yields NaN or Inf. Kind tests
+// go through is_kind (specialisation.glsl), so a kind the scene does not use compiles out.
 
 struct LightTerms {
     vec3 ambient;
@@ -48,7 +49,7 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
     t.direct = vec3(0.0);
     vec3 l;
     float factor = 1.0;
-    if (light.info.x == LIGHT_DIRECTIONAL) {
+    if (is_kind(light, LIGHT_DIRECTIONAL)) {
         l = -light.direction.xyz;
     } else {
         vec3 to_light = light.position.xyz - p;
@@ -57,7 +58,7 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
         l = d > 1e-12 ? to_light / d : n;
         float denominator = light.attenuation.x + (light.attenuation.y + light.attenuation.z * d) * d;
         factor = 1.0 / max(denominator, 1e-12);
-        if (light.info.x == LIGHT_SPOT) {
+        if (is_kind(light, LIGHT_SPOT)) {
             float c = dot(-l, light.direction.xyz);
             float t_cone = clamp((c - light.cone.x) / max(light.cone.y - light.cone.x, 1e-7), 0.0, 1.0);
             factor *= t_cone * t_cone * (3.0 - 2.0 * t_cone);
@@ -76,7 +77,7 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
 
 // The unit vector from p towards the light.
 vec3 light_vector(Light light, vec3 p, vec3 n) {
-    if (light.info.x == LIGHT_DIRECTIONAL) {
+    if (is_kind(light, LIGHT_DIRECTIONAL)) {
         return -light.direction.xyz;
     }
     vec3 to_light = light.position.xyz - p;

@@ -35,9 +35,10 @@ vec2 disc_tap(int i, int n, float angle) {
     return r * vec2(cos(a), sin(a));
 }
 
-// Which view of `light` covers p: the cube face of p's major axis for point lights.
+// Which view of `light` covers p: the cube face of p's major axis for point lights (compiled out
+// when the scene has none).
 uint shadow_view_index(Light light, vec3 p) {
-    if (light.info.z == 6u) {
+    if (is_kind(light, LIGHT_POINT) && light.info.z == 6u) {
         vec3 d = p - light.position.xyz;
         vec3 a = abs(d);
         uint face;
@@ -209,18 +210,19 @@ Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_la
 }
 
 // The light's filter over `layer` at sc: the lit fraction 1 - s~ and, when `t_layer` >= 0 (a
-// transmittance colour layer), the (A, B) accumulated over the transparent-shadow taps.
+// transmittance colour layer), the (A, B) accumulated over the transparent-shadow taps. Filters
+// no shadowed light of the scene uses compile out (is_filter, specialisation.glsl).
 Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float t_layer) {
     float res = sv.extra.y;
     uint filter_kind = uint(light.cone.z);
     float size = light.cone.w;
-    if (filter_kind == FILTER_HARD) {
+    if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
         Taps t = Taps(0.0, vec4(0.0), 0.0);
         add_tap(t, sc, (floor(sc.uv * res) + 0.5) / res, layer, t_layer);
         return t;
     }
-    if (filter_kind == FILTER_PCF) {
+    if (is_filter(filter_kind, FILTER_PCF)) {
         int r = int(size) / 2;
         // The four corners first: when they agree, the whole kernel does (away from edges).
         Taps corners = Taps(0.0, vec4(0.0), 0.0);
@@ -242,8 +244,12 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         t.lit /= side * side;
         return t;
     }
-    if (filter_kind == FILTER_PCSS) {
+    if (is_filter(filter_kind, FILTER_PCSS)) {
         return pcss_taps(sv, sc, layer, res, t_layer);
     }
-    return poisson_taps(sc, layer, min(size, MAX_FILTER_RADIUS), res, t_layer);
+    if ((USED_SHADOW_FILTERS & (1u << FILTER_POISSON)) != 0u) {
+        return poisson_taps(sc, layer, min(size, MAX_FILTER_RADIUS), res, t_layer);
+    }
+    // Only reached by a filter the specialisation says no light uses: never.
+    return Taps(1.0, vec4(0.0), 0.0);
 }

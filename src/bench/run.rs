@@ -24,6 +24,7 @@ use crate::output::{read_image_linear, write_image};
 use crate::profile::{Summary, summarise};
 use crate::reference;
 use crate::render::headless::Headless;
+use crate::render::shadow::is_shadow_pass;
 use crate::scene::Scene;
 use crate::scene::assets::DEFAULT_SCENE_TOML;
 use crate::scene::description::{default_scene, load_scene_file};
@@ -105,7 +106,8 @@ pub struct PointResult {
     pub samples_used: u32,
     /// Per frame, the sum of all timed passes, ms.
     pub gpu_ms: Summary,
-    /// The shadow-map pass alone (0 when the scene renders no shadow maps).
+    /// The shadow-map passes alone: per frame, the sum of every shadow group (layered or per
+    /// light kind, and transmittance); 0 when the scene renders no shadow maps.
     pub shadow_ms: Summary,
     /// Wall time between consecutive frame submissions, ms.
     pub frame_ms: Summary,
@@ -360,6 +362,7 @@ fn measure_point(
     let max_submits = wanted * 2 + 8;
     let mut frame_ms = Vec::with_capacity(wanted);
     let mut totals = Vec::with_capacity(wanted);
+    let mut shadow_totals = Vec::with_capacity(wanted);
     let mut per_pass: Vec<(&'static str, Vec<f64>)> = Vec::new();
     let mut last = Instant::now();
     let mut submits = 0;
@@ -373,7 +376,8 @@ fn measure_point(
             continue;
         }
         totals.push(times.iter().map(|t| t.ms).sum::<f64>());
-        // A pass missing from this frame counts as 0 ms for the shadow total below.
+        // The shadow passes are timed per group of layers; a frame without any counts 0 ms.
+        shadow_totals.push(times.iter().filter(|t| is_shadow_pass(t.name)).map(|t| t.ms).sum::<f64>());
         for t in &times {
             match per_pass.iter_mut().find(|(name, _)| *name == t.name) {
                 Some((_, v)) => v.push(t.ms),
@@ -385,11 +389,7 @@ fn measure_point(
     if totals.is_empty() {
         log::warn!("{}: no GPU timestamps were read (the device may not support them)", device.info.name);
     }
-    let shadow_ms = match per_pass.iter().find(|(name, _)| *name == "shadows") {
-        Some((_, v)) => summarise(v),
-        None if totals.is_empty() => summarise(&[]),
-        None => Summary { median: 0.0, p95: 0.0 },
-    };
+    let shadow_ms = summarise(&shadow_totals);
     let result = PointResult {
         scene: base.name.clone(),
         point: *point,

@@ -36,6 +36,14 @@ pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
 
+/// Specialisation constants of the lit fragment shader (`specialisation.glsl`): bitmasks of the
+/// light kinds (bit `LIGHT_*`) and shadow filters (bit `FILTER_*`) the scene uses. The defaults,
+/// every bit set, keep every path: the shader is valid and complete without specialisation.
+pub const SPEC_LIGHT_KINDS: u32 = 0;
+pub const SPEC_SHADOW_FILTERS: u32 = 1;
+pub const ALL_LIGHT_KINDS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) | (1 << LIGHT_SPOT);
+pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
+
 /// Bits of `PushConstants::flags.x`.
 pub const MATERIAL_DIFFUSE_TEXTURE: u32 = 1;
 pub const MATERIAL_SPECULAR_TEXTURE: u32 = 2;
@@ -67,6 +75,10 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_SPOT", LIGHT_SPOT),
+    ("SPEC_LIGHT_KINDS", SPEC_LIGHT_KINDS),
+    ("SPEC_SHADOW_FILTERS", SPEC_SHADOW_FILTERS),
+    ("ALL_LIGHT_KINDS", ALL_LIGHT_KINDS),
+    ("ALL_SHADOW_FILTERS", ALL_SHADOW_FILTERS),
     ("MATERIAL_DIFFUSE_TEXTURE", MATERIAL_DIFFUSE_TEXTURE),
     ("MATERIAL_SPECULAR_TEXTURE", MATERIAL_SPECULAR_TEXTURE),
     ("MATERIAL_BLINN_PHONG", MATERIAL_BLINN_PHONG),

@@ -7,6 +7,7 @@ use ash::vk;
 
 use super::constants::*;
 use super::gpu_types::{PushConstants, Vertex};
+use super::specialisation::Specialisation;
 use super::{DrawContext, Shaders};
 use crate::scene::{ColourSource, Scene, ShadingModel};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
@@ -52,7 +53,8 @@ pub fn lit_pipeline(
     lit_pipeline_with(device, ctx, fragment, cull, blend)
 }
 
-/// A lit pipeline with a given fragment shader variant.
+/// A lit pipeline with a given fragment shader variant, specialised for the light kinds and
+/// shadow filters the scene uses when `ctx.specialisation` says so.
 pub fn lit_pipeline_with(
     device: &Arc<Device>,
     ctx: &super::PipelineContext<'_>,
@@ -60,12 +62,14 @@ pub fn lit_pipeline_with(
     cull: vk::CullModeFlags,
     blend: Blend,
 ) -> Result<Pipeline> {
+    let data = ctx.specialisation.map(|s| s.data());
+    let info = data.as_ref().map(Specialisation::info);
     Pipeline::graphics(
         device,
         &GraphicsDesc {
             vertex: &ctx.shaders.lit_vert,
             fragment: Some(fragment),
-            specialization: None,
+            specialization: info.as_ref(),
             vertex_bindings: &VERTEX_BINDINGS,
             vertex_attributes: &VERTEX_ATTRIBUTES,
             cull,

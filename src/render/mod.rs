@@ -11,6 +11,7 @@ pub mod markers;
 pub mod plan;
 pub mod present;
 pub mod shadow;
+pub mod specialisation;
 pub mod targets;
 pub mod transparent;
 pub mod upload;
@@ -30,6 +31,7 @@ use crate::vk::{Buffer, Device, Error, Result};
 use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
 use plan::{FramePlan, SceneBounds, Skips};
+use specialisation::Specialisation;
 use targets::{Consumer, MainPass, Targets};
 use upload::SceneGpu;
 
@@ -112,6 +114,8 @@ pub struct PipelineContext<'a> {
     pub layout: vk::PipelineLayout,
     pub render_pass: vk::RenderPass,
     pub samples: vk::SampleCountFlags,
+    /// The lit pipelines' specialisation constants (`None`: the shader's defaults, every path).
+    pub specialisation: Option<Specialisation>,
 }
 
 /// What recording a technique needs.
@@ -250,6 +254,10 @@ pub struct Renderer {
     _material_layout: DescriptorSetLayout,
     _shadow_layout: DescriptorSetLayout,
     pub features: Features,
+    /// The light kinds and shadow filters the scene uses (`ashlight plan` prints them).
+    pub specialisation: Specialisation,
+    /// Whether the lit pipelines are specialised with `specialisation` (the default).
+    specialised: bool,
     /// Debug output: Some(light) writes (s~, s~_t, inside) of that light instead of colour.
     pub debug_shadow_fractions: Option<u32>,
     /// Debug output: opaque surfaces write 1 and nothing else is drawn, so the resolved image's
@@ -301,6 +309,7 @@ impl Renderer {
         let fragment = vk::ShaderStageFlags::FRAGMENT;
         let shadow_plan = shadow::plan(scene);
         let features = Features::of(&shadow_plan);
+        let specialisation = Specialisation::of(scene, &shadow_plan);
         // Every binding of a bound set is written: the transmittance binding exists only when
         // the scene has transmittance layers (lavapipe also reads all bindings of a bound set).
         let mut shadow_bindings = vec![
@@ -364,8 +373,13 @@ impl Renderer {
         }
 
         let shaders = Shaders::load(device, features)?;
-        let ctx =
-            PipelineContext { shaders: &shaders, layout: pipeline_layout.raw, render_pass: pass.raw.raw, samples };
+        let ctx = PipelineContext {
+            shaders: &shaders,
+            layout: pipeline_layout.raw,
+            render_pass: pass.raw.raw,
+            samples,
+            specialisation: Some(specialisation),
+        };
         let forward = forward::Forward::new(device, &ctx)?;
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
@@ -387,6 +401,8 @@ impl Renderer {
             _material_layout: material_layout,
             _shadow_layout: shadow_layout,
             features,
+            specialisation,
+            specialised: true,
             debug_shadow_fractions: None,
             debug_coverage: false,
             cache_shadows: true,
@@ -411,6 +427,29 @@ impl Renderer {
             }
             _ => false,
         }
+    }
+
+    /// Rebuild the lit pipelines specialised for the scene's light kinds and shadow filters (`on`,
+    /// the default) or with every path of the shader (its default constants), to check and
+    /// measure what specialising changes. Waits for the device to go idle: the old pipelines may
+    /// still be in use.
+    pub fn set_specialised(&mut self, on: bool) -> Result<()> {
+        if on == self.specialised {
+            return Ok(());
+        }
+        self.device.wait_idle()?;
+        let shaders = Shaders::load(&self.device, self.features)?;
+        let ctx = PipelineContext {
+            shaders: &shaders,
+            layout: self.pipeline_layout.raw,
+            render_pass: self.pass.raw.raw,
+            samples: self.pass.samples,
+            specialisation: on.then_some(self.specialisation),
+        };
+        self.forward = forward::Forward::new(&self.device, &ctx)?;
+        self.transparent = transparent::Transparent::new(&self.device, &ctx)?;
+        self.specialised = on;
+        Ok(())
     }
 
     /// Mark the shadow maps out of date (a light or caster moved): the next frame re-renders them.

@@ -944,17 +944,25 @@ impl Shadows {
     /// Record the opaque depth layers marked in `layers` (indexed like `plan.layers`) and their
     /// transparent layers (nearest transparent depth and composed transmittance, where the view
     /// sees transparent casters). Returns the depth layers rendered.
+    ///
+    /// Timed per group (`SHADOW_GROUPS`), a mark after each group that rendered something, so at
+    /// most four marks a frame whatever the layer count: the opaque layers grouped by their
+    /// light's kind (or the one layered pass), then every transmittance layer. Each layer has its
+    /// own framebuffer and render pass, so the order they are recorded in changes nothing.
     pub fn record(
         &self,
         cmd: vk::CommandBuffer,
         scene: &Scene,
         gpu: &SceneGpu,
         layers: &[bool],
-        timestamps: Option<&mut Timestamps>,
+        mut timestamps: Option<&mut Timestamps>,
     ) -> u32 {
-        let d = &self.device.raw;
-        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        let opaque_layers = self.plan.layers.len();
+        let mut mark = |name: &'static str| {
+            if let Some(ts) = timestamps.as_deref_mut() {
+                ts.mark(cmd, name);
+            }
+        };
+        let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
         let every_layer = layers.len() == self.plan.layers.len() && layers.iter().all(|&m| m);
         let layered = self.layered.as_ref().filter(|_| self.use_layered && every_layer);
         let mut rendered = 0;
@@ -964,79 +972,126 @@ impl Shadows {
                 .collect();
             self.record_layered(cmd, scene, gpu, layered, &lights);
             rendered += self.plan.layers.iter().filter(|l| lights[l.view.light]).count() as u32;
-        }
-        for (vi, layer) in self.plan.layers.iter().enumerate() {
-            if !layers.get(vi).copied().unwrap_or(false) {
-                continue;
-            }
-            let v = &layer.view;
-            let visible = |i: &usize| {
-                let (lo, hi) = self.bounds[*i];
-                !aabb_outside(v.view_proj, lo, hi)
-            };
-            if layered.is_none() {
-                let opaque: Vec<usize> =
-                    (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i)).filter(visible).collect();
-                self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
-                unsafe {
-                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                    self.set_depth_bias(cmd, layer);
-                }
-                self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
-                unsafe { d.cmd_end_render_pass(cmd) };
-                rendered += 1;
-            }
-
-            if let (Some(t), Some(target), Some(pass), Some(front), Some(back)) =
-                (layer.transparent, &self.transmittance, &self.transmit_pass, &self.transmit_front, &self.transmit_back)
-            {
-                let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
-                    .filter(|&i| is_transparent_caster(scene, i))
-                    .filter(visible)
-                    .map(|i| {
-                        let (lo, hi) = self.bounds[i];
-                        let centre = (lo + hi) * 0.5;
-                        let distance = match scene.lights[v.light].kind {
-                            LightKind::Directional { direction } => centre.dot(direction),
-                            _ => centre.distance(v.origin),
-                        };
-                        (distance, i)
-                    })
+            mark(LAYERED_GROUP);
+        } else {
+            for (kind, name) in KIND_GROUPS.iter().enumerate() {
+                let group: Vec<usize> = (0..self.plan.layers.len())
+                    .filter(|&vi| wanted(vi) && kind_group(scene, &self.plan.layers[vi]) == kind)
                     .collect();
-                // Nearest the light first: the blend composes layers in drawing order.
-                transparent.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let ordered: Vec<usize> = transparent.iter().map(|e| e.1).collect();
-
-                self.begin(
-                    cmd,
-                    &self.depth_pass,
-                    &self.depth.framebuffers[opaque_layers + t as usize],
-                    layer.size,
-                    depth_clear,
-                );
-                unsafe {
-                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-                    self.set_depth_bias(cmd, layer);
+                for &vi in &group {
+                    self.record_opaque_layer(cmd, scene, gpu, vi);
                 }
-                self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
-                unsafe { d.cmd_end_render_pass(cmd) };
-
-                rendered += 1;
-                let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
-                self.begin(cmd, pass, &target.framebuffers[t as usize], layer.size, clear);
-                for &i in &ordered {
-                    // Per object: the surface facing the light, then the one facing away.
-                    unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, front.raw) };
-                    self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
-                    unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, back.raw) };
-                    self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+                if !group.is_empty() {
+                    rendered += group.len() as u32;
+                    mark(name);
                 }
-                unsafe { d.cmd_end_render_pass(cmd) };
             }
         }
-        if let Some(ts) = timestamps {
-            ts.mark(cmd, "shadows");
+        let transparent: Vec<usize> =
+            (0..self.plan.layers.len()).filter(|&vi| wanted(vi) && self.plan.layers[vi].transparent.is_some()).collect();
+        for &vi in &transparent {
+            rendered += self.record_transparent_layers(cmd, scene, gpu, vi);
+        }
+        if !transparent.is_empty() {
+            mark(TRANSMITTANCE_GROUP);
         }
         rendered
+    }
+
+    /// Opaque depth layer `vi`: the opaque casters its view sees.
+    fn record_opaque_layer(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, vi: usize) {
+        let d = &self.device.raw;
+        let layer = &self.plan.layers[vi];
+        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
+        let opaque: Vec<usize> = (0..scene.objects.len())
+            .filter(|&i| is_opaque_caster(scene, i) && self.sees(&layer.view, i))
+            .collect();
+        self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
+            self.set_depth_bias(cmd, layer);
+        }
+        self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
+        unsafe { d.cmd_end_render_pass(cmd) };
+    }
+
+    /// Whether object `i`'s box is inside `view`'s frustum (casters outside are not drawn).
+    fn sees(&self, view: &LightView, i: usize) -> bool {
+        let (lo, hi) = self.bounds[i];
+        !aabb_outside(view.view_proj, lo, hi)
+    }
+
+    /// The transparent layers of view `vi` (if it sees transparent casters): the nearest
+    /// transparent depth and the composed transmittance. Returns the depth layers rendered.
+    fn record_transparent_layers(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, vi: usize) -> u32 {
+        let d = &self.device.raw;
+        let layer = &self.plan.layers[vi];
+        let v = &layer.view;
+        let (Some(t), Some(target), Some(pass), Some(front), Some(back)) =
+            (layer.transparent, &self.transmittance, &self.transmit_pass, &self.transmit_front, &self.transmit_back)
+        else {
+            return 0;
+        };
+        let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
+            .filter(|&i| is_transparent_caster(scene, i) && self.sees(v, i))
+            .map(|i| {
+                let (lo, hi) = self.bounds[i];
+                let centre = (lo + hi) * 0.5;
+                let distance = match scene.lights[v.light].kind {
+                    LightKind::Directional { direction } => centre.dot(direction),
+                    _ => centre.distance(v.origin),
+                };
+                (distance, i)
+            })
+            .collect();
+        // Nearest the light first: the blend composes layers in drawing order.
+        transparent.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let ordered: Vec<usize> = transparent.iter().map(|e| e.1).collect();
+
+        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
+        let opaque_layers = self.plan.layers.len();
+        self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[opaque_layers + t as usize], layer.size, depth_clear);
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
+            self.set_depth_bias(cmd, layer);
+        }
+        self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
+        unsafe { d.cmd_end_render_pass(cmd) };
+
+        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
+        self.begin(cmd, pass, &target.framebuffers[t as usize], layer.size, clear);
+        for &i in &ordered {
+            // Per object: the surface facing the light, then the one facing away.
+            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, front.raw) };
+            self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, back.raw) };
+            self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+        }
+        unsafe { d.cmd_end_render_pass(cmd) };
+        1
+    }
+}
+
+/// The timestamp scope of the layered pass (every opaque layer at once).
+pub const LAYERED_GROUP: &str = "shadows: layered";
+/// The scopes of the opaque layers rendered one pass per layer, by light kind (`kind_group`).
+pub const KIND_GROUPS: [&str; 3] = ["shadows: directional", "shadows: spot", "shadows: point"];
+/// The scope of every transmittance layer (transparent depth and composed (A, B)): a technique
+/// of its own (S9), timed apart in both paths, since the layered pass renders only opaque layers.
+pub const TRANSMITTANCE_GROUP: &str = "shadows: transmittance";
+/// Every shadow scope a frame may have, in recording order.
+pub const SHADOW_GROUPS: [&str; 5] = [LAYERED_GROUP, KIND_GROUPS[0], KIND_GROUPS[1], KIND_GROUPS[2], TRANSMITTANCE_GROUP];
+
+/// Whether a timestamp scope is one of the shadow passes' (their sum is the shadow time).
+pub fn is_shadow_pass(name: &str) -> bool {
+    SHADOW_GROUPS.contains(&name)
+}
+
+/// Index into `KIND_GROUPS` of the light that `layer` belongs to.
+fn kind_group(scene: &Scene, layer: &ShadowLayer) -> usize {
+    match scene.lights.get(layer.view.light).map(|l| l.kind) {
+        Some(LightKind::Directional { .. }) => 0,
+        Some(LightKind::Spot { .. }) => 1,
+        _ => 2,
     }
 }

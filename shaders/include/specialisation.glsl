@@ -1,0 +1,21 @@
+// Specialisation constants (S21): which light kinds and shadow filters the scene uses, as bitmasks
+// (bit LIGHT_* and bit FILTER_*), set per pipeline from the scene (src/render/specialisation.rs).
+// The driver folds them before compiling, so the code of a kind or filter no light uses is
+// removed. The defaults enable everything, so the shader is complete without specialisation.
+// They touch no descriptor, which is why they can be constants rather than #define variants.
+
+layout(constant_id = SPEC_LIGHT_KINDS) const uint USED_LIGHT_KINDS = ALL_LIGHT_KINDS;
+layout(constant_id = SPEC_SHADOW_FILTERS) const uint USED_SHADOW_FILTERS = ALL_SHADOW_FILTERS;
+
+// Whether `light` is of kind `kind`: a constant true when it is the scene's only kind, a constant
+// false when no light of the scene has it, a run-time test otherwise.
+bool is_kind(Light light, uint kind) {
+    uint bit = 1u << kind;
+    return USED_LIGHT_KINDS == bit || ((USED_LIGHT_KINDS & bit) != 0u && light.info.x == kind);
+}
+
+// Whether filter kind `used` (a light's FILTER_*) is `filter_kind`, folded in the same way.
+bool is_filter(uint used, uint filter_kind) {
+    uint bit = 1u << filter_kind;
+    return USED_SHADOW_FILTERS == bit || ((USED_SHADOW_FILTERS & bit) != 0u && used == filter_kind);
+}

@@ -1,0 +1,156 @@
+//! Specialisation constants of the lit fragment shader (S21): bitmasks of the light kinds the
+//! scene's lights have and of the shadow filters its shadowed lights use, set per pipeline so the
+//! driver removes the code of every kind and filter the scene never runs (no spot light: no cone;
+//! no point light: no cube-face selection; only PCF: no Poisson or PCSS). Unlike the `#define`
+//! variants (`Features`), these touch no descriptor, so a constant is enough; the shader's
+//! defaults (every bit set) keep every path, so an unspecialised pipeline renders the same image.
+
+use std::fmt;
+
+use ash::vk;
+
+use super::constants::*;
+use super::shadow::ShadowPlan;
+use crate::scene::{LightKind, Scene};
+
+/// The masks one scene's lit pipelines are specialised with (bit `LIGHT_*`, bit `FILTER_*`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Specialisation {
+    /// Kinds of the scene's lights (culled or not: the plan changes per frame, pipelines do not).
+    pub light_kinds: u32,
+    /// Filters of the lights that have shadow layers (0 without shadows: no filter runs).
+    pub shadow_filters: u32,
+}
+
+/// The map entries of `Specialisation::data`, in the shader's constant ids.
+const MAP_ENTRIES: [vk::SpecializationMapEntry; 2] = [
+    vk::SpecializationMapEntry { constant_id: SPEC_LIGHT_KINDS, offset: 0, size: 4 },
+    vk::SpecializationMapEntry { constant_id: SPEC_SHADOW_FILTERS, offset: 4, size: 4 },
+];
+
+impl Specialisation {
+    /// Everything enabled: what the shader's default constants mean.
+    pub const ALL: Self = Self { light_kinds: ALL_LIGHT_KINDS, shadow_filters: ALL_SHADOW_FILTERS };
+
+    /// The kinds of `scene`'s lights and the filters of the lights `plan` gives shadow layers.
+    pub fn of(scene: &Scene, plan: &ShadowPlan) -> Self {
+        let light_kinds = scene
+            .lights
+            .iter()
+            .map(|l| match l.kind {
+                LightKind::Directional { .. } => LIGHT_DIRECTIONAL,
+                LightKind::Point { .. } => LIGHT_POINT,
+                LightKind::Spot { .. } => LIGHT_SPOT,
+            })
+            .fold(0, |mask, kind| mask | 1 << kind);
+        let shadow_filters =
+            plan.light_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
+        Self { light_kinds, shadow_filters }
+    }
+
+    /// The constants' values, laid out as `MAP_ENTRIES` says.
+    pub fn data(&self) -> [u32; 2] {
+        [self.light_kinds, self.shadow_filters]
+    }
+
+    /// The pipeline's specialisation info over `data` (from `self.data()`, kept alive by the caller).
+    pub fn info(data: &[u32; 2]) -> vk::SpecializationInfo<'_> {
+        vk::SpecializationInfo::default().map_entries(&MAP_ENTRIES).data(bytemuck::cast_slice(data))
+    }
+}
+
+/// Names of the set bits of `mask`, from `names` indexed by bit; "none" when empty.
+fn names(mask: u32, names: &[(u32, &str)]) -> String {
+    let set: Vec<&str> = names.iter().filter(|(bit, _)| mask & (1 << bit) != 0).map(|e| e.1).collect();
+    if set.is_empty() { "none".into() } else { set.join("+") }
+}
+
+impl fmt::Display for Specialisation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let kinds = [(LIGHT_DIRECTIONAL, "directional"), (LIGHT_POINT, "point"), (LIGHT_SPOT, "spot")];
+        let filters = [(FILTER_HARD, "hard"), (FILTER_PCF, "pcf"), (FILTER_POISSON, "poisson"), (FILTER_PCSS, "pcss")];
+        write!(
+            f,
+            "specialised for:     light kinds {} (mask {:#05b}), shadow filters {} (mask {:#06b})",
+            names(self.light_kinds, &kinds),
+            self.light_kinds,
+            names(self.shadow_filters, &filters),
+            self.shadow_filters
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::render::shadow;
+    use crate::scene::ShadowFilter;
+    use crate::scene::description::{default_scene, load_scene_file};
+
+    fn scene(path: &str) -> Scene {
+        load_scene_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes").join(path)).expect("scene loads")
+    }
+
+    fn of(scene: &Scene) -> Specialisation {
+        Specialisation::of(scene, &shadow::plan(scene))
+    }
+
+    const D: u32 = 1 << LIGHT_DIRECTIONAL;
+    const P: u32 = 1 << LIGHT_POINT;
+    const S: u32 = 1 << LIGHT_SPOT;
+    const POISSON: u32 = 1 << FILTER_POISSON;
+
+    // If this fails, a scene's pipelines are specialised without a light kind or filter it uses
+    // (its lights would be shaded as another kind: wrong images) or keep code it never runs.
+    #[test]
+    fn masks_of_every_bench_scene() {
+        let cases = [
+            ("bench/many-lights.toml", P | S, POISSON),
+            ("bench/coloured-shadow.toml", P | S, POISSON),
+            ("bench/grazing.toml", D | S, POISSON),
+            ("bench/large-scale.toml", D | S, POISSON),
+            ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS),
+            ("directional.toml", D, POISSON),
+            ("spot.toml", S, POISSON),
+        ];
+        for (path, kinds, filters) in cases {
+            let s = of(&scene(path));
+            assert_eq!(s, Specialisation { light_kinds: kinds, shadow_filters: filters }, "{path}: {s}");
+        }
+        let default = default_scene().expect("default scene");
+        assert_eq!(of(&default), Specialisation { light_kinds: P, shadow_filters: POISSON });
+    }
+
+    // If this fails, the filter mask follows something other than the shadowed lights' filters:
+    // a per-light filter is missed, or an unshadowed light's filter (never run) is kept.
+    #[test]
+    fn filters_follow_the_shadowed_lights() {
+        let mut s = scene("bench/many-lights.toml");
+        let shadowed: Vec<usize> = (0..s.lights.len()).filter(|&i| s.lights[i].cast_shadows).collect();
+        s.lights[shadowed[0]].shadow.filter = Some(ShadowFilter::Pcf { size: 5 });
+        s.lights[shadowed[1]].shadow.filter = Some(ShadowFilter::Hard);
+        let unshadowed = (0..s.lights.len()).find(|&i| !s.lights[i].cast_shadows).expect("an unshadowed light");
+        s.lights[unshadowed].shadow.filter = Some(ShadowFilter::Pcss);
+        let filters = of(&s).shadow_filters;
+        assert_eq!(filters, (1 << FILTER_PCF) | (1 << FILTER_HARD) | POISSON, "{filters:#b}");
+        // No light casts: no filter and no shadow variant, but the kinds stay.
+        s.lights.iter_mut().for_each(|l| l.cast_shadows = false);
+        assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0 });
+        assert_eq!(format!("{}", of(&s)), "specialised for:     light kinds point+spot (mask 0b110), shadow filters none (mask 0b0000)");
+    }
+
+    // If this fails, the constants reach the shader under other ids or at other offsets than the
+    // GLSL declares, and the pipeline is specialised with the wrong masks.
+    #[test]
+    fn info_matches_the_data_layout() {
+        let data = Specialisation { light_kinds: 5, shadow_filters: 9 }.data();
+        let info = Specialisation::info(&data);
+        assert_eq!(info.map_entry_count, 2);
+        assert_eq!(info.data_size, 8);
+        assert_eq!(MAP_ENTRIES[0].constant_id, SPEC_LIGHT_KINDS);
+        assert_eq!(MAP_ENTRIES[1].offset as usize, std::mem::size_of::<u32>());
+        assert_eq!(Specialisation::ALL.data(), [0b111, 0b1111]);
+    }
+}
