@@ -987,8 +987,9 @@ impl Shadows {
                 }
             }
         }
-        let transparent: Vec<usize> =
-            (0..self.plan.layers.len()).filter(|&vi| wanted(vi) && self.plan.layers[vi].transparent.is_some()).collect();
+        let transparent: Vec<usize> = (0..self.plan.layers.len())
+            .filter(|&vi| wanted(vi) && self.plan.layers[vi].transparent.is_some())
+            .collect();
         for &vi in &transparent {
             rendered += self.record_transparent_layers(cmd, scene, gpu, vi);
         }
@@ -1003,9 +1004,8 @@ impl Shadows {
         let d = &self.device.raw;
         let layer = &self.plan.layers[vi];
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        let opaque: Vec<usize> = (0..scene.objects.len())
-            .filter(|&i| is_opaque_caster(scene, i) && self.sees(&layer.view, i))
-            .collect();
+        let opaque: Vec<usize> =
+            (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i) && self.sees(&layer.view, i)).collect();
         self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
@@ -1050,7 +1050,13 @@ impl Shadows {
 
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque_layers = self.plan.layers.len();
-        self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[opaque_layers + t as usize], layer.size, depth_clear);
+        self.begin(
+            cmd,
+            &self.depth_pass,
+            &self.depth.framebuffers[opaque_layers + t as usize],
+            layer.size,
+            depth_clear,
+        );
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
             self.set_depth_bias(cmd, layer);
@@ -1080,7 +1086,8 @@ pub const KIND_GROUPS: [&str; 3] = ["shadows: directional", "shadows: spot", "sh
 /// of its own (S9), timed apart in both paths, since the layered pass renders only opaque layers.
 pub const TRANSMITTANCE_GROUP: &str = "shadows: transmittance";
 /// Every shadow scope a frame may have, in recording order.
-pub const SHADOW_GROUPS: [&str; 5] = [LAYERED_GROUP, KIND_GROUPS[0], KIND_GROUPS[1], KIND_GROUPS[2], TRANSMITTANCE_GROUP];
+pub const SHADOW_GROUPS: [&str; 5] =
+    [LAYERED_GROUP, KIND_GROUPS[0], KIND_GROUPS[1], KIND_GROUPS[2], TRANSMITTANCE_GROUP];
 
 /// Whether a timestamp scope is one of the shadow passes' (their sum is the shadow time).
 pub fn is_shadow_pass(name: &str) -> bool {

@@ -138,7 +138,10 @@ mod tests {
         // No light casts: no filter and no shadow variant, but the kinds stay.
         s.lights.iter_mut().for_each(|l| l.cast_shadows = false);
         assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0 });
-        assert_eq!(format!("{}", of(&s)), "specialised for:     light kinds point+spot (mask 0b110), shadow filters none (mask 0b0000)");
+        assert_eq!(
+            format!("{}", of(&s)),
+            "specialised for:     light kinds point+spot (mask 0b110), shadow filters none (mask 0b0000)"
+        );
     }
 
     // If this fails, the constants reach the shader under other ids or at other offsets than the
