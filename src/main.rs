@@ -154,6 +154,9 @@ enum Command {
         /// Render continuously instead of only when something changed (for profiling).
         #[arg(long)]
         continuous: bool,
+        /// Start showing depth layer N of the shadow-map array (white = near the light), as key M does.
+        #[arg(long, value_name = "N")]
+        shadow_layer: Option<u32>,
     },
     /// List Vulkan devices and the limits the renderer relies on.
     Info,
@@ -402,6 +405,7 @@ fn view(
     frames: Option<u64>,
     resize_every: Option<u64>,
     continuous: bool,
+    shadow_layer: Option<u32>,
 ) -> anyhow::Result<()> {
     if !ashlight::viewer::display_available() {
         bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set (use `ashlight render` without a window)");
@@ -418,6 +422,7 @@ fn view(
             max_frames: frames,
             resize_every,
             continuous,
+            shadow_layer,
         },
     )?;
     println!("viewer: {} frames, {} swapchain recreations", stats.frames, stats.swapchain_recreations);
@@ -522,8 +527,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Render { scene, output, size, debug_shadow, visibility, overrides }) => {
             render(gpu, scene.as_deref(), &output, &size, debug_shadow, visibility, &overrides)
         }
-        Some(Command::View { scene, size, frames, resize_every, continuous }) => {
-            view(gpu, scene.as_deref(), &size, frames, resize_every, continuous)
+        Some(Command::View { scene, size, frames, resize_every, continuous, shadow_layer }) => {
+            view(gpu, scene.as_deref(), &size, frames, resize_every, continuous, shadow_layer)
         }
         Some(Command::Info) => info(gpu),
         Some(Command::Plan { scene, size, skips }) => {
@@ -632,7 +637,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         None => {
             let size = SizeArgs { width: 1280, height: 720, samples: 4 };
             if ashlight::viewer::display_available() {
-                view(gpu, None, &size, None, None, false)
+                view(gpu, None, &size, None, None, false, None)
             } else {
                 println!(
                     "no display found (DISPLAY and WAYLAND_DISPLAY are unset): rendering the default scene headless"

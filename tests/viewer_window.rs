@@ -1,28 +1,124 @@
 //! The viewer in a real window under Xvfb: it opens, renders frames, survives repeated resizes
-//! (swapchain recreation) and exits cleanly with zero validation messages. Skipped, with a
-//! message, only where xvfb-run is not installed.
+//! (swapchain recreation) and exits cleanly with zero validation messages; the shadow-layer view
+//! (`--shadow-layer N`, key M) is validation-clean and refuses a layer the scene lacks. Skipped,
+//! with a message, only where xvfb-run is not installed.
 
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// True where xvfb-run exists; otherwise prints why the test is skipped.
+fn xvfb_available() -> bool {
+    if Command::new("xvfb-run").arg("--help").output().is_err() {
+        eprintln!("skipped: xvfb-run not installed (apt-get install xvfb xauth)");
+        return false;
+    }
+    true
+}
+
+/// Run `ashlight ARGS` in a fresh virtual X server, in `dir`.
+fn run_in_xvfb(dir: &std::path::Path, args: &[&str]) -> Output {
+    Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 640x480x24"])
+        .arg(env!("CARGO_BIN_EXE_ashlight"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run xvfb-run")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The numbers of the `viewer: N frames, M swapchain recreations` summary line.
+fn summary(out: &Output) -> Vec<u64> {
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(out.status.success(), "viewer failed:\nstdout: {stdout}\nstderr: {stderr}");
+    let line = stdout.lines().find(|l| l.starts_with("viewer:")).unwrap_or_else(|| panic!("no summary: {stdout}"));
+    line.split(|c: char| !c.is_ascii_digit()).filter_map(|s| s.parse().ok()).collect()
+}
+
+/// The default scene's depth-layer count, from `ashlight plan`'s "N opaque + M transparent depth".
+fn default_depth_layers() -> u32 {
+    let out = Command::new(env!("CARGO_BIN_EXE_ashlight")).arg("plan").output().expect("run ashlight plan");
+    let stdout = text(&out.stdout);
+    let line =
+        stdout.lines().find(|l| l.starts_with("shadow layers:")).unwrap_or_else(|| panic!("no layers: {stdout}"));
+    let numbers: Vec<u32> = line.split(|c: char| !c.is_ascii_digit()).filter_map(|s| s.parse().ok()).collect();
+    match numbers[..] {
+        [opaque, transparent, ..] => opaque + transparent,
+        _ => panic!("unexpected plan line: {line}"),
+    }
+}
 
 // If this fails, the windowed path (surface, swapchain, present pass, recreation on resize) is
 // broken or not validation-clean.
 #[test]
 fn viewer_opens_renders_resizes_and_exits() {
-    if Command::new("xvfb-run").arg("--help").output().is_err() {
-        eprintln!("skipped: xvfb-run not installed (apt-get install xvfb xauth)");
+    if !xvfb_available() {
         return;
     }
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 640x480x24"])
-        .arg(env!("CARGO_BIN_EXE_ashlight"))
-        .args(["--validate", "view", "--width", "160", "--height", "120", "--frames", "60", "--resize-every", "10"])
-        .output()
-        .expect("run xvfb-run");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "viewer failed:\nstdout: {stdout}\nstderr: {stderr}");
-    let line = stdout.lines().find(|l| l.starts_with("viewer:")).unwrap_or_else(|| panic!("no summary: {stdout}"));
-    let numbers: Vec<u64> = line.split(|c: char| !c.is_ascii_digit()).filter_map(|s| s.parse().ok()).collect();
-    assert_eq!(numbers.first(), Some(&60), "frames presented: {line}");
-    assert!(numbers.get(1).is_some_and(|&n| n >= 3), "swapchain recreated on resize: {line}");
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let out = run_in_xvfb(
+        dir.path(),
+        &["--validate", "view", "--width", "160", "--height", "120", "--frames", "60", "--resize-every", "10"],
+    );
+    let numbers = summary(&out);
+    assert_eq!(numbers.first(), Some(&60), "frames presented: {numbers:?}");
+    assert!(numbers.get(1).is_some_and(|&n| n >= 3), "swapchain recreated on resize: {numbers:?}");
+}
+
+// If this fails, the shadow-layer view (the present pass's second pipeline sampling the depth
+// array) is broken, not validation-clean (a missing barrier, a wrong layout, an unwritten
+// descriptor), or does not name the layer it shows; the first and the last depth layer (a
+// transparent-depth layer in the default scene) are both checked, the second through resizes.
+#[test]
+fn shadow_layer_view_is_validation_clean() {
+    if !xvfb_available() {
+        return;
+    }
+    let layers = default_depth_layers();
+    assert!(layers >= 2, "the default scene has {layers} depth layers; the test wants a first and a last");
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    for (layer, resize) in [(0, None), (layers - 1, Some("7"))] {
+        let layer = layer.to_string();
+        let mut args = vec!["--validate", "view", "--width", "160", "--height", "120", "--frames", "30"];
+        args.extend(["--shadow-layer", &layer]);
+        if let Some(k) = resize {
+            args.extend(["--resize-every", k]);
+        }
+        let out = run_in_xvfb(dir.path(), &args);
+        assert_eq!(summary(&out).first(), Some(&30), "frames presented with --shadow-layer {layer}");
+        let stdout = text(&out.stdout);
+        let named = format!("shadow layer view: shadow layer {layer} of {layers}: light ");
+        assert!(stdout.contains(&named), "the layer is not named ({named:?}):\n{stdout}");
+    }
+}
+
+// If this fails, a layer the scene does not have opens a window anyway, crashes, or fails without
+// saying how many layers there are; a scene without shadow layers must say it has none.
+#[test]
+fn shadow_layer_out_of_range_is_refused() {
+    if !xvfb_available() {
+        return;
+    }
+    let layers = default_depth_layers();
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let out = run_in_xvfb(dir.path(), &["--validate", "view", "--shadow-layer", "999", "--frames", "5"]);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success(), "--shadow-layer 999 succeeded:\n{stderr}");
+    assert!(!stderr.contains("panicked"), "panicked:\n{stderr}");
+    let expected = format!(
+        "error: --shadow-layer 999: the scene has {layers} shadow depth layer(s), numbered 0 to {}",
+        layers - 1
+    );
+    assert!(stderr.contains(&expected), "stderr lacks {expected:?}:\n{stderr}");
+    assert!(!text(&out.stdout).contains("viewer:"), "a window was opened anyway");
+
+    let scene = "[camera]\nposition = [0.0, 2.0, 6.0]\n\n[[lights]]\ntype = \"point\"\nposition = [1.0, 3.0, 1.0]\n\
+                 cast_shadows = false\n\n[[objects]]\nprimitive = \"cube\"\n";
+    std::fs::write(dir.path().join("scene.toml"), scene).expect("the scene is written");
+    let out = run_in_xvfb(dir.path(), &["--validate", "view", "scene.toml", "--shadow-layer", "0", "--frames", "5"]);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success(), "--shadow-layer 0 without shadow layers succeeded:\n{stderr}");
+    assert!(stderr.contains("error: --shadow-layer 0: the scene has no shadow layers"), "stderr:\n{stderr}");
 }

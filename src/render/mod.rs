@@ -426,6 +426,19 @@ impl Renderer {
         }
     }
 
+    /// The shadow depth array for display (its 2D-array view and a non-comparison sampler), for
+    /// the viewer's layer view; `None` when the scene renders no shadow layer.
+    pub fn shadow_depth_array(&self) -> Option<(vk::ImageView, vk::Sampler)> {
+        self.shadows.as_ref().map(|s| s.depth_array())
+    }
+
+    /// Whether depth layer `layer` holds its light's current shadow map: false until a frame has
+    /// shaded that light (a light outside every view so far has cleared layers), or past the end.
+    pub fn shadow_layer_current(&self, layer: u32) -> bool {
+        let light = self.shadow_plan().and_then(|p| p.depth_layer_view(layer)).map(|l| l.view.light);
+        light.and_then(|l| self.shadow_valid.get(l)).copied().unwrap_or(false)
+    }
+
     /// The shadow passes' plan (`None`: the scene renders no shadow layer).
     pub fn shadow_plan(&self) -> Option<&shadow::ShadowPlan> {
         self.shadows.as_ref().map(|s| &s.plan)

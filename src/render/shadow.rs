@@ -132,6 +132,17 @@ impl ShadowPlan {
         let rendered = |l: &ShadowLayer| lights.get(l.view.light).copied().unwrap_or(false);
         self.layers.iter().filter(|l| rendered(l)).map(|l| 1 + u32::from(l.transparent.is_some())).sum()
     }
+
+    /// The view that rendered depth layer `layer` (an opaque layer, or the transparent-depth layer
+    /// of a view that sees transparent casters); `None` past the last depth layer.
+    pub fn depth_layer_view(&self, layer: u32) -> Option<&ShadowLayer> {
+        let opaque = self.layers.len() as u32;
+        if layer < opaque {
+            self.layers.get(layer as usize)
+        } else {
+            self.layers.iter().find(|l| l.transparent.is_some_and(|t| opaque + t == layer))
+        }
+    }
 }
 
 impl std::fmt::Display for ShadowPlan {
@@ -465,6 +476,8 @@ pub struct Shadows {
     scene_sphere: (Vec3, f32),
     scene_box: (Vec3, Vec3),
     _samplers: Vec<Sampler>,
+    /// The non-comparison sampler of `BINDING_SHADOW_DEPTH` (owned by `_samplers`).
+    depth_sampler: vk::Sampler,
     pub plan: ShadowPlan,
     /// World-space bounds of every object, computed once: culling casters per view must not walk
     /// every vertex every frame.
@@ -712,6 +725,7 @@ impl Shadows {
             views: views_buffer,
             scene_sphere: scene_bounds(scene),
             scene_box: scene_box(scene),
+            depth_sampler: raw.raw,
             _samplers: vec![compare, raw, colour],
             plan,
             bounds: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(),
@@ -870,6 +884,13 @@ impl Shadows {
     fn set_depth_bias(&self, cmd: vk::CommandBuffer, layer: &ShadowLayer) {
         let clamp = if self.device.info.depth_bias_clamp { -layer.bias_clamp } else { 0.0 };
         unsafe { self.device.raw.cmd_set_depth_bias(cmd, -layer.bias.constant, clamp, -layer.bias.slope) };
+    }
+
+    /// The depth array's 2D-array view (every layer) and the non-comparison sampler that reads
+    /// raw depth. Outside the shadow passes the array is in SHADER_READ_ONLY_OPTIMAL, and the
+    /// passes' final dependency makes their writes visible to later fragment-shader reads.
+    pub fn depth_array(&self) -> (vk::ImageView, vk::Sampler) {
+        (self.depth.array_view.raw, self.depth_sampler)
     }
 
     pub fn supports_layered(&self) -> bool {
@@ -1038,5 +1059,28 @@ impl Shadows {
             ts.mark(cmd, "shadows");
         }
         rendered
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    // If this fails, a depth layer is labelled (and linearised, in the viewer's layer view) with
+    // another view's light, face or depth range: opaque layers are the plan's layers in order,
+    // and each transparent-depth layer belongs to the view whose `transparent` index it carries.
+    #[test]
+    fn depth_layer_view_maps_every_depth_layer() {
+        let scene = crate::scene::description::default_scene().expect("default scene");
+        let plan = super::plan(&scene);
+        let opaque = plan.layers.len() as u32;
+        assert!(plan.transparent_layers > 0, "the default scene has transparent layers to check");
+        for layer in 0..opaque {
+            assert_eq!(plan.depth_layer_view(layer), plan.layers.get(layer as usize));
+        }
+        for t in 0..plan.transparent_layers {
+            let view = plan.depth_layer_view(opaque + t).expect("every transparent-depth layer has a view");
+            assert_eq!(view.transparent, Some(t));
+        }
+        assert_eq!(plan.depth_layer_view(plan.depth_layers()), None);
+        assert_eq!(plan.depth_layer_view(u32::MAX), None);
     }
 }

@@ -1,6 +1,7 @@
 //! The desktop viewer (S15): a winit window, the swapchain recreated on resize and out-of-date,
 //! minimise pauses rendering, frames in flight, camera control, a screenshot key and per-pass GPU
 //! times in the title. `--frames N` and `--resize-every K` drive it without a person (tests).
+//! Key M (or `--shadow-layer N`) shows the depth layers of the shadow-map array one at a time.
 
 pub mod camera_control;
 
@@ -20,7 +21,8 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 use crate::render::Renderer;
-use crate::render::present::Present;
+use crate::render::light_views::Projection;
+use crate::render::present::{LayerSource, Present};
 use crate::render::targets::{Consumer, Targets};
 use crate::scene::Scene;
 use crate::vk::frame::Frames;
@@ -43,6 +45,8 @@ pub struct ViewerOptions {
     /// Render every frame even when nothing changed (profiling); otherwise a frame is rendered
     /// only after input, a resize, or while a movement key is held (S21).
     pub continuous: bool,
+    /// Start in the shadow-layer view, showing this depth layer of the shadow-map array (key M).
+    pub shadow_layer: Option<u32>,
 }
 
 impl ViewerOptions {
@@ -67,7 +71,25 @@ pub fn display_available() -> bool {
         || std::env::var_os("WAYLAND_DISPLAY").is_some_and(|d| !d.is_empty())
 }
 
+/// Why the scene has no layer to show (the message of key M and of `--shadow-layer`).
+const NO_LAYERS: &str =
+    "the scene has no shadow layers (no light casts a shadow onto anything; `ashlight plan` lists them)";
+
+/// Refuses a `--shadow-layer` past the scene's last depth layer before any window opens.
+fn check_shadow_layer(scene: &Scene, layer: Option<u32>) -> anyhow::Result<()> {
+    let Some(layer) = layer else { return Ok(()) };
+    match crate::render::shadow::plan(scene).depth_layers() {
+        0 => Err(anyhow!("--shadow-layer {layer}: {NO_LAYERS}")),
+        n if layer >= n => Err(anyhow!(
+            "--shadow-layer {layer}: the scene has {n} shadow depth layer(s), numbered 0 to {} (`ashlight plan` lists them)",
+            n - 1
+        )),
+        _ => Ok(()),
+    }
+}
+
 pub fn run(scene: Scene, options: ViewerOptions) -> anyhow::Result<ViewerStats> {
+    check_shadow_layer(&scene, options.shadow_layer)?;
     let event_loop = EventLoop::new().context("cannot connect to the window system")?;
     event_loop.set_control_flow(if options.continuous() { ControlFlow::Poll } else { ControlFlow::Wait });
     let mut app = App { scene, options, state: None, error: None, stats: ViewerStats::default() };
@@ -109,6 +131,10 @@ struct State {
     /// Something changed since the last frame (input, camera, settings): render one more.
     dirty: bool,
     screenshot_count: u32,
+    /// The depth layer of the shadow-map array shown instead of the scene (key M), if any.
+    shadow_layer: Option<u32>,
+    /// The title must change now (the view changed), not at the next timed update.
+    title_stale: bool,
 }
 
 impl App {
@@ -166,6 +192,8 @@ impl App {
             needs_recreate: false,
             dirty: true,
             screenshot_count: 0,
+            shadow_layer: None,
+            title_stale: true,
         })
     }
 
@@ -239,8 +267,13 @@ impl State {
         let frame = self.frames.current();
         let mut camera = self.control.camera;
         camera.fov_y_deg = scene.camera.fov_y_deg;
+        // The scene is still rendered in the layer view: its frame renders the shadow layers.
         self.renderer.record(cmd, slot, &self.targets, scene, &camera, frame.timestamps.as_mut())?;
-        self.present.record(cmd, slot, self.targets.resolved.1.raw, &self.framebuffers[index as usize]);
+        let framebuffer = &self.framebuffers[index as usize];
+        match self.shadow_layer.and_then(|l| layer_source(&self.renderer, l)) {
+            Some(source) => self.present.record_layer(cmd, slot, &source, framebuffer)?,
+            None => self.present.record(cmd, slot, self.targets.resolved.1.raw, framebuffer),
+        }
         if let Some(ts) = frame.timestamps.as_mut() {
             ts.mark(cmd, "present");
         }
@@ -252,18 +285,73 @@ impl State {
         }
 
         self.frame_ms.push(dt * 1000.0);
-        if self.title_timer.elapsed() > Duration::from_millis(500) && !self.frame_ms.is_empty() {
+        if (self.title_stale || self.title_timer.elapsed() > Duration::from_millis(500)) && !self.frame_ms.is_empty() {
             let avg = self.frame_ms.iter().sum::<f32>() / self.frame_ms.len() as f32;
             let gpu: Vec<String> = pass_times.iter().map(|p| format!("{} {:.2}", p.name, p.ms)).collect();
+            let view = match self.shadow_layer {
+                Some(layer) => {
+                    let stale = if self.renderer.shadow_layer_current(layer) {
+                        ""
+                    } else {
+                        " (not rendered yet: its light is outside every view so far)"
+                    };
+                    format!("{}{stale} | ", self.layer_label(layer))
+                }
+                None => String::new(),
+            };
             self.window.set_title(&format!(
-                "ashlight: {avg:.2} ms/frame ({:.0} fps) | GPU ms: {}",
+                "ashlight: {view}{avg:.2} ms/frame ({:.0} fps) | GPU ms: {}",
                 1000.0 / avg.max(1e-3),
                 gpu.join(", ")
             ));
             self.frame_ms.clear();
             self.title_timer = Instant::now();
+            self.title_stale = false;
         }
         Ok(true)
+    }
+
+    /// The layer view's name for `layer`: which light and face rendered it, and its depth range.
+    fn layer_label(&self, layer: u32) -> String {
+        let Some(plan) = self.renderer.shadow_plan() else { return format!("shadow layer {layer}: none") };
+        let Some(shown) = plan.depth_layer_view(layer) else {
+            return format!("shadow layer {layer} of {}: none", plan.depth_layers());
+        };
+        let v = &shown.view;
+        let kind = match v.projection {
+            Projection::Perspective { fov_rad } => format!("perspective {:.1}°", fov_rad.to_degrees()),
+            Projection::Orthographic { width } => format!("orthographic {width:.2} wide"),
+        };
+        let transparent = if layer as usize >= plan.layers.len() { ", transparent casters" } else { "" };
+        format!(
+            "shadow layer {layer} of {}: light {} face {}{transparent}, {kind}, near {:.4} far {:.3}, {}² texels",
+            plan.depth_layers(),
+            v.light,
+            v.face,
+            v.near,
+            v.far,
+            shown.size
+        )
+    }
+
+    /// Show depth layer `layer` (`None`: the normal view) and say so on stdout and in the title.
+    fn show_layer(&mut self, layer: Option<u32>) {
+        self.shadow_layer = layer;
+        self.title_stale = true;
+        match layer {
+            Some(l) => println!("shadow layer view: {}", self.layer_label(l)),
+            None => println!("shadow layer view: off"),
+        }
+    }
+
+    /// Key M: the next depth layer, and the normal view after the last one.
+    fn cycle_layer(&mut self) {
+        let layers = self.renderer.shadow_plan().map_or(0, |p| p.depth_layers());
+        if layers == 0 {
+            println!("shadow layer view: {NO_LAYERS}");
+            return;
+        }
+        self.show_layer(next_layer(self.shadow_layer, layers));
     }
 
     /// Rebuild the renderer after a shadow setting changed (filter or bias live keys). Waits for
@@ -274,6 +362,12 @@ impl State {
         self.renderer = Renderer::new(&self.device, scene, self.renderer.samples(), Consumer::Present)?;
         self.renderer.debug_shadow_fractions = debug;
         self.targets = Targets::new(&self.device, &self.renderer.pass, self.swapchain.extent)?;
+        // The new plan may have fewer layers: past its last, the layer view ends.
+        let layers = self.renderer.shadow_plan().map_or(0, |p| p.depth_layers());
+        if self.shadow_layer.is_some_and(|l| l >= layers) {
+            self.show_layer(None);
+        }
+        self.title_stale = true;
         Ok(())
     }
 
@@ -297,13 +391,44 @@ impl State {
     }
 }
 
+/// Key M's cycle over `layers` depth layers: normal view → 0 → 1 → … → last → normal view.
+fn next_layer(current: Option<u32>, layers: u32) -> Option<u32> {
+    match current {
+        None if layers > 0 => Some(0),
+        Some(l) if l.saturating_add(1) < layers => Some(l + 1),
+        _ => None,
+    }
+}
+
+/// What the layer view samples for depth layer `layer`; `None` without shadows or past the last
+/// layer (the normal view is shown then). Read after the frame's plan: directional layers are
+/// refitted to the camera, which moves their near and far planes.
+fn layer_source(renderer: &Renderer, layer: u32) -> Option<LayerSource> {
+    let (view, sampler) = renderer.shadow_depth_array()?;
+    let shown = renderer.shadow_plan()?.depth_layer_view(layer)?;
+    Some(LayerSource {
+        view,
+        sampler,
+        layer,
+        texels: shown.size,
+        near: shown.view.near,
+        far: shown.view.far,
+        perspective: matches!(shown.view.projection, Projection::Perspective { .. }),
+    })
+}
+
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.state.is_some() {
             return;
         }
         match self.init(event_loop) {
-            Ok(state) => self.state = Some(state),
+            Ok(mut state) => {
+                if let Some(layer) = self.options.shadow_layer {
+                    state.show_layer(Some(layer));
+                }
+                self.state = Some(state);
+            }
             Err(e) => self.fail(event_loop, e),
         }
     }
@@ -375,6 +500,7 @@ impl ApplicationHandler for App {
                             };
                             println!("shadow view: {:?}", state.renderer.debug_shadow_fractions);
                         }
+                        KeyCode::KeyM => state.cycle_layer(),
                         KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene) {
                             Ok(path) => println!("screenshot written to {}", path.display()),
                             Err(e) => eprintln!("screenshot failed: {e:#}"),
@@ -448,5 +574,27 @@ impl ApplicationHandler for App {
             self.stats.validation_errors = counts.errors();
             self.stats.validation_warnings = counts.warnings();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_layer;
+
+    // If this fails, key M skips a layer, never returns to the normal view, or leaves the normal
+    // view in a scene without layers.
+    #[test]
+    fn m_cycles_every_layer_then_the_normal_view() {
+        let mut seen = Vec::new();
+        let mut current = next_layer(None, 3);
+        while let Some(l) = current {
+            seen.push(l);
+            current = next_layer(current, 3);
+        }
+        assert_eq!(seen, [0, 1, 2]);
+        assert_eq!(next_layer(None, 0), None);
+        // A layer past the end (the plan shrank) goes back to the normal view.
+        assert_eq!(next_layer(Some(7), 3), None);
+        assert_eq!(next_layer(Some(u32::MAX), u32::MAX), None);
     }
 }
