@@ -293,7 +293,7 @@ impl State {
                     let stale = if self.renderer.shadow_layer_current(layer) {
                         ""
                     } else {
-                        " (not rendered yet: its light is outside every view so far)"
+                        " (out of date: its light is outside this view, so its layers are not rendered)"
                     };
                     format!("{}{stale} | ", self.layer_label(layer))
                 }
