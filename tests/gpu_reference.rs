@@ -33,12 +33,12 @@ const SPP: u32 = 4;
 /// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering; see
 /// docs/ACCURACY.md for each measured value and where its error comes from.
 const FLIP_THRESHOLDS: [(&str, f64); 6] = [
-    ("default", 0.019),         // measured 0.0146
-    ("coloured-shadow", 0.024), // measured 0.0187
-    ("grazing", 0.019),         // measured 0.0145
-    ("large-scale", 0.006),     // measured 0.0042
-    ("many-lights", 0.013),     // measured 0.0103
-    ("soft-shadow", 0.034),     // measured 0.0267
+    ("default", 0.018),         // measured 0.0140
+    ("coloured-shadow", 0.025), // measured 0.0194
+    ("grazing", 0.019),         // measured 0.0150
+    ("large-scale", 0.007),     // measured 0.0052
+    ("many-lights", 0.014),     // measured 0.0111
+    ("soft-shadow", 0.034),     // measured 0.0269
 ];
 
 /// The default scene and every bench scene, by name, as `ashlight bench` loads them. Light

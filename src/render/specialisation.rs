@@ -101,26 +101,28 @@ mod tests {
     const P: u32 = 1 << LIGHT_POINT;
     const S: u32 = 1 << LIGHT_SPOT;
     const POISSON: u32 = 1 << FILTER_POISSON;
+    /// The scene-wide default filter, PCF 5.
+    const PCF: u32 = 1 << FILTER_PCF;
 
     // If this fails, a scene's pipelines are specialised without a light kind or filter it uses
     // (its lights would be shaded as another kind: wrong images) or keep code it never runs.
     #[test]
     fn masks_of_every_bench_scene() {
         let cases = [
-            ("bench/many-lights.toml", P | S, POISSON),
-            ("bench/coloured-shadow.toml", P | S, POISSON),
-            ("bench/grazing.toml", D | S, POISSON),
-            ("bench/large-scale.toml", D | S, POISSON),
+            ("bench/many-lights.toml", P | S, PCF),
+            ("bench/coloured-shadow.toml", P | S, PCF),
+            ("bench/grazing.toml", D | S, PCF),
+            ("bench/large-scale.toml", D | S, PCF),
             ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS),
-            ("directional.toml", D, POISSON),
-            ("spot.toml", S, POISSON),
+            ("directional.toml", D, PCF),
+            ("spot.toml", S, PCF),
         ];
         for (path, kinds, filters) in cases {
             let s = of(&scene(path));
             assert_eq!(s, Specialisation { light_kinds: kinds, shadow_filters: filters }, "{path}: {s}");
         }
         let default = default_scene().expect("default scene");
-        assert_eq!(of(&default), Specialisation { light_kinds: P, shadow_filters: POISSON });
+        assert_eq!(of(&default), Specialisation { light_kinds: P, shadow_filters: PCF });
     }
 
     // If this fails, the filter mask follows something other than the shadowed lights' filters:
@@ -129,12 +131,12 @@ mod tests {
     fn filters_follow_the_shadowed_lights() {
         let mut s = scene("bench/many-lights.toml");
         let shadowed: Vec<usize> = (0..s.lights.len()).filter(|&i| s.lights[i].cast_shadows).collect();
-        s.lights[shadowed[0]].shadow.filter = Some(ShadowFilter::Pcf { size: 5 });
+        s.lights[shadowed[0]].shadow.filter = Some(ShadowFilter::Poisson);
         s.lights[shadowed[1]].shadow.filter = Some(ShadowFilter::Hard);
         let unshadowed = (0..s.lights.len()).find(|&i| !s.lights[i].cast_shadows).expect("an unshadowed light");
         s.lights[unshadowed].shadow.filter = Some(ShadowFilter::Pcss);
         let filters = of(&s).shadow_filters;
-        assert_eq!(filters, (1 << FILTER_PCF) | (1 << FILTER_HARD) | POISSON, "{filters:#b}");
+        assert_eq!(filters, POISSON | (1 << FILTER_HARD) | PCF, "{filters:#b}");
         // No light casts: no filter and no shadow variant, but the kinds stay.
         s.lights.iter_mut().for_each(|l| l.cast_shadows = false);
         assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0 });

@@ -43,18 +43,25 @@ pub struct Light {
 }
 
 /// How the shadow fraction s̃ is filtered (S8).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShadowFilter {
     /// One comparison per fragment at the nearest texel: s ∈ {0, 1}.
     Hard,
     /// size × size bilinear comparisons (size 3, 5 or 7).
     Pcf { size: u32 },
     /// 16 Poisson-disc taps, rotated per pixel.
-    #[default]
     Poisson,
     /// Percentage-closer soft shadows: the penumbra widens with the distance from the caster, as
     /// for a light of the given `radius`.
     Pcss,
+}
+
+/// The default filter, PCF 5: on the Pareto front of (time, FLIP error) in every bench scene at
+/// 1024² and 4× MSAA, and faster than Poisson with no more error in four of six (docs/ACCURACY.md).
+impl Default for ShadowFilter {
+    fn default() -> Self {
+        ShadowFilter::Pcf { size: 5 }
+    }
 }
 
 /// Shadow bias (S11), in units of the shadow map's texel at the receiver.
