@@ -171,67 +171,6 @@ impl DrawContext<'_> {
     }
 }
 
-const SHADOW_ADVICE: &str = "lower the shadow resolution (--shadow-resolution or [shadows] resolution) or cast fewer shadows \
-     (a point light takes 6 layers, `ashlight plan` lists them)";
-
-/// Refuses a shadow-map array the device cannot hold before anything is created: a side over
-/// maxImageDimension2D, more layers than maxImageArrayLayers, or more bytes than the largest
-/// device-local heap holds. Without this a huge array fails deep in the driver, or on a CPU
-/// driver is allocated lazily and then touched page by page until the machine runs out of
-/// memory. Returns the array's description for a later allocation failure's message.
-pub fn check_shadow_budget(device: &Device, plan: &shadow::ShadowPlan) -> Result<String> {
-    if plan.is_empty() {
-        return Ok(String::new());
-    }
-    let info = &device.info;
-    let (res, layers, transparent) = (plan.resolution, plan.depth_layers(), plan.transparent_layers);
-    // D32 depth per layer, plus RGBA16F transmittance per transparent layer.
-    let texels = u64::from(res) * u64::from(res);
-    let depth_bytes = texels * 4 * u64::from(layers);
-    let bytes = depth_bytes + texels * 8 * u64::from(transparent);
-    let mib = |b: u64| b.div_ceil(1 << 20);
-    let what = format!(
-        "shadow maps at resolution {res} ({layers} depth layer(s) of {res}×{res}{}, {} MiB)",
-        if transparent > 0 { format!(", {transparent} transmittance layer(s)") } else { String::new() },
-        mib(bytes)
-    );
-    if res > info.max_image_dimension_2d {
-        return Err(Error::OutOfMemory(format!(
-            "{what}: the side {res} exceeds the device's maxImageDimension2D of {}; {SHADOW_ADVICE}",
-            info.max_image_dimension_2d
-        )));
-    }
-    if layers > info.max_image_array_layers {
-        return Err(Error::OutOfMemory(format!(
-            "{what}: {layers} layers exceed the device's maxImageArrayLayers of {}; {SHADOW_ADVICE}",
-            info.max_image_array_layers
-        )));
-    }
-    let instance = &device.instance.raw;
-    let memory = unsafe { instance.get_physical_device_memory_properties(device.physical) };
-    let heap = memory.memory_heaps_as_slice().iter().filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL));
-    let heap = heap.map(|h| h.size).max().unwrap_or(0);
-    if bytes > heap {
-        return Err(Error::OutOfMemory(format!(
-            "{what}: more than the device's {} MiB of device-local memory; {SHADOW_ADVICE}",
-            mib(heap)
-        )));
-    }
-    // One allocation over maxMemoryAllocationSize may still succeed (the limit only promises
-    // what will): try, and name the limit if the allocation then fails.
-    let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
-    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
-    unsafe { instance.get_physical_device_properties2(device.physical, &mut props) };
-    let max_allocation = maintenance3.max_memory_allocation_size;
-    if max_allocation > 0 && depth_bytes > max_allocation {
-        return Ok(format!(
-            "{what}, one allocation over the device's maxMemoryAllocationSize of {} MiB",
-            mib(max_allocation)
-        ));
-    }
-    Ok(what)
-}
-
 /// Per frame in flight: the buffers the CPU writes while the other frame is on the GPU.
 struct FrameSlot {
     set: vk::DescriptorSet,
@@ -330,12 +269,13 @@ impl Renderer {
             PipelineLayout::new(device, &[frame_layout.raw, material_layout.raw, shadow_layout.raw], &push_range)?;
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
-        let budget = check_shadow_budget(device, &shadow_plan)?;
+        let budget = shadow::check_shadow_budget(device, &shadow_plan)?;
         let shadows = shadow::Shadows::new(device, scene, shadow_plan, &shadow_layout).map_err(|e| match e {
             // Under the limits but still too much for the memory free now: say what asked for it.
-            Error::Alloc { name, source } => {
-                Error::OutOfMemory(format!("{budget}: allocating `{name}` failed ({source}); {SHADOW_ADVICE}"))
-            }
+            Error::Alloc { name, source } => Error::OutOfMemory(format!(
+                "{budget}: allocating `{name}` failed ({source}); {}",
+                shadow::SHADOW_ADVICE
+            )),
             e => e,
         })?;
 

@@ -1,0 +1,320 @@
+//! What shadow layers a scene needs, computed on the CPU without a GPU: the `ShadowPlan` (one
+//! layer per directional and spot light, six per point light, only for lights whose views see a
+//! caster; a transparent-depth and transmittance layer where a view sees a transparent caster),
+//! each layer's bias and bias clamp, the caster culling tests, and the views as the GPU reads them.
+
+use ash::vk;
+use glam::{Mat4, Vec3, Vec4};
+
+use crate::render::constants::*;
+use crate::render::gpu_types::{GpuShadowView, LightShadowInfo};
+use crate::render::light_views::{LightView, Projection, scene_bounds, views_of};
+use crate::scene::{LightKind, Scene, ShadowBias, ShadowFilter};
+
+pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+pub const TRANSMITTANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Default Poisson radius in texels.
+pub const POISSON_RADIUS_TEXELS: f32 = 2.5;
+/// The widest PCSS filter radius in texels (`MAX_FILTER_RADIUS` in shadow.glsl).
+pub const MAX_FILTER_RADIUS: f32 = 6.0;
+
+/// One layer to render: a light view and how to render it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShadowLayer {
+    pub view: LightView,
+    pub bias: ShadowBias,
+    /// Side of the rendered square (resolution × the light's scale).
+    pub size: u32,
+    /// Index among transparent layers, for views that see a transparent caster.
+    pub transparent: Option<u32>,
+    /// How far (texels) the light's filter reads from the centre tap. A tap r texels away on a
+    /// receiver sloped against the light sees the receiver's own depth change by r × slope; the
+    /// shader's receiver-plane bias follows that slope per tap (shadow.glsl `receiver_plane`), so
+    /// this no longer widens the rasteriser's slope bias (it did, at the cost of peter-panning).
+    pub filter_extent: f32,
+    /// Largest depth bias (depth units, ≥ 0) the rasteriser may add to this layer's casters: the
+    /// slope-scaled bias of a surface at `BIAS_CLAMP_DEGREES` to the light at the nearest caster
+    /// distance (see `bias_clamp`). Applied where the device has `depthBiasClamp`.
+    pub bias_clamp: f32,
+}
+
+/// The slope-scaled bias stops growing at this angle between a caster's surface and the light's
+/// view direction. The slope term is slope × tan θ texels of depth, unbounded as a face turns
+/// edge-on (θ → 90°): such faces would be pushed back by many texels and their shadows detach
+/// (light leaks under thin or grazing casters). 87° (tan 87° ≈ 19 texels of depth per texel) lies
+/// beyond the 85° that the acne test covers, so every receiver the test sweeps keeps its full
+/// bias (measured: zero acne pixels at every angle and filter, docs/ACCURACY.md).
+pub const BIAS_CLAMP_DEGREES: f32 = 87.0;
+
+/// The depth-bias clamp of a layer rendered at `size` texels with `bias` (see `ShadowLayer::bias_clamp`).
+/// `nearest` is the smallest view-axis distance of any caster in the view (perspective only).
+///
+/// Orthographic: depth is linear, one world unit is 1 / (far − near) of depth, and a surface at θ
+/// changes depth by tan θ × texel width per texel. Perspective (reversed Z): depth = n·(f − d) /
+/// (d·(f − n)), whose derivative n·f / (d²·(f − n)) times the texel width d × 2·tan(fov/2) / size
+/// gives the per-texel depth change tan θ × 2·tan(fov/2)·n·f / (size·d·(f − n)), largest for the
+/// nearest caster; 1 / cos²(fov/2) covers the wider texels at the edge of the view.
+pub fn bias_clamp(view: &LightView, size: u32, bias: &ShadowBias, nearest: f32) -> f32 {
+    let tan_max = BIAS_CLAMP_DEGREES.to_radians().tan();
+    let per_texel = match view.projection {
+        Projection::Orthographic { width } => width / size as f32 / (view.far - view.near).max(1e-30),
+        Projection::Perspective { fov_rad } => {
+            let t = (fov_rad * 0.5).tan();
+            let (n, f) = (view.near, view.far);
+            2.0 * t * n * f / (size as f32 * nearest.max(n) * (f - n).max(1e-30)) * (1.0 + t * t)
+        }
+    };
+    // The constant term (a few units of D32's 2^-23-relative step) is far below this; the factor
+    // 2 keeps the clamp clear of the max(|dz/dx|, |dz/dy|) or length approximation of m.
+    2.0 * bias.slope.max(0.0) * tan_max * per_texel
+}
+
+/// The smallest view-axis distance (≥ the near plane) of any box corner in `boxes` that the view sees.
+pub(super) fn nearest_caster(view: &LightView, boxes: &[(Vec3, Vec3)], casts: impl Fn(usize) -> bool) -> f32 {
+    let mut nearest = view.far;
+    for (i, &(lo, hi)) in boxes.iter().enumerate() {
+        if !casts(i) || aabb_outside(view.view_proj, lo, hi) {
+            continue;
+        }
+        for k in 0..8 {
+            let p = Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            nearest = nearest.min(-view.view.transform_point3(p).z);
+        }
+    }
+    nearest.max(view.near)
+}
+
+/// The CPU plan of the shadow passes: which layers exist and what each light's shader data is.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShadowPlan {
+    pub resolution: u32,
+    pub layers: Vec<ShadowLayer>,
+    pub light_info: Vec<LightShadowInfo>,
+    pub transparent_layers: u32,
+}
+
+impl ShadowPlan {
+    pub fn is_empty(&self) -> bool {
+        self.layers.is_empty()
+    }
+
+    /// Layers in the depth array: opaque layers first, then transparent-depth layers.
+    pub fn depth_layers(&self) -> u32 {
+        self.layers.len() as u32 + self.transparent_layers
+    }
+
+    /// Depth layers (opaque and transparent) of the lights marked in `lights`.
+    pub fn layers_of(&self, lights: &[bool]) -> u32 {
+        let rendered = |l: &ShadowLayer| lights.get(l.view.light).copied().unwrap_or(false);
+        self.layers.iter().filter(|l| rendered(l)).map(|l| 1 + u32::from(l.transparent.is_some())).sum()
+    }
+
+    /// The view that rendered depth layer `layer` (an opaque layer, or the transparent-depth layer
+    /// of a view that sees transparent casters); `None` past the last depth layer.
+    pub fn depth_layer_view(&self, layer: u32) -> Option<&ShadowLayer> {
+        let opaque = self.layers.len() as u32;
+        if layer < opaque {
+            self.layers.get(layer as usize)
+        } else {
+            self.layers.iter().find(|l| l.transparent.is_some_and(|t| opaque + t == layer))
+        }
+    }
+}
+
+impl std::fmt::Display for ShadowPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.layers.is_empty() {
+            return write!(f, "shadow layers:       none (no light casts a shadow onto anything: no array, no pass)");
+        }
+        writeln!(
+            f,
+            "shadow layers:       {} opaque + {} transparent depth, {} transmittance, {}² texels",
+            self.layers.len(),
+            self.transparent_layers,
+            self.transparent_layers,
+            self.resolution
+        )?;
+        for (i, l) in self.layers.iter().enumerate() {
+            let kind = match l.view.projection {
+                Projection::Perspective { fov_rad } => format!("perspective {:.1}°", fov_rad.to_degrees()),
+                Projection::Orthographic { width } => format!("orthographic {width:.2} wide"),
+            };
+            writeln!(
+                f,
+                "  layer {i:3}: light {} face {} {kind}, near {:.4} far {:.3}, {}², transparent {}",
+                l.view.light,
+                l.view.face,
+                l.view.near,
+                l.view.far,
+                l.size,
+                l.transparent.map_or("-".to_string(), |t| t.to_string())
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// World-space AABB of object `i`.
+pub fn object_aabb(scene: &Scene, i: usize) -> (Vec3, Vec3) {
+    let o = &scene.objects[i];
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for p in &scene.meshes[o.mesh].positions {
+        let w = o.transform.transform_point3(*p);
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
+    (lo, hi)
+}
+
+/// True when the box lies entirely outside one clip plane of `view_proj` (conservative cull).
+pub fn aabb_outside(view_proj: Mat4, lo: Vec3, hi: Vec3) -> bool {
+    if lo.x > hi.x {
+        return true;
+    }
+    let corners: Vec<Vec4> = (0..8)
+        .map(|i| {
+            let p = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            view_proj * p.extend(1.0)
+        })
+        .collect();
+    let planes: [fn(Vec4) -> bool; 6] =
+        [|c| c.x < -c.w, |c| c.x > c.w, |c| c.y < -c.w, |c| c.y > c.w, |c| c.z < 0.0, |c| c.z > c.w];
+    planes.iter().any(|outside| corners.iter().all(|c| outside(*c)))
+}
+
+pub(super) fn is_transparent_caster(scene: &Scene, i: usize) -> bool {
+    let o = &scene.objects[i];
+    o.casts_shadows && scene.materials[o.material].is_transparent()
+}
+
+pub(super) fn is_opaque_caster(scene: &Scene, i: usize) -> bool {
+    let o = &scene.objects[i];
+    o.casts_shadows && !scene.materials[o.material].is_transparent()
+}
+
+/// Which layers the scene needs: lights that cast shadows and have a caster in some view.
+pub fn plan(scene: &Scene) -> ShadowPlan {
+    let resolution = scene.shadows.resolution.max(16);
+    let mut plan = ShadowPlan {
+        resolution,
+        light_info: vec![LightShadowInfo::default(); scene.lights.len()],
+        ..Default::default()
+    };
+    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+    let bounds = scene_bounds(scene);
+    for (li, light) in scene.lights.iter().enumerate() {
+        if !light.cast_shadows {
+            continue;
+        }
+        let views = views_of(scene, li, resolution, bounds);
+        let sees = |v: &LightView, pred: &dyn Fn(usize) -> bool| {
+            (0..scene.objects.len()).any(|i| pred(i) && !aabb_outside(v.view_proj, boxes[i].0, boxes[i].1))
+        };
+        // A light with no caster in any of its views needs no layer and no pass (S21).
+        if !views.iter().any(|v| sees(v, &|i| scene.objects[i].casts_shadows)) {
+            continue;
+        }
+        let filter = light.shadow.filter.unwrap_or(scene.shadows.filter);
+        let (kind, size) = match filter {
+            ShadowFilter::Hard => (FILTER_HARD, 1.0),
+            ShadowFilter::Pcf { size } => (FILTER_PCF, size.clamp(1, 7) as f32),
+            ShadowFilter::Poisson => (FILTER_POISSON, POISSON_RADIUS_TEXELS),
+            ShadowFilter::Pcss => (FILTER_PCSS, 0.0),
+        };
+        // The farthest texel centre a filter compares against: its radius, plus one texel for
+        // the bilinear footprint of each comparison tap.
+        let filter_extent = match filter {
+            ShadowFilter::Hard => 0.0,
+            ShadowFilter::Pcf { size } => (size.clamp(1, 7) / 2) as f32 + 1.0,
+            ShadowFilter::Poisson => POISSON_RADIUS_TEXELS + 1.0,
+            ShadowFilter::Pcss => MAX_FILTER_RADIUS + 1.0,
+        };
+        let scale =
+            if light.shadow.resolution_scale > 0.0 { light.shadow.resolution_scale.clamp(0.0625, 1.0) } else { 1.0 };
+        let size_texels = ((resolution as f32 * scale) as u32).max(16);
+        plan.light_info[li] = LightShadowInfo {
+            first_view: plan.layers.len() as u32,
+            view_count: views.len() as u32,
+            filter: kind,
+            filter_size: size,
+        };
+        for v in views {
+            let transparent = if sees(&v, &|i| is_transparent_caster(scene, i)) {
+                plan.transparent_layers += 1;
+                Some(plan.transparent_layers - 1)
+            } else {
+                None
+            };
+            let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
+            let nearest = nearest_caster(&v, &boxes, |i| scene.objects[i].casts_shadows);
+            let bias_clamp = bias_clamp(&v, size_texels, &bias, nearest);
+            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, filter_extent, bias_clamp });
+        }
+    }
+    plan
+}
+
+/// The shader's view of each layer.
+pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> {
+    let opaque = plan.layers.len() as f32;
+    plan.layers
+        .iter()
+        .enumerate()
+        .map(|(i, layer)| {
+            let v = &layer.view;
+            let light = &scene.lights[v.light];
+            let (texel, perspective) = match v.projection {
+                Projection::Perspective { fov_rad } => (2.0 * (fov_rad * 0.5).tan() / layer.size as f32, 1.0),
+                Projection::Orthographic { width } => (width / layer.size as f32, 0.0),
+            };
+            let radius = match light.kind {
+                LightKind::Directional { .. } => light.shadow.radius.to_radians().tan(),
+                _ => light.shadow.radius,
+            };
+            GpuShadowView {
+                view_proj: v.view_proj.to_cols_array_2d(),
+                params: [texel, perspective, v.near, v.far],
+                layers: [
+                    i as f32,
+                    layer.transparent.map_or(-1.0, |t| opaque + t as f32),
+                    layer.size as f32 / plan.resolution as f32,
+                    layer.bias.normal_offset,
+                ],
+                extra: [radius, plan.resolution as f32, layer.transparent.map_or(0.0, |t| t as f32), 0.0],
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    // If this fails, a depth layer is labelled (and linearised, in the viewer's layer view) with
+    // another view's light, face or depth range: opaque layers are the plan's layers in order,
+    // and each transparent-depth layer belongs to the view whose `transparent` index it carries.
+    #[test]
+    fn depth_layer_view_maps_every_depth_layer() {
+        let scene = crate::scene::description::default_scene().expect("default scene");
+        let plan = super::plan(&scene);
+        let opaque = plan.layers.len() as u32;
+        assert!(plan.transparent_layers > 0, "the default scene has transparent layers to check");
+        for layer in 0..opaque {
+            assert_eq!(plan.depth_layer_view(layer), plan.layers.get(layer as usize));
+        }
+        for t in 0..plan.transparent_layers {
+            let view = plan.depth_layer_view(opaque + t).expect("every transparent-depth layer has a view");
+            assert_eq!(view.transparent, Some(t));
+        }
+        assert_eq!(plan.depth_layer_view(plan.depth_layers()), None);
+        assert_eq!(plan.depth_layer_view(u32::MAX), None);
+    }
+}
