@@ -190,21 +190,7 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
             let c = basis.transform_point3(centre);
             let snapped = Vec3::new((c.x / texel).round() * texel, (c.y / texel).round() * texel, c.z);
             let eye_light = snapped + Vec3::new(0.0, 0.0, 2.0 * radius);
-            let eye = basis.inverse().transform_point3(eye_light);
-            let view = Mat4::look_at_rh(eye, eye + direction, up_for(direction));
-            let near = radius * 1e-3;
-            let far = 4.0 * radius;
-            let proj = orthographic_reversed(half, near, far);
-            vec![LightView {
-                light: index,
-                face: 0,
-                view,
-                view_proj: proj * view,
-                projection: Projection::Orthographic { width: 2.0 * half },
-                near,
-                far,
-                origin: eye,
-            }]
+            vec![orthographic_view(index, basis.inverse().transform_point3(eye_light), direction, half, radius)]
         }
     }
 }
@@ -274,20 +260,25 @@ pub fn views_for_camera(
     let mid = (lo + hi) * 0.5;
     let c = basis.transform_point3(centre);
     let eye_light = Vec3::new((mid.x / step).round() * step, (mid.y / step).round() * step, c.z + 2.0 * radius);
-    let eye = basis.inverse().transform_point3(eye_light);
+    vec![orthographic_view(index, basis.inverse().transform_point3(eye_light), direction, half, radius)]
+}
+
+/// A directional light's view from `eye` along `direction`: a box `2·half` wide whose depth range
+/// (from `radius`·1e-3 to 4·`radius`) holds a scene of bounding radius `radius` seen from
+/// 2·`radius` away.
+fn orthographic_view(light: usize, eye: Vec3, direction: Vec3, half: f32, radius: f32) -> LightView {
     let view = Mat4::look_at_rh(eye, eye + direction, up_for(direction));
     let (near, far) = (radius * 1e-3, 4.0 * radius);
-    let proj = orthographic_reversed(half, near, far);
-    vec![LightView {
-        light: index,
+    LightView {
+        light,
         face: 0,
         view,
-        view_proj: proj * view,
+        view_proj: orthographic_reversed(half, near, far) * view,
         projection: Projection::Orthographic { width: 2.0 * half },
         near,
         far,
         origin: eye,
-    }]
+    }
 }
 
 /// The corners of the camera's view inside `scene_box`: the convex polytope bounded by the

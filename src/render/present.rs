@@ -70,23 +70,13 @@ struct LayerView {
 
 impl LayerView {
     fn new(device: &Arc<Device>, pass: &RenderPass, vert: &ShaderModule) -> Result<Self> {
-        let set_layout = DescriptorSetLayout::new(
-            device,
-            &[binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
-        )?;
+        let (set_layout, pool, sets) = sampler_sets(device)?;
         let push = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
             size: std::mem::size_of::<LayerPush>() as u32,
         }];
         let layout = PipelineLayout::new(device, &[set_layout.raw], &push)?;
-        let n = FRAMES_IN_FLIGHT as u32;
-        let pool = DescriptorPool::new(
-            device,
-            n,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
-        )?;
-        let sets = pool.allocate(&[set_layout.raw; FRAMES_IN_FLIGHT])?;
         let frag = ShaderModule::new(
             device,
             "layer_view.frag",
@@ -183,18 +173,8 @@ impl Present {
             .dependencies(&dependencies);
         let pass = RenderPass::new(device, &info)?;
 
-        let set_layout = DescriptorSetLayout::new(
-            device,
-            &[binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
-        )?;
+        let (set_layout, pool, sets) = sampler_sets(device)?;
         let layout = PipelineLayout::new(device, &[set_layout.raw], &[])?;
-        let n = FRAMES_IN_FLIGHT as u32;
-        let pool = DescriptorPool::new(
-            device,
-            n,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
-        )?;
-        let sets = pool.allocate(&[set_layout.raw; FRAMES_IN_FLIGHT])?;
         let sampler = Sampler::new(
             device,
             &vk::SamplerCreateInfo::default()
@@ -285,6 +265,22 @@ impl Present {
         }
         Ok(())
     }
+}
+
+/// One combined-image-sampler binding at 0 (fragment stage) and a set of it per frame in flight.
+fn sampler_sets(device: &Arc<Device>) -> Result<(DescriptorSetLayout, DescriptorPool, Vec<vk::DescriptorSet>)> {
+    let set_layout = DescriptorSetLayout::new(
+        device,
+        &[binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
+    )?;
+    let n = FRAMES_IN_FLIGHT as u32;
+    let pool = DescriptorPool::new(
+        device,
+        n,
+        &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
+    )?;
+    let sets = pool.allocate(&[set_layout.raw; FRAMES_IN_FLIGHT])?;
+    Ok((set_layout, pool, sets))
 }
 
 #[cfg(test)]
