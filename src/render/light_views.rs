@@ -10,6 +10,7 @@
 
 use glam::{DVec3, Mat4, Vec3};
 
+use super::shadow::object_aabb;
 use crate::scene::{Camera, Light, LightKind, Scene};
 
 /// Faces of a point light, in the order the shader picks them by major axis: +X, −X, +Y, −Y, +Z, −Z.
@@ -106,20 +107,20 @@ pub fn light_range(light: &Light) -> f32 {
 
 /// Bounding sphere (centre, radius) of every object in world space.
 pub fn scene_bounds(scene: &Scene) -> (Vec3, f32) {
-    let mut lo = Vec3::splat(f32::MAX);
-    let mut hi = Vec3::splat(f32::MIN);
-    for o in &scene.objects {
-        for p in &scene.meshes[o.mesh].positions {
-            let w = o.transform.transform_point3(*p);
-            lo = lo.min(w);
-            hi = hi.max(w);
-        }
-    }
+    sphere_of(scene_box(scene))
+}
+
+/// The sphere around a box (a unit sphere at the origin for an empty box).
+pub fn sphere_of((lo, hi): (Vec3, Vec3)) -> (Vec3, f32) {
     if lo.x > hi.x {
         return (Vec3::ZERO, 1.0);
     }
-    let centre = (lo + hi) * 0.5;
-    (centre, ((hi - lo) * 0.5).length().max(1e-6))
+    ((lo + hi) * 0.5, ((hi - lo) * 0.5).length().max(1e-6))
+}
+
+/// The box around per-object boxes (empty, lo > hi, for none).
+pub fn union_box(boxes: &[(Vec3, Vec3)]) -> (Vec3, Vec3) {
+    boxes.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), b| (lo.min(b.0), hi.max(b.1)))
 }
 
 fn up_for(dir: Vec3) -> Vec3 {
@@ -198,16 +199,8 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
 /// Axis-aligned bounds (lo, hi) of every object in world space; an empty scene gives an empty box
 /// (lo > hi).
 pub fn scene_box(scene: &Scene) -> (Vec3, Vec3) {
-    let mut lo = Vec3::splat(f32::MAX);
-    let mut hi = Vec3::splat(f32::MIN);
-    for o in &scene.objects {
-        for p in &scene.meshes[o.mesh].positions {
-            let w = o.transform.transform_point3(*p);
-            lo = lo.min(w);
-            hi = hi.max(w);
-        }
-    }
-    (lo, hi)
+    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+    union_box(&boxes)
 }
 
 /// The fitted box's centre moves in steps of this many texels: a camera move re-renders a

@@ -246,7 +246,10 @@ impl Renderer {
             ],
         )?;
         let fragment = vk::ShaderStageFlags::FRAGMENT;
-        let shadow_plan = shadow::plan(scene);
+        // Every object's world box, computed once (it walks every vertex): the plan culls and
+        // sorts by them every frame, and the shadow plan and passes cull casters by them.
+        let bounds = SceneBounds::new(scene);
+        let shadow_plan = shadow::plan_with_boxes(scene, &bounds.objects);
         let features = Features::of(&shadow_plan);
         let specialisation = Specialisation::of(scene, &shadow_plan);
         // Every binding of a bound set is written: the transmittance binding exists only when
@@ -270,14 +273,15 @@ impl Renderer {
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let budget = shadow::check_shadow_budget(device, &shadow_plan)?;
-        let shadows = shadow::Shadows::new(device, scene, shadow_plan, &shadow_layout).map_err(|e| match e {
-            // Under the limits but still too much for the memory free now: say what asked for it.
-            Error::Alloc { name, source } => Error::OutOfMemory(format!(
-                "{budget}: allocating `{name}` failed ({source}); {}",
-                shadow::SHADOW_ADVICE
-            )),
-            e => e,
-        })?;
+        let shadows = shadow::Shadows::new(device, scene, shadow_plan, bounds.objects.clone(), &shadow_layout)
+            .map_err(|e| match e {
+                // Under the limits but still too much for the memory free now: say what asked for it.
+                Error::Alloc { name, source } => Error::OutOfMemory(format!(
+                    "{budget}: allocating `{name}` failed ({source}); {}",
+                    shadow::SHADOW_ADVICE
+                )),
+                e => e,
+            })?;
 
         let n = FRAMES_IN_FLIGHT as u32;
         let frame_pool = DescriptorPool::new(
@@ -324,7 +328,6 @@ impl Renderer {
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
 
-        let bounds = SceneBounds::new(scene);
         let scene_radius = (0..scene.objects.len()).map(|i| bounds.centre(scene, i).length()).fold(1.0f32, f32::max);
 
         Ok(Self {

@@ -8,7 +8,7 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::render::constants::*;
 use crate::render::gpu_types::{GpuShadowView, LightShadowInfo};
-use crate::render::light_views::{LightView, Projection, scene_bounds, views_of};
+use crate::render::light_views::{LightView, Projection, sphere_of, union_box, views_of};
 use crate::scene::{LightKind, Scene, ShadowBias, ShadowFilter};
 
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -204,14 +204,19 @@ pub(super) fn is_opaque_caster(scene: &Scene, i: usize) -> bool {
 
 /// Which layers the scene needs: lights that cast shadows and have a caster in some view.
 pub fn plan(scene: &Scene) -> ShadowPlan {
+    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
+    plan_with_boxes(scene, &boxes)
+}
+
+/// `plan`, from each object's world box (`object_aabb`) computed once by the caller.
+pub fn plan_with_boxes(scene: &Scene, boxes: &[(Vec3, Vec3)]) -> ShadowPlan {
     let resolution = scene.shadows.resolution.max(16);
     let mut plan = ShadowPlan {
         resolution,
         light_info: vec![LightShadowInfo::default(); scene.lights.len()],
         ..Default::default()
     };
-    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
-    let bounds = scene_bounds(scene);
+    let bounds = sphere_of(union_box(boxes));
     for (li, light) in scene.lights.iter().enumerate() {
         if !light.cast_shadows {
             continue;
@@ -256,7 +261,7 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
                 None
             };
             let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
-            let nearest = nearest_caster(&v, &boxes, |i| scene.objects[i].casts_shadows);
+            let nearest = nearest_caster(&v, boxes, |i| scene.objects[i].casts_shadows);
             let bias_clamp = bias_clamp(&v, size_texels, &bias, nearest);
             plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, filter_extent, bias_clamp });
         }

@@ -25,7 +25,7 @@ use gpu_allocator::MemoryLocation;
 use super::constants::*;
 use super::forward::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::gpu_types::{GpuShadowView, ShadowPush};
-use super::light_views::{LightView, scene_bounds, scene_box, views_for_camera};
+use super::light_views::{LightView, sphere_of, union_box, views_for_camera};
 use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
@@ -75,6 +75,7 @@ impl Shadows {
         device: &Arc<Device>,
         scene: &Scene,
         plan: ShadowPlan,
+        bounds: Vec<(Vec3, Vec3)>,
         main_layout: &DescriptorSetLayout,
     ) -> Result<Option<Self>> {
         if plan.is_empty() {
@@ -307,12 +308,12 @@ impl Shadows {
             depth_pass,
             transmit_pass,
             views: views_buffer,
-            scene_sphere: scene_bounds(scene),
-            scene_box: scene_box(scene),
+            scene_sphere: sphere_of(union_box(&bounds)),
+            scene_box: union_box(&bounds),
             depth_sampler: raw.raw,
             _samplers: vec![compare, raw, colour],
             plan,
-            bounds: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(),
+            bounds,
             device: device.clone(),
         }))
     }
