@@ -7,5 +7,7 @@ pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod stress;
+#[doc(hidden)]
+pub mod testing;
 pub mod viewer;
 pub mod vk;

@@ -111,7 +111,6 @@ fn device_index_out_of_range_is_a_clear_error() {
 #[test]
 fn shadow_array_over_device_memory_fails_cleanly() {
     let dir = ring_of_lights(128, 8192);
-    let start = Instant::now();
     let out = ashlight(dir.path(), &["render", "scene.toml", "-o", "out.png", "--width", "32", "--height", "32"], &[]);
     let stderr = assert_clean_failure(
         dir.path(),
@@ -119,7 +118,9 @@ fn shadow_array_over_device_memory_fails_cleanly() {
         &["resolution 8192", "768 depth layer(s)", "196608 MiB", "MiB of device-local memory", "--shadow-resolution"],
     );
     eprintln!("{stderr}");
-    assert!(start.elapsed() < Duration::from_secs(10), "took {:?}: refused only after trying", start.elapsed());
+    // Refused by the budget check before any shadow image was asked for: a refusal after trying
+    // names the allocation that failed (`allocating ... failed`, render/mod.rs).
+    assert!(!stderr.contains("allocating"), "refused only after trying to allocate: {stderr}");
     // The CLI flag reaches the same check.
     let out = ashlight(
         dir.path(),

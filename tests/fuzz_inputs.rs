@@ -92,6 +92,15 @@ fn time_limit() -> Duration {
 /// Runs `f` on a fresh thread and returns its value, or a failure naming `what` if it panics,
 /// takes longer than `time_limit()` (the thread is then left behind) or allocates too much.
 fn guarded<R: Send + 'static>(what: &str, f: impl FnOnce() -> R + Send + 'static) -> Result<R, TestCaseError> {
+    guarded_measured(what, f).map(|(value, _)| value)
+}
+
+/// `guarded`, also returning the largest single allocation `f` made (bytes): what a test asserts
+/// to show that work stayed bounded, where a wall-clock limit would only measure the machine.
+fn guarded_measured<R: Send + 'static>(
+    what: &str,
+    f: impl FnOnce() -> R + Send + 'static,
+) -> Result<(R, usize), TestCaseError> {
     let (tx, rx) = mpsc::channel();
     let handle = std::thread::Builder::new()
         .stack_size(8 << 20)
@@ -108,7 +117,7 @@ fn guarded<R: Send + 'static>(what: &str, f: impl FnOnce() -> R + Send + 'static
             if largest > MAX_ALLOCATION {
                 return Err(TestCaseError::fail(format!("{what}: one allocation of {largest} bytes")));
             }
-            Ok(value)
+            Ok((value, largest))
         }
         Err(mpsc::RecvTimeoutError::Timeout) => {
             Err(TestCaseError::fail(format!("{what}: no answer within {:?} (a hang?)", time_limit())))
@@ -804,17 +813,9 @@ fn fuzz_scene_random_text() {
 // ---------------------------------------------------------------------------------------------
 // (b) OBJ models
 
-/// The external OBJ corpus folder, or None (with a message) when it is absent.
+/// The external OBJ corpus folder, or None (a skip, which fails under ASHLIGHT_NO_SKIPS) when it is absent.
 fn obj_corpus() -> Option<PathBuf> {
-    let root = std::env::var_os("ASHLIGHT_TESTDATA")
-        .map_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata")), PathBuf::from);
-    let dir = root.join("obj");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("skipped: external corpus not found at {} (set ASHLIGHT_TESTDATA)", dir.display());
-        None
-    }
+    ashlight::testing::corpus("obj")
 }
 
 /// Seeds for OBJ mutation: woody and suzanne whole, the first 16 KiB of every other corpus
@@ -1278,17 +1279,21 @@ fn scene_with_deep_nesting_is_an_error_not_a_stack_overflow() {
 #[test]
 fn scene_with_huge_values_is_an_error() {
     // Failing means a 200 000-element vector, a 200 kB string or 20 000 inline keys are
-    // accepted where a vector, colour or name belongs, or take unreasonably long.
+    // accepted where a vector, colour or name belongs, or that refusing one costs memory out of
+    // proportion to the text: no single allocation over 128 bytes per byte of input (measured:
+    // 77, the parsed TOML array of 200 000 values of ~230 bytes each, grown by doubling), where a
+    // copy per element or a quadratic span table would be thousands of times more.
     let long_string = format!("\"{}\"", "x".repeat(200_000));
     for value in [huge_array(200_000), many_keys(20_000), long_string] {
         let text = format!("[camera]\nposition = {value}\n");
+        let bound = 128 * text.len();
         let value = format!("{value:.40}");
-        let started = Instant::now();
-        let e = guarded("scene", move || parse_scene_str(&text, Path::new("/fuzz/huge.toml")).map(|_| ()))
-            .unwrap_or_else(|e| panic!("{value}: {e}"))
-            .expect_err("refused");
+        let (result, largest) =
+            guarded_measured("scene", move || parse_scene_str(&text, Path::new("/fuzz/huge.toml")).map(|_| ()))
+                .unwrap_or_else(|e| panic!("{value}: {e}"));
+        let e = result.expect_err("refused");
         assert!(e.to_string().starts_with("/fuzz/huge.toml:2:"), "{value}: {e}");
-        assert!(started.elapsed() < Duration::from_secs(5), "{value} took {:?}", started.elapsed());
+        assert!(largest <= bound, "{value}: one allocation of {largest} bytes (bound {bound})");
     }
 }
 
@@ -1346,17 +1351,19 @@ fn many_distinct_spheres_are_refused_before_they_are_built() {
         .map(|i| format!("[[objects]]\nprimitive = \"sphere\"\nsegments = 1024\nrings = {}\n", 1024 - i))
         .collect();
     let files = Arc::new(MemFiles::new());
-    let started = Instant::now();
-    let e =
-        guarded("scene", move || load_scene_str(&text, Path::new("/fuzz/spheres.toml"), files.as_ref()).map(|_| ()))
-            .unwrap_or_else(|e| panic!("{e}"))
-            .expect_err("refused");
+    let (result, largest) = guarded_measured("scene", move || {
+        load_scene_str(&text, Path::new("/fuzz/spheres.toml"), files.as_ref()).map(|_| ())
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let e = result.expect_err("refused");
     assert!(
         e.to_string()
             .starts_with("/fuzz/spheres.toml:66:13: field `objects[16].primitive`: the scene's distinct primitives"),
         "{e}"
     );
-    assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
+    // Refused before anything was built: one 1024 × 1023 sphere's vertices alone are 1M × 32
+    // bytes, and no allocation came near a hundredth of that.
+    assert!(largest < 320 << 10, "one allocation of {largest} bytes: a sphere was built before the refusal");
     // Equal parameters share one mesh, so the same number of identical spheres is fine.
     let same: String =
         (0..20).map(|_| "[[objects]]\nprimitive = \"sphere\"\nsegments = 1024\nrings = 1024\n").collect();

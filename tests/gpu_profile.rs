@@ -155,7 +155,7 @@ fn fragment_invocations_match_known_overdraw() {
     one.objects.truncate(1);
     let gpu = common::gpu();
     if !gpu.device.info.pipeline_statistics {
-        println!("skipped: no pipeline-statistics queries on this device");
+        ashlight::testing::skip("no pipeline-statistics queries on this device");
         return;
     }
     let (w, h) = (64u32, 48u32);

@@ -105,6 +105,17 @@ fn every_scene_is_near_the_reference_at_default_settings() {
             off.rmse,
             100.0 * off.share_over_2_255
         );
+        // Control: a render with a known defect (no shadows on the GPU, the reference's shadows
+        // kept) must fail this scene's threshold, or the threshold could not catch a renderer
+        // that lost its shadows.
+        let defect = compare(&off_gpu.rgba, &reference, W, H, None).expect("metrics");
+        eprintln!("{:<16} {:>9.5}  (control: GPU without shadows against the reference)", "", defect.flip_mean);
+        if defect.flip_mean <= threshold {
+            failures.push(format!(
+                "{name}: control without shadows has FLIP mean {:.5} <= threshold {threshold}: the threshold cannot fail",
+                defect.flip_mean
+            ));
+        }
         // Shadow-specific errors of each shadowed light at these settings, for docs/ACCURACY.md.
         for light in (0..scene.lights.len()).filter(|&l| scene.lights[l].cast_shadows) {
             let g = gpu_visibility(&gpu.device, &scene, W, H, light).expect("GPU visibility");
@@ -130,6 +141,35 @@ fn every_scene_is_near_the_reference_at_default_settings() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
+/// A sphere scaled (2, 0.6, 1) and turned, over the test plane, under the test light (whose
+/// ambient, diffuse and specular colours all differ): its normals are right only through the
+/// inverse-transpose normal matrix (`mat3(model)` tilts them towards the long axis), and a
+/// light term that took another term's colour shows.
+fn stretched_sphere() -> Scene {
+    let mut scene = plane_scene(
+        vec![light(LightKind::Point { position: glam::Vec3::new(1.5, 3.0, 2.0) })],
+        ashlight::scene::ShadingModel::BlinnPhong,
+    );
+    scene.meshes.push(ashlight::scene::primitives::build(ashlight::scene::primitives::Primitive::Sphere {
+        segments: 64,
+        rings: 32,
+    }));
+    scene.materials.push(material("stretched", glam::Vec3::new(0.3, 0.6, 0.9), 1.0));
+    scene.objects.push(ashlight::scene::Object {
+        name: "stretched sphere".into(),
+        mesh: 1,
+        transform: glam::Mat4::from_translation(glam::Vec3::new(0.0, 0.8, 0.0))
+            * glam::Mat4::from_rotation_y(0.5)
+            * glam::Mat4::from_rotation_z(0.3)
+            * glam::Mat4::from_scale(glam::Vec3::new(2.0, 0.6, 1.0)),
+        material: 1,
+        casts_shadows: true,
+    });
+    scene.camera.position = glam::Vec3::new(0.0, 2.5, 4.0);
+    scene.camera.target = glam::Vec3::new(0.0, 0.6, 0.0);
+    scene
+}
+
 // If this fails, the GPU's S1–S3 shading of a shipped scene differs from the reference's by more
 // than 2/255 somewhere away from geometric edges: a wrong light term, attenuation, cone, normal
 // transform or blending order. Shadows are off in both; pixels whose 3×3 neighbourhood is not
@@ -139,7 +179,7 @@ fn every_scene_is_near_the_reference_at_default_settings() {
 fn unshadowed_shading_matches_the_reference_within_2_255() {
     let gpu = gpu();
     let mut failures = Vec::new();
-    for (name, mut scene) in scenes() {
+    for (name, mut scene) in scenes().into_iter().chain([("stretched-sphere".to_string(), stretched_sphere())]) {
         scene.lights.iter_mut().for_each(|l| l.cast_shadows = false);
         // One sample per pixel in both, at the pixel centre: with MSAA the GPU shades each
         // triangle once per pixel at the centre and mixes faces by coverage, which a
@@ -191,6 +231,37 @@ fn unshadowed_shading_matches_the_reference_within_2_255() {
         }
         eprintln!("{name:<16} {bad} of {checked} interior pixels over 2/255 (worst {worst}/255)");
         assert!(checked > (W * H / 4) as usize, "{name}: too few interior pixels ({checked})");
+        // Control: the same render with a known defect must exceed 2/255 at some checked pixel:
+        // every light's specular colour replaced by its diffuse colour (a swapped term) where the
+        // scene's lights tell them apart, else every diffuse strength 10 % low.
+        let swapped = scene.lights.iter().any(|l| l.specular != l.diffuse);
+        let what = if swapped { "specular ← diffuse" } else { "k_diffuse × 0.9" };
+        let mut defect = scene.clone();
+        for l in &mut defect.lights {
+            if swapped {
+                l.specular = l.diffuse;
+            } else {
+                l.k_diffuse *= 0.9;
+            }
+        }
+        let defect_image = gpu.render(&defect, W, H, 1);
+        let defect_bad = (1..H - 1)
+            .flat_map(|y| (1..W - 1).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let i = idx(x, y);
+                let a = rgb(&defect_image, x, y);
+                let e = reference.pixels[i];
+                let object = coverage.hit_object[i];
+                let interior = (y - 1..=y + 1).all(|ny| {
+                    (x - 1..=x + 1).all(|nx| coverage.pure[idx(nx, ny)] && coverage.hit_object[idx(nx, ny)] == object)
+                });
+                interior && !textured(x, y) && (0..3).any(|k| (to_srgb8(a[k]) - to_srgb8(e[k])).abs() > 2.0)
+            })
+            .count();
+        eprintln!("{:<16} control ({what}): {defect_bad} pixels over 2/255", "");
+        if defect_bad == 0 {
+            failures.push(format!("{name}: the control ({what}) passes the 2/255 check: it cannot fail"));
+        }
         if bad > 0 || images_wanted() {
             write_failure_images(&format!("unshadowed-{name}"), W, H, &marked, &reference.pixels);
         }

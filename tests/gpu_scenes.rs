@@ -136,7 +136,18 @@ fn every_shipped_scene_renders_clean() {
         if path.extension().is_some_and(|e| e == "toml") {
             let scene = load_scene_file(&path).unwrap_or_else(|e| panic!("{e}"));
             let image = gpu.render(&scene, 128, 72, 4);
-            assert!(image.rgba.iter().any(|&v| v > 0.01), "{} renders something", path.display());
+            // Colour only (the cleared alpha is 1 everywhere): a tenth of the pixels must differ
+            // from the background, and lit surfaces must show more than one shade.
+            let bg = scene.background;
+            let lit = image.rgba.chunks_exact(4).filter(|p| (0..3).any(|k| (p[k] - bg[k]).abs() > 0.01)).count();
+            let shades: std::collections::BTreeSet<[u32; 3]> =
+                image.rgba.chunks_exact(4).map(|p| [0, 1, 2].map(|k| (p[k].clamp(0.0, 1.0) * 255.0) as u32)).collect();
+            assert!(
+                lit * 10 >= image.rgba.len() / 4,
+                "{}: only {lit} pixels differ from the background",
+                path.display()
+            );
+            assert!(shades.len() >= 16, "{}: only {} distinct colours", path.display(), shades.len());
             count += 1;
         }
     }
@@ -144,16 +155,7 @@ fn every_shipped_scene_renders_clean() {
 }
 
 fn testdata() -> Option<PathBuf> {
-    let dir = std::env::var_os("ASHLIGHT_TESTDATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata")));
-    let obj = dir.join("obj");
-    if obj.is_dir() {
-        Some(obj)
-    } else {
-        eprintln!("skipped: external corpus not found at {} (set ASHLIGHT_TESTDATA)", obj.display());
-        None
-    }
+    ashlight::testing::corpus("obj")
 }
 
 // If this fails, a real-world model (computed normals, quads, texture coordinates, 70k

@@ -127,9 +127,44 @@ fn footprint_nearest(p: DVec3) -> DVec3 {
     DVec3::new(c * q.x + s * q.z, 0.0, -s * q.x + c * q.z)
 }
 
+/// The tolerances below are in shadow-map texels of the renderer's own plan, so the plan's texel
+/// size is pinned here against values computed from the scene alone: a coarser map or a wider
+/// light view fails this instead of widening every tolerance with it. Each layer has the scene's
+/// resolution; a view's texel, read off its matrix (the length of its clip-x row: 1 / tan(fov/2)
+/// for a perspective view, 2 / width for an orthographic one), is at most what the light needs:
+/// a point face 90° plus an 8-texel margin a side, a spot its outer cone plus the same margin,
+/// a directional box no wider than the scene (the 20 m plane's diagonal).
+fn pin_plan(scene: &Scene, plan: &ShadowPlan) {
+    let res = scene.shadows.resolution;
+    let margin = 1.0 + 2.0 * 8.0 / res as f64;
+    for layer in &plan.layers {
+        assert_eq!(layer.size, res, "layer {:?}: size", layer.view.light);
+        let m = layer.view.view_proj.as_dmat4();
+        let row = |r: usize| DVec3::new(m.col(0)[r], m.col(1)[r], m.col(2)[r]);
+        let x_scale = row(0).length();
+        let light = &scene.lights[layer.view.light];
+        match light.kind {
+            LightKind::Point { .. } => {
+                let tan_half = 1.0 / x_scale;
+                assert!((1.0..=margin + 1e-6).contains(&tan_half), "point face: tan(fov/2) = {tan_half}");
+            }
+            LightKind::Spot { outer_deg, .. } => {
+                let cone = f64::from(outer_deg).to_radians().tan();
+                let tan_half = 1.0 / x_scale;
+                assert!((cone..=cone * margin + 1e-6).contains(&tan_half), "spot: tan(fov/2) {tan_half}, cone {cone}");
+            }
+            LightKind::Directional { .. } => {
+                let width = 2.0 / x_scale;
+                assert!(width <= 20.0 * 2f64.sqrt() * 1.05, "directional box {width} m wide, wider than the scene");
+            }
+        }
+    }
+}
+
 /// Compare GPU classification (s~ > 0.5) with the reference on the plane's pixels.
 fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> EdgeReport {
     let plan = fr.plan.as_ref().expect("a shadow plan");
+    pin_plan(scene, plan);
     let r = Reference::new(scene, Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() });
     let (points, vis) = reference_fractions(&r, scene, 0);
     let idx = |x: i32, y: i32| (y as u32 * W + x as u32) as usize;
@@ -236,7 +271,8 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
         (ShadowFilter::Pcf { size: 5 }, 2.0, true),
         (ShadowFilter::Pcf { size: 7 }, 3.0, false),
         (ShadowFilter::Poisson, 2.5, true),
-        (ShadowFilter::Pcss, 6.0, false),
+        // The test light has radius 0: PCSS's kernel is then its minimum, about one texel.
+        (ShadowFilter::Pcss, 1.0, false),
     ];
     for (name, kind) in light_kinds() {
         for (filter, radius, with_floating) in filters {
@@ -330,7 +366,19 @@ fn acne_sweep(gpu: &Gpu, filter: ShadowFilter) -> Vec<(u32, usize, f32)> {
             scene.shadows.filter = filter;
             let fr = gpu_fractions(gpu, &scene, 0);
             assert!(fr.plan.is_some(), "the plane casts onto itself, so it has a shadow layer");
-            let acne = fr.s.iter().filter(|s| s[2] > 0.5 && s[0] > 0.02).count();
+            // Positive control: "no acne" means nothing unless the lookup ran, inside the light's
+            // frustum, on most of the plane in view.
+            let inside = fr.s.iter().filter(|s| s[2] > 0.5).count();
+            assert!(
+                inside * 4 > fr.s.len(),
+                "{filter:?} at {}°: only {inside} of {} pixels inside the light's frustum",
+                step * 5,
+                fr.s.len()
+            );
+            // A NaN s~ compares false with everything: count it as acne, not as lit.
+            let acne = fr.s.iter().filter(|s| s[2] > 0.5 && (s[0] > 0.02 || s[0].is_nan())).count();
+            let nan = fr.s.iter().filter(|s| s.iter().any(|v| v.is_nan())).count();
+            assert_eq!(nan, 0, "{filter:?} at {}°: NaN shadow fractions", step * 5);
             let max = fr.s.iter().map(|s| s[0]).fold(0.0f32, f32::max);
             worst.push((step * 5, acne, max));
         }
@@ -397,6 +445,12 @@ fn outside_the_frustum_and_beyond_far_is_lit() {
     let fr = gpu_fractions(&gpu, &scene, 0);
     let shadowed = fr.s.iter().filter(|s| s[0] > 0.0).count();
     assert_eq!(shadowed, 0, "{shadowed} pixels shadowed by a caster outside the spot's cone");
+    // Positive control: the same caster inside the cone shadows the ground.
+    let mut inside = scene.clone();
+    inside.objects[1].transform = Mat4::from_translation(Vec3::new(0.0, 2.0, 0.0)) * Mat4::from_scale(Vec3::splat(0.3));
+    let fr = gpu_fractions(&gpu, &inside, 0);
+    let shadowed = fr.s.iter().filter(|s| s[0] > 0.5).count();
+    assert!(shadowed > 200, "control: a caster inside the cone must shadow the ground ({shadowed} pixels)");
 
     // A point light with a short range: ground beyond it is outside the far plane.
     let mut point = light(LightKind::Point { position: Vec3::new(0.0, 0.6, 0.0) });
@@ -405,21 +459,39 @@ fn outside_the_frustum_and_beyond_far_is_lit() {
     let range = ashlight::render::light_views::light_range(&point);
     let mut scene = cube_scene(point.kind, ShadowFilter::Hard, true);
     scene.lights = vec![point];
-    scene.objects[1].transform = Mat4::from_translation(Vec3::new(0.3, 0.4, 0.0)) * Mat4::from_scale(Vec3::splat(0.1));
+    scene.objects[1].transform = Mat4::from_translation(Vec3::new(0.3, 0.35, 0.0)) * Mat4::from_scale(Vec3::splat(0.2));
     let fr = gpu_fractions(&gpu, &scene, 0);
     let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() });
-    let (points, _) = reference_fractions(&r, &scene, 0);
-    let mut beyond = 0;
+    let (points, vis) = reference_fractions(&r, &scene, 0);
+    let (mut beyond, mut within_shadowed, mut within_agree) = (0, 0, 0);
     for (i, p) in points.iter().enumerate() {
-        if let Some(p) = p
-            // The far plane of a cube face is perpendicular to its axis: the major component.
-            && (*p - DVec3::new(0.0, 0.6, 0.0)).abs().max_element() > range as f64 * 1.01
-        {
+        let Some(p) = p else { continue };
+        // The far plane of a cube face is perpendicular to its axis: the major component.
+        let axis = (*p - DVec3::new(0.0, 0.6, 0.0)).abs().max_element();
+        if axis > range as f64 * 1.01 {
             beyond += 1;
             assert_eq!(fr.s[i][0], 0.0, "shadowed beyond the far plane at {p}");
+        } else if (*p - DVec3::new(0.0, 0.6, 0.0)).length() < range as f64 * 0.9
+            && p.y.abs() < 1e-6
+            && vis[i].is_some_and(|v| v > 0.5)
+        {
+            // Within the range as the shader measures it (the distance: beyond it the light adds
+            // only ambient, and no lookup is made).
+            within_shadowed += 1;
+            within_agree += usize::from(fr.s[i][0] > 0.5);
         }
     }
     assert!(beyond > 1000, "the test must see ground beyond the range ({beyond} pixels, range {range})");
+    // Positive control: inside the range the caster's shadow is there, where the ray cast puts it
+    // (edge pixels aside: 90 %; measured: 42 pixels at 192×144, all agreeing).
+    eprintln!(
+        "beyond the range: {beyond} pixels; within: {within_agree} of {within_shadowed} ray-cast shadowed pixels shadowed"
+    );
+    assert!(within_shadowed > 30, "control: the caster must shadow ground within range ({within_shadowed} pixels)");
+    assert!(
+        within_agree * 10 >= within_shadowed * 9,
+        "control: only {within_agree} of {within_shadowed} shadowed ground pixels within range are shadowed on the GPU"
+    );
 }
 
 /// A white ground under one light, with transparent quads (colour, alpha, height) above it.
@@ -501,9 +573,11 @@ fn coloured_shadows_match_s9() {
             }
         }
         assert!(tinted > 300, "{name}: the pane's shadow must be in view ({tinted} pixels)");
-        // Isolated pixels whose shadow ray runs exactly along a pane's shared triangle edge
-        // (where rasteriser and ray-cast tie-breaking differ) are allowed, at most 1 in 500.
-        assert!(bad * 500 <= checked, "{name}: {bad} of {checked} pixels off by more than 2/255 (worst {worst}/255)");
+        // One pane: none (docs/ACCURACY.md's 0 of 25,372). Two panes: isolated pixels whose
+        // shadow ray runs exactly along a pane's shared triangle edge (where rasteriser and
+        // ray-cast tie-breaking differ) are allowed, at most 1 in 500.
+        let allowed = if panes.len() == 1 { 0 } else { checked / 500 };
+        assert!(bad <= allowed, "{name}: {bad} of {checked} pixels off by more than 2/255 (worst {worst}/255)");
         eprintln!("{name}: {bad} of {checked} pixels off by more than 2/255 ({tinted} in coloured shadow)");
     }
 }
@@ -575,27 +649,30 @@ fn three_region_mix_matches_s10() {
 
 // If this fails, shadow machinery changes a scene that casts no shadow (S21): with every light's
 // cast_shadows off, or with no object casting, no shadow array exists and the image equals the
-// unshadowed render exactly.
+// render with both off. Each route is checked against the other's switch, and the render with
+// both off must differ from the shadowed one, so a switch that is ignored cannot pass.
 #[test]
 fn no_shadow_work_changes_nothing() {
     let gpu = gpu();
-    let mut off = cube_scene(LightKind::Point { position: Vec3::new(0.8, 3.5, 0.6) }, ShadowFilter::Poisson, true);
+    let shadowed = cube_scene(LightKind::Point { position: Vec3::new(0.8, 3.5, 0.6) }, ShadowFilter::Poisson, true);
+    let mut off = shadowed.clone();
     off.lights[0].cast_shadows = false;
-    let mut no_casters = off.clone();
-    no_casters.lights[0].cast_shadows = true;
-    for o in &mut no_casters.objects {
-        o.casts_shadows = false;
-    }
+    let mut no_casters = shadowed.clone();
+    no_casters.objects.iter_mut().for_each(|o| o.casts_shadows = false);
     let mut baseline = off.clone();
-    baseline.lights.iter_mut().for_each(|l| l.cast_shadows = false);
+    baseline.objects.iter_mut().for_each(|o| o.casts_shadows = false);
+    let base = gpu.render(&baseline, W, H, 4);
+    let with_shadow = gpu.render(&shadowed, W, H, 4);
+    let darker = base.rgba.chunks(4).zip(with_shadow.rgba.chunks(4)).filter(|(b, s)| b[0] - s[0] > 0.02).count();
+    assert!(darker > 500, "control: the shadowed render must darken the ground ({darker} pixels)");
     for (name, scene) in [("cast_shadows = false", &off), ("no casters", &no_casters)] {
         let mut h = Headless::new(&gpu.device, scene, W, H, 4).expect("renderer");
         assert!(h.renderer.shadow_plan().is_none(), "{name}: a shadow array exists");
         assert!(!h.renderer.features.shadows, "{name}: the shadow shader variant is used");
         let a = h.render(scene, &scene.camera).expect("render");
         drop(h);
-        let b = gpu.render(&baseline, W, H, 4);
-        assert!(a.rgba == b.rgba, "{name}: the image differs from the unshadowed render");
+        gpu.assert_clean();
+        assert!(a.rgba == base.rgba, "{name}: the image differs from the render with no shadow anywhere");
     }
 }
 
@@ -610,7 +687,7 @@ fn layered_pass_matches_per_layer_pass() {
     for layered in [false, true] {
         let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
         if !h.renderer.set_layered_shadows(layered) {
-            eprintln!("skipped: this device has no shaderOutputLayer");
+            ashlight::testing::skip("this device has no shaderOutputLayer");
             return;
         }
         h.renderer.debug_shadow_fractions = Some(0);

@@ -181,3 +181,60 @@ fn specialisation_constants_reach_the_shader() {
     println!("point lights shaded as directional: max difference {diff:.4}");
     assert!(diff > 0.05, "{diff}");
 }
+
+/// A white wall just beyond the near plane, facing a camera at the origin that looks down −Z with
+/// a 120° field of view, and one point light on the view axis behind the camera whose range cube
+/// stops `k` × its range short of (k < 1: reaches into) the near plane. The wall's centre is the
+/// visible point nearest the light, at k × r + 0.015 m from it (r is 2.1 m); the view's corners are
+/// about 0.02 r farther.
+fn light_behind_the_near_plane(k: f32) -> (Scene, f32) {
+    let mut l = common::light(LightKind::Point { position: Vec3::ZERO });
+    l.attenuation = [1.0, 0.0, 400.0];
+    let r = ashlight::render::light_views::light_range(&l);
+    let near = 0.1;
+    l.kind = LightKind::Point { position: Vec3::new(0.0, 0.0, -near + k * r) };
+    let mut scene = common::plane_scene(vec![l], ashlight::scene::ShadingModel::BlinnPhong);
+    scene.materials[0] = common::material("white", Vec3::ONE, 1.0);
+    scene.objects[0].transform = glam::Mat4::from_translation(Vec3::new(0.0, 0.0, -near - 0.015))
+        * glam::Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    scene.camera.position = Vec3::ZERO;
+    scene.camera.target = Vec3::NEG_Z;
+    scene.camera.near = near;
+    scene.camera.fov_y_deg = 120.0;
+    (scene, r)
+}
+
+// If this fails, light culling and the per-fragment range cut-off are not doing what S21 says at
+// the boundary: a light whose range reaches 1 % into the view must be shaded (exactly as with
+// every skip off where the wall is within its range, and cut per fragment at the view's corners
+// beyond it), and one whose range stops 1 % short must be culled. Each skip must change the
+// picture by more than nothing (the light did reach those pixels) and by no more than half an
+// 8-bit step. The shipped scenes cannot show this: no light is culled there.
+#[test]
+fn lights_at_the_edge_of_their_range_are_culled_exactly_when_out_of_range() {
+    let gpu = common::gpu();
+    let aspect = 96.0 / 54.0;
+    let (inside, r) = light_behind_the_near_plane(0.99);
+    let plan = ashlight::render::plan::FramePlan::new(&inside, &inside.camera, aspect);
+    assert_eq!((plan.lights.as_slice(), plan.culled_lights.as_slice()), (&[0][..], &[][..]), "0.99 r: shaded");
+    let (on, _) = render(&gpu, &inside, Skips::ALL);
+    let (off, _) = render(&gpu, &inside, Skips::ALL.without("light-range").expect("a skip"));
+    let centre = |img: &RenderedImage| img.pixel(48, 27)[0];
+    assert_eq!(centre(&on), centre(&off), "0.99 r: the wall's centre is within range, shaded the same");
+    let diff = max_difference(&on, &off);
+    println!("range {r:.3} m; light 0.99 r from the view: max |range cut on − off| = {diff:.6}");
+    assert!(diff <= HALF_STEP, "0.99 r: per-fragment range cut changed a channel by {diff}");
+    // Measured 0.37 of half a step (the corners are 1.5 % beyond the range, and lit obliquely).
+    assert!(diff >= 0.2 * HALF_STEP, "0.99 r: the range cut changed the corners by only {diff}: is it applied?");
+
+    let (outside, _) = light_behind_the_near_plane(1.01);
+    let plan = ashlight::render::plan::FramePlan::new(&outside, &outside.camera, aspect);
+    assert_eq!((plan.lights.as_slice(), plan.culled_lights.as_slice()), (&[][..], &[0][..]), "1.01 r: culled");
+    let (on, _) = render(&gpu, &outside, Skips::ALL);
+    let (off, _) = render(&gpu, &outside, Skips::NONE);
+    let diff = max_difference(&on, &off);
+    println!("light 1.01 r from the view: max |culled − shaded| = {diff:.6} (half a step {HALF_STEP:.6})");
+    // Measured 0.996 of half a step: the wall's centre is just beyond the range.
+    assert!(diff <= HALF_STEP, "1.01 r: culling changed a channel by {diff}, over half a step");
+    assert!(diff >= 0.5 * HALF_STEP, "1.01 r: culling changed the wall by only {diff}: did the light reach it at all?");
+}

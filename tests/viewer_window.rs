@@ -1,14 +1,14 @@
 //! The viewer in a real window under Xvfb: it opens, renders frames, survives repeated resizes
 //! (swapchain recreation) and exits cleanly with zero validation messages; the shadow-layer view
 //! (`--shadow-layer N`, key M) is validation-clean and refuses a layer the scene lacks. Skipped,
-//! with a message, only where xvfb-run is not installed.
+//! with a message, only where xvfb-run is not installed (a failure under ASHLIGHT_NO_SKIPS, as in CI).
 
 use std::process::{Command, Output};
 
 /// True where xvfb-run exists; otherwise prints why the test is skipped.
 fn xvfb_available() -> bool {
     if Command::new("xvfb-run").arg("--help").output().is_err() {
-        eprintln!("skipped: xvfb-run not installed (apt-get install xvfb xauth)");
+        ashlight::testing::skip("xvfb-run not installed (apt-get install xvfb xauth)");
         return false;
     }
     true

@@ -151,7 +151,7 @@ pub fn attenuation(light: &Light, d: f64) -> f64 {
     }
 }
 
-/// `Light::spot_factor` in f64: smoothstep from cos(outer) to cos(inner) of the angle between
+/// S3's spot cone factor in f64: smoothstep from cos(outer) to cos(inner) of the angle between
 /// the spot axis and `to_fragment` (unit, from the light). Equal angles give a hard step
 /// rather than 0/0.
 pub fn spot_factor(light: &Light, to_fragment: DVec3) -> f64 {
@@ -330,7 +330,7 @@ mod tests {
 
     #[test]
     fn spot_factor_inside_outside_and_between() {
-        // If this fails, the cone is inverted, hard-edged, or differs from Light::spot_factor.
+        // If this fails, the cone is inverted, hard-edged, or not S3's smoothstep.
         let mut light = point_light(Vec3::ZERO);
         light.kind = LightKind::Spot { position: Vec3::ZERO, direction: Vec3::NEG_Y, inner_deg: 20.0, outer_deg: 30.0 };
         let at = |deg: f64| {
@@ -343,11 +343,28 @@ mod tests {
         assert_eq!(spot_factor(&light, at(120.0)), 0.0);
         let mid = spot_factor(&light, at(25.0));
         assert!(mid > 0.0 && mid < 1.0);
-        assert!((mid - f64::from(light.spot_factor(at(25.0).as_vec3()))).abs() < 1e-5);
+        // S3's smoothstep between the cosines, written out.
+        let t = (25f64.to_radians().cos() - 30f64.to_radians().cos())
+            / (20f64.to_radians().cos() - 30f64.to_radians().cos());
+        assert!((mid - t * t * (3.0 - 2.0 * t)).abs() < 1e-12, "{mid}");
         // Equal angles: a step, not NaN.
         light.kind = LightKind::Spot { position: Vec3::ZERO, direction: Vec3::NEG_Y, inner_deg: 25.0, outer_deg: 25.0 };
         assert_eq!(spot_factor(&light, at(24.0)), 1.0);
         assert_eq!(spot_factor(&light, at(26.0)), 0.0);
+    }
+
+    // If this fails, the reference's lights fall off with distance differently from S1's
+    // 1/(a + b·d + c·d²), or a directional light is attenuated.
+    #[test]
+    fn attenuation_is_the_quadratic_of_s1() {
+        let mut light = point_light(Vec3::ZERO);
+        light.attenuation = [1.0, 0.09, 0.032];
+        assert_eq!(attenuation(&light, 0.0), 1.0);
+        let d = 3.0f64;
+        let expected = 1.0 / (1.0 + 0.09f32 as f64 * d + 0.032f32 as f64 * d * d);
+        assert!((attenuation(&light, d) - expected).abs() < 1e-15);
+        light.kind = LightKind::Directional { direction: Vec3::NEG_Y };
+        assert_eq!(attenuation(&light, 1e6), 1.0, "directional lights are not attenuated");
     }
 
     #[test]

@@ -623,11 +623,9 @@ fn render_is_deterministic_with_area_lights() {
     assert_eq!(a.to_rgba_f32().len(), 24 * 24 * 4);
 }
 
-#[test]
-#[ignore = "timing: run with --release -- --ignored"]
-fn speed_256_spp4_10k_triangles() {
-    // A ~10k-triangle scene at 256×256, spp 4, two lights with shadows: a few seconds in release.
-    let s = scene(
+/// A ~10k-triangle scene: a floor, a finely tessellated sphere and a transparent box, two lights.
+fn ten_k_triangle_scene() -> Scene {
+    scene(
         vec![
             (floor(0.0, 20.0), material(grey(), 1.0, ShadingModel::BlinnPhong)),
             (
@@ -641,7 +639,32 @@ fn speed_256_spp4_10k_triangles() {
         ],
         vec![point_light(Vec3::new(2.0, 4.0, 2.0)), point_light(Vec3::new(-2.0, 3.0, 1.0))],
         look(Vec3::new(0.0, 2.0, 6.0), Vec3::new(0.0, 0.7, 0.0)),
-    );
+    )
+}
+
+// If this fails, the BVH prunes too little (a broken split, bounds or traversal order): the
+// reference would still be right, only as slow as brute force. Its work is bounded, not timed: a
+// nearest-hit search over the primary rays tests on average under 2 % of the triangles.
+#[test]
+fn bvh_tests_a_small_share_of_the_triangles() {
+    let s = ten_k_triangle_scene();
+    let r = Reference::new(&s, opts(64, 64, 1));
+    assert!(r.tracer.triangle_count() > 9_000);
+    let (w, h) = (64u32, 64u32);
+    let tested: usize = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| r.tracer.triangles_tested(&primary_ray(&s.camera, w, h, x, y, 0.5, 0.5), f64::INFINITY))
+        .sum();
+    let mean = tested as f64 / f64::from(w * h);
+    println!("mean triangles tested per primary ray: {mean:.1} of {}", r.tracer.triangle_count());
+    assert!(mean < 0.02 * r.tracer.triangle_count() as f64, "{mean:.1} triangles per ray: the BVH prunes too little");
+}
+
+/// A timing report, not a test of speed: run with `--release -- --ignored --nocapture`.
+#[test]
+#[ignore = "a timing report: run with --release -- --ignored --nocapture"]
+fn speed_256_spp4_10k_triangles() {
+    let s = ten_k_triangle_scene();
     let start = std::time::Instant::now();
     let r = Reference::new(&s, opts(256, 256, 4));
     let built = start.elapsed();
@@ -654,9 +677,7 @@ fn speed_256_spp4_10k_triangles() {
         total - built,
         rayon::current_num_threads()
     );
-    assert!(r.tracer.triangle_count() > 9_000);
     assert!(img.pixels.iter().all(|p| p.is_finite()));
-    assert!(total.as_secs_f64() < 10.0, "{total:?}");
 }
 
 #[test]

@@ -340,6 +340,18 @@ impl Tracer {
         tri.intersect(ray, t_max).map(|(t, b1, b2)| Hit { t, object: tri.object, triangle: ti, b1, b2 })
     }
 
+    /// How many triangles a nearest-hit search along `ray` tests: the work the BVH saves, which
+    /// the tests bound instead of timing the render.
+    #[cfg(test)]
+    pub(crate) fn triangles_tested(&self, ray: &Ray, t_max: f64) -> usize {
+        let mut tested = 0;
+        self.traverse(ray, t_max, |ti, t_max| {
+            tested += 1;
+            Some(self.hit_of(ti, ray, t_max).map_or(t_max, |h| h.t))
+        });
+        tested
+    }
+
     /// The nearest hit with `ray.t_min < t < t_max`.
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         self.intersect_filtered(ray, t_max, |_| true)

@@ -94,32 +94,6 @@ impl Light {
         }
     }
 
-    /// Attenuation factor 1/(a + b·d + c·d²) at distance `d` (1 for directional lights).
-    pub fn attenuation_at(&self, d: f32) -> f32 {
-        match self.kind {
-            LightKind::Directional { .. } => 1.0,
-            _ => {
-                let [a, b, c] = self.attenuation;
-                1.0 / (a + b * d + c * d * d)
-            }
-        }
-    }
-
-    /// Spot cone factor for the unit vector `to_fragment` from the light (1 for other kinds):
-    /// smoothstep from cos(outer) to cos(inner), so the edge has no hard step (S3).
-    pub fn spot_factor(&self, to_fragment: Vec3) -> f32 {
-        match self.kind {
-            LightKind::Spot { direction, inner_deg, outer_deg, .. } => {
-                let cos_t = to_fragment.dot(direction);
-                let lo = outer_deg.to_radians().cos();
-                let hi = inner_deg.to_radians().cos();
-                let t = ((cos_t - lo) / (hi - lo)).clamp(0.0, 1.0);
-                t * t * (3.0 - 2.0 * t)
-            }
-            _ => 1.0,
-        }
-    }
-
     /// The marker colour: the diffuse colour, normalised so its brightest channel is 1.
     pub fn marker_colour(&self) -> Vec3 {
         let m = self.diffuse.max_element();
@@ -131,53 +105,26 @@ impl Light {
 mod tests {
     use super::*;
 
-    fn spot() -> Light {
-        Light {
-            name: "s".into(),
-            kind: LightKind::Spot { position: Vec3::ZERO, direction: Vec3::NEG_Y, inner_deg: 20.0, outer_deg: 30.0 },
+    // If this fails, a light's marker (S14) is not drawn in the light's hue at full brightness:
+    // the renderer draws markers in `marker_colour` (the CPU reference draws no markers).
+    #[test]
+    fn marker_colour_is_the_diffuse_hue_at_full_brightness() {
+        let light = |diffuse| Light {
+            name: "l".into(),
+            kind: LightKind::Point { position: Vec3::ZERO },
             ambient: Vec3::ONE,
-            diffuse: Vec3::ONE,
+            diffuse,
             specular: Vec3::ONE,
             k_ambient: 0.1,
             k_diffuse: 1.0,
             k_specular: 1.0,
             attenuation: [1.0, 0.09, 0.032],
             cast_shadows: false,
-            marker: false,
+            marker: true,
             shadow: LightShadow::default(),
-        }
-    }
-
-    // If this fails, lights fall off with distance differently from S1's 1/(a + b·d + c·d²).
-    #[test]
-    fn attenuation_is_the_quadratic_of_s1() {
-        let l = spot();
-        assert_eq!(l.attenuation_at(0.0), 1.0);
-        let d = 3.0f32;
-        assert!((l.attenuation_at(d) - 1.0 / (1.0 + 0.09 * d + 0.032 * d * d)).abs() < 1e-7);
-        let sun = Light { kind: LightKind::Directional { direction: Vec3::NEG_Y }, ..spot() };
-        assert_eq!(sun.attenuation_at(1e6), 1.0, "directional lights are not attenuated");
-    }
-
-    // If this fails, the spot cone has a hard edge or the wrong extent (S3): full inside the
-    // inner angle, nothing outside the outer angle, a smooth monotonic step between.
-    #[test]
-    fn spot_falloff_is_smooth_between_inner_and_outer() {
-        let l = spot();
-        let at = |deg: f32| {
-            let a = deg.to_radians();
-            l.spot_factor(Vec3::new(a.sin(), -a.cos(), 0.0))
         };
-        assert_eq!(at(0.0), 1.0);
-        assert_eq!(at(19.9), 1.0);
-        assert_eq!(at(30.1), 0.0);
-        let mut last = 1.0;
-        for tenth in 200..=300 {
-            let f = at(tenth as f32 / 10.0);
-            assert!(f <= last + 1e-6, "monotonic at {}°", tenth as f32 / 10.0);
-            last = f;
-        }
-        // Smoothstep: zero slope at both ends, half way at the middle of the cosines.
-        assert!(at(20.2) > 0.99 && at(29.8) < 0.01);
+        assert_eq!(light(Vec3::new(4.0, 2.0, 1.0)).marker_colour(), Vec3::new(1.0, 0.5, 0.25));
+        assert_eq!(light(Vec3::new(0.2, 0.1, 0.0)).marker_colour(), Vec3::new(1.0, 0.5, 0.0));
+        assert_eq!(light(Vec3::ZERO).marker_colour(), Vec3::ONE, "a black light's marker is white, not NaN");
     }
 }

@@ -1041,16 +1041,7 @@ mod tests {
     use std::path::PathBuf;
 
     fn testdata() -> Option<PathBuf> {
-        let dir = std::env::var_os("ASHLIGHT_TESTDATA")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata")));
-        let obj = dir.join("obj");
-        if obj.is_dir() {
-            Some(obj)
-        } else {
-            println!("skipped: external corpus not found at {}", obj.display());
-            None
-        }
+        crate::testing::corpus("obj")
     }
 
     fn parse(text: &str) -> Result<Mesh, InputError> {

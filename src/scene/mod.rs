@@ -137,3 +137,26 @@ impl Scene {
         material.model.unwrap_or(self.shading)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // If this fails, the opaque/blended split moved: alpha 1 is opaque (S9: drawn in the opaque
+    // pass, casting an opaque shadow) and anything below it, however close, is blended.
+    #[test]
+    fn alpha_one_is_opaque_and_anything_below_is_transparent() {
+        let m = |alpha| Material {
+            name: "m".into(),
+            diffuse: ColourSource::Constant(Vec3::ONE),
+            specular: ColourSource::Constant(Vec3::ONE),
+            shininess: 1.0,
+            alpha,
+            model: None,
+        };
+        assert!(!m(1.0).is_transparent());
+        for alpha in [0.0, 0.2, 0.999, 1.0 - f32::EPSILON] {
+            assert!(m(alpha).is_transparent(), "alpha {alpha}");
+        }
+    }
+}

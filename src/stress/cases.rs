@@ -536,6 +536,11 @@ pub(super) fn alpha_scene() -> Result<Scene, String> {
     Ok(scene)
 }
 
+/// The smallest difference between the opaque and the blended path's image of the alpha scene:
+/// the opaque shadow keeps half the ambient term (S10's reduce), the blended one transmits almost
+/// nothing at alpha 0.999, so the shadowed ground differs by about half the ambient term there.
+const ALPHA_PATH_DIFFERENCE: f32 = 0.01;
+
 pub(super) fn alpha_check(probe: &mut Probe<'_>, scene: &Scene, image: &RenderedImage) -> Result<String, String> {
     let mut without = scene.clone();
     without.objects.pop();
@@ -544,7 +549,9 @@ pub(super) fn alpha_check(probe: &mut Probe<'_>, scene: &Scene, image: &Rendered
     if d0 > 1e-3 {
         return Err(format!("alpha 0: the image differs from the scene without the sphere by up to {d0:.4}"));
     }
-    // Alpha 1 is opaque: the same material as an explicit opaque one must give the same image.
+    // Alpha 1 is opaque. Comparing it with another alpha-1 material proves nothing on its own (if
+    // alpha 1 were taken as transparent, both would be), so the blended path's own mark, S10's
+    // darker shadow just below alpha 1, must be absent from it (checked below).
     let mut one = scene.clone();
     one.materials[1].alpha = 1.0;
     let opaque_one = probe.render(&one)?;
@@ -565,6 +572,11 @@ pub(super) fn alpha_check(probe: &mut Probe<'_>, scene: &Scene, image: &Rendered
     almost.materials[1].alpha = 0.999;
     let blended = probe.render(&almost)?;
     let d_almost = max_difference(&blended, &reference);
+    if d_almost < ALPHA_PATH_DIFFERENCE {
+        return Err(format!(
+            "alpha 1 renders like alpha 0.999 (max |Δ| {d_almost:.4} < {ALPHA_PATH_DIFFERENCE}): it took the blended path"
+        ));
+    }
     Ok(format!(
         "alpha 0 vs no sphere: max |Δ| {d0:.1e}; alpha 1 vs opaque: {d1:.1e}; (alpha 0.999 vs opaque: {d_almost:.3}, S10's shadow)"
     ))

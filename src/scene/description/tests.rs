@@ -679,7 +679,7 @@ fn default_scene_has_s4_values() {
 fn default_scene_loads_when_assets_are_real() {
     let files = assets::EmbeddedFiles::default_assets();
     if files.files().iter().any(|(_, bytes)| bytes.is_empty()) {
-        eprintln!("skipped: embedded models/textures are still empty placeholders");
+        crate::testing::skip("embedded models/textures are still empty placeholders");
         return;
     }
     let scene = default_scene().map_err(|e| e.to_string());
