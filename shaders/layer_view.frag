@@ -3,7 +3,9 @@
 // array, fitted to the window, shown as linear distance from the light: white at the light, black
 // at the far plane and where nothing was drawn (the mapping of `ashlight render --debug-shadow`).
 // Reversed depth is tiny far from the light, so raw depth would look black almost everywhere.
-layout(set = 0, binding = 0) uniform sampler2DArray shadow_depth;
+#include "depth.glsl"
+
+layout(set = SET_PRESENT, binding = BINDING_PRESENT_IMAGE) uniform sampler2DArray layer_depth;
 layout(push_constant) uniform LayerPush {
     // The layer's rectangle on screen in pixels: x, y, width, height.
     vec4 rect;
@@ -24,10 +26,10 @@ void main() {
     int side = max(pc.layer.y, 1);
     // Nearest texel: every texel's depth is shown as stored, with no filtering across edges.
     ivec2 texel = clamp(ivec2(uv * float(side)), ivec2(0), ivec2(side - 1));
-    float z = texelFetch(shadow_depth, ivec3(texel, pc.layer.x), 0).r;
+    float z = texelFetch(layer_depth, ivec3(texel, pc.layer.x), 0).r;
     float near = pc.range.x;
     float far = pc.range.y;
-    float distance = pc.range.z > 0.5 ? near * far / max(z * (far - near) + near, 1e-30) : far - z * (far - near);
+    float distance = depth_to_distance(z, near, far, pc.range.z > 0.5);
     float v = clamp(1.0 - distance / far, 0.0, 1.0);
     out_colour = vec4(vec3(v), 1.0);
 }

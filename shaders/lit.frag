@@ -6,6 +6,7 @@
 #include "specialisation.glsl"
 #include "lighting.glsl"
 #ifdef SHADOWS
+#include "depth.glsl"
 #include "shadow.glsl"
 #endif
 

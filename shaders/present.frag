@@ -1,7 +1,7 @@
 #version 450
 // Copies the resolved linear HDR image to the sRGB swapchain; the hardware encodes to sRGB once
 // (S13). Values are clamped to [0, 1] here, as the PNG writer does on the CPU.
-layout(set = 0, binding = 0) uniform sampler2D resolved;
+layout(set = SET_PRESENT, binding = BINDING_PRESENT_IMAGE) uniform sampler2D resolved;
 layout(location = 0) out vec4 out_colour;
 
 void main() {

@@ -3,11 +3,7 @@
 // A = (1 - α)² and B = c_t·α·(1 - α). Blending (src·1 + dst·src.a for rgb, dst·src.a for alpha)
 // composes the layers in the order they are drawn, nearest the light first:
 // (A, B) <- (a·A, a·B + b).
-layout(push_constant) uniform ShadowPush {
-    mat4 model;
-    vec4 colour;
-    uvec4 view;
-} sp;
+#include "shadow_pass.glsl"
 
 layout(location = 0) out vec4 out_transmittance;
 

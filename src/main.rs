@@ -50,7 +50,7 @@ struct SizeArgs {
 #[derive(Args, Debug, Clone, Default)]
 struct ShadowArgs {
     /// Shadow filter for every light: hard, pcf3, pcf5, pcf7, poisson, pcss.
-    #[arg(long, value_name = "NAME", value_parser = parse_filter)]
+    #[arg(long, value_name = "NAME", value_parser = str::parse::<ashlight::scene::ShadowFilter>)]
     filter: Option<ashlight::scene::ShadowFilter>,
     /// Side of each shadow-map layer in texels.
     #[arg(long, value_name = "TEXELS", value_parser = clap::value_parser!(u32).range(16..=8192))]
@@ -89,19 +89,6 @@ impl SkipArgs {
     fn skips(&self) -> ashlight::render::plan::Skips {
         self.skip_off.iter().fold(ashlight::render::plan::Skips::ALL, |s, n| s.without(n).unwrap_or(s))
     }
-}
-
-fn parse_filter(name: &str) -> Result<ashlight::scene::ShadowFilter, String> {
-    use ashlight::scene::ShadowFilter::*;
-    Ok(match name {
-        "hard" => Hard,
-        "pcf3" => Pcf { size: 3 },
-        "pcf5" => Pcf { size: 5 },
-        "pcf7" => Pcf { size: 7 },
-        "poisson" => Poisson,
-        "pcss" => Pcss,
-        _ => return Err(format!("unknown filter `{name}` (hard, pcf3, pcf5, pcf7, poisson, pcss)")),
-    })
 }
 
 impl ShadowArgs {
@@ -354,28 +341,11 @@ fn render(
         // Reversed depth is tiny far from the light; show linear distance instead:
         // white at the light, black at the far plane (and where nothing was drawn).
         let plan = headless.renderer.shadow_plan().cloned().unwrap_or_default();
-        let opaque = plan.layers.len() as u32;
-        let view_layer = if layer < opaque {
-            layer as usize
-        } else {
-            plan.layers.iter().position(|l| l.transparent == Some(layer - opaque)).unwrap_or(0)
-        };
-        let (near, far, perspective) = plan.layers.get(view_layer).map_or((0.0, 1.0, false), |l| {
-            (
-                l.view.near,
-                l.view.far,
-                matches!(l.view.projection, ashlight::render::light_views::Projection::Perspective { .. }),
-            )
-        });
+        let view = plan.depth_layer_view(layer).map(|l| l.view);
         let rgba: Vec<f32> = depth
             .iter()
             .flat_map(|&z| {
-                let distance = if perspective {
-                    near * far / (z * (far - near) + near).max(1e-30)
-                } else {
-                    far - z * (far - near)
-                };
-                let v = (1.0 - distance / far).clamp(0.0, 1.0);
+                let v = view.map_or(0.0, |view| (1.0 - view.distance_at_depth(z) / view.far).clamp(0.0, 1.0));
                 [v, v, v, 1.0]
             })
             .collect();
@@ -487,7 +457,8 @@ fn reference(
 ) -> anyhow::Result<()> {
     // Fail on a bad output name or size before the (long) render.
     ashlight::output::OutputFormat::from_path(output)?;
-    const MAX_SIDE: u32 = 16384;
+    // The reference has no device limit, only the renderer's own largest side.
+    use ashlight::render::headless::MAX_SIDE;
     if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
         bail!("image size {width}×{height}: each side must be in 1..={MAX_SIDE}");
     }

@@ -4,14 +4,7 @@
 // plane) and the comparison sampler returns 1 where the fragment is at least as near as the
 // stored depth: 1 = lit.
 
-struct ShadowView {
-    mat4 view_proj;
-    vec4 params;  // x: texel world size at distance 1 (perspective) or texel size (orthographic),
-                  // y: 1 perspective / 0 orthographic, z: near, w: far
-    vec4 layers;  // x: depth layer, y: transparent depth layer (-1: none), z: uv scale, w: normal offset (texels)
-    vec4 extra;   // x: light radius (world; directional: tan of the angular radius), y: resolution,
-                  // z: transmittance colour layer
-};
+#include "shadow_view.glsl"
 
 layout(std430, set = SET_SHADOW, binding = BINDING_SHADOW_VIEWS) readonly buffer ShadowViewData {
     ShadowView shadow_views[];
@@ -22,9 +15,9 @@ layout(set = SET_SHADOW, binding = BINDING_SHADOW_DEPTH) uniform sampler2DArray 
 layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray transmittance_map;
 #endif
 
-// The filter footprint never exceeds this many texels (light_views.rs MAX_FILTER_TEXELS minus
-// the bilinear tap and normal offset), so taps stay inside the view's margin.
-const float MAX_FILTER_RADIUS = 6.0;
+// The filter footprint never exceeds this many texels (constants.rs MAX_FILTER_RADIUS_TEXELS:
+// the view margin less the bilinear tap and normal offset), so taps stay inside the margin.
+const float MAX_FILTER_RADIUS = float(MAX_FILTER_RADIUS_TEXELS);
 
 // Tap i of n on a Vogel (golden-angle) disc of unit radius, rotated by `angle`. Computed rather
 // than read from a constant array: a dynamically indexed array becomes per-invocation scratch
@@ -66,12 +59,7 @@ struct ShadowCoord {
 };
 
 float view_distance(ShadowView sv, float depth) {
-    float n = sv.params.z;
-    float f = sv.params.w;
-    if (sv.params.y > 0.5) {
-        return n * f / max(depth * (f - n) + n, 1e-30);
-    }
-    return f - depth * (f - n);
+    return depth_to_distance(depth, sv.params.z, sv.params.w, sv.params.y > 0.5);
 }
 
 // World-space step `d` at the point with clip coordinates `c` (ndc = c.xyz / c.w), as a step in

@@ -161,7 +161,7 @@ pub fn markdown(run: &BenchRun) -> String {
 mod tests {
     use super::*;
     use crate::bench::metrics::ImageMetrics;
-    use crate::bench::run::{BenchOptions, PassStats};
+    use crate::bench::run::{BenchOptions, PassTiming};
     use crate::bench::sweep::{BiasPreset, SweepPoint};
     use crate::profile::Summary;
     use crate::scene::ShadowFilter;
@@ -174,7 +174,7 @@ mod tests {
             gpu_ms: Summary { median: ms, p95: ms * 1.5 },
             shadow_ms: Summary { median: ms / 2.0, p95: ms },
             frame_ms: Summary { median: ms * 2.0, p95: ms * 3.0 },
-            passes: vec![PassStats { name: "shadows", ms: Summary { median: ms / 2.0, p95: ms } }],
+            passes: vec![PassTiming { name: "shadows", ms: Summary { median: ms / 2.0, p95: ms } }],
             timed_frames: 5,
             metrics: ImageMetrics {
                 rmse: 0.1,

@@ -90,9 +90,10 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
-/// Median and 95th percentile of one pass.
+/// Median and 95th percentile of one pass's GPU time over the measured frames (the shader
+/// invocation counts of a pass are `vk::query::PassStats`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct PassStats {
+pub struct PassTiming {
     pub name: &'static str,
     pub ms: Summary,
 }
@@ -111,7 +112,7 @@ pub struct PointResult {
     pub shadow_ms: Summary,
     /// Wall time between consecutive frame submissions, ms.
     pub frame_ms: Summary,
-    pub passes: Vec<PassStats>,
+    pub passes: Vec<PassTiming>,
     /// Frames whose timestamps were read.
     pub timed_frames: usize,
     /// The GPU image against the reference.
@@ -397,7 +398,7 @@ fn measure_point(
         gpu_ms: summarise(&totals),
         shadow_ms,
         frame_ms: summarise(&frame_ms),
-        passes: per_pass.iter().map(|(name, v)| PassStats { name, ms: summarise(v) }).collect(),
+        passes: per_pass.iter().map(|(name, v)| PassTiming { name, ms: summarise(v) }).collect(),
         timed_frames: totals.len(),
         metrics,
         pareto: false,

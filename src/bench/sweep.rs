@@ -73,12 +73,7 @@ impl fmt::Display for BiasPreset {
 
 /// The filter's name on the command line and in the reports.
 pub fn filter_name(filter: ShadowFilter) -> String {
-    match filter {
-        ShadowFilter::Hard => "hard".into(),
-        ShadowFilter::Pcf { size } => format!("pcf{size}"),
-        ShadowFilter::Poisson => "poisson".into(),
-        ShadowFilter::Pcss => "pcss".into(),
-    }
+    filter.to_string()
 }
 
 /// One point of the grid.
@@ -206,7 +201,7 @@ impl SweepSpec {
             let items = split_values(axis, values)?;
             match axis {
                 "resolution" => spec.resolutions = parse_list(axis, &items, parse_resolution)?,
-                "filter" => spec.filters = parse_list(axis, &items, parse_filter)?,
+                "filter" => spec.filters = parse_list(axis, &items, str::parse::<ShadowFilter>)?,
                 "samples" => spec.samples = parse_list(axis, &items, parse_samples)?,
                 _ => spec.biases = parse_list(axis, &items, parse_bias)?,
             }
@@ -272,18 +267,6 @@ fn parse_resolution(text: &str) -> Result<u32, String> {
         return Err(range());
     }
     Ok(value)
-}
-
-fn parse_filter(text: &str) -> Result<ShadowFilter, String> {
-    Ok(match text.to_ascii_lowercase().as_str() {
-        "hard" => ShadowFilter::Hard,
-        "pcf3" => ShadowFilter::Pcf { size: 3 },
-        "pcf5" => ShadowFilter::Pcf { size: 5 },
-        "pcf7" => ShadowFilter::Pcf { size: 7 },
-        "poisson" => ShadowFilter::Poisson,
-        "pcss" => ShadowFilter::Pcss,
-        _ => return Err("expected one of hard, pcf3, pcf5, pcf7, poisson, pcss".into()),
-    })
 }
 
 fn parse_samples(text: &str) -> Result<u32, String> {

@@ -279,20 +279,7 @@ mod tests {
     use glam::Vec3;
 
     pub(crate) fn point_light(position: Vec3) -> Light {
-        Light {
-            name: "l".into(),
-            kind: LightKind::Point { position },
-            ambient: Vec3::new(1.0, 0.9, 0.8),
-            diffuse: Vec3::new(1.0, 0.9, 0.8),
-            specular: Vec3::new(1.0, 0.9, 0.8),
-            k_ambient: 0.125,
-            k_diffuse: 1.25,
-            k_specular: 2.375,
-            attenuation: [1.0, 0.09, 0.032],
-            cast_shadows: true,
-            marker: false,
-            shadow: Default::default(),
-        }
+        Light { cast_shadows: true, ..Light::with_defaults(LightKind::Point { position }) }
     }
 
     fn surface(position: DVec3, normal: DVec3, view: DVec3, model: ShadingModel) -> SurfacePoint {

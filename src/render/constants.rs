@@ -17,11 +17,25 @@ pub const BINDING_SHADOW_MAP: u32 = 1;
 pub const BINDING_SHADOW_DEPTH: u32 = 2;
 pub const BINDING_TRANSMITTANCE: u32 = 3;
 
+/// The shadow passes' own descriptor set: the light views, read by the vertex stage.
+pub const SET_SHADOW_PASS: u32 = 0;
+pub const BINDING_SHADOW_PASS_VIEWS: u32 = 0;
+
+/// The present passes' one image (the resolved colour, or a shadow depth layer in the layer
+/// view), sampled by the fragment stage.
+pub const SET_PRESENT: u32 = 0;
+pub const BINDING_PRESENT_IMAGE: u32 = 0;
+
 /// Shadow filters as stored in `GpuLight::cone.z`.
 pub const FILTER_HARD: u32 = 0;
 pub const FILTER_PCF: u32 = 1;
 pub const FILTER_POISSON: u32 = 2;
 pub const FILTER_PCSS: u32 = 3;
+
+/// The widest shadow filter radius in texels (PCSS's search and kernel, Poisson's disc): the
+/// view margin (`light_views::MAX_FILTER_TEXELS`, 8) less the bilinear tap and the normal offset,
+/// so every tap stays inside the margin of a point-light face or spot frustum.
+pub const MAX_FILTER_RADIUS_TEXELS: u32 = 6;
 
 /// Set 1 bindings.
 pub const BINDING_DIFFUSE_TEXTURE: u32 = 0;
@@ -66,10 +80,15 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_SHADOW_MAP", BINDING_SHADOW_MAP),
     ("BINDING_SHADOW_DEPTH", BINDING_SHADOW_DEPTH),
     ("BINDING_TRANSMITTANCE", BINDING_TRANSMITTANCE),
+    ("SET_PRESENT", SET_PRESENT),
+    ("BINDING_PRESENT_IMAGE", BINDING_PRESENT_IMAGE),
+    ("SET_SHADOW_PASS", SET_SHADOW_PASS),
+    ("BINDING_SHADOW_PASS_VIEWS", BINDING_SHADOW_PASS_VIEWS),
     ("FILTER_HARD", FILTER_HARD),
     ("FILTER_PCF", FILTER_PCF),
     ("FILTER_POISSON", FILTER_POISSON),
     ("FILTER_PCSS", FILTER_PCSS),
+    ("MAX_FILTER_RADIUS_TEXELS", MAX_FILTER_RADIUS_TEXELS),
     ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
     ("MAX_LIGHTS", MAX_LIGHTS),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),

@@ -185,101 +185,191 @@ mod tests {
             .collect()
     }
 
-    const LIT_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.frag.spv"));
-    const LIT_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.vert.spv"));
-
-    // If this fails, the GLSL `Push` block and `PushConstants` disagree: draws would read the
-    // wrong material or transform.
-    #[test]
-    fn push_constants_match_glsl() {
-        let blocks = member_offsets(LIT_FRAG);
-        let push = &blocks["Push"];
-        let expected = [
-            ("model", offset_of!(PushConstants, model)),
-            ("diffuse", offset_of!(PushConstants, diffuse)),
-            ("specular", offset_of!(PushConstants, specular)),
-            ("flags", offset_of!(PushConstants, flags)),
-        ];
-        for (name, offset) in expected {
-            let glsl = push.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name} in Push"));
-            assert_eq!(glsl.1 as usize, offset, "Push.{name}");
+    /// Every descriptor a SPIR-V module declares: name -> (set, binding, kind). The name is the
+    /// block's type name for buffers (`FrameData`), the variable's for images (`shadow_map`);
+    /// kind is "uniform" (a Block in Uniform storage), "storage" (a BufferBlock, or StorageBuffer
+    /// storage) or "image" (UniformConstant). Decoded: OpName (5), OpTypePointer (32),
+    /// OpVariable (59), OpDecorate (71) with Block (2), BufferBlock (3), Binding (33) and
+    /// DescriptorSet (34).
+    fn resources(spirv: &[u8]) -> HashMap<String, (u32, u32, &'static str)> {
+        let words: Vec<u32> = spirv.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
+        let string = |w: &[u32]| -> String {
+            let bytes: Vec<u8> = w.iter().flat_map(|x| x.to_le_bytes()).take_while(|&b| b != 0).collect();
+            String::from_utf8_lossy(&bytes).into_owned()
+        };
+        let (mut names, mut pointers, mut variables) = (HashMap::new(), HashMap::new(), Vec::new());
+        let (mut sets, mut bindings, mut blocks) = (HashMap::new(), HashMap::new(), HashMap::new());
+        let mut i = 5;
+        while i < words.len() {
+            let count = (words[i] >> 16) as usize;
+            let ins = &words[i..i + count];
+            match (words[i] & 0xffff, ins.get(2)) {
+                (5, _) => drop(names.insert(ins[1], string(&ins[2..]))),
+                (32, _) => drop(pointers.insert(ins[1], ins[3])),
+                (59, _) => variables.push((ins[1], ins[2], ins[3])),
+                (71, Some(34)) => drop(sets.insert(ins[1], ins[3])),
+                (71, Some(33)) => drop(bindings.insert(ins[1], ins[3])),
+                (71, Some(&d @ (2 | 3))) => drop(blocks.insert(ins[1], d)),
+                _ => {}
+            }
+            i += count.max(1);
         }
-        assert_eq!(size_of::<PushConstants>(), 112);
-        assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
+        variables
+            .into_iter()
+            .filter_map(|(pointer, id, storage)| {
+                let (set, binding) = (*sets.get(&id)?, *bindings.get(&id)?);
+                let pointee = pointers.get(&pointer).copied().unwrap_or_default();
+                let (name, kind) = match (storage, blocks.get(&pointee)) {
+                    (0, _) => (names.get(&id)?.clone(), "image"),
+                    (12, _) | (_, Some(3)) => (names.get(&pointee)?.clone(), "storage"),
+                    _ => (names.get(&pointee)?.clone(), "uniform"),
+                };
+                Some((name, (set, binding, kind)))
+            })
+            .collect()
     }
 
-    // If this fails, the per-frame uniform block is laid out differently on the two sides.
-    #[test]
-    fn frame_uniforms_match_glsl() {
-        let blocks = member_offsets(LIT_VERT);
-        let frame = &blocks["FrameData"];
-        let expected = [
-            ("view_proj", offset_of!(FrameUniforms, view_proj)),
-            ("eye", offset_of!(FrameUniforms, eye)),
-            ("counts", offset_of!(FrameUniforms, counts)),
-            ("shading", offset_of!(FrameUniforms, shading)),
-        ];
-        for (name, offset) in expected {
-            let glsl = frame.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
-            assert_eq!(glsl.1 as usize, offset, "FrameData.{name}");
-        }
+    /// Every shader build.rs compiled (variants included), by file name.
+    fn compiled_shaders() -> Vec<(String, Vec<u8>)> {
+        let mut shaders: Vec<_> = std::fs::read_dir(env!("OUT_DIR"))
+            .expect("OUT_DIR")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "spv"))
+            .map(|p| {
+                let name = p.file_name().unwrap_or_default().to_string_lossy().into_owned();
+                (name, std::fs::read(&p).expect("a compiled shader"))
+            })
+            .collect();
+        shaders.sort();
+        shaders
     }
 
-    // If this fails, lights would be read with the wrong stride or fields from the storage buffer.
+    // If this fails, a shader declares a descriptor at a set, binding or type that the Rust side
+    // (constants.rs, the descriptor set layouts built from it) does not write there: the draw
+    // would read another resource, or validation would fail on the first frame using it. Every
+    // compiled shader is checked, and a resource missing from the table fails too, so a new one
+    // must be added here with its constants.
     #[test]
-    fn light_struct_matches_glsl() {
-        let blocks = member_offsets(LIT_FRAG);
-        let light = &blocks["Light"];
-        let expected = [
-            ("position", offset_of!(GpuLight, position)),
-            ("direction", offset_of!(GpuLight, direction)),
-            ("ambient", offset_of!(GpuLight, ambient)),
-            ("diffuse", offset_of!(GpuLight, diffuse)),
-            ("specular", offset_of!(GpuLight, specular)),
-            ("attenuation", offset_of!(GpuLight, attenuation)),
-            ("cone", offset_of!(GpuLight, cone)),
-            ("info", offset_of!(GpuLight, info)),
-        ];
-        assert_eq!(light.len(), expected.len(), "Light has {} members in GLSL", light.len());
-        for (name, offset) in expected {
-            let glsl = light.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
-            assert_eq!(glsl.1 as usize, offset, "Light.{name}");
-        }
-        // std430 array stride = struct size rounded to 16.
-        assert_eq!(size_of::<GpuLight>() % 16, 0);
-    }
-
-    const LIT_SHADOW_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_shadow.frag.spv"));
-    const SHADOW_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv"));
-
-    // If this fails, light views would be read with the wrong stride or fields, in the main pass
-    // or in the shadow pass.
-    #[test]
-    fn shadow_view_matches_glsl() {
-        for (spirv, block) in [(LIT_SHADOW_FRAG, "ShadowView"), (SHADOW_VERT, "ShadowViewMatrix")] {
-            let blocks = member_offsets(spirv);
-            let view = &blocks[block];
-            let expected = [
-                ("view_proj", offset_of!(GpuShadowView, view_proj)),
-                ("params", offset_of!(GpuShadowView, params)),
-                ("layers", offset_of!(GpuShadowView, layers)),
-                ("extra", offset_of!(GpuShadowView, extra)),
-            ];
-            assert_eq!(view.len(), expected.len());
-            for (name, offset) in expected {
-                let glsl = view.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
-                assert_eq!(glsl.1 as usize, offset, "{block}.{name}");
+    fn every_shader_declares_its_descriptors_where_the_constants_put_them() {
+        use crate::render::constants::*;
+        let expected: HashMap<&str, (u32, u32, &str)> = [
+            ("FrameData", (SET_FRAME, BINDING_FRAME_UBO, "uniform")),
+            ("LightData", (SET_FRAME, BINDING_LIGHTS, "storage")),
+            ("LightIndexData", (SET_FRAME, BINDING_LIGHT_INDICES, "storage")),
+            ("diffuse_texture", (SET_MATERIAL, BINDING_DIFFUSE_TEXTURE, "image")),
+            ("specular_texture", (SET_MATERIAL, BINDING_SPECULAR_TEXTURE, "image")),
+            ("ShadowViewData", (SET_SHADOW, BINDING_SHADOW_VIEWS, "storage")),
+            ("shadow_map", (SET_SHADOW, BINDING_SHADOW_MAP, "image")),
+            ("shadow_depth", (SET_SHADOW, BINDING_SHADOW_DEPTH, "image")),
+            ("transmittance_map", (SET_SHADOW, BINDING_TRANSMITTANCE, "image")),
+            ("ShadowPassViews", (SET_SHADOW_PASS, BINDING_SHADOW_PASS_VIEWS, "storage")),
+            ("resolved", (SET_PRESENT, BINDING_PRESENT_IMAGE, "image")),
+            ("layer_depth", (SET_PRESENT, BINDING_PRESENT_IMAGE, "image")),
+        ]
+        .into_iter()
+        .collect();
+        let shaders = compiled_shaders();
+        assert!(shaders.len() >= 14, "{} compiled shaders", shaders.len());
+        let mut seen = 0;
+        for (file, spirv) in &shaders {
+            for (name, got) in resources(spirv) {
+                let want = expected.get(name.as_str()).unwrap_or_else(|| panic!("{file}: {name} is not in the table"));
+                assert_eq!(got, *want, "{file}: {name} (set, binding, kind)");
+                seen += 1;
             }
         }
-        let push = &member_offsets(SHADOW_VERT)["ShadowPush"];
-        for (name, offset) in [
-            ("model", offset_of!(ShadowPush, model)),
-            ("colour", offset_of!(ShadowPush, colour)),
-            ("view", offset_of!(ShadowPush, view)),
-        ] {
-            let glsl = push.iter().find(|m| m.0 == name).unwrap_or_else(|| panic!("member {name}"));
-            assert_eq!(glsl.1 as usize, offset, "ShadowPush.{name}");
+        assert!(seen >= 40, "only {seen} descriptors found: is the decoder still reading them?");
+    }
+
+    // If this fails, a shader's copy of an interface block (they come from one include, but a
+    // shader could declare its own) disagrees with its Rust twin: checked in every compiled
+    // shader that has the block.
+    #[test]
+    fn every_shader_copy_of_a_block_matches_its_rust_twin() {
+        let twins: [(&str, Vec<(&str, usize)>); 5] = [
+            (
+                "Push",
+                vec![
+                    ("model", offset_of!(PushConstants, model)),
+                    ("diffuse", offset_of!(PushConstants, diffuse)),
+                    ("specular", offset_of!(PushConstants, specular)),
+                    ("flags", offset_of!(PushConstants, flags)),
+                ],
+            ),
+            (
+                "FrameData",
+                vec![
+                    ("view_proj", offset_of!(FrameUniforms, view_proj)),
+                    ("eye", offset_of!(FrameUniforms, eye)),
+                    ("counts", offset_of!(FrameUniforms, counts)),
+                    ("shading", offset_of!(FrameUniforms, shading)),
+                ],
+            ),
+            (
+                "Light",
+                vec![
+                    ("position", offset_of!(GpuLight, position)),
+                    ("direction", offset_of!(GpuLight, direction)),
+                    ("ambient", offset_of!(GpuLight, ambient)),
+                    ("diffuse", offset_of!(GpuLight, diffuse)),
+                    ("specular", offset_of!(GpuLight, specular)),
+                    ("attenuation", offset_of!(GpuLight, attenuation)),
+                    ("cone", offset_of!(GpuLight, cone)),
+                    ("info", offset_of!(GpuLight, info)),
+                ],
+            ),
+            (
+                "ShadowView",
+                vec![
+                    ("view_proj", offset_of!(GpuShadowView, view_proj)),
+                    ("params", offset_of!(GpuShadowView, params)),
+                    ("layers", offset_of!(GpuShadowView, layers)),
+                    ("extra", offset_of!(GpuShadowView, extra)),
+                ],
+            ),
+            (
+                "ShadowPush",
+                vec![
+                    ("model", offset_of!(ShadowPush, model)),
+                    ("colour", offset_of!(ShadowPush, colour)),
+                    ("view", offset_of!(ShadowPush, view)),
+                ],
+            ),
+        ];
+        let mut found: HashMap<&str, Vec<String>> = HashMap::new();
+        for (file, spirv) in compiled_shaders() {
+            let blocks = member_offsets(&spirv);
+            for (block, members) in &twins {
+                let Some(glsl) = blocks.get(*block) else { continue };
+                found.entry(block).or_default().push(file.clone());
+                let glsl: Vec<(&str, usize)> = glsl.iter().map(|(n, o)| (n.as_str(), *o as usize)).collect();
+                assert_eq!(&glsl, members, "{file}: {block} (member, offset)");
+            }
         }
+        // Blocks that a shader uses must be found in it (an unused block is compiled out).
+        let has = |block: &str, file: &str| found.get(block).is_some_and(|f| f.iter().any(|x| x == file));
+        for file in ["lit.frag.spv", "lit_shadow.frag.spv", "lit_textured_shadow_transmit.frag.spv"] {
+            assert!(has("Push", file) && has("Light", file), "{file}: {found:?}");
+        }
+        for file in ["lit_shadow.frag.spv", "shadow.vert.spv", "shadow_layered.vert.spv"] {
+            assert!(has("ShadowView", file), "{file}: ShadowView not found");
+        }
+        for file in ["shadow.vert.spv", "shadow_layered.vert.spv", "transmit.frag.spv"] {
+            assert!(has("ShadowPush", file), "{file}: ShadowPush not found");
+        }
+        assert!(has("FrameData", "lit.vert.spv"));
+    }
+
+    // If this fails, a Rust interface struct changed size: push constants past the guaranteed
+    // 128 bytes, or a storage-buffer element whose std430 stride (a multiple of 16) the array
+    // indexing in the shaders would not match.
+    #[test]
+    fn interface_structs_have_the_sizes_the_shaders_assume() {
+        assert_eq!(size_of::<PushConstants>(), 112);
+        assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
+        assert_eq!(size_of::<GpuLight>() % 16, 0);
+        assert_eq!(size_of::<GpuShadowView>() % 16, 0);
     }
 
     // If this fails, the vertex attributes would read garbage.

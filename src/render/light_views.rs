@@ -51,6 +51,16 @@ pub struct LightView {
 }
 
 impl LightView {
+    /// Distance from the light along the view axis of a depth stored in this view's map
+    /// (reversed Z: 1 at `near`, 0 at `far`); `depth_to_distance` in shaders/include/depth.glsl.
+    pub fn distance_at_depth(&self, depth: f32) -> f32 {
+        let (n, f) = (self.near, self.far);
+        match self.projection {
+            Projection::Perspective { .. } => n * f / (depth * (f - n) + n).max(1e-30),
+            Projection::Orthographic { .. } => f - depth * (f - n),
+        }
+    }
+
     /// World size of one texel of a map of `resolution` at world point `p`.
     pub fn texel_world_at(&self, p: Vec3, resolution: u32) -> f32 {
         self.texel_world(-self.view.transform_point3(p).z, resolution)
@@ -365,6 +375,31 @@ mod tests {
         let o = orthographic_reversed(3.0, 1.0, 11.0);
         let od = |d: f32| (o * Vec4::new(0.0, 0.0, -d, 1.0)).z;
         assert!((od(1.0) - 1.0).abs() < 1e-5 && od(11.0).abs() < 1e-5);
+    }
+
+    // If this fails, the debug images and the layer view show the wrong distance for a stored
+    // depth: distance_at_depth must invert each reversed projection.
+    #[test]
+    fn distance_at_depth_inverts_the_projections() {
+        let view = |projection, proj: Mat4| LightView {
+            light: 0,
+            face: 0,
+            view: Mat4::IDENTITY,
+            view_proj: proj,
+            projection,
+            near: 0.5,
+            far: 20.0,
+            origin: Vec3::ZERO,
+        };
+        let p = view(Projection::Perspective { fov_rad: 1.0 }, perspective_reversed(1.0, 0.5, 20.0));
+        let o = view(Projection::Orthographic { width: 6.0 }, orthographic_reversed(3.0, 0.5, 20.0));
+        for d in [0.5f32, 0.7, 2.0, 5.0, 19.0, 20.0] {
+            for v in [p, o] {
+                let c = v.view_proj * Vec4::new(0.0, 0.0, -d, 1.0);
+                let back = v.distance_at_depth(c.z / c.w);
+                assert!((back - d).abs() < 1e-3 * d, "{:?}: {d} -> {back}", v.projection);
+            }
+        }
     }
 
     // If this fails, the culling range is wrong: at the range the contribution must be half an

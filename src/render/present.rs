@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::constants::{BINDING_PRESENT_IMAGE, SET_PRESENT};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_image};
 use crate::vk::frame::FRAMES_IN_FLIGHT;
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport};
@@ -209,7 +210,7 @@ impl Present {
     pub fn record(&self, cmd: vk::CommandBuffer, slot: usize, resolved: vk::ImageView, framebuffer: &Framebuffer) {
         let d = &self.device.raw;
         let set = self.sets[slot % self.sets.len()];
-        write_image(&self.device, set, 0, resolved, self.sampler.raw);
+        write_image(&self.device, set, BINDING_PRESENT_IMAGE, resolved, self.sampler.raw);
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.pass.raw)
             .framebuffer(framebuffer.raw)
@@ -218,7 +219,7 @@ impl Present {
             d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
             set_viewport(&self.device, cmd, framebuffer.extent);
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, 0, &[set], &[]);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, SET_PRESENT, &[set], &[]);
             d.cmd_draw(cmd, 3, 1, 0, 0);
             d.cmd_end_render_pass(cmd);
         }
@@ -242,7 +243,7 @@ impl Present {
         let Some(view) = &self.layer_view else { return Ok(()) };
         let d = &self.device.raw;
         let set = view.sets[slot % view.sets.len()];
-        write_image(&self.device, set, 0, source.view, source.sampler);
+        write_image(&self.device, set, BINDING_PRESENT_IMAGE, source.view, source.sampler);
         let extent = framebuffer.extent;
         let rect = fit_rect((source.texels, source.texels), (extent.width, extent.height));
         let push = LayerPush {
@@ -258,7 +259,7 @@ impl Present {
             d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
             set_viewport(&self.device, cmd, extent);
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, view.pipeline.raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, view.layout.raw, 0, &[set], &[]);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, view.layout.raw, SET_PRESENT, &[set], &[]);
             d.cmd_push_constants(cmd, view.layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, bytemuck::bytes_of(&push));
             d.cmd_draw(cmd, 3, 1, 0, 0);
             d.cmd_end_render_pass(cmd);
@@ -271,7 +272,7 @@ impl Present {
 fn sampler_sets(device: &Arc<Device>) -> Result<(DescriptorSetLayout, DescriptorPool, Vec<vk::DescriptorSet>)> {
     let set_layout = DescriptorSetLayout::new(
         device,
-        &[binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
+        &[binding(BINDING_PRESENT_IMAGE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
     )?;
     let n = FRAMES_IN_FLIGHT as u32;
     let pool = DescriptorPool::new(

@@ -19,9 +19,6 @@ pub struct GpuMesh {
     pub vertices: Buffer,
     pub indices: Buffer,
     pub index_count: u32,
-    /// Object-space bounding sphere, for sorting (and culling, later).
-    pub centre: Vec3,
-    pub radius: f32,
 }
 
 impl GpuMesh {
@@ -39,12 +36,6 @@ impl GpuMesh {
         // An empty mesh still gets valid (tiny) buffers; it just draws nothing.
         let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 32] } else { bytemuck::cast_slice(&vertices) };
         let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
-        let (lo, hi) = mesh
-            .positions
-            .iter()
-            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-        let centre = if mesh.positions.is_empty() { Vec3::ZERO } else { (lo + hi) * 0.5 };
-        let radius = mesh.positions.iter().map(|p| p.distance(centre)).fold(0.0f32, f32::max);
         Ok(Self {
             vertices: upload_buffer(
                 device,
@@ -59,8 +50,6 @@ impl GpuMesh {
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?,
             index_count: mesh.indices.len() as u32,
-            centre,
-            radius,
         })
     }
 
@@ -107,7 +96,6 @@ pub struct SceneGpu {
     /// `Some` for materials with at least one texture.
     pub material_sets: Vec<Option<vk::DescriptorSet>>,
     pub lights: Buffer,
-    pub light_count: u32,
     _pool: Option<DescriptorPool>,
     _textures: Vec<GpuTexture>,
     _white: Option<GpuTexture>,
@@ -197,7 +185,6 @@ impl SceneGpu {
             .enumerate()
             .map(|(i, l)| GpuLight::from_light(l, shadow_info.get(i).copied().unwrap_or_default()))
             .collect();
-        let light_count = gpu_lights.len() as u32;
         if gpu_lights.is_empty() {
             // A storage buffer cannot be empty; the shader reads none of it (count 0).
             gpu_lights.push(bytemuck::Zeroable::zeroed());
@@ -210,7 +197,6 @@ impl SceneGpu {
             marker_mesh,
             material_sets,
             lights,
-            light_count,
             _pool: pool,
             _textures: textures,
             _white: white,

@@ -56,6 +56,47 @@ pub enum ShadowFilter {
     Pcss,
 }
 
+impl ShadowFilter {
+    /// Every filter, in the order the viewer's F key cycles them, each with its one name (the
+    /// command line's, the reports' and the scene format's).
+    pub const ALL: [(ShadowFilter, &'static str); 6] = [
+        (ShadowFilter::Hard, "hard"),
+        (ShadowFilter::Pcf { size: 3 }, "pcf3"),
+        (ShadowFilter::Pcf { size: 5 }, "pcf5"),
+        (ShadowFilter::Pcf { size: 7 }, "pcf7"),
+        (ShadowFilter::Poisson, "poisson"),
+        (ShadowFilter::Pcss, "pcss"),
+    ];
+
+    /// The next filter in `ALL`, after the last the first.
+    pub fn next(self) -> ShadowFilter {
+        let i = Self::ALL.iter().position(|(f, _)| *f == self).map_or(0, |i| i + 1);
+        Self::ALL[i % Self::ALL.len()].0
+    }
+}
+
+impl std::fmt::Display for ShadowFilter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match Self::ALL.iter().find(|(filter, _)| filter == self) {
+            Some((_, name)) => f.write_str(name),
+            // A PCF size the scene format does not offer (only built in code).
+            None => write!(f, "{self:?}"),
+        }
+    }
+}
+
+impl std::str::FromStr for ShadowFilter {
+    type Err = String;
+
+    /// A filter by name, ignoring ASCII case.
+    fn from_str(text: &str) -> Result<Self, String> {
+        Self::ALL.iter().find(|(_, name)| name.eq_ignore_ascii_case(text)).map(|(f, _)| *f).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|(_, n)| *n).collect();
+            format!("unknown filter `{text}` (expected one of {})", names.join(", "))
+        })
+    }
+}
+
 /// The default filter, PCF 5: on the Pareto front of (time, FLIP error) in every bench scene at
 /// 1024² and 4× MSAA, and faster than Poisson with no more error in four of six (docs/ACCURACY.md).
 impl Default for ShadowFilter {
@@ -87,6 +128,30 @@ pub struct LightShadow {
 }
 
 impl Light {
+    /// A light of `kind` with S4's defaults (the seed's warm white (1.0, 0.9, 0.8) for every
+    /// colour, strengths 0.125 / 1.25 / 2.375, attenuation (1, 0.09, 0.032)), no shadow and no
+    /// marker: what a scene file's light is before its keys apply, and the tests' and stress
+    /// suite's light.
+    pub fn with_defaults(kind: LightKind) -> Light {
+        use super::description::{DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_STRENGTHS};
+        let colour = Vec3::from_array(DEFAULT_LIGHT_COLOUR);
+        let [k_ambient, k_diffuse, k_specular] = DEFAULT_STRENGTHS;
+        Light {
+            name: "light".into(),
+            kind,
+            ambient: colour,
+            diffuse: colour,
+            specular: colour,
+            k_ambient,
+            k_diffuse,
+            k_specular,
+            attenuation: DEFAULT_ATTENUATION,
+            cast_shadows: false,
+            marker: false,
+            shadow: LightShadow::default(),
+        }
+    }
+
     pub fn position(&self) -> Option<Vec3> {
         match self.kind {
             LightKind::Directional { .. } => None,
@@ -126,5 +191,26 @@ mod tests {
         assert_eq!(light(Vec3::new(4.0, 2.0, 1.0)).marker_colour(), Vec3::new(1.0, 0.5, 0.25));
         assert_eq!(light(Vec3::new(0.2, 0.1, 0.0)).marker_colour(), Vec3::new(1.0, 0.5, 0.0));
         assert_eq!(light(Vec3::ZERO).marker_colour(), Vec3::ONE, "a black light's marker is white, not NaN");
+    }
+
+    // If this fails, a filter's name does not round-trip (the command line, the bench reports and
+    // the viewer would disagree), or the F key skips a filter.
+    #[test]
+    fn filter_names_round_trip_and_next_cycles_every_filter() {
+        for (filter, name) in ShadowFilter::ALL {
+            assert_eq!(filter.to_string(), name);
+            assert_eq!(name.parse::<ShadowFilter>(), Ok(filter));
+            assert_eq!(name.to_ascii_uppercase().parse::<ShadowFilter>(), Ok(filter));
+        }
+        let e = "pcf4".parse::<ShadowFilter>().expect_err("unknown");
+        assert!(e.contains("pcf4") && e.contains("hard, pcf3, pcf5, pcf7, poisson, pcss"), "{e}");
+        let mut f = ShadowFilter::Hard;
+        let mut seen = Vec::new();
+        for _ in 0..ShadowFilter::ALL.len() {
+            seen.push(f);
+            f = f.next();
+        }
+        assert_eq!(f, ShadowFilter::Hard, "back to the first after the last");
+        assert_eq!(seen, ShadowFilter::ALL.map(|(f, _)| f));
     }
 }

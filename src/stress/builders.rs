@@ -22,20 +22,7 @@ pub(super) fn material(name: &str, colour: Vec3, alpha: f32) -> Material {
 
 /// SPEC S4's light colour and strengths.
 pub(super) fn lamp(kind: LightKind, shadows: bool) -> Light {
-    Light {
-        name: "light".into(),
-        kind,
-        ambient: Vec3::new(1.0, 0.9, 0.8),
-        diffuse: Vec3::new(1.0, 0.9, 0.8),
-        specular: Vec3::new(1.0, 0.9, 0.8),
-        k_ambient: 0.125,
-        k_diffuse: 1.25,
-        k_specular: 2.375,
-        attenuation: [1.0, 0.09, 0.032],
-        cast_shadows: shadows,
-        marker: false,
-        shadow: Default::default(),
-    }
+    Light { cast_shadows: shadows, ..Light::with_defaults(kind) }
 }
 
 /// Red channel of a light's unshadowed ambient term on a grey 0.4 surface (S1): 1·0.125·0.4.

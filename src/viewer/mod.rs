@@ -465,18 +465,10 @@ impl ApplicationHandler for App {
                         KeyCode::Escape => event_loop.exit(),
                         KeyCode::KeyR => state.control.reset(),
                         KeyCode::KeyF => {
-                            use crate::scene::ShadowFilter::*;
-                            let next = match self.scene.shadows.filter {
-                                Hard => Pcf { size: 3 },
-                                Pcf { size: 3 } => Pcf { size: 5 },
-                                Pcf { size: 5 } => Pcf { size: 7 },
-                                Pcf { .. } => Poisson,
-                                Poisson => Pcss,
-                                Pcss => Hard,
-                            };
+                            let next = self.scene.shadows.filter.next();
                             self.scene.shadows.filter = next;
                             // Lights that override the filter keep their own.
-                            println!("shadow filter: {next:?}");
+                            println!("shadow filter: {next}");
                             if let Err(e) = state.rebuild(&self.scene) {
                                 self.fail(event_loop, e);
                             }

@@ -81,22 +81,14 @@ pub fn material(name: &str, colour: Vec3, alpha: f32) -> Material {
     }
 }
 
+/// S4's light, but with three different colours, so a term that took another's colour (specular
+/// lit with the diffuse colour, say) changes the image.
 pub fn light(kind: LightKind) -> Light {
     Light {
-        name: "light".into(),
-        kind,
-        // Three different colours, so a term that took another's colour (specular lit with the
-        // diffuse colour, say) changes the image.
         ambient: Vec3::new(0.7, 0.85, 1.0),
         diffuse: Vec3::new(1.0, 0.9, 0.8),
         specular: Vec3::new(0.8, 1.0, 0.6),
-        k_ambient: 0.125,
-        k_diffuse: 1.25,
-        k_specular: 2.375,
-        attenuation: [1.0, 0.09, 0.032],
-        cast_shadows: false,
-        marker: false,
-        shadow: Default::default(),
+        ..Light::with_defaults(kind)
     }
 }
 

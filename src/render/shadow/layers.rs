@@ -16,8 +16,6 @@ pub const TRANSMITTANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
 /// Default Poisson radius in texels.
 pub const POISSON_RADIUS_TEXELS: f32 = 2.5;
-/// The widest PCSS filter radius in texels (`MAX_FILTER_RADIUS` in shadow.glsl).
-pub const MAX_FILTER_RADIUS: f32 = 6.0;
 
 /// One layer to render: a light view and how to render it.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,11 +26,6 @@ pub struct ShadowLayer {
     pub size: u32,
     /// Index among transparent layers, for views that see a transparent caster.
     pub transparent: Option<u32>,
-    /// How far (texels) the light's filter reads from the centre tap. A tap r texels away on a
-    /// receiver sloped against the light sees the receiver's own depth change by r × slope; the
-    /// shader's receiver-plane bias follows that slope per tap (shadow.glsl `receiver_plane`), so
-    /// this no longer widens the rasteriser's slope bias (it did, at the cost of peter-panning).
-    pub filter_extent: f32,
     /// Largest depth bias (depth units, ≥ 0) the rasteriser may add to this layer's casters: the
     /// slope-scaled bias of a surface at `BIAS_CLAMP_DEGREES` to the light at the nearest caster
     /// distance (see `bias_clamp`). Applied where the device has `depthBiasClamp`.
@@ -236,14 +229,6 @@ pub fn plan_with_boxes(scene: &Scene, boxes: &[(Vec3, Vec3)]) -> ShadowPlan {
             ShadowFilter::Poisson => (FILTER_POISSON, POISSON_RADIUS_TEXELS),
             ShadowFilter::Pcss => (FILTER_PCSS, 0.0),
         };
-        // The farthest texel centre a filter compares against: its radius, plus one texel for
-        // the bilinear footprint of each comparison tap.
-        let filter_extent = match filter {
-            ShadowFilter::Hard => 0.0,
-            ShadowFilter::Pcf { size } => (size.clamp(1, 7) / 2) as f32 + 1.0,
-            ShadowFilter::Poisson => POISSON_RADIUS_TEXELS + 1.0,
-            ShadowFilter::Pcss => MAX_FILTER_RADIUS + 1.0,
-        };
         let scale =
             if light.shadow.resolution_scale > 0.0 { light.shadow.resolution_scale.clamp(0.0625, 1.0) } else { 1.0 };
         let size_texels = ((resolution as f32 * scale) as u32).max(16);
@@ -263,7 +248,7 @@ pub fn plan_with_boxes(scene: &Scene, boxes: &[(Vec3, Vec3)]) -> ShadowPlan {
             let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
             let nearest = nearest_caster(&v, boxes, |i| scene.objects[i].casts_shadows);
             let bias_clamp = bias_clamp(&v, size_texels, &bias, nearest);
-            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, filter_extent, bias_clamp });
+            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, bias_clamp });
         }
     }
     plan

@@ -163,7 +163,7 @@ impl Shadows {
 
         let pass_set_layout = DescriptorSetLayout::new(
             device,
-            &[binding(0, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX)],
+            &[binding(BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX)],
         )?;
         let pool = DescriptorPool::new(
             device,
@@ -175,7 +175,7 @@ impl Shadows {
         )?;
         let sets = pool.allocate(&[pass_set_layout.raw, main_layout.raw])?;
         let (pass_set, main_set) = (sets[0], sets[1]);
-        write_buffer(device, pass_set, 0, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
+        write_buffer(device, pass_set, BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
         write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
         crate::vk::descriptors::write_image(device, main_set, BINDING_SHADOW_MAP, depth.array_view.raw, compare.raw);
         crate::vk::descriptors::write_image(device, main_set, BINDING_SHADOW_DEPTH, depth.array_view.raw, raw.raw);
@@ -539,7 +539,7 @@ impl Shadows {
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
                 self.pipeline_layout.raw,
-                0,
+                SET_SHADOW_PASS,
                 &[self.pass_set],
                 &[],
             );
