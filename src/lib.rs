@@ -1,6 +1,7 @@
 //! ashlight: a low-level Vulkan renderer on ash. See docs/ARCHITECTURE.md for the map of rooms.
 
 pub mod bench;
+pub mod cli;
 pub mod output;
 pub mod profile;
 pub mod reference;

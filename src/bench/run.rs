@@ -55,6 +55,15 @@ pub struct BenchOptions {
     pub save_images: bool,
 }
 
+impl BenchOptions {
+    /// The image size a sweep uses unless told otherwise: 256×256 on a CPU device such as
+    /// lavapipe (which renders on the same cores as the reference, so it is kept small), else
+    /// 1280×720.
+    pub fn default_size(device: &crate::vk::Device) -> (u32, u32) {
+        if device.info.device_type == ash::vk::PhysicalDeviceType::CPU { (256, 256) } else { (1280, 720) }
+    }
+}
+
 /// A scene to bench, with the name its output files carry.
 #[derive(Clone, Debug)]
 pub struct BenchScene {

@@ -107,6 +107,20 @@ impl ShadowPlan {
         self.layers.iter().filter(|l| rendered(l)).map(|l| 1 + u32::from(l.transparent.is_some())).sum()
     }
 
+    /// Depth layer `layer`'s stored depths as an RGBA image of linear distance from its light
+    /// (the mapping of `render --debug-shadow` and the viewer's layer view): white at the light,
+    /// black at the far plane and where nothing was drawn; black past the last layer.
+    pub fn layer_as_distance(&self, layer: u32, depth: &[f32]) -> Vec<f32> {
+        let view = self.depth_layer_view(layer).map(|l| l.view);
+        depth
+            .iter()
+            .flat_map(|&z| {
+                let v = view.map_or(0.0, |view| (1.0 - view.distance_at_depth(z) / view.far).clamp(0.0, 1.0));
+                [v, v, v, 1.0]
+            })
+            .collect()
+    }
+
     /// The view that rendered depth layer `layer` (an opaque layer, or the transparent-depth layer
     /// of a view that sees transparent casters); `None` past the last depth layer.
     pub fn depth_layer_view(&self, layer: u32) -> Option<&ShadowLayer> {

@@ -1,0 +1,30 @@
+//! `ashlight plan`: what a frame draws and culls, the lights shaded, the shadow layers and the
+//! shader variants, computed on the CPU without a device.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{SizeArgs, SkipArgs, load};
+use crate::render::plan::{FramePlan, SceneBounds};
+
+#[derive(Args, Debug)]
+pub(super) struct PlanArgs {
+    scene: Option<PathBuf>,
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    skips: SkipArgs,
+}
+
+pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
+    let scene = load(args.scene.as_deref())?;
+    let aspect = args.size.width as f32 / args.size.height.max(1) as f32;
+    let bounds = SceneBounds::new(&scene);
+    println!("{}", FramePlan::build(&scene, &scene.camera, aspect, &bounds, args.skips.skips()));
+    let shadow_plan = crate::render::shadow::plan(&scene);
+    println!("{}", crate::render::Features::of(&shadow_plan));
+    println!("{}", crate::render::specialisation::Specialisation::of(&scene, &shadow_plan));
+    print!("{shadow_plan}");
+    Ok(())
+}

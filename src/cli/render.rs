@@ -1,0 +1,112 @@
+//! `ashlight render`: one frame headless to PNG or EXR, or one shadow layer (`--debug-shadow`),
+//! or one light's visibility (`--visibility`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::bail;
+use clap::Args;
+
+use super::{GpuArgs, ShadowArgs, SizeArgs, SkipArgs, check_validation, headless_device, load};
+use crate::render::headless::Headless;
+
+#[derive(Args, Debug)]
+pub(super) struct RenderArgs {
+    /// Scene file (TOML); the embedded default scene when omitted.
+    scene: Option<PathBuf>,
+    /// Output file: .png or .exr.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    size: SizeArgs,
+    /// Write depth layer N of the shadow-map array instead of the image (white = near the light).
+    #[arg(long, value_name = "LAYER")]
+    debug_shadow: Option<u32>,
+    /// Write light LIGHT's shadow visibility instead of the image: s̃ in red, s̃_t in green,
+    /// inside the shadow frustum in blue; one sample per pixel, no markers (for `compare --shadow`).
+    #[arg(long, value_name = "LIGHT", conflicts_with = "debug_shadow")]
+    visibility: Option<usize>,
+    #[command(flatten)]
+    shadows: ShadowArgs,
+    #[command(flatten)]
+    skips: SkipArgs,
+}
+
+impl RenderArgs {
+    /// What `ashlight` without a subcommand renders where there is no display.
+    pub(super) fn of_default_scene(output: PathBuf, size: SizeArgs) -> Self {
+        RenderArgs {
+            scene: None,
+            output,
+            size,
+            debug_shadow: None,
+            visibility: None,
+            shadows: ShadowArgs::default(),
+            skips: SkipArgs::default(),
+        }
+    }
+}
+
+pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
+    let (output, size) = (args.output.as_path(), &args.size);
+    // Fail on a bad output name, or a folder that is not there, before any work is done.
+    crate::output::OutputFormat::from_path(output)?;
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("{}: the output folder `{}` does not exist", output.display(), dir.display());
+    }
+    let mut scene = load(args.scene.as_deref())?;
+    args.shadows.apply(&mut scene);
+    if let Some(light) = args.visibility {
+        crate::bench::visibility::check_light(&scene, light)?;
+        let device = headless_device(gpu)?;
+        let rgba = crate::bench::visibility::gpu_visibility(&device, &scene, size.width, size.height, light)?;
+        check_validation(&device)?;
+        crate::output::write_image(output, size.width, size.height, &rgba)?;
+        println!("wrote the GPU visibility of light {light} ({}×{}) to {}", size.width, size.height, output.display());
+        return Ok(());
+    }
+    let device = headless_device(gpu)?;
+    let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
+    headless.renderer.skips = args.skips.skips();
+    let image = headless.render(&scene, &scene.camera)?;
+    if let Some(layer) = args.debug_shadow {
+        return write_shadow_layer(&mut headless, layer, output, &device);
+    }
+    let bad = image.non_finite_count();
+    if bad > 0 {
+        bail!("{bad} non-finite values in the rendered image (a renderer bug); nothing written");
+    }
+    // The error names the output file itself.
+    crate::output::write_image(output, image.width, image.height, &image.rgba)?;
+    check_validation(&device)?;
+    println!(
+        "wrote {} ({}×{}, {} from {})",
+        output.display(),
+        image.width,
+        image.height,
+        device.info.name,
+        scene.source
+    );
+    Ok(())
+}
+
+/// `--debug-shadow LAYER`: the layer as linear distance from its light (reversed depth is tiny
+/// far from the light): white at the light, black at the far plane and where nothing was drawn.
+fn write_shadow_layer(
+    headless: &mut Headless,
+    layer: u32,
+    output: &Path,
+    device: &crate::vk::Device,
+) -> anyhow::Result<()> {
+    let layers = headless.renderer.shadow_plan().map_or(0, |p| p.depth_layers());
+    let Some((side, depth)) = headless.renderer.read_shadow_layer(layer)? else {
+        bail!("--debug-shadow {layer}: the scene has {layers} shadow layer(s) (`ashlight plan` lists them)");
+    };
+    let plan = headless.renderer.shadow_plan().cloned().unwrap_or_default();
+    let rgba = plan.layer_as_distance(layer, &depth);
+    crate::output::write_image(output, side, side, &rgba)?;
+    check_validation(device)?;
+    println!("wrote shadow layer {layer} of {layers} ({side}×{side}) to {}", output.display());
+    Ok(())
+}
