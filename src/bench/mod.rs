@@ -10,6 +10,7 @@ pub mod metrics;
 pub mod pareto;
 pub mod plot;
 pub mod report;
+pub mod results;
 pub mod run;
 pub mod sweep;
 pub mod visibility;
@@ -20,5 +21,6 @@ pub use metrics::{
     shadow_errors,
 };
 pub use pareto::pareto_front;
-pub use run::{BenchOptions, BenchRun, BenchScene, PointResult, load_bench_scene, run_bench};
+pub use results::{BenchOptions, BenchRun, PassTiming, PointResult};
+pub use run::{BenchScene, load_bench_scene, run_bench};
 pub use sweep::{BiasPreset, SweepPoint, SweepSpec};

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::run::{BenchRun, PointResult};
+use super::results::{BenchRun, PointResult};
 use super::sweep::filter_name;
 
 /// The columns of `bench.csv`, in order.
@@ -161,7 +161,7 @@ pub fn markdown(run: &BenchRun) -> String {
 mod tests {
     use super::*;
     use crate::bench::metrics::ImageMetrics;
-    use crate::bench::run::{BenchOptions, PassTiming};
+    use crate::bench::results::{BenchOptions, PassTiming};
     use crate::bench::sweep::{BiasPreset, SweepPoint};
     use crate::profile::Summary;
     use crate::scene::ShadowFilter;

@@ -24,7 +24,7 @@ pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
     println!("{}", FramePlan::build(&scene, &scene.camera, aspect, &bounds, args.skips.skips()));
     let shadow_plan = crate::render::shadow::plan(&scene);
     println!("{}", crate::render::Features::of(&shadow_plan));
-    println!("{}", crate::render::specialisation::Specialisation::of(&scene, &shadow_plan));
+    println!("{}", crate::render::specialisation::Specialisation::of(&scene, &shadow_plan.light_info));
     print!("{shadow_plan}");
     Ok(())
 }

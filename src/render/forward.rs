@@ -6,39 +6,12 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::constants::*;
-use super::gpu_types::{PushConstants, Vertex};
+use super::gpu_types::{PushConstants, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::specialisation::Specialisation;
 use super::{DrawContext, Shaders};
 use crate::scene::{ColourSource, Scene, ShadingModel};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::vk::{Device, Result};
-
-pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 1] = [vk::VertexInputBindingDescription {
-    binding: 0,
-    stride: std::mem::size_of::<Vertex>() as u32,
-    input_rate: vk::VertexInputRate::VERTEX,
-}];
-
-pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
-    vk::VertexInputAttributeDescription {
-        location: LOCATION_POSITION,
-        binding: 0,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: std::mem::offset_of!(Vertex, position) as u32,
-    },
-    vk::VertexInputAttributeDescription {
-        location: LOCATION_NORMAL,
-        binding: 0,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: std::mem::offset_of!(Vertex, normal) as u32,
-    },
-    vk::VertexInputAttributeDescription {
-        location: LOCATION_UV,
-        binding: 0,
-        format: vk::Format::R32G32_SFLOAT,
-        offset: std::mem::offset_of!(Vertex, uv) as u32,
-    },
-];
 
 /// A lit pipeline: `lit.vert` with the plain or textured fragment shader.
 pub fn lit_pipeline(

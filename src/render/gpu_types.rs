@@ -2,11 +2,11 @@
 //! `#[repr(C)]` + bytemuck structs. `tests` below reads the compiled SPIR-V and checks every
 //! member offset and block size against these structs, so the two sides cannot drift apart.
 
+use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 
 use super::constants::*;
-use crate::scene::{Light, LightKind};
 
 /// One vertex, interleaved: what `lit.vert` reads.
 #[repr(C)]
@@ -16,6 +16,35 @@ pub struct Vertex {
     pub normal: [f32; 3],
     pub uv: [f32; 2],
 }
+
+/// How `Vertex` is read: one interleaved buffer at binding 0, attributes at the `LOCATION_*`
+/// of `constants.rs`.
+pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 1] = [vk::VertexInputBindingDescription {
+    binding: 0,
+    stride: std::mem::size_of::<Vertex>() as u32,
+    input_rate: vk::VertexInputRate::VERTEX,
+}];
+
+pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
+    vk::VertexInputAttributeDescription {
+        location: LOCATION_POSITION,
+        binding: 0,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: std::mem::offset_of!(Vertex, position) as u32,
+    },
+    vk::VertexInputAttributeDescription {
+        location: LOCATION_NORMAL,
+        binding: 0,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: std::mem::offset_of!(Vertex, normal) as u32,
+    },
+    vk::VertexInputAttributeDescription {
+        location: LOCATION_UV,
+        binding: 0,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: std::mem::offset_of!(Vertex, uv) as u32,
+    },
+];
 
 /// `FrameData` (std140, set 0 binding 0).
 #[repr(C)]
@@ -99,37 +128,6 @@ impl FrameUniforms {
             eye: v4(eye, 1.0),
             counts: [light_count, 0, 0, 0],
             shading: [reduce, 0.0, 0.0, 0.0],
-        }
-    }
-}
-
-impl GpuLight {
-    /// Colours and strengths are kept apart: light through a transparent object changes the colour
-    /// before the strength applies (S9).
-    pub fn from_light(light: &Light, shadow: LightShadowInfo) -> Self {
-        let [a, b, c] = light.attenuation;
-        let (position, direction, kind, cone) = match light.kind {
-            LightKind::Directional { direction } => (Vec3::ZERO, direction, LIGHT_DIRECTIONAL, [0.0; 4]),
-            LightKind::Point { position } => (position, Vec3::ZERO, LIGHT_POINT, [0.0; 4]),
-            LightKind::Spot { position, direction, inner_deg, outer_deg } => (
-                position,
-                direction,
-                LIGHT_SPOT,
-                [outer_deg.to_radians().cos(), inner_deg.to_radians().cos(), 0.0, 0.0],
-            ),
-        };
-        let mut cone = cone;
-        cone[2] = shadow.filter as f32;
-        cone[3] = shadow.filter_size;
-        Self {
-            position: v4(position, 1.0),
-            direction: v4(direction, 0.0),
-            ambient: v4(light.ambient, light.k_ambient),
-            diffuse: v4(light.diffuse, light.k_diffuse),
-            specular: v4(light.specular, light.k_specular),
-            attenuation: [a, b, c, super::light_views::light_range(light)],
-            cone,
-            info: [kind, shadow.first_view, shadow.view_count, 0],
         }
     }
 }

@@ -10,7 +10,7 @@
 
 use glam::{DVec3, Mat4, Vec3};
 
-use super::shadow::object_aabb;
+use super::bounds::Aabb;
 use crate::scene::{Camera, Light, LightKind, Scene};
 
 /// Faces of a point light, in the order the shader picks them by major axis: +X, −X, +Y, −Y, +Z, −Z.
@@ -115,24 +115,6 @@ pub fn light_range(light: &Light) -> f32 {
     }
 }
 
-/// Bounding sphere (centre, radius) of every object in world space.
-pub fn scene_bounds(scene: &Scene) -> (Vec3, f32) {
-    sphere_of(scene_box(scene))
-}
-
-/// The sphere around a box (a unit sphere at the origin for an empty box).
-pub fn sphere_of((lo, hi): (Vec3, Vec3)) -> (Vec3, f32) {
-    if lo.x > hi.x {
-        return (Vec3::ZERO, 1.0);
-    }
-    ((lo + hi) * 0.5, ((hi - lo) * 0.5).length().max(1e-6))
-}
-
-/// The box around per-object boxes (empty, lo > hi, for none).
-pub fn union_box(boxes: &[(Vec3, Vec3)]) -> (Vec3, Vec3) {
-    boxes.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), b| (lo.min(b.0), hi.max(b.1)))
-}
-
 fn up_for(dir: Vec3) -> Vec3 {
     if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y }
 }
@@ -143,7 +125,8 @@ pub fn cube_face_fov(resolution: u32, margin_texels: f32) -> f32 {
     2.0 * (1.0 + 2.0 * margin_texels / resolution as f32).atan()
 }
 
-/// The views of light `index` for a map of `resolution` texels; `bounds` is `scene_bounds(scene)`
+/// The views of light `index` for a map of `resolution` texels; `bounds` is the scene's sphere
+/// (`SceneBounds::scene_sphere`)
 /// (computed once by the caller for all lights: it walks every vertex).
 pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32)) -> Vec<LightView> {
     let light = &scene.lights[index];
@@ -206,13 +189,6 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
     }
 }
 
-/// Axis-aligned bounds (lo, hi) of every object in world space; an empty scene gives an empty box
-/// (lo > hi).
-pub fn scene_box(scene: &Scene) -> (Vec3, Vec3) {
-    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
-    union_box(&boxes)
-}
-
 /// The fitted box's centre moves in steps of this many texels: a camera move re-renders a
 /// directional map at most once per step, for a margin of half a step on each side.
 pub const FIT_SNAP_TEXELS: f32 = 4.0;
@@ -230,7 +206,7 @@ pub fn views_for_camera(
     index: usize,
     resolution: u32,
     bounds: (Vec3, f32),
-    scene_box: (Vec3, Vec3),
+    scene_box: Aabb,
     camera: &Camera,
     aspect: f32,
 ) -> Vec<LightView> {
@@ -288,8 +264,8 @@ fn orthographic_view(light: usize, eye: Vec3, direction: Vec3, half: f32, radius
 /// frustum's near and side planes, a far plane at the box's farthest corner (the camera's own far
 /// plane is at infinity) and the box's six faces, as the points where three of its planes meet.
 /// Empty when the camera sees nothing of the box.
-pub fn visible_region(camera: &Camera, aspect: f32, scene_box: (Vec3, Vec3)) -> Vec<DVec3> {
-    let (lo, hi) = (scene_box.0.as_dvec3(), scene_box.1.as_dvec3());
+pub fn visible_region(camera: &Camera, aspect: f32, scene_box: Aabb) -> Vec<DVec3> {
+    let (lo, hi) = (scene_box.lo.as_dvec3(), scene_box.hi.as_dvec3());
     if lo.x > hi.x || aspect.is_nan() || aspect <= 0.0 {
         return Vec::new();
     }
@@ -463,9 +439,10 @@ mod tests {
 
     fn sun_views(scene: &Scene, camera: &Camera) -> (LightView, LightView) {
         let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
-        let bounds = scene_bounds(scene);
-        let whole = views_of(scene, sun, 1024, bounds)[0];
-        let fitted = views_for_camera(scene, sun, 1024, bounds, scene_box(scene), camera, 16.0 / 9.0)[0];
+        let bounds = crate::render::bounds::SceneBounds::new(scene);
+        let whole = views_of(scene, sun, 1024, bounds.scene_sphere())[0];
+        let fitted =
+            views_for_camera(scene, sun, 1024, bounds.scene_sphere(), bounds.scene_box(), camera, 16.0 / 9.0)[0];
         (whole, fitted)
     }
 

@@ -6,8 +6,8 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 
 use super::DrawContext;
-use super::forward::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::gpu_types::PushConstants;
+use super::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use crate::scene::Scene;
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::vk::{Device, Result};

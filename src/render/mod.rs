@@ -2,6 +2,7 @@
 //! scene's GPU data and pipelines and records one frame: it consumes a `FramePlan` and draws it
 //! into `Targets`. Headless rendering (`headless`) and the viewer (`crate::viewer`) both use it.
 
+pub mod bounds;
 pub mod constants;
 pub mod forward;
 pub mod gpu_types;
@@ -251,7 +252,7 @@ impl Renderer {
         let bounds = SceneBounds::new(scene);
         let shadow_plan = shadow::plan_with_boxes(scene, &bounds.objects);
         let features = Features::of(&shadow_plan);
-        let specialisation = Specialisation::of(scene, &shadow_plan);
+        let specialisation = Specialisation::of(scene, &shadow_plan.light_info);
         // Every binding of a bound set is written: the transmittance binding exists only when
         // the scene has transmittance layers (lavapipe also reads all bindings of a bound set).
         let mut shadow_bindings = vec![

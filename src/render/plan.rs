@@ -7,8 +7,9 @@ use std::fmt;
 
 use glam::{Mat4, Vec3};
 
+use super::bounds::Aabb;
+pub use super::bounds::SceneBounds;
 use super::light_views::light_range;
-use super::shadow::{aabb_outside, object_aabb};
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
 
 /// The work-skipping decisions of the plan, each of which can be turned off.
@@ -53,26 +54,6 @@ impl Default for Skips {
     }
 }
 
-/// What the plan needs to know about the scene that does not change from frame to frame:
-/// computed once per scene (it walks every vertex).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SceneBounds {
-    /// World-space axis-aligned box of each object (empty box for an empty mesh).
-    pub objects: Vec<(Vec3, Vec3)>,
-}
-
-impl SceneBounds {
-    pub fn new(scene: &Scene) -> Self {
-        Self { objects: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect() }
-    }
-
-    /// Centre of object `i`'s box (its transform's translation when the mesh is empty).
-    pub fn centre(&self, scene: &Scene, i: usize) -> Vec3 {
-        let (lo, hi) = self.objects[i];
-        if lo.x > hi.x { scene.objects[i].transform.transform_point3(Vec3::ZERO) } else { (lo + hi) * 0.5 }
-    }
-}
-
 #[derive(Clone, Debug, PartialEq)]
 pub struct FramePlan {
     /// Opaque objects in view, front to back (early depth rejects what is hidden behind them).
@@ -108,8 +89,7 @@ impl FramePlan {
         let mut transparent: Vec<(f32, usize)> = Vec::new();
         let mut culled_objects = Vec::new();
         for (i, o) in scene.objects.iter().enumerate() {
-            let (lo, hi) = bounds.objects[i];
-            if skips.object_culling && aabb_outside(view_proj, lo, hi) {
+            if skips.object_culling && bounds.objects[i].outside(view_proj) {
                 culled_objects.push(i);
                 continue;
             }
@@ -136,7 +116,7 @@ impl FramePlan {
                 }
             };
             let out_of_view = match reach {
-                Some((p, r)) if r.is_finite() => aabb_outside(view_proj, p - Vec3::splat(r), p + Vec3::splat(r)),
+                Some((p, r)) if r.is_finite() => Aabb::around(p, r).outside(view_proj),
                 _ => false,
             };
             if skips.light_culling && out_of_view {

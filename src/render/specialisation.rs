@@ -10,7 +10,7 @@ use std::fmt;
 use ash::vk;
 
 use super::constants::*;
-use super::shadow::ShadowPlan;
+use super::gpu_types::LightShadowInfo;
 use crate::scene::{LightKind, Scene};
 
 /// The masks one scene's lit pipelines are specialised with (bit `LIGHT_*`, bit `FILTER_*`).
@@ -32,8 +32,9 @@ impl Specialisation {
     /// Everything enabled: what the shader's default constants mean.
     pub const ALL: Self = Self { light_kinds: ALL_LIGHT_KINDS, shadow_filters: ALL_SHADOW_FILTERS };
 
-    /// The kinds of `scene`'s lights and the filters of the lights `plan` gives shadow layers.
-    pub fn of(scene: &Scene, plan: &ShadowPlan) -> Self {
+    /// The kinds of `scene`'s lights and the filters of the lights that have shadow views
+    /// (`ShadowPlan::light_info`, one entry per light).
+    pub fn of(scene: &Scene, shadow_info: &[LightShadowInfo]) -> Self {
         let light_kinds = scene
             .lights
             .iter()
@@ -44,7 +45,7 @@ impl Specialisation {
             })
             .fold(0, |mask, kind| mask | 1 << kind);
         let shadow_filters =
-            plan.light_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
+            shadow_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
         Self { light_kinds, shadow_filters }
     }
 
@@ -94,7 +95,7 @@ mod tests {
     }
 
     fn of(scene: &Scene) -> Specialisation {
-        Specialisation::of(scene, &shadow::plan(scene))
+        Specialisation::of(scene, &shadow::plan(scene).light_info)
     }
 
     const D: u32 = 1 << LIGHT_DIRECTIONAL;

@@ -9,7 +9,8 @@ use glam::Vec3;
 
 use super::constants::*;
 use super::gpu_types::{GpuLight, LightShadowInfo, Vertex};
-use crate::scene::{ColourSource, Mesh, Scene, primitives};
+use super::light_views::light_range;
+use crate::scene::{ColourSource, Light, LightKind, Mesh, Scene, primitives};
 use crate::vk::commands::{upload_buffer, upload_image};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, write_image};
 use crate::vk::image::ImageDesc;
@@ -202,5 +203,38 @@ impl SceneGpu {
             _white: white,
             _sampler: sampler,
         })
+    }
+}
+
+/// A light as the shaders read it (`Light` in interface.glsl): here rather than beside the layout
+/// in gpu_types.rs because it needs the light's range, a decision of light_views.rs.
+impl GpuLight {
+    /// Colours and strengths are kept apart: light through a transparent object changes the colour
+    /// before the strength applies (S9).
+    pub fn from_light(light: &Light, shadow: LightShadowInfo) -> Self {
+        let [a, b, c] = light.attenuation;
+        let (position, direction, kind, cone) = match light.kind {
+            LightKind::Directional { direction } => (Vec3::ZERO, direction, LIGHT_DIRECTIONAL, [0.0; 4]),
+            LightKind::Point { position } => (position, Vec3::ZERO, LIGHT_POINT, [0.0; 4]),
+            LightKind::Spot { position, direction, inner_deg, outer_deg } => (
+                position,
+                direction,
+                LIGHT_SPOT,
+                [outer_deg.to_radians().cos(), inner_deg.to_radians().cos(), 0.0, 0.0],
+            ),
+        };
+        let mut cone = cone;
+        cone[2] = shadow.filter as f32;
+        cone[3] = shadow.filter_size;
+        Self {
+            position: glam::Vec4::from((position, 1.0)).to_array(),
+            direction: glam::Vec4::from((direction, 0.0)).to_array(),
+            ambient: glam::Vec4::from((light.ambient, light.k_ambient)).to_array(),
+            diffuse: glam::Vec4::from((light.diffuse, light.k_diffuse)).to_array(),
+            specular: glam::Vec4::from((light.specular, light.k_specular)).to_array(),
+            attenuation: [a, b, c, light_range(light)],
+            cone,
+            info: [kind, shadow.first_view, shadow.view_count, 0],
+        }
     }
 }

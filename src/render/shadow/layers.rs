@@ -4,11 +4,12 @@
 //! each layer's bias and bias clamp, the caster culling tests, and the views as the GPU reads them.
 
 use ash::vk;
-use glam::{Mat4, Vec3, Vec4};
+use glam::Vec3;
 
+use crate::render::bounds::{Aabb, SceneBounds};
 use crate::render::constants::*;
 use crate::render::gpu_types::{GpuShadowView, LightShadowInfo};
-use crate::render::light_views::{LightView, Projection, sphere_of, union_box, views_of};
+use crate::render::light_views::{LightView, Projection, views_of};
 use crate::scene::{LightKind, Scene, ShadowBias, ShadowFilter};
 
 pub const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -64,12 +65,13 @@ pub fn bias_clamp(view: &LightView, size: u32, bias: &ShadowBias, nearest: f32) 
 }
 
 /// The smallest view-axis distance (≥ the near plane) of any box corner in `boxes` that the view sees.
-pub(super) fn nearest_caster(view: &LightView, boxes: &[(Vec3, Vec3)], casts: impl Fn(usize) -> bool) -> f32 {
+pub(super) fn nearest_caster(view: &LightView, boxes: &[Aabb], casts: impl Fn(usize) -> bool) -> f32 {
     let mut nearest = view.far;
-    for (i, &(lo, hi)) in boxes.iter().enumerate() {
-        if !casts(i) || aabb_outside(view.view_proj, lo, hi) {
+    for (i, b) in boxes.iter().enumerate() {
+        if !casts(i) || b.outside(view.view_proj) {
             continue;
         }
+        let (lo, hi) = (b.lo, b.hi);
         for k in 0..8 {
             let p = Vec3::new(
                 if k & 1 == 0 { lo.x } else { hi.x },
@@ -166,39 +168,6 @@ impl std::fmt::Display for ShadowPlan {
     }
 }
 
-/// World-space AABB of object `i`.
-pub fn object_aabb(scene: &Scene, i: usize) -> (Vec3, Vec3) {
-    let o = &scene.objects[i];
-    let mut lo = Vec3::splat(f32::MAX);
-    let mut hi = Vec3::splat(f32::MIN);
-    for p in &scene.meshes[o.mesh].positions {
-        let w = o.transform.transform_point3(*p);
-        lo = lo.min(w);
-        hi = hi.max(w);
-    }
-    (lo, hi)
-}
-
-/// True when the box lies entirely outside one clip plane of `view_proj` (conservative cull).
-pub fn aabb_outside(view_proj: Mat4, lo: Vec3, hi: Vec3) -> bool {
-    if lo.x > hi.x {
-        return true;
-    }
-    let corners: Vec<Vec4> = (0..8)
-        .map(|i| {
-            let p = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            view_proj * p.extend(1.0)
-        })
-        .collect();
-    let planes: [fn(Vec4) -> bool; 6] =
-        [|c| c.x < -c.w, |c| c.x > c.w, |c| c.y < -c.w, |c| c.y > c.w, |c| c.z < 0.0, |c| c.z > c.w];
-    planes.iter().any(|outside| corners.iter().all(|c| outside(*c)))
-}
-
 pub(super) fn is_transparent_caster(scene: &Scene, i: usize) -> bool {
     let o = &scene.objects[i];
     o.casts_shadows && scene.materials[o.material].is_transparent()
@@ -211,26 +180,25 @@ pub(super) fn is_opaque_caster(scene: &Scene, i: usize) -> bool {
 
 /// Which layers the scene needs: lights that cast shadows and have a caster in some view.
 pub fn plan(scene: &Scene) -> ShadowPlan {
-    let boxes: Vec<(Vec3, Vec3)> = (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect();
-    plan_with_boxes(scene, &boxes)
+    plan_with_boxes(scene, &SceneBounds::new(scene).objects)
 }
 
-/// `plan`, from each object's world box (`object_aabb`) computed once by the caller.
-pub fn plan_with_boxes(scene: &Scene, boxes: &[(Vec3, Vec3)]) -> ShadowPlan {
+/// `plan`, from each object's world box (`SceneBounds::objects`) computed once by the caller.
+pub fn plan_with_boxes(scene: &Scene, boxes: &[Aabb]) -> ShadowPlan {
     let resolution = scene.shadows.resolution.max(16);
     let mut plan = ShadowPlan {
         resolution,
         light_info: vec![LightShadowInfo::default(); scene.lights.len()],
         ..Default::default()
     };
-    let bounds = sphere_of(union_box(boxes));
+    let bounds = Aabb::union_of(boxes).sphere();
     for (li, light) in scene.lights.iter().enumerate() {
         if !light.cast_shadows {
             continue;
         }
         let views = views_of(scene, li, resolution, bounds);
         let sees = |v: &LightView, pred: &dyn Fn(usize) -> bool| {
-            (0..scene.objects.len()).any(|i| pred(i) && !aabb_outside(v.view_proj, boxes[i].0, boxes[i].1))
+            (0..scene.objects.len()).any(|i| pred(i) && !boxes[i].outside(v.view_proj))
         };
         // A light with no caster in any of its views needs no layer and no pass (S21).
         if !views.iter().any(|v| sees(v, &|i| scene.objects[i].casts_shadows)) {

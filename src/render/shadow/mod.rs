@@ -22,10 +22,11 @@ use ash::vk;
 use glam::Vec3;
 use gpu_allocator::MemoryLocation;
 
+use super::bounds::Aabb;
 use super::constants::*;
-use super::forward::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::gpu_types::{GpuShadowView, ShadowPush};
-use super::light_views::{LightView, sphere_of, union_box, views_for_camera};
+use super::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::light_views::{LightView, views_for_camera};
 use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
@@ -58,14 +59,14 @@ pub struct Shadows {
     views: Buffer,
     /// The scene's bounding sphere and box, for refitting directional boxes to the camera.
     scene_sphere: (Vec3, f32),
-    scene_box: (Vec3, Vec3),
+    scene_box: Aabb,
     _samplers: Vec<Sampler>,
     /// The non-comparison sampler of `BINDING_SHADOW_DEPTH` (owned by `_samplers`).
     depth_sampler: vk::Sampler,
     pub plan: ShadowPlan,
     /// World-space bounds of every object, computed once: culling casters per view must not walk
     /// every vertex every frame.
-    bounds: Vec<(Vec3, Vec3)>,
+    bounds: Vec<Aabb>,
     device: Arc<Device>,
 }
 
@@ -75,7 +76,7 @@ impl Shadows {
         device: &Arc<Device>,
         scene: &Scene,
         plan: ShadowPlan,
-        bounds: Vec<(Vec3, Vec3)>,
+        bounds: Vec<Aabb>,
         main_layout: &DescriptorSetLayout,
     ) -> Result<Option<Self>> {
         if plan.is_empty() {
@@ -308,8 +309,8 @@ impl Shadows {
             depth_pass,
             transmit_pass,
             views: views_buffer,
-            scene_sphere: sphere_of(union_box(&bounds)),
-            scene_box: union_box(&bounds),
+            scene_sphere: Aabb::union_of(&bounds).sphere(),
+            scene_box: Aabb::union_of(&bounds),
             depth_sampler: raw.raw,
             _samplers: vec![compare, raw, colour],
             plan,
@@ -452,7 +453,7 @@ impl Shadows {
             set_viewport_rect(&self.device, cmd, vk::Extent2D { width: layer.size, height: layer.size });
             self.set_depth_bias(cmd, layer);
             for (i, o) in scene.objects.iter().enumerate() {
-                let seen = views.iter().any(|v| !aabb_outside(v.view.view_proj, boxes[i].0, boxes[i].1));
+                let seen = views.iter().any(|v| !boxes[i].outside(v.view.view_proj));
                 if !is_opaque_caster(scene, i) || !seen {
                     continue;
                 }
@@ -623,8 +624,7 @@ impl Shadows {
 
     /// Whether object `i`'s box is inside `view`'s frustum (casters outside are not drawn).
     fn sees(&self, view: &LightView, i: usize) -> bool {
-        let (lo, hi) = self.bounds[i];
-        !aabb_outside(view.view_proj, lo, hi)
+        !self.bounds[i].outside(view.view_proj)
     }
 
     /// The transparent layers of view `vi` (if it sees transparent casters): the nearest
@@ -641,8 +641,7 @@ impl Shadows {
         let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
             .filter(|&i| is_transparent_caster(scene, i) && self.sees(v, i))
             .map(|i| {
-                let (lo, hi) = self.bounds[i];
-                let centre = (lo + hi) * 0.5;
+                let centre = self.bounds[i].centre();
                 let distance = match scene.lights[v.light].kind {
                     LightKind::Directional { direction } => centre.dot(direction),
                     _ => centre.distance(v.origin),
