@@ -697,3 +697,42 @@ fn layered_pass_matches_per_layer_pass() {
     let differ = images[0].iter().zip(&images[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
     assert_eq!(differ, 0, "{differ} values differ between the layered and per-layer shadow passes");
 }
+
+// If this fails, the viewer's F, B and N keys (filter and slope bias changed in place, without a
+// new renderer) show something other than what a renderer built for the new settings shows: a
+// stale bias, a light still filtered the old way, pipelines specialised for the old filters, or a
+// directional view reset from its camera fit. Bit-identical, on the default scene (point lights,
+// a transparent pane) and the directional scene, through every filter and two biases.
+#[test]
+fn retuned_filter_and_bias_render_what_a_new_renderer_renders() {
+    let gpu = gpu();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    let scenes = [
+        ashlight::scene::description::default_scene().expect("default scene"),
+        ashlight::scene::description::load_scene_file(&dir.join("directional.toml")).expect("directional scene"),
+    ];
+    for mut scene in scenes {
+        scene.lights.iter_mut().for_each(|l| l.shadow.filter = None);
+        let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+        h.render(&scene, &scene.camera).expect("render");
+        let mut images: Vec<Vec<f32>> = Vec::new();
+        for (filter, _) in ShadowFilter::ALL {
+            for slope in [scene.shadows.bias.slope, scene.shadows.bias.slope + 1.0] {
+                scene.shadows.filter = filter;
+                scene.shadows.bias.slope = slope;
+                assert!(h.renderer.retune_shadows(&scene).expect("retune"), "{filter}: retuned in place");
+                let retuned = h.render(&scene, &scene.camera).expect("render");
+                let fresh = gpu.render(&scene, 96, 54, 1);
+                let differ = retuned.rgba.iter().zip(&fresh.rgba).filter(|(a, b)| a != b).count();
+                assert_eq!(differ, 0, "{}: {filter}, slope {slope}: {differ} values differ", scene.source);
+                if !images.contains(&fresh.rgba) {
+                    images.push(fresh.rgba);
+                }
+            }
+        }
+        drop(h);
+        gpu.assert_clean();
+        // Control: the settings do change the picture, so a retune that changed nothing would fail.
+        assert!(images.len() >= 6, "{}: only {} distinct images over 12 settings", scene.source, images.len());
+    }
+}

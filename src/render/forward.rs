@@ -40,7 +40,6 @@ pub fn lit_pipeline_with(
     Pipeline::graphics(
         device,
         &GraphicsDesc {
-            vertex: &ctx.shaders.lit_vert,
             fragment: Some(fragment),
             specialization: info.as_ref(),
             vertex_bindings: &VERTEX_BINDINGS,
@@ -51,12 +50,9 @@ pub fn lit_pipeline_with(
             depth_write: !matches!(blend, Blend::Alpha),
             // Reversed Z: nearer is larger.
             depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
-            dynamic_depth_bias: false,
-            depth_clamp: false,
             blend,
             samples: ctx.samples,
-            layout: ctx.layout,
-            render_pass: ctx.render_pass,
+            ..GraphicsDesc::new(&ctx.shaders.lit_vert, ctx.layout, ctx.render_pass)
         },
     )
 }

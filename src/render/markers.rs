@@ -9,7 +9,7 @@ use super::DrawContext;
 use super::gpu_types::PushConstants;
 use super::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use crate::scene::Scene;
-use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
+use crate::vk::pipeline::{GraphicsDesc, Pipeline};
 use crate::vk::{Device, Result};
 
 /// Marker radius relative to the scene: small enough not to hide what the light shines on.
@@ -24,21 +24,15 @@ impl Markers {
         let pipeline = Pipeline::graphics(
             device,
             &GraphicsDesc {
-                vertex: &ctx.shaders.lit_vert,
                 fragment: Some(&ctx.shaders.marker_frag),
-                specialization: None,
                 vertex_bindings: &VERTEX_BINDINGS,
                 vertex_attributes: &VERTEX_ATTRIBUTES,
                 cull: vk::CullModeFlags::BACK,
                 depth_test: true,
                 depth_write: true,
                 depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
-                dynamic_depth_bias: false,
-                depth_clamp: false,
-                blend: Blend::Opaque,
                 samples: ctx.samples,
-                layout: ctx.layout,
-                render_pass: ctx.render_pass,
+                ..GraphicsDesc::new(&ctx.shaders.lit_vert, ctx.layout, ctx.render_pass)
             },
         )?;
         Ok(Self { pipeline })

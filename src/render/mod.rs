@@ -223,47 +223,13 @@ impl Renderer {
     pub fn new(device: &Arc<Device>, scene: &Scene, samples: u32, consumer: Consumer) -> Result<Self> {
         let samples = device.info.clamp_samples(samples);
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let frame_layout = DescriptorSetLayout::new(
-            device,
-            &[
-                binding(BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, stages),
-                binding(BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
-                binding(BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::FRAGMENT),
-            ],
-        )?;
-        let material_layout = DescriptorSetLayout::new(
-            device,
-            &[
-                binding(
-                    BINDING_DIFFUSE_TEXTURE,
-                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    vk::ShaderStageFlags::FRAGMENT,
-                ),
-                binding(
-                    BINDING_SPECULAR_TEXTURE,
-                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    vk::ShaderStageFlags::FRAGMENT,
-                ),
-            ],
-        )?;
-        let fragment = vk::ShaderStageFlags::FRAGMENT;
         // Every object's world box, computed once (it walks every vertex): the plan culls and
         // sorts by them every frame, and the shadow plan and passes cull casters by them.
         let bounds = SceneBounds::new(scene);
         let shadow_plan = shadow::plan_with_boxes(scene, &bounds.objects);
         let features = Features::of(&shadow_plan);
         let specialisation = Specialisation::of(scene, &shadow_plan.light_info);
-        // Every binding of a bound set is written: the transmittance binding exists only when
-        // the scene has transmittance layers (lavapipe also reads all bindings of a bound set).
-        let mut shadow_bindings = vec![
-            binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
-            binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
-            binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
-        ];
-        if shadow_plan.transparent_layers > 0 {
-            shadow_bindings.push(binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment));
-        }
-        let shadow_layout = DescriptorSetLayout::new(device, &shadow_bindings)?;
+        let (frame_layout, material_layout, shadow_layout) = set_layouts(device, &shadow_plan)?;
         let push_range = [vk::PushConstantRange {
             stage_flags: stages,
             offset: 0,
@@ -284,38 +250,7 @@ impl Renderer {
                 e => e,
             })?;
 
-        let n = FRAMES_IN_FLIGHT as u32;
-        let frame_pool = DescriptorPool::new(
-            device,
-            n,
-            &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n },
-            ],
-        )?;
-        let sets = frame_pool.allocate(&[frame_layout.raw; FRAMES_IN_FLIGHT])?;
-        let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
-        for (i, set) in sets.into_iter().enumerate() {
-            let uniforms = Buffer::new(
-                device,
-                &format!("frame uniforms {i}"),
-                std::mem::size_of::<FrameUniforms>() as u64,
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-                MemoryLocation::CpuToGpu,
-            )?;
-            write_buffer(device, set, BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, uniforms.raw);
-            write_buffer(device, set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, scene_gpu.lights.raw);
-            // At least one element: a zero-sized buffer is not allowed.
-            let light_indices = Buffer::new(
-                device,
-                &format!("light indices {i}"),
-                4 * scene.lights.len().max(1) as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::CpuToGpu,
-            )?;
-            write_buffer(device, set, BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, light_indices.raw);
-            slots.push(FrameSlot { set, uniforms, light_indices });
-        }
+        let (frame_pool, slots) = frame_slots(device, scene, &frame_layout, &scene_gpu)?;
 
         let shaders = Shaders::load(device, features)?;
         let ctx = PipelineContext {
@@ -382,18 +317,54 @@ impl Renderer {
             return Ok(());
         }
         self.device.wait_idle()?;
+        self.specialised = on;
+        self.rebuild_lit_pipelines()
+    }
+
+    /// New opaque and transparent pipelines for the current specialisation (the GPU is idle).
+    fn rebuild_lit_pipelines(&mut self) -> Result<()> {
         let shaders = Shaders::load(&self.device, self.features)?;
         let ctx = PipelineContext {
             shaders: &shaders,
             layout: self.pipeline_layout.raw,
             render_pass: self.pass.raw.raw,
             samples: self.pass.samples,
-            specialisation: on.then_some(self.specialisation),
+            specialisation: self.specialised.then_some(self.specialisation),
         };
         self.forward = forward::Forward::new(&self.device, &ctx)?;
         self.transparent = transparent::Transparent::new(&self.device, &ctx)?;
-        self.specialised = on;
         Ok(())
+    }
+
+    /// Apply the scene's changed shadow filter or bias (the viewer's F, B and N keys) in place:
+    /// the layers' bias, the lights' filter, and the lit pipelines where the filters the scene
+    /// uses changed (a specialisation constant); meshes, textures and shadow images stay. Waits
+    /// for the GPU to go idle. Returns false, changing nothing, where the new settings need other
+    /// shadow layers or shader variants: build a new renderer then.
+    pub fn retune_shadows(&mut self, scene: &Scene) -> Result<bool> {
+        let new = shadow::plan_with_boxes(scene, &self.bounds.objects);
+        if Features::of(&new) != self.features {
+            return Ok(false);
+        }
+        let Some(shadows) = &mut self.shadows else {
+            return Ok(true);
+        };
+        self.device.wait_idle()?;
+        if !shadows.retune(scene, &new)? {
+            return Ok(false);
+        }
+        self.scene_gpu.lights = upload::lights_buffer(&self.device, scene, &new.light_info)?;
+        for slot in &self.slots {
+            let lights = self.scene_gpu.lights.raw;
+            write_buffer(&self.device, slot.set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, lights);
+        }
+        let specialisation = Specialisation::of(scene, &new.light_info);
+        if specialisation != self.specialisation {
+            self.specialisation = specialisation;
+            self.rebuild_lit_pipelines()?;
+        }
+        self.invalidate_shadows();
+        Ok(true)
     }
 
     /// Mark the shadow maps out of date (a light or caster moved): the next frame re-renders them.
@@ -566,4 +537,83 @@ impl Renderer {
         }
         Ok(plan)
     }
+}
+
+/// The lit pipelines' descriptor set layouts: per frame (uniforms, lights, light indices), per
+/// material (two textures) and the shadow set. Every binding of a bound set is written: the
+/// transmittance binding exists only when the scene has transmittance layers (lavapipe also
+/// reads all bindings of a bound set).
+fn set_layouts(
+    device: &Arc<Device>,
+    shadow_plan: &shadow::ShadowPlan,
+) -> Result<(DescriptorSetLayout, DescriptorSetLayout, DescriptorSetLayout)> {
+    let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    let fragment = vk::ShaderStageFlags::FRAGMENT;
+    let frame = DescriptorSetLayout::new(
+        device,
+        &[
+            binding(BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, stages),
+            binding(BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, fragment),
+            binding(BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, fragment),
+        ],
+    )?;
+    let material = DescriptorSetLayout::new(
+        device,
+        &[
+            binding(BINDING_DIFFUSE_TEXTURE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+            binding(BINDING_SPECULAR_TEXTURE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+        ],
+    )?;
+    let mut shadow_bindings = vec![
+        binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
+        binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+        binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+    ];
+    if shadow_plan.transparent_layers > 0 {
+        shadow_bindings.push(binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment));
+    }
+    let shadow = DescriptorSetLayout::new(device, &shadow_bindings)?;
+    Ok((frame, material, shadow))
+}
+
+/// One descriptor set, uniform buffer and light-index buffer per frame in flight.
+fn frame_slots(
+    device: &Arc<Device>,
+    scene: &Scene,
+    frame_layout: &DescriptorSetLayout,
+    scene_gpu: &SceneGpu,
+) -> Result<(DescriptorPool, Vec<FrameSlot>)> {
+    let n = FRAMES_IN_FLIGHT as u32;
+    let frame_pool = DescriptorPool::new(
+        device,
+        n,
+        &[
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n },
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n },
+        ],
+    )?;
+    let sets = frame_pool.allocate(&[frame_layout.raw; FRAMES_IN_FLIGHT])?;
+    let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
+    for (i, set) in sets.into_iter().enumerate() {
+        let uniforms = Buffer::new(
+            device,
+            &format!("frame uniforms {i}"),
+            std::mem::size_of::<FrameUniforms>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        write_buffer(device, set, BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, uniforms.raw);
+        write_buffer(device, set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, scene_gpu.lights.raw);
+        // At least one element: a zero-sized buffer is not allowed.
+        let light_indices = Buffer::new(
+            device,
+            &format!("light indices {i}"),
+            4 * scene.lights.len().max(1) as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        write_buffer(device, set, BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, light_indices.raw);
+        slots.push(FrameSlot { set, uniforms, light_indices });
+    }
+    Ok((frame_pool, slots))
 }

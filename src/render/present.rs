@@ -10,10 +10,10 @@ use ash::vk;
 use super::constants::{BINDING_PRESENT_IMAGE, SET_PRESENT};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_image};
 use crate::vk::frame::FRAMES_IN_FLIGHT;
-use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport};
+use crate::vk::pipeline::{GraphicsDesc, Pipeline, PipelineLayout, set_viewport};
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
-use crate::vk::{Device, Result, Sampler};
+use crate::vk::{Device, Result, SamplerDesc};
 
 /// What the layer view shows: one layer of the shadow depth array and how to linearise it.
 #[derive(Clone, Copy, Debug)]
@@ -95,23 +95,7 @@ fn full_screen<'a>(
     layout: vk::PipelineLayout,
     render_pass: vk::RenderPass,
 ) -> GraphicsDesc<'a> {
-    GraphicsDesc {
-        vertex,
-        fragment: Some(fragment),
-        specialization: None,
-        vertex_bindings: &[],
-        vertex_attributes: &[],
-        cull: vk::CullModeFlags::NONE,
-        depth_test: false,
-        depth_write: false,
-        depth_compare: vk::CompareOp::ALWAYS,
-        dynamic_depth_bias: false,
-        depth_clamp: false,
-        blend: Blend::Opaque,
-        samples: vk::SampleCountFlags::TYPE_1,
-        layout,
-        render_pass,
-    }
+    GraphicsDesc { fragment: Some(fragment), ..GraphicsDesc::new(vertex, layout, render_pass) }
 }
 
 pub struct Present {
@@ -122,7 +106,7 @@ pub struct Present {
     sets: Vec<vk::DescriptorSet>,
     _pool: DescriptorPool,
     _set_layout: DescriptorSetLayout,
-    sampler: Sampler,
+    sampler: vk::Sampler,
     pub pass: RenderPass,
     device: Arc<Device>,
 }
@@ -176,15 +160,7 @@ impl Present {
 
         let (set_layout, pool, sets) = sampler_sets(device)?;
         let layout = PipelineLayout::new(device, &[set_layout.raw], &[])?;
-        let sampler = Sampler::new(
-            device,
-            &vk::SamplerCreateInfo::default()
-                .mag_filter(vk::Filter::NEAREST)
-                .min_filter(vk::Filter::NEAREST)
-                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE),
-        )?;
+        let sampler = device.sampler(&SamplerDesc::NEAREST_CLAMP)?;
         let vert =
             ShaderModule::new(device, "present.vert", include_bytes!(concat!(env!("OUT_DIR"), "/present.vert.spv")))?;
         let frag =
@@ -210,7 +186,7 @@ impl Present {
     pub fn record(&self, cmd: vk::CommandBuffer, slot: usize, resolved: vk::ImageView, framebuffer: &Framebuffer) {
         let d = &self.device.raw;
         let set = self.sets[slot % self.sets.len()];
-        write_image(&self.device, set, BINDING_PRESENT_IMAGE, resolved, self.sampler.raw);
+        write_image(&self.device, set, BINDING_PRESENT_IMAGE, resolved, self.sampler);
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.pass.raw)
             .framebuffer(framebuffer.raw)

@@ -14,7 +14,7 @@ use crate::scene::{ColourSource, Light, LightKind, Mesh, Scene, primitives};
 use crate::vk::commands::{upload_buffer, upload_image};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, write_image};
 use crate::vk::image::ImageDesc;
-use crate::vk::{Buffer, Device, Image, ImageView, Result, Sampler};
+use crate::vk::{Buffer, Device, Image, ImageView, Result, SamplerDesc};
 
 pub struct GpuMesh {
     pub vertices: Buffer,
@@ -100,7 +100,6 @@ pub struct SceneGpu {
     _pool: Option<DescriptorPool>,
     _textures: Vec<GpuTexture>,
     _white: Option<GpuTexture>,
-    _sampler: Sampler,
 }
 
 impl SceneGpu {
@@ -128,19 +127,16 @@ impl SceneGpu {
             })
             .collect::<Result<Vec<_>>>()?;
 
-        let sampler = Sampler::new(
-            device,
-            &vk::SamplerCreateInfo::default()
-                .mag_filter(vk::Filter::LINEAR)
-                .min_filter(vk::Filter::LINEAR)
-                .mipmap_mode(vk::SamplerMipmapMode::LINEAR)
-                .address_mode_u(vk::SamplerAddressMode::REPEAT)
-                .address_mode_v(vk::SamplerAddressMode::REPEAT)
-                .address_mode_w(vk::SamplerAddressMode::REPEAT)
-                .max_lod(vk::LOD_CLAMP_NONE)
-                .anisotropy_enable(device.info.sampler_anisotropy)
-                .max_anisotropy(if device.info.sampler_anisotropy { 8.0 } else { 1.0 }),
-        )?;
+        // Trilinear, repeating, anisotropic where the device has it.
+        let sampler = device.sampler(&SamplerDesc {
+            filter: vk::Filter::LINEAR,
+            mipmap: vk::SamplerMipmapMode::LINEAR,
+            address: [vk::SamplerAddressMode::REPEAT; 3],
+            border: vk::BorderColor::FLOAT_TRANSPARENT_BLACK,
+            compare: None,
+            all_levels: true,
+            max_anisotropy: Some(8),
+        })?;
 
         let textured: Vec<usize> = scene
             .materials
@@ -173,37 +169,31 @@ impl SceneGpu {
                     ColourSource::Texture(t) => textures.get(*t).map_or(white.view.raw, |t| t.view.raw),
                     ColourSource::Constant(_) => white.view.raw,
                 };
-                write_image(device, set, BINDING_DIFFUSE_TEXTURE, view_of(&m.diffuse), sampler.raw);
-                write_image(device, set, BINDING_SPECULAR_TEXTURE, view_of(&m.specular), sampler.raw);
+                write_image(device, set, BINDING_DIFFUSE_TEXTURE, view_of(&m.diffuse), sampler);
+                write_image(device, set, BINDING_SPECULAR_TEXTURE, view_of(&m.specular), sampler);
                 material_sets[mi] = Some(set);
             }
             (Some(pool), Some(white))
         };
 
-        let mut gpu_lights: Vec<GpuLight> = scene
-            .lights
-            .iter()
-            .enumerate()
-            .map(|(i, l)| GpuLight::from_light(l, shadow_info.get(i).copied().unwrap_or_default()))
-            .collect();
-        if gpu_lights.is_empty() {
-            // A storage buffer cannot be empty; the shader reads none of it (count 0).
-            gpu_lights.push(bytemuck::Zeroable::zeroed());
-        }
-        let light_bytes: &[u8] = bytemuck::cast_slice(&gpu_lights);
-        let lights = upload_buffer(device, "lights", light_bytes, vk::BufferUsageFlags::STORAGE_BUFFER)?;
-
-        Ok(Self {
-            meshes,
-            marker_mesh,
-            material_sets,
-            lights,
-            _pool: pool,
-            _textures: textures,
-            _white: white,
-            _sampler: sampler,
-        })
+        let lights = lights_buffer(device, scene, shadow_info)?;
+        Ok(Self { meshes, marker_mesh, material_sets, lights, _pool: pool, _textures: textures, _white: white })
     }
+}
+
+/// The lights storage buffer: every light as the shaders read it, with its shadow info.
+pub fn lights_buffer(device: &Arc<Device>, scene: &Scene, shadow_info: &[LightShadowInfo]) -> Result<Buffer> {
+    let mut gpu_lights: Vec<GpuLight> = scene
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| GpuLight::from_light(l, shadow_info.get(i).copied().unwrap_or_default()))
+        .collect();
+    if gpu_lights.is_empty() {
+        // A storage buffer cannot be empty; the shader reads none of it (count 0).
+        gpu_lights.push(bytemuck::Zeroable::zeroed());
+    }
+    upload_buffer(device, "lights", bytemuck::cast_slice(&gpu_lights), vk::BufferUsageFlags::STORAGE_BUFFER)
 }
 
 /// A light as the shaders read it (`Light` in interface.glsl): here rather than beside the layout

@@ -356,6 +356,17 @@ impl State {
 
     /// Rebuild the renderer after a shadow setting changed (filter or bias live keys). Waits for
     /// the GPU: the old pipelines and shadow maps may be in use by frames in flight.
+    /// The scene's shadow filter or bias changed: change them in place (new pipelines at most),
+    /// or build a new renderer where the change needs other shadow resources.
+    fn retune(&mut self, scene: &Scene) -> anyhow::Result<()> {
+        self.frames.wait_all()?;
+        if self.renderer.retune_shadows(scene)? {
+            self.title_stale = true;
+            return Ok(());
+        }
+        self.rebuild(scene)
+    }
+
     fn rebuild(&mut self, scene: &Scene) -> anyhow::Result<()> {
         self.frames.wait_all()?;
         let debug = self.renderer.debug_shadow_fractions;
@@ -469,7 +480,7 @@ impl ApplicationHandler for App {
                             self.scene.shadows.filter = next;
                             // Lights that override the filter keep their own.
                             println!("shadow filter: {next}");
-                            if let Err(e) = state.rebuild(&self.scene) {
+                            if let Err(e) = state.retune(&self.scene) {
                                 self.fail(event_loop, e);
                             }
                         }
@@ -478,7 +489,7 @@ impl ApplicationHandler for App {
                             let bias = &mut self.scene.shadows.bias;
                             bias.slope = (bias.slope + step).clamp(0.0, 64.0);
                             println!("shadow bias: {bias:?}");
-                            if let Err(e) = state.rebuild(&self.scene) {
+                            if let Err(e) = state.retune(&self.scene) {
                                 self.fail(event_loop, e);
                             }
                         }

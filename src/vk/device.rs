@@ -9,6 +9,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::sampler::{SamplerCache, SamplerDesc};
 use super::{Error, Instance, Result, VkResultExt};
 
 /// What to ask of the device.
@@ -75,6 +76,7 @@ pub struct Device {
     pub queue: vk::Queue,
     pub queue_family: u32,
     pub info: DeviceInfo,
+    samplers: SamplerCache,
     pub instance: Arc<Instance>,
 }
 
@@ -225,6 +227,7 @@ impl Device {
             queue,
             queue_family,
             info,
+            samplers: SamplerCache::default(),
             instance,
         }))
     }
@@ -239,6 +242,11 @@ impl Device {
         self.allocator().generate_report().total_allocated_bytes
     }
 
+    /// The device's sampler for `desc`, created on first use (`vk/sampler.rs`).
+    pub fn sampler(&self, desc: &SamplerDesc) -> Result<vk::Sampler> {
+        self.samplers.get(self, desc)
+    }
+
     pub fn wait_idle(&self) -> Result<()> {
         unsafe { self.raw.device_wait_idle() }.vk("vkDeviceWaitIdle")
     }
@@ -249,6 +257,7 @@ impl Drop for Device {
         unsafe {
             // Nothing may be in flight when the allocator's memory goes away.
             let _ = self.raw.device_wait_idle();
+            self.samplers.destroy(&self.raw);
             ManuallyDrop::drop(&mut self.allocator);
             self.raw.destroy_device(None);
         }

@@ -151,21 +151,3 @@ impl Drop for ImageView {
         unsafe { self.device.raw.destroy_image_view(self.raw, None) };
     }
 }
-
-pub struct Sampler {
-    pub raw: vk::Sampler,
-    device: Arc<Device>,
-}
-
-impl Sampler {
-    pub fn new(device: &Arc<Device>, info: &vk::SamplerCreateInfo<'_>) -> Result<Self> {
-        let raw = unsafe { device.raw.create_sampler(info, None) }.vk("vkCreateSampler")?;
-        Ok(Self { raw, device: device.clone() })
-    }
-}
-
-impl Drop for Sampler {
-    fn drop(&mut self) {
-        unsafe { self.device.raw.destroy_sampler(self.raw, None) };
-    }
-}

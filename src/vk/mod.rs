@@ -13,14 +13,16 @@ pub mod instance;
 pub mod pipeline;
 pub mod query;
 pub mod render_pass;
+pub mod sampler;
 pub mod shader;
 pub mod swapchain;
 
 pub use ash::vk;
 pub use buffer::Buffer;
 pub use device::{Device, DeviceInfo, DeviceRequest};
-pub use image::{Image, ImageView, Sampler};
+pub use image::{Image, ImageView};
 pub use instance::{Instance, InstanceRequest, ValidationCounts};
+pub use sampler::SamplerDesc;
 
 /// Everything that can go wrong at the Vulkan boundary.
 #[derive(Debug, thiserror::Error)]

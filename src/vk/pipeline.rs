@@ -65,6 +65,31 @@ pub struct GraphicsDesc<'a> {
     pub render_pass: vk::RenderPass,
 }
 
+impl<'a> GraphicsDesc<'a> {
+    /// A pipeline with `vertex` only (depth-only unless a fragment shader is set), no vertex
+    /// input, no culling, no depth test or write, opaque colour, one sample. A pipeline states
+    /// what differs: `GraphicsDesc { fragment: Some(&frag), cull: ..., ..GraphicsDesc::new(...) }`.
+    pub fn new(vertex: &'a ShaderModule, layout: vk::PipelineLayout, render_pass: vk::RenderPass) -> Self {
+        GraphicsDesc {
+            vertex,
+            fragment: None,
+            specialization: None,
+            vertex_bindings: &[],
+            vertex_attributes: &[],
+            cull: vk::CullModeFlags::NONE,
+            depth_test: false,
+            depth_write: false,
+            depth_compare: vk::CompareOp::ALWAYS,
+            dynamic_depth_bias: false,
+            depth_clamp: false,
+            blend: Blend::Opaque,
+            samples: vk::SampleCountFlags::TYPE_1,
+            layout,
+            render_pass,
+        }
+    }
+}
+
 pub struct Pipeline {
     pub raw: vk::Pipeline,
     device: Arc<Device>,

@@ -6,15 +6,17 @@
 //! Light through transparent objects (S9, S10): for each view that sees a transparent caster, a
 //! second layer of the same depth array holds the depth of the transparent surface nearest the
 //! light, and a layer of a colour array holds the composed transmittance (A, B) of every
-//! transparent surface along the ray (see `transmit.frag`). Exact for transparent layers that do
-//! not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
+//! transparent surface along the ray (`transmittance.rs`, `transmit.frag`). Exact for transparent
+//! layers that do not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
 
 mod layers;
 mod targets;
+mod transmittance;
 
 pub use layers::*;
 use targets::*;
 pub use targets::{SHADOW_ADVICE, check_shadow_budget};
+use transmittance::Transmittance;
 
 use std::sync::Arc;
 
@@ -24,18 +26,17 @@ use gpu_allocator::MemoryLocation;
 
 use super::bounds::Aabb;
 use super::constants::*;
-use super::gpu_types::{GpuShadowView, ShadowPush};
-use super::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
-use super::light_views::{LightView, views_for_camera};
+use super::gpu_types::{GpuShadowView, ShadowPush, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
-use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
+use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer, write_image};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport_rect};
 use crate::vk::query::Timestamps;
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
-use crate::vk::{Buffer, Device, ImageView, Result, Sampler};
+use crate::vk::{Buffer, Device, ImageView, Result, SamplerDesc};
 
 pub struct Shadows {
     layered: Option<Layered>,
@@ -44,24 +45,21 @@ pub struct Shadows {
     /// (a light coming into view, a refitted directional box) always renders layer by layer.
     pub use_layered: bool,
     depth_pipeline: Pipeline,
-    transmit_front: Option<Pipeline>,
-    transmit_back: Option<Pipeline>,
+    /// Coloured shadows: `Some` when some light view sees a transparent caster.
+    transmittance: Option<Transmittance>,
     pipeline_layout: PipelineLayout,
     pass_set: vk::DescriptorSet,
     /// Set `SET_SHADOW` of the main pass.
     pub main_set: vk::DescriptorSet,
     _pool: DescriptorPool,
     _pass_set_layout: DescriptorSetLayout,
-    transmittance: Option<LayeredTarget>,
     depth: LayeredTarget,
     depth_pass: RenderPass,
-    transmit_pass: Option<RenderPass>,
     views: Buffer,
     /// The scene's bounding sphere and box, for refitting directional boxes to the camera.
     scene_sphere: (Vec3, f32),
     scene_box: Aabb,
-    _samplers: Vec<Sampler>,
-    /// The non-comparison sampler of `BINDING_SHADOW_DEPTH` (owned by `_samplers`).
+    /// The device's `DEPTH_SAMPLER`, for the layer view.
     depth_sampler: vk::Sampler,
     pub plan: ShadowPlan,
     /// World-space bounds of every object, computed once: culling casters per view must not walk
@@ -69,6 +67,26 @@ pub struct Shadows {
     bounds: Vec<Aabb>,
     device: Arc<Device>,
 }
+
+/// How the lit shader compares against the depth array: bilinear comparisons (so PCF taps
+/// interpolate), and outside the map depth 0, the far plane, which reads as lit (S12).
+const COMPARE_SAMPLER: SamplerDesc = SamplerDesc {
+    filter: vk::Filter::LINEAR,
+    mipmap: vk::SamplerMipmapMode::NEAREST,
+    address: [
+        vk::SamplerAddressMode::CLAMP_TO_BORDER,
+        vk::SamplerAddressMode::CLAMP_TO_BORDER,
+        vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    ],
+    border: vk::BorderColor::FLOAT_TRANSPARENT_BLACK,
+    compare: Some(vk::CompareOp::GREATER_OR_EQUAL),
+    all_levels: false,
+    max_anisotropy: None,
+};
+
+/// Stored depths read as they are (PCSS's blocker search, the transparent-depth test and the
+/// layer view): nearest texel, depth 0 outside.
+const DEPTH_SAMPLER: SamplerDesc = SamplerDesc { filter: vk::Filter::NEAREST, compare: None, ..COMPARE_SAMPLER };
 
 impl Shadows {
     /// `None` when no light needs a shadow layer: then no image, pass or descriptor exists.
@@ -82,14 +100,13 @@ impl Shadows {
         if plan.is_empty() {
             return Ok(None);
         }
-        let res = plan.resolution;
         let depth_pass = layer_pass(device, SHADOW_FORMAT, true)?;
         let depth = LayeredTarget::new(
             device,
             "shadow depth array",
             SHADOW_FORMAT,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-            res,
+            plan.resolution,
             plan.depth_layers(),
             &depth_pass,
         )?;
@@ -98,74 +115,30 @@ impl Shadows {
             device,
             vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
         )?;
-        let (transmit_pass, transmittance) = if plan.transparent_layers > 0 {
-            let pass = layer_pass(device, TRANSMITTANCE_FORMAT, false)?;
-            let target = LayeredTarget::new(
-                device,
-                "transmittance array",
-                TRANSMITTANCE_FORMAT,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT,
-                res,
-                plan.transparent_layers,
-                &pass,
-            )?;
-            target
-                .initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
-            (Some(pass), Some(target))
-        } else {
-            (None, None)
-        };
-
-        let views = gpu_views(scene, &plan);
-        let views_buffer = Buffer::with_data(
+        let views = Buffer::with_data(
             device,
             "shadow views",
-            bytemuck::cast_slice(&views),
+            bytemuck::cast_slice(&gpu_views(scene, &plan)),
             // Transfer destination: directional views are refitted inside the command buffer.
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::CpuToGpu,
         )?;
-
-        let compare = Sampler::new(
-            device,
-            &vk::SamplerCreateInfo::default()
-                .mag_filter(vk::Filter::LINEAR)
-                .min_filter(vk::Filter::LINEAR)
-                .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                // Depth 0 outside the map: the far plane, which reads as lit (S12).
-                .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK)
-                .compare_enable(true)
-                .compare_op(vk::CompareOp::GREATER_OR_EQUAL),
-        )?;
-        let raw = Sampler::new(
-            device,
-            &vk::SamplerCreateInfo::default()
-                .mag_filter(vk::Filter::NEAREST)
-                .min_filter(vk::Filter::NEAREST)
-                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK),
-        )?;
-        let colour = Sampler::new(
-            device,
-            &vk::SamplerCreateInfo::default()
-                .mag_filter(vk::Filter::LINEAR)
-                .min_filter(vk::Filter::LINEAR)
-                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-                // (B, A) = (0, 1): light passes unchanged outside the map.
-                .border_color(vk::BorderColor::FLOAT_OPAQUE_BLACK),
-        )?;
-
         let pass_set_layout = DescriptorSetLayout::new(
             device,
             &[binding(BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX)],
         )?;
+        let push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: std::mem::size_of::<ShadowPush>() as u32,
+        }];
+        let pipeline_layout = PipelineLayout::new(device, &[pass_set_layout.raw], &push)?;
+        let vert =
+            ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
+        let depth_pipeline = depth_only_pipeline(device, &vert, pipeline_layout.raw, &depth_pass)?;
+        let layered = layered_pass(device, &plan, &depth, &depth_pass, pipeline_layout.raw)?;
+        let transmittance = Transmittance::new(device, &plan, &vert, pipeline_layout.raw)?;
+
         let pool = DescriptorPool::new(
             device,
             2,
@@ -176,147 +149,65 @@ impl Shadows {
         )?;
         let sets = pool.allocate(&[pass_set_layout.raw, main_layout.raw])?;
         let (pass_set, main_set) = (sets[0], sets[1]);
-        write_buffer(device, pass_set, BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
-        write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views_buffer.raw);
-        crate::vk::descriptors::write_image(device, main_set, BINDING_SHADOW_MAP, depth.array_view.raw, compare.raw);
-        crate::vk::descriptors::write_image(device, main_set, BINDING_SHADOW_DEPTH, depth.array_view.raw, raw.raw);
+        write_buffer(device, pass_set, BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views.raw);
+        write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views.raw);
+        let (array, depth_sampler) = (depth.array_view.raw, device.sampler(&DEPTH_SAMPLER)?);
+        write_image(device, main_set, BINDING_SHADOW_MAP, array, device.sampler(&COMPARE_SAMPLER)?);
+        write_image(device, main_set, BINDING_SHADOW_DEPTH, array, depth_sampler);
         if let Some(t) = &transmittance {
-            crate::vk::descriptors::write_image(device, main_set, BINDING_TRANSMITTANCE, t.array_view.raw, colour.raw);
+            let sampler = device.sampler(&transmittance::TRANSMITTANCE_SAMPLER)?;
+            write_image(device, main_set, BINDING_TRANSMITTANCE, t.target.array_view.raw, sampler);
         }
-
-        let push = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-            offset: 0,
-            size: std::mem::size_of::<ShadowPush>() as u32,
-        }];
-        let pipeline_layout = PipelineLayout::new(device, &[pass_set_layout.raw], &push)?;
-        let vert =
-            ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
-        let position_only = [VERTEX_ATTRIBUTES[0]];
-        // The depth-only pipeline, for the pass-per-layer vertex shader or the layered one.
-        let depth_only = |vertex: &ShaderModule| {
-            Pipeline::graphics(
-                device,
-                &GraphicsDesc {
-                    vertex,
-                    fragment: None,
-                    specialization: None,
-                    vertex_bindings: &VERTEX_BINDINGS,
-                    vertex_attributes: &position_only,
-                    // Both faces cast: open meshes and planes shadow from either side.
-                    cull: vk::CullModeFlags::NONE,
-                    depth_test: true,
-                    depth_write: true,
-                    depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
-                    dynamic_depth_bias: true,
-                    // Casters between the light and its near plane still cast (pancaking).
-                    depth_clamp: device.info.depth_clamp,
-                    blend: Blend::NoColour,
-                    samples: vk::SampleCountFlags::TYPE_1,
-                    layout: pipeline_layout.raw,
-                    render_pass: depth_pass.raw,
-                },
-            )
-        };
-        let depth_pipeline = depth_only(&vert)?;
-        let layered = if device.info.shader_output_layer {
-            let vert = ShaderModule::new(
-                device,
-                "shadow_layered.vert",
-                include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
-            )?;
-            let pipeline = depth_only(&vert)?;
-            let n = plan.layers.len() as u32;
-            let range = vk::ImageSubresourceRange {
-                aspect_mask: vk::ImageAspectFlags::DEPTH,
-                base_mip_level: 0,
-                level_count: 1,
-                base_array_layer: 0,
-                layer_count: n,
-            };
-            let view = ImageView::new(
-                device,
-                "shadow opaque layers",
-                depth.image.raw,
-                SHADOW_FORMAT,
-                vk::ImageViewType::TYPE_2D_ARRAY,
-                range,
-            )?;
-            let extent = vk::Extent2D { width: res, height: res };
-            let framebuffer = Framebuffer::layered(device, &depth_pass, &[view.raw], extent, n)?;
-            Some(Layered { pipeline, framebuffer, _view: view })
-        } else {
-            None
-        };
-        let (transmit_front, transmit_back) = match &transmit_pass {
-            Some(pass) => {
-                let frag = ShaderModule::new(
-                    device,
-                    "transmit.frag",
-                    include_bytes!(concat!(env!("OUT_DIR"), "/transmit.frag.spv")),
-                )?;
-                // (A, B) <- (a·A, a·B + b) with src = (b, a).
-                let blend = vk::PipelineColorBlendAttachmentState::default()
-                    .blend_enable(true)
-                    .src_color_blend_factor(vk::BlendFactor::ONE)
-                    .dst_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
-                    .color_blend_op(vk::BlendOp::ADD)
-                    .src_alpha_blend_factor(vk::BlendFactor::ZERO)
-                    .dst_alpha_blend_factor(vk::BlendFactor::SRC_ALPHA)
-                    .alpha_blend_op(vk::BlendOp::ADD)
-                    .color_write_mask(vk::ColorComponentFlags::RGBA);
-                let make = |cull| {
-                    Pipeline::graphics(
-                        device,
-                        &GraphicsDesc {
-                            vertex: &vert,
-                            fragment: Some(&frag),
-                            specialization: None,
-                            vertex_bindings: &VERTEX_BINDINGS,
-                            vertex_attributes: &position_only,
-                            cull,
-                            depth_test: false,
-                            depth_write: false,
-                            depth_compare: vk::CompareOp::ALWAYS,
-                            dynamic_depth_bias: false,
-                            depth_clamp: false,
-                            blend: Blend::Custom(blend),
-                            samples: vk::SampleCountFlags::TYPE_1,
-                            layout: pipeline_layout.raw,
-                            render_pass: pass.raw,
-                        },
-                    )
-                };
-                // The light views flip y like the camera, so front faces face the light.
-                (Some(make(vk::CullModeFlags::BACK)?), Some(make(vk::CullModeFlags::FRONT)?))
-            }
-            None => (None, None),
-        };
 
         Ok(Some(Self {
             use_layered: layered.is_some(),
             layered,
             depth_pipeline,
-            transmit_front,
-            transmit_back,
+            transmittance,
             pipeline_layout,
             pass_set,
             main_set,
             _pool: pool,
             _pass_set_layout: pass_set_layout,
-            transmittance,
             depth,
             depth_pass,
-            transmit_pass,
-            views: views_buffer,
+            views,
             scene_sphere: Aabb::union_of(&bounds).sphere(),
             scene_box: Aabb::union_of(&bounds),
-            depth_sampler: raw.raw,
-            _samplers: vec![compare, raw, colour],
+            depth_sampler,
             plan,
             bounds,
             device: device.clone(),
         }))
+    }
+
+    /// Take the per-light shadow settings (bias, filter) of `new`, a plan of the same scene made
+    /// after only those changed, keeping everything else: the views (directional ones stay
+    /// fitted to the camera), images, passes and pipelines. The views buffer is rewritten, so the
+    /// GPU must be idle. Returns false, changing nothing, where `new` has other layers (another
+    /// resolution, a light that gained or lost its shadow): that needs new shadow resources.
+    pub fn retune(&mut self, scene: &Scene, new: &ShadowPlan) -> Result<bool> {
+        let same_layers = new.resolution == self.plan.resolution
+            && new.transparent_layers == self.plan.transparent_layers
+            && new.layers.len() == self.plan.layers.len()
+            && new.layers.iter().zip(&self.plan.layers).all(|(n, l)| {
+                (n.view.light, n.view.face, n.size, n.transparent) == (l.view.light, l.view.face, l.size, l.transparent)
+            });
+        if !same_layers {
+            return Ok(false);
+        }
+        for (layer, n) in self.plan.layers.iter_mut().zip(&new.layers) {
+            layer.bias = n.bias;
+            layer.bias_clamp = match layer.view.projection {
+                // Refitted to the camera: the clamp of the view in use (as `fit_to_camera`).
+                Projection::Orthographic { .. } => bias_clamp(&layer.view, layer.size, &layer.bias, layer.view.near),
+                // Perspective views never move, so the new plan's clamp is this view's.
+                Projection::Perspective { .. } => n.bias_clamp,
+            };
+        }
+        self.plan.light_info = new.light_info.clone();
+        self.views.write(0, bytemuck::cast_slice(&gpu_views(scene, &self.plan)))?;
+        Ok(true)
     }
 
     /// Fit every directional light's box to `camera` (aspect = width / height). Layers whose view
@@ -633,9 +524,7 @@ impl Shadows {
         let d = &self.device.raw;
         let layer = &self.plan.layers[vi];
         let v = &layer.view;
-        let (Some(t), Some(target), Some(pass), Some(front), Some(back)) =
-            (layer.transparent, &self.transmittance, &self.transmit_pass, &self.transmit_front, &self.transmit_back)
-        else {
+        let (Some(t), Some(transmittance)) = (layer.transparent, &self.transmittance) else {
             return 0;
         };
         let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
@@ -669,18 +558,75 @@ impl Shadows {
         self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
         unsafe { d.cmd_end_render_pass(cmd) };
 
-        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
-        self.begin(cmd, pass, &target.framebuffers[t as usize], layer.size, clear);
-        for &i in &ordered {
-            // Per object: the surface facing the light, then the one facing away.
-            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, front.raw) };
-            self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
-            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, back.raw) };
-            self.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
-        }
-        unsafe { d.cmd_end_render_pass(cmd) };
+        transmittance.record(self, cmd, scene, gpu, (vi, t, layer.size), &ordered);
         1
     }
+}
+
+/// The depth-only pipeline of the shadow passes, for the per-layer vertex shader or the layered
+/// one: both faces cast (open meshes and planes shadow from either side), reversed-Z depth,
+/// depth bias set per layer, and depth clamping where the device has it, so casters between the
+/// light and its near plane still cast (pancaking).
+fn depth_only_pipeline(
+    device: &Arc<Device>,
+    vertex: &ShaderModule,
+    layout: vk::PipelineLayout,
+    pass: &RenderPass,
+) -> Result<Pipeline> {
+    let position_only = [VERTEX_ATTRIBUTES[0]];
+    Pipeline::graphics(
+        device,
+        &GraphicsDesc {
+            vertex_bindings: &VERTEX_BINDINGS,
+            vertex_attributes: &position_only,
+            depth_test: true,
+            depth_write: true,
+            depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
+            dynamic_depth_bias: true,
+            depth_clamp: device.info.depth_clamp,
+            blend: Blend::NoColour,
+            ..GraphicsDesc::new(vertex, layout, pass.raw)
+        },
+    )
+}
+
+/// The layered pass over every opaque layer (`shadow_layered.vert` writes gl_Layer): `None`
+/// where the device has no `shaderOutputLayer`.
+fn layered_pass(
+    device: &Arc<Device>,
+    plan: &ShadowPlan,
+    depth: &LayeredTarget,
+    depth_pass: &RenderPass,
+    layout: vk::PipelineLayout,
+) -> Result<Option<Layered>> {
+    if !device.info.shader_output_layer {
+        return Ok(None);
+    }
+    let vert = ShaderModule::new(
+        device,
+        "shadow_layered.vert",
+        include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
+    )?;
+    let pipeline = depth_only_pipeline(device, &vert, layout, depth_pass)?;
+    let n = plan.layers.len() as u32;
+    let range = vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::DEPTH,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: n,
+    };
+    let view = ImageView::new(
+        device,
+        "shadow opaque layers",
+        depth.image.raw,
+        SHADOW_FORMAT,
+        vk::ImageViewType::TYPE_2D_ARRAY,
+        range,
+    )?;
+    let extent = vk::Extent2D { width: plan.resolution, height: plan.resolution };
+    let framebuffer = Framebuffer::layered(device, depth_pass, &[view.raw], extent, n)?;
+    Ok(Some(Layered { pipeline, framebuffer, _view: view }))
 }
 
 /// The timestamp scope of the layered pass (every opaque layer at once).

@@ -1,0 +1,129 @@
+//! Coloured shadows (S9): for every light view that sees a transparent caster, one layer of the
+//! transmittance array holding the light's affine change (A, B) through every transparent caster
+//! in the view, composed in order from the light (`transmit.frag`'s blend). The lit shader reads
+//! it where the transparent-depth layer (rendered with the opaque depth pipeline into the depth
+//! array) says the fragment lies behind a transparent surface. Everything here exists only when
+//! the scene has a transparent caster: `Shadows::transmittance` is then `Some`.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::TRANSMITTANCE_FORMAT;
+use super::targets::{LayeredTarget, layer_pass};
+use super::{ShadowPlan, Shadows};
+use crate::render::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use crate::render::upload::SceneGpu;
+use crate::scene::Scene;
+use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
+use crate::vk::render_pass::RenderPass;
+use crate::vk::shader::ShaderModule;
+use crate::vk::{Device, Result, SamplerDesc};
+
+/// How the lit shader samples the transmittance array: bilinear, and outside the map (B, A) =
+/// (0, 1), light passing unchanged.
+pub(super) const TRANSMITTANCE_SAMPLER: SamplerDesc = SamplerDesc {
+    filter: vk::Filter::LINEAR,
+    mipmap: vk::SamplerMipmapMode::NEAREST,
+    address: [
+        vk::SamplerAddressMode::CLAMP_TO_BORDER,
+        vk::SamplerAddressMode::CLAMP_TO_BORDER,
+        vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    ],
+    border: vk::BorderColor::FLOAT_OPAQUE_BLACK,
+    compare: None,
+    all_levels: false,
+    max_anisotropy: None,
+};
+
+/// The transmittance pass, its array and its two pipelines (the faces towards the light, then
+/// those away from it).
+pub(super) struct Transmittance {
+    front: Pipeline,
+    back: Pipeline,
+    pub(super) target: LayeredTarget,
+    pass: RenderPass,
+}
+
+impl Transmittance {
+    /// `None` when no light view sees a transparent caster. `vert` is the per-layer shadow vertex
+    /// shader; `layout` the shadow passes' pipeline layout.
+    pub(super) fn new(
+        device: &Arc<Device>,
+        plan: &ShadowPlan,
+        vert: &ShaderModule,
+        layout: vk::PipelineLayout,
+    ) -> Result<Option<Self>> {
+        if plan.transparent_layers == 0 {
+            return Ok(None);
+        }
+        let pass = layer_pass(device, TRANSMITTANCE_FORMAT, false)?;
+        let target = LayeredTarget::new(
+            device,
+            "transmittance array",
+            TRANSMITTANCE_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT,
+            plan.resolution,
+            plan.transparent_layers,
+            &pass,
+        )?;
+        target.initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
+        let frag =
+            ShaderModule::new(device, "transmit.frag", include_bytes!(concat!(env!("OUT_DIR"), "/transmit.frag.spv")))?;
+        // (A, B) <- (a·A, a·B + b) with src = (b, a).
+        let blend = vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::ONE)
+            .dst_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+            .dst_alpha_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .alpha_blend_op(vk::BlendOp::ADD)
+            .color_write_mask(vk::ColorComponentFlags::RGBA);
+        let position_only = [VERTEX_ATTRIBUTES[0]];
+        let make = |cull| {
+            Pipeline::graphics(
+                device,
+                &GraphicsDesc {
+                    fragment: Some(&frag),
+                    vertex_bindings: &VERTEX_BINDINGS,
+                    vertex_attributes: &position_only,
+                    cull,
+                    blend: Blend::Custom(blend),
+                    ..GraphicsDesc::new(vert, layout, pass.raw)
+                },
+            )
+        };
+        // The light views flip y like the camera, so front faces face the light.
+        let (front, back) = (make(vk::CullModeFlags::BACK)?, make(vk::CullModeFlags::FRONT)?);
+        Ok(Some(Self { front, back, target, pass }))
+    }
+
+    /// Compose transmittance layer `t` of view `vi` from the transparent casters `ordered`
+    /// (nearest the light first: the blend composes in drawing order), each object's faces
+    /// towards the light before those away from it.
+    pub(super) fn record(
+        &self,
+        shadows: &Shadows,
+        cmd: vk::CommandBuffer,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        (vi, t, size): (usize, u32, u32),
+        ordered: &[usize],
+    ) {
+        let d = &shadows.device.raw;
+        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
+        shadows.begin(cmd, &self.pass, &self.target.framebuffers[t as usize], size, clear);
+        for &i in ordered {
+            // SAFETY: `cmd` is recording inside `self.pass`, begun above; the pipelines were made
+            // for that pass and the shadow passes' layout, whose set `begin` bound.
+            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.front.raw) };
+            shadows.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+            // SAFETY: as above.
+            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.back.raw) };
+            shadows.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+        }
+        // SAFETY: ends the pass `begin` started in `cmd`.
+        unsafe { d.cmd_end_render_pass(cmd) };
+    }
+}
