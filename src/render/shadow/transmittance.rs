@@ -22,19 +22,8 @@ use crate::vk::{Device, Result, SamplerDesc};
 
 /// How the lit shader samples the transmittance array: bilinear, and outside the map (B, A) =
 /// (0, 1), light passing unchanged.
-pub(super) const TRANSMITTANCE_SAMPLER: SamplerDesc = SamplerDesc {
-    filter: vk::Filter::LINEAR,
-    mipmap: vk::SamplerMipmapMode::NEAREST,
-    address: [
-        vk::SamplerAddressMode::CLAMP_TO_BORDER,
-        vk::SamplerAddressMode::CLAMP_TO_BORDER,
-        vk::SamplerAddressMode::CLAMP_TO_EDGE,
-    ],
-    border: vk::BorderColor::FLOAT_OPAQUE_BLACK,
-    compare: None,
-    all_levels: false,
-    max_anisotropy: None,
-};
+pub(super) const TRANSMITTANCE_SAMPLER: SamplerDesc =
+    SamplerDesc { border: vk::BorderColor::FLOAT_OPAQUE_BLACK, compare: None, ..super::COMPARE_SAMPLER };
 
 /// The transmittance pass, its array and its two pipelines (the faces towards the light, then
 /// those away from it).
