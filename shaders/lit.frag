@@ -81,7 +81,7 @@ void main() {
                     }
                 }
 #endif
-                if (frame.counts.y == 1u && i == frame.counts.z) {
+                if (frame.counts.y == DEBUG_SHADOW_FRACTIONS && i == frame.counts.z) {
                     debug = vec4(s, st, 1.0, 1.0);
                 }
                 // S10 with the corrected weights; with st = 0 it is S8's mix.
@@ -93,11 +93,11 @@ void main() {
 #endif
         colour += t.ambient + t.direct;
     }
-    if (frame.counts.y == 2u) {
+    if (frame.counts.y == DEBUG_COVERAGE) {
         debug = vec4(1.0);
     }
     // The largest half float: a brighter HDR value would round to infinity in the RGBA16F target
     // on some GPUs (lavapipe clamps), and the MSAA resolve would spread it.
     colour = min(colour, vec3(65504.0));
-    out_colour = frame.counts.y != 0u ? debug : vec4(colour, pc.diffuse.a);
+    out_colour = frame.counts.y != DEBUG_OFF ? debug : vec4(colour, pc.diffuse.a);
 }

@@ -356,6 +356,8 @@ fn hard_shadows_are_exact_beyond_one_texel_from_the_edge() {
         }
         let plan = ashlight::render::shadow::plan(&scene);
         let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, ..Options::default() });
+        // The "one texel" below is the plan's texel, pinned here against the scene.
+        pin_shadow_plan(&scene, &plan, r.tracer.bounds().diagonal());
         let hits = opaque_hits(&r, &scene);
         for light in (0..scene.lights.len()).filter(|&l| scene.lights[l].cast_shadows) {
             let g = gpu_visibility(&gpu.device, &scene, W, H, light).expect("GPU visibility");

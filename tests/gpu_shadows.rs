@@ -127,45 +127,11 @@ fn footprint_nearest(p: DVec3) -> DVec3 {
     DVec3::new(c * q.x + s * q.z, 0.0, -s * q.x + c * q.z)
 }
 
-/// The tolerances below are in shadow-map texels of the renderer's own plan, so the plan's texel
-/// size is pinned here against values computed from the scene alone: a coarser map or a wider
-/// light view fails this instead of widening every tolerance with it. Each layer has the scene's
-/// resolution; a view's texel, read off its matrix (the length of its clip-x row: 1 / tan(fov/2)
-/// for a perspective view, 2 / width for an orthographic one), is at most what the light needs:
-/// a point face 90° plus an 8-texel margin a side, a spot its outer cone plus the same margin,
-/// a directional box no wider than the scene (the 20 m plane's diagonal).
-fn pin_plan(scene: &Scene, plan: &ShadowPlan) {
-    let res = scene.shadows.resolution;
-    let margin = 1.0 + 2.0 * 8.0 / res as f64;
-    for layer in &plan.layers {
-        assert_eq!(layer.size, res, "layer {:?}: size", layer.view.light);
-        let m = layer.view.view_proj.as_dmat4();
-        let row = |r: usize| DVec3::new(m.col(0)[r], m.col(1)[r], m.col(2)[r]);
-        let x_scale = row(0).length();
-        let light = &scene.lights[layer.view.light];
-        match light.kind {
-            LightKind::Point { .. } => {
-                let tan_half = 1.0 / x_scale;
-                assert!((1.0..=margin + 1e-6).contains(&tan_half), "point face: tan(fov/2) = {tan_half}");
-            }
-            LightKind::Spot { outer_deg, .. } => {
-                let cone = f64::from(outer_deg).to_radians().tan();
-                let tan_half = 1.0 / x_scale;
-                assert!((cone..=cone * margin + 1e-6).contains(&tan_half), "spot: tan(fov/2) {tan_half}, cone {cone}");
-            }
-            LightKind::Directional { .. } => {
-                let width = 2.0 / x_scale;
-                assert!(width <= 20.0 * 2f64.sqrt() * 1.05, "directional box {width} m wide, wider than the scene");
-            }
-        }
-    }
-}
-
 /// Compare GPU classification (s~ > 0.5) with the reference on the plane's pixels.
 fn classify(name: &str, scene: &Scene, fr: &Fractions, margin_texels: f64) -> EdgeReport {
     let plan = fr.plan.as_ref().expect("a shadow plan");
-    pin_plan(scene, plan);
     let r = Reference::new(scene, Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() });
+    pin_shadow_plan(scene, plan, r.tracer.bounds().diagonal());
     let (points, vis) = reference_fractions(&r, scene, 0);
     let idx = |x: i32, y: i32| (y as u32 * W + x as u32) as usize;
     let mut report = EdgeReport { wrong_far: 0, worst_texels: 0.0, gap_texels: 0.0, checked: 0 };

@@ -5,8 +5,8 @@
 layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     mat4 view_proj;
     vec4 eye;       // xyz: camera position in world space
-    uvec4 counts;   // x: lights shaded (light_indices), y: debug output (0: off, 1: shadow
-                    // fractions of light z), w: 1 = skip lights beyond their range per fragment
+    uvec4 counts;   // x: lights shaded (light_indices), y: debug output (DEBUG_*; light z for
+                    // DEBUG_SHADOW_FRACTIONS), w: 1 = skip lights beyond their range per fragment
     vec4 shading;   // x: shadow reduce factor for ambient (S7), yzw: ambient of the culled lights
 } frame;
 

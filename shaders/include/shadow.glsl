@@ -31,7 +31,7 @@ vec2 disc_tap(int i, int n, float angle) {
 // Which view of `light` covers p: the cube face of p's major axis for point lights (compiled out
 // when the scene has none).
 uint shadow_view_index(Light light, vec3 p) {
-    if (is_kind(light, LIGHT_POINT) && light.info.z == 6u) {
+    if (is_kind(light, LIGHT_POINT) && light.info.z == POINT_LIGHT_VIEWS) {
         vec3 d = p - light.position.xyz;
         vec3 a = abs(d);
         uint face;

@@ -37,6 +37,16 @@ pub const FILTER_PCSS: u32 = 3;
 /// so every tap stays inside the margin of a point-light face or spot frustum.
 pub const MAX_FILTER_RADIUS_TEXELS: u32 = 6;
 
+/// Debug outputs of the lit shader (`FrameUniforms::counts[1]`): the shaded colour, one light's
+/// shadow fractions (s̃, s̃_t, inside its frustum; light in `counts[2]`), or white wherever a
+/// fragment is drawn (coverage).
+pub const DEBUG_OFF: u32 = 0;
+pub const DEBUG_SHADOW_FRACTIONS: u32 = 1;
+pub const DEBUG_COVERAGE: u32 = 2;
+
+/// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
+pub const POINT_LIGHT_VIEWS: u32 = 6;
+
 /// Set 1 bindings.
 pub const BINDING_DIFFUSE_TEXTURE: u32 = 0;
 pub const BINDING_SPECULAR_TEXTURE: u32 = 1;
@@ -89,6 +99,10 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("FILTER_POISSON", FILTER_POISSON),
     ("FILTER_PCSS", FILTER_PCSS),
     ("MAX_FILTER_RADIUS_TEXELS", MAX_FILTER_RADIUS_TEXELS),
+    ("DEBUG_OFF", DEBUG_OFF),
+    ("DEBUG_SHADOW_FRACTIONS", DEBUG_SHADOW_FRACTIONS),
+    ("DEBUG_COVERAGE", DEBUG_COVERAGE),
+    ("POINT_LIGHT_VIEWS", POINT_LIGHT_VIEWS),
     ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
     ("MAX_LIGHTS", MAX_LIGHTS),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),

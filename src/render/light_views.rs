@@ -11,10 +11,11 @@
 use glam::{DVec3, Mat4, Vec3};
 
 use super::bounds::Aabb;
+use super::constants::POINT_LIGHT_VIEWS;
 use crate::scene::{Camera, Light, LightKind, Scene};
 
 /// Faces of a point light, in the order the shader picks them by major axis: +X, −X, +Y, −Y, +Z, −Z.
-pub const CUBE_FACES: [(Vec3, Vec3); 6] = [
+pub const CUBE_FACES: [(Vec3, Vec3); POINT_LIGHT_VIEWS as usize] = [
     (Vec3::X, Vec3::NEG_Y),
     (Vec3::NEG_X, Vec3::NEG_Y),
     (Vec3::Y, Vec3::Z),

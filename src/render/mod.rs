@@ -458,11 +458,11 @@ impl Renderer {
         uniforms.counts[3] = u32::from(plan.per_fragment_range);
         uniforms.shading[1..4].copy_from_slice(&plan.culled_ambient.to_array());
         if let Some(light) = self.debug_shadow_fractions {
-            uniforms.counts[1] = 1;
+            uniforms.counts[1] = DEBUG_SHADOW_FRACTIONS;
             uniforms.counts[2] = light;
         }
         if self.debug_coverage {
-            uniforms.counts[1] = 2;
+            uniforms.counts[1] = DEBUG_COVERAGE;
         }
         let frame_slot = &mut self.slots[slot % FRAMES_IN_FLIGHT];
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;

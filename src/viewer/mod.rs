@@ -428,6 +428,84 @@ fn layer_source(renderer: &Renderer, layer: u32) -> Option<LayerSource> {
     })
 }
 
+impl App {
+    /// A key went down (not a repeat): the viewer's commands.
+    fn key_pressed(&mut self, event_loop: &ActiveEventLoop, code: KeyCode) {
+        let Some(state) = self.state.as_mut() else {
+            return;
+        };
+        match code {
+            KeyCode::Escape => event_loop.exit(),
+            KeyCode::KeyR => state.control.reset(),
+            KeyCode::KeyF => {
+                let next = self.scene.shadows.filter.next();
+                self.scene.shadows.filter = next;
+                // Lights that override the filter keep their own.
+                println!("shadow filter: {next}");
+                if let Err(e) = state.retune(&self.scene) {
+                    self.fail(event_loop, e);
+                }
+            }
+            KeyCode::KeyB | KeyCode::KeyN => {
+                let step = if code == KeyCode::KeyB { 0.5 } else { -0.5 };
+                let bias = &mut self.scene.shadows.bias;
+                bias.slope = (bias.slope + step).clamp(0.0, 64.0);
+                println!("shadow bias: {bias:?}");
+                if let Err(e) = state.retune(&self.scene) {
+                    self.fail(event_loop, e);
+                }
+            }
+            KeyCode::KeyL => {
+                // Cycle: colour → s~/s~_t of light 0 → light 1 → … → colour.
+                let n = self.scene.lights.len() as u32;
+                state.renderer.debug_shadow_fractions = match state.renderer.debug_shadow_fractions {
+                    None if n > 0 => Some(0),
+                    Some(i) if i + 1 < n => Some(i + 1),
+                    _ => None,
+                };
+                println!("shadow view: {:?}", state.renderer.debug_shadow_fractions);
+            }
+            KeyCode::KeyM => state.cycle_layer(),
+            KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene) {
+                Ok(path) => println!("screenshot written to {}", path.display()),
+                Err(e) => eprintln!("screenshot failed: {e:#}"),
+            },
+            _ => {}
+        }
+    }
+
+    /// Draw a frame if anything changed, and the `--resize-every` and `--frames` bookkeeping.
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(state) = self.state.as_mut() else {
+            return;
+        };
+        match state.draw(&self.scene, &mut self.stats) {
+            Ok(true) => {
+                self.stats.frames += 1;
+                state.dirty = false;
+            }
+            Ok(false) => {}
+            Err(e) => {
+                self.fail(event_loop, e);
+                return;
+            }
+        }
+        let frames = self.stats.frames;
+        if let (Some(every), Some(state)) = (self.options.resize_every, self.state.as_ref())
+            && frames > 0
+            && frames.is_multiple_of(every)
+        {
+            let base = (self.options.width, self.options.height);
+            let k = (frames / every) % 4;
+            let size = PhysicalSize::new(base.0 + 16 * k as u32, base.1 + 8 * k as u32);
+            let _ = state.window.request_inner_size(size);
+        }
+        if self.options.max_frames.is_some_and(|max| frames >= max) {
+            event_loop.exit();
+        }
+    }
+}
+
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.state.is_some() {
@@ -472,44 +550,7 @@ impl ApplicationHandler for App {
                     state.motion_keys[s] = pressed;
                 }
                 if pressed && !event.repeat {
-                    match code {
-                        KeyCode::Escape => event_loop.exit(),
-                        KeyCode::KeyR => state.control.reset(),
-                        KeyCode::KeyF => {
-                            let next = self.scene.shadows.filter.next();
-                            self.scene.shadows.filter = next;
-                            // Lights that override the filter keep their own.
-                            println!("shadow filter: {next}");
-                            if let Err(e) = state.retune(&self.scene) {
-                                self.fail(event_loop, e);
-                            }
-                        }
-                        KeyCode::KeyB | KeyCode::KeyN => {
-                            let step = if code == KeyCode::KeyB { 0.5 } else { -0.5 };
-                            let bias = &mut self.scene.shadows.bias;
-                            bias.slope = (bias.slope + step).clamp(0.0, 64.0);
-                            println!("shadow bias: {bias:?}");
-                            if let Err(e) = state.retune(&self.scene) {
-                                self.fail(event_loop, e);
-                            }
-                        }
-                        KeyCode::KeyL => {
-                            // Cycle: colour → s~/s~_t of light 0 → light 1 → … → colour.
-                            let n = self.scene.lights.len() as u32;
-                            state.renderer.debug_shadow_fractions = match state.renderer.debug_shadow_fractions {
-                                None if n > 0 => Some(0),
-                                Some(i) if i + 1 < n => Some(i + 1),
-                                _ => None,
-                            };
-                            println!("shadow view: {:?}", state.renderer.debug_shadow_fractions);
-                        }
-                        KeyCode::KeyM => state.cycle_layer(),
-                        KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene) {
-                            Ok(path) => println!("screenshot written to {}", path.display()),
-                            Err(e) => eprintln!("screenshot failed: {e:#}"),
-                        },
-                        _ => {}
-                    }
+                    self.key_pressed(event_loop, code);
                 }
             }
             WindowEvent::MouseInput { state: button_state, button: MouseButton::Left, .. } => {
@@ -529,32 +570,7 @@ impl ApplicationHandler for App {
                 };
                 state.control.wheel(notches);
             }
-            WindowEvent::RedrawRequested => {
-                match state.draw(&self.scene, &mut self.stats) {
-                    Ok(true) => {
-                        self.stats.frames += 1;
-                        state.dirty = false;
-                    }
-                    Ok(false) => {}
-                    Err(e) => {
-                        self.fail(event_loop, e);
-                        return;
-                    }
-                }
-                let frames = self.stats.frames;
-                if let (Some(every), Some(state)) = (self.options.resize_every, self.state.as_ref())
-                    && frames > 0
-                    && frames.is_multiple_of(every)
-                {
-                    let base = (self.options.width, self.options.height);
-                    let k = (frames / every) % 4;
-                    let size = PhysicalSize::new(base.0 + 16 * k as u32, base.1 + 8 * k as u32);
-                    let _ = state.window.request_inner_size(size);
-                }
-                if self.options.max_frames.is_some_and(|max| frames >= max) {
-                    event_loop.exit();
-                }
-            }
+            WindowEvent::RedrawRequested => self.redraw(event_loop),
             _ => {}
         }
     }

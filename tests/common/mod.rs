@@ -207,3 +207,46 @@ pub fn s1_through(
     let specular = (a * light.specular.as_dvec3() + b) * light.k_specular as f64 * ks * spec;
     ambient + factor * (diffuse + specular)
 }
+
+/// Shadow tolerances are in texels of the renderer's own plan, so the plan is pinned against
+/// values computed from the scene alone: a coarser map or a wider light view fails here instead
+/// of widening every tolerance with it. Each layer has the scene's resolution times the light's
+/// scale (at least 16); its texel, read off the view matrix (the length of its clip-x row:
+/// 1 / tan(fov/2) for a perspective view, 2 / width for an orthographic one), is at most what the
+/// light needs: a point face 90° plus an 8-texel margin a side, a spot its outer cone plus the
+/// same margin, a directional box no wider than `scene_diagonal` (from the reference's own BVH)
+/// plus the margin.
+pub fn pin_shadow_plan(scene: &Scene, plan: &ashlight::render::shadow::ShadowPlan, scene_diagonal: f64) {
+    for layer in &plan.layers {
+        let light = &scene.lights[layer.view.light];
+        let scale = if light.shadow.resolution_scale > 0.0 { f64::from(light.shadow.resolution_scale) } else { 1.0 };
+        let size = ((f64::from(scene.shadows.resolution) * scale.clamp(0.0625, 1.0)) as u32).max(16);
+        assert_eq!(layer.size, size, "{}: layer size", light.name);
+        let margin = 1.0 + 2.0 * 8.0 / f64::from(scene.shadows.resolution);
+        let m = layer.view.view_proj.as_dmat4();
+        let x_scale = DVec3::new(m.col(0)[0], m.col(1)[0], m.col(2)[0]).length();
+        match light.kind {
+            LightKind::Point { .. } => {
+                let tan_half = 1.0 / x_scale;
+                assert!((1.0..=margin + 1e-6).contains(&tan_half), "{}: point face tan(fov/2) {tan_half}", light.name);
+            }
+            LightKind::Spot { outer_deg, .. } => {
+                let cone = f64::from(outer_deg).to_radians().tan();
+                let tan_half = 1.0 / x_scale;
+                assert!(
+                    (cone..=cone * margin + 1e-6).contains(&tan_half),
+                    "{}: spot tan(fov/2) {tan_half}, cone {cone}",
+                    light.name
+                );
+            }
+            LightKind::Directional { .. } => {
+                let width = 2.0 / x_scale;
+                assert!(
+                    width <= scene_diagonal * margin * 1.01,
+                    "{}: directional box {width} m wide, the scene {scene_diagonal} m across",
+                    light.name
+                );
+            }
+        }
+    }
+}
