@@ -14,7 +14,7 @@ use crate::scene::{Camera, Scene};
 use crate::vk::commands::transfer_to_host_barrier;
 use crate::vk::frame::Frames;
 use crate::vk::query::{PassStats, PassTime};
-use crate::vk::{Buffer, Device, Error, Result};
+use crate::vk::{Buffer, Device, Error, Recorder, Result};
 
 /// A rendered image: linear RGBA, f32, rows top to bottom.
 #[derive(Clone, Debug)]
@@ -118,7 +118,9 @@ impl Headless {
         let times = std::mem::take(&mut frame.last_times);
         self.last_stats = std::mem::take(&mut frame.last_stats);
         let slot_timestamps = frame.timestamps.as_mut();
-        let plan = self.renderer.record(cmd, slot, &self.targets, scene, camera, slot_timestamps)?;
+        // SAFETY: `frames.begin()` put `cmd` in the recording state; it is submitted by `frame`.
+        let rec = unsafe { Recorder::new(&self.device, cmd) };
+        let plan = self.renderer.record(rec, slot, &self.targets, scene, camera, slot_timestamps)?;
         if readback {
             let extent = self.targets.extent;
             let d = &self.device.raw;
@@ -135,6 +137,8 @@ impl Headless {
                 image_offset: vk::Offset3D::default(),
                 image_extent: vk::Extent3D { width: extent.width, height: extent.height, depth: 1 },
             }];
+            // SAFETY: recording (above); the resolved image and the readback buffer live as long
+            // as `self`, and the frame's fence is waited for before the buffer is read.
             unsafe {
                 // The main pass left the resolved image in TRANSFER_SRC_OPTIMAL, and its outgoing
                 // subpass dependency orders the resolve before this copy.

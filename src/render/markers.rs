@@ -42,8 +42,7 @@ impl Markers {
         if lights.is_empty() {
             return;
         }
-        let d = &ctx.device.raw;
-        unsafe { d.cmd_bind_pipeline(ctx.cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw) };
+        ctx.rec.bind_pipeline(&self.pipeline);
         // The marker mesh is a unit-diameter sphere.
         let size = (scene_radius * MARKER_RADIUS_FRACTION * 2.0).max(1e-6);
         for &i in lights {
@@ -59,7 +58,7 @@ impl Markers {
                 flags: [0; 4],
             };
             ctx.push(&push);
-            ctx.scene_gpu.marker_mesh.bind_and_draw(ctx.device, ctx.cmd);
+            ctx.scene_gpu.marker_mesh.draw(&ctx.rec);
         }
     }
 }

@@ -28,7 +28,7 @@ use crate::vk::frame::FRAMES_IN_FLIGHT;
 use crate::vk::pipeline::{Pipeline, PipelineLayout, set_viewport};
 use crate::vk::query::Timestamps;
 use crate::vk::shader::ShaderModule;
-use crate::vk::{Buffer, Device, Error, Result};
+use crate::vk::{Buffer, Device, Error, Recorder, Result};
 use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
 use plan::{FramePlan, SceneBounds, Skips};
@@ -121,8 +121,7 @@ pub struct PipelineContext<'a> {
 
 /// What recording a technique needs.
 pub struct DrawContext<'a> {
-    pub device: &'a Device,
-    pub cmd: vk::CommandBuffer,
+    pub rec: Recorder<'a>,
     pub layout: vk::PipelineLayout,
     pub scene: &'a Scene,
     pub scene_gpu: &'a SceneGpu,
@@ -130,44 +129,26 @@ pub struct DrawContext<'a> {
 
 impl DrawContext<'_> {
     pub fn push(&self, push: &PushConstants) {
-        unsafe {
-            self.device.raw.cmd_push_constants(
-                self.cmd,
-                self.layout,
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(push),
-            )
-        };
+        self.rec.push(self.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, push);
     }
 
     /// Draw objects with `plain` or, for textured materials, `textured` (binding the material's
     /// set), rebinding a pipeline only when it changes.
     pub fn draw_objects(&self, objects: &[usize], plain: &Pipeline, textured: &Pipeline) {
-        let d = &self.device.raw;
         let mut bound = vk::Pipeline::null();
         for &i in objects {
             let o = &self.scene.objects[i];
             let set = self.scene_gpu.material_sets.get(o.material).copied().flatten();
-            let pipeline = if set.is_some() { textured.raw } else { plain.raw };
-            unsafe {
-                if pipeline != bound {
-                    d.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                    bound = pipeline;
-                }
-                if let Some(set) = set {
-                    d.cmd_bind_descriptor_sets(
-                        self.cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.layout,
-                        SET_MATERIAL,
-                        &[set],
-                        &[],
-                    );
-                }
+            let pipeline = if set.is_some() { textured } else { plain };
+            if pipeline.raw != bound {
+                self.rec.bind_pipeline(pipeline);
+                bound = pipeline.raw;
+            }
+            if let Some(set) = set {
+                self.rec.bind_sets(self.layout, SET_MATERIAL, &[set]);
             }
             self.push(&forward::push_constants(self.scene, i));
-            self.scene_gpu.meshes[o.mesh].bind_and_draw(self.device, self.cmd);
+            self.scene_gpu.meshes[o.mesh].draw(&self.rec);
         }
     }
 }
@@ -406,7 +387,7 @@ impl Renderer {
     /// box changed.
     fn record_shadows(
         &mut self,
-        cmd: vk::CommandBuffer,
+        rec: Recorder<'_>,
         scene: &Scene,
         camera: &Camera,
         aspect: f32,
@@ -415,7 +396,7 @@ impl Renderer {
     ) {
         self.shadow_layers_rendered = 0;
         let Some(shadows) = &mut self.shadows else { return };
-        for moved in shadows.fit_to_camera(cmd, scene, camera, aspect) {
+        for moved in shadows.fit_to_camera(rec.raw(), scene, camera, aspect) {
             self.shadow_valid[shadows.plan.layers[moved].view.light] = false;
         }
         let has_layers = |l: usize| shadows.plan.light_info[l].view_count > 0;
@@ -425,7 +406,7 @@ impl Renderer {
         }
         let render: Vec<bool> = (0..scene.lights.len()).map(|l| has_layers(l) && plan.shades(l) && stale(l)).collect();
         let layers: Vec<bool> = shadows.plan.layers.iter().map(|layer| render[layer.view.light]).collect();
-        self.shadow_layers_rendered = shadows.record(cmd, scene, &self.scene_gpu, &layers, timestamps);
+        self.shadow_layers_rendered = shadows.record(rec, scene, &self.scene_gpu, &layers, timestamps);
         for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
             *valid |= *rendered;
         }
@@ -439,7 +420,7 @@ impl Renderer {
     /// waited for that slot's previous frame). Timestamps mark each technique.
     pub fn record(
         &mut self,
-        cmd: vk::CommandBuffer,
+        rec: Recorder<'_>,
         slot: usize,
         targets: &Targets,
         scene: &Scene,
@@ -470,51 +451,26 @@ impl Renderer {
         frame_slot.light_indices.write(0, bytemuck::cast_slice(&indices))?;
         let frame_set = frame_slot.set;
 
-        self.record_shadows(cmd, scene, camera, aspect, &plan, timestamps.as_deref_mut());
-        let d = &self.device.raw;
+        self.record_shadows(rec, scene, camera, aspect, &plan, timestamps.as_deref_mut());
+        let cmd = rec.raw();
         let bg = if self.debug_coverage { glam::Vec3::ZERO } else { scene.background };
         let clear = [
             vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
             // Reversed Z: the far plane is depth 0.
             vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
         ];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.pass.raw.raw)
-            .framebuffer(targets.framebuffer.raw)
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
-            .clear_values(&clear);
-        unsafe {
-            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            set_viewport(&self.device, cmd, extent);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline_layout.raw,
-                SET_FRAME,
-                &[frame_set],
-                &[],
-            );
-            if let Some(shadows) = &self.shadows {
-                d.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.pipeline_layout.raw,
-                    SET_SHADOW,
-                    &[shadows.main_set],
-                    &[],
-                );
-            }
+        let main_pass = rec.label("main pass");
+        rec.begin_render_pass_raw(&self.pass.raw, targets.framebuffer.raw, extent, &clear);
+        set_viewport(&self.device, cmd, extent);
+        rec.bind_sets(self.pipeline_layout.raw, SET_FRAME, &[frame_set]);
+        if let Some(shadows) = &self.shadows {
+            rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW, &[shadows.main_set]);
         }
-        let ctx = DrawContext {
-            device: &self.device,
-            cmd,
-            layout: self.pipeline_layout.raw,
-            scene,
-            scene_gpu: &self.scene_gpu,
-        };
+        let ctx = DrawContext { rec, layout: self.pipeline_layout.raw, scene, scene_gpu: &self.scene_gpu };
         let (markers, transparent) =
             if self.debug_coverage { (&[][..], &[][..]) } else { (&plan.markers[..], &plan.transparent[..]) };
         let mut pass = |name: &'static str, draw: &dyn Fn()| {
+            let _label = rec.label(name);
             if let Some(ts) = timestamps.as_deref_mut() {
                 ts.begin_stats(cmd, name);
             }
@@ -527,11 +483,12 @@ impl Renderer {
         // Mesa 22.3's lavapipe crashes when a pipeline-statistics query begins in a command buffer
         // that has bound no graphics pipeline yet (a frame whose shadow maps are cached), so one
         // is bound before the first query; the opaque pass binds its own again.
-        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.forward.plain.raw) };
+        rec.bind_pipeline(&self.forward.plain);
         pass("opaque", &|| self.forward.record(&ctx, &plan.opaque));
         pass("markers", &|| self.markers.record(&ctx, scene, markers, self.scene_radius));
         pass("transparent", &|| self.transparent.record(&ctx, transparent));
-        unsafe { d.cmd_end_render_pass(cmd) };
+        rec.end_render_pass();
+        drop(main_pass);
         if let Some(ts) = timestamps {
             ts.mark(cmd, "resolve");
         }

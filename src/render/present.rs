@@ -13,7 +13,7 @@ use crate::vk::frame::FRAMES_IN_FLIGHT;
 use crate::vk::pipeline::{GraphicsDesc, Pipeline, PipelineLayout, set_viewport};
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
-use crate::vk::{Device, Result, SamplerDesc};
+use crate::vk::{Device, Recorder, Result, SamplerDesc};
 
 /// What the layer view shows: one layer of the shadow depth array and how to linearise it.
 #[derive(Clone, Copy, Debug)]
@@ -183,22 +183,16 @@ impl Present {
     /// Record the present pass for frame slot `slot`, sampling `resolved` into `framebuffer`.
     /// The slot's set is rewritten each frame: its previous use has completed (the caller waited
     /// on that slot's fence), and the resolved image may have been recreated since.
-    pub fn record(&self, cmd: vk::CommandBuffer, slot: usize, resolved: vk::ImageView, framebuffer: &Framebuffer) {
-        let d = &self.device.raw;
+    pub fn record(&self, rec: Recorder<'_>, slot: usize, resolved: vk::ImageView, framebuffer: &Framebuffer) {
         let set = self.sets[slot % self.sets.len()];
         write_image(&self.device, set, BINDING_PRESENT_IMAGE, resolved, self.sampler);
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.pass.raw)
-            .framebuffer(framebuffer.raw)
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: framebuffer.extent });
-        unsafe {
-            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            set_viewport(&self.device, cmd, framebuffer.extent);
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, SET_PRESENT, &[set], &[]);
-            d.cmd_draw(cmd, 3, 1, 0, 0);
-            d.cmd_end_render_pass(cmd);
-        }
+        let _label = rec.label("present");
+        rec.begin_render_pass(&self.pass, framebuffer, &[]);
+        set_viewport(&self.device, rec.raw(), framebuffer.extent);
+        rec.bind_pipeline(&self.pipeline);
+        rec.bind_sets(self.layout.raw, SET_PRESENT, &[set]);
+        rec.draw(3);
+        rec.end_render_pass();
     }
 
     /// Record the layer view instead of the copy: `source`'s layer fitted to `framebuffer`,
@@ -208,7 +202,7 @@ impl Present {
     /// this read before the next frame's depth writes.
     pub fn record_layer(
         &mut self,
-        cmd: vk::CommandBuffer,
+        rec: Recorder<'_>,
         slot: usize,
         source: &LayerSource,
         framebuffer: &Framebuffer,
@@ -217,7 +211,6 @@ impl Present {
             self.layer_view = Some(LayerView::new(&self.device, &self.pass, &self.vert)?);
         }
         let Some(view) = &self.layer_view else { return Ok(()) };
-        let d = &self.device.raw;
         let set = view.sets[slot % view.sets.len()];
         write_image(&self.device, set, BINDING_PRESENT_IMAGE, source.view, source.sampler);
         let extent = framebuffer.extent;
@@ -227,19 +220,14 @@ impl Present {
             range: [source.near, source.far, if source.perspective { 1.0 } else { 0.0 }, 0.0],
             layer: [source.layer as i32, source.texels as i32, 0, 0],
         };
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.pass.raw)
-            .framebuffer(framebuffer.raw)
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent });
-        unsafe {
-            d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            set_viewport(&self.device, cmd, extent);
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, view.pipeline.raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, view.layout.raw, SET_PRESENT, &[set], &[]);
-            d.cmd_push_constants(cmd, view.layout.raw, vk::ShaderStageFlags::FRAGMENT, 0, bytemuck::bytes_of(&push));
-            d.cmd_draw(cmd, 3, 1, 0, 0);
-            d.cmd_end_render_pass(cmd);
-        }
+        let _label = rec.label(&format!("layer view (depth layer {})", source.layer));
+        rec.begin_render_pass(&self.pass, framebuffer, &[]);
+        set_viewport(&self.device, rec.raw(), extent);
+        rec.bind_pipeline(&view.pipeline);
+        rec.bind_sets(view.layout.raw, SET_PRESENT, &[set]);
+        rec.push(view.layout.raw, vk::ShaderStageFlags::FRAGMENT, &push);
+        rec.draw(3);
+        rec.end_render_pass();
         Ok(())
     }
 }

@@ -14,7 +14,7 @@ use crate::scene::{ColourSource, Light, LightKind, Mesh, Scene, primitives};
 use crate::vk::commands::{upload_buffer, upload_image};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, write_image};
 use crate::vk::image::ImageDesc;
-use crate::vk::{Buffer, Device, Image, ImageView, Result, SamplerDesc};
+use crate::vk::{Buffer, Device, Image, ImageView, Recorder, Result, SamplerDesc};
 
 pub struct GpuMesh {
     pub vertices: Buffer,
@@ -54,19 +54,14 @@ impl GpuMesh {
         })
     }
 
-    pub fn bind_and_draw(&self, device: &Device, cmd: vk::CommandBuffer) {
-        self.draw_instanced(device, cmd, 1, 0);
+    pub fn draw(&self, rec: &Recorder<'_>) {
+        self.draw_instanced(rec, 1, 0);
     }
 
     /// `count` instances starting at `first` (the layered shadow pass: one per light view).
-    pub fn draw_instanced(&self, device: &Device, cmd: vk::CommandBuffer, count: u32, first: u32) {
-        if self.index_count == 0 {
-            return;
-        }
-        unsafe {
-            device.raw.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
-            device.raw.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
-            device.raw.cmd_draw_indexed(cmd, self.index_count, count, 0, 0, first);
+    pub fn draw_instanced(&self, rec: &Recorder<'_>, count: u32, first: u32) {
+        if self.index_count > 0 {
+            rec.draw_indexed(&self.vertices, &self.indices, self.index_count, count, first);
         }
     }
 }

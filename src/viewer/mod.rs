@@ -268,11 +268,13 @@ impl State {
         let mut camera = self.control.camera;
         camera.fov_y_deg = scene.camera.fov_y_deg;
         // The scene is still rendered in the layer view: its frame renders the shadow layers.
-        self.renderer.record(cmd, slot, &self.targets, scene, &camera, frame.timestamps.as_mut())?;
+        // SAFETY: `frames.begin()` put `cmd` in the recording state; it is submitted below.
+        let rec = unsafe { crate::vk::Recorder::new(&self.device, cmd) };
+        self.renderer.record(rec, slot, &self.targets, scene, &camera, frame.timestamps.as_mut())?;
         let framebuffer = &self.framebuffers[index as usize];
         match self.shadow_layer.and_then(|l| layer_source(&self.renderer, l)) {
-            Some(source) => self.present.record_layer(cmd, slot, &source, framebuffer)?,
-            None => self.present.record(cmd, slot, self.targets.resolved.1.raw, framebuffer),
+            Some(source) => self.present.record_layer(rec, slot, &source, framebuffer)?,
+            None => self.present.record(rec, slot, self.targets.resolved.1.raw, framebuffer),
         }
         if let Some(ts) = frame.timestamps.as_mut() {
             ts.mark(cmd, "present");

@@ -42,6 +42,7 @@ impl Buffer {
                 return Err(Error::Alloc { name: name.into(), source });
             }
         };
+        device.set_name(raw, name);
         let buffer = Self { raw, size, allocation: Some(allocation), device: device.clone() };
         if let Some(a) = &buffer.allocation {
             unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }.vk("vkBindBufferMemory")?;

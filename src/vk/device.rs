@@ -77,6 +77,8 @@ pub struct Device {
     pub queue_family: u32,
     pub info: DeviceInfo,
     samplers: SamplerCache,
+    /// Object names and command-buffer labels (`Instance::debug_utils`), else `None`.
+    debug_utils: Option<ash::ext::debug_utils::Device>,
     pub instance: Arc<Instance>,
 }
 
@@ -220,6 +222,7 @@ impl Device {
         };
 
         log::info!("using {} ({}), {}", info.name, info.type_name(), info.driver);
+        let debug_utils = instance.debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
         Ok(Arc::new(Self {
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             raw,
@@ -228,6 +231,7 @@ impl Device {
             queue_family,
             info,
             samplers: SamplerCache::default(),
+            debug_utils,
             instance,
         }))
     }
@@ -240,6 +244,23 @@ impl Device {
     /// Bytes currently allocated through gpu-allocator (for leak checks in long runs).
     pub fn allocated_bytes(&self) -> u64 {
         self.allocator().generate_report().total_allocated_bytes
+    }
+
+    /// Name `handle` for RenderDoc, Nsight Graphics and validation messages ("shadow depth array"
+    /// instead of a number); nothing without VK_EXT_debug_utils. A name is a debugging aid, so a
+    /// failure to set it is ignored.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(debug) = &self.debug_utils else { return };
+        let Ok(name) = std::ffi::CString::new(name.replace('\0', " ")) else { return };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+        // SAFETY: `handle` is a live object of this device (every caller names what it just
+        // created) and the name outlives the call.
+        let _ = unsafe { debug.set_debug_utils_object_name(&info) };
+    }
+
+    /// The label functions, when VK_EXT_debug_utils is enabled (`vk/recorder.rs`).
+    pub(super) fn debug_utils(&self) -> Option<&ash::ext::debug_utils::Device> {
+        self.debug_utils.as_ref()
     }
 
     /// The device's sampler for `desc`, created on first use (`vk/sampler.rs`).

@@ -56,6 +56,7 @@ impl Image {
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         let raw = unsafe { device.raw.create_image(&info, None) }.vk("vkCreateImage")?;
+        device.set_name(raw, name);
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name,
@@ -130,7 +131,7 @@ pub struct ImageView {
 impl ImageView {
     pub fn new(
         device: &Arc<Device>,
-        _name: &str,
+        name: &str,
         image: vk::Image,
         format: vk::Format,
         view_type: vk::ImageViewType,
@@ -142,6 +143,7 @@ impl ImageView {
             .format(format)
             .subresource_range(range);
         let raw = unsafe { device.raw.create_image_view(&info, None) }.vk("vkCreateImageView")?;
+        device.set_name(raw, name);
         Ok(Self { raw, device: device.clone() })
     }
 }

@@ -59,6 +59,10 @@ pub struct Instance {
     pub raw: ash::Instance,
     pub entry: ash::Entry,
     pub validation: bool,
+    /// VK_EXT_debug_utils is enabled, so objects can be named and command buffers labelled for
+    /// RenderDoc, Nsight Graphics and the validation layer's messages: with validation, or with
+    /// `ASHLIGHT_DEBUG_LABELS=1` where the loader lists the extension (a capture tool's layer).
+    pub debug_utils: bool,
 }
 
 unsafe extern "system" fn debug_callback(
@@ -109,6 +113,18 @@ impl Instance {
                 ));
             }
             layers.push(VALIDATION_LAYER.as_ptr());
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        // Without validation, only on request: some drivers and older loaders crash on label
+        // calls that no layer implements, so the extension must come from a capture tool's layer.
+        let labels_wanted = std::env::var("ASHLIGHT_DEBUG_LABELS").is_ok_and(|v| v == "1");
+        let debug_utils = validation
+            || (labels_wanted
+                && unsafe { entry.enumerate_instance_extension_properties(None) }
+                    .unwrap_or_default()
+                    .iter()
+                    .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == ash::ext::debug_utils::NAME)));
+        if debug_utils && !validation {
             extensions.push(ash::ext::debug_utils::NAME.as_ptr());
         }
 
@@ -167,7 +183,7 @@ impl Instance {
             None
         };
 
-        Ok(Arc::new(Self { debug, counts, raw, entry, validation }))
+        Ok(Arc::new(Self { debug, counts, raw, entry, validation, debug_utils }))
     }
 
     /// Validation messages counted so far (always zero without validation).

@@ -12,6 +12,7 @@ pub mod image;
 pub mod instance;
 pub mod pipeline;
 pub mod query;
+pub mod recorder;
 pub mod render_pass;
 pub mod sampler;
 pub mod shader;
@@ -22,6 +23,7 @@ pub use buffer::Buffer;
 pub use device::{Device, DeviceInfo, DeviceRequest};
 pub use image::{Image, ImageView};
 pub use instance::{Instance, InstanceRequest, ValidationCounts};
+pub use recorder::Recorder;
 pub use sampler::SamplerDesc;
 
 /// Everything that can go wrong at the Vulkan boundary.

@@ -175,6 +175,15 @@ impl Pipeline {
         let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) }
             .map_err(|(_, e)| e)
             .vk("vkCreateGraphicsPipelines")?[0];
+        // Named after its shaders and the state that tells same-shader pipelines apart.
+        let fragment = desc.fragment.map_or_else(|| "depth only".to_owned(), |f| f.name.clone());
+        let blend = match desc.blend {
+            Blend::NoColour => "no colour",
+            Blend::Opaque => "opaque",
+            Blend::Alpha => "alpha blend",
+            Blend::Custom(_) => "custom blend",
+        };
+        device.set_name(raw, &format!("{} + {fragment} (cull {:?}, {blend})", desc.vertex.name, desc.cull));
         Ok(Self { raw, device: device.clone() })
     }
 }

@@ -8,6 +8,9 @@ use super::{Device, Error, Result, VkResultExt};
 
 pub struct ShaderModule {
     pub raw: vk::ShaderModule,
+    /// The source's file name (`lit_shadow.frag`): the module's debug name, and part of the name
+    /// of every pipeline made from it.
+    pub name: String,
     device: Arc<Device>,
 }
 
@@ -18,7 +21,8 @@ impl ShaderModule {
             .map_err(|source| Error::Shader { name: name.into(), source })?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         let raw = unsafe { device.raw.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
-        Ok(Self { raw, device: device.clone() })
+        device.set_name(raw, name);
+        Ok(Self { raw, name: name.into(), device: device.clone() })
     }
 }
 

@@ -36,7 +36,7 @@ use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_vie
 use crate::vk::query::Timestamps;
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
-use crate::vk::{Buffer, Device, ImageView, Result, SamplerDesc};
+use crate::vk::{Buffer, Device, ImageView, Recorder, Result, SamplerDesc};
 
 pub struct Shadows {
     layered: Option<Layered>,
@@ -244,6 +244,10 @@ impl Shadows {
             .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
             .dst_access_mask(vk::AccessFlags::SHADER_READ);
         let size = std::mem::size_of::<GpuShadowView>();
+        // SAFETY: `cmd` is the frame's command buffer, recording, outside any render pass (the
+        // shadow passes follow); the views buffer lives as long as `self`, each update is one
+        // 16-byte-aligned view inside it, and the barriers order it against earlier frames'
+        // shader reads and this frame's.
         unsafe {
             // Earlier frames (same queue, earlier submissions) may still read the old views.
             d.cmd_pipeline_barrier(
@@ -292,6 +296,8 @@ impl Shadows {
         };
         let image = self.depth.image.raw;
         let d = &self.device.raw;
+        // SAFETY: `one_shot` hands over a recording command buffer and waits for it; the image
+        // and buffer outlive that wait; the barriers return the layer to SHADER_READ_ONLY_OPTIMAL.
         one_shot(&self.device, |cmd| unsafe {
             // The earlier frame finished (the caller waited); the copy only waits for layouts.
             let sampled_before = ImageState { access: vk::AccessFlags::empty(), ..ImageState::SAMPLED };
@@ -321,18 +327,10 @@ impl Shadows {
 
     /// Every opaque layer in one render pass: per light, one instanced draw per caster covers all
     /// of that light's views (the instance index is the view, gl_Layer its layer).
-    fn record_layered(
-        &self,
-        cmd: vk::CommandBuffer,
-        scene: &Scene,
-        gpu: &SceneGpu,
-        layered: &Layered,
-        lights: &[bool],
-    ) {
-        let d = &self.device.raw;
+    fn record_layered(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, layered: &Layered, lights: &[bool]) {
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        self.begin(cmd, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
-        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, layered.pipeline.raw) };
+        self.begin(rec, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
+        rec.bind_pipeline(&layered.pipeline);
         let boxes = &self.bounds;
         let rendered = |l: &usize| lights.get(*l).copied().unwrap_or(false);
         for info in
@@ -341,26 +339,27 @@ impl Shadows {
             let first = info.first_view as usize;
             let views = &self.plan.layers[first..first + info.view_count as usize];
             let layer = &views[0];
-            set_viewport_rect(&self.device, cmd, vk::Extent2D { width: layer.size, height: layer.size });
-            self.set_depth_bias(cmd, layer);
+            let _label = rec.label(&format!("shadow layers of light {} (layered)", layer.view.light));
+            set_viewport_rect(&self.device, rec.raw(), vk::Extent2D { width: layer.size, height: layer.size });
+            self.set_depth_bias(rec, layer);
             for (i, o) in scene.objects.iter().enumerate() {
                 let seen = views.iter().any(|v| !boxes[i].outside(v.view.view_proj));
                 if !is_opaque_caster(scene, i) || !seen {
                     continue;
                 }
-                self.push(cmd, &ShadowPush { model: o.transform.to_cols_array_2d(), colour: [0.0; 4], view: [0; 4] });
-                gpu.meshes[o.mesh].draw_instanced(&self.device, cmd, info.view_count, info.first_view);
+                self.push(rec, &ShadowPush { model: o.transform.to_cols_array_2d(), colour: [0.0; 4], view: [0; 4] });
+                gpu.meshes[o.mesh].draw_instanced(&rec, info.view_count, info.first_view);
             }
         }
-        unsafe { d.cmd_end_render_pass(cmd) };
+        rec.end_render_pass();
     }
 
     /// The layer's rasteriser bias. Reversed depth: pushing a caster away from the light makes
     /// its depth smaller, so every term is negative, and so is the clamp (a floor on the sum).
     /// Without the `depthBiasClamp` feature the clamp must be 0 (none).
-    fn set_depth_bias(&self, cmd: vk::CommandBuffer, layer: &ShadowLayer) {
+    fn set_depth_bias(&self, rec: Recorder<'_>, layer: &ShadowLayer) {
         let clamp = if self.device.info.depth_bias_clamp { -layer.bias_clamp } else { 0.0 };
-        unsafe { self.device.raw.cmd_set_depth_bias(cmd, -layer.bias.constant, clamp, -layer.bias.slope) };
+        rec.set_depth_bias(-layer.bias.constant, clamp, -layer.bias.slope);
     }
 
     /// The depth array's 2D-array view (every layer) and the non-comparison sampler that reads
@@ -378,19 +377,11 @@ impl Shadows {
         self.transmittance.is_some()
     }
 
-    fn push(&self, cmd: vk::CommandBuffer, push: &ShadowPush) {
-        unsafe {
-            self.device.raw.cmd_push_constants(
-                cmd,
-                self.pipeline_layout.raw,
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(push),
-            )
-        };
+    fn push(&self, rec: Recorder<'_>, push: &ShadowPush) {
+        rec.push(self.pipeline_layout.raw, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, push);
     }
 
-    fn draw_casters(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, view: u32, objects: &[usize]) {
+    fn draw_casters(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, view: u32, objects: &[usize]) {
         for &i in objects {
             let o = &scene.objects[i];
             let m = &scene.materials[o.material];
@@ -399,44 +390,23 @@ impl Shadows {
                 ColourSource::Texture(_) => Vec3::ONE,
             };
             self.push(
-                cmd,
+                rec,
                 &ShadowPush {
                     model: o.transform.to_cols_array_2d(),
                     colour: [c.x, c.y, c.z, m.alpha],
                     view: [view, 0, 0, 0],
                 },
             );
-            gpu.meshes[o.mesh].bind_and_draw(&self.device, cmd);
+            gpu.meshes[o.mesh].draw(&rec);
         }
     }
 
-    fn begin(
-        &self,
-        cmd: vk::CommandBuffer,
-        pass: &RenderPass,
-        framebuffer: &Framebuffer,
-        size: u32,
-        clear: vk::ClearValue,
-    ) {
-        let extent = vk::Extent2D { width: size, height: size };
-        let clear = [clear];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(pass.raw)
-            .framebuffer(framebuffer.raw)
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: framebuffer.extent })
-            .clear_values(&clear);
-        unsafe {
-            self.device.raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            self.device.raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline_layout.raw,
-                SET_SHADOW_PASS,
-                &[self.pass_set],
-                &[],
-            );
-        }
-        set_viewport_rect(&self.device, cmd, extent);
+    /// Begin `pass` on `framebuffer`, bind the shadow passes' set, and draw into the `size`²
+    /// square the layer uses (a light with resolution scale < 1 uses a corner of the array).
+    fn begin(&self, rec: Recorder<'_>, pass: &RenderPass, framebuffer: &Framebuffer, size: u32, clear: vk::ClearValue) {
+        rec.begin_render_pass(pass, framebuffer, &[clear]);
+        rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW_PASS, &[self.pass_set]);
+        set_viewport_rect(&self.device, rec.raw(), vk::Extent2D { width: size, height: size });
     }
 
     /// Record the opaque depth layers marked in `layers` (indexed like `plan.layers`) and their
@@ -449,7 +419,7 @@ impl Shadows {
     /// own framebuffer and render pass, so the order they are recorded in changes nothing.
     pub fn record(
         &self,
-        cmd: vk::CommandBuffer,
+        rec: Recorder<'_>,
         scene: &Scene,
         gpu: &SceneGpu,
         layers: &[bool],
@@ -457,7 +427,7 @@ impl Shadows {
     ) -> u32 {
         let mut mark = |name: &'static str| {
             if let Some(ts) = timestamps.as_deref_mut() {
-                ts.mark(cmd, name);
+                ts.mark(rec.raw(), name);
             }
         };
         let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
@@ -468,7 +438,8 @@ impl Shadows {
             let lights: Vec<bool> = (0..scene.lights.len())
                 .map(|l| self.plan.layers.iter().zip(layers).any(|(layer, &m)| m && layer.view.light == l))
                 .collect();
-            self.record_layered(cmd, scene, gpu, layered, &lights);
+            let _label = rec.label(LAYERED_GROUP);
+            self.record_layered(rec, scene, gpu, layered, &lights);
             rendered += self.plan.layers.iter().filter(|l| lights[l.view.light]).count() as u32;
             mark(LAYERED_GROUP);
         } else {
@@ -476,8 +447,9 @@ impl Shadows {
                 let group: Vec<usize> = (0..self.plan.layers.len())
                     .filter(|&vi| wanted(vi) && kind_group(scene, &self.plan.layers[vi]) == kind)
                     .collect();
+                let _label = (!group.is_empty()).then(|| rec.label(name));
                 for &vi in &group {
-                    self.record_opaque_layer(cmd, scene, gpu, vi);
+                    self.record_opaque_layer(rec, scene, gpu, vi);
                 }
                 if !group.is_empty() {
                     rendered += group.len() as u32;
@@ -488,9 +460,11 @@ impl Shadows {
         let transparent: Vec<usize> = (0..self.plan.layers.len())
             .filter(|&vi| wanted(vi) && self.plan.layers[vi].transparent.is_some())
             .collect();
+        let label = (!transparent.is_empty()).then(|| rec.label(TRANSMITTANCE_GROUP));
         for &vi in &transparent {
-            rendered += self.record_transparent_layers(cmd, scene, gpu, vi);
+            rendered += self.record_transparent_layers(rec, scene, gpu, vi);
         }
+        drop(label);
         if !transparent.is_empty() {
             mark(TRANSMITTANCE_GROUP);
         }
@@ -498,19 +472,33 @@ impl Shadows {
     }
 
     /// Opaque depth layer `vi`: the opaque casters its view sees.
-    fn record_opaque_layer(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, vi: usize) {
-        let d = &self.device.raw;
+    fn record_opaque_layer(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) {
         let layer = &self.plan.layers[vi];
+        let _label = rec.label(&self.layer_label(scene, vi, vi));
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque: Vec<usize> =
             (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i) && self.sees(&layer.view, i)).collect();
-        self.begin(cmd, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-            self.set_depth_bias(cmd, layer);
+        self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
+        rec.bind_pipeline(&self.depth_pipeline);
+        self.set_depth_bias(rec, layer);
+        self.draw_casters(rec, scene, gpu, vi as u32, &opaque);
+        rec.end_render_pass();
+    }
+
+    /// What GPU tools show for depth layer `depth_layer` of view `vi`: "shadow layer 3 (light 1
+    /// "lamp", face +Y)".
+    fn layer_label(&self, scene: &Scene, vi: usize, depth_layer: usize) -> String {
+        const FACES: [&str; 6] = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
+        let v = &self.plan.layers[vi].view;
+        let name = scene.lights.get(v.light).map_or("", |l| l.name.as_str());
+        let kind = if depth_layer >= self.plan.layers.len() { "transparent shadow layer" } else { "shadow layer" };
+        match scene.lights.get(v.light).map(|l| l.kind) {
+            Some(LightKind::Point { .. }) => {
+                let face = FACES.get(v.face as usize).copied().unwrap_or("?");
+                format!("{kind} {depth_layer} (light {} \"{name}\", face {face})", v.light)
+            }
+            _ => format!("{kind} {depth_layer} (light {} \"{name}\")", v.light),
         }
-        self.draw_casters(cmd, scene, gpu, vi as u32, &opaque);
-        unsafe { d.cmd_end_render_pass(cmd) };
     }
 
     /// Whether object `i`'s box is inside `view`'s frustum (casters outside are not drawn).
@@ -520,8 +508,7 @@ impl Shadows {
 
     /// The transparent layers of view `vi` (if it sees transparent casters): the nearest
     /// transparent depth and the composed transmittance. Returns the depth layers rendered.
-    fn record_transparent_layers(&self, cmd: vk::CommandBuffer, scene: &Scene, gpu: &SceneGpu, vi: usize) -> u32 {
-        let d = &self.device.raw;
+    fn record_transparent_layers(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) -> u32 {
         let layer = &self.plan.layers[vi];
         let v = &layer.view;
         let (Some(t), Some(transmittance)) = (layer.transparent, &self.transmittance) else {
@@ -543,22 +530,16 @@ impl Shadows {
         let ordered: Vec<usize> = transparent.iter().map(|e| e.1).collect();
 
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        let opaque_layers = self.plan.layers.len();
-        self.begin(
-            cmd,
-            &self.depth_pass,
-            &self.depth.framebuffers[opaque_layers + t as usize],
-            layer.size,
-            depth_clear,
-        );
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.depth_pipeline.raw);
-            self.set_depth_bias(cmd, layer);
-        }
-        self.draw_casters(cmd, scene, gpu, vi as u32, &ordered);
-        unsafe { d.cmd_end_render_pass(cmd) };
-
-        transmittance.record(self, cmd, scene, gpu, (vi, t, layer.size), &ordered);
+        let depth_layer = self.plan.layers.len() + t as usize;
+        let label = rec.label(&self.layer_label(scene, vi, depth_layer));
+        self.begin(rec, &self.depth_pass, &self.depth.framebuffers[depth_layer], layer.size, depth_clear);
+        rec.bind_pipeline(&self.depth_pipeline);
+        self.set_depth_bias(rec, layer);
+        self.draw_casters(rec, scene, gpu, vi as u32, &ordered);
+        rec.end_render_pass();
+        drop(label);
+        let _label = rec.label(&format!("transmittance layer {t} (view {vi})"));
+        transmittance.record(self, rec, scene, gpu, (vi, t, layer.size), &ordered);
         1
     }
 }

@@ -66,6 +66,8 @@ impl LayeredTarget {
         let range = self.image.full_range();
         let raw = self.image.raw;
         let is_depth = range.aspect_mask.contains(vk::ImageAspectFlags::DEPTH);
+        // SAFETY: `one_shot` hands over a recording command buffer and waits for it; the image
+        // is alive, fresh (UNDEFINED), and left in SHADER_READ_ONLY_OPTIMAL as the passes expect.
         one_shot(device, |cmd| unsafe {
             image_barrier(device, cmd, raw, range, ImageState::UNDEFINED, ImageState::TRANSFER_DST);
             if is_depth {
@@ -187,6 +189,7 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
         )));
     }
     let instance = &device.instance.raw;
+    // SAFETY: a query of the physical device this device was made from.
     let memory = unsafe { instance.get_physical_device_memory_properties(device.physical) };
     let heap = memory.memory_heaps_as_slice().iter().filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL));
     let heap = heap.map(|h| h.size).max().unwrap_or(0);
@@ -200,6 +203,7 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
     // what will): try, and name the limit if the allocation then fails.
     let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
     let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut maintenance3);
+    // SAFETY: as above; the chained struct lives until the call returns.
     unsafe { instance.get_physical_device_properties2(device.physical, &mut props) };
     let max_allocation = maintenance3.max_memory_allocation_size;
     if max_allocation > 0 && depth_bytes > max_allocation {

@@ -18,7 +18,7 @@ use crate::scene::Scene;
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::vk::render_pass::RenderPass;
 use crate::vk::shader::ShaderModule;
-use crate::vk::{Device, Result, SamplerDesc};
+use crate::vk::{Device, Recorder, Result, SamplerDesc};
 
 /// How the lit shader samples the transmittance array: bilinear, and outside the map (B, A) =
 /// (0, 1), light passing unchanged.
@@ -94,25 +94,20 @@ impl Transmittance {
     pub(super) fn record(
         &self,
         shadows: &Shadows,
-        cmd: vk::CommandBuffer,
+        rec: Recorder<'_>,
         scene: &Scene,
         gpu: &SceneGpu,
         (vi, t, size): (usize, u32, u32),
         ordered: &[usize],
     ) {
-        let d = &shadows.device.raw;
         let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
-        shadows.begin(cmd, &self.pass, &self.target.framebuffers[t as usize], size, clear);
+        shadows.begin(rec, &self.pass, &self.target.framebuffers[t as usize], size, clear);
         for &i in ordered {
-            // SAFETY: `cmd` is recording inside `self.pass`, begun above; the pipelines were made
-            // for that pass and the shadow passes' layout, whose set `begin` bound.
-            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.front.raw) };
-            shadows.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
-            // SAFETY: as above.
-            unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.back.raw) };
-            shadows.draw_casters(cmd, scene, gpu, vi as u32, &[i]);
+            rec.bind_pipeline(&self.front);
+            shadows.draw_casters(rec, scene, gpu, vi as u32, &[i]);
+            rec.bind_pipeline(&self.back);
+            shadows.draw_casters(rec, scene, gpu, vi as u32, &[i]);
         }
-        // SAFETY: ends the pass `begin` started in `cmd`.
-        unsafe { d.cmd_end_render_pass(cmd) };
+        rec.end_render_pass();
     }
 }
