@@ -26,7 +26,10 @@ impl Buffer {
     ) -> Result<Self> {
         let info =
             vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
+        // SAFETY: `raw` was created just above on this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name,
@@ -38,6 +41,7 @@ impl Buffer {
         let allocation = match allocation {
             Ok(a) => a,
             Err(source) => {
+                // SAFETY: `raw` was created just above and never used.
                 unsafe { device.raw.destroy_buffer(raw, None) };
                 return Err(Error::Alloc { name: name.into(), source });
             }
@@ -45,6 +49,8 @@ impl Buffer {
         device.set_name(raw, name);
         let buffer = Self { raw, size, allocation: Some(allocation), device: device.clone() };
         if let Some(a) = &buffer.allocation {
+            // SAFETY: the allocation was made for this object's requirements and is bound once, before any
+            // use.
             unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }.vk("vkBindBufferMemory")?;
         }
         Ok(buffer)
@@ -87,6 +93,8 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_buffer(self.raw, None) };
         if let Some(a) = self.allocation.take() {
             let _ = self.device.allocator().free(a);

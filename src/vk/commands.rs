@@ -17,6 +17,8 @@ pub struct CommandPool {
 impl CommandPool {
     pub fn new(device: &Arc<Device>, flags: vk::CommandPoolCreateFlags) -> Result<Self> {
         let info = vk::CommandPoolCreateInfo::default().queue_family_index(device.queue_family).flags(flags);
+        // SAFETY: a valid create info for this device's queue family; destroyed by `Drop`, after every command
+        // buffer from it has executed (their owners wait first).
         let raw = unsafe { device.raw.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
         Ok(Self { raw, device: device.clone() })
     }
@@ -26,12 +28,14 @@ impl CommandPool {
             .command_pool(self.raw)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(count);
+        // SAFETY: the pool is live and used from this thread only.
         unsafe { self.device.raw.allocate_command_buffers(&info) }.vk("vkAllocateCommandBuffers")
     }
 }
 
 impl Drop for CommandPool {
     fn drop(&mut self) {
+        // SAFETY: owners drop the pool only after its command buffers completed (a fence wait or idle).
         unsafe { self.device.raw.destroy_command_pool(self.raw, None) };
     }
 }
@@ -41,6 +45,8 @@ pub fn one_shot(device: &Arc<Device>, record: impl FnOnce(vk::CommandBuffer)) ->
     let pool = CommandPool::new(device, vk::CommandPoolCreateFlags::TRANSIENT)?;
     let cmd = pool.allocate(1)?[0];
     let d = &device.raw;
+    // SAFETY: `cmd` was just allocated from a pool of this thread; it is begun, recorded by `record`, ended,
+    // submitted and waited for here, and the fence is destroyed after the wait.
     unsafe {
         d.begin_command_buffer(
             cmd,
@@ -116,6 +122,8 @@ pub fn image_barrier(
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
         .subresource_range(range)];
+    // SAFETY: `cmd` is recording (the caller's); the image and range are live and the states describe its real
+    // layout.
     unsafe {
         device.raw.cmd_pipeline_barrier(cmd, from.stage, to.stage, vk::DependencyFlags::empty(), &[], &[], &barrier)
     };
@@ -126,6 +134,7 @@ pub fn transfer_to_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
     let barrier = [vk::MemoryBarrier::default()
         .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
         .dst_access_mask(vk::AccessFlags::HOST_READ)];
+    // SAFETY: `cmd` is recording (the caller's); a global memory barrier names no object.
     unsafe {
         device.raw.cmd_pipeline_barrier(
             cmd,
@@ -155,6 +164,8 @@ pub fn upload_buffer(device: &Arc<Device>, name: &str, data: &[u8], usage: vk::B
         usage | vk::BufferUsageFlags::TRANSFER_DST,
         MemoryLocation::GpuOnly,
     )?;
+    // SAFETY: `one_shot` hands over a recording command buffer and waits for it; the staging buffer and the
+    // destination outlive that wait.
     one_shot(device, |cmd| unsafe {
         let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: data.len() as u64 }];
         device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &region);
@@ -198,6 +209,8 @@ pub fn upload_image(device: &Arc<Device>, name: &str, desc: ImageDesc, levels: &
         ImageDesc { usage: desc.usage | vk::ImageUsageFlags::TRANSFER_DST, mip_levels: levels.len() as u32, ..desc };
     let image = Image::new(device, name, desc)?;
     let range = image.full_range();
+    // SAFETY: as above: a recording one-shot command buffer; the staging buffer and the image outlive the
+    // wait, and the barriers leave the image in SHADER_READ_ONLY_OPTIMAL.
     one_shot(device, |cmd| unsafe {
         image_barrier(device, cmd, image.raw, range, ImageState::UNDEFINED, ImageState::TRANSFER_DST);
         let regions: Vec<vk::BufferImageCopy> = offsets

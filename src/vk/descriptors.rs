@@ -14,6 +14,8 @@ pub struct DescriptorSetLayout {
 impl DescriptorSetLayout {
     pub fn new(device: &Arc<Device>, bindings: &[vk::DescriptorSetLayoutBinding<'_>]) -> Result<Self> {
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(bindings);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
         Ok(Self { raw, device: device.clone() })
     }
@@ -21,6 +23,8 @@ impl DescriptorSetLayout {
 
 impl Drop for DescriptorSetLayout {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_descriptor_set_layout(self.raw, None) };
     }
 }
@@ -35,18 +39,23 @@ impl DescriptorPool {
     pub fn new(device: &Arc<Device>, max_sets: u32, sizes: &[vk::DescriptorPoolSize]) -> Result<Self> {
         let sizes: Vec<_> = sizes.iter().copied().filter(|s| s.descriptor_count > 0).collect();
         let info = vk::DescriptorPoolCreateInfo::default().max_sets(max_sets.max(1)).pool_sizes(&sizes);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
         Ok(Self { raw, device: device.clone() })
     }
 
     pub fn allocate(&self, layouts: &[vk::DescriptorSetLayout]) -> Result<Vec<vk::DescriptorSet>> {
         let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(self.raw).set_layouts(layouts);
+        // SAFETY: the layouts are live and the pool was sized for these sets by its owner.
         unsafe { self.device.raw.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")
     }
 }
 
 impl Drop for DescriptorPool {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_descriptor_pool(self.raw, None) };
     }
 }
@@ -75,6 +84,8 @@ pub fn write_buffer(
     let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
     let write =
         [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(kind).buffer_info(&info)];
+    // SAFETY: the set and what it points at are live; a set is written only while no submitted frame uses it
+    // (one set per frame in flight, or before the first frame).
     unsafe { device.raw.update_descriptor_sets(&write, &[]) };
 }
 
@@ -90,5 +101,7 @@ pub fn write_image(device: &Device, set: vk::DescriptorSet, binding: u32, view: 
         .dst_binding(binding)
         .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
         .image_info(&info)];
+    // SAFETY: the set and what it points at are live; a set is written only while no submitted frame uses it
+    // (one set per frame in flight, or before the first frame).
     unsafe { device.raw.update_descriptor_sets(&write, &[]) };
 }

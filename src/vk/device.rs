@@ -84,6 +84,7 @@ pub struct Device {
 
 /// Every physical device with its facts, in the loader's order (the `--device` index).
 pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>> {
+    // SAFETY: queries of a live instance.
     let devices = unsafe { instance.raw.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     Ok(devices.into_iter().map(|pd| (pd, describe(instance, pd))).collect())
 }
@@ -91,16 +92,20 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
 fn describe(instance: &Instance, pd: vk::PhysicalDevice) -> DeviceInfo {
     let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
     let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
+    // SAFETY: `pd` comes from this instance; the chained struct lives until the call returns.
     unsafe { instance.raw.get_physical_device_properties2(pd, &mut props2) };
     let props = props2.properties;
+    // SAFETY: as above.
     let features = unsafe { instance.raw.get_physical_device_features(pd) };
     let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
     let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
     if props.api_version >= vk::API_VERSION_1_2 {
+        // SAFETY: as above; Vulkan 1.2 features are queried only where the device reports 1.2.
         unsafe { instance.raw.get_physical_device_features2(pd, &mut features2) };
     }
     let shader_output_layer = v12.shader_output_layer == vk::TRUE;
     let limits = props.limits;
+    // SAFETY: as above.
     let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
     let valid_bits = families
         .iter()
@@ -148,10 +153,12 @@ impl Device {
             return Err(Error::NoDriver("the Vulkan loader lists no physical devices".into()));
         }
         let queue_family_of = |pd: vk::PhysicalDevice| -> Option<u32> {
+            // SAFETY: as above.
             let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
             families.iter().enumerate().find_map(|(i, f)| {
                 let i = i as u32;
                 let graphics = f.queue_flags.contains(vk::QueueFlags::GRAPHICS);
+                // SAFETY: `surface` was created on this instance and outlives the device choice.
                 let present = request.surface.as_ref().is_none_or(|(surface, loader)| unsafe {
                     loader.get_physical_device_surface_support(pd, i, *surface).unwrap_or(false)
                 });
@@ -202,7 +209,10 @@ impl Device {
         if info.api_version >= vk::API_VERSION_1_2 {
             device_info = device_info.push_next(&mut v12);
         }
+        // SAFETY: `physical` comes from this instance; the create info and everything it points at live until
+        // the call returns; the device is destroyed in `Drop`, after its allocator and samplers.
         let raw = unsafe { instance.raw.create_device(physical, &device_info, None) }.vk("vkCreateDevice")?;
+        // SAFETY: queue 0 of a family the device was created with.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -216,6 +226,7 @@ impl Device {
         let allocator = match allocator {
             Ok(a) => a,
             Err(source) => {
+                // SAFETY: nothing was created on `raw` yet (the allocator failed to start).
                 unsafe { raw.destroy_device(None) };
                 return Err(Error::Alloc { name: "allocator".into(), source });
             }
@@ -269,12 +280,16 @@ impl Device {
     }
 
     pub fn wait_idle(&self) -> Result<()> {
+        // SAFETY: waiting needs no external synchronisation beyond this device's queue, which only this
+        // process uses.
         unsafe { self.raw.device_wait_idle() }.vk("vkDeviceWaitIdle")
     }
 }
 
 impl Drop for Device {
     fn drop(&mut self) {
+        // SAFETY: every resource holds an `Arc<Device>`, so none is left when this runs; after the wait
+        // nothing is in flight, so the samplers, the allocator's memory and the device can go, in that order.
         unsafe {
             // Nothing may be in flight when the allocator's memory goes away.
             let _ = self.raw.device_wait_idle();

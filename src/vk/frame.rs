@@ -46,10 +46,12 @@ impl Frames {
             let pool = CommandPool::new(device, vk::CommandPoolCreateFlags::TRANSIENT)?;
             let cmd = pool.allocate(1)?[0];
             // Created signalled so the first wait on each slot returns at once.
+            // SAFETY: plain create infos on a live device; destroyed in `Drop` after waiting for idle.
             let fence = unsafe {
                 device.raw.create_fence(&vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED), None)
             }
             .vk("vkCreateFence")?;
+            // SAFETY: as above.
             let image_available = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
                 .vk("vkCreateSemaphore")?;
             let timestamps = Timestamps::new(device, TIMESTAMPS_PER_FRAME)?;
@@ -73,12 +75,16 @@ impl Frames {
     pub fn begin(&mut self) -> Result<&mut Frame> {
         let d = &self.device.raw;
         let frame = &mut self.frames[self.index];
+        // SAFETY: the fence belongs to this device and was created signalled or submitted with this slot's
+        // last frame.
         unsafe { d.wait_for_fences(&[frame.fence], true, u64::MAX) }.vk("vkWaitForFences")?;
         frame.garbage.clear();
         if let Some(ts) = &frame.timestamps {
             frame.last_times = ts.read()?;
             frame.last_stats = ts.read_stats()?;
         }
+        // SAFETY: the fence wait above means the GPU is done with this slot's command buffer, so its pool may
+        // be reset and the buffer begun again.
         unsafe {
             d.reset_command_pool(frame.pool.raw, vk::CommandPoolResetFlags::empty()).vk("vkResetCommandPool")?;
             d.begin_command_buffer(
@@ -118,6 +124,7 @@ impl Frames {
         let d = &self.device.raw;
         let frame = &self.frames[self.index];
         self.recording = false;
+        // SAFETY: the buffer is recording (`begin` set `recording`).
         unsafe { d.end_command_buffer(frame.cmd) }.vk("vkEndCommandBuffer")?;
         let cmds = [frame.cmd];
         let (wait_sems, wait_stages): (Vec<_>, Vec<_>) = wait.into_iter().unzip();
@@ -131,6 +138,8 @@ impl Frames {
             // Injected before the fence is reset, so later waits on it still return.
             return Err(vk::Result::ERROR_DEVICE_LOST).vk("vkQueueSubmit");
         }
+        // SAFETY: the fence is not in use by any pending submission (waited for in `begin`); the command
+        // buffer is ended and everything it uses lives until this slot's next `begin` (`defer`).
         unsafe {
             d.reset_fences(&[frame.fence]).vk("vkResetFences")?;
             d.queue_submit(self.device.queue, &submit, frame.fence).vk("vkQueueSubmit")?;
@@ -144,6 +153,7 @@ impl Frames {
     pub fn abandon(&mut self) -> Result<()> {
         if self.recording {
             let frame = &self.frames[self.index];
+            // SAFETY: `recording` says the buffer is in the recording state.
             unsafe { self.device.raw.end_command_buffer(frame.cmd) }.vk("vkEndCommandBuffer")?;
             self.recording = false;
         }
@@ -153,6 +163,7 @@ impl Frames {
     /// Wait for every frame and free all garbage.
     pub fn wait_all(&mut self) -> Result<()> {
         let fences: Vec<_> = self.frames.iter().map(|f| f.fence).collect();
+        // SAFETY: fences of this device.
         unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }.vk("vkWaitForFences")?;
         for f in &mut self.frames {
             f.garbage.clear();
@@ -164,6 +175,7 @@ impl Frames {
 impl Drop for Frames {
     fn drop(&mut self) {
         let d = &self.device.raw;
+        // SAFETY: after the idle wait nothing uses the fences or semaphores.
         unsafe {
             let _ = d.device_wait_idle();
             for f in &mut self.frames {

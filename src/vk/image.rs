@@ -55,8 +55,11 @@ impl Image {
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_image(&info, None) }.vk("vkCreateImage")?;
         device.set_name(raw, name);
+        // SAFETY: `raw` was created just above on this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name,
@@ -68,12 +71,15 @@ impl Image {
         let allocation = match allocation {
             Ok(a) => a,
             Err(source) => {
+                // SAFETY: `raw` was created just above and never used.
                 unsafe { device.raw.destroy_image(raw, None) };
                 return Err(Error::Alloc { name: name.into(), source });
             }
         };
         let image = Self { raw, desc, allocation: Some(allocation), device: device.clone() };
         if let Some(a) = &image.allocation {
+            // SAFETY: the allocation was made for this object's requirements and is bound once, before any
+            // use.
             unsafe { device.raw.bind_image_memory(raw, a.memory(), a.offset()) }.vk("vkBindImageMemory")?;
         }
         Ok(image)
@@ -116,6 +122,8 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_image(self.raw, None) };
         if let Some(a) = self.allocation.take() {
             let _ = self.device.allocator().free(a);
@@ -142,6 +150,8 @@ impl ImageView {
             .view_type(view_type)
             .format(format)
             .subresource_range(range);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_image_view(&info, None) }.vk("vkCreateImageView")?;
         device.set_name(raw, name);
         Ok(Self { raw, device: device.clone() })
@@ -150,6 +160,8 @@ impl ImageView {
 
 impl Drop for ImageView {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_image_view(self.raw, None) };
     }
 }

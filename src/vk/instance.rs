@@ -79,6 +79,8 @@ unsafe extern "system" fn debug_callback(
             .map(|m| m.to_string_lossy().into_owned())
             .unwrap_or_default()
     };
+    // SAFETY: `user` is `Arc::as_ptr` of the instance's `counts`, which the instance keeps alive for as long
+    // as the messenger exists; `as_ref` checks for null.
     let counts = unsafe { (user as *const ValidationCounts).as_ref() };
     let counted = severity
         .intersects(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING);
@@ -103,6 +105,7 @@ impl Instance {
         let validation = request.validation;
         if validation {
             let available =
+                // SAFETY: a query of the loaded entry.
                 unsafe { entry.enumerate_instance_layer_properties() }.vk("vkEnumerateInstanceLayerProperties")?;
             let has_layer = available.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
             if !has_layer {
@@ -120,6 +123,7 @@ impl Instance {
         let labels_wanted = std::env::var("ASHLIGHT_DEBUG_LABELS").is_ok_and(|v| v == "1");
         let debug_utils = validation
             || (labels_wanted
+                // SAFETY: as above.
                 && unsafe { entry.enumerate_instance_extension_properties(None) }
                     .unwrap_or_default()
                     .iter()
@@ -158,6 +162,8 @@ impl Instance {
             // Chained so that instance creation and destruction are validated too.
             info = info.push_next(&mut messenger_info).push_next(&mut features);
         }
+        // SAFETY: the create info and the strings and structs it points at live until the call returns;
+        // destroyed in `Drop`, after every device (devices hold an `Arc<Instance>`).
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
                 Error::NoDriver("the Vulkan loader found no compatible driver (ERROR_INCOMPATIBLE_DRIVER)".into())
@@ -172,9 +178,11 @@ impl Instance {
                 .message_type(kinds)
                 .pfn_user_callback(Some(debug_callback))
                 .user_data(Arc::as_ptr(&counts) as *mut c_void);
+            // SAFETY: the instance is live; the messenger's user data outlives it (see `debug_callback`).
             match unsafe { loader.create_debug_utils_messenger(&messenger_info, None) } {
                 Ok(m) => Some((loader, m)),
                 Err(result) => {
+                    // SAFETY: nothing else was created on this instance yet.
                     unsafe { raw.destroy_instance(None) };
                     return Err(Error::Vk { call: "vkCreateDebugUtilsMessengerEXT", result });
                 }
@@ -194,6 +202,8 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        // SAFETY: no device is left (each holds an `Arc<Instance>`); the messenger is destroyed before the
+        // instance.
         unsafe {
             if let Some((loader, messenger)) = self.debug.take() {
                 loader.destroy_debug_utils_messenger(messenger, None);

@@ -21,6 +21,8 @@ impl PipelineLayout {
     ) -> Result<Self> {
         let info =
             vk::PipelineLayoutCreateInfo::default().set_layouts(set_layouts).push_constant_ranges(push_constants);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
         Ok(Self { raw, device: device.clone() })
     }
@@ -28,6 +30,8 @@ impl PipelineLayout {
 
 impl Drop for PipelineLayout {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_pipeline_layout(self.raw, None) };
     }
 }
@@ -172,6 +176,8 @@ impl Pipeline {
             .layout(desc.layout)
             .render_pass(desc.render_pass)
             .subpass(0)];
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) }
             .map_err(|(_, e)| e)
             .vk("vkCreateGraphicsPipelines")?[0];
@@ -190,6 +196,8 @@ impl Pipeline {
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
     }
 }
@@ -210,6 +218,7 @@ pub fn set_viewport_rect(device: &Device, cmd: vk::CommandBuffer, extent: vk::Ex
         max_depth: 1.0,
     }];
     let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
+    // SAFETY: `cmd` is recording (callers pass their frame's or one-shot command buffer).
     unsafe {
         device.raw.cmd_set_viewport(cmd, 0, &viewport);
         device.raw.cmd_set_scissor(cmd, 0, &scissor);

@@ -52,15 +52,18 @@ impl Timestamps {
             return Ok(None);
         }
         let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(capacity);
+        // SAFETY: a valid create info on a live device; destroyed in `Drop`.
         let pool = unsafe { device.raw.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
         let stats = if device.info.pipeline_statistics {
             let info = vk::QueryPoolCreateInfo::default()
                 .query_type(vk::QueryType::PIPELINE_STATISTICS)
                 .query_count(STATISTICS_CAPACITY)
                 .pipeline_statistics(STATISTICS);
+            // SAFETY: as above.
             match unsafe { device.raw.create_query_pool(&info, None) }.vk("vkCreateQueryPool") {
                 Ok(p) => Some(p),
                 Err(e) => {
+                    // SAFETY: the pool was created just above and never used.
                     unsafe { device.raw.destroy_query_pool(pool, None) };
                     return Err(e);
                 }
@@ -84,6 +87,8 @@ impl Timestamps {
         self.names.clear();
         self.stats_names.clear();
         self.stats_open = false;
+        // SAFETY: `cmd` is recording, outside a render pass (the frame's start); the pools belong to this
+        // device.
         unsafe {
             self.device.raw.cmd_reset_query_pool(cmd, self.pool, 0, self.capacity);
             if let Some(stats) = self.stats {
@@ -102,6 +107,8 @@ impl Timestamps {
         };
         self.stats_names.push(name);
         self.stats_open = true;
+        // SAFETY: `cmd` is recording; the query at `index` was reset this frame and is not active
+        // (`stats_open`).
         unsafe { self.device.raw.cmd_begin_query(cmd, stats, index, vk::QueryControlFlags::empty()) };
     }
 
@@ -109,6 +116,7 @@ impl Timestamps {
         if let (Some(stats), true) = (self.stats, self.stats_open) {
             self.stats_open = false;
             let index = self.stats_names.len() as u32 - 1;
+            // SAFETY: `cmd` is recording; the query at `index` is the one begun by `begin_stats`.
             unsafe { self.device.raw.cmd_end_query(cmd, stats, index) };
         }
     }
@@ -121,6 +129,8 @@ impl Timestamps {
         }
         // Two statistics per query, in bit order: vertex, then fragment invocations.
         let mut values = vec![[0u64; 2]; n];
+        // SAFETY: the frame's fence was waited for before this read (`Frames::begin`), so the results are
+        // available.
         unsafe { self.device.raw.get_query_pool_results(stats, 0, &mut values, vk::QueryResultFlags::TYPE_64) }
             .vk("vkGetQueryPoolResults")?;
         Ok(self
@@ -142,6 +152,7 @@ impl Timestamps {
             return;
         }
         self.names.push(name);
+        // SAFETY: `cmd` is recording; `index` is below the pool's capacity (checked above).
         unsafe { self.device.raw.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.pool, index) };
     }
 
@@ -152,6 +163,7 @@ impl Timestamps {
             return Ok(Vec::new());
         }
         let mut ticks = vec![0u64; n];
+        // SAFETY: as for the statistics: read after the slot's fence.
         unsafe { self.device.raw.get_query_pool_results(self.pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64) }
             .vk("vkGetQueryPoolResults")?;
         let bits = self.device.info.timestamp_valid_bits;
@@ -169,6 +181,7 @@ impl Timestamps {
 
 impl Drop for Timestamps {
     fn drop(&mut self) {
+        // SAFETY: the owning frame slot was waited for (Frames' `Drop` waits for idle first).
         unsafe {
             self.device.raw.destroy_query_pool(self.pool, None);
             if let Some(stats) = self.stats {

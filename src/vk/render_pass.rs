@@ -14,6 +14,8 @@ pub struct RenderPass {
 
 impl RenderPass {
     pub fn new(device: &Arc<Device>, info: &vk::RenderPassCreateInfo<'_>) -> Result<Self> {
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_render_pass(info, None) }.vk("vkCreateRenderPass")?;
         Ok(Self { raw, device: device.clone() })
     }
@@ -21,6 +23,8 @@ impl RenderPass {
 
 impl Drop for RenderPass {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_render_pass(self.raw, None) };
     }
 }
@@ -55,6 +59,8 @@ impl Framebuffer {
             .width(extent.width)
             .height(extent.height)
             .layers(layers);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_framebuffer(&info, None) }.vk("vkCreateFramebuffer")?;
         Ok(Self { raw, extent, device: device.clone() })
     }
@@ -62,6 +68,8 @@ impl Framebuffer {
 
 impl Drop for Framebuffer {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_framebuffer(self.raw, None) };
     }
 }

@@ -20,6 +20,8 @@ impl ShaderModule {
         let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
             .map_err(|source| Error::Shader { name: name.into(), source })?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
         let raw = unsafe { device.raw.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
         device.set_name(raw, name);
         Ok(Self { raw, name: name.into(), device: device.clone() })
@@ -28,6 +30,8 @@ impl ShaderModule {
 
 impl Drop for ShaderModule {
     fn drop(&mut self) {
+        // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
+        // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_shader_module(self.raw, None) };
     }
 }

@@ -22,6 +22,8 @@ impl Surface {
         display: raw_window_handle::RawDisplayHandle,
         window: raw_window_handle::RawWindowHandle,
     ) -> Result<Self> {
+        // SAFETY: the window and display handles are valid for the window's lifetime, which outlives the
+        // surface (the viewer's `State` drops the surface before the window).
         let raw = unsafe { ash_window::create_surface(&instance.entry, &instance.raw, display, window, None) }
             .vk("vkCreate*SurfaceKHR")?;
         let loader = ash::khr::surface::Instance::new(&instance.entry, &instance.raw);
@@ -31,6 +33,8 @@ impl Surface {
 
 impl Drop for Surface {
     fn drop(&mut self) {
+        // SAFETY: the swapchain made from this surface is destroyed first (field order in the viewer's
+        // `State`).
         unsafe { self.loader.destroy_surface(self.raw, None) };
     }
 }
@@ -56,8 +60,10 @@ impl Swapchain {
     /// A swapchain for `surface` of about `wanted` pixels; `old` is retired by the new one.
     pub fn new(device: &Arc<Device>, surface: &Surface, wanted: vk::Extent2D, old: Option<&Swapchain>) -> Result<Self> {
         let pd = device.physical;
+        // SAFETY: `pd` and the surface belong to this instance.
         let caps = unsafe { surface.loader.get_physical_device_surface_capabilities(pd, surface.raw) }
             .vk("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?;
+        // SAFETY: as above.
         let formats = unsafe { surface.loader.get_physical_device_surface_formats(pd, surface.raw) }
             .vk("vkGetPhysicalDeviceSurfaceFormatsKHR")?;
         // An sRGB swapchain: the hardware encodes linear shading results once (S13).
@@ -69,6 +75,7 @@ impl Swapchain {
             })
             .copied()
             .ok_or_else(|| Error::Unsupported("the window surface offers no 8-bit sRGB format".into()))?;
+        // SAFETY: as above.
         let modes = unsafe { surface.loader.get_physical_device_surface_present_modes(pd, surface.raw) }
             .vk("vkGetPhysicalDeviceSurfacePresentModesKHR")?;
         // MAILBOX when available (low latency without tearing), FIFO (always supported) otherwise.
@@ -104,7 +111,10 @@ impl Swapchain {
             .present_mode(mode)
             .clipped(true)
             .old_swapchain(old.map_or(vk::SwapchainKHR::null(), |o| o.raw));
+        // SAFETY: a valid create info for this surface; the old swapchain, if any, is retired by it and
+        // destroyed in its own `Drop`.
         let raw = unsafe { loader.create_swapchain(&info, None) }.vk("vkCreateSwapchainKHR")?;
+        // SAFETY: `raw` was just created.
         let images = unsafe { loader.get_swapchain_images(raw) }.vk("vkGetSwapchainImagesKHR")?;
         let range = vk::ImageSubresourceRange {
             aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -132,6 +142,7 @@ impl Swapchain {
                 vk::ImageViewType::TYPE_2D,
                 range,
             )?);
+            // SAFETY: a plain create info on a live device; destroyed in `Drop`.
             let sem = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
                 .vk("vkCreateSemaphore")?;
             swapchain.render_finished.push(sem);
@@ -140,6 +151,8 @@ impl Swapchain {
     }
 
     pub fn acquire(&self, signal: vk::Semaphore) -> Result<Acquire> {
+        // SAFETY: `signal` is this frame's acquire semaphore, unsignalled (its last wait completed before the
+        // slot's fence).
         match unsafe { self.loader.acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null()) } {
             // A suboptimal image is still presentable; `present` reports it so the caller recreates.
             Ok((index, _suboptimal)) => Ok(Acquire::Image(index)),
@@ -154,6 +167,8 @@ impl Swapchain {
         let swapchains = [self.raw];
         let indices = [index];
         let info = vk::PresentInfoKHR::default().wait_semaphores(&wait).swapchains(&swapchains).image_indices(&indices);
+        // SAFETY: the image index came from `acquire` and the wait semaphore is signalled by the frame that
+        // rendered it.
         match unsafe { self.loader.queue_present(self.device.queue, &info) } {
             Ok(suboptimal) => Ok(suboptimal),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(true),
@@ -164,6 +179,7 @@ impl Swapchain {
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
+        // SAFETY: the idle wait below means nothing uses the semaphores, views or swapchain any more.
         unsafe {
             // The presentation engine may still wait on the semaphores; only an idle device is safe.
             let _ = self.device.raw.device_wait_idle();
