@@ -103,8 +103,8 @@ fn write_shadow_layer(
     let Some((side, depth)) = headless.renderer.read_shadow_layer(layer)? else {
         bail!("--debug-shadow {layer}: the scene has {layers} shadow layer(s) (`ashlight plan` lists them)");
     };
-    let plan = headless.renderer.shadow_plan().cloned().unwrap_or_default();
-    let rgba = plan.layer_as_distance(layer, &depth);
+    // A layer was read, so there is a plan.
+    let rgba = headless.renderer.shadow_plan().map(|p| p.layer_as_distance(layer, &depth)).unwrap_or_default();
     crate::output::write_image(output, side, side, &rgba)?;
     check_validation(device)?;
     println!("wrote shadow layer {layer} of {layers} ({side}×{side}) to {}", output.display());

@@ -53,6 +53,18 @@ impl Aabb {
         (self.centre(), ((self.hi - self.lo) * 0.5).length().max(1e-6))
     }
 
+    /// The eight corners.
+    pub fn corners(&self) -> [Vec3; 8] {
+        let (lo, hi) = (self.lo, self.hi);
+        std::array::from_fn(|i| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+    }
+
     /// True when the box lies entirely outside one clip plane of `view_proj` (a conservative
     /// cull: a box near a frustum corner may be kept though it is outside). An empty box is
     /// outside everything.
@@ -60,15 +72,7 @@ impl Aabb {
         if self.is_empty() {
             return true;
         }
-        let (lo, hi) = (self.lo, self.hi);
-        let corners: [Vec4; 8] = std::array::from_fn(|i| {
-            let p = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            view_proj * p.extend(1.0)
-        });
+        let corners = self.corners().map(|p| view_proj * p.extend(1.0));
         let planes: [fn(Vec4) -> bool; 6] =
             [|c| c.x < -c.w, |c| c.x > c.w, |c| c.y < -c.w, |c| c.y > c.w, |c| c.z < 0.0, |c| c.z > c.w];
         planes.iter().any(|outside| corners.iter().all(|c| outside(*c)))

@@ -117,7 +117,7 @@ pub struct PushConstants {
 pub const PUSH_CONSTANT_LIMIT: usize = 128;
 const _: () = assert!(std::mem::size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
 
-fn v4(v: Vec3, w: f32) -> [f32; 4] {
+pub(super) fn v4(v: Vec3, w: f32) -> [f32; 4] {
     Vec4::from((v, w)).to_array()
 }
 

@@ -27,6 +27,8 @@ pub const CUBE_FACES: [(Vec3, Vec3); POINT_LIGHT_VIEWS as usize] = [
 /// The largest filter footprint, in texels from the centre tap, that any filter reads (PCF 7 =
 /// 3 texels + 1 for bilinear taps, Poisson and PCSS are clamped to it), plus the normal offset.
 pub const MAX_FILTER_TEXELS: f32 = 8.0;
+// The widest filter (constants.rs) plus the bilinear tap and the normal offset fits the margin.
+const _: () = assert!(super::constants::MAX_FILTER_RADIUS_TEXELS + 2 == MAX_FILTER_TEXELS as u32);
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
@@ -127,8 +129,7 @@ pub fn cube_face_fov(resolution: u32, margin_texels: f32) -> f32 {
 }
 
 /// The views of light `index` for a map of `resolution` texels; `bounds` is the scene's sphere
-/// (`SceneBounds::scene_sphere`)
-/// (computed once by the caller for all lights: it walks every vertex).
+/// (`SceneBounds::scene_sphere`, from the object boxes the caller computed once).
 pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32)) -> Vec<LightView> {
     let light = &scene.lights[index];
     let (centre, radius) = bounds;

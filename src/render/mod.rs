@@ -25,7 +25,7 @@ use gpu_allocator::MemoryLocation;
 use crate::scene::{Camera, Scene};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
 use crate::vk::frame::FRAMES_IN_FLIGHT;
-use crate::vk::pipeline::{Pipeline, PipelineLayout, set_viewport};
+use crate::vk::pipeline::{Pipeline, PipelineLayout};
 use crate::vk::query::Timestamps;
 use crate::vk::shader::ShaderModule;
 use crate::vk::{Buffer, Device, Error, Recorder, Result};
@@ -460,8 +460,8 @@ impl Renderer {
             vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
         ];
         let main_pass = rec.label("main pass");
-        rec.begin_render_pass_raw(&self.pass.raw, targets.framebuffer.raw, extent, &clear);
-        set_viewport(&self.device, cmd, extent);
+        rec.begin_render_pass(&self.pass.raw, &targets.framebuffer, &clear);
+        rec.set_viewport(extent);
         rec.bind_sets(self.pipeline_layout.raw, SET_FRAME, &[frame_set]);
         if let Some(shadows) = &self.shadows {
             rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW, &[shadows.main_set]);

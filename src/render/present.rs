@@ -10,7 +10,7 @@ use ash::vk;
 use super::constants::{BINDING_PRESENT_IMAGE, SET_PRESENT};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_image};
 use crate::vk::frame::FRAMES_IN_FLIGHT;
-use crate::vk::pipeline::{GraphicsDesc, Pipeline, PipelineLayout, set_viewport};
+use crate::vk::pipeline::{GraphicsDesc, Pipeline, PipelineLayout};
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
 use crate::vk::{Device, Recorder, Result, SamplerDesc};
@@ -188,7 +188,7 @@ impl Present {
         write_image(&self.device, set, BINDING_PRESENT_IMAGE, resolved, self.sampler);
         let _label = rec.label("present");
         rec.begin_render_pass(&self.pass, framebuffer, &[]);
-        set_viewport(&self.device, rec.raw(), framebuffer.extent);
+        rec.set_viewport(framebuffer.extent);
         rec.bind_pipeline(&self.pipeline);
         rec.bind_sets(self.layout.raw, SET_PRESENT, &[set]);
         rec.draw(3);
@@ -220,9 +220,9 @@ impl Present {
             range: [source.near, source.far, if source.perspective { 1.0 } else { 0.0 }, 0.0],
             layer: [source.layer as i32, source.texels as i32, 0, 0],
         };
-        let _label = rec.label(&format!("layer view (depth layer {})", source.layer));
+        let _label = rec.label_with(|| format!("layer view (depth layer {})", source.layer));
         rec.begin_render_pass(&self.pass, framebuffer, &[]);
-        set_viewport(&self.device, rec.raw(), extent);
+        rec.set_viewport(extent);
         rec.bind_pipeline(&view.pipeline);
         rec.bind_sets(view.layout.raw, SET_PRESENT, &[set]);
         rec.push(view.layout.raw, vk::ShaderStageFlags::FRAGMENT, &push);

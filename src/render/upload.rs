@@ -8,7 +8,7 @@ use ash::vk;
 use glam::Vec3;
 
 use super::constants::*;
-use super::gpu_types::{GpuLight, LightShadowInfo, Vertex};
+use super::gpu_types::{GpuLight, LightShadowInfo, Vertex, v4};
 use super::light_views::light_range;
 use crate::scene::{ColourSource, Light, LightKind, Mesh, Scene, primitives};
 use crate::vk::commands::{upload_buffer, upload_image};
@@ -192,7 +192,8 @@ pub fn lights_buffer(device: &Arc<Device>, scene: &Scene, shadow_info: &[LightSh
 }
 
 /// A light as the shaders read it (`Light` in interface.glsl): here rather than beside the layout
-/// in gpu_types.rs because it needs the light's range, a decision of light_views.rs.
+/// in gpu_types.rs, which depends on nothing but the constants, because it needs the light's
+/// range, a decision of light_views.rs.
 impl GpuLight {
     /// Colours and strengths are kept apart: light through a transparent object changes the colour
     /// before the strength applies (S9).
@@ -212,11 +213,11 @@ impl GpuLight {
         cone[2] = shadow.filter as f32;
         cone[3] = shadow.filter_size;
         Self {
-            position: glam::Vec4::from((position, 1.0)).to_array(),
-            direction: glam::Vec4::from((direction, 0.0)).to_array(),
-            ambient: glam::Vec4::from((light.ambient, light.k_ambient)).to_array(),
-            diffuse: glam::Vec4::from((light.diffuse, light.k_diffuse)).to_array(),
-            specular: glam::Vec4::from((light.specular, light.k_specular)).to_array(),
+            position: v4(position, 1.0),
+            direction: v4(direction, 0.0),
+            ambient: v4(light.ambient, light.k_ambient),
+            diffuse: v4(light.diffuse, light.k_diffuse),
+            specular: v4(light.specular, light.k_specular),
             attenuation: [a, b, c, light_range(light)],
             cone,
             info: [kind, shadow.first_view, shadow.view_count, 0],

@@ -130,8 +130,8 @@ pub struct LightShadow {
 impl Light {
     /// A light of `kind` with S4's defaults (the seed's warm white (1.0, 0.9, 0.8) for every
     /// colour, strengths 0.125 / 1.25 / 2.375, attenuation (1, 0.09, 0.032)), no shadow and no
-    /// marker: what a scene file's light is before its keys apply, and the tests' and stress
-    /// suite's light.
+    /// marker: the tests' and the stress suite's light (a scene file's lights take the same
+    /// defaults in description/validate.rs, with their own shadow and marker rules).
     pub fn with_defaults(kind: LightKind) -> Light {
         use super::description::{DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_STRENGTHS};
         let colour = Vec3::from_array(DEFAULT_LIGHT_COLOUR);

@@ -356,8 +356,6 @@ impl State {
         self.show_layer(next_layer(self.shadow_layer, layers));
     }
 
-    /// Rebuild the renderer after a shadow setting changed (filter or bias live keys). Waits for
-    /// the GPU: the old pipelines and shadow maps may be in use by frames in flight.
     /// The scene's shadow filter or bias changed: change them in place (new pipelines at most),
     /// or build a new renderer where the change needs other shadow resources.
     fn retune(&mut self, scene: &Scene) -> anyhow::Result<()> {
@@ -369,6 +367,8 @@ impl State {
         self.rebuild(scene)
     }
 
+    /// Rebuild the renderer for shadow settings that need other shadow resources. Waits for the
+    /// GPU: the old pipelines and shadow maps may be in use by frames in flight.
     fn rebuild(&mut self, scene: &Scene) -> anyhow::Result<()> {
         self.frames.wait_all()?;
         let debug = self.renderer.debug_shadow_fractions;

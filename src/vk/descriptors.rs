@@ -85,7 +85,7 @@ pub fn write_buffer(
     let write =
         [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(kind).buffer_info(&info)];
     // SAFETY: the set and what it points at are live; a set is written only while no submitted frame uses it
-    // (one set per frame in flight, or before the first frame).
+    // (one set per frame in flight, before the first frame, or after waiting for idle).
     unsafe { device.raw.update_descriptor_sets(&write, &[]) };
 }
 
@@ -102,6 +102,6 @@ pub fn write_image(device: &Device, set: vk::DescriptorSet, binding: u32, view: 
         .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
         .image_info(&info)];
     // SAFETY: the set and what it points at are live; a set is written only while no submitted frame uses it
-    // (one set per frame in flight, or before the first frame).
+    // (one set per frame in flight, before the first frame, or after waiting for idle).
     unsafe { device.raw.update_descriptor_sets(&write, &[]) };
 }

@@ -280,8 +280,8 @@ impl Device {
     }
 
     pub fn wait_idle(&self) -> Result<()> {
-        // SAFETY: waiting needs no external synchronisation beyond this device's queue, which only this
-        // process uses.
+        // SAFETY: vkDeviceWaitIdle needs the device's queue externally synchronised: every caller
+        // submits from the thread that owns the renderer, so no submission runs at the same time.
         unsafe { self.raw.device_wait_idle() }.vk("vkDeviceWaitIdle")
     }
 }

@@ -201,26 +201,3 @@ impl Drop for Pipeline {
         unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
     }
 }
-
-/// Set a full-extent viewport and scissor (both dynamic in every pipeline).
-pub fn set_viewport(device: &Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
-    set_viewport_rect(device, cmd, extent);
-}
-
-/// Viewport and scissor covering `extent` from the origin (a corner of a larger attachment).
-pub fn set_viewport_rect(device: &Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
-    let viewport = [vk::Viewport {
-        x: 0.0,
-        y: 0.0,
-        width: extent.width as f32,
-        height: extent.height as f32,
-        min_depth: 0.0,
-        max_depth: 1.0,
-    }];
-    let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
-    // SAFETY: `cmd` is recording (callers pass their frame's or one-shot command buffer).
-    unsafe {
-        device.raw.cmd_set_viewport(cmd, 0, &viewport);
-        device.raw.cmd_set_scissor(cmd, 0, &scissor);
-    }
-}

@@ -52,44 +52,52 @@ impl<'a> Recorder<'a> {
         self.cmd
     }
 
-    pub fn device(&self) -> &'a Device {
-        self.device
-    }
-
     /// Open a debug label named `name` until the returned guard drops.
     pub fn label(&self, name: &str) -> Label<'a> {
+        self.label_with(|| name.to_owned())
+    }
+
+    /// `label` with a name built only where labels are recorded: no formatting in the frame's
+    /// path when debug utils are off (the default).
+    pub fn label_with(&self, name: impl FnOnce() -> String) -> Label<'a> {
         let Some(debug) = self.device.debug_utils() else {
             return Label { recorder: None };
         };
-        let Ok(text) = std::ffi::CString::new(name.replace('\0', " ")) else {
-            return Label { recorder: None };
-        };
+        let text = std::ffi::CString::new(name().replace('\0', " ")).unwrap_or_default();
         let info = vk::DebugUtilsLabelEXT::default().label_name(&text);
         // SAFETY: the command buffer is recording (Recorder::new); the name outlives the call.
         unsafe { debug.cmd_begin_debug_utils_label(self.cmd, &info) };
         Label { recorder: Some(*self) }
     }
 
-    /// Begin `pass` on `framebuffer` over its whole `extent`, clearing with `clear`.
+    /// Begin `pass` on `framebuffer` over its whole extent, clearing with `clear`.
     pub fn begin_render_pass(&self, pass: &RenderPass, framebuffer: &Framebuffer, clear: &[vk::ClearValue]) {
-        self.begin_render_pass_raw(pass, framebuffer.raw, framebuffer.extent, clear);
-    }
-
-    /// As `begin_render_pass`, for a framebuffer owned elsewhere (a swapchain image's) of `extent`.
-    pub fn begin_render_pass_raw(
-        &self,
-        pass: &RenderPass,
-        framebuffer: vk::Framebuffer,
-        extent: vk::Extent2D,
-        clear: &[vk::ClearValue],
-    ) {
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(pass.raw)
-            .framebuffer(framebuffer)
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+            .framebuffer(framebuffer.raw)
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: framebuffer.extent })
             .clear_values(clear);
         // SAFETY: recording (Recorder::new); the framebuffer was made for a pass compatible with `pass`.
         unsafe { self.device.raw.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
+    }
+
+    /// Viewport and scissor covering `extent` from the origin (both dynamic in every pipeline):
+    /// the whole attachment, or the corner a smaller shadow layer uses.
+    pub fn set_viewport(&self, extent: vk::Extent2D) {
+        let viewport = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
+        // SAFETY: recording (Recorder::new).
+        unsafe {
+            self.device.raw.cmd_set_viewport(self.cmd, 0, &viewport);
+            self.device.raw.cmd_set_scissor(self.cmd, 0, &scissor);
+        }
     }
 
     pub fn end_render_pass(&self) {

@@ -4,7 +4,6 @@
 //! each layer's bias and bias clamp, the caster culling tests, and the views as the GPU reads them.
 
 use ash::vk;
-use glam::Vec3;
 
 use crate::render::bounds::{Aabb, SceneBounds};
 use crate::render::constants::*;
@@ -71,13 +70,7 @@ pub(super) fn nearest_caster(view: &LightView, boxes: &[Aabb], casts: impl Fn(us
         if !casts(i) || b.outside(view.view_proj) {
             continue;
         }
-        let (lo, hi) = (b.lo, b.hi);
-        for k in 0..8 {
-            let p = Vec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
+        for p in b.corners() {
             nearest = nearest.min(-view.view.transform_point3(p).z);
         }
     }

@@ -32,7 +32,7 @@ use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer, write_image};
-use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout, set_viewport_rect};
+use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::vk::query::Timestamps;
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
@@ -56,8 +56,7 @@ pub struct Shadows {
     depth: LayeredTarget,
     depth_pass: RenderPass,
     views: Buffer,
-    /// The scene's bounding sphere and box, for refitting directional boxes to the camera.
-    scene_sphere: (Vec3, f32),
+    /// The box around every object, for refitting directional boxes to the camera.
     scene_box: Aabb,
     /// The device's `DEPTH_SAMPLER`, for the layer view.
     depth_sampler: vk::Sampler,
@@ -172,7 +171,6 @@ impl Shadows {
             depth,
             depth_pass,
             views,
-            scene_sphere: Aabb::union_of(&bounds).sphere(),
             scene_box: Aabb::union_of(&bounds),
             depth_sampler,
             plan,
@@ -186,7 +184,7 @@ impl Shadows {
     /// fitted to the camera), images, passes and pipelines. The views buffer is rewritten, so the
     /// GPU must be idle. Returns false, changing nothing, where `new` has other layers (another
     /// resolution, a light that gained or lost its shadow): that needs new shadow resources.
-    pub fn retune(&mut self, scene: &Scene, new: &ShadowPlan) -> Result<bool> {
+    pub(super) fn retune(&mut self, scene: &Scene, new: &ShadowPlan) -> Result<bool> {
         let same_layers = new.resolution == self.plan.resolution
             && new.transparent_layers == self.plan.transparent_layers
             && new.layers.len() == self.plan.layers.len()
@@ -222,7 +220,7 @@ impl Shadows {
                 continue;
             }
             let res = self.plan.resolution;
-            let fitted = views_for_camera(scene, li, res, self.scene_sphere, self.scene_box, camera, aspect);
+            let fitted = views_for_camera(scene, li, res, self.scene_box.sphere(), self.scene_box, camera, aspect);
             let Some(view) = fitted.first() else { continue };
             if *view != layer.view {
                 layer.view = *view;
@@ -339,8 +337,8 @@ impl Shadows {
             let first = info.first_view as usize;
             let views = &self.plan.layers[first..first + info.view_count as usize];
             let layer = &views[0];
-            let _label = rec.label(&format!("shadow layers of light {} (layered)", layer.view.light));
-            set_viewport_rect(&self.device, rec.raw(), vk::Extent2D { width: layer.size, height: layer.size });
+            let _label = rec.label_with(|| format!("shadow layers of light {} (layered)", layer.view.light));
+            rec.set_viewport(vk::Extent2D { width: layer.size, height: layer.size });
             self.set_depth_bias(rec, layer);
             for (i, o) in scene.objects.iter().enumerate() {
                 let seen = views.iter().any(|v| !boxes[i].outside(v.view.view_proj));
@@ -406,7 +404,7 @@ impl Shadows {
     fn begin(&self, rec: Recorder<'_>, pass: &RenderPass, framebuffer: &Framebuffer, size: u32, clear: vk::ClearValue) {
         rec.begin_render_pass(pass, framebuffer, &[clear]);
         rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW_PASS, &[self.pass_set]);
-        set_viewport_rect(&self.device, rec.raw(), vk::Extent2D { width: size, height: size });
+        rec.set_viewport(vk::Extent2D { width: size, height: size });
     }
 
     /// Record the opaque depth layers marked in `layers` (indexed like `plan.layers`) and their
@@ -474,7 +472,7 @@ impl Shadows {
     /// Opaque depth layer `vi`: the opaque casters its view sees.
     fn record_opaque_layer(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) {
         let layer = &self.plan.layers[vi];
-        let _label = rec.label(&self.layer_label(scene, vi, vi));
+        let _label = rec.label_with(|| self.layer_label(scene, vi, vi));
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let opaque: Vec<usize> =
             (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i) && self.sees(&layer.view, i)).collect();
@@ -531,14 +529,14 @@ impl Shadows {
 
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let depth_layer = self.plan.layers.len() + t as usize;
-        let label = rec.label(&self.layer_label(scene, vi, depth_layer));
+        let label = rec.label_with(|| self.layer_label(scene, vi, depth_layer));
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[depth_layer], layer.size, depth_clear);
         rec.bind_pipeline(&self.depth_pipeline);
         self.set_depth_bias(rec, layer);
         self.draw_casters(rec, scene, gpu, vi as u32, &ordered);
         rec.end_render_pass();
         drop(label);
-        let _label = rec.label(&format!("transmittance layer {t} (view {vi})"));
+        let _label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
         transmittance.record(self, rec, scene, gpu, (vi, t, layer.size), &ordered);
         1
     }
