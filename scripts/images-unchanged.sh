@@ -13,6 +13,7 @@ cargo build --release --locked --bin ashlight
 src="$root/target/baseline-src"
 if [ -d "$src" ]; then git worktree remove --force "$src"; fi
 git worktree add --detach --force "$src" "$base" >/dev/null
+trap 'git worktree remove --force "$src" 2>/dev/null' EXIT
 if [ ! -d "$root/target/baseline/release" ]; then
   mkdir -p "$root/target/baseline"
   cp -r "$root/target/release" "$root/target/baseline/release"
@@ -23,12 +24,12 @@ rm -rf "$out"; mkdir -p "$out"
 scenes=(default assets/scenes/*.toml assets/scenes/bench/*.toml)
 status=0
 for scene in "${scenes[@]}"; do
-  name=$(echo "${scene%.toml}" | sed "s|assets/scenes/||; s|/|-|g")
+  name=$(echo "${scene%.toml}" | sed "s|assets/scenes/||; s|/|-|g; s|^default$|embedded-default|")
+  [ "$scene" = assets/scenes/default.toml ] && name=file-default
   arg=(); [ "$scene" != default ] && arg=("$root/$scene")
   "$root/target/baseline/release/ashlight" render "${arg[@]}" -o "$out/$name-base.exr" --width 128 --height 72 --samples 4 >/dev/null
   "$root/target/release/ashlight" render "${arg[@]}" -o "$out/$name-new.exr" --width 128 --height 72 --samples 4 >/dev/null
   max=$("$root/target/release/ashlight" compare "$out/$name-base.exr" "$out/$name-new.exr" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["all"]["max_abs"])')
   if [ "$max" = "0" ] || [ "$max" = "0.0" ]; then echo "identical  $name"; else echo "DIFFERENT  $name (max |Δ| $max)"; status=1; fi
 done
-git worktree remove --force "$src"
 exit $status

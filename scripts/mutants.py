@@ -6,7 +6,7 @@ code moved: update the pattern), makes the script exit 1.
 
     scripts/mutants.py            # about 30 minutes on 2 cores; builds into target/baseline
 """
-import json, os, subprocess, sys, time
+import json, os, shutil, subprocess, sys, time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROOT = os.path.join(REPO, "target", "mutants-src")
@@ -53,14 +53,34 @@ MUTANTS = [
      [("gpu_shadows", "no_shadow_work")]),
 ]
 subprocess.run(["git", "worktree", "remove", "--force", ROOT], cwd=REPO, capture_output=True)
-subprocess.run(["git", "worktree", "add", "--detach", "--force", ROOT, "HEAD"], cwd=REPO, check=True, capture_output=True)
-results = []
-env = dict(os.environ, ASHLIGHT_NO_SKIPS="1", CARGO_TARGET_DIR=os.path.join(REPO, "target", "baseline"))
+subprocess.run(["git", "worktree", "add", "--detach", "--force", ROOT, "HEAD"], cwd=REPO, check=True)
+# The worktree is not beside ../shared, so name the corpus; a skip fails, as in CI.
+env = dict(os.environ, ASHLIGHT_NO_SKIPS="1", CARGO_TARGET_DIR=os.path.join(REPO, "target", "baseline"),
+           ASHLIGHT_TESTDATA=os.path.join(os.path.dirname(REPO), "shared", "testdata"))
 logs = os.path.join(REPO, "target", "mutants")
-os.makedirs(logs, exist_ok=True)
+shutil.rmtree(logs, ignore_errors=True)
+os.makedirs(logs)
+
+
+def run_test(target, filt, log_name):
+    """(exit code, failed test names, built) of one test target, with its output logged."""
+    args = ["cargo", "test", "--release", "--locked"] + (["--lib"] if target == "--lib" else ["--test", target])
+    args += ["--", "--test-threads", "1"] + ([filt] if filt else [])
+    p = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True)
+    log = p.stdout + p.stderr
+    open(os.path.join(logs, log_name), "a").write(log)
+    failed = [l.split()[1] for l in log.splitlines() if l.startswith("test ") and l.rstrip().endswith("FAILED")]
+    return p.returncode, failed, "could not compile" not in log and "error: failed to run custom build" not in log
+
+
+# Every listed test must pass without a defect, or a failure would prove nothing about the defect.
+for target, filt in sorted({t for m in MUTANTS for t in m[4]}):
+    rc, failed, _ = run_test(target, filt, "unmutated.log")
+    if rc != 0:
+        sys.exit("unmutated tree: %s %s fails (%s); see target/mutants/unmutated.log" % (target, filt, failed))
+
+results = []
 for name, path, old, new, tests in MUTANTS:
-    if old is None:
-        continue
     full = os.path.join(ROOT, path)
     text = open(full).read()
     if text.count(old) != 1:
@@ -70,16 +90,10 @@ for name, path, old, new, tests in MUTANTS:
     outcome = []
     try:
         for target, filt in tests:
-            args = ["cargo", "test", "--release", "--locked"] + (["--lib"] if target == "--lib" else ["--test", target])
-            args += ["--", "--test-threads", "1"] + ([filt] if filt else [])
             t0 = time.time()
-            p = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True)
-            log = p.stdout + p.stderr
-            failed = [l.split()[1] for l in log.splitlines() if l.startswith("test ") and l.rstrip().endswith("FAILED")]
-            built = "could not compile" not in log
-            outcome.append((target, filt, p.returncode, failed, built, round(time.time() - t0)))
-            open(os.path.join(logs, "mutant-%d.log" % len(results)), "a").write(log)
-            print(name, target, filt, p.returncode, failed, flush=True)
+            rc, failed, built = run_test(target, filt, "mutant-%d.log" % len(results))
+            outcome.append((target, filt, rc, failed, built, round(time.time() - t0)))
+            print(name, target, filt, rc, failed, "" if built else "(did not build)", flush=True)
     finally:
         open(full, "w").write(text)
     results.append((name, path, "applied", outcome))
@@ -88,9 +102,12 @@ json.dump(results, open(os.path.join(logs, "mutants.json"), "w"), indent=1)
 print("| defect | where | failing tests |\n|---|---|---|")
 escaped = 0
 for name, path, status, outcome in results:
+    # A defect that does not build is not caught by a test: it counts as escaped.
     caught = ["`%s`: %s" % (t, ", ".join("`%s`" % f.split("::")[-1] for f in failed) or "exit %d" % rc)
-              for t, _, rc, failed, _, _ in outcome if rc != 0]
-    if status != "applied" or not caught:
+              for t, _, rc, failed, built, _ in outcome if rc != 0 and built]
+    unbuilt = any(not built for *_, built, _ in outcome)
+    if status != "applied" or not caught or unbuilt:
         escaped += 1
-    print("| %s | `%s` | %s |" % (name, path, "; ".join(caught) if status == "applied" and caught else status if status != "applied" else "NOT CAUGHT"))
+    shown = status if status != "applied" else "DID NOT BUILD" if unbuilt else "; ".join(caught) or "NOT CAUGHT"
+    print("| %s | `%s` | %s |" % (name, path, shown))
 sys.exit(1 if escaped else 0)

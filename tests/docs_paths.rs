@@ -6,7 +6,7 @@
 use std::path::Path;
 
 /// The top-level folders of `src/` that documents name without the `src/` prefix.
-const ROOMS: [&str; 8] = ["bench", "reference", "render", "scene", "stress", "viewer", "vk", "testing"];
+const ROOMS: [&str; 8] = ["bench", "cli", "reference", "render", "scene", "stress", "viewer", "vk"];
 
 /// Candidate paths in one line of text: runs of path characters that start at `src/` or at a
 /// room name followed by `/` and, for the prefix-less form, end in `.rs`.

@@ -813,11 +813,6 @@ fn fuzz_scene_random_text() {
 // ---------------------------------------------------------------------------------------------
 // (b) OBJ models
 
-/// The external OBJ corpus folder, or None (a skip, which fails under ASHLIGHT_NO_SKIPS) when it is absent.
-fn obj_corpus() -> Option<PathBuf> {
-    ashlight::testing::corpus("obj")
-}
-
 /// Seeds for OBJ mutation: woody and suzanne whole, the first 16 KiB of every other corpus
 /// model (cut at a line end), and the shipped cone.
 fn obj_seeds(dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -944,7 +939,7 @@ fn check_obj(name: &str, bytes: Vec<u8>) -> Result<bool, TestCaseError> {
 fn fuzz_obj_mutations() {
     // Failing means an edit of a real model makes the OBJ loader panic, hang, allocate without
     // bound, or return a mesh with NaN positions, non-unit normals or indices out of range.
-    let Some(dir) = obj_corpus() else { return };
+    let Some(dir) = ashlight::testing::corpus("obj") else { return };
     let seeds = obj_seeds(&dir);
     let strategy = (0..seeds.len(), prop::collection::vec(edit(), 1..6));
     fuzz("OBJ mutations", 2000, strategy, |(seed, edits)| {
@@ -1281,8 +1276,8 @@ fn scene_with_huge_values_is_an_error() {
     // Failing means a 200 000-element vector, a 200 kB string or 20 000 inline keys are
     // accepted where a vector, colour or name belongs, or that refusing one costs memory out of
     // proportion to the text: no single allocation over 128 bytes per byte of input (measured:
-    // 77, the parsed TOML array of 200 000 values of ~230 bytes each, grown by doubling), where a
-    // copy per element or a quadratic span table would be thousands of times more.
+    // 77, the parsed TOML array of 200 000 values of ~230 bytes each, grown by doubling, printed
+    // below), where a table quadratic in the input would be thousands of times more.
     let long_string = format!("\"{}\"", "x".repeat(200_000));
     for value in [huge_array(200_000), many_keys(20_000), long_string] {
         let text = format!("[camera]\nposition = {value}\n");
@@ -1293,6 +1288,10 @@ fn scene_with_huge_values_is_an_error() {
                 .unwrap_or_else(|e| panic!("{value}: {e}"));
         let e = result.expect_err("refused");
         assert!(e.to_string().starts_with("/fuzz/huge.toml:2:"), "{value}: {e}");
+        eprintln!(
+            "{value}: largest allocation {largest} bytes, {:.0} per byte of input",
+            largest as f64 / bound as f64 * 128.0
+        );
         assert!(largest <= bound, "{value}: one allocation of {largest} bytes (bound {bound})");
     }
 }
@@ -1363,6 +1362,7 @@ fn many_distinct_spheres_are_refused_before_they_are_built() {
     );
     // Refused before anything was built: one 1024 × 1023 sphere's vertices alone are 1M × 32
     // bytes, and no allocation came near a hundredth of that.
+    eprintln!("twenty distinct spheres: largest allocation before the refusal {largest} bytes");
     assert!(largest < 320 << 10, "one allocation of {largest} bytes: a sphere was built before the refusal");
     // Equal parameters share one mesh, so the same number of identical spheres is fine.
     let same: String =

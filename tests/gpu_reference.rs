@@ -203,6 +203,8 @@ fn unshadowed_shading_matches_the_reference_within_2_255() {
         let idx = |x: u32, y: u32| (y * W + x) as usize;
         let (mut checked, mut bad, mut worst) = (0usize, 0usize, 0.0f64);
         let mut marked = to_dvec3(&image.rgba);
+        // The pixels this test compares, kept for the control below.
+        let mut compared = Vec::new();
         for y in 1..H - 1 {
             for x in 1..W - 1 {
                 let i = idx(x, y);
@@ -214,6 +216,7 @@ fn unshadowed_shading_matches_the_reference_within_2_255() {
                     continue;
                 }
                 checked += 1;
+                compared.push((x, y));
                 let a = rgb(&image, x, y);
                 let e = reference.pixels[i];
                 let diff = (0..3).map(|k| (to_srgb8(a[k]) - to_srgb8(e[k])).abs()).fold(0.0, f64::max);
@@ -245,17 +248,11 @@ fn unshadowed_shading_matches_the_reference_within_2_255() {
             }
         }
         let defect_image = gpu.render(&defect, W, H, 1);
-        let defect_bad = (1..H - 1)
-            .flat_map(|y| (1..W - 1).map(move |x| (x, y)))
-            .filter(|&(x, y)| {
-                let i = idx(x, y);
-                let a = rgb(&defect_image, x, y);
-                let e = reference.pixels[i];
-                let object = coverage.hit_object[i];
-                let interior = (y - 1..=y + 1).all(|ny| {
-                    (x - 1..=x + 1).all(|nx| coverage.pure[idx(nx, ny)] && coverage.hit_object[idx(nx, ny)] == object)
-                });
-                interior && !textured(x, y) && (0..3).any(|k| (to_srgb8(a[k]) - to_srgb8(e[k])).abs() > 2.0)
+        let defect_bad = compared
+            .iter()
+            .filter(|&&(x, y)| {
+                let (a, e) = (rgb(&defect_image, x, y), reference.pixels[idx(x, y)]);
+                (0..3).any(|k| (to_srgb8(a[k]) - to_srgb8(e[k])).abs() > 2.0)
             })
             .count();
         eprintln!("{:<16} control ({what}): {defect_bad} pixels over 2/255", "");

@@ -154,15 +154,11 @@ fn every_shipped_scene_renders_clean() {
     assert!(count >= 4, "default, spot, directional and many-lights scenes ({count})");
 }
 
-fn testdata() -> Option<PathBuf> {
-    ashlight::testing::corpus("obj")
-}
-
 // If this fails, a real-world model (computed normals, quads, texture coordinates, 70k
 // triangles) does not render clean: NaN/Inf, validation messages, or nothing drawn.
 #[test]
 fn every_corpus_model_renders_clean() {
-    let Some(dir) = testdata() else { return };
+    let Some(dir) = ashlight::testing::corpus("obj") else { return };
     let gpu = gpu();
     let mut names: Vec<PathBuf> =
         std::fs::read_dir(&dir).expect("corpus").filter_map(|e| e.ok().map(|e| e.path())).collect();

@@ -205,9 +205,9 @@ fn light_behind_the_near_plane(k: f32) -> (Scene, f32) {
 }
 
 // If this fails, light culling and the per-fragment range cut-off are not doing what S21 says at
-// the boundary: a light whose range reaches 1 % into the view must be shaded (exactly as with
-// every skip off where the wall is within its range, and cut per fragment at the view's corners
-// beyond it), and one whose range stops 1 % short must be culled. Each skip must change the
+// the boundary: a light whose range reaches 1 % into the view must be shaded (the wall's centre,
+// within its range, exactly as without the range cut: its red channel is compared; the view's
+// corners beyond the range cut per fragment), and one whose range stops 1 % short must be culled. Each skip must change the
 // picture by more than nothing (the light did reach those pixels) and by no more than half an
 // 8-bit step. The shipped scenes cannot show this: no light is culled there.
 #[test]
