@@ -42,16 +42,16 @@ void main() {
     float shininess = pc.specular.a;
     // Lights culled by the plan (their range misses the view) still add their ambient, which S1
     // does not attenuate; beyond its range a light's direct term is under half an 8-bit step.
-    vec3 colour = frame.shading.yzw * kd;
+    vec3 colour = frame.culled_ambient * kd;
     vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
-    uint count = frame.counts.x;
+    uint count = frame.light_count;
     for (uint k = 0u; k < count; ++k) {
         uint i = light_indices[k];
         Light light = lights[i];
         // Beyond its range a light is also beyond its shadow view's far plane (unshadowed), so
         // only the direct term, below half an 8-bit step there, is dropped.
-        if (frame.counts.w != 0u && !is_kind(light, LIGHT_DIRECTIONAL)
-            && distance(light.position.xyz, in_world) > light.attenuation.w) {
+        if ((frame.skips & SKIP_LIGHT_RANGE) != 0u && !is_kind(light, LIGHT_DIRECTIONAL)
+            && distance(light.position.xyz, in_world) > light.range) {
             colour += light.ambient.rgb * light.ambient.w * kd;
             continue;
         }
@@ -60,19 +60,19 @@ void main() {
         // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
         // its frustum is a little wider than the cone for the filter's margin.
         vec3 l = light_vector(light, in_world, n);
-        bool in_cone = !is_kind(light, LIGHT_SPOT) || dot(-l, light.direction.xyz) > light.cone.x;
-        if (light.info.z != 0u && in_cone) {
+        bool in_cone = !is_kind(light, LIGHT_SPOT) || dot(-l, light.direction.xyz) > light.cos_outer;
+        if (light.shadow_view_count != 0u && in_cone) {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
             ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             if (sc.inside) {
-                float s = 1.0 - filter_taps(light, sv, sc, sv.layers.x, -1.0).lit;
+                float s = 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0).lit;
                 float st = 0.0;
                 vec3 through = vec3(0.0);
 #ifdef TRANSMITTANCE
                 // Transparent surfaces do not receive transparent shadows (so no object shadows
                 // itself); only opaque ones do.
-                if (sv.layers.y >= 0.0 && pc.diffuse.a >= 1.0) {
-                    Taps tt = filter_taps(light, sv, sc, sv.layers.y, sv.extra.z);
+                if (sv.transparent_layer >= 0.0 && pc.diffuse.a >= 1.0) {
+                    Taps tt = filter_taps(light, sv, sc, sv.transparent_layer, sv.transmittance_layer);
                     st = 1.0 - tt.lit;
                     if (st > 0.0 && tt.weight > 0.0) {
                         vec4 ab = tt.ab / tt.weight;
@@ -81,11 +81,11 @@ void main() {
                     }
                 }
 #endif
-                if (frame.counts.y == DEBUG_SHADOW_FRACTIONS && i == frame.counts.z) {
+                if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
                     debug = vec4(s, st, 1.0, 1.0);
                 }
                 // S10 with the corrected weights; with st = 0 it is S8's mix.
-                colour += s * frame.shading.x * t.ambient
+                colour += s * frame.shadow_ambient_reduce * t.ambient
                     + (1.0 - s) * ((1.0 - st) * (t.ambient + t.direct) + st * through);
                 continue;
             }
@@ -93,11 +93,11 @@ void main() {
 #endif
         colour += t.ambient + t.direct;
     }
-    if (frame.counts.y == DEBUG_COVERAGE) {
+    if (frame.debug_mode == DEBUG_COVERAGE) {
         debug = vec4(1.0);
     }
     // The largest half float: a brighter HDR value would round to infinity in the RGBA16F target
     // on some GPUs (lavapipe clamps), and the MSAA resolve would spread it.
     colour = min(colour, vec3(65504.0));
-    out_colour = frame.counts.y != DEBUG_OFF ? debug : vec4(colour, pc.diffuse.a);
+    out_colour = frame.debug_mode != DEBUG_OFF ? debug : vec4(colour, pc.diffuse.a);
 }

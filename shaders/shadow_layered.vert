@@ -11,5 +11,5 @@ void main() {
     // firstInstance is the light's first view.
     ShadowView v = shadow_views[gl_InstanceIndex];
     gl_Position = v.view_proj * sp.model * vec4(in_position, 1.0);
-    gl_Layer = int(v.layers.x);
+    gl_Layer = int(v.depth_layer);
 }

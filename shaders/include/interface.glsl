@@ -4,10 +4,13 @@
 
 layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     mat4 view_proj;
-    vec4 eye;       // xyz: camera position in world space
-    uvec4 counts;   // x: lights shaded (light_indices), y: debug output (DEBUG_*; light z for
-                    // DEBUG_SHADOW_FRACTIONS), w: 1 = skip lights beyond their range per fragment
-    vec4 shading;   // x: shadow reduce factor for ambient (S7), yzw: ambient of the culled lights
+    vec4 eye;                     // xyz: camera position in world space
+    uint light_count;             // lights shaded (the first entries of light_indices)
+    uint debug_mode;              // DEBUG_*
+    uint debug_light;             // the light DEBUG_SHADOW_FRACTIONS shows
+    uint skips;                   // SKIP_* bits: the per-fragment skips that are on
+    vec3 culled_ambient;          // the ambient of the lights the plan culled (S1 does not attenuate it)
+    float shadow_ambient_reduce;  // S7's reduce factor for the ambient term in shadow
 } frame;
 
 struct Light {
@@ -16,9 +19,16 @@ struct Light {
     vec4 ambient;      // rgb: R_a, w: k_a
     vec4 diffuse;      // rgb: R_d, w: k_d
     vec4 specular;     // rgb: R_s, w: k_s
-    vec4 attenuation;  // a, b, c, range (distance beyond which the light is negligible)
-    vec4 cone;         // x: cos(outer), y: cos(inner), z: shadow filter (FILTER_*), w: filter size
-    uvec4 info;        // x: kind (LIGHT_*), y: first shadow view, z: shadow view count (0: none)
+    vec3 attenuation;  // a, b, c of 1 / (a + b d + c d^2)
+    float range;       // the distance beyond which the direct term is negligible
+    float cos_outer;   // spot cone: cos of the outer and inner half-angles
+    float cos_inner;
+    float filter_size; // PCF kernel side, or Poisson radius in texels
+    float unused;
+    uint kind;               // LIGHT_*
+    uint first_shadow_view;  // index into shadow_views
+    uint shadow_view_count;  // 0: unshadowed, 1: spot or directional, POINT_LIGHT_VIEWS: point
+    uint shadow_filter;      // FILTER_*
 };
 
 layout(std430, set = SET_FRAME, binding = BINDING_LIGHTS) readonly buffer LightData {

@@ -60,7 +60,7 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
         factor = 1.0 / max(denominator, 1e-12);
         if (is_kind(light, LIGHT_SPOT)) {
             float c = dot(-l, light.direction.xyz);
-            float t_cone = clamp((c - light.cone.x) / max(light.cone.y - light.cone.x, 1e-7), 0.0, 1.0);
+            float t_cone = clamp((c - light.cos_outer) / max(light.cos_inner - light.cos_outer, 1e-7), 0.0, 1.0);
             factor *= t_cone * t_cone * (3.0 - 2.0 * t_cone);
         }
     }

@@ -31,7 +31,7 @@ vec2 disc_tap(int i, int n, float angle) {
 // Which view of `light` covers p: the cube face of p's major axis for point lights (compiled out
 // when the scene has none).
 uint shadow_view_index(Light light, vec3 p) {
-    if (is_kind(light, LIGHT_POINT) && light.info.z == POINT_LIGHT_VIEWS) {
+    if (is_kind(light, LIGHT_POINT) && light.shadow_view_count == POINT_LIGHT_VIEWS) {
         vec3 d = p - light.position.xyz;
         vec3 a = abs(d);
         uint face;
@@ -42,9 +42,9 @@ uint shadow_view_index(Light light, vec3 p) {
         } else {
             face = d.z > 0.0 ? 4u : 5u;
         }
-        return light.info.y + face;
+        return light.first_shadow_view + face;
     }
-    return light.info.y;
+    return light.first_shadow_view;
 }
 
 struct ShadowCoord {
@@ -59,7 +59,7 @@ struct ShadowCoord {
 };
 
 float view_distance(ShadowView sv, float depth) {
-    return depth_to_distance(depth, sv.params.z, sv.params.w, sv.params.y > 0.5);
+    return depth_to_distance(depth, sv.near, sv.far, sv.perspective != 0u);
 }
 
 // World-space step `d` at the point with clip coordinates `c` (ndc = c.xyz / c.w), as a step in
@@ -67,7 +67,7 @@ float view_distance(ShadowView sv, float depth) {
 vec3 shadow_step(ShadowView sv, vec4 c, vec3 ndc, vec3 d) {
     vec4 dc = sv.view_proj * vec4(d, 0.0);
     vec3 dn = (dc.xyz - ndc * dc.w) / c.w;
-    return vec3(dn.xy * (0.5 * sv.layers.z), dn.z);
+    return vec3(dn.xy * (0.5 * sv.uv_scale), dn.z);
 }
 
 // Receiver-plane depth bias (Isidoro, "Receiver plane depth bias", GDC 2006; Microsoft's
@@ -96,21 +96,21 @@ vec2 receiver_plane(ShadowView sv, vec4 c, vec3 ndc, vec3 n) {
 
 ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     vec4 c0 = sv.view_proj * vec4(p, 1.0);
-    float dist = sv.params.y > 0.5 ? max(c0.w, 0.0) : 1.0;
-    float texel = sv.params.x * dist;
+    float dist = sv.perspective != 0u ? max(c0.w, 0.0) : 1.0;
+    float texel = sv.texel_size * dist;
     // Normal offset (S11): move the lookup off the surface by a number of shadow texels scaled
     // by sin(angle to the light): nothing where the light is head-on (no acne there, and no shift
     // of the shadow), a full texel count at grazing angles where the depth slope is largest.
     float sin_theta = sqrt(max(1.0 - ndl * ndl, 0.0));
-    vec4 c = sv.view_proj * vec4(p + n * (sv.layers.w * texel * sin_theta), 1.0);
+    vec4 c = sv.view_proj * vec4(p + n * (sv.normal_offset * texel * sin_theta), 1.0);
     ShadowCoord sc;
     vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
     // Outside the frustum or beyond the far plane: lit (S12).
     sc.inside = c.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0;
-    sc.uv = (ndc.xy * 0.5 + 0.5) * sv.layers.z;
+    sc.uv = (ndc.xy * 0.5 + 0.5) * sv.uv_scale;
     // Between the light and its near plane nothing can occlude: clamp to the nearest depth.
     sc.depth = min(ndc.z, 1.0);
-    sc.distance = sv.params.y > 0.5 ? max(c.w, 0.0) : view_distance(sv, clamp(ndc.z, 0.0, 1.0));
+    sc.distance = sv.perspective != 0u ? max(c.w, 0.0) : view_distance(sv, clamp(ndc.z, 0.0, 1.0));
     sc.texel_world = texel;
     sc.dz_duv = receiver_plane(sv, c, ndc, n);
     return sc;
@@ -172,7 +172,7 @@ Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_
 // PCSS (Fernando 2005): average blocker depth over the light's footprint, then a Poisson filter
 // as wide as the penumbra that a light of `radius` would cast from there.
 Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_layer) {
-    float radius = sv.extra.x;
+    float radius = sv.light_radius;
     float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     float blockers = 0.0;
@@ -190,7 +190,7 @@ Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_la
     }
     float d_blocker = view_distance(sv, blocker_depth / blockers);
     float d_receiver = sc.distance;
-    float penumbra_world = sv.params.y > 0.5
+    float penumbra_world = sv.perspective != 0u
         ? radius * max(d_receiver - d_blocker, 0.0) / max(d_blocker, 1e-30)
         : radius * max(d_receiver - d_blocker, 0.0);
     float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
@@ -201,9 +201,9 @@ Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_la
 // transmittance colour layer), the (A, B) accumulated over the transparent-shadow taps. Filters
 // no shadowed light of the scene uses compile out (is_filter, specialisation.glsl).
 Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float t_layer) {
-    float res = sv.extra.y;
-    uint filter_kind = uint(light.cone.z);
-    float size = light.cone.w;
+    float res = sv.resolution;
+    uint filter_kind = light.shadow_filter;
+    float size = light.filter_size;
     if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
         Taps t = Taps(0.0, vec4(0.0), 0.0);

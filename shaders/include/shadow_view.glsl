@@ -4,9 +4,16 @@
 // checks every compiled shader's copy of this layout.
 struct ShadowView {
     mat4 view_proj;
-    vec4 params;  // x: texel world size at distance 1 (perspective) or texel size (orthographic),
-                  // y: 1 perspective / 0 orthographic, z: near, w: far
-    vec4 layers;  // x: depth layer, y: transparent depth layer (-1: none), z: uv scale, w: normal offset (texels)
-    vec4 extra;   // x: light radius (world; directional: tan of the angular radius), y: resolution,
-                  // z: transmittance colour layer
+    float texel_size;         // world size of one texel at distance 1 (perspective), or of one texel (orthographic)
+    uint perspective;         // 1: perspective, 0: orthographic
+    float near;
+    float far;
+    float depth_layer;        // the opaque depth layer
+    float transparent_layer;  // the transparent-depth layer, -1: none
+    float uv_scale;           // the layer's rendered square over the array's side
+    float normal_offset;      // S11's normal offset, in texels
+    float light_radius;       // world units; directional: tan of the angular radius
+    float resolution;         // the array's side in texels
+    float transmittance_layer;  // the transmittance colour layer
+    float unused;
 };

@@ -11,7 +11,7 @@ layout(constant_id = SPEC_SHADOW_FILTERS) const uint USED_SHADOW_FILTERS = ALL_S
 // false when no light of the scene has it, a run-time test otherwise.
 bool is_kind(Light light, uint kind) {
     uint bit = 1u << kind;
-    return USED_LIGHT_KINDS == bit || ((USED_LIGHT_KINDS & bit) != 0u && light.info.x == kind);
+    return USED_LIGHT_KINDS == bit || ((USED_LIGHT_KINDS & bit) != 0u && light.kind == kind);
 }
 
 // Whether filter kind `used` (a light's FILTER_*) is `filter_kind`, folded in the same way.

@@ -26,7 +26,7 @@ pub const BINDING_SHADOW_PASS_VIEWS: u32 = 0;
 pub const SET_PRESENT: u32 = 0;
 pub const BINDING_PRESENT_IMAGE: u32 = 0;
 
-/// Shadow filters as stored in `GpuLight::cone.z`.
+/// Shadow filters as stored in `GpuLight::shadow_filter`.
 pub const FILTER_HARD: u32 = 0;
 pub const FILTER_PCF: u32 = 1;
 pub const FILTER_POISSON: u32 = 2;
@@ -37,12 +37,18 @@ pub const FILTER_PCSS: u32 = 3;
 /// so every tap stays inside the margin of a point-light face or spot frustum.
 pub const MAX_FILTER_RADIUS_TEXELS: u32 = 6;
 
-/// Debug outputs of the lit shader (`FrameUniforms::counts[1]`): the shaded colour, one light's
-/// shadow fractions (s̃, s̃_t, inside its frustum; light in `counts[2]`), or white wherever a
+/// Debug outputs of the lit shader (`FrameUniforms::debug_mode`): the shaded colour, one light's
+/// shadow fractions (s̃, s̃_t, inside its frustum; light in `debug_light`), or white wherever a
 /// fragment is drawn (coverage).
 pub const DEBUG_OFF: u32 = 0;
 pub const DEBUG_SHADOW_FRACTIONS: u32 = 1;
 pub const DEBUG_COVERAGE: u32 = 2;
+
+/// The per-fragment skips of the lit shader (`FrameUniforms::skips`, bits), each set from the
+/// frame plan's `Skips` so that `--skip-off` can show what it saves and that it changes nothing
+/// beyond its stated bound.
+/// A point or spot light farther than its range adds only its ambient term.
+pub const SKIP_LIGHT_RANGE: u32 = 1;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
 pub const POINT_LIGHT_VIEWS: u32 = 6;
@@ -55,7 +61,7 @@ pub const BINDING_SPECULAR_TEXTURE: u32 = 1;
 /// maximum a scene may have (the scene loader rejects more).
 pub const MAX_LIGHTS: u32 = 4096;
 
-/// Light kinds as stored in `GpuLight::position_kind.w`.
+/// Light kinds as stored in `GpuLight::kind`.
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
@@ -103,6 +109,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("DEBUG_SHADOW_FRACTIONS", DEBUG_SHADOW_FRACTIONS),
     ("DEBUG_COVERAGE", DEBUG_COVERAGE),
     ("POINT_LIGHT_VIEWS", POINT_LIGHT_VIEWS),
+    ("SKIP_LIGHT_RANGE", SKIP_LIGHT_RANGE),
     ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
     ("MAX_LIGHTS", MAX_LIGHTS),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),

@@ -52,8 +52,13 @@ pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub eye: [f32; 4],
-    pub counts: [u32; 4],
-    pub shading: [f32; 4],
+    pub light_count: u32,
+    pub debug_mode: u32,
+    pub debug_light: u32,
+    /// `SKIP_*` bits.
+    pub skips: u32,
+    pub culled_ambient: [f32; 3],
+    pub shadow_ambient_reduce: f32,
 }
 
 /// One element of `ShadowViewData.shadow_views[]` (std430): a light view of one layer.
@@ -61,9 +66,23 @@ pub struct FrameUniforms {
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuShadowView {
     pub view_proj: [[f32; 4]; 4],
-    pub params: [f32; 4],
-    pub layers: [f32; 4],
-    pub extra: [f32; 4],
+    /// World size of one texel at distance 1 (perspective), or of one texel (orthographic).
+    pub texel_size: f32,
+    /// 1: perspective, 0: orthographic.
+    pub perspective: u32,
+    pub near: f32,
+    pub far: f32,
+    pub depth_layer: f32,
+    /// -1: none.
+    pub transparent_layer: f32,
+    pub uv_scale: f32,
+    /// S11's normal offset in texels.
+    pub normal_offset: f32,
+    /// World units; directional lights: tan of the angular radius.
+    pub light_radius: f32,
+    pub resolution: f32,
+    pub transmittance_layer: f32,
+    pub unused: f32,
 }
 
 /// `ShadowPush` (push constants of the shadow and transmittance passes).
@@ -98,9 +117,18 @@ pub struct GpuLight {
     pub ambient: [f32; 4],
     pub diffuse: [f32; 4],
     pub specular: [f32; 4],
-    pub attenuation: [f32; 4],
-    pub cone: [f32; 4],
-    pub info: [u32; 4],
+    pub attenuation: [f32; 3],
+    pub range: f32,
+    pub cos_outer: f32,
+    pub cos_inner: f32,
+    pub filter_size: f32,
+    pub unused: f32,
+    /// `LIGHT_*`.
+    pub kind: u32,
+    pub first_shadow_view: u32,
+    pub shadow_view_count: u32,
+    /// `FILTER_*`.
+    pub shadow_filter: u32,
 }
 
 /// `Push` (push constants): a draw's transform and material.
@@ -126,8 +154,12 @@ impl FrameUniforms {
         Self {
             view_proj: view_proj.to_cols_array_2d(),
             eye: v4(eye, 1.0),
-            counts: [light_count, 0, 0, 0],
-            shading: [reduce, 0.0, 0.0, 0.0],
+            light_count,
+            debug_mode: DEBUG_OFF,
+            debug_light: 0,
+            skips: 0,
+            culled_ambient: [0.0; 3],
+            shadow_ambient_reduce: reduce,
         }
     }
 }
@@ -300,8 +332,12 @@ mod tests {
                 vec![
                     ("view_proj", offset_of!(FrameUniforms, view_proj)),
                     ("eye", offset_of!(FrameUniforms, eye)),
-                    ("counts", offset_of!(FrameUniforms, counts)),
-                    ("shading", offset_of!(FrameUniforms, shading)),
+                    ("light_count", offset_of!(FrameUniforms, light_count)),
+                    ("debug_mode", offset_of!(FrameUniforms, debug_mode)),
+                    ("debug_light", offset_of!(FrameUniforms, debug_light)),
+                    ("skips", offset_of!(FrameUniforms, skips)),
+                    ("culled_ambient", offset_of!(FrameUniforms, culled_ambient)),
+                    ("shadow_ambient_reduce", offset_of!(FrameUniforms, shadow_ambient_reduce)),
                 ],
             ),
             (
@@ -313,17 +349,33 @@ mod tests {
                     ("diffuse", offset_of!(GpuLight, diffuse)),
                     ("specular", offset_of!(GpuLight, specular)),
                     ("attenuation", offset_of!(GpuLight, attenuation)),
-                    ("cone", offset_of!(GpuLight, cone)),
-                    ("info", offset_of!(GpuLight, info)),
+                    ("range", offset_of!(GpuLight, range)),
+                    ("cos_outer", offset_of!(GpuLight, cos_outer)),
+                    ("cos_inner", offset_of!(GpuLight, cos_inner)),
+                    ("filter_size", offset_of!(GpuLight, filter_size)),
+                    ("unused", offset_of!(GpuLight, unused)),
+                    ("kind", offset_of!(GpuLight, kind)),
+                    ("first_shadow_view", offset_of!(GpuLight, first_shadow_view)),
+                    ("shadow_view_count", offset_of!(GpuLight, shadow_view_count)),
+                    ("shadow_filter", offset_of!(GpuLight, shadow_filter)),
                 ],
             ),
             (
                 "ShadowView",
                 vec![
                     ("view_proj", offset_of!(GpuShadowView, view_proj)),
-                    ("params", offset_of!(GpuShadowView, params)),
-                    ("layers", offset_of!(GpuShadowView, layers)),
-                    ("extra", offset_of!(GpuShadowView, extra)),
+                    ("texel_size", offset_of!(GpuShadowView, texel_size)),
+                    ("perspective", offset_of!(GpuShadowView, perspective)),
+                    ("near", offset_of!(GpuShadowView, near)),
+                    ("far", offset_of!(GpuShadowView, far)),
+                    ("depth_layer", offset_of!(GpuShadowView, depth_layer)),
+                    ("transparent_layer", offset_of!(GpuShadowView, transparent_layer)),
+                    ("uv_scale", offset_of!(GpuShadowView, uv_scale)),
+                    ("normal_offset", offset_of!(GpuShadowView, normal_offset)),
+                    ("light_radius", offset_of!(GpuShadowView, light_radius)),
+                    ("resolution", offset_of!(GpuShadowView, resolution)),
+                    ("transmittance_layer", offset_of!(GpuShadowView, transmittance_layer)),
+                    ("unused", offset_of!(GpuShadowView, unused)),
                 ],
             ),
             (
@@ -366,8 +418,9 @@ mod tests {
     fn interface_structs_have_the_sizes_the_shaders_assume() {
         assert_eq!(size_of::<PushConstants>(), 112);
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
-        assert_eq!(size_of::<GpuLight>() % 16, 0);
-        assert_eq!(size_of::<GpuShadowView>() % 16, 0);
+        assert_eq!(size_of::<GpuLight>(), 128);
+        assert_eq!(size_of::<GpuShadowView>(), 112);
+        assert_eq!(size_of::<FrameUniforms>(), 112);
     }
 
     // If this fails, the vertex attributes would read garbage.

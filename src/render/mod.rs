@@ -436,14 +436,16 @@ impl Renderer {
             plan.lights.len() as u32,
             scene.shadows.reduce,
         );
-        uniforms.counts[3] = u32::from(plan.per_fragment_range);
-        uniforms.shading[1..4].copy_from_slice(&plan.culled_ambient.to_array());
+        if plan.per_fragment_range {
+            uniforms.skips |= SKIP_LIGHT_RANGE;
+        }
+        uniforms.culled_ambient = plan.culled_ambient.to_array();
         if let Some(light) = self.debug_shadow_fractions {
-            uniforms.counts[1] = DEBUG_SHADOW_FRACTIONS;
-            uniforms.counts[2] = light;
+            uniforms.debug_mode = DEBUG_SHADOW_FRACTIONS;
+            uniforms.debug_light = light;
         }
         if self.debug_coverage {
-            uniforms.counts[1] = DEBUG_COVERAGE;
+            uniforms.debug_mode = DEBUG_COVERAGE;
         }
         let frame_slot = &mut self.slots[slot % FRAMES_IN_FLIGHT];
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;

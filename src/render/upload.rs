@@ -199,28 +199,29 @@ impl GpuLight {
     /// before the strength applies (S9).
     pub fn from_light(light: &Light, shadow: LightShadowInfo) -> Self {
         let [a, b, c] = light.attenuation;
-        let (position, direction, kind, cone) = match light.kind {
-            LightKind::Directional { direction } => (Vec3::ZERO, direction, LIGHT_DIRECTIONAL, [0.0; 4]),
-            LightKind::Point { position } => (position, Vec3::ZERO, LIGHT_POINT, [0.0; 4]),
-            LightKind::Spot { position, direction, inner_deg, outer_deg } => (
-                position,
-                direction,
-                LIGHT_SPOT,
-                [outer_deg.to_radians().cos(), inner_deg.to_radians().cos(), 0.0, 0.0],
-            ),
+        let (position, direction, kind, [cos_outer, cos_inner]) = match light.kind {
+            LightKind::Directional { direction } => (Vec3::ZERO, direction, LIGHT_DIRECTIONAL, [0.0; 2]),
+            LightKind::Point { position } => (position, Vec3::ZERO, LIGHT_POINT, [0.0; 2]),
+            LightKind::Spot { position, direction, inner_deg, outer_deg } => {
+                (position, direction, LIGHT_SPOT, [outer_deg.to_radians().cos(), inner_deg.to_radians().cos()])
+            }
         };
-        let mut cone = cone;
-        cone[2] = shadow.filter as f32;
-        cone[3] = shadow.filter_size;
         Self {
             position: v4(position, 1.0),
             direction: v4(direction, 0.0),
             ambient: v4(light.ambient, light.k_ambient),
             diffuse: v4(light.diffuse, light.k_diffuse),
             specular: v4(light.specular, light.k_specular),
-            attenuation: [a, b, c, light_range(light)],
-            cone,
-            info: [kind, shadow.first_view, shadow.view_count, 0],
+            attenuation: [a, b, c],
+            range: light_range(light),
+            cos_outer,
+            cos_inner,
+            filter_size: shadow.filter_size,
+            unused: 0.0,
+            kind,
+            first_shadow_view: shadow.first_view,
+            shadow_view_count: shadow.view_count,
+            shadow_filter: shadow.filter,
         }
     }
 }

@@ -239,8 +239,8 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> 
             let v = &layer.view;
             let light = &scene.lights[v.light];
             let (texel, perspective) = match v.projection {
-                Projection::Perspective { fov_rad } => (2.0 * (fov_rad * 0.5).tan() / layer.size as f32, 1.0),
-                Projection::Orthographic { width } => (width / layer.size as f32, 0.0),
+                Projection::Perspective { fov_rad } => (2.0 * (fov_rad * 0.5).tan() / layer.size as f32, 1),
+                Projection::Orthographic { width } => (width / layer.size as f32, 0),
             };
             let radius = match light.kind {
                 LightKind::Directional { .. } => light.shadow.radius.to_radians().tan(),
@@ -248,14 +248,18 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> 
             };
             GpuShadowView {
                 view_proj: v.view_proj.to_cols_array_2d(),
-                params: [texel, perspective, v.near, v.far],
-                layers: [
-                    i as f32,
-                    layer.transparent.map_or(-1.0, |t| opaque + t as f32),
-                    layer.size as f32 / plan.resolution as f32,
-                    layer.bias.normal_offset,
-                ],
-                extra: [radius, plan.resolution as f32, layer.transparent.map_or(0.0, |t| t as f32), 0.0],
+                texel_size: texel,
+                perspective,
+                near: v.near,
+                far: v.far,
+                depth_layer: i as f32,
+                transparent_layer: layer.transparent.map_or(-1.0, |t| opaque + t as f32),
+                uv_scale: layer.size as f32 / plan.resolution as f32,
+                normal_offset: layer.bias.normal_offset,
+                light_radius: radius,
+                resolution: plan.resolution as f32,
+                transmittance_layer: layer.transparent.map_or(0.0, |t| t as f32),
+                unused: 0.0,
             }
         })
         .collect()
