@@ -111,9 +111,8 @@ impl Headless {
     }
 
     fn record(&mut self, scene: &Scene, camera: &Camera, readback: bool) -> Result<(FramePlan, Vec<PassTime>)> {
-        // The frame slot index picks the uniform buffer, alternating like `frames`.
-        let slot = self.frames.index();
         let frame = self.frames.begin()?;
+        let slot = frame.slot;
         let cmd = frame.cmd;
         let times = std::mem::take(&mut frame.last_times);
         self.last_stats = std::mem::take(&mut frame.last_stats);

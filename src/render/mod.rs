@@ -24,7 +24,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::scene::{Camera, Scene};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
-use crate::vk::frame::FRAMES_IN_FLIGHT;
+use crate::vk::frame::{FRAMES_IN_FLIGHT, PerFrame, Slot};
 use crate::vk::pipeline::{Pipeline, PipelineLayout};
 use crate::vk::query::Timestamps;
 use crate::vk::shader::ShaderModule;
@@ -166,7 +166,7 @@ pub struct Renderer {
     markers: markers::Markers,
     transparent: transparent::Transparent,
     forward: forward::Forward,
-    slots: Vec<FrameSlot>,
+    slots: PerFrame<FrameSlot>,
     _frame_pool: DescriptorPool,
     pub scene_gpu: SceneGpu,
     pub pass: MainPass,
@@ -335,7 +335,7 @@ impl Renderer {
             return Ok(false);
         }
         self.scene_gpu.lights = upload::lights_buffer(&self.device, scene, &new.light_info)?;
-        for slot in &self.slots {
+        for slot in self.slots.iter() {
             let lights = self.scene_gpu.lights.raw;
             write_buffer(&self.device, slot.set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, lights);
         }
@@ -416,12 +416,12 @@ impl Renderer {
         self.pass.samples.as_raw()
     }
 
-    /// Record the main pass of one frame into `cmd`, using frame slot `slot` (the caller has
-    /// waited for that slot's previous frame). Timestamps mark each technique.
+    /// Record the main pass of one frame into `rec`, using the resources of frame slot `slot`
+    /// (`Frames::begin` has waited for that slot's previous frame). Timestamps mark each technique.
     pub fn record(
         &mut self,
         rec: Recorder<'_>,
-        slot: usize,
+        slot: Slot,
         targets: &Targets,
         scene: &Scene,
         camera: &Camera,
@@ -447,7 +447,7 @@ impl Renderer {
         if self.debug_coverage {
             uniforms.debug_mode = DEBUG_COVERAGE;
         }
-        let frame_slot = &mut self.slots[slot % FRAMES_IN_FLIGHT];
+        let frame_slot = &mut self.slots[slot];
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
         let indices: Vec<u32> = plan.lights.iter().map(|&i| i as u32).collect();
         frame_slot.light_indices.write(0, bytemuck::cast_slice(&indices))?;
@@ -541,7 +541,7 @@ fn frame_slots(
     scene: &Scene,
     frame_layout: &DescriptorSetLayout,
     scene_gpu: &SceneGpu,
-) -> Result<(DescriptorPool, Vec<FrameSlot>)> {
+) -> Result<(DescriptorPool, PerFrame<FrameSlot>)> {
     let n = FRAMES_IN_FLIGHT as u32;
     let frame_pool = DescriptorPool::new(
         device,
@@ -552,8 +552,8 @@ fn frame_slots(
         ],
     )?;
     let sets = frame_pool.allocate(&[frame_layout.raw; FRAMES_IN_FLIGHT])?;
-    let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
-    for (i, set) in sets.into_iter().enumerate() {
+    let slots = PerFrame::new(|slot| {
+        let (i, set) = (slot.index(), sets[slot.index()]);
         let uniforms = Buffer::new(
             device,
             &format!("frame uniforms {i}"),
@@ -572,7 +572,7 @@ fn frame_slots(
             MemoryLocation::CpuToGpu,
         )?;
         write_buffer(device, set, BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, light_indices.raw);
-        slots.push(FrameSlot { set, uniforms, light_indices });
-    }
+        Ok::<_, crate::vk::Error>(FrameSlot { set, uniforms, light_indices })
+    })?;
     Ok((frame_pool, slots))
 }

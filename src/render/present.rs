@@ -9,7 +9,7 @@ use ash::vk;
 
 use super::constants::{BINDING_PRESENT_IMAGE, SET_PRESENT};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_image};
-use crate::vk::frame::FRAMES_IN_FLIGHT;
+use crate::vk::frame::{FRAMES_IN_FLIGHT, PerFrame, Slot};
 use crate::vk::pipeline::{GraphicsDesc, Pipeline, PipelineLayout};
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::shader::ShaderModule;
@@ -64,7 +64,7 @@ pub fn fit_rect(content: (u32, u32), window: (u32, u32)) -> [u32; 4] {
 struct LayerView {
     pipeline: Pipeline,
     layout: PipelineLayout,
-    sets: Vec<vk::DescriptorSet>,
+    sets: PerFrame<vk::DescriptorSet>,
     _pool: DescriptorPool,
     _set_layout: DescriptorSetLayout,
 }
@@ -103,7 +103,7 @@ pub struct Present {
     vert: ShaderModule,
     pipeline: Pipeline,
     layout: PipelineLayout,
-    sets: Vec<vk::DescriptorSet>,
+    sets: PerFrame<vk::DescriptorSet>,
     _pool: DescriptorPool,
     _set_layout: DescriptorSetLayout,
     sampler: vk::Sampler,
@@ -183,8 +183,8 @@ impl Present {
     /// Record the present pass for frame slot `slot`, sampling `resolved` into `framebuffer`.
     /// The slot's set is rewritten each frame: its previous use has completed (the caller waited
     /// on that slot's fence), and the resolved image may have been recreated since.
-    pub fn record(&self, rec: Recorder<'_>, slot: usize, resolved: vk::ImageView, framebuffer: &Framebuffer) {
-        let set = self.sets[slot % self.sets.len()];
+    pub fn record(&self, rec: Recorder<'_>, slot: Slot, resolved: vk::ImageView, framebuffer: &Framebuffer) {
+        let set = self.sets[slot];
         write_image(&self.device, set, BINDING_PRESENT_IMAGE, resolved, self.sampler);
         let _label = rec.label("present");
         rec.begin_render_pass(&self.pass, framebuffer, &[]);
@@ -203,7 +203,7 @@ impl Present {
     pub fn record_layer(
         &mut self,
         rec: Recorder<'_>,
-        slot: usize,
+        slot: Slot,
         source: &LayerSource,
         framebuffer: &Framebuffer,
     ) -> Result<()> {
@@ -211,7 +211,7 @@ impl Present {
             self.layer_view = Some(LayerView::new(&self.device, &self.pass, &self.vert)?);
         }
         let Some(view) = &self.layer_view else { return Ok(()) };
-        let set = view.sets[slot % view.sets.len()];
+        let set = view.sets[slot];
         write_image(&self.device, set, BINDING_PRESENT_IMAGE, source.view, source.sampler);
         let extent = framebuffer.extent;
         let rect = fit_rect((source.texels, source.texels), (extent.width, extent.height));
@@ -233,7 +233,7 @@ impl Present {
 }
 
 /// One combined-image-sampler binding at 0 (fragment stage) and a set of it per frame in flight.
-fn sampler_sets(device: &Arc<Device>) -> Result<(DescriptorSetLayout, DescriptorPool, Vec<vk::DescriptorSet>)> {
+fn sampler_sets(device: &Arc<Device>) -> Result<(DescriptorSetLayout, DescriptorPool, PerFrame<vk::DescriptorSet>)> {
     let set_layout = DescriptorSetLayout::new(
         device,
         &[binding(BINDING_PRESENT_IMAGE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::ShaderStageFlags::FRAGMENT)],
@@ -245,6 +245,7 @@ fn sampler_sets(device: &Arc<Device>) -> Result<(DescriptorSetLayout, Descriptor
         &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: n }],
     )?;
     let sets = pool.allocate(&[set_layout.raw; FRAMES_IN_FLIGHT])?;
+    let sets = PerFrame::new(|slot| Ok::<_, crate::vk::Error>(sets[slot.index()]))?;
     Ok((set_layout, pool, sets))
 }
 

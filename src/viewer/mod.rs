@@ -251,8 +251,8 @@ impl State {
         let axis = |pos: bool, neg: bool| f32::from(u8::from(pos)) - f32::from(u8::from(neg));
         self.control.update(Motion { forward: axis(k[0], k[1]), right: axis(k[3], k[2]), up: axis(k[5], k[4]) }, dt);
 
-        let slot = self.frames.index();
         let frame = self.frames.begin()?;
+        let slot = frame.slot;
         let cmd = frame.cmd;
         let image_available = frame.image_available;
         let pass_times = std::mem::take(&mut frame.last_times);

@@ -17,7 +17,49 @@ use super::{Device, Result, VkResultExt};
 pub const FRAMES_IN_FLIGHT: usize = 2;
 const TIMESTAMPS_PER_FRAME: u32 = 64;
 
+/// Which slot of the ring a frame uses: handed out with the frame by `Frames::begin`, and the only
+/// way to index a `PerFrame` resource, so no caller computes `% FRAMES_IN_FLIGHT` (or gets it
+/// wrong by counting frames rather than slots).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slot(usize);
+
+impl Slot {
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// One `T` per frame in flight (uniform buffers, descriptor sets), indexed by the frame's `Slot`:
+/// a frame writes only its own, which the GPU is done with once `Frames::begin` has waited for the
+/// slot's fence.
+pub struct PerFrame<T>(Vec<T>);
+
+impl<T> PerFrame<T> {
+    pub fn new<E>(mut make: impl FnMut(Slot) -> std::result::Result<T, E>) -> std::result::Result<Self, E> {
+        (0..FRAMES_IN_FLIGHT).map(|i| make(Slot(i))).collect::<std::result::Result<Vec<_>, _>>().map(Self)
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &T> {
+        self.0.iter()
+    }
+}
+
+impl<T> std::ops::Index<Slot> for PerFrame<T> {
+    type Output = T;
+    fn index(&self, slot: Slot) -> &T {
+        &self.0[slot.0]
+    }
+}
+
+impl<T> std::ops::IndexMut<Slot> for PerFrame<T> {
+    fn index_mut(&mut self, slot: Slot) -> &mut T {
+        &mut self.0[slot.0]
+    }
+}
+
 pub struct Frame {
+    /// This frame's slot in the ring.
+    pub slot: Slot,
     pub cmd: vk::CommandBuffer,
     pub fence: vk::Fence,
     /// Signalled by vkAcquireNextImageKHR, waited on by this frame's submission.
@@ -42,7 +84,7 @@ pub struct Frames {
 impl Frames {
     pub fn new(device: &Arc<Device>) -> Result<Self> {
         let mut frames = Vec::with_capacity(FRAMES_IN_FLIGHT);
-        for _ in 0..FRAMES_IN_FLIGHT {
+        for i in 0..FRAMES_IN_FLIGHT {
             let pool = CommandPool::new(device, vk::CommandPoolCreateFlags::TRANSIENT)?;
             let cmd = pool.allocate(1)?[0];
             // Created signalled so the first wait on each slot returns at once.
@@ -56,6 +98,7 @@ impl Frames {
                 .vk("vkCreateSemaphore")?;
             let timestamps = Timestamps::new(device, TIMESTAMPS_PER_FRAME)?;
             frames.push(Frame {
+                slot: Slot(i),
                 cmd,
                 fence,
                 image_available,
@@ -98,11 +141,6 @@ impl Frames {
             ts.begin(frame.cmd);
         }
         Ok(frame)
-    }
-
-    /// Index of the current frame slot (0..FRAMES_IN_FLIGHT).
-    pub fn index(&self) -> usize {
-        self.index
     }
 
     /// The frame being recorded.
