@@ -12,6 +12,12 @@ use super::{Case, Probe};
 
 /// Every case, in report order.
 pub fn cases() -> Vec<Case> {
+    [extreme_placement_cases(), geometry_cases(), range_cases()].into_iter().flatten().collect()
+}
+
+/// Lights and the camera where the lighting formulas degenerate: grazing incidence, a light
+/// enclosed or on a surface, the camera inside an object.
+fn extreme_placement_cases() -> Vec<Case> {
     vec![
         Case {
             name: "grazing-light-89deg",
@@ -49,6 +55,13 @@ pub fn cases() -> Vec<Case> {
             scene: camera_inside_scene,
             check: camera_inside_check,
         },
+    ]
+}
+
+/// Geometry at its extremes: degenerate triangles, very large and very small scales, a million
+/// triangles.
+fn geometry_cases() -> Vec<Case> {
+    vec![
         Case {
             name: "degenerate-triangles",
             property: "zero-area, collinear and repeated-index triangles and duplicated vertices in a mesh change nothing",
@@ -76,6 +89,13 @@ pub fn cases() -> Vec<Case> {
             scene: million_scene,
             check: million_check,
         },
+    ]
+}
+
+/// Counts and values at the ends of their ranges: many shadowed lights, shininess, alpha and
+/// HDR light colours.
+fn range_cases() -> Vec<Case> {
+    vec![
         Case {
             name: "64-shadowed-lights",
             property: "64 spot lights, each casting a shadow: every light's shadow where CPU ray casts put it",

@@ -324,78 +324,11 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
     let name = l.name.clone().unwrap_or_else(|| format!("light {index}"));
 
     let kind = match l.kind {
-        LightType::Directional => {
-            forbid(&l.position, || {
-                "directional lights have no position: they shine along `direction` from infinitely far away".into()
-            })?;
-            forbid(&l.attenuation, || "directional lights are not attenuated (they have no distance)".into())?;
-            forbid(&l.inner_deg, || "only spot lights have `inner_deg`".into())?;
-            forbid(&l.outer_deg, || "only spot lights have `outer_deg`".into())?;
-            if let Some(m) = &l.marker
-                && *m.get_ref()
-            {
-                return fail(m.span(), "directional lights have no marker (markers are drawn at a light's position)");
-            }
-            let Some(direction) = &l.direction else {
-                return fail(span, "a directional light needs `direction = [x, y, z]` (the way its light travels)");
-            };
-            LightKind::Directional { direction: unit_at(direction, "direction")? }
-        }
-        LightType::Point => {
-            forbid(&l.direction, || {
-                "point lights shine in every direction and take no `direction` (use type = \"spot\")".into()
-            })?;
-            forbid(&l.inner_deg, || "only spot lights have `inner_deg`".into())?;
-            forbid(&l.outer_deg, || "only spot lights have `outer_deg`".into())?;
-            let Some(position) = &l.position else {
-                return fail(span, "a point light needs `position = [x, y, z]`");
-            };
-            LightKind::Point { position: vec3(position.get_ref().0) }
-        }
-        LightType::Spot => {
-            let Some(position) = &l.position else {
-                return fail(span, "a spot light needs `position = [x, y, z]`");
-            };
-            let Some(direction) = &l.direction else {
-                return fail(span, "a spot light needs `direction = [x, y, z]` (its cone's axis)");
-            };
-            let direction = unit_at(direction, "direction")?;
-            let outer_deg = l.outer_deg.as_ref().map_or(DEFAULT_SPOT_OUTER_DEG, |o| o.get_ref().0);
-            if let Some(o) = &l.outer_deg
-                && !(outer_deg > 0.0 && outer_deg < MAX_SPOT_OUTER_DEG)
-            {
-                return fail(
-                    o.span(),
-                    format!(
-                        "must lie strictly between 0 and {MAX_SPOT_OUTER_DEG} degrees (the cone's half-angle), found {outer_deg}"
-                    ),
-                );
-            }
-            let inner_deg = l.inner_deg.as_ref().map_or(outer_deg * SPOT_INNER_FRACTION, |i| i.get_ref().0);
-            if inner_deg < 0.0 || inner_deg >= outer_deg {
-                let span = l.inner_deg.as_ref().or(l.outer_deg.as_ref()).map(Spanned::span).unwrap_or(span);
-                return fail(
-                    span,
-                    format!(
-                        "spot angles need 0 <= inner_deg < outer_deg (a soft edge between them), found inner_deg = {inner_deg}, outer_deg = {outer_deg}"
-                    ),
-                );
-            }
-            LightKind::Spot { position: vec3(position.get_ref().0), direction, inner_deg, outer_deg }
-        }
+        LightType::Directional => directional(&l, span)?,
+        LightType::Point => point(&l, span)?,
+        LightType::Spot => spot(&l, span)?,
     };
-
-    let mut attenuation = DEFAULT_ATTENUATION;
-    if let Some(a) = &l.attenuation {
-        let v = a.get_ref().0;
-        if v.iter().any(|&c| c < 0.0) {
-            return fail(a.span(), format!("attenuation coefficients [a, b, c] must be >= 0, found {v:?}"));
-        }
-        if v.iter().all(|&c| c == 0.0) {
-            return fail(a.span(), "attenuation [a, b, c] must not be all zero: 1/(a + b·d + c·d²) would be infinite");
-        }
-        attenuation = v;
-    }
+    let attenuation = attenuation(&l.attenuation)?;
 
     let base = l.colour.map_or(DEFAULT_LIGHT_COLOUR, |c| c.0);
     let [ka, kd, ks] = DEFAULT_STRENGTHS;
@@ -410,34 +343,125 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
         k_specular: non_negative(&l.specular_strength, ks)?,
         attenuation,
         cast_shadows: l.cast_shadows.unwrap_or(true),
-        marker: l.marker.map_or(l.kind != LightType::Directional, Spanned::into_inner),
-        shadow: LightShadow {
-            filter: l.shadow_filter.map(filter),
-            bias: match &l.shadow_bias {
-                Some(b) => Some(bias(b, DEFAULT_SHADOW_BIAS)?),
-                None => None,
-            },
-            radius: match &l.radius {
-                Some(r) => {
-                    let v = r.get_ref().0;
-                    let limit = if l.kind == LightType::Directional { 45.0 } else { MAX_MAGNITUDE };
-                    if !(0.0..=limit).contains(&v) {
-                        return fail(
-                            r.span(),
-                            format!(
-                                "radius must be >= 0 (world units; for a directional light, its angular radius in degrees, at most 45), found {v}"
-                            ),
-                        );
-                    }
-                    v
+        marker: l.marker.as_ref().map_or(l.kind != LightType::Directional, |m| *m.get_ref()),
+        shadow: light_shadow(&l)?,
+    })
+}
+
+/// A directional light's direction; the keys only positioned lights take are refused.
+fn directional(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
+    forbid(&l.position, || {
+        "directional lights have no position: they shine along `direction` from infinitely far away".into()
+    })?;
+    forbid(&l.attenuation, || "directional lights are not attenuated (they have no distance)".into())?;
+    forbid_cone(l)?;
+    if let Some(m) = &l.marker
+        && *m.get_ref()
+    {
+        return fail(m.span(), "directional lights have no marker (markers are drawn at a light's position)");
+    }
+    let Some(direction) = &l.direction else {
+        return fail(span, "a directional light needs `direction = [x, y, z]` (the way its light travels)");
+    };
+    Ok(LightKind::Directional { direction: unit_at(direction, "direction")? })
+}
+
+/// A point light's position; a direction or cone angles are refused.
+fn point(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
+    forbid(&l.direction, || {
+        "point lights shine in every direction and take no `direction` (use type = \"spot\")".into()
+    })?;
+    forbid_cone(l)?;
+    let Some(position) = &l.position else {
+        return fail(span, "a point light needs `position = [x, y, z]`");
+    };
+    Ok(LightKind::Point { position: vec3(position.get_ref().0) })
+}
+
+/// Cone angles belong to spot lights alone; other kinds refuse them rather than ignore them.
+fn forbid_cone(l: &RawLight) -> Result<(), Fail> {
+    forbid(&l.inner_deg, || "only spot lights have `inner_deg`".into())?;
+    forbid(&l.outer_deg, || "only spot lights have `outer_deg`".into())
+}
+
+/// A spot light's position, axis and cone: 0 <= inner < outer < `MAX_SPOT_OUTER_DEG`.
+fn spot(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
+    let Some(position) = &l.position else {
+        return fail(span, "a spot light needs `position = [x, y, z]`");
+    };
+    let Some(direction) = &l.direction else {
+        return fail(span, "a spot light needs `direction = [x, y, z]` (its cone's axis)");
+    };
+    let direction = unit_at(direction, "direction")?;
+    let outer_deg = l.outer_deg.as_ref().map_or(DEFAULT_SPOT_OUTER_DEG, |o| o.get_ref().0);
+    if let Some(o) = &l.outer_deg
+        && !(outer_deg > 0.0 && outer_deg < MAX_SPOT_OUTER_DEG)
+    {
+        return fail(
+            o.span(),
+            format!(
+                "must lie strictly between 0 and {MAX_SPOT_OUTER_DEG} degrees (the cone's half-angle), found {outer_deg}"
+            ),
+        );
+    }
+    let inner_deg = l.inner_deg.as_ref().map_or(outer_deg * SPOT_INNER_FRACTION, |i| i.get_ref().0);
+    if inner_deg < 0.0 || inner_deg >= outer_deg {
+        let span = l.inner_deg.as_ref().or(l.outer_deg.as_ref()).map(Spanned::span).unwrap_or(span);
+        return fail(
+            span,
+            format!(
+                "spot angles need 0 <= inner_deg < outer_deg (a soft edge between them), found inner_deg = {inner_deg}, outer_deg = {outer_deg}"
+            ),
+        );
+    }
+    Ok(LightKind::Spot { position: vec3(position.get_ref().0), direction, inner_deg, outer_deg })
+}
+
+/// Attenuation coefficients [a, b, c]: none negative and not all zero, so 1/(a + b·d + c·d²)
+/// stays finite.
+fn attenuation(raw: &Option<Spanned<Vector>>) -> Result<[f32; 3], Fail> {
+    let Some(a) = raw else {
+        return Ok(DEFAULT_ATTENUATION);
+    };
+    let v = a.get_ref().0;
+    if v.iter().any(|&c| c < 0.0) {
+        return fail(a.span(), format!("attenuation coefficients [a, b, c] must be >= 0, found {v:?}"));
+    }
+    if v.iter().all(|&c| c == 0.0) {
+        return fail(a.span(), "attenuation [a, b, c] must not be all zero: 1/(a + b·d + c·d²) would be infinite");
+    }
+    Ok(v)
+}
+
+/// A light's own shadow settings: filter and bias (`None` where the scene's apply), the
+/// emitter's radius and the shadow map's resolution class.
+fn light_shadow(l: &RawLight) -> Result<LightShadow, Fail> {
+    Ok(LightShadow {
+        filter: l.shadow_filter.map(filter),
+        bias: match &l.shadow_bias {
+            Some(b) => Some(bias(b, DEFAULT_SHADOW_BIAS)?),
+            None => None,
+        },
+        radius: match &l.radius {
+            Some(r) => {
+                let v = r.get_ref().0;
+                let limit = if l.kind == LightType::Directional { 45.0 } else { MAX_MAGNITUDE };
+                if !(0.0..=limit).contains(&v) {
+                    return fail(
+                        r.span(),
+                        format!(
+                            "radius must be >= 0 (world units; for a directional light, its angular radius in degrees, at most 45), found {v}"
+                        ),
+                    );
                 }
-                None => 0.0,
-            },
-            resolution_scale: match l.shadow_resolution {
-                Some(RawResolutionClass::Full) | None => 1.0,
-                Some(RawResolutionClass::Half) => 0.5,
-                Some(RawResolutionClass::Quarter) => 0.25,
-            },
+                v
+            }
+            None => 0.0,
+        },
+        resolution_scale: match l.shadow_resolution {
+            Some(RawResolutionClass::Full) | None => 1.0,
+            Some(RawResolutionClass::Half) => 0.5,
+            Some(RawResolutionClass::Quarter) => 0.25,
         },
     })
 }
@@ -550,82 +574,8 @@ fn object(index: usize, o: RawObject, span: Range<usize>, material: usize, ctx: 
                 "an object needs `model = \"file.obj\"` or `primitive = \"cube\"` (or plane, tetrahedron, sphere, cone, cylinder)",
             );
         }
-        (Some(model), None) => {
-            forbid(&o.segments, || "only primitives have `segments`".into())?;
-            forbid(&o.rings, || "only primitives have `rings`".into())?;
-            let mut crease = DEFAULT_CREASE_ANGLE_DEG;
-            if let Some(c) = &o.crease_angle_deg {
-                crease = c.get_ref().0;
-                if !(0.0..=180.0).contains(&crease) {
-                    return fail(c.span(), format!("must lie in [0, 180] degrees, found {crease}"));
-                }
-            }
-            if model.get_ref().trim().is_empty() {
-                return fail(model.span(), "a model path must not be empty");
-            }
-            let path = ctx.resolve(model.get_ref());
-            // `+ 0.0` folds -0 into 0 so the two share one mesh.
-            let key = MeshKey::Obj(path.clone(), (crease + 0.0).to_bits());
-            ctx.mesh(
-                key,
-                MeshSource::Obj { path, crease_angle_deg: crease },
-                &model.span(),
-                format!("objects[{index}].model"),
-            )
-        }
-        (None, Some(p)) => {
-            forbid(&o.crease_angle_deg, || {
-                "only OBJ models have `crease_angle_deg` (primitives have their own normals)".into()
-            })?;
-            let kind = *p.get_ref();
-            let round = matches!(kind, PrimitiveKind::Sphere | PrimitiveKind::Cone | PrimitiveKind::Cylinder);
-            if !round {
-                forbid(&o.segments, || "only sphere, cone and cylinder primitives have `segments`".into())?;
-            }
-            if kind != PrimitiveKind::Sphere {
-                forbid(&o.rings, || "only sphere primitives have `rings`".into())?;
-            }
-            let segments = match &o.segments {
-                Some(s) => count(s, MIN_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_SEGMENTS, "segments")?,
-                None => DEFAULT_SEGMENTS,
-            };
-            let rings = match &o.rings {
-                Some(r) => count(r, MIN_PRIMITIVE_RINGS, MAX_PRIMITIVE_SEGMENTS, "rings")?,
-                None => DEFAULT_RINGS,
-            };
-            let primitive = match kind {
-                PrimitiveKind::Plane => Primitive::Plane,
-                PrimitiveKind::Cube => Primitive::Cube,
-                PrimitiveKind::Tetrahedron => Primitive::Tetrahedron,
-                PrimitiveKind::Sphere => Primitive::Sphere { segments, rings },
-                PrimitiveKind::Cone => Primitive::Cone { segments },
-                PrimitiveKind::Cylinder => Primitive::Cylinder { segments },
-            };
-            // Parameters a primitive does not use are fixed so equal shapes share a key.
-            let key = match primitive {
-                Primitive::Sphere { .. } => MeshKey::Primitive(kind, segments, rings),
-                Primitive::Cone { .. } | Primitive::Cylinder { .. } => MeshKey::Primitive(kind, segments, 0),
-                _ => MeshKey::Primitive(kind, 0, 0),
-            };
-            let distinct = ctx.meshes.len();
-            let mesh =
-                ctx.mesh(key, MeshSource::Primitive(primitive), &p.span(), format!("objects[{index}].primitive"));
-            // Each distinct segments/rings pair is its own mesh: without a budget, a few kilobytes
-            // of spheres with different `rings` would ask for gigabytes.
-            if ctx.meshes.len() > distinct {
-                ctx.primitive_vertices += primitive_vertex_bound(primitive);
-                if ctx.primitive_vertices > MAX_PRIMITIVE_VERTICES {
-                    return fail(
-                        p.span(),
-                        format!(
-                            "the scene's distinct primitives would have over {MAX_PRIMITIVE_VERTICES} vertices together; \
-                             use fewer different `segments`/`rings` values (objects with equal values share one mesh)"
-                        ),
-                    );
-                }
-            }
-            mesh
-        }
+        (Some(model), None) => model_mesh(index, &o, model, ctx)?,
+        (None, Some(p)) => primitive_mesh(index, &o, p, ctx)?,
     };
 
     let position = vec3(o.position.map_or([0.0; 3], |v| v.0));
@@ -644,4 +594,84 @@ fn object(index: usize, o: RawObject, span: Range<usize>, material: usize, ctx: 
         material,
         casts_shadows: o.cast_shadows.unwrap_or(true),
     })
+}
+
+/// The mesh index of an OBJ model object: its path resolved and listed once per crease angle.
+fn model_mesh(index: usize, o: &RawObject, model: &Spanned<String>, ctx: &mut Ctx) -> Result<usize, Fail> {
+    forbid(&o.segments, || "only primitives have `segments`".into())?;
+    forbid(&o.rings, || "only primitives have `rings`".into())?;
+    let mut crease = DEFAULT_CREASE_ANGLE_DEG;
+    if let Some(c) = &o.crease_angle_deg {
+        crease = c.get_ref().0;
+        if !(0.0..=180.0).contains(&crease) {
+            return fail(c.span(), format!("must lie in [0, 180] degrees, found {crease}"));
+        }
+    }
+    if model.get_ref().trim().is_empty() {
+        return fail(model.span(), "a model path must not be empty");
+    }
+    let path = ctx.resolve(model.get_ref());
+    // `+ 0.0` folds -0 into 0 so the two share one mesh.
+    let key = MeshKey::Obj(path.clone(), (crease + 0.0).to_bits());
+    Ok(ctx.mesh(
+        key,
+        MeshSource::Obj { path, crease_angle_deg: crease },
+        &model.span(),
+        format!("objects[{index}].model"),
+    ))
+}
+
+/// The mesh index of a primitive object, with its `segments`/`rings` checked against the kind
+/// and the scene's budget of distinct primitive vertices.
+fn primitive_mesh(index: usize, o: &RawObject, p: &Spanned<PrimitiveKind>, ctx: &mut Ctx) -> Result<usize, Fail> {
+    forbid(&o.crease_angle_deg, || {
+        "only OBJ models have `crease_angle_deg` (primitives have their own normals)".into()
+    })?;
+    let kind = *p.get_ref();
+    let round = matches!(kind, PrimitiveKind::Sphere | PrimitiveKind::Cone | PrimitiveKind::Cylinder);
+    if !round {
+        forbid(&o.segments, || "only sphere, cone and cylinder primitives have `segments`".into())?;
+    }
+    if kind != PrimitiveKind::Sphere {
+        forbid(&o.rings, || "only sphere primitives have `rings`".into())?;
+    }
+    let segments = match &o.segments {
+        Some(s) => count(s, MIN_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_SEGMENTS, "segments")?,
+        None => DEFAULT_SEGMENTS,
+    };
+    let rings = match &o.rings {
+        Some(r) => count(r, MIN_PRIMITIVE_RINGS, MAX_PRIMITIVE_SEGMENTS, "rings")?,
+        None => DEFAULT_RINGS,
+    };
+    let primitive = match kind {
+        PrimitiveKind::Plane => Primitive::Plane,
+        PrimitiveKind::Cube => Primitive::Cube,
+        PrimitiveKind::Tetrahedron => Primitive::Tetrahedron,
+        PrimitiveKind::Sphere => Primitive::Sphere { segments, rings },
+        PrimitiveKind::Cone => Primitive::Cone { segments },
+        PrimitiveKind::Cylinder => Primitive::Cylinder { segments },
+    };
+    // Parameters a primitive does not use are fixed so equal shapes share a key.
+    let key = match primitive {
+        Primitive::Sphere { .. } => MeshKey::Primitive(kind, segments, rings),
+        Primitive::Cone { .. } | Primitive::Cylinder { .. } => MeshKey::Primitive(kind, segments, 0),
+        _ => MeshKey::Primitive(kind, 0, 0),
+    };
+    let distinct = ctx.meshes.len();
+    let mesh = ctx.mesh(key, MeshSource::Primitive(primitive), &p.span(), format!("objects[{index}].primitive"));
+    // Each distinct segments/rings pair is its own mesh: without a budget, a few kilobytes
+    // of spheres with different `rings` would ask for gigabytes.
+    if ctx.meshes.len() > distinct {
+        ctx.primitive_vertices += primitive_vertex_bound(primitive);
+        if ctx.primitive_vertices > MAX_PRIMITIVE_VERTICES {
+            return fail(
+                p.span(),
+                format!(
+                    "the scene's distinct primitives would have over {MAX_PRIMITIVE_VERTICES} vertices together; \
+                     use fewer different `segments`/`rings` values (objects with equal values share one mesh)"
+                ),
+            );
+        }
+    }
+    Ok(mesh)
 }
