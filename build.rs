@@ -12,6 +12,7 @@ mod constants;
 /// Extra outputs: (source, output stem, defines).
 const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("lit.frag", "lit_textured.frag", &["TEXTURED"]),
+    ("shadow_minmax.comp", "shadow_minmax_depth.comp", &["FROM_DEPTH"]),
     ("lit.frag", "lit_shadow.frag", &["SHADOWS"]),
     ("lit.frag", "lit_textured_shadow.frag", &["TEXTURED", "SHADOWS"]),
     ("lit.frag", "lit_shadow_transmit.frag", &["SHADOWS", "TRANSMITTANCE"]),

@@ -65,21 +65,20 @@ void main() {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
             ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             if (sc.inside) {
-                float s = 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0).lit;
+                float s = 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
                 float st = 0.0;
                 vec3 through = vec3(0.0);
 #ifdef TRANSMITTANCE
                 // Transparent surfaces do not receive transparent shadows (so no object shadows
-                // itself); only opaque ones do.
-                if (sv.transparent_layer >= 0.0 && pc.diffuse.a >= 1.0) {
-                    Taps tt = filter_taps(light, sv, sc, sv.transparent_layer, sv.transmittance_layer);
-                    st = 1.0 - tt.lit;
-                    if (st > 0.0 && tt.weight > 0.0) {
-                        vec4 ab = tt.ab / tt.weight;
-                        LightTerms t_o = shade_light(light, light_colours(light, ab.a, ab.rgb), in_world, n, v, kd, ks, shininess, blinn);
-                        through = t_o.ambient + t_o.direct;
-                    }
-                }
+                // itself); only opaque ones do. Where the opaque layer shadows fully, opaque wins
+                // (S10): the transparent layer cannot change the colour, so it takes no tap.
+                bool opaque_wins = skip_on(SKIP_SHADOWED_TRANSPARENT) && s >= 1.0;
+                bool none = sv.transparent_layer < 0.0 || pc.diffuse.a < 1.0 || opaque_wins;
+                float layer = max(sv.transparent_layer, 0.0);
+                Taps tt = filter_taps(light, sv, sc, layer, sv.transmittance_layer, true, none);
+                st = none ? 0.0 : 1.0 - tt.lit;
+                vec4 ab = tt.ab / max(tt.weight, 1e-30);
+                through = terms_through(light, t, ab.a, ab.rgb, kd, ks);
 #endif
                 if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
                     debug = vec4(s, st, 1.0, 1.0);

@@ -109,7 +109,7 @@ fn push_series<T>(series: &mut Vec<(&'static str, Vec<T>)>, name: &'static str, 
 pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
     headless.renderer.cache_shadows = !options.rerender_shadows;
-    headless.renderer.skips = options.skips;
+    headless.renderer.set_skips(options.skips)?;
     if options.per_layer_shadows {
         headless.renderer.set_layered_shadows(false);
     }

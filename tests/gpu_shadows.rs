@@ -702,3 +702,44 @@ fn retuned_filter_and_bias_render_what_a_new_renderer_renders() {
         assert!(images.len() >= 6, "{}: only {} distinct images over 12 settings", scene.source, images.len());
     }
 }
+
+// If this fails, the min/max hierarchy that the filters early-out on does not hold the farthest
+// and nearest stored depth under each of its texels (a lookup would decide a fragment against
+// depths that are not there): every level of every layer, read back and compared with the CPU
+// reduction of the layer read back, at a power of two and at odd and even non-powers of two
+// (where a level's last texel also takes the remainder).
+#[test]
+fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
+    use ashlight::render::shadow::hierarchy::reduce;
+    let gpu = gpu();
+    for resolution in [64, 17, 100] {
+        let mut scene = ashlight::scene::description::default_scene().expect("default scene");
+        scene.shadows.resolution = resolution;
+        let mut h = Headless::new(&gpu.device, &scene, 64, 36, 1).expect("renderer");
+        h.render(&scene, &scene.camera).expect("render");
+        h.finish().expect("finish");
+        let layers = h.renderer.shadow_plan().expect("shadows").depth_layers();
+        let mut occupied = 0;
+        for layer in 0..layers {
+            let (side, depth) = h.renderer.read_shadow_layer(layer).expect("read").expect("a layer");
+            assert_eq!(side, resolution);
+            let mut below: Vec<[f32; 2]> = depth.iter().map(|&d| [d, d]).collect();
+            let (mut below_side, mut level) = (side, 0);
+            loop {
+                let (expected_side, expected) = reduce(&below, below_side);
+                let (got_side, got) = h.renderer.read_shadow_hierarchy(layer, level).expect("read").expect("a chain");
+                assert_eq!(got_side, expected_side, "resolution {resolution}, layer {layer}, level {level}");
+                assert!(got == expected, "resolution {resolution}, layer {layer}, level {level}: texels differ");
+                if expected_side == 1 {
+                    occupied += usize::from(expected[0][1] > 0.0);
+                    break;
+                }
+                (below, below_side, level) = (expected, expected_side, level + 1);
+            }
+        }
+        // Something was drawn into the layers, so the comparison was not of empty chains.
+        assert!(occupied > layers as usize / 2, "resolution {resolution}: {occupied} of {layers} layers hold depth");
+        drop(h);
+        gpu.assert_clean();
+    }
+}

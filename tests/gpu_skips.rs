@@ -19,7 +19,7 @@ const HALF_STEP: f32 = 0.5 / 255.0;
 
 fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Features) {
     let mut h = Headless::new(&gpu.device, scene, 96, 54, 1).expect("renderer");
-    h.renderer.skips = skips;
+    h.renderer.set_skips(skips).expect("skips");
     let image = h.render(scene, &scene.camera).expect("render");
     let features = h.renderer.features;
     drop(h);
@@ -27,6 +27,11 @@ fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Fea
     assert_eq!(image.non_finite_count(), 0);
     (image, features)
 }
+
+/// Every skip of the frame plan off, the shadow filters' options on: those change the filter
+/// (`pcf-taps` its kernel's sampling) and are checked apart, each against its own bound below.
+const PLAN_SKIPS_OFF: Skips =
+    Skips { shadow_hierarchy: true, shadowed_transparent: true, pcf_taps: true, ..Skips::NONE };
 
 fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
     a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
@@ -57,7 +62,7 @@ fn every_skip_on_renders_what_every_skip_off_renders() {
     let gpu = common::gpu();
     for (name, scene) in shipped_scenes() {
         let (on, features) = render(&gpu, &scene, Skips::ALL);
-        let (off, _) = render(&gpu, &scene, Skips::NONE);
+        let (off, _) = render(&gpu, &scene, PLAN_SKIPS_OFF);
         assert_eq!(features, Features::of(&ashlight::render::shadow::plan(&scene)), "{name}: features");
         let diff = max_difference(&on, &off);
         println!("{name}: max |skips on − skips off| = {diff:.6} (bound {:.6})", HALF_STEP * scene.lights.len() as f32);
@@ -111,7 +116,7 @@ fn lights_out_of_view_get_no_shadow_pass_and_change_nothing() {
     assert_eq!(far_layers, 3, "each far spot has a caster, so a layer");
     let on = h.render(&scene, &scene.camera).expect("render");
     assert_eq!(h.renderer.shadow_layers_rendered, plan.depth_layers() - far_layers, "far spots render no layer");
-    h.renderer.skips = Skips::NONE;
+    h.renderer.set_skips(PLAN_SKIPS_OFF).expect("skips");
     h.renderer.invalidate_shadows();
     let off = h.render(&scene, &scene.camera).expect("render");
     assert_eq!(h.renderer.shadow_layers_rendered, plan.depth_layers(), "without culling every layer renders");
@@ -231,10 +236,120 @@ fn lights_at_the_edge_of_their_range_are_culled_exactly_when_out_of_range() {
     let plan = ashlight::render::plan::FramePlan::new(&outside, &outside.camera, aspect);
     assert_eq!((plan.lights.as_slice(), plan.culled_lights.as_slice()), (&[][..], &[0][..]), "1.01 r: culled");
     let (on, _) = render(&gpu, &outside, Skips::ALL);
-    let (off, _) = render(&gpu, &outside, Skips::NONE);
+    let (off, _) = render(&gpu, &outside, PLAN_SKIPS_OFF);
     let diff = max_difference(&on, &off);
     println!("light 1.01 r from the view: max |culled − shaded| = {diff:.6} (half a step {HALF_STEP:.6})");
     // Measured 0.996 of half a step: the wall's centre is just beyond the range.
     assert!(diff <= HALF_STEP, "1.01 r: culling changed a channel by {diff}, over half a step");
     assert!(diff >= 0.5 * HALF_STEP, "1.01 r: culling changed the wall by only {diff}: did the light reach it at all?");
+}
+
+/// `Skips::ALL` with one shadow skip turned off.
+fn without(name: &str) -> Skips {
+    Skips::ALL.without(name).expect("a skip name")
+}
+
+/// The largest channel difference between the render with every skip on and with `off` turned
+/// off, for `scene`.
+fn shadow_skip_difference(gpu: &common::Gpu, scene: &Scene, off: &str) -> f32 {
+    let (on, _) = render(gpu, scene, Skips::ALL);
+    let (without, _) = render(gpu, scene, without(off));
+    max_difference(&on, &without)
+}
+
+/// The shipped scenes and the variants the shadow skips have edge cases in: every filter on the
+/// default scene, and layers of a resolution that is not a power of two, of the smallest allowed
+/// resolution (a PCF 7 footprint is then almost half the layer), and of an odd one.
+fn shadow_skip_scenes() -> Vec<(String, Scene)> {
+    use ashlight::scene::ShadowFilter;
+    let mut scenes = shipped_scenes();
+    let default = default_scene().expect("default scene");
+    for filter in
+        [ShadowFilter::Hard, ShadowFilter::Pcf { size: 3 }, ShadowFilter::Pcf { size: 7 }, ShadowFilter::Poisson]
+    {
+        let mut s = default.clone();
+        s.lights.iter_mut().for_each(|l| l.shadow.filter = Some(filter));
+        scenes.push((format!("default, {filter}"), s));
+    }
+    for resolution in [16, 17, 100] {
+        let mut s = default.clone();
+        s.shadows.resolution = resolution;
+        s.lights.iter_mut().for_each(|l| l.shadow.filter = Some(ShadowFilter::Pcf { size: 7 }));
+        scenes.push((format!("default, {resolution}² pcf7"), s));
+    }
+    scenes
+}
+
+// If this fails, the min/max hierarchy decides a fragment's shadow where its filter's taps would
+// not all agree (a wrong early-out: a shadow edge moved or lost), for some scene, filter or layer
+// size (non-powers of two, the smallest layers, footprints near the layer's size). The hierarchy
+// is exact: with it the image may differ only by rounding (a fully lit filter sums its bilinear
+// weights to 1 within a few ulps), bound 1e-4 linear.
+#[test]
+fn shadow_hierarchy_changes_nothing() {
+    let gpu = common::gpu();
+    for (name, scene) in shadow_skip_scenes() {
+        let diff = shadow_skip_difference(&gpu, &scene, "shadow-hierarchy");
+        println!("{name}: max |hierarchy on − off| = {diff:.7}");
+        assert!(diff <= 1e-4, "{name}: {diff}");
+    }
+}
+
+// If this fails, skipping the transparent layer where the opaque layer is fully shadowed changes
+// the colour, which S10 says it cannot (opaque wins): bound 1e-5, rounding only.
+#[test]
+fn skipping_the_transparent_layer_under_opaque_shadow_changes_nothing() {
+    let gpu = common::gpu();
+    for (name, scene) in shipped_scenes() {
+        let diff = shadow_skip_difference(&gpu, &scene, "shadowed-transparent");
+        println!("{name}: max |transparent skip on − off| = {diff:.7}");
+        assert!(diff <= 1e-5, "{name}: {diff}");
+    }
+}
+
+// If this fails, PCF from weighted bilinear pairs is not the kernel the per-texel grid takes, or
+// is less accurate than the grid. The two may differ only where the grid's corner early-out
+// guessed (its four corners agreed while texels inside did not, at the rim of a penumbra): on
+// every layer of 100² or more, few pixels and a small FLIP (measured on lavapipe: at most 0.35 %
+// of pixels over 2/255 and FLIP mean 0.0008; bounds 1 % and 0.003). On the smallest layers the
+// grid's guess fails often (a PCF 7 corner is 3 of 16 texels out) and both are far from the
+// reference (FLIP ≈ 0.11 at 16²), so there the pairs must be as close to the CPU reference as
+// the grid, within 1 % (FLIP mean, 4 samples per pixel).
+#[test]
+fn paired_pcf_taps_render_the_grid_kernel() {
+    use ashlight::bench::metrics::flip_map;
+    let gpu = common::gpu();
+    let mean = |a: &[f32], b: &[f32], w, h| {
+        let flip = flip_map(a, b, w, h).expect("flip");
+        flip.iter().sum::<f32>() / flip.len() as f32
+    };
+    for (name, scene) in shadow_skip_scenes() {
+        let (paired, _) = render(&gpu, &scene, Skips::ALL);
+        let (grid, _) = render(&gpu, &scene, without("pcf-taps"));
+        let (w, h) = (paired.width, paired.height);
+        let flip = mean(&paired.rgba, &grid.rgba, w, h);
+        let over = paired
+            .rgba
+            .chunks(4)
+            .zip(grid.rgba.chunks(4))
+            .filter(|(a, b)| {
+                (0..3).any(|k| (common::to_srgb8(a[k] as f64) - common::to_srgb8(b[k] as f64)).abs() > 2.0)
+            })
+            .count();
+        let share = over as f32 / (w * h) as f32;
+        println!("{name}: paired vs grid PCF: FLIP mean {flip:.5}, {:.2} % over 2/255", 100.0 * share);
+        if scene.shadows.resolution >= 100 {
+            assert!(share <= 0.01 && flip <= 0.003, "{name}: FLIP {flip}, {share} over 2/255");
+            continue;
+        }
+        let options = ashlight::reference::Options { width: w, height: h, spp: 4, ..Default::default() };
+        let mut unmarked = scene.clone();
+        unmarked.markers = false;
+        let reference = ashlight::reference::render(&unmarked, &options).to_rgba_f32();
+        let (paired, _) = render(&gpu, &unmarked, Skips::ALL);
+        let (grid, _) = render(&gpu, &unmarked, without("pcf-taps"));
+        let (to_paired, to_grid) = (mean(&paired.rgba, &reference, w, h), mean(&grid.rgba, &reference, w, h));
+        println!("{name}: against the reference: paired {to_paired:.5}, grid {to_grid:.5}");
+        assert!(to_paired <= to_grid * 1.01, "{name}: paired {to_paired} vs grid {to_grid}");
+    }
 }

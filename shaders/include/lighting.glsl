@@ -6,6 +6,11 @@
 struct LightTerms {
     vec3 ambient;
     vec3 direct;
+    // The diffuse and specular factors before colour (attenuation × cone × n·l, and × the lobe):
+    // what light through a transparent object (S9) needs to re-weight the same terms by its
+    // colour without shading the light a second time.
+    float diffuse_weight;
+    float specular_weight;
 };
 
 // max(r.v, 0)^sn (Phong) or max(n.h, 0)^sn (Blinn-Phong). pow(0, 0) is undefined in GLSL, so
@@ -47,6 +52,8 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
     // Ambient is neither attenuated nor limited by a spot cone (S1).
     t.ambient = colours.ambient * kd;
     t.direct = vec3(0.0);
+    t.diffuse_weight = 0.0;
+    t.specular_weight = 0.0;
     vec3 l;
     float factor = 1.0;
     if (is_kind(light, LIGHT_DIRECTIONAL)) {
@@ -69,10 +76,21 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
     if (ndl <= 0.0 || factor <= 0.0) {
         return t;
     }
+    float lobe = specular_lobe(n, l, v, shininess, blinn);
     vec3 diffuse = colours.diffuse * kd * ndl;
-    vec3 specular = colours.specular * ks * specular_lobe(n, l, v, shininess, blinn);
+    vec3 specular = colours.specular * ks * lobe;
     t.direct = factor * (diffuse + specular);
+    t.diffuse_weight = factor * ndl;
+    t.specular_weight = factor * lobe;
     return t;
+}
+
+// The light's terms after it passed transparent objects that transmit light_o = A·light + B
+// (S9, applied to each colour before its strength): linear in the colours, so A times the
+// unfiltered terms `t` plus B through the same weights.
+vec3 terms_through(Light light, LightTerms t, float a, vec3 b, vec3 kd, vec3 ks) {
+    vec3 unit = light.ambient.w * kd + t.diffuse_weight * light.diffuse.w * kd + t.specular_weight * light.specular.w * ks;
+    return a * (t.ambient + t.direct) + b * unit;
 }
 
 // The unit vector from p towards the light.

@@ -11,6 +11,7 @@ layout(std430, set = SET_SHADOW, binding = BINDING_SHADOW_VIEWS) readonly buffer
 };
 layout(set = SET_SHADOW, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadow_map;
 layout(set = SET_SHADOW, binding = BINDING_SHADOW_DEPTH) uniform sampler2DArray shadow_depth;
+layout(set = SET_SHADOW, binding = BINDING_SHADOW_HIERARCHY) uniform sampler2DArray shadow_minmax;
 #ifdef TRANSMITTANCE
 layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray transmittance_map;
 #endif
@@ -18,15 +19,6 @@ layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray
 // The filter footprint never exceeds this many texels (constants.rs MAX_FILTER_RADIUS_TEXELS:
 // the view margin less the bilinear tap and normal offset), so taps stay inside the margin.
 const float MAX_FILTER_RADIUS = float(MAX_FILTER_RADIUS_TEXELS);
-
-// Tap i of n on a Vogel (golden-angle) disc of unit radius, rotated by `angle`. Computed rather
-// than read from a constant array: a dynamically indexed array becomes per-invocation scratch
-// memory on some drivers (lavapipe), which cost more than the taps themselves.
-vec2 disc_tap(int i, int n, float angle) {
-    float r = sqrt((float(i) + 0.5) / float(n));
-    float a = float(i) * 2.39996323 + angle;
-    return r * vec2(cos(a), sin(a));
-}
 
 // Which view of `light` covers p: the cube face of p's major axis for point lights (compiled out
 // when the scene has none).
@@ -120,6 +112,14 @@ float interleaved_gradient_noise(vec2 xy) {
     return fract(52.9829189 * fract(dot(xy, vec2(0.06711056, 0.00583715))));
 }
 
+// How the filters below are built for a CPU rasteriser as well as a GPU: lavapipe (llvmpipe)
+// runs a fragment shader on eight fragments at once and executes both sides of every `if` for
+// all of them, with the inactive ones masked; only a loop stops early, once no fragment of the
+// eight needs another iteration (after at least one). So an early-out saves nothing there unless
+// it shortens a loop: every tap below is taken in a loop whose bound drops to nothing where the
+// result is already known (the hierarchy decided it, or the caller needs none), and the options
+// (SHADOW_SKIPS) are specialisation constants, so an option that is off leaves no code behind.
+
 // What a filter accumulates: the lit fraction of its taps and, for the transparent layer, the
 // transmittance (A, B) of S9 averaged over the taps that are behind a transparent surface,
 // weighted by how far behind (so light_o is the colour inside the transparent shadow even at its
@@ -137,106 +137,246 @@ float receiver_depth(ShadowCoord sc, vec2 uv) {
     return clamp(sc.depth + dot(sc.dz_duv, uv - sc.uv), 0.0, 1.0);
 }
 
-void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer) {
+// One bilinear comparison tap of weight `weight`; on the transparent layer (`t_layer`, a
+// transmittance colour layer) also its transmittance, weighted by how far the tap is shadowed.
+// `transparent` is a constant at every call, so the opaque filters carry no transmittance code.
+void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, bool transparent, float weight) {
     float lit = texture(shadow_map, vec4(uv, layer, receiver_depth(sc, uv)));
-    t.lit += lit;
+    t.lit += weight * lit;
 #ifdef TRANSMITTANCE
-    float w = 1.0 - lit;
-    if (t_layer >= 0.0 && w > 0.0) {
+    if (transparent) {
+        float w = weight * (1.0 - lit);
         t.ab += w * textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
         t.weight += w;
     }
 #endif
 }
 
+bool skip_on(uint skip) {
+    return (SHADOW_SKIPS & skip) != 0u;
+}
+
+// --- The min/max hierarchy (src/render/shadow/hierarchy.rs) ---------------------------------
+
+const int FOOTPRINT_MIXED = 0;
+const int FOOTPRINT_LIT = 1;
+const int FOOTPRINT_SHADOWED = 2;
+
+// The farthest (x) and nearest (y) stored depth over depth texels [lo, hi] of `layer` (reversed
+// Z: x is the smallest value, y the largest), from the 2×2 texels of the first level whose
+// blocks (2^(k+1) texels) are at least as wide as the range, so that two of them cover it.
+vec2 stored_range(float layer, ivec2 lo, ivec2 hi, int res) {
+    ivec2 a = max(lo, ivec2(0));
+    ivec2 b = min(hi, ivec2(res - 1));
+    int w = max(b.x - a.x, b.y - a.y) + 1;
+    int k = clamp(findMSB(max(w - 1, 0)), 0, textureQueryLevels(shadow_minmax) - 1);
+    // A level's last texel also covers the remainder of an odd side: clamp onto it.
+    ivec2 last = textureSize(shadow_minmax, k).xy - 1;
+    ivec2 p = min(a >> (k + 1), last);
+    ivec2 q = min(b >> (k + 1), last);
+    int l = int(layer);
+    vec2 r00 = texelFetch(shadow_minmax, ivec3(p, l), k).rg;
+    vec2 r10 = texelFetch(shadow_minmax, ivec3(q.x, p.y, l), k).rg;
+    vec2 r01 = texelFetch(shadow_minmax, ivec3(p.x, q.y, l), k).rg;
+    vec2 r11 = texelFetch(shadow_minmax, ivec3(q, l), k).rg;
+    vec2 r = vec2(min(min(r00.x, r10.x), min(r01.x, r11.x)), max(max(r00.y, r10.y), max(r01.y, r11.y)));
+    // Taps past the array's edge read the border, depth 0: nothing there occludes.
+    if (any(lessThan(lo, ivec2(0))) || any(greaterThan(hi, ivec2(res - 1)))) {
+        r.x = 0.0;
+    }
+    return r;
+}
+
+// Whether every bilinear tap within `radius` texels of sc (each axis) compares lit, every one
+// shadowed, or neither: the receiver's depth range over the footprint (its plane, clamped as
+// receiver_depth clamps it) against the stored range there. Exact up to `TIE`: where a stored
+// depth is within it of the receiver's, the taps decide.
+int footprint_class(ShadowCoord sc, float layer, float radius, float res) {
+    const float TIE = 1e-6;
+    vec2 c = sc.uv * res;
+    ivec2 lo = ivec2(floor(c - radius - 0.5));
+    ivec2 hi = ivec2(floor(c + radius - 0.5)) + 1;
+    vec2 stored = stored_range(layer, lo, hi, int(res));
+    // Taps sit within radius + 1 texels of the centre (a weighted tap may be a texel out).
+    float spread = (abs(sc.dz_duv.x) + abs(sc.dz_duv.y)) * (radius + 1.0) / res;
+    float farthest = clamp(sc.depth - spread, 0.0, 1.0);
+    float nearest = clamp(sc.depth + spread, 0.0, 1.0);
+    // An empty footprint (nothing drawn there, depth 0) reads as lit whatever the receiver's depth.
+    if (stored.y <= 0.0 || farthest - TIE >= stored.y) {
+        return FOOTPRINT_LIT;
+    }
+    if (nearest + TIE < stored.x) {
+        return FOOTPRINT_SHADOWED;
+    }
+    return FOOTPRINT_MIXED;
+}
+
+// What a filter needs to know before its taps: whether they are needed at all, and if not, the
+// result. `skip` (the caller needs no result) reads as lit. On the transparent layer a fully
+// shadowed footprint still needs its taps, for the transmittance they gather.
+struct Decision {
+    bool decided;
+    float lit;
+};
+
+Decision decide(ShadowCoord sc, float layer, float radius, float res, bool transparent, bool skip) {
+    Decision d = Decision(skip, 1.0);
+    if (skip_on(SKIP_SHADOW_HIERARCHY) && (frame.skips & SKIP_HIERARCHY_BUILT) != 0u && !skip) {
+        int kind = footprint_class(sc, layer, radius, res);
+        d.decided = kind == FOOTPRINT_LIT || (kind == FOOTPRINT_SHADOWED && !transparent);
+        d.lit = kind == FOOTPRINT_LIT ? 1.0 : 0.0;
+    }
+    return d;
+}
+
+// --- Filters ----------------------------------------------------------------------------------
+
+// Tap i of n on a Vogel (golden-angle) disc of unit radius, rotated by `angle`. Computed rather
+// than read from a constant array: a dynamically indexed array becomes per-invocation scratch
+// memory on some drivers (lavapipe), which cost more than the taps themselves.
+vec2 disc_tap(int i, int n, float angle) {
+    float r = sqrt((float(i) + 0.5) / float(n));
+    float a = float(i) * 2.39996323 + angle;
+    return r * vec2(cos(a), sin(a));
+}
+
+// PCF over (2r+1)² bilinear taps one texel apart, as (r+1)² weighted bilinear taps (Castaño,
+// "Shadow mapping summary", 2013). Per axis the (2r+1) taps weigh the 2r+2 texels under them
+// 1-f, 1, ..., 1, f (f: the centre's fraction past a texel centre); each pair of neighbouring
+// texels becomes one bilinear tap placed where its two weights are in that ratio, weighted by
+// their sum: PCF3 in 4 taps, PCF5 in 9, PCF7 in 16. The same kernel over the same texels; only
+// the receiver plane is evaluated at (r+1)² points instead of (2r+1)².
+Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
+    vec2 c = sc.uv * res - 0.5;
+    vec2 i0 = floor(c);
+    vec2 f = c - i0;
+    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    int last = d.decided ? -1 : r;
+    for (int py = 0; py <= last; ++py) {
+        float ay = py == 0 ? 1.0 - f.y : 1.0;
+        float by = py == r ? f.y : 1.0;
+        float y = i0.y + float(2 * py - r) + 0.5 + by / (ay + by);
+        for (int px = 0; px <= last; ++px) {
+            float ax = px == 0 ? 1.0 - f.x : 1.0;
+            float bx = px == r ? f.x : 1.0;
+            float x = i0.x + float(2 * px - r) + 0.5 + bx / (ax + bx);
+            add_tap(t, sc, vec2(x, y) / res, layer, t_layer, transparent, (ax + bx) * (ay + by));
+        }
+    }
+    float side = float(2 * r + 1);
+    t.lit = d.decided ? d.lit : t.lit / (side * side);
+    return t;
+}
+
+// PCF as (2r+1)² bilinear taps one texel apart, the four corners first: when they agree, the
+// kernel is taken to (away from edges) and the rest is not sampled (the `pcf-taps` skip off).
+Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
+    Taps corners = Taps(0.0, vec4(0.0), 0.0);
+    for (int c = 0; c < (d.decided ? 0 : 4); ++c) {
+        vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
+        add_tap(corners, sc, sc.uv + o / res, layer, t_layer, transparent, 1.0);
+    }
+    bool agree = r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
+    int last = d.decided || agree ? -r - 1 : r;
+    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    for (int y = -r; y <= last; ++y) {
+        for (int x = -r; x <= last; ++x) {
+            add_tap(t, sc, sc.uv + vec2(x, y) / res, layer, t_layer, transparent, 1.0);
+        }
+    }
+    float side = float(2 * r + 1);
+    t.lit /= side * side;
+    if (agree) {
+        corners.lit /= 4.0;
+        t = corners;
+    }
+    t.lit = d.decided ? d.lit : t.lit;
+    return t;
+}
+
 // 16 taps on a disc of radius `radius` texels, rotated per pixel. The four outermost taps (at
 // golden-angle steps, so in four different directions) go first: when they agree the fragment
 // is far from any edge and the other twelve are skipped (early bail-out).
-Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_layer) {
+Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_layer, bool transparent, Decision d) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     Taps t = Taps(0.0, vec4(0.0), 0.0);
-    for (int i = 12; i < 16; ++i) {
-        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer);
+    for (int i = 12; i < (d.decided ? 12 : 16); ++i) {
+        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer, transparent, 1.0);
     }
-    if (t.lit == 0.0 || t.lit == 4.0) {
-        t.lit /= 4.0;
-        return t;
+    bool agree = t.lit == 0.0 || t.lit == 4.0;
+    for (int i = 0; i < (d.decided || agree ? 0 : 12); ++i) {
+        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer, transparent, 1.0);
     }
-    for (int i = 0; i < 12; ++i) {
-        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer);
-    }
-    t.lit /= 16.0;
+    t.lit = d.decided ? d.lit : t.lit / (agree ? 4.0 : 16.0);
     return t;
 }
 
 // PCSS (Fernando 2005): average blocker depth over the light's footprint, then a Poisson filter
-// as wide as the penumbra that a light of `radius` would cast from there.
-Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_layer) {
+// as wide as the penumbra that a light of `radius` would cast from there. One hierarchy lookup
+// over the widest kernel the penumbra can ask for decides both: no blocker there means none in
+// the search either (lit), and a receiver behind everything there is shadowed by every kernel.
+Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_layer, bool transparent, bool skip) {
     float radius = sv.light_radius;
     float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
+    Decision d = decide(sc, layer, MAX_FILTER_RADIUS, res, transparent, skip);
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     float blockers = 0.0;
     float blocker_depth = 0.0;
-    for (int i = 0; i < 16; ++i) {
+    for (int i = 0; i < (d.decided ? 0 : 16); ++i) {
         vec2 o = disc_tap(i, 16, angle) * (search / res);
-        float d = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
-        if (d > receiver_depth(sc, sc.uv + o)) {
+        float z = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
+        if (z > receiver_depth(sc, sc.uv + o)) {
             blockers += 1.0;
-            blocker_depth += d;
+            blocker_depth += z;
         }
     }
-    if (blockers == 0.0) {
-        return Taps(1.0, vec4(0.0), 0.0);
+    // No blocker in the search region: lit, as the hierarchy would say.
+    if (!d.decided && blockers == 0.0) {
+        d = Decision(true, 1.0);
     }
-    float d_blocker = view_distance(sv, blocker_depth / blockers);
+    float d_blocker = view_distance(sv, blocker_depth / max(blockers, 1.0));
     float d_receiver = sc.distance;
     float penumbra_world = sv.perspective != 0u
         ? radius * max(d_receiver - d_blocker, 0.0) / max(d_blocker, 1e-30)
         : radius * max(d_receiver - d_blocker, 0.0);
     float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
-    return poisson_taps(sc, layer, filter_radius, res, t_layer);
+    return poisson_taps(sc, layer, filter_radius, res, t_layer, transparent, d);
 }
 
-// The light's filter over `layer` at sc: the lit fraction 1 - s~ and, when `t_layer` >= 0 (a
-// transmittance colour layer), the (A, B) accumulated over the transparent-shadow taps. Filters
+// The light's filter over `layer` at sc: the lit fraction 1 - s~ and, with `transparent` (the
+// transparent-depth layer, `t_layer` its transmittance colour layer), the (A, B) accumulated over
+// the transparent-shadow taps. With `skip` no tap is taken and the result reads as lit. Filters
 // no shadowed light of the scene uses compile out (is_filter, specialisation.glsl).
-Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float t_layer) {
+Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float t_layer, bool transparent, bool skip) {
     float res = sv.resolution;
     uint filter_kind = light.shadow_filter;
     float size = light.filter_size;
     if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
         Taps t = Taps(0.0, vec4(0.0), 0.0);
-        add_tap(t, sc, (floor(sc.uv * res) + 0.5) / res, layer, t_layer);
+        for (int i = 0; i < (skip ? 0 : 1); ++i) {
+            add_tap(t, sc, (floor(sc.uv * res) + 0.5) / res, layer, t_layer, transparent, 1.0);
+        }
+        t.lit = skip ? 1.0 : t.lit;
         return t;
     }
     if (is_filter(filter_kind, FILTER_PCF)) {
         int r = int(size) / 2;
-        // The four corners first: when they agree, the whole kernel does (away from edges).
-        Taps corners = Taps(0.0, vec4(0.0), 0.0);
-        for (int c = 0; c < 4; ++c) {
-            vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
-            add_tap(corners, sc, sc.uv + o / res, layer, t_layer);
+        Decision d = decide(sc, layer, float(r), res, transparent, skip);
+        // Not on the transparent layer: its transmittance is averaged over the taps behind the
+        // pane, and a paired tap's bilinear transmittance mixes in the texels beside it, which
+        // tints a coloured shadow's penumbra (up to 3/255 in three_region_mix_matches_s10).
+        if (skip_on(SKIP_PCF_TAPS) && !transparent) {
+            return pcf_paired_taps(sc, layer, r, res, t_layer, transparent, d);
         }
-        if (r > 0 && (corners.lit == 0.0 || corners.lit == 4.0)) {
-            corners.lit /= 4.0;
-            return corners;
-        }
-        Taps t = Taps(0.0, vec4(0.0), 0.0);
-        for (int y = -r; y <= r; ++y) {
-            for (int x = -r; x <= r; ++x) {
-                add_tap(t, sc, sc.uv + vec2(x, y) / res, layer, t_layer);
-            }
-        }
-        float side = float(2 * r + 1);
-        t.lit /= side * side;
-        return t;
+        return pcf_grid_taps(sc, layer, r, res, t_layer, transparent, d);
     }
     if (is_filter(filter_kind, FILTER_PCSS)) {
-        return pcss_taps(sv, sc, layer, res, t_layer);
+        return pcss_taps(sv, sc, layer, res, t_layer, transparent, skip);
     }
     if ((USED_SHADOW_FILTERS & (1u << FILTER_POISSON)) != 0u) {
-        return poisson_taps(sc, layer, min(size, MAX_FILTER_RADIUS), res, t_layer);
+        float radius = min(size, MAX_FILTER_RADIUS);
+        return poisson_taps(sc, layer, radius, res, t_layer, transparent, decide(sc, layer, radius, res, transparent, skip));
     }
     // Only reached by a filter the specialisation says no light uses: never.
     return Taps(1.0, vec4(0.0), 0.0);

@@ -6,6 +6,9 @@
 
 layout(constant_id = SPEC_LIGHT_KINDS) const uint USED_LIGHT_KINDS = ALL_LIGHT_KINDS;
 layout(constant_id = SPEC_SHADOW_FILTERS) const uint USED_SHADOW_FILTERS = ALL_SHADOW_FILTERS;
+// The shadow skips that are on (bits SKIP_*, from `--skip-off`): a constant, so an option that is
+// off leaves no code in the shader (lavapipe runs both sides of every branch).
+layout(constant_id = SPEC_SHADOW_SKIPS) const uint SHADOW_SKIPS = ALL_SHADOW_SKIPS;
 
 // Whether `light` is of kind `kind`: a constant true when it is the scene's only kind, a constant
 // false when no light of the scene has it, a run-time test otherwise.

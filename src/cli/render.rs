@@ -68,7 +68,7 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     }
     let device = headless_device(gpu)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
-    headless.renderer.skips = args.skips.skips();
+    headless.renderer.set_skips(args.skips.skips())?;
     let image = headless.render(&scene, &scene.camera)?;
     if let Some(layer) = args.debug_shadow {
         return write_shadow_layer(&mut headless, layer, output, &device);

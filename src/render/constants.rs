@@ -16,6 +16,12 @@ pub const BINDING_SHADOW_VIEWS: u32 = 0;
 pub const BINDING_SHADOW_MAP: u32 = 1;
 pub const BINDING_SHADOW_DEPTH: u32 = 2;
 pub const BINDING_TRANSMITTANCE: u32 = 3;
+/// The min/max depth hierarchy of every depth layer (`shadow/hierarchy.rs`).
+pub const BINDING_SHADOW_HIERARCHY: u32 = 4;
+
+/// The hierarchy build's own set: the level below (or the depth array) and the level written.
+pub const HIERARCHY_SOURCE: u32 = 0;
+pub const HIERARCHY_TARGET: u32 = 1;
 
 /// The shadow passes' own descriptor set: the light views, read by the vertex stage.
 pub const SET_SHADOW_PASS: u32 = 0;
@@ -44,11 +50,24 @@ pub const DEBUG_OFF: u32 = 0;
 pub const DEBUG_SHADOW_FRACTIONS: u32 = 1;
 pub const DEBUG_COVERAGE: u32 = 2;
 
-/// The per-fragment skips of the lit shader (`FrameUniforms::skips`, bits), each set from the
-/// frame plan's `Skips` so that `--skip-off` can show what it saves and that it changes nothing
-/// beyond its stated bound.
+/// The per-fragment skips of the lit shader, as bits, each from the renderer's `Skips` so that
+/// `--skip-off` can show what it saves and that it changes nothing beyond its stated bound. Two
+/// are per frame (`FrameUniforms::skips`): SKIP_LIGHT_RANGE and SKIP_HIERARCHY_BUILT; the
+/// others (`ALL_SHADOW_SKIPS`) are the specialisation constant `SHADOW_SKIPS`, so that turning
+/// one off removes its code (lavapipe runs both sides of every branch).
 /// A point or spot light farther than its range adds only its ambient term.
 pub const SKIP_LIGHT_RANGE: u32 = 1;
+/// A shadow filter first reads the min/max hierarchy over its footprint and runs no tap where
+/// the receiver is nearer than every stored depth (lit) or farther than all (shadowed).
+pub const SKIP_SHADOW_HIERARCHY: u32 = 2;
+/// The hierarchy is current (built with the cached layers), so the filters may read it.
+pub const SKIP_HIERARCHY_BUILT: u32 = 16;
+/// The transparent-depth layer is not filtered where the opaque layer is fully shadowed (S10:
+/// opaque wins, so its result cannot change the colour).
+pub const SKIP_SHADOWED_TRANSPARENT: u32 = 4;
+/// PCF's k×k bilinear taps replaced by ((k+1)/2)² bilinear taps with weights (Castaño 2013),
+/// the same kernel over the same texels.
+pub const SKIP_PCF_TAPS: u32 = 8;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
 pub const POINT_LIGHT_VIEWS: u32 = 6;
@@ -71,7 +90,10 @@ pub const LIGHT_SPOT: u32 = 2;
 /// every bit set, keep every path: the shader is valid and complete without specialisation.
 pub const SPEC_LIGHT_KINDS: u32 = 0;
 pub const SPEC_SHADOW_FILTERS: u32 = 1;
+pub const SPEC_SHADOW_SKIPS: u32 = 2;
 pub const ALL_LIGHT_KINDS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) | (1 << LIGHT_SPOT);
+/// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
+pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
 
 /// Bits of `PushConstants::flags.x`.
@@ -110,6 +132,13 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("DEBUG_COVERAGE", DEBUG_COVERAGE),
     ("POINT_LIGHT_VIEWS", POINT_LIGHT_VIEWS),
     ("SKIP_LIGHT_RANGE", SKIP_LIGHT_RANGE),
+    ("SKIP_SHADOW_HIERARCHY", SKIP_SHADOW_HIERARCHY),
+    ("SKIP_SHADOWED_TRANSPARENT", SKIP_SHADOWED_TRANSPARENT),
+    ("SKIP_PCF_TAPS", SKIP_PCF_TAPS),
+    ("SKIP_HIERARCHY_BUILT", SKIP_HIERARCHY_BUILT),
+    ("BINDING_SHADOW_HIERARCHY", BINDING_SHADOW_HIERARCHY),
+    ("HIERARCHY_SOURCE", HIERARCHY_SOURCE),
+    ("HIERARCHY_TARGET", HIERARCHY_TARGET),
     ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
     ("MAX_LIGHTS", MAX_LIGHTS),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
@@ -117,6 +146,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LIGHT_SPOT", LIGHT_SPOT),
     ("SPEC_LIGHT_KINDS", SPEC_LIGHT_KINDS),
     ("SPEC_SHADOW_FILTERS", SPEC_SHADOW_FILTERS),
+    ("SPEC_SHADOW_SKIPS", SPEC_SHADOW_SKIPS),
+    ("ALL_SHADOW_SKIPS", ALL_SHADOW_SKIPS),
     ("ALL_LIGHT_KINDS", ALL_LIGHT_KINDS),
     ("ALL_SHADOW_FILTERS", ALL_SHADOW_FILTERS),
     ("MATERIAL_DIFFUSE_TEXTURE", MATERIAL_DIFFUSE_TEXTURE),

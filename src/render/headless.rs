@@ -123,19 +123,7 @@ impl Headless {
         if readback {
             let extent = self.targets.extent;
             let d = &self.device.raw;
-            let region = [vk::BufferImageCopy {
-                buffer_offset: 0,
-                buffer_row_length: 0,
-                buffer_image_height: 0,
-                image_subresource: vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                },
-                image_offset: vk::Offset3D::default(),
-                image_extent: vk::Extent3D { width: extent.width, height: extent.height, depth: 1 },
-            }];
+            let region = [crate::vk::commands::level_to_buffer(vk::ImageAspectFlags::COLOR, 0, 0, extent)];
             // SAFETY: recording (above); the resolved image and the readback buffer live as long
             // as `self`, and the frame's fence is waited for before the buffer is read.
             unsafe {

@@ -187,10 +187,13 @@ pub struct Renderer {
     /// Re-render shadow maps only when they are out of date (true by default; false re-renders
     /// every frame, to measure the shadow passes).
     pub cache_shadows: bool,
-    /// The plan's work-skipping decisions (all on by default; off to measure them).
-    pub skips: Skips,
+    /// The plan's work-skipping decisions (all on by default; off to measure them: `set_skips`).
+    skips: Skips,
     /// Per light: its shadow layers hold the current scene (false until first rendered).
     shadow_valid: Vec<bool>,
+    /// Whether the cached layers' min/max hierarchy was built with them (see `hierarchy_active`;
+    /// when it becomes active the layers are re-rendered, so that their chain is built).
+    hierarchy_built: bool,
     /// Depth layers rendered by the last recorded frame (0 when the cache was used).
     pub shadow_layers_rendered: u32,
     scene_radius: f32,
@@ -268,6 +271,7 @@ impl Renderer {
             cache_shadows: true,
             skips: Skips::ALL,
             shadow_valid: vec![false; scene.lights.len()],
+            hierarchy_built: true,
             shadow_layers_rendered: 0,
             scene_radius,
             bounds,
@@ -302,15 +306,44 @@ impl Renderer {
         self.rebuild_lit_pipelines()
     }
 
+    /// Whether shadow layers get their min/max hierarchy when rendered, and the lit shader reads
+    /// it: with the skip on and the maps cached. Maps re-rendered every frame would rebuild every
+    /// chain every frame, which costs more than it saves on a CPU driver (docs/PERF.md).
+    fn hierarchy_active(&self) -> bool {
+        self.skips.shadow_hierarchy && self.cache_shadows
+    }
+
+    /// The work-skipping decisions in use.
+    pub fn skips(&self) -> Skips {
+        self.skips
+    }
+
+    /// Turn skips on or off (all on by default; off to measure them). The shadow skips are
+    /// specialisation constants of the lit shader, so changing one rebuilds its pipelines (after
+    /// waiting for the device to go idle); turning the hierarchy on re-renders the shadow layers,
+    /// whose hierarchy was not built while it was off.
+    pub fn set_skips(&mut self, skips: Skips) -> Result<()> {
+        let shader_changed = skips.shadow_bits() != self.skips.shadow_bits();
+        self.skips = skips;
+        if shader_changed {
+            self.device.wait_idle()?;
+            self.rebuild_lit_pipelines()?;
+        }
+        Ok(())
+    }
+
     /// New opaque and transparent pipelines for the current specialisation (the GPU is idle).
+    /// Unspecialised pipelines keep every light kind and filter, but the shadow skips still come
+    /// from `skips`: the hierarchy a pipeline reads must be the one the frames build.
     fn rebuild_lit_pipelines(&mut self) -> Result<()> {
         let shaders = Shaders::load(&self.device, self.features)?;
+        let base = if self.specialised { self.specialisation } else { Specialisation::ALL };
         let ctx = PipelineContext {
             shaders: &shaders,
             layout: self.pipeline_layout.raw,
             render_pass: self.pass.raw.raw,
             samples: self.pass.samples,
-            specialisation: self.specialised.then_some(self.specialisation),
+            specialisation: Some(Specialisation { shadow_skips: self.skips.shadow_bits(), ..base }),
         };
         self.forward = forward::Forward::new(&self.device, &ctx)?;
         self.transparent = transparent::Transparent::new(&self.device, &ctx)?;
@@ -361,6 +394,15 @@ impl Renderer {
         }
     }
 
+    /// Level `level` of the min/max hierarchy of depth layer `layer` (`shadow/hierarchy.rs`), as
+    /// (side, (farthest, nearest) per texel); `None` without shadows.
+    pub fn read_shadow_hierarchy(&self, layer: u32, level: u32) -> Result<Option<(u32, Vec<[f32; 2]>)>> {
+        match &self.shadows {
+            Some(s) if layer < s.plan.depth_layers() => Ok(Some(s.read_hierarchy(layer, level)?)),
+            _ => Ok(None),
+        }
+    }
+
     /// The shadow depth array for display (its 2D-array view and a non-comparison sampler), for
     /// the viewer's layer view; `None` when the scene renders no shadow layer.
     pub fn shadow_depth_array(&self) -> Option<(vk::ImageView, vk::Sampler)> {
@@ -395,7 +437,12 @@ impl Renderer {
         timestamps: Option<&mut Timestamps>,
     ) {
         self.shadow_layers_rendered = 0;
+        let hierarchy = self.hierarchy_active();
         let Some(shadows) = &mut self.shadows else { return };
+        if hierarchy && !self.hierarchy_built {
+            self.shadow_valid.iter_mut().for_each(|v| *v = false);
+        }
+        self.hierarchy_built = hierarchy;
         for moved in shadows.fit_to_camera(rec.raw(), scene, camera, aspect) {
             self.shadow_valid[shadows.plan.layers[moved].view.light] = false;
         }
@@ -406,7 +453,7 @@ impl Renderer {
         }
         let render: Vec<bool> = (0..scene.lights.len()).map(|l| has_layers(l) && plan.shades(l) && stale(l)).collect();
         let layers: Vec<bool> = shadows.plan.layers.iter().map(|layer| render[layer.view.light]).collect();
-        self.shadow_layers_rendered = shadows.record(rec, scene, &self.scene_gpu, &layers, timestamps);
+        self.shadow_layers_rendered = shadows.record(rec, scene, &self.scene_gpu, &layers, hierarchy, timestamps);
         for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
             *valid |= *rendered;
         }
@@ -438,6 +485,9 @@ impl Renderer {
         );
         if plan.per_fragment_range {
             uniforms.skips |= SKIP_LIGHT_RANGE;
+        }
+        if self.hierarchy_active() {
+            uniforms.skips |= SKIP_HIERARCHY_BUILT;
         }
         uniforms.culled_ambient = plan.culled_ambient.to_array();
         if let Some(light) = self.debug_shadow_fractions {
@@ -527,6 +577,7 @@ fn set_layouts(
         binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
         binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
         binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+        binding(BINDING_SHADOW_HIERARCHY, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
     ];
     if shadow_plan.transparent_layers > 0 {
         shadow_bindings.push(binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment));

@@ -24,15 +24,56 @@ pub struct Skips {
     pub object_culling: bool,
     /// Opaque objects are drawn front to back, so early depth testing rejects hidden fragments.
     pub front_to_back: bool,
+    /// Shadow filters first read the min/max depth hierarchy and take no tap where it shows the
+    /// receiver in front of, or behind, every depth under the footprint (`shadow/hierarchy.rs`).
+    pub shadow_hierarchy: bool,
+    /// The transparent-depth layer is not filtered where the opaque layer is fully shadowed.
+    pub shadowed_transparent: bool,
+    /// PCF k×k in ((k+1)/2)² weighted bilinear taps instead of k² (the same kernel).
+    pub pcf_taps: bool,
 }
 
 impl Skips {
-    pub const ALL: Skips = Skips { light_culling: true, light_range: true, object_culling: true, front_to_back: true };
-    pub const NONE: Skips =
-        Skips { light_culling: false, light_range: false, object_culling: false, front_to_back: false };
+    pub const ALL: Skips = Skips {
+        light_culling: true,
+        light_range: true,
+        object_culling: true,
+        front_to_back: true,
+        shadow_hierarchy: true,
+        shadowed_transparent: true,
+        pcf_taps: true,
+    };
+    pub const NONE: Skips = Skips {
+        light_culling: false,
+        light_range: false,
+        object_culling: false,
+        front_to_back: false,
+        shadow_hierarchy: false,
+        shadowed_transparent: false,
+        pcf_taps: false,
+    };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 4] = ["light-culling", "light-range", "object-culling", "front-to-back"];
+    pub const NAMES: [&'static str; 7] = [
+        "light-culling",
+        "light-range",
+        "object-culling",
+        "front-to-back",
+        "shadow-hierarchy",
+        "shadowed-transparent",
+        "pcf-taps",
+    ];
+
+    /// The shadow skips that are on, as the lit shader's `SHADOW_SKIPS` specialisation constant.
+    pub fn shadow_bits(&self) -> u32 {
+        use super::constants::*;
+        let on = [
+            (self.shadow_hierarchy, SKIP_SHADOW_HIERARCHY),
+            (self.shadowed_transparent, SKIP_SHADOWED_TRANSPARENT),
+            (self.pcf_taps, SKIP_PCF_TAPS),
+        ];
+        on.iter().filter(|s| s.0).fold(0, |bits, s| bits | s.1)
+    }
 
     /// These skips with the one called `name` turned off; `None` for an unknown name.
     pub fn without(mut self, name: &str) -> Option<Self> {
@@ -41,6 +82,9 @@ impl Skips {
             "light-range" => self.light_range = false,
             "object-culling" => self.object_culling = false,
             "front-to-back" => self.front_to_back = false,
+            "shadow-hierarchy" => self.shadow_hierarchy = false,
+            "shadowed-transparent" => self.shadowed_transparent = false,
+            "pcf-taps" => self.pcf_taps = false,
             "all" => self = Skips::NONE,
             _ => return None,
         }

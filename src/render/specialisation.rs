@@ -20,17 +20,21 @@ pub struct Specialisation {
     pub light_kinds: u32,
     /// Filters of the lights that have shadow layers (0 without shadows: no filter runs).
     pub shadow_filters: u32,
+    /// The shadow skips that are on (bits `SKIP_*` of `ALL_SHADOW_SKIPS`; `Skips::shadow_bits`).
+    pub shadow_skips: u32,
 }
 
 /// The map entries of `Specialisation::data`, in the shader's constant ids.
-const MAP_ENTRIES: [vk::SpecializationMapEntry; 2] = [
+const MAP_ENTRIES: [vk::SpecializationMapEntry; 3] = [
     vk::SpecializationMapEntry { constant_id: SPEC_LIGHT_KINDS, offset: 0, size: 4 },
     vk::SpecializationMapEntry { constant_id: SPEC_SHADOW_FILTERS, offset: 4, size: 4 },
+    vk::SpecializationMapEntry { constant_id: SPEC_SHADOW_SKIPS, offset: 8, size: 4 },
 ];
 
 impl Specialisation {
     /// Everything enabled: what the shader's default constants mean.
-    pub const ALL: Self = Self { light_kinds: ALL_LIGHT_KINDS, shadow_filters: ALL_SHADOW_FILTERS };
+    pub const ALL: Self =
+        Self { light_kinds: ALL_LIGHT_KINDS, shadow_filters: ALL_SHADOW_FILTERS, shadow_skips: ALL_SHADOW_SKIPS };
 
     /// The kinds of `scene`'s lights and the filters of the lights that have shadow views
     /// (`ShadowPlan::light_info`, one entry per light).
@@ -46,19 +50,26 @@ impl Specialisation {
             .fold(0, |mask, kind| mask | 1 << kind);
         let shadow_filters =
             shadow_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
-        Self { light_kinds, shadow_filters }
+        Self { light_kinds, shadow_filters, shadow_skips: ALL_SHADOW_SKIPS }
     }
 
     /// The constants' values, laid out as `MAP_ENTRIES` says.
-    pub fn data(&self) -> [u32; 2] {
-        [self.light_kinds, self.shadow_filters]
+    pub fn data(&self) -> [u32; 3] {
+        [self.light_kinds, self.shadow_filters, self.shadow_skips]
     }
 
     /// The pipeline's specialisation info over `data` (from `self.data()`, kept alive by the caller).
-    pub fn info(data: &[u32; 2]) -> vk::SpecializationInfo<'_> {
+    pub fn info(data: &[u32; 3]) -> vk::SpecializationInfo<'_> {
         vk::SpecializationInfo::default().map_entries(&MAP_ENTRIES).data(bytemuck::cast_slice(data))
     }
 }
+
+/// The shadow skips by bit, as `--skip-off` names them.
+const SKIP_NAMES: [(u32, &str); 3] = [
+    (SKIP_SHADOW_HIERARCHY.trailing_zeros(), "shadow-hierarchy"),
+    (SKIP_SHADOWED_TRANSPARENT.trailing_zeros(), "shadowed-transparent"),
+    (SKIP_PCF_TAPS.trailing_zeros(), "pcf-taps"),
+];
 
 /// Names of the set bits of `mask`, from `names` indexed by bit; "none" when empty.
 fn names(mask: u32, names: &[(u32, &str)]) -> String {
@@ -72,11 +83,12 @@ impl fmt::Display for Specialisation {
         let filters = [(FILTER_HARD, "hard"), (FILTER_PCF, "pcf"), (FILTER_POISSON, "poisson"), (FILTER_PCSS, "pcss")];
         write!(
             f,
-            "specialised for:     light kinds {} (mask {:#05b}), shadow filters {} (mask {:#06b})",
+            "specialised for:     light kinds {} (mask {:#05b}), shadow filters {} (mask {:#06b}), shadow skips {}",
             names(self.light_kinds, &kinds),
             self.light_kinds,
             names(self.shadow_filters, &filters),
-            self.shadow_filters
+            self.shadow_filters,
+            names(self.shadow_skips, &SKIP_NAMES)
         )
     }
 }
@@ -120,10 +132,17 @@ mod tests {
         ];
         for (path, kinds, filters) in cases {
             let s = of(&scene(path));
-            assert_eq!(s, Specialisation { light_kinds: kinds, shadow_filters: filters }, "{path}: {s}");
+            assert_eq!(
+                s,
+                Specialisation { light_kinds: kinds, shadow_filters: filters, shadow_skips: ALL_SHADOW_SKIPS },
+                "{path}: {s}"
+            );
         }
         let default = default_scene().expect("default scene");
-        assert_eq!(of(&default), Specialisation { light_kinds: P, shadow_filters: PCF });
+        assert_eq!(
+            of(&default),
+            Specialisation { light_kinds: P, shadow_filters: PCF, shadow_skips: ALL_SHADOW_SKIPS }
+        );
     }
 
     // If this fails, the filter mask follows something other than the shadowed lights' filters:
@@ -140,10 +159,11 @@ mod tests {
         assert_eq!(filters, POISSON | (1 << FILTER_HARD) | PCF, "{filters:#b}");
         // No light casts: no filter and no shadow variant, but the kinds stay.
         s.lights.iter_mut().for_each(|l| l.cast_shadows = false);
-        assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0 });
+        assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0, shadow_skips: ALL_SHADOW_SKIPS });
         assert_eq!(
             format!("{}", of(&s)),
-            "specialised for:     light kinds point+spot (mask 0b110), shadow filters none (mask 0b0000)"
+            "specialised for:     light kinds point+spot (mask 0b110), shadow filters none (mask 0b0000), \
+             shadow skips shadow-hierarchy+shadowed-transparent+pcf-taps"
         );
     }
 
@@ -151,12 +171,13 @@ mod tests {
     // GLSL declares, and the pipeline is specialised with the wrong masks.
     #[test]
     fn info_matches_the_data_layout() {
-        let data = Specialisation { light_kinds: 5, shadow_filters: 9 }.data();
+        let data = Specialisation { light_kinds: 5, shadow_filters: 9, shadow_skips: 2 }.data();
         let info = Specialisation::info(&data);
-        assert_eq!(info.map_entry_count, 2);
-        assert_eq!(info.data_size, 8);
+        assert_eq!(info.map_entry_count, 3);
+        assert_eq!(info.data_size, 12);
         assert_eq!(MAP_ENTRIES[0].constant_id, SPEC_LIGHT_KINDS);
         assert_eq!(MAP_ENTRIES[1].offset as usize, std::mem::size_of::<u32>());
-        assert_eq!(Specialisation::ALL.data(), [0b111, 0b1111]);
+        assert_eq!(MAP_ENTRIES[2].constant_id, SPEC_SHADOW_SKIPS);
+        assert_eq!(Specialisation::ALL.data(), [0b111, 0b1111, 0b1110]);
     }
 }

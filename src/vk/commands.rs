@@ -129,6 +129,29 @@ pub fn image_barrier(
     };
 }
 
+/// A copy of one whole level (`level`, of side `extent`) of one layer of an image into a tightly
+/// packed buffer: what every readback copies.
+pub fn level_to_buffer(
+    aspect: vk::ImageAspectFlags,
+    level: u32,
+    layer: u32,
+    extent: vk::Extent2D,
+) -> vk::BufferImageCopy {
+    vk::BufferImageCopy {
+        buffer_offset: 0,
+        buffer_row_length: 0,
+        buffer_image_height: 0,
+        image_subresource: vk::ImageSubresourceLayers {
+            aspect_mask: aspect,
+            mip_level: level,
+            base_array_layer: layer,
+            layer_count: 1,
+        },
+        image_offset: vk::Offset3D::default(),
+        image_extent: vk::Extent3D { width: extent.width, height: extent.height, depth: 1 },
+    }
+}
+
 /// Copies into host-visible memory become visible to host reads after the fence (readbacks).
 pub fn transfer_to_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
     let barrier = [vk::MemoryBarrier::default()

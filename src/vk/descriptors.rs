@@ -91,16 +91,31 @@ pub fn write_buffer(
 
 /// Point `set.binding` at a sampled image in SHADER_READ_ONLY_OPTIMAL.
 pub fn write_image(device: &Device, set: vk::DescriptorSet, binding: u32, view: vk::ImageView, sampler: vk::Sampler) {
-    let info = [vk::DescriptorImageInfo {
-        sampler,
-        image_view: view,
-        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-    }];
-    let write = [vk::WriteDescriptorSet::default()
-        .dst_set(set)
-        .dst_binding(binding)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .image_info(&info)];
+    write_images(device, set, binding, view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+}
+
+/// Point `set.binding` at a storage image (read and written in GENERAL).
+pub fn write_storage_image(device: &Device, set: vk::DescriptorSet, binding: u32, view: vk::ImageView) {
+    write_images(device, set, binding, view, vk::Sampler::null(), vk::ImageLayout::GENERAL);
+}
+
+/// Point `set.binding` at a sampled image (`sampler` non-null) or a storage image (null), in `layout`.
+pub fn write_images(
+    device: &Device,
+    set: vk::DescriptorSet,
+    binding: u32,
+    view: vk::ImageView,
+    sampler: vk::Sampler,
+    layout: vk::ImageLayout,
+) {
+    let info = [vk::DescriptorImageInfo { sampler, image_view: view, image_layout: layout }];
+    let kind = if sampler == vk::Sampler::null() {
+        vk::DescriptorType::STORAGE_IMAGE
+    } else {
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+    };
+    let write =
+        [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(kind).image_info(&info)];
     // SAFETY: the set and what it points at are live; a set is written only while no submitted frame uses it
     // (one set per frame in flight, before the first frame, or after waiting for idle).
     unsafe { device.raw.update_descriptor_sets(&write, &[]) };

@@ -194,6 +194,24 @@ impl Pipeline {
     }
 }
 
+impl Pipeline {
+    /// A compute pipeline: one shader, its layout.
+    pub fn compute(device: &Arc<Device>, shader: &ShaderModule, layout: vk::PipelineLayout) -> Result<Self> {
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(shader.raw)
+            .name(c"main");
+        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
+        // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
+        // `Drop`, before the device.
+        let raw = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &info, None) }
+            .map_err(|(_, e)| e)
+            .vk("vkCreateComputePipelines")?[0];
+        device.set_name(raw, &shader.name);
+        Ok(Self { raw, device: device.clone() })
+    }
+}
+
 impl Drop for Pipeline {
     fn drop(&mut self) {
         // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner

@@ -151,6 +151,43 @@ impl<'a> Recorder<'a> {
         }
     }
 
+    /// Bind a compute pipeline and its descriptor sets from set number `first` of `layout`.
+    pub fn bind_compute(
+        &self,
+        pipeline: &Pipeline,
+        layout: vk::PipelineLayout,
+        first: u32,
+        sets: &[vk::DescriptorSet],
+    ) {
+        let d = &self.device.raw;
+        // SAFETY: recording outside a render pass; the pipeline and sets are alive (borrowed) and
+        // the sets were allocated for layouts compatible with `layout`.
+        unsafe {
+            d.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
+            d.cmd_bind_descriptor_sets(self.cmd, vk::PipelineBindPoint::COMPUTE, layout, first, sets, &[]);
+        }
+    }
+
+    /// `groups` workgroups of the bound compute pipeline.
+    pub fn dispatch(&self, groups: [u32; 3]) {
+        // SAFETY: recording outside a render pass with a bound compute pipeline.
+        unsafe { self.device.raw.cmd_dispatch(self.cmd, groups[0], groups[1], groups[2]) };
+    }
+
+    /// A global memory barrier: `src_access` by `src` stages before `dst_access` by `dst` stages
+    /// (images that stay in one layout, such as a storage image in GENERAL, need no more).
+    pub fn memory_barrier(
+        &self,
+        (src, src_access): (vk::PipelineStageFlags, vk::AccessFlags),
+        (dst, dst_access): (vk::PipelineStageFlags, vk::AccessFlags),
+    ) {
+        let barrier = [vk::MemoryBarrier::default().src_access_mask(src_access).dst_access_mask(dst_access)];
+        // SAFETY: recording outside a render pass; a memory barrier names no object.
+        unsafe {
+            self.device.raw.cmd_pipeline_barrier(self.cmd, src, dst, vk::DependencyFlags::empty(), &barrier, &[], &[])
+        };
+    }
+
     /// A draw without vertex buffers (full-screen triangles).
     pub fn draw(&self, vertex_count: u32) {
         // SAFETY: recording inside a render pass with a bound pipeline that reads no vertices.

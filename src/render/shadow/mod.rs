@@ -9,10 +9,12 @@
 //! transparent surface along the ray (`transmittance.rs`, `transmit.frag`). Exact for transparent
 //! layers that do not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
 
+pub mod hierarchy;
 mod layers;
 mod targets;
 mod transmittance;
 
+use hierarchy::Hierarchy;
 pub use layers::*;
 use targets::*;
 pub use targets::{SHADOW_ADVICE, check_shadow_budget};
@@ -31,7 +33,7 @@ use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
-use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer, write_image};
+use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer, write_image, write_images};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::vk::query::Timestamps;
 use crate::vk::render_pass::{Framebuffer, RenderPass};
@@ -47,6 +49,8 @@ pub struct Shadows {
     depth_pipeline: Pipeline,
     /// Coloured shadows: `Some` when some light view sees a transparent caster.
     transmittance: Option<Transmittance>,
+    /// The min/max chain of every depth layer, rebuilt for the layers each frame renders.
+    hierarchy: Hierarchy,
     pipeline_layout: PipelineLayout,
     pass_set: vk::DescriptorSet,
     /// Set `SET_SHADOW` of the main pass.
@@ -137,22 +141,28 @@ impl Shadows {
         let depth_pipeline = depth_only_pipeline(device, &vert, pipeline_layout.raw, &depth_pass)?;
         let layered = layered_pass(device, &plan, &depth, &depth_pass, pipeline_layout.raw)?;
         let transmittance = Transmittance::new(device, &plan, &vert, pipeline_layout.raw)?;
+        let depth_sampler = device.sampler(&DEPTH_SAMPLER)?;
+        let hierarchy =
+            Hierarchy::new(device, plan.resolution, plan.depth_layers(), depth.array_view.raw, depth_sampler)?;
 
         let pool = DescriptorPool::new(
             device,
             2,
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 3 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 4 },
             ],
         )?;
         let sets = pool.allocate(&[pass_set_layout.raw, main_layout.raw])?;
         let (pass_set, main_set) = (sets[0], sets[1]);
         write_buffer(device, pass_set, BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views.raw);
         write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views.raw);
-        let (array, depth_sampler) = (depth.array_view.raw, device.sampler(&DEPTH_SAMPLER)?);
+        let array = depth.array_view.raw;
         write_image(device, main_set, BINDING_SHADOW_MAP, array, device.sampler(&COMPARE_SAMPLER)?);
         write_image(device, main_set, BINDING_SHADOW_DEPTH, array, depth_sampler);
+        let hierarchy_sampler = device.sampler(&hierarchy::HIERARCHY_SAMPLER)?;
+        let (chain, general) = (hierarchy.view.raw, vk::ImageLayout::GENERAL);
+        write_images(device, main_set, BINDING_SHADOW_HIERARCHY, chain, hierarchy_sampler, general);
         if let Some(t) = &transmittance {
             let sampler = device.sampler(&transmittance::TRANSMITTANCE_SAMPLER)?;
             write_image(device, main_set, BINDING_TRANSMITTANCE, t.target.array_view.raw, sampler);
@@ -163,6 +173,7 @@ impl Shadows {
             layered,
             depth_pipeline,
             transmittance,
+            hierarchy,
             pipeline_layout,
             pass_set,
             main_set,
@@ -300,19 +311,8 @@ impl Shadows {
             // The earlier frame finished (the caller waited); the copy only waits for layouts.
             let sampled_before = ImageState { access: vk::AccessFlags::empty(), ..ImageState::SAMPLED };
             image_barrier(&self.device, cmd, image, range, sampled_before, ImageState::TRANSFER_SRC);
-            let region = [vk::BufferImageCopy {
-                buffer_offset: 0,
-                buffer_row_length: 0,
-                buffer_image_height: 0,
-                image_subresource: vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::DEPTH,
-                    mip_level: 0,
-                    base_array_layer: layer,
-                    layer_count: 1,
-                },
-                image_offset: vk::Offset3D::default(),
-                image_extent: vk::Extent3D { width: res, height: res, depth: 1 },
-            }];
+            let extent = vk::Extent2D { width: res, height: res };
+            let region = [crate::vk::commands::level_to_buffer(vk::ImageAspectFlags::DEPTH, 0, layer, extent)];
             d.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &region);
             // The copy's writes reach the host; the layer goes back to being sampled.
             transfer_to_host_barrier(&self.device, cmd);
@@ -321,6 +321,12 @@ impl Shadows {
         })?;
         let data = buffer.mapped().map(|b| bytemuck::cast_slice::<u8, f32>(b).to_vec()).unwrap_or_default();
         Ok((res, data))
+    }
+
+    /// Read back level `level` of the min/max hierarchy of depth layer `layer` (after the frame
+    /// that built it has completed), as (side, (farthest, nearest) per texel).
+    pub fn read_hierarchy(&self, layer: u32, level: u32) -> Result<(u32, Vec<[f32; 2]>)> {
+        self.hierarchy.read(&self.device, layer, level)
     }
 
     /// Every opaque layer in one render pass: per light, one instanced draw per caster covers all
@@ -409,7 +415,8 @@ impl Shadows {
 
     /// Record the opaque depth layers marked in `layers` (indexed like `plan.layers`) and their
     /// transparent layers (nearest transparent depth and composed transmittance, where the view
-    /// sees transparent casters). Returns the depth layers rendered.
+    /// sees transparent casters), then, with `hierarchy`, the min/max chain of every depth layer
+    /// rendered. Returns the depth layers rendered.
     ///
     /// Timed per group (`SHADOW_GROUPS`), a mark after each group that rendered something, so at
     /// most four marks a frame whatever the layer count: the opaque layers grouped by their
@@ -421,6 +428,7 @@ impl Shadows {
         scene: &Scene,
         gpu: &SceneGpu,
         layers: &[bool],
+        hierarchy: bool,
         mut timestamps: Option<&mut Timestamps>,
     ) -> u32 {
         let mut mark = |name: &'static str| {
@@ -431,14 +439,16 @@ impl Shadows {
         let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
         let every_layer = layers.len() == self.plan.layers.len() && layers.iter().all(|&m| m);
         let layered = self.layered.as_ref().filter(|_| self.use_layered && every_layer);
-        let mut rendered = 0;
+        // The depth layers rendered, for the hierarchy.
+        let mut rendered: Vec<u32> = Vec::new();
         if let Some(layered) = layered {
             let lights: Vec<bool> = (0..scene.lights.len())
                 .map(|l| self.plan.layers.iter().zip(layers).any(|(layer, &m)| m && layer.view.light == l))
                 .collect();
             let _label = rec.label(LAYERED_GROUP);
             self.record_layered(rec, scene, gpu, layered, &lights);
-            rendered += self.plan.layers.iter().filter(|l| lights[l.view.light]).count() as u32;
+            let of_lights = (0..self.plan.layers.len()).filter(|&vi| lights[self.plan.layers[vi].view.light]);
+            rendered.extend(of_lights.map(|vi| vi as u32));
             mark(LAYERED_GROUP);
         } else {
             for (kind, name) in KIND_GROUPS.iter().enumerate() {
@@ -450,7 +460,7 @@ impl Shadows {
                     self.record_opaque_layer(rec, scene, gpu, vi);
                 }
                 if !group.is_empty() {
-                    rendered += group.len() as u32;
+                    rendered.extend(group.iter().map(|&vi| vi as u32));
                     mark(name);
                 }
             }
@@ -460,13 +470,18 @@ impl Shadows {
             .collect();
         let label = (!transparent.is_empty()).then(|| rec.label(TRANSMITTANCE_GROUP));
         for &vi in &transparent {
-            rendered += self.record_transparent_layers(rec, scene, gpu, vi);
+            rendered.extend(self.record_transparent_layers(rec, scene, gpu, vi));
         }
         drop(label);
         if !transparent.is_empty() {
             mark(TRANSMITTANCE_GROUP);
         }
-        rendered
+        rendered.sort_unstable();
+        if hierarchy && !rendered.is_empty() {
+            self.hierarchy.record(rec, &rendered);
+            mark(HIERARCHY_GROUP);
+        }
+        rendered.len() as u32
     }
 
     /// Opaque depth layer `vi`: the opaque casters its view sees.
@@ -505,12 +520,12 @@ impl Shadows {
     }
 
     /// The transparent layers of view `vi` (if it sees transparent casters): the nearest
-    /// transparent depth and the composed transmittance. Returns the depth layers rendered.
-    fn record_transparent_layers(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) -> u32 {
+    /// transparent depth and the composed transmittance. Returns the depth layer rendered.
+    fn record_transparent_layers(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) -> Option<u32> {
         let layer = &self.plan.layers[vi];
         let v = &layer.view;
         let (Some(t), Some(transmittance)) = (layer.transparent, &self.transmittance) else {
-            return 0;
+            return None;
         };
         let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
             .filter(|&i| is_transparent_caster(scene, i) && self.sees(v, i))
@@ -538,7 +553,7 @@ impl Shadows {
         drop(label);
         let _label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
         transmittance.record(self, rec, scene, gpu, (vi, t, layer.size), &ordered);
-        1
+        Some(depth_layer as u32)
     }
 }
 
@@ -615,9 +630,11 @@ pub const KIND_GROUPS: [&str; 3] = ["shadows: directional", "shadows: spot", "sh
 /// The scope of every transmittance layer (transparent depth and composed (A, B)): a technique
 /// of its own (S9), timed apart in both paths, since the layered pass renders only opaque layers.
 pub const TRANSMITTANCE_GROUP: &str = "shadows: transmittance";
+/// The scope of the min/max hierarchy build of the layers rendered (`hierarchy.rs`).
+pub const HIERARCHY_GROUP: &str = "shadows: hierarchy";
 /// Every shadow scope a frame may have, in recording order.
-pub const SHADOW_GROUPS: [&str; 5] =
-    [LAYERED_GROUP, KIND_GROUPS[0], KIND_GROUPS[1], KIND_GROUPS[2], TRANSMITTANCE_GROUP];
+pub const SHADOW_GROUPS: [&str; 6] =
+    [LAYERED_GROUP, KIND_GROUPS[0], KIND_GROUPS[1], KIND_GROUPS[2], TRANSMITTANCE_GROUP, HIERARCHY_GROUP];
 
 /// Whether a timestamp scope is one of the shadow passes' (their sum is the shadow time).
 pub fn is_shadow_pass(name: &str) -> bool {

@@ -121,11 +121,12 @@ pub(super) fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) 
     subpass =
         if depth { subpass.depth_stencil_attachment(&reference[0]) } else { subpass.color_attachments(&reference) };
     let dependencies = [
-        // Before: the previous frame's main pass sampled this layer (write-after-read).
+        // Before: the previous frame's main pass sampled this layer, and its hierarchy build
+        // read it (write-after-read).
         vk::SubpassDependency::default()
             .src_subpass(vk::SUBPASS_EXTERNAL)
             .dst_subpass(0)
-            .src_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+            .src_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER)
             .src_access_mask(vk::AccessFlags::empty())
             .dst_stage_mask(stages)
             .dst_access_mask(access),
@@ -166,10 +167,11 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
     }
     let info = &device.info;
     let (res, layers, transparent) = (plan.resolution, plan.depth_layers(), plan.transparent_layers);
-    // D32 depth per layer, plus RGBA16F transmittance per transparent layer.
+    // D32 depth per layer, plus RGBA16F transmittance per transparent layer, plus the min/max
+    // hierarchy (two floats per texel from half the side down, about two thirds of the depth).
     let texels = u64::from(res) * u64::from(res);
     let depth_bytes = texels * 4 * u64::from(layers);
-    let bytes = depth_bytes + texels * 8 * u64::from(transparent);
+    let bytes = depth_bytes + texels * 8 * u64::from(transparent) + super::hierarchy::bytes(res, layers);
     let mib = |b: u64| b.div_ceil(1 << 20);
     let what = format!(
         "shadow maps at resolution {res} ({layers} depth layer(s) of {res}×{res}{}, {} MiB)",

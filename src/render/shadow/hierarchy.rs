@@ -1,0 +1,346 @@
+//! The min/max depth hierarchy of the shadow layers (hierarchical shadow maps): for every depth
+//! layer a mip chain whose level k texel holds the nearest and the farthest stored depth of the
+//! 2^(k+1) × 2^(k+1) depth texels under it (the last texel of an odd level takes the remainder).
+//! A shadow filter's first lookup reads the 2×2 texels of the level that cover its footprint
+//! (`shadow.glsl`, `footprint_class`): a receiver nearer than every stored depth there is fully
+//! lit and one farther than all of them fully shadowed, with no tap; only the rest run the
+//! filter. Exact, not an approximation: the class is decided only where every tap the filter
+//! would take agrees.
+//!
+//! Built on the GPU (`shadow_minmax.comp`, one dispatch per level) right after the shadow passes
+//! and only for the layers they rendered this frame, so it is cached with them. The chain stays
+//! in GENERAL layout: written as a storage image level by level, read by the next level and the
+//! lit shader. Its barriers are below, next to the dispatches they order.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::render::constants::*;
+use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_images, write_storage_image};
+use crate::vk::image::ImageDesc;
+use crate::vk::pipeline::{Pipeline, PipelineLayout};
+use crate::vk::shader::ShaderModule;
+use crate::vk::{Device, Image, ImageView, Recorder, Result, SamplerDesc};
+
+/// Two 32-bit floats: the hierarchy must hold the depth values exactly (a rounded min or max
+/// would have to be rounded outwards, and would classify fewer fragments). Sampled and storage
+/// use of this format are mandatory in Vulkan, so no device lacks it.
+pub const HIERARCHY_FORMAT: vk::Format = vk::Format::R32G32_SFLOAT;
+
+/// Texels read as stored: nearest, one level at a time (the shader picks the level).
+pub(super) const HIERARCHY_SAMPLER: SamplerDesc = SamplerDesc {
+    filter: vk::Filter::NEAREST,
+    mipmap: vk::SamplerMipmapMode::NEAREST,
+    address: [vk::SamplerAddressMode::CLAMP_TO_EDGE; 3],
+    border: vk::BorderColor::FLOAT_TRANSPARENT_BLACK,
+    compare: None,
+    all_levels: true,
+    max_anisotropy: None,
+};
+
+/// Where the chain lives between uses: GENERAL, written by the build's compute shader and read by
+/// it and by the lit shader.
+const GENERAL: crate::vk::commands::ImageState = crate::vk::commands::ImageState {
+    layout: vk::ImageLayout::GENERAL,
+    stage: vk::PipelineStageFlags::from_raw(
+        vk::PipelineStageFlags::COMPUTE_SHADER.as_raw() | vk::PipelineStageFlags::FRAGMENT_SHADER.as_raw(),
+    ),
+    access: vk::AccessFlags::from_raw(vk::AccessFlags::SHADER_READ.as_raw() | vk::AccessFlags::SHADER_WRITE.as_raw()),
+};
+
+/// Workgroup side of `shadow_minmax.comp`.
+const GROUP: u32 = 8;
+
+/// The side of level 0 and the level count for a depth array of side `resolution`: level 0 is
+/// half the depth (a filter's footprint is at least a bilinear tap's 2×2 texels), and Vulkan's
+/// mip sizes (floor, at least 1) go down to 1×1.
+pub fn levels(resolution: u32) -> (u32, u32) {
+    let base = (resolution / 2).max(1);
+    (base, base.ilog2() + 1)
+}
+
+/// Bytes of the hierarchy of `layers` layers at `resolution` (for the shadow budget).
+pub fn bytes(resolution: u32, layers: u32) -> u64 {
+    let (base, count) = levels(resolution);
+    let texels: u64 = (0..count).map(|k| u64::from((base >> k).max(1)).pow(2)).sum();
+    texels * 8 * u64::from(layers)
+}
+
+pub(super) struct Hierarchy {
+    /// Every level and layer, for the lit shader (`shadow_minmax` in shadow.glsl).
+    pub(super) view: ImageView,
+    /// One descriptor set per level: its source (the depth array, or the level below) and itself.
+    sets: Vec<vk::DescriptorSet>,
+    from_depth: Pipeline,
+    from_level: Pipeline,
+    layout: PipelineLayout,
+    _level_views: Vec<ImageView>,
+    _pool: DescriptorPool,
+    _set_layout: DescriptorSetLayout,
+    /// The side of level 0.
+    base: u32,
+    image: Image,
+}
+
+impl Hierarchy {
+    /// The chain for `layers` depth layers of side `resolution`, read from `depth` (the depth
+    /// array's view, in SHADER_READ_ONLY_OPTIMAL) with `depth_sampler`. Cleared to depth 0 (empty,
+    /// as the depth array starts) and left in GENERAL.
+    pub(super) fn new(
+        device: &Arc<Device>,
+        resolution: u32,
+        layers: u32,
+        depth: vk::ImageView,
+        depth_sampler: vk::Sampler,
+    ) -> Result<Self> {
+        let (base, count) = levels(resolution);
+        let image = Image::new(
+            device,
+            "shadow hierarchy",
+            ImageDesc {
+                layers,
+                mip_levels: count,
+                ..ImageDesc::new_2d(
+                    vk::Extent2D { width: base, height: base },
+                    HIERARCHY_FORMAT,
+                    vk::ImageUsageFlags::STORAGE
+                        | vk::ImageUsageFlags::SAMPLED
+                        | vk::ImageUsageFlags::TRANSFER_DST
+                        | vk::ImageUsageFlags::TRANSFER_SRC,
+                )
+            },
+        )?;
+        let array = vk::ImageViewType::TYPE_2D_ARRAY;
+        let view = ImageView::new(device, "shadow hierarchy", image.raw, HIERARCHY_FORMAT, array, image.full_range())?;
+        let level_views = (0..count)
+            .map(|k| {
+                let range = vk::ImageSubresourceRange { base_mip_level: k, level_count: 1, ..image.full_range() };
+                ImageView::new(
+                    device,
+                    &format!("shadow hierarchy level {k}"),
+                    image.raw,
+                    HIERARCHY_FORMAT,
+                    array,
+                    range,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let set_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                binding(HIERARCHY_SOURCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, compute),
+                binding(HIERARCHY_TARGET, vk::DescriptorType::STORAGE_IMAGE, compute),
+            ],
+        )?;
+        let pool = DescriptorPool::new(
+            device,
+            count,
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: count },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: count },
+            ],
+        )?;
+        let sets = pool.allocate(&vec![set_layout.raw; count as usize])?;
+        let sampler = device.sampler(&HIERARCHY_SAMPLER)?;
+        for (k, &set) in sets.iter().enumerate() {
+            if k == 0 {
+                write_images(
+                    device,
+                    set,
+                    HIERARCHY_SOURCE,
+                    depth,
+                    depth_sampler,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                );
+            } else {
+                let below = level_views[k - 1].raw;
+                write_images(device, set, HIERARCHY_SOURCE, below, sampler, vk::ImageLayout::GENERAL);
+            }
+            write_storage_image(device, set, HIERARCHY_TARGET, level_views[k].raw);
+        }
+        let push = [vk::PushConstantRange { stage_flags: compute, offset: 0, size: 4 }];
+        let layout = PipelineLayout::new(device, &[set_layout.raw], &push)?;
+        let spirv_depth = include_bytes!(concat!(env!("OUT_DIR"), "/shadow_minmax_depth.comp.spv"));
+        let spirv_level = include_bytes!(concat!(env!("OUT_DIR"), "/shadow_minmax.comp.spv"));
+        let from_depth = Pipeline::compute(
+            device,
+            &ShaderModule::new(device, "shadow_minmax_depth.comp", spirv_depth)?,
+            layout.raw,
+        )?;
+        let from_level =
+            Pipeline::compute(device, &ShaderModule::new(device, "shadow_minmax.comp", spirv_level)?, layout.raw)?;
+        let hierarchy = Self {
+            view,
+            sets,
+            from_depth,
+            from_level,
+            layout,
+            _level_views: level_views,
+            _pool: pool,
+            _set_layout: set_layout,
+            base,
+            image,
+        };
+        hierarchy.initialise(device)?;
+        Ok(hierarchy)
+    }
+
+    /// Clear every level to depth 0 and leave the chain in GENERAL, so a layer never rendered
+    /// reads as empty (lit), like its depth layer.
+    fn initialise(&self, device: &Arc<Device>) -> Result<()> {
+        use crate::vk::commands::{ImageState, image_barrier, one_shot};
+        let range = self.image.full_range();
+        let raw = self.image.raw;
+        // SAFETY: `one_shot` hands over a recording command buffer and waits for it; the image is
+        // alive and fresh (UNDEFINED).
+        one_shot(device, |cmd| unsafe {
+            image_barrier(device, cmd, raw, range, ImageState::UNDEFINED, ImageState::TRANSFER_DST);
+            let clear = vk::ClearColorValue { float32: [0.0; 4] };
+            device.raw.cmd_clear_color_image(cmd, raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &clear, &[range]);
+            image_barrier(device, cmd, raw, range, ImageState::TRANSFER_DST, GENERAL);
+        })
+    }
+
+    /// Rebuild the chain of the depth layers in `layers` (sorted, each once), after the shadow
+    /// passes that rendered them. Consecutive layers share one dispatch per level.
+    pub(super) fn record(&self, rec: Recorder<'_>, layers: &[u32]) {
+        if layers.is_empty() {
+            return;
+        }
+        let _label = rec.label("shadow hierarchy");
+        let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
+        let (read, write) = (vk::AccessFlags::SHADER_READ, vk::AccessFlags::SHADER_WRITE);
+        // The depth layers' writes: the shadow passes' final dependency makes them visible to
+        // fragment shaders only, so chain on from there to this compute read. And the chain's
+        // previous contents were read by earlier frames' lit shaders (write-after-read).
+        rec.memory_barrier(
+            (
+                vk::PipelineStageFlags::LATE_FRAGMENT_TESTS | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+            (compute, read | write),
+        );
+        let runs = runs(layers);
+        for (k, &set) in self.sets.iter().enumerate() {
+            let pipeline = if k == 0 { &self.from_depth } else { &self.from_level };
+            rec.bind_compute(pipeline, self.layout.raw, 0, &[set]);
+            let side = (self.base >> k).max(1);
+            for &(first, count) in &runs {
+                rec.push(self.layout.raw, vk::ShaderStageFlags::COMPUTE, &first);
+                rec.dispatch([side.div_ceil(GROUP), side.div_ceil(GROUP), count]);
+            }
+            // Level k is the next level's source.
+            rec.memory_barrier((compute, write), (compute, read));
+        }
+        // The whole chain is read by this frame's lit shader.
+        rec.memory_barrier((compute, write), (vk::PipelineStageFlags::FRAGMENT_SHADER, read));
+    }
+}
+
+impl Hierarchy {
+    /// Read back level `level` of layer `layer` (after the frame that built it has completed):
+    /// (side, the (farthest, nearest) depth of each texel, row-major). For tests and tools.
+    pub(super) fn read(&self, device: &Arc<Device>, layer: u32, level: u32) -> Result<(u32, Vec<[f32; 2]>)> {
+        use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
+        let side = (self.base >> level).max(1);
+        let bytes = u64::from(side) * u64::from(side) * 8;
+        let buffer = crate::vk::Buffer::new(
+            device,
+            "shadow hierarchy readback",
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            gpu_allocator::MemoryLocation::GpuToCpu,
+        )?;
+        let extent = vk::Extent2D { width: side, height: side };
+        let region = [crate::vk::commands::level_to_buffer(vk::ImageAspectFlags::COLOR, level, layer, extent)];
+        let (image, raw) = (self.image.raw, buffer.raw);
+        let range = vk::ImageSubresourceRange {
+            base_mip_level: level,
+            level_count: 1,
+            base_array_layer: layer,
+            layer_count: 1,
+            ..self.image.full_range()
+        };
+        // SAFETY: `one_shot` hands over a recording command buffer and waits for it; the image and
+        // the buffer outlive that wait; the level goes from GENERAL (after the compute writes) to
+        // TRANSFER_SRC for the copy and back, and the copy is made visible to the host.
+        one_shot(device, |cmd| unsafe {
+            image_barrier(device, cmd, image, range, GENERAL, ImageState::TRANSFER_SRC);
+            device.raw.cmd_copy_image_to_buffer(cmd, image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, raw, &region);
+            transfer_to_host_barrier(device, cmd);
+            image_barrier(device, cmd, image, range, ImageState::TRANSFER_SRC, GENERAL);
+        })?;
+        let data = buffer.mapped().map(|b| bytemuck::cast_slice::<u8, [f32; 2]>(b).to_vec()).unwrap_or_default();
+        Ok((side, data))
+    }
+}
+
+/// The hierarchy level below `source` (side `side`, (farthest, nearest) per texel), as
+/// `shadow_minmax.comp` builds it: the CPU twin the tests check the GPU's levels against.
+pub fn reduce(source: &[[f32; 2]], side: u32) -> (u32, Vec<[f32; 2]>) {
+    let half = (side / 2).max(1);
+    let mut out = vec![[1.0f32, 0.0f32]; (half * half) as usize];
+    for y in 0..half {
+        for x in 0..half {
+            let hi = |v: u32| if v == half - 1 { side - 1 } else { (2 * v + 1).min(side - 1) };
+            let r = &mut out[(y * half + x) as usize];
+            for sy in 2 * y..=hi(y) {
+                for sx in 2 * x..=hi(x) {
+                    let t = source[(sy * side + sx) as usize];
+                    *r = [r[0].min(t[0]), r[1].max(t[1])];
+                }
+            }
+        }
+    }
+    (half, out)
+}
+
+/// `layers` (sorted) as runs of consecutive layers: (first, count).
+fn runs(layers: &[u32]) -> Vec<(u32, u32)> {
+    let mut runs: Vec<(u32, u32)> = Vec::new();
+    for &l in layers {
+        match runs.last_mut() {
+            Some((first, count)) if *first + *count == l => *count += 1,
+            _ => runs.push((l, 1)),
+        }
+    }
+    runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // If this fails, the chain stops short of 1×1 (a footprint wider than the map would find no
+    // level that covers it) or has a level of size 0 (Vulkan rejects the image).
+    #[test]
+    fn levels_reach_one_texel_for_every_resolution() {
+        assert_eq!(levels(1024), (512, 10));
+        assert_eq!(levels(16), (8, 4));
+        assert_eq!(levels(17), (8, 4));
+        assert_eq!(levels(8192), (4096, 13));
+        for r in 16..=3000 {
+            let (base, count) = levels(r);
+            assert_eq!(base >> (count - 1), 1, "resolution {r}");
+            // Level k's texels, 2^(k+1) depth texels each (the last also the remainder), cover the layer.
+            assert!(base * 2 <= r && r < base * 2 + 2, "resolution {r}");
+        }
+    }
+
+    // If this fails, a dispatch skips a layer or rebuilds one twice.
+    #[test]
+    fn runs_group_consecutive_layers() {
+        assert_eq!(runs(&[0, 1, 2, 5, 6, 9]), vec![(0, 3), (5, 2), (9, 1)]);
+        assert_eq!(runs(&[]), vec![]);
+    }
+
+    // If this fails, the budget under-counts the chain.
+    #[test]
+    fn bytes_count_every_level() {
+        // 512² + 256² + … + 1 texels of 8 bytes, per layer.
+        let texels: u64 = (0..10).map(|k| (512u64 >> k).pow(2)).sum();
+        assert_eq!(bytes(1024, 3), texels * 8 * 3);
+    }
+}
