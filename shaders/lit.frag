@@ -73,7 +73,8 @@ void main() {
                 // itself); only opaque ones do. Where the opaque layer shadows fully, opaque wins
                 // (S10): the transparent layer cannot change the colour, so it takes no tap.
                 bool opaque_wins = skip_on(SKIP_SHADOWED_TRANSPARENT) && s >= 1.0;
-                bool none = sv.transparent_layer < 0.0 || pc.diffuse.a < 1.0 || opaque_wins;
+                bool none = sv.transparent_layer < 0.0 || pc.diffuse.a < 1.0 || opaque_wins
+                    || !sees_transparent(sv, sc, filter_reach(light));
                 float layer = max(sv.transparent_layer, 0.0);
                 Taps tt = filter_taps(light, sv, sc, layer, sv.transmittance_layer, true, none);
                 st = none ? 0.0 : 1.0 - tt.lit;

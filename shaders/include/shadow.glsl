@@ -212,8 +212,10 @@ int footprint_class(ShadowCoord sc, float layer, float radius, float res) {
 }
 
 // What a filter needs to know before its taps: whether they are needed at all, and if not, the
-// result. `skip` (the caller needs no result) reads as lit. On the transparent layer a fully
-// shadowed footprint still needs its taps, for the transmittance they gather.
+// result. `skip` (the caller needs no result) reads as lit. The transparent layer is decided by
+// `sees_transparent` instead, in arithmetic: its hierarchy lookup costs four texture reads on
+// every fragment, and there a fully shadowed footprint would still need its taps for the
+// transmittance they gather.
 struct Decision {
     bool decided;
     float lit;
@@ -221,12 +223,40 @@ struct Decision {
 
 Decision decide(ShadowCoord sc, float layer, float radius, float res, bool transparent, bool skip) {
     Decision d = Decision(skip, 1.0);
-    if (skip_on(SKIP_SHADOW_HIERARCHY) && (frame.skips & SKIP_HIERARCHY_BUILT) != 0u && !skip) {
+    if (skip_on(SKIP_SHADOW_HIERARCHY) && !transparent && (frame.skips & SKIP_HIERARCHY_BUILT) != 0u && !skip) {
         int kind = footprint_class(sc, layer, radius, res);
-        d.decided = kind == FOOTPRINT_LIT || (kind == FOOTPRINT_SHADOWED && !transparent);
+        d.decided = kind == FOOTPRINT_LIT || kind == FOOTPRINT_SHADOWED;
         d.lit = kind == FOOTPRINT_LIT ? 1.0 : 0.0;
     }
     return d;
+}
+
+// The farthest, in texels each way, a filter of `light` reads from its centre: the PCF kernel's
+// half side, Poisson's radius or the widest PCSS kernel, plus the bilinear tap.
+float filter_reach(Light light) {
+    if (is_filter(light.shadow_filter, FILTER_HARD)) {
+        return 1.0;
+    }
+    if (is_filter(light.shadow_filter, FILTER_PCF)) {
+        return float(int(light.filter_size) / 2) + 1.0;
+    }
+    if (is_filter(light.shadow_filter, FILTER_PCSS)) {
+        return MAX_FILTER_RADIUS + 1.0;
+    }
+    return min(light.filter_size, MAX_FILTER_RADIUS) + 1.0;
+}
+
+// Whether a filter reaching `reach` texels from sc can see a transparent caster of this view:
+// its footprint overlaps the box around them (ShadowView.transparent_rect, from the CPU) and the
+// receiver is not nearer the light than every one of them. Plain arithmetic, no texture read:
+// the transparent layer is only filtered where it can matter.
+bool sees_transparent(ShadowView sv, ShadowCoord sc, float reach) {
+    const float TIE = 1e-6;
+    float e = reach / sv.resolution;
+    vec4 r = sv.transparent_rect;
+    bool overlaps = sc.uv.x + e >= r.x && sc.uv.x - e <= r.z && sc.uv.y + e >= r.y && sc.uv.y - e <= r.w;
+    float farthest = clamp(sc.depth - (abs(sc.dz_duv.x) + abs(sc.dz_duv.y)) * e, 0.0, 1.0);
+    return overlaps && farthest - TIE < sv.transparent_depth;
 }
 
 // --- Filters ----------------------------------------------------------------------------------
@@ -269,14 +299,16 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
 }
 
 // PCF as (2r+1)² bilinear taps one texel apart, the four corners first: when they agree, the
-// kernel is taken to (away from edges) and the rest is not sampled (the `pcf-taps` skip off).
+// kernel is taken to (away from edges) and the rest is not sampled (the `pcf-taps` skip off, and
+// the transparent layer, which is filtered only near its casters, and without the corners: one
+// loop, so one iteration where no fragment of the eight needs it).
 Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
     Taps corners = Taps(0.0, vec4(0.0), 0.0);
-    for (int c = 0; c < (d.decided ? 0 : 4); ++c) {
+    for (int c = 0; c < (d.decided || transparent ? 0 : 4); ++c) {
         vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
         add_tap(corners, sc, sc.uv + o / res, layer, t_layer, transparent, 1.0);
     }
-    bool agree = r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
+    bool agree = !transparent && r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
     int last = d.decided || agree ? -r - 1 : r;
     Taps t = Taps(0.0, vec4(0.0), 0.0);
     for (int y = -r; y <= last; ++y) {

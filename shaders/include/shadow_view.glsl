@@ -15,5 +15,6 @@ struct ShadowView {
     float light_radius;       // world units; directional: tan of the angular radius
     float resolution;         // the array's side in texels
     float transmittance_layer;  // the transmittance colour layer
-    float unused;
+    float transparent_depth;    // the nearest depth a transparent caster reaches (reversed Z)
+    vec4 transparent_rect;      // the box around the transparent casters in uv: min xy, max xy
 };

@@ -82,7 +82,10 @@ pub struct GpuShadowView {
     pub light_radius: f32,
     pub resolution: f32,
     pub transmittance_layer: f32,
-    pub unused: f32,
+    /// The nearest depth a transparent caster of this view reaches (reversed Z), 0: none.
+    pub transparent_depth: f32,
+    /// The box around this view's transparent casters in uv (min x, min y, max x, max y).
+    pub transparent_rect: [f32; 4],
 }
 
 /// `ShadowPush` (push constants of the shadow and transmittance passes).
@@ -375,7 +378,8 @@ mod tests {
                     ("light_radius", offset_of!(GpuShadowView, light_radius)),
                     ("resolution", offset_of!(GpuShadowView, resolution)),
                     ("transmittance_layer", offset_of!(GpuShadowView, transmittance_layer)),
-                    ("unused", offset_of!(GpuShadowView, unused)),
+                    ("transparent_depth", offset_of!(GpuShadowView, transparent_depth)),
+                    ("transparent_rect", offset_of!(GpuShadowView, transparent_rect)),
                 ],
             ),
             (
@@ -419,7 +423,7 @@ mod tests {
         assert_eq!(size_of::<PushConstants>(), 112);
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
-        assert_eq!(size_of::<GpuShadowView>(), 112);
+        assert_eq!(size_of::<GpuShadowView>(), 128);
         assert_eq!(size_of::<FrameUniforms>(), 112);
     }
 

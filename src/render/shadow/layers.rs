@@ -229,8 +229,44 @@ pub fn plan_with_boxes(scene: &Scene, boxes: &[Aabb]) -> ShadowPlan {
     plan
 }
 
-/// The shader's view of each layer.
-pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> {
+/// Where view `layer` can see a transparent caster: the box around the casters' boxes in its
+/// layer's uv (array-normalised, as the lit shader's `sc.uv`) and the nearest depth any of them
+/// reaches (reversed Z: the largest). A receiver outside the box, or nearer the light than that
+/// depth, cannot be in a transparent shadow, so the lit shader takes no transparent-layer tap
+/// there. Conservative: a caster reaching behind the light's plane covers the whole layer; no
+/// transparent caster, an empty box.
+pub(super) fn transparent_extent(
+    scene: &Scene,
+    bounds: &[Aabb],
+    layer: &ShadowLayer,
+    resolution: u32,
+) -> ([f32; 4], f32) {
+    let scale = layer.size as f32 / resolution as f32;
+    let (mut lo, mut hi, mut nearest) =
+        (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY), 0.0f32);
+    let view_proj = layer.view.view_proj;
+    for i in (0..scene.objects.len()).filter(|&i| is_transparent_caster(scene, i)) {
+        let Some(b) = bounds.get(i).filter(|b| !b.outside(view_proj)) else { continue };
+        for corner in b.corners() {
+            let c = view_proj * corner.extend(1.0);
+            if c.w <= 1e-6 * c.z.abs().max(1.0) {
+                return ([0.0, 0.0, scale, scale], 1.0);
+            }
+            let ndc = c.truncate() / c.w;
+            let uv = (ndc.truncate() * 0.5 + 0.5) * scale;
+            (lo, hi, nearest) = (lo.min(uv), hi.max(uv), nearest.max(ndc.z.min(1.0)));
+        }
+    }
+    if lo.x > hi.x {
+        return ([1.0, 1.0, 0.0, 0.0], 0.0);
+    }
+    let (lo, hi) = (lo.max(glam::Vec2::ZERO), hi.min(glam::Vec2::splat(scale)));
+    ([lo.x, lo.y, hi.x, hi.y], nearest)
+}
+
+/// The shader's view of each layer (`bounds`: every object's world box, for the transparent
+/// casters' extent).
+pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan, bounds: &[Aabb]) -> Vec<GpuShadowView> {
     let opaque = plan.layers.len() as f32;
     plan.layers
         .iter()
@@ -246,6 +282,10 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> 
                 LightKind::Directional { .. } => light.shadow.radius.to_radians().tan(),
                 _ => light.shadow.radius,
             };
+            let extent = match layer.transparent {
+                Some(_) => transparent_extent(scene, bounds, layer, plan.resolution),
+                None => ([1.0, 1.0, 0.0, 0.0], 0.0),
+            };
             GpuShadowView {
                 view_proj: v.view_proj.to_cols_array_2d(),
                 texel_size: texel,
@@ -259,7 +299,8 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> 
                 light_radius: radius,
                 resolution: plan.resolution as f32,
                 transmittance_layer: layer.transparent.map_or(0.0, |t| t as f32),
-                unused: 0.0,
+                transparent_depth: extent.1,
+                transparent_rect: extent.0,
             }
         })
         .collect()
@@ -267,6 +308,51 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan) -> Vec<GpuShadowView> 
 
 #[cfg(test)]
 mod tests {
+    // If this fails, the box the lit shader skips the transparent layer outside of misses part of
+    // a transparent caster (its shadow would be lost there) or is not empty without one: every
+    // point of every transparent caster's box that a view sees projects inside that view's box,
+    // no nearer the light than its nearest depth, and views without transparent casters skip
+    // everywhere.
+    #[test]
+    fn transparent_extent_covers_every_transparent_caster() {
+        use crate::render::bounds::SceneBounds;
+        let scene = crate::scene::description::default_scene().expect("default scene");
+        let plan = super::plan(&scene);
+        let bounds = SceneBounds::new(&scene).objects;
+        let mut checked = 0;
+        for layer in &plan.layers {
+            let (rect, nearest) = super::transparent_extent(&scene, &bounds, layer, plan.resolution);
+            if layer.transparent.is_none() {
+                continue;
+            }
+            assert!(rect[0] <= rect[2] && rect[1] <= rect[3], "{rect:?}");
+            for i in (0..scene.objects.len()).filter(|&i| super::is_transparent_caster(&scene, i)) {
+                let b = bounds[i];
+                for k in 0..=8 {
+                    // The centre and points between it and each corner, inside the box.
+                    let p = if k == 8 { b.centre() } else { b.centre().lerp(b.corners()[k], 0.9) };
+                    let c = layer.view.view_proj * p.extend(1.0);
+                    let ndc = c.truncate() / c.w;
+                    let inside = c.w > 0.0 && ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && ndc.z >= 0.0;
+                    if !inside {
+                        continue;
+                    }
+                    let uv = (ndc.truncate() * 0.5 + 0.5) * (layer.size as f32 / plan.resolution as f32);
+                    assert!(uv.x >= rect[0] - 1e-6 && uv.x <= rect[2] + 1e-6, "{uv} outside {rect:?}");
+                    assert!(uv.y >= rect[1] - 1e-6 && uv.y <= rect[3] + 1e-6, "{uv} outside {rect:?}");
+                    assert!(ndc.z <= nearest + 1e-6, "depth {} nearer than {nearest}", ndc.z);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 9, "only {checked} points were inside a view");
+        let mut none = scene.clone();
+        none.objects.retain(|o| !none.materials[o.material].is_transparent());
+        let bounds = SceneBounds::new(&none).objects;
+        let layer = &plan.layers[0];
+        assert_eq!(super::transparent_extent(&none, &bounds, layer, plan.resolution), ([1.0, 1.0, 0.0, 0.0], 0.0));
+    }
+
     // If this fails, a depth layer is labelled (and linearised, in the viewer's layer view) with
     // another view's light, face or depth range: opaque layers are the plan's layers in order,
     // and each transparent-depth layer belongs to the view whose `transparent` index it carries.

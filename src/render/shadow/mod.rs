@@ -121,7 +121,7 @@ impl Shadows {
         let views = Buffer::with_data(
             device,
             "shadow views",
-            bytemuck::cast_slice(&gpu_views(scene, &plan)),
+            bytemuck::cast_slice(&gpu_views(scene, &plan, &bounds)),
             // Transfer destination: directional views are refitted inside the command buffer.
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::CpuToGpu,
@@ -215,7 +215,7 @@ impl Shadows {
             };
         }
         self.plan.light_info = new.light_info.clone();
-        self.views.write(0, bytemuck::cast_slice(&gpu_views(scene, &self.plan)))?;
+        self.views.write(0, bytemuck::cast_slice(&gpu_views(scene, &self.plan, &self.bounds)))?;
         Ok(true)
     }
 
@@ -243,7 +243,7 @@ impl Shadows {
         if changed.is_empty() {
             return changed;
         }
-        let views = gpu_views(scene, &self.plan);
+        let views = gpu_views(scene, &self.plan, &self.bounds);
         let d = &self.device.raw;
         let shaders = vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER;
         let before = vk::MemoryBarrier::default()
