@@ -20,6 +20,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::render::plan::Skips;
 use crate::scene::description::{default_scene, load_scene_file};
+use crate::scene::model_scene::{ModelSceneOptions, is_model_path, load_model_scene};
 use crate::scene::{Scene, ShadowFilter};
 use crate::vk::{Device, DeviceRequest, Instance, InstanceRequest};
 
@@ -84,6 +85,18 @@ impl ShadowArgs {
             scene.lights.iter_mut().for_each(|l| l.cast_shadows = false);
         }
     }
+}
+
+/// What to do with a model (an OBJ file) given in place of a scene: the scene made for it has a
+/// camera framing it, a key and a fill light sized to it, and a ground plane.
+#[derive(Args, Debug, Clone, Default)]
+struct ModelArgs {
+    /// With a model (MODEL.obj): no ground plane under it.
+    #[arg(long)]
+    no_ground: bool,
+    /// With a model: also write the scene made for it to FILE (TOML), to edit from there.
+    #[arg(long, value_name = "FILE")]
+    save_scene: Option<PathBuf>,
 }
 
 /// Work-skipping decisions of the frame plan to switch off, to measure what each saves or to check
@@ -160,11 +173,34 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-fn load(scene: Option<&Path>) -> anyhow::Result<Scene> {
+/// The scene to work on: a scene file, a model (`.obj`: the scene made for it) or the embedded
+/// default scene. Loading's warnings go to stderr.
+fn load(scene: Option<&Path>, model: &ModelArgs) -> anyhow::Result<Scene> {
     Ok(match scene {
+        Some(path) if is_model_path(path) => load_model(path, model)?,
+        _ if model.no_ground || model.save_scene.is_some() => {
+            bail!("--no-ground and --save-scene apply to a model: give an OBJ file in place of the scene")
+        }
         Some(path) => load_scene_file(path)?,
         None => default_scene()?,
     })
+}
+
+/// The scene made for the model at `path`, written to `--save-scene` first where asked.
+fn load_model(path: &Path, model: &ModelArgs) -> anyhow::Result<Scene> {
+    let save = model.save_scene.as_deref();
+    if let Some(dir) = save.and_then(Path::parent).filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("--save-scene {}: the folder `{}` does not exist", save.unwrap_or(dir).display(), dir.display());
+    }
+    let made = load_model_scene(path, save, &ModelSceneOptions { ground: !model.no_ground })?;
+    made.warnings.log();
+    if let Some(save) = save {
+        crate::output::write_atomically(save, made.text.as_bytes())?;
+        println!("wrote the scene made for {} to {}", path.display(), save.display());
+    }
+    Ok(made.scene)
 }
 
 fn validation_wanted(args: &GpuArgs) -> bool {

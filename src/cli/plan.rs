@@ -5,12 +5,15 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{SizeArgs, SkipArgs, load};
+use super::{ModelArgs, SizeArgs, SkipArgs, load};
 use crate::render::plan::{FramePlan, SceneBounds};
 
 #[derive(Args, Debug)]
 pub(super) struct PlanArgs {
+    /// Scene file (TOML) or a model (OBJ, framed and lit); the embedded default scene when omitted.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     #[command(flatten)]
     size: SizeArgs,
     #[command(flatten)]
@@ -18,7 +21,7 @@ pub(super) struct PlanArgs {
 }
 
 pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
-    let scene = load(args.scene.as_deref())?;
+    let scene = load(args.scene.as_deref(), &args.model)?;
     let aspect = args.size.width as f32 / args.size.height.max(1) as f32;
     let bounds = SceneBounds::new(&scene);
     println!("{}", FramePlan::build(&scene, &scene.camera, aspect, &bounds, args.skips.skips()));

@@ -5,11 +5,14 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{GpuArgs, ShadowArgs, SizeArgs, SkipArgs, check_validation, headless_device, load};
+use super::{GpuArgs, ModelArgs, ShadowArgs, SizeArgs, SkipArgs, check_validation, headless_device, load};
 
 #[derive(Args, Debug)]
 pub(super) struct ProfileArgs {
+    /// Scene file (TOML) or a model (OBJ, framed and lit); the embedded default scene when omitted.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     #[command(flatten)]
     size: SizeArgs,
     #[arg(long, default_value_t = 200)]
@@ -37,7 +40,7 @@ pub(super) struct ProfileArgs {
 }
 
 pub(super) fn run(gpu: &GpuArgs, args: &ProfileArgs) -> anyhow::Result<()> {
-    let mut scene = load(args.scene.as_deref())?;
+    let mut scene = load(args.scene.as_deref(), &args.model)?;
     args.shadows.apply(&mut scene);
     let device = headless_device(gpu)?;
     let options = crate::profile::ProfileOptions {

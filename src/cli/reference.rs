@@ -6,14 +6,16 @@ use std::path::PathBuf;
 use anyhow::bail;
 use clap::Args;
 
-use super::load;
+use super::{ModelArgs, load};
 use crate::bench::run::MAX_SPP;
 use crate::render::headless::MAX_SIDE;
 
 #[derive(Args, Debug)]
 pub(super) struct ReferenceArgs {
-    /// Scene file (TOML); the embedded default scene when omitted.
+    /// Scene file (TOML) or a model (OBJ, framed and lit); the embedded default scene when omitted.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Output file: .exr (linear float, for `compare`) or .png.
     #[arg(short, long)]
     output: PathBuf,
@@ -49,7 +51,7 @@ pub(super) fn run(args: &ReferenceArgs) -> anyhow::Result<()> {
     if !(1..=4096).contains(&light_samples) {
         bail!("--light-samples {light_samples}: must be in 1..=4096");
     }
-    let scene = load(args.scene.as_deref())?;
+    let scene = load(args.scene.as_deref(), &args.model)?;
     if let Some(light) = args.visibility {
         let rgba = crate::bench::visibility::reference_visibility(&scene, width, height, light, light_samples)?;
         crate::output::write_image(output, width, height, &rgba)?;

@@ -6,13 +6,15 @@ use std::path::{Path, PathBuf};
 use anyhow::bail;
 use clap::Args;
 
-use super::{GpuArgs, ShadowArgs, SizeArgs, SkipArgs, check_validation, headless_device, load};
+use super::{GpuArgs, ModelArgs, ShadowArgs, SizeArgs, SkipArgs, check_validation, headless_device, load};
 use crate::render::headless::Headless;
 
 #[derive(Args, Debug)]
 pub(super) struct RenderArgs {
-    /// Scene file (TOML); the embedded default scene when omitted.
+    /// Scene file (TOML) or a model (OBJ, framed and lit); the embedded default scene when omitted.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Output file: .png or .exr.
     #[arg(short, long)]
     output: PathBuf,
@@ -36,6 +38,7 @@ impl RenderArgs {
     pub(super) fn of_default_scene(output: PathBuf, size: SizeArgs) -> Self {
         RenderArgs {
             scene: None,
+            model: ModelArgs::default(),
             output,
             size,
             debug_shadow: None,
@@ -55,7 +58,7 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     {
         bail!("{}: the output folder `{}` does not exist", output.display(), dir.display());
     }
-    let mut scene = load(args.scene.as_deref())?;
+    let mut scene = load(args.scene.as_deref(), &args.model)?;
     args.shadows.apply(&mut scene);
     if let Some(light) = args.visibility {
         crate::bench::visibility::check_light(&scene, light)?;

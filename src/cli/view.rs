@@ -5,11 +5,14 @@ use std::path::PathBuf;
 use anyhow::bail;
 use clap::Args;
 
-use super::{GpuArgs, SizeArgs, load, validation_wanted};
+use super::{GpuArgs, ModelArgs, SizeArgs, load, validation_wanted};
 
 #[derive(Args, Debug)]
 pub(super) struct ViewArgs {
+    /// Scene file (TOML) or a model (OBJ, framed and lit); the embedded default scene when omitted.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArgs,
     #[command(flatten)]
     size: SizeArgs,
     /// Exit after N presented frames.
@@ -29,7 +32,15 @@ pub(super) struct ViewArgs {
 impl ViewArgs {
     /// What `ashlight` without a subcommand opens where there is a display.
     pub(super) fn of_default_scene(size: SizeArgs) -> Self {
-        ViewArgs { scene: None, size, frames: None, resize_every: None, continuous: false, shadow_layer: None }
+        ViewArgs {
+            scene: None,
+            model: ModelArgs::default(),
+            size,
+            frames: None,
+            resize_every: None,
+            continuous: false,
+            shadow_layer: None,
+        }
     }
 }
 
@@ -37,7 +48,7 @@ pub(super) fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
     if !crate::viewer::display_available() {
         bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set (use `ashlight render` without a window)");
     }
-    let scene = load(args.scene.as_deref())?;
+    let scene = load(args.scene.as_deref(), &args.model)?;
     let stats = crate::viewer::run(
         scene,
         crate::viewer::ViewerOptions {

@@ -2,18 +2,24 @@
 //!
 //! Three stages, each testable alone: `raw` reads the file with serde (unknown keys and wrong
 //! types are errors there), `validate` checks ranges and cross-field rules and resolves names and
-//! paths into a `SceneDescription`, and `SceneDescription::load` reads every model and texture
-//! once through a `FileSource` (the disk, or the files embedded in the binary). Every error is an
-//! `InputError` naming the file, line, column and field (S23); no input can make this panic, and
+//! paths into a `SceneDescription`, and `SceneDescription::load` (`load.rs`) reads every model,
+//! MTL library and texture once through a `FileSource` (the disk, or the files embedded in the
+//! binary) and makes each model object one scene object per material part. Every error is an
+//! `InputError` naming the file, line, column and field (S23); what loading tolerates (a missing
+//! MTL library or texture) is a warning of the same shape. No input can make this panic, and
 //! sizes are bounded before anything big is built.
 
+mod load;
 mod locate;
 mod raw;
 mod validate;
 
 #[cfg(test)]
+mod model_tests;
+#[cfg(test)]
 mod tests;
 
+pub use load::{MAX_LIBRARIES_PER_MODEL, MAX_MODEL_TEXTURES, MAX_SCENE_OBJECTS};
 pub use validate::primitive_vertex_bound;
 
 use std::io::{self, Read};
@@ -21,10 +27,8 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use super::{
-    Camera, InputError, Light, Material, MeshSource, Object, Scene, ShadingModel, ShadowSettings, mesh, primitives,
-    texture,
-};
+use super::warnings::Warnings;
+use super::{Camera, InputError, Light, Material, MeshSource, Object, Scene, ShadingModel, ShadowSettings};
 
 /// Scene files larger than this are refused before parsing: a real scene is a few kilobytes, and
 /// parsing builds a tree proportional to the text.
@@ -133,9 +137,37 @@ pub struct AssetRef<T> {
     pub field: String,
 }
 
+/// How a model object without `material` picks each part's material: its MTL material, unless
+/// the object's `materials` table maps that MTL name elsewhere.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelMaterials {
+    pub overrides: Vec<MaterialOverride>,
+}
+
+/// One entry of an object's `materials` table, with the place of its value (for messages).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialOverride {
+    /// The name a `usemtl` gives.
+    pub mtl_name: String,
+    pub target: OverrideTarget,
+    pub line: usize,
+    pub column: usize,
+    /// e.g. `objects[2].materials.white`.
+    pub field: String,
+}
+
+/// What an override names: a scene material (resolved during validation), or else a material
+/// of the model's own libraries (resolved when they are read).
+#[derive(Clone, Debug, PartialEq)]
+pub enum OverrideTarget {
+    Scene(usize),
+    Model(String),
+}
+
 /// A validated scene whose models and textures are named (and de-duplicated) but not yet read.
-/// `objects[i].mesh` indexes `meshes`, `ColourSource::Texture(i)` indexes `textures`, and
-/// `load` keeps those orders, so a `Scene`'s indices are the same.
+/// `objects[i].mesh` indexes `meshes`, `ColourSource::Texture(i)` indexes `textures`; `load`
+/// keeps the texture order, and keeps the mesh and object order where every model has one
+/// material (a model of k materials becomes k consecutive meshes and objects).
 #[derive(Clone, Debug)]
 pub struct SceneDescription {
     /// For messages: the scene file as given.
@@ -144,7 +176,11 @@ pub struct SceneDescription {
     pub camera: Camera,
     pub lights: Vec<Light>,
     pub materials: Vec<Material>,
+    /// `objects[i].material` is the object's `material`, or the default material for the parts
+    /// of a model that have no MTL material of their own.
     pub objects: Vec<Object>,
+    /// One per object: `Some` for a model object that takes its materials from the model.
+    pub model_materials: Vec<Option<ModelMaterials>>,
     pub meshes: Vec<AssetRef<MeshSource>>,
     /// Resolved texture paths.
     pub textures: Vec<AssetRef<PathBuf>>,
@@ -155,45 +191,20 @@ pub struct SceneDescription {
 }
 
 impl SceneDescription {
-    /// Read and decode every model and texture once. A file that cannot be read is reported at
-    /// the scene field that names it; a file that fails to parse reports its own place.
+    /// Read and decode every model, MTL library and texture once, printing the warnings through
+    /// `log::warn!`. A file the scene names that cannot be read is reported at the scene field
+    /// that names it; a file that fails to parse reports its own place.
     pub fn load(self, files: &dyn FileSource) -> Result<Scene, InputError> {
-        let at = |asset_line: usize, asset_column: usize, field: &str, message: String| {
-            InputError::new(&self.file, message).at(asset_line, asset_column).field(field)
-        };
-        let mut meshes = Vec::with_capacity(self.meshes.len());
-        for m in &self.meshes {
-            let mesh = match &m.source {
-                MeshSource::Obj { path, crease_angle_deg } => {
-                    let bytes = files.read(path).map_err(|e| {
-                        at(m.line, m.column, &m.field, format!("cannot read model `{}`: {e}", path.display()))
-                    })?;
-                    mesh::parse_obj(&bytes, path, *crease_angle_deg)?
-                }
-                MeshSource::Primitive(p) => primitives::build(*p),
-            };
-            meshes.push(mesh);
-        }
-        let mut textures = Vec::with_capacity(self.textures.len());
-        for t in &self.textures {
-            let bytes = files.read(&t.source).map_err(|e| {
-                at(t.line, t.column, &t.field, format!("cannot read texture `{}`: {e}", t.source.display()))
-            })?;
-            textures.push(texture::decode_texture(&bytes, &t.source)?);
-        }
-        Ok(Scene {
-            source: self.source,
-            camera: self.camera,
-            lights: self.lights,
-            materials: self.materials,
-            meshes,
-            textures,
-            objects: self.objects,
-            shading: self.shading,
-            shadows: self.shadows,
-            background: self.background,
-            markers: self.markers,
-        })
+        let (scene, warnings) = self.load_reporting(files)?;
+        warnings.log();
+        Ok(scene)
+    }
+
+    /// `load`, returning the warnings instead of printing them.
+    pub fn load_reporting(self, files: &dyn FileSource) -> Result<(Scene, Warnings), InputError> {
+        let mut warnings = Warnings::new();
+        let scene = load::load(self, files, &mut warnings)?;
+        Ok((scene, warnings))
     }
 }
 
@@ -218,8 +229,24 @@ pub fn load_scene_str(text: &str, source: &Path, files: &dyn FileSource) -> Resu
     parse_scene_str(text, source)?.load(files)
 }
 
+/// `load_scene_str`, returning the warnings instead of printing them.
+pub fn load_scene_str_reporting(
+    text: &str,
+    source: &Path,
+    files: &dyn FileSource,
+) -> Result<(Scene, Warnings), InputError> {
+    parse_scene_str(text, source)?.load_reporting(files)
+}
+
 /// Read, parse, validate a scene file and load every model and texture it names.
 pub fn load_scene_file(path: &Path) -> Result<Scene, InputError> {
+    let (scene, warnings) = load_scene_file_reporting(path)?;
+    warnings.log();
+    Ok(scene)
+}
+
+/// `load_scene_file`, returning the warnings instead of printing them.
+pub fn load_scene_file_reporting(path: &Path) -> Result<(Scene, Warnings), InputError> {
     let bytes = read_bounded(path, MAX_SCENE_FILE_BYTES).map_err(|e| match e {
         ReadError::Io(e) => InputError::new(path, format!("cannot read scene file: {e}")),
         ReadError::TooLarge { .. } => InputError::new(path, format!("{e} (the limit for scene files)")),
@@ -231,7 +258,7 @@ pub fn load_scene_file(path: &Path) -> Result<Scene, InputError> {
         let (line, column) = locate::LineIndex::new(&prefix).line_column(prefix.len());
         InputError::new(path, "scene files must be UTF-8 text").at(line, column)
     })?;
-    load_scene_str(text, path, &DiskFiles)
+    load_scene_str_reporting(text, path, &DiskFiles)
 }
 
 /// The embedded default scene (the seed report's scene with SPEC S4's values).

@@ -1,6 +1,8 @@
 //! What a scene is, independent of any GPU: the validated `Scene` value that every later stage
 //! (GPU upload, per-frame plan, CPU reference) reads. Parsing and validation live in
-//! `description`, meshes in `mesh` and `primitives`, images in `texture`.
+//! `description`, meshes and MTL libraries in `mesh` and `primitives`, images in `texture`,
+//! what loading tolerates in `warnings`, the scene made for a model opened alone in
+//! `model_scene`.
 //!
 //! Conventions: right-handed world space, +Y up, metres are whatever the scene says; colours are
 //! linear RGB; angles in the file are degrees, here radians where the field name says `_rad`.
@@ -11,8 +13,10 @@ pub mod description;
 pub mod error;
 pub mod light;
 pub mod mesh;
+pub mod model_scene;
 pub mod primitives;
 pub mod texture;
+pub mod warnings;
 
 use std::path::PathBuf;
 
@@ -23,6 +27,7 @@ pub use error::InputError;
 pub use light::{Light, LightKind, LightShadow, ShadowBias, ShadowFilter};
 pub use mesh::Mesh;
 pub use texture::TextureImage;
+pub use warnings::Warnings;
 
 /// Which specular lobe a material uses (S2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize, Default)]

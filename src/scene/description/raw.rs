@@ -155,6 +155,8 @@ pub(super) struct RawObject {
     pub rotation_deg: Option<Vector>,
     pub scale: Option<Scale>,
     pub material: Option<Spanned<String>>,
+    /// MTL material name → scene material (or another material of the model's libraries).
+    pub materials: Option<Spanned<std::collections::BTreeMap<String, Spanned<String>>>>,
     pub cast_shadows: Option<bool>,
 }
 

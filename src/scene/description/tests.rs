@@ -8,7 +8,7 @@ use glam::{Mat4, Vec3, Vec4};
 
 use super::*;
 use crate::scene::primitives::Primitive;
-use crate::scene::{ColourSource, LightKind, assets};
+use crate::scene::{ColourSource, LightKind, assets, mesh, primitives};
 
 const SOURCE: &str = "scenes/test.toml";
 
@@ -32,12 +32,12 @@ fn check(e: &InputError, line: usize, column: usize, field: &str, fragment: &str
     assert!(e.message.contains(fragment), "{e}: missing {fragment:?}");
 }
 
-/// Files served from memory, keyed by the resolved path a scene asks for.
+/// Files served from memory, keyed by the resolved path a scene asks for (`model_tests.rs` too).
 #[derive(Default)]
-struct MemFiles(HashMap<PathBuf, Vec<u8>>);
+pub(super) struct MemFiles(HashMap<PathBuf, Vec<u8>>);
 
 impl MemFiles {
-    fn with(mut self, path: &str, bytes: &[u8]) -> Self {
+    pub(super) fn with(mut self, path: &str, bytes: &[u8]) -> Self {
         self.0.insert(PathBuf::from(path), bytes.to_vec());
         self
     }

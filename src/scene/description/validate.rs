@@ -21,7 +21,7 @@ use super::{
     AssetRef, DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOUR, DEFAULT_MATERIAL_NAME, DEFAULT_RINGS, DEFAULT_SEGMENTS,
     DEFAULT_SHININESS, DEFAULT_SPOT_OUTER_DEG, DEFAULT_STRENGTHS, DEFAULT_SURFACE_COLOUR, MAX_MAGNITUDE,
     MAX_PRIMITIVE_SEGMENTS, MAX_PRIMITIVE_VERTICES, MAX_SPOT_OUTER_DEG, MIN_FOV_Y_DEG, MIN_PRIMITIVE_RINGS,
-    MIN_PRIMITIVE_SEGMENTS, SPOT_INNER_FRACTION, SceneDescription,
+    MIN_PRIMITIVE_SEGMENTS, MaterialOverride, ModelMaterials, OverrideTarget, SPOT_INNER_FRACTION, SceneDescription,
 };
 use crate::scene::mesh::DEFAULT_CREASE_ANGLE_DEG;
 use crate::scene::primitives::Primitive;
@@ -200,10 +200,12 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
     }
 
     let mut objects = Vec::with_capacity(raw.objects.0.len());
+    let mut model_materials = Vec::with_capacity(raw.objects.0.len());
     let mut default_material = by_name.get(DEFAULT_MATERIAL_NAME).map(|&(i, _)| i);
     for (i, o) in raw.objects.0.into_iter().enumerate() {
         let span = o.span();
         let o = o.into_inner();
+        model_materials.push(materials_from_model(i, &o, &by_name, &ctx)?);
         let material = match &o.material {
             Some(name) => match by_name.get(name.get_ref()) {
                 Some(&(m, _)) => m,
@@ -224,6 +226,7 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
         lights,
         materials,
         objects,
+        model_materials,
         meshes: ctx.meshes,
         textures: ctx.textures,
         shading,
@@ -231,6 +234,51 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
         background,
         markers,
     })
+}
+
+/// For a model object without `material`: its `materials` table (MTL name → scene material, or
+/// a material of the model's own libraries, looked up once they are read). `None` for objects
+/// whose `material` sets every part, and for primitives.
+fn materials_from_model(
+    index: usize,
+    o: &RawObject,
+    by_name: &HashMap<String, (usize, Range<usize>)>,
+    ctx: &Ctx,
+) -> Result<Option<ModelMaterials>, Fail> {
+    if o.model.is_none() {
+        forbid(&o.materials, || {
+            "only OBJ models have `materials` (a table from the model's MTL material names to scene materials)".into()
+        })?;
+        return Ok(None);
+    }
+    if o.material.is_some() {
+        forbid(&o.materials, || {
+            "`material` already sets every part of the model, and `materials` maps some of its MTL materials: give one or the other".into()
+        })?;
+        return Ok(None);
+    }
+    let mut overrides = Vec::new();
+    for (mtl_name, target) in o.materials.as_ref().map(|t| t.get_ref().iter()).into_iter().flatten() {
+        let (line, column) = ctx.lines.line_column(target.span().start);
+        let name = target.get_ref();
+        let resolved = match by_name.get(name) {
+            Some(&(m, _)) => OverrideTarget::Scene(m),
+            None => OverrideTarget::Model(name.clone()),
+        };
+        let key = if mtl_name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            mtl_name.clone()
+        } else {
+            format!("{mtl_name:?}")
+        };
+        overrides.push(MaterialOverride {
+            mtl_name: mtl_name.clone(),
+            target: resolved,
+            line,
+            column,
+            field: format!("objects[{index}].materials.{key}"),
+        });
+    }
+    Ok(Some(ModelMaterials { overrides }))
 }
 
 fn unknown_material(name: &str, materials: &[Material]) -> String {

@@ -1,6 +1,7 @@
 //! Triangle meshes and OBJ loading (S5, errors S23): the `Mesh` type every later stage uploads,
-//! `parse_obj`/`load_obj` (validation, triangulation, normals) and `write_obj` (used by the
-//! asset generator).
+//! `parse_obj`/`load_obj` (validation, triangulation, normals), `parse_obj_model` (the same, split
+//! into one sub-mesh per `usemtl` material, with the `mtllib` libraries the file names), MTL
+//! libraries (`mtl.rs`) and `write_obj` (used by the asset generator).
 //!
 //! Loading works in three passes, so every error names its line and tobj never sees input it
 //! could misread:
@@ -11,12 +12,15 @@
 //!    one-to-one with the scan's corners (one model, faces in file order).
 //! 3. `assemble` (here) triangulates polygons (`triangulate.rs`), computes missing normals
 //!    (`normals.rs`: smoothing groups where the file has `s` lines, else a crease angle) and
-//!    welds corners into shared vertices.
+//!    welds corners into shared vertices; `parts.rs` then splits the mesh by material. Normals
+//!    are computed on the whole model first, so a seam between two materials stays smooth.
 //!
 //! This file holds the `Mesh` type, the public entry points, the size limits and `assemble`; the
 //! tests (`tests.rs`) go through `parse_obj`, since every pass is only observable through it.
 
+pub mod mtl;
 mod normals;
+mod parts;
 mod scan;
 mod tobj_bridge;
 mod triangulate;
@@ -28,6 +32,8 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use self::normals::compute_corner_normals;
+pub use self::parts::{ObjModel, Part};
+pub use self::scan::{LibraryRef, MAX_MATERIAL_GROUPS, MaterialUse};
 use self::scan::{Scan, decode_utf8, scan};
 use self::tobj_bridge::{Geometry, read_with_tobj};
 use self::triangulate::triangulate_polygon;
@@ -87,17 +93,31 @@ const NONE: u32 = u32::MAX;
 /// groups: edges whose dihedral angle exceeds it stay sharp. NaN means the default; other
 /// values are clamped to 0..=180.
 pub fn parse_obj(bytes: &[u8], file: &Path, crease_angle_deg: f32) -> Result<Mesh, InputError> {
-    parse_obj_limited(bytes, file, crease_angle_deg, LIMITS)
+    parse_obj_limited(bytes, file, crease_angle_deg, LIMITS).map(|(mesh, _, _)| mesh)
 }
 
-fn parse_obj_limited(bytes: &[u8], file: &Path, crease_angle_deg: f32, limits: Limits) -> Result<Mesh, InputError> {
+/// Parse OBJ text into one sub-mesh per material its `usemtl` lines name (in order of first use;
+/// faces before any `usemtl` form a part without a material), with the `mtllib` statements. A
+/// file with one material (or none) gives one part whose mesh is what `parse_obj` returns.
+pub fn parse_obj_model(bytes: &[u8], file: &Path, crease_angle_deg: f32) -> Result<ObjModel, InputError> {
+    let (mesh, triangle_materials, scan) = parse_obj_limited(bytes, file, crease_angle_deg, LIMITS)?;
+    Ok(ObjModel { libraries: scan.libraries, parts: parts::split(mesh, &triangle_materials, &scan.materials) })
+}
+
+/// The whole mesh, the `usemtl` group of each of its triangles, and the scan.
+fn parse_obj_limited(
+    bytes: &[u8],
+    file: &Path,
+    crease_angle_deg: f32,
+    limits: Limits,
+) -> Result<(Mesh, Vec<u32>, Scan), InputError> {
     if bytes.len() > MAX_FILE_BYTES {
         return Err(InputError::new(
             file,
             format!("file is {} bytes; OBJ files over {} bytes are refused", bytes.len(), MAX_FILE_BYTES),
         ));
     }
-    let text = decode_utf8(bytes, file)?;
+    let text = decode_utf8(bytes, file, "OBJ")?;
     let scan = scan(text, file, limits)?;
     if scan.faces.is_empty() {
         return Err(InputError::new(file, "no faces (`f` lines) found"));
@@ -108,7 +128,8 @@ fn parse_obj_limited(bytes: &[u8], file: &Path, crease_angle_deg: f32, limits: L
         .name
         .clone()
         .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
-    Ok(assemble(&scan, &geometry, crease, name))
+    let (mesh, triangle_materials) = assemble(&scan, &geometry, crease, name);
+    Ok((mesh, triangle_materials, scan))
 }
 
 /// Read and parse an OBJ file from disk.
@@ -165,24 +186,8 @@ pub fn write_obj(mesh: &Mesh) -> String {
 // ---------------------------------------------------------------------------------------------
 // Pass 3: triangulation, normals, welding.
 
-/// Build the final mesh: triangles, normals (given or computed) and shared vertices.
-fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> Mesh {
-    // Weld corners by exact position, so smoothing sees through duplicated vertices (the teapot
-    // repeats positions along its patch seams) and across objects/groups.
-    let mut weld_of_position = Vec::with_capacity(g.positions.len());
-    let mut weld_positions: Vec<Vec3> = Vec::new();
-    let mut weld_map: HashMap<[u32; 3], u32> = HashMap::with_capacity(g.positions.len());
-    for p in &g.positions {
-        // + 0.0 turns -0.0 into +0.0 so both weld together.
-        let key = (*p + Vec3::ZERO).to_array().map(f32::to_bits);
-        let id = *weld_map.entry(key).or_insert_with(|| {
-            weld_positions.push(*p);
-            (weld_positions.len() - 1) as u32
-        });
-        weld_of_position.push(id);
-    }
-
-    // Triangulate, keeping each triangle's face.
+/// Triangles of the mesh: for each, its three corners (indices into `g.corners`) and its face.
+fn triangulate_faces(scan: &Scan, g: &Geometry) -> (Vec<[u32; 3]>, Vec<u32>) {
     let mut tri_corners: Vec<[u32; 3]> = Vec::with_capacity(g.corners.len());
     let mut tri_face: Vec<u32> = Vec::with_capacity(g.corners.len());
     let mut local: Vec<[usize; 3]> = Vec::new();
@@ -204,7 +209,28 @@ fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> Mesh {
         }
         first += arity;
     }
+    (tri_corners, tri_face)
+}
 
+/// Build the final mesh: triangles, normals (given or computed) and shared vertices; and each
+/// triangle's `usemtl` group (an index into `scan.materials`, `NONE` for none).
+fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> (Mesh, Vec<u32>) {
+    // Weld corners by exact position, so smoothing sees through duplicated vertices (the teapot
+    // repeats positions along its patch seams) and across objects/groups.
+    let mut weld_of_position = Vec::with_capacity(g.positions.len());
+    let mut weld_positions: Vec<Vec3> = Vec::new();
+    let mut weld_map: HashMap<[u32; 3], u32> = HashMap::with_capacity(g.positions.len());
+    for p in &g.positions {
+        // + 0.0 turns -0.0 into +0.0 so both weld together.
+        let key = (*p + Vec3::ZERO).to_array().map(f32::to_bits);
+        let id = *weld_map.entry(key).or_insert_with(|| {
+            weld_positions.push(*p);
+            (weld_positions.len() - 1) as u32
+        });
+        weld_of_position.push(id);
+    }
+
+    let (tri_corners, tri_face) = triangulate_faces(scan, g);
     let tri_welds: Vec<[u32; 3]> =
         tri_corners.iter().map(|t| t.map(|c| weld_of_position[g.corners[c as usize].p as usize])).collect();
     let given_normal = |c: u32| {
@@ -242,7 +268,9 @@ fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> Mesh {
             mesh.indices.push(index);
         }
     }
-    mesh
+    let triangle_materials =
+        tri_face.iter().map(|&f| scan.faces.get(f as usize).map_or(NONE, |f| f.material)).collect();
+    (mesh, triangle_materials)
 }
 
 #[cfg(test)]

@@ -1,7 +1,9 @@
 //! Passes 0 and 1 of OBJ loading: the bytes decoded as UTF-8, then the validating line scan.
 //! It owns the tokenising, coordinate and index parsing (relative indices resolved against
 //! what is defined so far), the size limits per line, and every error that names a line,
-//! column and statement. What it learns goes to `Scan`, with the sanitised copy tobj reads.
+//! column and statement. What it learns goes to `Scan`, with the sanitised copy tobj reads:
+//! also the `mtllib` statements and which `usemtl` group each face is in. The tokeniser, the
+//! number parser and `At` are shared with the MTL scan (`mtl.rs`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -13,7 +15,7 @@ use crate::scene::InputError;
 // Pass 0: text decoding.
 
 /// The file as UTF-8 text without a byte-order mark, or an error at the first bad byte.
-pub(super) fn decode_utf8<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, InputError> {
+pub(super) fn decode_utf8<'a>(bytes: &'a [u8], file: &Path, format: &str) -> Result<&'a str, InputError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     match std::str::from_utf8(bytes) {
         Ok(text) => Ok(text),
@@ -25,7 +27,8 @@ pub(super) fn decode_utf8<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str, I
             let line_text = good.get(line_start..).unwrap_or_default();
             let line = good.matches('\n').count() + 1;
             let column = line_text.chars().count() + 1;
-            let mut err = InputError::new(file, "not valid UTF-8 text (OBJ files are text)").at(line, column);
+            let mut err =
+                InputError::new(file, format!("not valid UTF-8 text ({format} files are text)")).at(line, column);
             if let Some(keyword) = line_text.split_ascii_whitespace().next() {
                 err = err.field(keyword);
             }
@@ -43,6 +46,8 @@ pub(super) struct FaceInfo {
     pub(super) arity: u32,
     /// Smoothing group in force (0 = off).
     pub(super) group: u32,
+    /// Index into `Scan::materials` of the `usemtl` in force, `NONE` before any.
+    pub(super) material: u32,
 }
 
 /// Corner flag: the corner named a texture coordinate.
@@ -51,6 +56,7 @@ pub(super) const HAS_VT: u8 = 1;
 pub(super) const HAS_VN: u8 = 2;
 
 /// What the scan learned, plus the sanitised text handed to tobj.
+#[derive(Debug)]
 pub(super) struct Scan {
     pub(super) clean: String,
     pub(super) faces: Vec<FaceInfo>,
@@ -59,25 +65,65 @@ pub(super) struct Scan {
     /// The file has at least one `s` line, so smoothing groups decide where normals are smooth.
     pub(super) has_groups: bool,
     pub(super) name: Option<String>,
+    /// The `mtllib` statements, in file order.
+    pub(super) libraries: Vec<LibraryRef>,
+    /// The distinct names `usemtl` gives, in order of first use.
+    pub(super) materials: Vec<MaterialUse>,
 }
 
 /// Where a line is, for error messages.
-struct At<'a> {
-    file: &'a Path,
-    number: usize,
-    text: &'a str,
+pub(super) struct At<'a> {
+    pub(super) file: &'a Path,
+    pub(super) number: usize,
+    pub(super) text: &'a str,
 }
 
 impl At<'_> {
+    /// The 1-based column of the byte `offset` into the line.
+    pub(super) fn column(&self, offset: usize) -> usize {
+        self.text.get(..offset).map_or(0, |s| s.chars().count()) + 1
+    }
+
     /// An error at the token starting `offset` bytes into the line.
-    fn err(&self, offset: usize, field: &str, message: impl Into<String>) -> InputError {
-        let column = self.text.get(..offset).map_or(0, |s| s.chars().count()) + 1;
-        InputError::new(self.file, message).at(self.number, column).field(field)
+    pub(super) fn err(&self, offset: usize, field: &str, message: impl Into<String>) -> InputError {
+        InputError::new(self.file, message).at(self.number, self.column(offset)).field(field)
+    }
+
+    /// The rest of the line after the keyword at `kw_off`, up to a comment, trimmed: a name that
+    /// may hold spaces (`usemtl`, `mtllib`, `newmtl`, texture file names), and its byte offset.
+    pub(super) fn rest(&self, kw_off: usize, keyword: &str) -> (usize, &str) {
+        let after = kw_off + keyword.len();
+        let tail = self.text.get(after..).unwrap_or_default();
+        let tail = tail.split('#').next().unwrap_or_default();
+        let trimmed = tail.trim_start();
+        (after + tail.len() - trimmed.len(), trimmed.trim_end())
     }
 }
 
+/// The most distinct `usemtl` names one OBJ file may use: each becomes its own sub-mesh and
+/// scene object, so the count is bounded like the scene's objects.
+pub const MAX_MATERIAL_GROUPS: usize = 16_384;
+
+/// An `mtllib` statement: the text after the keyword (one file name that may hold spaces, or
+/// several names separated by spaces; the loader tries the whole text first), and its place.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LibraryRef {
+    pub text: String,
+    pub names: Vec<String>,
+    pub line: usize,
+    pub column: usize,
+}
+
+/// A material name a `usemtl` gives, with the place of its first use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialUse {
+    pub name: String,
+    pub line: usize,
+    pub column: usize,
+}
+
 /// A token for an error message, shortened so a hostile megabyte-long token stays readable.
-fn show(token: &str) -> String {
+pub(super) fn show(token: &str) -> String {
     const MAX: usize = 32;
     if token.chars().count() <= MAX {
         token.to_owned()
@@ -89,7 +135,7 @@ fn show(token: &str) -> String {
 
 /// The statement's tokens with their byte offsets; a token starting with `#` ends the line. At
 /// most `MAX_TOKENS` are kept, so one enormous line cannot make us allocate without bound.
-fn tokenize<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
+pub(super) fn tokenize<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
     const MAX_TOKENS: usize = MAX_FACE_ARITY + 2;
     out.clear();
     let bytes = line.as_bytes();
@@ -112,7 +158,7 @@ fn tokenize<'a>(line: &'a str, out: &mut Vec<(usize, &'a str)>) {
     }
 }
 
-fn parse_coordinate(at: &At, offset: usize, field: &str, token: &str) -> Result<f32, InputError> {
+pub(super) fn parse_coordinate(at: &At, offset: usize, field: &str, token: &str) -> Result<f32, InputError> {
     if token == "\\" {
         return Err(at.err(offset, field, "line continuation (`\\`) is not supported"));
     }
@@ -204,11 +250,13 @@ pub(super) fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, Inpu
             "f" | "fo" => scanner.face(&at, kw_off, args)?,
             "s" => scanner.smoothing_group(&at, kw_off, args)?,
             "o" | "g" => scanner.name(line, kw_off, keyword),
-            // Materials come from the scene file; free-form geometry, points and lines are not
-            // drawn. All of these are legal OBJ and tolerated.
-            "mtllib" | "usemtl" | "l" | "p" | "vp" | "cstype" | "deg" | "bmat" | "step" | "curv" | "curv2" | "surf"
-            | "parm" | "trim" | "hole" | "scrv" | "sp" | "end" | "con" | "mg" | "bevel" | "c_interp" | "d_interp"
-            | "lod" | "maplib" | "usemap" | "shadow_obj" | "trace_obj" | "ctech" | "stech" | "call" | "csh" => {}
+            "mtllib" => scanner.mtllib(&at, kw_off, args),
+            "usemtl" => scanner.usemtl(&at, kw_off)?,
+            // Free-form geometry, points and lines are not drawn. All of these are legal OBJ and
+            // tolerated.
+            "l" | "p" | "vp" | "cstype" | "deg" | "bmat" | "step" | "curv" | "curv2" | "surf" | "parm" | "trim"
+            | "hole" | "scrv" | "sp" | "end" | "con" | "mg" | "bevel" | "c_interp" | "d_interp" | "lod" | "maplib"
+            | "usemap" | "shadow_obj" | "trace_obj" | "ctech" | "stech" | "call" | "csh" => {}
             _ => {
                 log::debug!("{}:{}: ignoring unknown OBJ statement `{}`", file.display(), at.number, show(keyword));
             }
@@ -229,6 +277,9 @@ struct Scanner {
     n_vn: usize,
     /// Smoothing group in force (0 = off).
     group: u32,
+    /// The `usemtl` group in force (an index into `Scan::materials`, `NONE` before any).
+    material: u32,
+    material_index: std::collections::HashMap<String, u32>,
     /// The current face's corners, kept between faces so each `f` line does not allocate.
     resolved: Vec<(u32, u32, u32)>,
 }
@@ -242,6 +293,8 @@ impl Scanner {
                 corner_flags: Vec::new(),
                 has_groups: false,
                 name: None,
+                libraries: Vec::new(),
+                materials: Vec::new(),
             },
             limits,
             group_name: None,
@@ -249,6 +302,8 @@ impl Scanner {
             n_vt: 0,
             n_vn: 0,
             group: 0,
+            material: NONE,
+            material_index: std::collections::HashMap::new(),
             resolved: Vec::new(),
         }
     }
@@ -404,7 +459,7 @@ impl Scanner {
             };
         }
         self.out.clean.push('\n');
-        self.out.faces.push(FaceInfo { arity: self.resolved.len() as u32, group: self.group });
+        self.out.faces.push(FaceInfo { arity: self.resolved.len() as u32, group: self.group, material: self.material });
         Ok(())
     }
 
@@ -460,6 +515,47 @@ impl Scanner {
                 )
             })?
         };
+        Ok(())
+    }
+
+    /// `mtllib a.mtl [b.mtl ...]`, or one name with spaces: recorded for the loader, which reads
+    /// the libraries relative to the OBJ file. Without a name there is nothing to read.
+    fn mtllib(&mut self, at: &At, kw_off: usize, args: &[(usize, &str)]) {
+        let (offset, text) = at.rest(kw_off, "mtllib");
+        if text.is_empty() {
+            return;
+        }
+        self.out.libraries.push(LibraryRef {
+            text: text.to_owned(),
+            names: args.iter().map(|(_, t)| (*t).to_owned()).collect(),
+            line: at.number,
+            column: at.column(offset),
+        });
+    }
+
+    /// `usemtl name` (the name may hold spaces): the faces that follow form that material's group.
+    /// Without a name, they go back to the default material, as before any `usemtl`.
+    fn usemtl(&mut self, at: &At, kw_off: usize) -> Result<(), InputError> {
+        let (offset, name) = at.rest(kw_off, "usemtl");
+        if name.is_empty() {
+            self.material = NONE;
+            return Ok(());
+        }
+        if let Some(&index) = self.material_index.get(name) {
+            self.material = index;
+            return Ok(());
+        }
+        if self.out.materials.len() >= MAX_MATERIAL_GROUPS {
+            return Err(at.err(
+                offset,
+                "usemtl",
+                format!("more than {MAX_MATERIAL_GROUPS} different materials (each is its own sub-mesh)"),
+            ));
+        }
+        let index = self.out.materials.len() as u32;
+        self.out.materials.push(MaterialUse { name: name.to_owned(), line: at.number, column: at.column(offset) });
+        self.material_index.insert(name.to_owned(), index);
+        self.material = index;
         Ok(())
     }
 

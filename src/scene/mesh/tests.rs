@@ -443,3 +443,97 @@ fn crease_angle_parameter() {
     assert_eq!(at(f32::NAN), 24);
     assert_eq!(at(-5.0), 24);
 }
+
+// --- Materials: `usemtl` parts and `mtllib` --------------------------------------------------
+
+fn model(text: &str) -> ObjModel {
+    parse_obj_model(text.as_bytes(), Path::new("m.obj"), DEFAULT_CREASE_ANGLE_DEG).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// If this fails, `usemtl` groups do not become sub-meshes in order of first use (faces before
+/// any `usemtl` first, a name used twice one part), names with spaces are cut, a part holds
+/// another part's triangles, or `mtllib` lines are lost (several names on a line, or one name
+/// with spaces, are the loader's to tell apart, so both forms must be kept).
+#[test]
+fn usemtl_groups_become_parts_in_order_of_first_use() {
+    let text = "mtllib a.mtl b.mtl\nmtllib my lib.mtl # libraries\n\
+                v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\n\
+                f 1 2 3\nusemtl red paint\nf 1 3 4\nf 2 5 6\nusemtl white\nf 2 6 3\nusemtl red paint\nf 1 2 4\n\
+                usemtl\nf 4 3 6\n";
+    let m = model(text);
+    let names: Vec<Option<&str>> = m.parts.iter().map(|p| p.material.as_ref().map(|u| u.name.as_str())).collect();
+    assert_eq!(names, [None, Some("red paint"), Some("white")]);
+    let counts: Vec<usize> = m.parts.iter().map(|p| p.mesh.triangle_count()).collect();
+    assert_eq!(counts, [2, 3, 1], "the bare `usemtl` goes back to no material");
+    let red = m.parts[1].material.as_ref().expect("red");
+    assert_eq!((red.line, red.column), (10, 8));
+    for part in &m.parts {
+        assert_well_formed(&part.mesh);
+        // Only the vertices its triangles use.
+        assert!(part.mesh.positions.len() <= 3 * part.mesh.triangle_count());
+    }
+    let white = &m.parts[2].mesh;
+    let mut corners: Vec<[i32; 3]> = white.positions.iter().map(|p| p.to_array().map(|c| c as i32)).collect();
+    corners.sort();
+    assert_eq!(corners, [[1, 0, 0], [1, 1, 0], [2, 1, 0]]);
+    assert_eq!(m.libraries.len(), 2);
+    assert_eq!(m.libraries[0].text, "a.mtl b.mtl");
+    assert_eq!(m.libraries[0].names, ["a.mtl", "b.mtl"]);
+    assert_eq!((m.libraries[1].text.as_str(), m.libraries[1].line, m.libraries[1].column), ("my lib.mtl", 2, 8));
+}
+
+/// If this fails, a model with one material (or none) loads differently from `parse_obj`
+/// (the shipped scenes' images would change), or normals are computed per part, so a seam
+/// between two materials on a smooth surface shows a crease.
+#[test]
+fn one_part_is_the_whole_mesh_and_seams_stay_smooth() {
+    let Some(dir) = testdata() else { return };
+    let bytes = std::fs::read(dir.join("teapot.obj")).unwrap();
+    let path = Path::new("teapot.obj");
+    let whole = parse_obj(&bytes, path, DEFAULT_CREASE_ANGLE_DEG).unwrap();
+    let one = parse_obj_model(&bytes, path, DEFAULT_CREASE_ANGLE_DEG).unwrap();
+    assert_eq!(one.parts.len(), 1);
+    assert_eq!(one.parts[0].mesh, whole);
+    // Half the faces in another material: the same vertices keep the same normals.
+    let text = String::from_utf8(bytes).unwrap();
+    let faces = text.lines().filter(|l| l.starts_with("f ")).count();
+    let mut split = String::new();
+    let mut seen = 0;
+    for line in text.lines() {
+        if line.starts_with("f ") {
+            seen += 1;
+            if seen == faces / 2 {
+                split.push_str("usemtl other\n");
+            }
+        }
+        split.push_str(line);
+        split.push('\n');
+    }
+    let two = parse_obj_model(split.as_bytes(), path, DEFAULT_CREASE_ANGLE_DEG).unwrap();
+    assert_eq!(two.parts.len(), 2);
+    let normal_at: HashMap<[u32; 3], Vec<Vec3>> =
+        whole.positions.iter().zip(&whole.normals).fold(HashMap::new(), |mut map, (p, n)| {
+            map.entry(p.to_array().map(f32::to_bits)).or_default().push(*n);
+            map
+        });
+    let triangles: usize = two.parts.iter().map(|p| p.mesh.triangle_count()).sum();
+    assert_eq!(triangles, whole.triangle_count());
+    for part in &two.parts {
+        for (p, n) in part.mesh.positions.iter().zip(&part.mesh.normals) {
+            let known = &normal_at[&p.to_array().map(f32::to_bits)];
+            assert!(known.contains(n), "normal {n} at {p} differs from the whole model's");
+        }
+    }
+}
+
+/// If this fails, a file naming more distinct materials than the limit makes that many
+/// sub-meshes (and scene objects) instead of an error at the `usemtl` that crosses it.
+#[test]
+fn material_groups_are_bounded() {
+    let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    for i in 0..=MAX_MATERIAL_GROUPS {
+        text.push_str(&format!("usemtl m{i}\nf 1 2 3\n"));
+    }
+    let e = parse_obj_model(text.as_bytes(), Path::new("m.obj"), 60.0).expect_err("too many materials");
+    assert_eq!((e.line, e.column, e.field.as_deref()), (Some(4 + 2 * MAX_MATERIAL_GROUPS), Some(8), Some("usemtl")));
+}
