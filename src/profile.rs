@@ -1,7 +1,8 @@
 //! Frame timing of a scene rendered headless: wall-clock frame times with frames in flight (the
 //! throughput a viewer would see), per-pass GPU times from timestamp queries, shader invocation
 //! counts from pipeline-statistics queries and the overdraw factor they give (S22). Printed as a
-//! table by `ashlight profile`, written as a Chrome trace with `--trace`, recorded in docs/PERF.md.
+//! table by `ashlight profile` (and the same table by the viewer's benchmark mode), written as a
+//! Chrome trace with `--trace`, recorded in docs/PERF.md.
 
 use std::fmt;
 use std::sync::Arc;
@@ -12,6 +13,7 @@ use crate::render::plan::Skips;
 use crate::render::shadow::is_shadow_pass;
 use crate::scene::Scene;
 use crate::vk::frame::FRAMES_IN_FLIGHT;
+use crate::vk::query::PassTime;
 use crate::vk::{Device, Result};
 
 #[derive(Clone, Debug)]
@@ -106,6 +108,18 @@ fn push_series<T>(series: &mut Vec<(&'static str, Vec<T>)>, name: &'static str, 
     }
 }
 
+/// One frame's pass times added to the per-pass series, and its shadow groups' sum (where it
+/// rendered shadow layers) to `shadow_total_ms`: the series `write_timing_table` prints.
+pub fn add_pass_times(passes: &mut Vec<(&'static str, Vec<f64>)>, shadow_total_ms: &mut Vec<f64>, times: &[PassTime]) {
+    for t in times {
+        push_series(passes, t.name, t.ms);
+    }
+    let shadows: Vec<f64> = times.iter().filter(|t| is_shadow_pass(t.name)).map(|t| t.ms).collect();
+    if !shadows.is_empty() {
+        shadow_total_ms.push(shadows.iter().sum());
+    }
+}
+
 pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
     headless.renderer.cache_shadows = !options.rerender_shadows;
@@ -142,13 +156,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         });
         submitted_us.push(end_us);
         last = now;
-        for t in &times {
-            push_series(&mut passes, t.name, t.ms);
-        }
-        let shadows: Vec<f64> = times.iter().filter(|t| is_shadow_pass(t.name)).map(|t| t.ms).collect();
-        if !shadows.is_empty() {
-            shadow_total_ms.push(shadows.iter().sum());
-        }
+        add_pass_times(&mut passes, &mut shadow_total_ms, &times);
         for s in headless.last_stats() {
             push_series(&mut fragment_invocations, s.name, s.fragment_invocations);
             push_series(&mut vertex_invocations, s.name, s.vertex_invocations);
@@ -186,7 +194,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
 /// GPU pass scopes on the CPU's timeline. Both clocks run at the same rate, so one offset maps GPU
 /// time to CPU time; it is the smallest that starts no frame's GPU work before that frame was
 /// submitted (the GPU may start later, never earlier).
-fn gpu_timeline(frames: &[(usize, Vec<crate::vk::query::PassTime>)], submitted_us: &[f64]) -> Vec<Scope> {
+fn gpu_timeline(frames: &[(usize, Vec<PassTime>)], submitted_us: &[f64]) -> Vec<Scope> {
     let offset = frames
         .iter()
         .filter_map(|(of, times)| Some(submitted_us.get(*of)? - times.first()?.start_ms * 1e3))
@@ -206,33 +214,46 @@ fn gpu_timeline(frames: &[(usize, Vec<crate::vk::query::PassTime>)], submitted_u
         .collect()
 }
 
+/// The frame-time line and the per-pass GPU table (median, p95, and the shadow groups' per-frame
+/// sum after the last of them), as `ashlight profile` prints them; the viewer's benchmark mode
+/// (`view --frames N`) prints the same.
+pub fn write_timing_table(
+    f: &mut impl fmt::Write,
+    frame_ms: &[f64],
+    passes: &[(&'static str, Vec<f64>)],
+    shadow_total_ms: &[f64],
+) -> fmt::Result {
+    let frame = summarise(frame_ms);
+    writeln!(
+        f,
+        "frame time: median {:.3} ms ({:.1} fps), p95 {:.3} ms ({:.1} fps)",
+        frame.median,
+        1e3 / frame.median,
+        frame.p95,
+        1e3 / frame.p95
+    )?;
+    writeln!(f, "| pass | median ms | p95 ms |")?;
+    writeln!(f, "|---|---:|---:|")?;
+    let mut total_written = false;
+    for (i, (name, values)) in passes.iter().enumerate() {
+        let s = summarise(values);
+        writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
+        // After the last shadow group: their sum per frame (medians do not add up).
+        let next_is_shadow = passes.get(i + 1).is_some_and(|p| is_shadow_pass(p.0));
+        if is_shadow_pass(name) && !next_is_shadow && !total_written && !shadow_total_ms.is_empty() {
+            let t = summarise(shadow_total_ms);
+            writeln!(f, "| shadows (total) | {:.3} | {:.3} |", t.median, t.p95)?;
+            total_written = true;
+        }
+    }
+    Ok(())
+}
+
 impl fmt::Display for ProfileReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let frame = summarise(&self.frame_ms);
         writeln!(f, "device: {}", self.device)?;
         writeln!(f, "{}×{}, {} samples, {} frames", self.width, self.height, self.samples, self.frame_ms.len())?;
-        writeln!(
-            f,
-            "frame time: median {:.3} ms ({:.1} fps), p95 {:.3} ms ({:.1} fps)",
-            frame.median,
-            1e3 / frame.median,
-            frame.p95,
-            1e3 / frame.p95
-        )?;
-        writeln!(f, "| pass | median ms | p95 ms |")?;
-        writeln!(f, "|---|---:|---:|")?;
-        let mut total_written = false;
-        for (i, (name, values)) in self.passes.iter().enumerate() {
-            let s = summarise(values);
-            writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
-            // After the last shadow group: their sum per frame (medians do not add up).
-            let next_is_shadow = self.passes.get(i + 1).is_some_and(|p| is_shadow_pass(p.0));
-            if is_shadow_pass(name) && !next_is_shadow && !total_written && !self.shadow_total_ms.is_empty() {
-                let t = summarise(&self.shadow_total_ms);
-                writeln!(f, "| shadows (total) | {:.3} | {:.3} |", t.median, t.p95)?;
-                total_written = true;
-            }
-        }
+        write_timing_table(f, &self.frame_ms, &self.passes, &self.shadow_total_ms)?;
         if self.fragment_invocations.is_empty() {
             return writeln!(f, "shader invocations: no pipeline-statistics queries on this device");
         }

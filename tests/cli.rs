@@ -1,6 +1,7 @@
 //! End-to-end tests of the `ashlight` binary (S17, S23) on whatever Vulkan device the machine
 //! has (lavapipe in CI): headless renders to PNG and EXR, `--validate`, `info`, `plan`, every
-//! shipped scene, and every kind of bad input a user can hand it. A bad input must give a
+//! shipped scene, a model given instead of a scene (`render MODEL.obj`, `--save-scene`,
+//! `--no-ground`, issue 14), and every kind of bad input a user can hand it. A bad input must give a
 //! non-zero exit, a message naming the file, the place and the field, no panic, and no output
 //! file (neither the target nor a leftover temporary file).
 //!
@@ -502,4 +503,122 @@ fn no_vulkan_driver_says_what_to_install() {
             .expect("the ashlight binary runs");
         assert_clean_failure(dir.path(), &out, "out.png", &["no Vulkan driver", "mesa-vulkan-drivers"]);
     }
+}
+
+// ---- A model instead of a scene (issue 14) -----------------------------------------------------
+
+/// A 2×1 quad pair in a red and a blue material, standing on y = 0, facing +Z.
+const OBJ: &str = "mtllib colours.mtl\nv -1 0 0\nv 0 0 0\nv 0 1 0\nv -1 1 0\nv 1 0 0\nv 1 1 0\n\
+                   usemtl red\nf 1 2 3 4\nusemtl blue\nf 2 5 6 3\n";
+const MTL: &str = "newmtl red\nKd 0.9 0.05 0.05\nKs 0 0 0\nnewmtl blue\nKd 0.05 0.05 0.9\nKs 0 0 0\nillum 1\n";
+
+/// A folder holding `m.obj` and `colours.mtl` (with `mtl` as its text).
+fn model_dir(mtl: &str) -> TempDir {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    std::fs::write(dir.path().join("m.obj"), OBJ).expect("the model is written");
+    std::fs::write(dir.path().join("colours.mtl"), mtl).expect("the library is written");
+    dir
+}
+
+fn pixels(path: &Path) -> image::RgbaImage {
+    image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba8()
+}
+
+// If this fails, `render MODEL.obj` does not render the model with its own materials (red left,
+// blue right, from the three-quarter view), is not validation-clean, or the scene `--save-scene`
+// writes (into another folder, so the model's path must be relative to it) does not load back to
+// the same image, pixel for pixel.
+#[test]
+fn render_a_model_and_its_saved_scene_renders_the_same() {
+    let dir = model_dir(MTL);
+    std::fs::create_dir(dir.path().join("saved")).expect("a folder");
+    let size = ["--width", "64", "--height", "64"];
+    let mut args = vec!["--validate", "render", "m.obj", "-o", "direct.png", "--save-scene", "saved/s.toml"];
+    args.extend(size);
+    let out = ashlight(dir.path(), &args);
+    assert_success(&out, "render m.obj");
+    assert!(text(&out.stdout).contains("wrote the scene made for m.obj to saved/s.toml"), "{}", text(&out.stdout));
+    let saved = std::fs::read_to_string(dir.path().join("saved/s.toml")).expect("the saved scene");
+    assert!(saved.contains("model = \"../m.obj\""), "the model is named relative to the scene:\n{saved}");
+    assert!(text(&out.stderr).contains("`illum` (line 7)"), "unused MTL keys are reported: {}", text(&out.stderr));
+
+    let mut args = vec!["--validate", "render", "saved/s.toml", "-o", "saved.png"];
+    args.extend(size);
+    assert_success(&ashlight(dir.path(), &args), "render saved/s.toml");
+    let (direct, again) = (pixels(&dir.path().join("direct.png")), pixels(&dir.path().join("saved.png")));
+    assert!(direct == again, "the saved scene renders differently");
+
+    let red = direct.pixels().filter(|p| p[0] > 3 * p[1].max(p[2]).max(8)).count();
+    let blue = direct.pixels().filter(|p| p[2] > 3 * p[0].max(p[1]).max(8)).count();
+    assert!(red > 100 && blue > 100, "both materials are seen: {red} red and {blue} blue pixels");
+    let left_red = direct.enumerate_pixels().filter(|(x, _, p)| *x < 32 && p[0] > 3 * p[2].max(8)).count();
+    assert!(left_red * 2 > red, "red is on the left ({left_red} of {red})");
+}
+
+// If this fails, `--no-ground` leaves the ground in (or takes the model out), or the scene made
+// for a model cannot be planned, profiled or rendered by the reference.
+#[test]
+fn no_ground_plan_profile_and_reference_take_a_model() {
+    let dir = model_dir(MTL);
+    let out = ashlight(dir.path(), &["plan", "m.obj", "--no-ground", "--save-scene", "bare.toml"]);
+    assert_success(&out, "plan m.obj --no-ground");
+    let bare = std::fs::read_to_string(dir.path().join("bare.toml")).expect("the saved scene");
+    assert!(!bare.contains("primitive = \"plane\"") && bare.contains("model = \"m.obj\""), "{bare}");
+    assert!(text(&out.stdout).contains("opaque draws:        [1, 0]"), "two parts, no ground:\n{}", text(&out.stdout));
+    let out = ashlight(dir.path(), &["plan", "m.obj"]);
+    assert_success(&out, "plan m.obj");
+    assert!(text(&out.stdout).contains("opaque draws:        ["), "{}", text(&out.stdout));
+    assert!(!text(&out.stdout).contains("opaque draws:        [1, 0]"), "the ground is drawn:\n{}", text(&out.stdout));
+
+    let profile = ["profile", "m.obj", "--frames", "3", "--warmup", "1", "--width", "32", "--height", "32"];
+    let out = ashlight(dir.path(), &profile);
+    assert_success(&out, "profile m.obj");
+    assert!(text(&out.stdout).contains("| pass | median ms | p95 ms |"), "{}", text(&out.stdout));
+    let reference = ["reference", "m.obj", "-o", "r.exr", "--width", "16", "--height", "16", "--spp", "1"];
+    assert_success(&ashlight(dir.path(), &reference), "reference m.obj");
+    assert!(dir.path().join("r.exr").is_file());
+}
+
+// If this fails, the model options are accepted where they mean nothing, or a bad `--save-scene`
+// folder is found only after the render (or not at all).
+#[test]
+fn model_options_need_a_model() {
+    let dir = model_dir(MTL);
+    std::fs::write(dir.path().join("scene.toml"), "[[objects]]\nprimitive = \"cube\"\n").expect("a scene");
+    for args in [
+        &["render", "scene.toml", "-o", "x.png", "--save-scene", "s.toml"][..],
+        &["render", "-o", "x.png", "--no-ground"][..],
+    ] {
+        let out = ashlight(dir.path(), args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        assert!(text(&out.stderr).contains("apply to a model"), "{}", text(&out.stderr));
+    }
+    let out = ashlight(dir.path(), &["render", "m.obj", "-o", "x.png", "--save-scene", "no/such/s.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("the folder `no/such` does not exist"), "{}", text(&out.stderr));
+    assert!(!dir.path().join("x.png").exists(), "nothing is rendered");
+}
+
+// If this fails, a model whose library is missing does not render (it must, in the default
+// material, with a warning naming the library's resolved path), or a malformed MTL line is not
+// an error at the MTL file's line and column.
+#[test]
+fn a_missing_library_warns_and_a_malformed_one_fails_with_its_place() {
+    let dir = model_dir(MTL);
+    std::fs::remove_file(dir.path().join("colours.mtl")).expect("the library is removed");
+    let out = ashlight(dir.path(), &["render", "m.obj", "-o", "x.png", "--width", "32", "--height", "32"]);
+    assert_success(&out, "render with a missing library");
+    // The working folder as the process sees it (symlinks resolved), where the library was.
+    let library = dir.path().canonicalize().expect("the folder").join("colours.mtl");
+    let stderr = text(&out.stderr);
+    let expected = format!("m.obj:1:8: field `mtllib`: cannot read material library `{}`", library.display());
+    assert!(stderr.contains(&expected), "{stderr}");
+    assert!(stderr.contains("no material `red` (no material library of this model could be read)"), "{stderr}");
+
+    let dir = model_dir("newmtl red\nKd 0.9 0.05\n");
+    let out = ashlight(dir.path(), &["render", "m.obj", "-o", "x.png", "--width", "32", "--height", "32"]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("colours.mtl:2:1: field `Kd`: expected 3 numbers r g b"), "{stderr}");
+    assert!(!stderr.contains("panicked") && !dir.path().join("x.png").exists(), "{stderr}");
 }

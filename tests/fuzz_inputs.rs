@@ -1,6 +1,7 @@
 //! In-tree fuzzing of everything a user's file reaches (S23), with proptest (cargo-fuzz needs a
-//! nightly compiler): the scene parser and loader, the OBJ loader and the texture decoder, fed
-//! mutations of real inputs and random input built from each format's vocabulary.
+//! nightly compiler): the scene parser and loader, the OBJ loader, the MTL parser (alone and
+//! through a scene whose model uses the library) and the texture decoder, fed mutations of real
+//! inputs and random input built from each format's vocabulary.
 //!
 //! Every case runs on its own thread (8 MiB of stack, as a main thread has) under a time limit,
 //! and a counting global allocator records the largest single allocation it makes. A case fails
@@ -15,8 +16,8 @@
 //! and printed, so a failure can be replayed. docs/RELIABILITY.md records the long runs and what
 //! they found; each finding is kept below as a named regression test with its input inline.
 //!
-//! The OBJ targets read ../shared/testdata/obj (env ASHLIGHT_TESTDATA) and skip with a message
-//! when it is absent.
+//! The OBJ targets read ../shared/testdata/obj, the MTL mutations ../shared/testdata/mtl (env
+//! ASHLIGHT_TESTDATA), and skip with a message when it is absent.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -29,10 +30,13 @@ use std::time::{Duration, Instant};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 
-use ashlight::scene::description::{FileSource, load_scene_str, normalise_path, parse_scene_str};
+use ashlight::scene::description::{
+    FileSource, load_scene_str, load_scene_str_reporting, normalise_path, parse_scene_str,
+};
+use ashlight::scene::mesh::mtl::{MAX_MTL_SHININESS, MtlLibrary, parse_mtl};
 use ashlight::scene::mesh::{Mesh, parse_obj};
 use ashlight::scene::texture::{MAX_TEXTURE_SIZE, decode_texture, mip_level_count, mip_size};
-use ashlight::scene::{ColourSource, InputError, LightKind, Scene};
+use ashlight::scene::{ColourSource, InputError, LightKind, Scene, Warnings};
 
 // ---------------------------------------------------------------------------------------------
 // Harness: allocation tracking, time limits, case counts, seeds
@@ -369,6 +373,7 @@ const SUBSTITUTES: &[&str] = &[
     "{}",
     "{ a = 1 }",
     "{ slope = 1 }",
+    "{ red = \"glass\" }",
     "true",
     "false",
     "1979-05-27T07:32:00Z",
@@ -463,6 +468,7 @@ const KEYS: &[&str] = &[
     "rotation_deg",
     "scale",
     "material",
+    "materials",
     "shading",
     "background",
     "markers",
@@ -919,20 +925,24 @@ fn check_obj(name: &str, bytes: Vec<u8>) -> Result<bool, TestCaseError> {
     })?;
     match result {
         Ok(mesh) => check_mesh(&mesh).map(|()| true),
-        Err(e) => {
-            let shown = e.to_string();
-            require(e.file == path && shown.starts_with(&path.display().to_string()), || {
-                format!("error names another file: {shown}")
-            })?;
-            if let (Some(line), Some(column)) = (e.line, e.column) {
-                let lines = bytes.split(|&b| b == b'\n').count();
-                require(line >= 1 && line <= lines && column >= 1, || {
-                    format!("place {line}:{column} outside the file ({lines} lines): {shown}")
-                })?;
-            }
-            Ok(false)
-        }
+        Err(e) => check_file_error(&e, &path, &bytes).map(|()| false),
     }
+}
+
+/// What an error in a text file (OBJ, MTL) must look like: it names `path` first, and its line
+/// and column, where it has them, lie inside `bytes`.
+fn check_file_error(e: &InputError, path: &Path, bytes: &[u8]) -> Result<(), TestCaseError> {
+    let shown = e.to_string();
+    require(e.file == path && shown.starts_with(&path.display().to_string()), || {
+        format!("error names another file: {shown}")
+    })?;
+    if let (Some(line), Some(column)) = (e.line, e.column) {
+        let lines = bytes.split(|&b| b == b'\n').count();
+        require(line >= 1 && line <= lines && column >= 1, || {
+            format!("place {line}:{column} outside the file ({lines} lines): {shown}")
+        })?;
+    }
+    Ok(())
 }
 
 #[test]
@@ -1040,6 +1050,171 @@ fn fuzz_obj_line_soup() {
             text.push_str(&soup.join("\n"));
         }
         check_obj("soup.obj", text.into_bytes())
+    });
+}
+
+// ---------------------------------------------------------------------------------------------
+// (b2) MTL libraries
+
+/// Seeds for MTL mutation: the corpus's libraries, and one with every form ashlight reads,
+/// reports or refuses (names with spaces, grey and spectral colours, `d -halo`, `Tr`, texture
+/// options, unused and unknown keys).
+fn mtl_seeds(dir: Option<&Path>) -> Vec<(String, Vec<u8>)> {
+    let every = "# every form\nnewmtl white\nKa 0 0 0\nKd 1 1 1\nKs 0.5\nNs 32\nd 1\nillum 2\n\n\
+                 newmtl red\nKd 0.9 0.1 0.1\nKs spectral red.rfl 1\nTr 0.25\nd -halo 0.5\nNi 1.5\nfoo bar\n\
+                 newmtl a b\nmap_Kd -s 1 1 1 -o 0 0 -clamp on tex.png\nmap_Ks spec map.png\nmap_Bump -bm 1 n.png\n\
+                 newmtl room\nmap_Kd viking_room.png\n";
+    let mut seeds = vec![("every-form.mtl".to_owned(), every.as_bytes().to_vec())];
+    for name in ["cornell-box/cornell_box.mtl", "viking-room/viking_room.mtl"] {
+        if let Some(bytes) = dir.and_then(|d| std::fs::read(d.join(name)).ok()) {
+            seeds.push((name.to_owned(), bytes));
+        }
+    }
+    seeds
+}
+
+const MTL_SUBSTITUTES: &[&str] = &[
+    "nan",
+    "-nan",
+    "inf",
+    "-inf",
+    "1e39",
+    "-1e39",
+    "3.4e38",
+    "-0",
+    "0",
+    "1",
+    "-1",
+    "0.5",
+    "1.5",
+    "1000",
+    "1001",
+    "-5",
+    "1e-45",
+    "x",
+    "",
+    "1,5",
+    "0x10",
+    "-s",
+    "-o",
+    "-t",
+    "-mm",
+    "-clamp",
+    "-blendu",
+    "-zoom",
+    "on",
+    "-halo",
+    "spectral",
+    "xyz",
+    "newmtl",
+    "Kd",
+    "map_Kd",
+    "Tr",
+    "d",
+    "mtllib",
+    "#",
+    "\\",
+    "../../up.png",
+    "/abs/x.png",
+    "a b.png",
+    "tex.png",
+    "white",
+    "room",
+];
+
+/// Library invariants every consumer relies on: colours finite and ≥ 0, shininess and alpha in
+/// their clamped ranges, names and texture paths non-empty, names unique.
+fn check_library(lib: &MtlLibrary) -> Result<(), TestCaseError> {
+    let mut names = std::collections::HashSet::new();
+    for m in lib.materials() {
+        let colour_ok = |c: Option<glam::Vec3>| c.is_none_or(|c| c.is_finite() && c.min_element() >= 0.0);
+        let ok = !m.name.trim().is_empty()
+            && names.insert(m.name.clone())
+            && lib.get(&m.name) == Some(m)
+            && colour_ok(m.diffuse)
+            && colour_ok(m.specular)
+            && m.shininess.is_none_or(|s| (0.0..=MAX_MTL_SHININESS).contains(&s))
+            && m.alpha.is_none_or(|a| (0.0..=1.0).contains(&a))
+            && [&m.diffuse_map, &m.specular_map].iter().all(|t| t.as_ref().is_none_or(|t| !t.path.is_empty()));
+        require(ok, || format!("bad material {m:?}"))?;
+    }
+    Ok(())
+}
+
+/// A model whose faces use the seeds' material names, so a fuzzed library is also loaded
+/// through a scene: converted materials, textures resolved beside the library.
+const MTL_MODEL: &str = "mtllib fuzz.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n\
+                         f 1 2 3\nusemtl white\nf 1/1 2/2 3/3\nusemtl red\nf 1 3 4\nusemtl a b\nf 1/1 2/2 4/3\n\
+                         usemtl room\nf 2 3 4\n";
+
+/// Parses `bytes` as the MTL library `name`, then loads a scene whose model uses it; checks the
+/// error (the library's, at a place inside it) or the library and the scene.
+fn check_mtl(name: &str, bytes: Vec<u8>) -> Result<bool, TestCaseError> {
+    let path = PathBuf::from(format!("{ROOT}/models/fuzz.mtl"));
+    let mut files = MemFiles::new();
+    let texture = files.0.get(&PathBuf::from(format!("{ROOT}/assets/textures/specular_mask.png"))).cloned();
+    files.0.insert(PathBuf::from(format!("{ROOT}/models/m.obj")), MTL_MODEL.as_bytes().to_vec());
+    files.0.insert(path.clone(), bytes.clone());
+    for t in ["tex.png", "viking_room.png"] {
+        files.0.insert(PathBuf::from(format!("{ROOT}/models/{t}")), texture.clone().unwrap_or_default());
+    }
+    let (parsed, loaded) = guarded("MTL", {
+        let (path, bytes) = (path.clone(), bytes.clone());
+        move || {
+            let parsed = parse_mtl(&bytes, &path, &mut Warnings::new());
+            let scene = "[[objects]]\nmodel = \"models/m.obj\"\n";
+            let loaded = load_scene_str_reporting(scene, Path::new(&format!("{ROOT}/s.toml")), &files);
+            (parsed, loaded.map(|(scene, _)| scene))
+        }
+    })?;
+    match (&parsed, &loaded) {
+        (Ok(lib), Ok(scene)) => {
+            check_library(lib)?;
+            check_scene(scene)?;
+            Ok(true)
+        }
+        (Err(e), Err(same)) => {
+            require(e == same, || format!("{name}: the scene's error is not the library's: {same} / {e}"))?;
+            check_file_error(e, &path, &bytes).map(|()| false)
+        }
+        _ => Err(TestCaseError::fail(format!("{name}: parsing and loading disagree: {parsed:?} / {loaded:?}"))),
+    }
+}
+
+#[test]
+fn fuzz_mtl_mutations() {
+    // Failing means an edit of a real or every-form library makes the MTL parser (or the scene
+    // loader using it) panic, hang, accept a value outside its range, or report an error
+    // without the library's own line and column.
+    let corpus = ashlight::testing::corpus("mtl");
+    let seeds = mtl_seeds(corpus.as_deref());
+    let strategy = (0..seeds.len(), prop::collection::vec(edit(), 1..6));
+    fuzz("MTL mutations", 8000, strategy, |(seed, edits)| {
+        let (name, bytes) = &seeds[seed];
+        check_mtl(name, apply(bytes, &edits, MTL_SUBSTITUTES))
+    });
+}
+
+/// An MTL statement from the format's vocabulary (and some that are not), with hostile values.
+fn mtl_line() -> impl Strategy<Value = String> {
+    const KEYS: &[&str] = &[
+        "newmtl", "Kd", "Ks", "Ka", "Ns", "d", "Tr", "map_Kd", "map_Ks", "map_kd", "illum", "Ni", "Ke", "map_Bump",
+        "map_d", "bump", "foo", "mtllib",
+    ];
+    let value = prop_oneof![
+        3 => obj_number(),
+        2 => prop::sample::select(MTL_SUBSTITUTES).prop_map(str::to_owned),
+    ];
+    (prop::sample::select(KEYS), prop::collection::vec(value, 0..6)).prop_map(|(k, v)| format!("{k} {}", v.join(" ")))
+}
+
+#[test]
+fn fuzz_mtl_line_soup() {
+    // Failing means random MTL statements make the parser or the scene loader panic, hang or
+    // break a library's invariants.
+    let line = prop_oneof![8 => mtl_line(), 1 => "[ -~]{0,20}"];
+    fuzz("MTL line soup", 10000, prop::collection::vec(line, 0..40), |lines| {
+        check_mtl("soup.mtl", lines.join("\n").into_bytes())
     });
 }
 

@@ -1,14 +1,19 @@
 //! The desktop viewer (S15): a winit window, the swapchain recreated on resize and out-of-date,
-//! minimise pauses rendering, frames in flight, camera control, a screenshot key and per-pass GPU
-//! times in the title. `--frames N` and `--resize-every K` drive it without a person (tests).
-//! Key M (or `--shadow-layer N`) shows the depth layers of the shadow-map array one at a time.
+//! minimise pauses rendering, frames in flight, camera control, a screenshot key, and the cost of
+//! the last finished frame in the title (CPU submission to fence, GPU per pass; `bench.rs`).
+//! `--frames N` is the benchmark mode (N frames back to back, optionally along `--camera-path`,
+//! then profile's table) and with `--resize-every K` drives it without a person (tests). Key M
+//! (or `--shadow-layer N`) shows the depth layers of the shadow-map array one at a time.
 
+pub mod bench;
 pub mod camera_control;
 
 use std::ffi::CStr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+use glam::Vec3;
 
 use anyhow::{Context, anyhow};
 use ash::vk;
@@ -24,11 +29,13 @@ use crate::render::Renderer;
 use crate::render::light_views::Projection;
 use crate::render::present::{LayerSource, Present};
 use crate::render::targets::{Consumer, Targets};
-use crate::scene::Scene;
-use crate::vk::frame::Frames;
+use crate::scene::{Camera, Scene};
+use crate::vk::frame::{Frames, PerFrame, Slot};
+use crate::vk::query::Timestamps;
 use crate::vk::render_pass::Framebuffer;
 use crate::vk::swapchain::{Acquire, Surface, Swapchain};
 use crate::vk::{Device, DeviceRequest, Instance, InstanceRequest};
+use bench::{BenchRecord, CameraPath, FrameCost, camera_on_path};
 use camera_control::{CameraControl, Motion};
 
 #[derive(Clone, Debug)]
@@ -47,6 +54,10 @@ pub struct ViewerOptions {
     pub continuous: bool,
     /// Start in the shadow-layer view, showing this depth layer of the shadow-map array (key M).
     pub shadow_layer: Option<u32>,
+    /// Move the camera along this path (over `max_frames` frames) instead of by input.
+    pub camera_path: Option<CameraPath>,
+    /// Write the last frame to this PNG on exit.
+    pub screenshot: Option<PathBuf>,
 }
 
 impl ViewerOptions {
@@ -63,6 +74,8 @@ pub struct ViewerStats {
     pub swapchain_recreations: u64,
     pub validation_errors: u32,
     pub validation_warnings: u32,
+    /// With `max_frames`: the benchmark's report (profile's table).
+    pub benchmark: Option<String>,
 }
 
 /// True where a window can be opened (an X11 or Wayland display is named in the environment).
@@ -70,6 +83,9 @@ pub fn display_available() -> bool {
     std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty())
         || std::env::var_os("WAYLAND_DISPLAY").is_some_and(|d| !d.is_empty())
 }
+
+/// Timestamps the viewer's own queries can hold per frame (the passes of one frame).
+const TIMESTAMPS_PER_FRAME: u32 = 64;
 
 /// Why the scene has no layer to show (the message of key M and of `--shadow-layer`).
 const NO_LAYERS: &str =
@@ -112,6 +128,9 @@ struct App {
 /// used goes, then the swapchain, the surface, the device and the window.
 struct State {
     frames: Frames,
+    /// The viewer's own timestamp queries per frame slot, read when that slot's fence has
+    /// signalled: at once when the viewer goes idle, or when the ring reuses the slot.
+    timings: PerFrame<Option<Timestamps>>,
     framebuffers: Vec<Framebuffer>,
     present: Present,
     targets: Targets,
@@ -126,7 +145,16 @@ struct State {
     last_cursor: Option<(f64, f64)>,
     last_frame: Instant,
     title_timer: Instant,
-    frame_ms: Vec<f32>,
+    /// Frames submitted whose fence has not been seen yet: their slot and when they were submitted.
+    pending: Vec<(Slot, Instant)>,
+    /// The cost of the last finished frame: the title's figure.
+    last_cost: Option<FrameCost>,
+    /// With `--frames`: what the benchmark measured so far.
+    bench: Option<BenchRecord>,
+    /// The scene box's centre, which camera paths go round.
+    centre: Vec3,
+    /// The camera of the last frame rendered (what `--screenshot` renders again).
+    last_camera: Camera,
     needs_recreate: bool,
     /// Something changed since the last frame (input, camera, settings): render one more.
     dirty: bool,
@@ -171,9 +199,12 @@ impl App {
             .map(|v| Framebuffer::new(&device, &present.pass, &[v.raw], swapchain.extent))
             .collect::<crate::vk::Result<Vec<_>>>()?;
         let frames = Frames::new(&device)?;
+        let timings = PerFrame::new(|_| Timestamps::new(&device, TIMESTAMPS_PER_FRAME))?;
+        let centre = crate::render::bounds::SceneBounds::new(&self.scene).scene_box().centre();
         log::info!("viewer: {}×{}, {} samples", swapchain.extent.width, swapchain.extent.height, renderer.samples());
         Ok(State {
             frames,
+            timings,
             framebuffers,
             present,
             targets,
@@ -188,7 +219,11 @@ impl App {
             last_cursor: None,
             last_frame: Instant::now(),
             title_timer: Instant::now(),
-            frame_ms: Vec::new(),
+            pending: Vec::new(),
+            last_cost: None,
+            bench: self.options.max_frames.map(|_| BenchRecord::default()),
+            centre,
+            last_camera: self.scene.camera,
             needs_recreate: false,
             dirty: true,
             screenshot_count: 0,
@@ -228,8 +263,15 @@ impl State {
         Ok(true)
     }
 
-    /// Render and present one frame. Ok(false): nothing was presented (minimised, or recreated).
-    fn draw(&mut self, scene: &Scene, stats: &mut ViewerStats) -> anyhow::Result<bool> {
+    /// Render and present one frame (frame `frame` of a `--frames` run). Ok(false): nothing was
+    /// presented (minimised, or recreated).
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        options: &ViewerOptions,
+        frame: u64,
+        stats: &mut ViewerStats,
+    ) -> anyhow::Result<bool> {
         let size = self.window.inner_size();
         if size.width == 0 || size.height == 0 {
             // Minimised: render nothing until the window has pixels again.
@@ -250,12 +292,29 @@ impl State {
         let k = self.motion_keys;
         let axis = |pos: bool, neg: bool| f32::from(u8::from(pos)) - f32::from(u8::from(neg));
         self.control.update(Motion { forward: axis(k[0], k[1]), right: axis(k[3], k[2]), up: axis(k[5], k[4]) }, dt);
+        let mut camera = match (options.camera_path, options.max_frames) {
+            (Some(path), Some(frames)) => camera_on_path(path, &scene.camera, self.centre, frame, frames),
+            _ => self.control.camera,
+        };
+        camera.fov_y_deg = scene.camera.fov_y_deg;
+        if !self.render_frame(scene, &camera)? {
+            return Ok(false);
+        }
+        self.last_camera = camera;
+        if let Some(bench) = &mut self.bench {
+            bench.presented(Instant::now());
+        }
+        self.update_title(false);
+        Ok(true)
+    }
 
+    /// Record, submit and present one frame seen by `camera`. Ok(false): the swapchain must be
+    /// recreated first.
+    fn render_frame(&mut self, scene: &Scene, camera: &Camera) -> anyhow::Result<bool> {
         let frame = self.frames.begin()?;
-        let slot = frame.slot;
-        let cmd = frame.cmd;
-        let image_available = frame.image_available;
-        let pass_times = std::mem::take(&mut frame.last_times);
+        let (slot, cmd, image_available) = (frame.slot, frame.cmd, frame.image_available);
+        // `begin` waited for this slot's fence: the frame it last carried is finished.
+        self.settle(slot)?;
         let index = match self.swapchain.acquire(image_available)? {
             Acquire::Image(i) => i,
             Acquire::Recreate => {
@@ -264,53 +323,85 @@ impl State {
                 return Ok(false);
             }
         };
-        let frame = self.frames.current();
-        let mut camera = self.control.camera;
-        camera.fov_y_deg = scene.camera.fov_y_deg;
+        let timings = &mut self.timings[slot];
+        if let Some(ts) = timings.as_mut() {
+            ts.begin(cmd);
+        }
         // The scene is still rendered in the layer view: its frame renders the shadow layers.
         // SAFETY: `frames.begin()` put `cmd` in the recording state; it is submitted below.
         let rec = unsafe { crate::vk::Recorder::new(&self.device, cmd) };
-        self.renderer.record(rec, slot, &self.targets, scene, &camera, frame.timestamps.as_mut())?;
+        self.renderer.record(rec, slot, &self.targets, scene, camera, timings.as_mut())?;
         let framebuffer = &self.framebuffers[index as usize];
         match self.shadow_layer.and_then(|l| layer_source(&self.renderer, l)) {
             Some(source) => self.present.record_layer(rec, slot, &source, framebuffer)?,
             None => self.present.record(rec, slot, self.targets.resolved.1.raw, framebuffer),
         }
-        if let Some(ts) = frame.timestamps.as_mut() {
+        if let Some(ts) = timings.as_mut() {
             ts.mark(cmd, "present");
         }
         let render_finished = self.swapchain.render_finished[index as usize];
+        self.pending.push((slot, Instant::now()));
         self.frames
             .submit(Some((image_available, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)), Some(render_finished))?;
         if self.swapchain.present(index)? {
             self.needs_recreate = true;
         }
-
-        self.frame_ms.push(dt * 1000.0);
-        if (self.title_stale || self.title_timer.elapsed() > Duration::from_millis(500)) && !self.frame_ms.is_empty() {
-            let avg = self.frame_ms.iter().sum::<f32>() / self.frame_ms.len() as f32;
-            let gpu: Vec<String> = pass_times.iter().map(|p| format!("{} {:.2}", p.name, p.ms)).collect();
-            let view = match self.shadow_layer {
-                Some(layer) => {
-                    let stale = if self.renderer.shadow_layer_current(layer) {
-                        ""
-                    } else {
-                        " (out of date: its light is outside this view, so its layers are not rendered)"
-                    };
-                    format!("{}{stale} | ", self.layer_label(layer))
-                }
-                None => String::new(),
-            };
-            self.window.set_title(&format!(
-                "ashlight: {view}{avg:.2} ms/frame ({:.0} fps) | GPU ms: {}",
-                1000.0 / avg.max(1e-3),
-                gpu.join(", ")
-            ));
-            self.frame_ms.clear();
-            self.title_timer = Instant::now();
-            self.title_stale = false;
-        }
         Ok(true)
+    }
+
+    /// The frame `slot` last carried has finished (its fence was waited for): its cost is the
+    /// title's figure and, in a benchmark, one more sample.
+    fn settle(&mut self, slot: Slot) -> anyhow::Result<()> {
+        let Some(at) = self.pending.iter().position(|(s, _)| *s == slot) else { return Ok(()) };
+        let (_, submitted) = self.pending.remove(at);
+        let passes = match &self.timings[slot] {
+            Some(ts) => ts.read()?,
+            None => Vec::new(),
+        };
+        let cost = FrameCost::new(submitted, passes);
+        if let Some(bench) = &mut self.bench {
+            bench.add(&cost);
+        }
+        self.last_cost = Some(cost);
+        Ok(())
+    }
+
+    /// Wait for every frame in flight and take their costs: when the viewer goes idle (so the
+    /// title shows the last frame, not one two frames back) and before a benchmark reports.
+    fn settle_all(&mut self) -> anyhow::Result<()> {
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        self.frames.wait_all()?;
+        let slots: Vec<Slot> = self.pending.iter().map(|(s, _)| *s).collect();
+        for slot in slots {
+            self.settle(slot)?;
+        }
+        self.update_title(true);
+        Ok(())
+    }
+
+    /// The title: the view and the last finished frame's cost, at most twice a second unless
+    /// `now` (or the view changed).
+    fn update_title(&mut self, now: bool) {
+        if !(now || self.title_stale || self.title_timer.elapsed() > Duration::from_millis(500)) {
+            return;
+        }
+        let view = match self.shadow_layer {
+            Some(layer) => {
+                let stale = if self.renderer.shadow_layer_current(layer) {
+                    ""
+                } else {
+                    " (out of date: its light is outside this view, so its layers are not rendered)"
+                };
+                format!("{}{stale} | ", self.layer_label(layer))
+            }
+            None => String::new(),
+        };
+        let cost = self.last_cost.as_ref().map_or_else(|| "rendering the first frame".to_owned(), FrameCost::title);
+        self.window.set_title(&format!("ashlight: {view}{cost}"));
+        self.title_timer = Instant::now();
+        self.title_stale = false;
     }
 
     /// The layer view's name for `layer`: which light and face rendered it, and its depth range.
@@ -384,13 +475,17 @@ impl State {
         Ok(())
     }
 
-    /// Render the current view headless at the window's size and write a PNG next to the cwd.
-    fn screenshot(&mut self, scene: &Scene) -> anyhow::Result<PathBuf> {
-        self.screenshot_count += 1;
-        let path = PathBuf::from(format!("ashlight-screenshot-{}.png", self.screenshot_count));
+    /// Render the last frame's view again headless at the window's size and write it as a PNG:
+    /// to `path`, or numbered in the working folder. The shadow-layer view is not captured.
+    fn screenshot(&mut self, scene: &Scene, path: Option<&std::path::Path>) -> anyhow::Result<PathBuf> {
+        let path = match path {
+            Some(p) => p.to_path_buf(),
+            None => {
+                self.screenshot_count += 1;
+                PathBuf::from(format!("ashlight-screenshot-{}.png", self.screenshot_count))
+            }
+        };
         let extent = self.swapchain.extent;
-        let mut camera = self.control.camera;
-        camera.fov_y_deg = scene.camera.fov_y_deg;
         let mut headless = crate::render::headless::Headless::new(
             &self.device,
             scene,
@@ -398,9 +493,19 @@ impl State {
             extent.height,
             self.renderer.samples(),
         )?;
-        let image = headless.render(scene, &camera)?;
+        headless.renderer.debug_shadow_fractions = self.renderer.debug_shadow_fractions;
+        let image = headless.render(scene, &self.last_camera)?;
         crate::output::write_image(&path, image.width, image.height, &image.rgba)?;
         Ok(path)
+    }
+
+    /// The benchmark's report, after every frame in flight has finished.
+    fn benchmark_report(&mut self, options: &ViewerOptions) -> anyhow::Result<Option<String>> {
+        self.settle_all()?;
+        let Some(bench) = &self.bench else { return Ok(None) };
+        let device = format!("{} ({})", self.device.info.name, self.device.info.driver);
+        let extent = self.swapchain.extent;
+        Ok(Some(bench.report(&device, extent.width, extent.height, self.renderer.samples(), options.camera_path)))
     }
 }
 
@@ -468,7 +573,7 @@ impl App {
                 println!("shadow view: {:?}", state.renderer.debug_shadow_fractions);
             }
             KeyCode::KeyM => state.cycle_layer(),
-            KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene) {
+            KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene, None) {
                 Ok(path) => println!("screenshot written to {}", path.display()),
                 Err(e) => eprintln!("screenshot failed: {e:#}"),
             },
@@ -481,7 +586,7 @@ impl App {
         let Some(state) = self.state.as_mut() else {
             return;
         };
-        match state.draw(&self.scene, &mut self.stats) {
+        match state.draw(&self.scene, &self.options, self.stats.frames, &mut self.stats) {
             Ok(true) => {
                 self.stats.frames += 1;
                 state.dirty = false;
@@ -503,6 +608,14 @@ impl App {
             let _ = state.window.request_inner_size(size);
         }
         if self.options.max_frames.is_some_and(|max| frames >= max) {
+            if let Some(state) = self.state.as_mut() {
+                match state.benchmark_report(&self.options) {
+                    Ok(report) => self.stats.benchmark = report,
+                    Err(e) => {
+                        self.error.get_or_insert(e);
+                    }
+                }
+            }
             event_loop.exit();
         }
     }
@@ -577,16 +690,26 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         let continuous = self.options.continuous();
-        if let Some(state) = &self.state
-            && (continuous || state.motion_keys.iter().any(|&k| k) || state.needs_recreate || state.dirty)
-        {
+        let Some(state) = self.state.as_mut() else { return };
+        if continuous || state.motion_keys.iter().any(|&k| k) || state.needs_recreate || state.dirty {
             state.window.request_redraw();
+        } else if let Err(e) = state.settle_all() {
+            // Idle: waiting for the last frame costs nothing, and the title then shows its cost.
+            self.fail(event_loop, e);
         }
     }
 
     fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        if let (Some(state), Some(path)) = (self.state.as_mut(), self.options.screenshot.as_deref()) {
+            match state.screenshot(&self.scene, Some(path)) {
+                Ok(path) => println!("screenshot of the last frame written to {}", path.display()),
+                Err(e) => {
+                    self.error.get_or_insert(e.context(format!("--screenshot {}", path.display())));
+                }
+            }
+        }
         if let Some(state) = self.state.take() {
             // Counted after teardown, so messages about destruction are included.
             let instance = state.device.instance.clone();
