@@ -340,9 +340,11 @@ impl State {
             ts.mark(cmd, "present");
         }
         let render_finished = self.swapchain.render_finished[index as usize];
-        self.pending.push((slot, Instant::now()));
+        let submitted = Instant::now();
         self.frames
             .submit(Some((image_available, vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)), Some(render_finished))?;
+        // Only a submitted frame's queries are ever read.
+        self.pending.push((slot, submitted));
         if self.swapchain.present(index)? {
             self.needs_recreate = true;
         }

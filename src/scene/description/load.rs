@@ -361,7 +361,7 @@ impl Loader<'_> {
             Read::Skipped => return Vec::new(),
             Read::Failed(message) => message,
         };
-        let separate: Vec<Read> = if r.names.len() > 1 {
+        let separate: Vec<Read> = if r.names.len() > 1 || r.names.first() != Some(&r.text) {
             r.names.iter().map(|n| self.read_one(normalise_path(&folder.join(n)), obj, seen)).collect()
         } else {
             Vec::new()

@@ -340,7 +340,7 @@ impl<'a> MtlScan<'a> {
         let Some(&(off, _)) = args.get(i) else {
             return Err(at.err(kw_off, keyword, format!("`{keyword}` needs a texture file name")));
         };
-        let path = at.text.get(off..).unwrap_or_default().split('#').next().unwrap_or_default().trim();
+        let path = at.span(args.get(i..).unwrap_or_default());
         Ok(TextureRef { path: path.to_owned(), line: at.number, column: at.column(off) })
     }
 }

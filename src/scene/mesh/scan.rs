@@ -89,14 +89,23 @@ impl At<'_> {
         InputError::new(self.file, message).at(self.number, self.column(offset)).field(field)
     }
 
-    /// The rest of the line after the keyword at `kw_off`, up to a comment, trimmed: a name that
-    /// may hold spaces (`usemtl`, `mtllib`, `newmtl`, texture file names), and its byte offset.
+    /// The rest of the line after the keyword at `kw_off`, trimmed, and its byte offset: a
+    /// material name (`usemtl`, `newmtl`), which may hold spaces and `#` (3ds Max names its
+    /// materials `Material #25`), as tobj, tinyobjloader and Blender read it.
     pub(super) fn rest(&self, kw_off: usize, keyword: &str) -> (usize, &str) {
         let after = kw_off + keyword.len();
         let tail = self.text.get(after..).unwrap_or_default();
-        let tail = tail.split('#').next().unwrap_or_default();
         let trimmed = tail.trim_start();
         (after + tail.len() - trimmed.len(), trimmed.trim_end())
+    }
+
+    /// The text from the first to the end of the last of `args` (tokens of this line, which stop
+    /// at a comment): a file name that may hold spaces (`mtllib`, texture maps).
+    pub(super) fn span(&self, args: &[(usize, &str)]) -> &str {
+        match (args.first(), args.last()) {
+            (Some(&(start, _)), Some(&(last, token))) => self.text.get(start..last + token.len()).unwrap_or_default(),
+            _ => "",
+        }
     }
 }
 
@@ -250,7 +259,7 @@ pub(super) fn scan(text: &str, file: &Path, limits: Limits) -> Result<Scan, Inpu
             "f" | "fo" => scanner.face(&at, kw_off, args)?,
             "s" => scanner.smoothing_group(&at, kw_off, args)?,
             "o" | "g" => scanner.name(line, kw_off, keyword),
-            "mtllib" => scanner.mtllib(&at, kw_off, args),
+            "mtllib" => scanner.mtllib(&at, args),
             "usemtl" => scanner.usemtl(&at, kw_off)?,
             // Free-form geometry, points and lines are not drawn. All of these are legal OBJ and
             // tolerated.
@@ -520,13 +529,12 @@ impl Scanner {
 
     /// `mtllib a.mtl [b.mtl ...]`, or one name with spaces: recorded for the loader, which reads
     /// the libraries relative to the OBJ file. Without a name there is nothing to read.
-    fn mtllib(&mut self, at: &At, kw_off: usize, args: &[(usize, &str)]) {
-        let (offset, text) = at.rest(kw_off, "mtllib");
-        if text.is_empty() {
+    fn mtllib(&mut self, at: &At, args: &[(usize, &str)]) {
+        let Some(&(offset, _)) = args.first() else {
             return;
-        }
+        };
         self.out.libraries.push(LibraryRef {
-            text: text.to_owned(),
+            text: at.span(args).to_owned(),
             names: args.iter().map(|(_, t)| (*t).to_owned()).collect(),
             line: at.number,
             column: at.column(offset),

@@ -458,11 +458,11 @@ fn model(text: &str) -> ObjModel {
 fn usemtl_groups_become_parts_in_order_of_first_use() {
     let text = "mtllib a.mtl b.mtl\nmtllib my lib.mtl # libraries\n\
                 v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\n\
-                f 1 2 3\nusemtl red paint\nf 1 3 4\nf 2 5 6\nusemtl white\nf 2 6 3\nusemtl red paint\nf 1 2 4\n\
+                f 1 2 3\nusemtl red paint\nf 1 3 4\nf 2 5 6\nusemtl Material #2\nf 2 6 3\nusemtl red paint\nf 1 2 4\n\
                 usemtl\nf 4 3 6\n";
     let m = model(text);
     let names: Vec<Option<&str>> = m.parts.iter().map(|p| p.material.as_ref().map(|u| u.name.as_str())).collect();
-    assert_eq!(names, [None, Some("red paint"), Some("white")]);
+    assert_eq!(names, [None, Some("red paint"), Some("Material #2")], "names keep spaces and `#`");
     let counts: Vec<usize> = m.parts.iter().map(|p| p.mesh.triangle_count()).collect();
     assert_eq!(counts, [2, 3, 1], "the bare `usemtl` goes back to no material");
     let red = m.parts[1].material.as_ref().expect("red");

@@ -50,6 +50,16 @@ fn keys_map_onto_s1_and_s9() {
     assert!(warnings[0].starts_with("lib/test.mtl:10:9: field `map_Kd`: texture options"), "{warnings:?}");
 }
 
+// If this fails, 3ds Max's material names (`Material #25`) are cut at the `#` and run together,
+// or a `#` inside a texture's file name is taken for a comment.
+#[test]
+fn names_keep_their_hash() {
+    let (lib, _) = ok("newmtl Material #25\nKd 1 0 0\nnewmtl Material #26\nKd 0 1 0\nmap_Kd tex#2.png # note\n");
+    assert_eq!(lib.get("Material #25").and_then(|m| m.diffuse), Some(Vec3::X));
+    let m26 = lib.get("Material #26").expect("a second material");
+    assert_eq!(m26.diffuse_map.as_ref().map(|t| t.path.as_str()), Some("tex#2.png"));
+}
+
 // If this fails, `Tr` is not read as 1 − d, or it overrides a `d` given in the same material
 // (before or after it): `d` must win, as in other loaders.
 #[test]
@@ -70,7 +80,7 @@ fn malformed_lines_are_located_errors() {
     check("newmtl a\nNs\n", 2, 1, "Ns", "found none");
     check("newmtl a\nNs inf\n", 2, 4, "Ns", "not a finite number");
     check("newmtl a\nd 0.5 0.5\n", 2, 7, "d", "expected one number");
-    check("newmtl   # no name\n", 1, 1, "newmtl", "needs a material name");
+    check("newmtl   \n", 1, 1, "newmtl", "needs a material name");
     check("newmtl a\nmap_Kd\n", 2, 1, "map_Kd", "needs a texture file name");
     check("newmtl a\nmap_Kd -s 1 1 1\n", 2, 1, "map_Kd", "needs a texture file name");
     check("newmtl a\nmap_Kd -zoom 2 t.png\n", 2, 8, "map_Kd", "unknown texture option `-zoom`");
