@@ -219,6 +219,25 @@ impl Loader<'_> {
         } else {
             defined.join("; ")
         };
+        // A library with a single material is what the model was made with, whatever its
+        // `usemtl` says (the Vulkan tutorial's viking room says `Texture1`, its MTL defines only
+        // `room`): that material, with a warning, rather than the default.
+        let only: Vec<String> =
+            libraries.iter().flat_map(|(_, lib)| lib.materials().iter().map(|m| m.name.clone())).collect();
+        if let [name] = &only[..]
+            && let Some(m) = self.model_material(model, name)?
+        {
+            self.warnings.push_once(
+                format!("usemtl\0{}\0{}", model.path.display(), used.name),
+                InputError::new(
+                    &model.path,
+                    format!("no material `{}` ({read}); its only material `{name}` is used", used.name),
+                )
+                .at(used.line, used.column)
+                .field("usemtl"),
+            );
+            return Ok((m, label));
+        }
         self.warnings.push_once(
             format!("usemtl\0{}\0{}", model.path.display(), used.name),
             InputError::new(

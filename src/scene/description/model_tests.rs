@@ -184,6 +184,20 @@ fn an_undefined_usemtl_is_a_warning_and_the_default_material() {
     );
 }
 
+// If this fails, a model whose library defines a single material, but whose `usemtl` names
+// another (the Vulkan tutorial's viking room: `usemtl Texture1`, only `room` defined), is drawn
+// in the default material instead of the one it was made with; the warning must say so.
+#[test]
+fn an_undefined_usemtl_takes_a_library_s_only_material() {
+    let one = "newmtl red\nKd 0.8 0.1 0.1\n";
+    let files = files()
+        .with("/data/scenes/m.obj", OBJ.replace("usemtl wood", "usemtl Texture1").as_bytes())
+        .with("/data/scenes/my lib.mtl", one.as_bytes());
+    let (scene, warnings) = load(MODEL, &files);
+    assert_eq!(scene.materials[scene.objects[2].material].name, "red", "{warnings:?}");
+    assert!(warnings.iter().any(|w| w.contains("its only material `red` is used")), "{warnings:?}");
+}
+
 // If this fails, a malformed MTL line does not fail the load with the MTL file's own line and
 // column (it would be silently dropped, or blamed on the scene).
 #[test]
