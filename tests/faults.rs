@@ -106,7 +106,7 @@ fn device_index_out_of_range_is_a_clear_error() {
 }
 
 // If this fails, a shadow array far over the device's memory (128 point lights × 6 layers at
-// 8192², 192 GiB) crashes, hangs or eats the machine's memory instead of failing at once with a
+// 8192², 192 GiB of depth and 128 GiB of min/max hierarchy) crashes, hangs or eats the machine's memory instead of failing at once with a
 // message naming the resolution, the size and the device's memory.
 #[test]
 fn shadow_array_over_device_memory_fails_cleanly() {
@@ -115,7 +115,7 @@ fn shadow_array_over_device_memory_fails_cleanly() {
     let stderr = assert_clean_failure(
         dir.path(),
         &out,
-        &["resolution 8192", "768 depth layer(s)", "196608 MiB", "MiB of device-local memory", "--shadow-resolution"],
+        &["resolution 8192", "768 depth layer(s)", "327680 MiB", "MiB of device-local memory", "--shadow-resolution"],
     );
     eprintln!("{stderr}");
     // Refused by the budget check before any shadow image was asked for: a refusal after trying

@@ -175,7 +175,9 @@ fn viking_room_is_textured_and_near_the_reference() {
     let m = compare(&image.rgba, &reference, side, side, None).expect("metrics");
     eprintln!("viking room: FLIP mean {:.5}, p99 {:.5}, RMSE {:.5}", m.flip_mean, m.flip_p99, m.rmse);
 
-    let (mut plain, _) = scene_beside(&dir, &VIKING.replace("materials = { Texture1 = \"room\" }", ""));
+    let (mut plain, _) = scene_beside(&dir, VIKING);
+    let default = plain.materials.iter().position(|m| m.name == "default").expect("a default material");
+    plain.objects.iter_mut().for_each(|o| o.material = default);
     plain.markers = false;
     let untextured = gpu.render(&plain, side, side, 4);
     let control = compare(&untextured.rgba, &reference, side, side, None).expect("metrics");
