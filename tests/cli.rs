@@ -222,6 +222,33 @@ fn debug_shadow_layer_zero_renders() {
     assert!(img.pixels().any(|p| p.0[0] != first), "the shadow layer is all one value");
 }
 
+#[test]
+fn debug_hierarchy_level_renders_both_halves() {
+    // Failing means `--debug-hierarchy` does not write the level of the layer's min/max chain
+    // it names (its side is the default 1024² layer's 512 >> level, farthest | nearest side by
+    // side), or writes a blank one (the chain was not built with the layer).
+    let dir = render_default("h2.png", 32, &["--debug-shadow", "0", "--debug-hierarchy", "2"]);
+    let img = image::open(dir.path().join("h2.png")).expect("the PNG decodes").to_luma8();
+    assert_eq!(img.dimensions(), (256, 128));
+    let first = img.get_pixel(0, 0).0[0];
+    assert!(img.pixels().any(|p| p.0[0] != first), "the hierarchy level is all one value");
+    // The nearest depth of a block is never farther than its farthest: right ≥ left everywhere.
+    let darker = (0..128)
+        .flat_map(|y| (0..128).map(move |x| (x, y)))
+        .filter(|&(x, y)| img.get_pixel(x + 128, y).0[0] < img.get_pixel(x, y).0[0]);
+    assert_eq!(darker.count(), 0, "a block's nearest depth reads farther than its farthest");
+}
+
+#[test]
+fn debug_hierarchy_level_out_of_range_is_a_clear_error() {
+    // Failing means a level past the chain panics, reads out of bounds or writes a file.
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let args =
+        ["render", "-o", "h.png", "--width", "32", "--height", "32", "--debug-shadow", "0", "--debug-hierarchy", "10"];
+    let out = ashlight(dir.path(), &args);
+    assert_clean_failure(dir.path(), &out, "h.png", &["--debug-hierarchy 10", "levels 0 to 9"]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad scene files (S23)
 

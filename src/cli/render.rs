@@ -23,6 +23,10 @@ pub(super) struct RenderArgs {
     /// Write depth layer N of the shadow-map array instead of the image (white = near the light).
     #[arg(long, value_name = "LAYER")]
     debug_shadow: Option<u32>,
+    /// With --debug-shadow: write level LEVEL of that layer's min/max hierarchy instead, the
+    /// farthest stored depth of each block on the left, the nearest on the right (white = near).
+    #[arg(long, value_name = "LEVEL", requires = "debug_shadow")]
+    debug_hierarchy: Option<u32>,
     /// Write light LIGHT's shadow visibility instead of the image: s̃ in red, s̃_t in green,
     /// inside the shadow frustum in blue; one sample per pixel, no markers (for `compare --shadow`).
     #[arg(long, value_name = "LIGHT", conflicts_with = "debug_shadow")]
@@ -42,6 +46,7 @@ impl RenderArgs {
             output,
             size,
             debug_shadow: None,
+            debug_hierarchy: None,
             visibility: None,
             shadows: ShadowArgs::default(),
             skips: SkipArgs::default(),
@@ -74,7 +79,10 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     headless.renderer.set_skips(args.skips.skips())?;
     let image = headless.render(&scene, &scene.camera)?;
     if let Some(layer) = args.debug_shadow {
-        return write_shadow_layer(&mut headless, layer, output, &device);
+        return match args.debug_hierarchy {
+            Some(level) => write_hierarchy_level(&mut headless, layer, level, output, &device),
+            None => write_shadow_layer(&mut headless, layer, output, &device),
+        };
     }
     let bad = image.non_finite_count();
     if bad > 0 {
@@ -90,6 +98,47 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         image.height,
         device.info.name,
         scene.source
+    );
+    Ok(())
+}
+
+/// `--debug-shadow LAYER --debug-hierarchy LEVEL`: level LEVEL of the layer's min/max hierarchy
+/// (`render/shadow/hierarchy.rs`) mapped as the layer is, the farthest depth of each block on the
+/// left and the nearest on the right: where the two halves agree a filter there takes no tap.
+fn write_hierarchy_level(
+    headless: &mut Headless,
+    layer: u32,
+    level: u32,
+    output: &Path,
+    device: &crate::vk::Device,
+) -> anyhow::Result<()> {
+    let Some(plan) = headless.renderer.shadow_plan() else { bail!("--debug-hierarchy: the scene has no shadow layer") };
+    let (layers, resolution) = (plan.depth_layers(), plan.resolution);
+    if layer >= layers {
+        bail!("--debug-shadow {layer}: the scene has {layers} shadow layer(s) (`ashlight plan` lists them)");
+    }
+    let (_, levels) = crate::render::shadow::hierarchy::levels(resolution);
+    if level >= levels {
+        bail!("--debug-hierarchy {level}: the hierarchy of {resolution}² layers has levels 0 to {}", levels - 1);
+    }
+    let Some((side, range)) = headless.renderer.read_shadow_hierarchy(layer, level)? else {
+        bail!("--debug-hierarchy: the scene has no shadow layer");
+    };
+    let plan = headless.renderer.shadow_plan().map(|p| {
+        (
+            p.layer_as_distance(layer, &range.iter().map(|r| r[0]).collect::<Vec<_>>()),
+            p.layer_as_distance(layer, &range.iter().map(|r| r[1]).collect::<Vec<_>>()),
+        )
+    });
+    let (farthest, nearest) = plan.unwrap_or_default();
+    let row = 4 * side as usize;
+    let rgba: Vec<f32> =
+        farthest.chunks(row).zip(nearest.chunks(row)).flat_map(|(f, n)| f.iter().chain(n).copied()).collect();
+    crate::output::write_image(output, 2 * side, side, &rgba)?;
+    check_validation(device)?;
+    println!(
+        "wrote level {level} of shadow layer {layer}'s hierarchy ({side}×{side}, farthest | nearest) to {}",
+        output.display()
     );
     Ok(())
 }
