@@ -84,6 +84,24 @@ fn point_light_matches_s1() {
     compare_plane("point_light", &scene);
 }
 
+// If this fails, a light's explicit `range` does not window its direct term as documented
+// ((1 − (d/r)⁴)², zero from r on) on the GPU: the disc inside 2.5 m is lit less towards its rim
+// and the plane beyond it has the ambient term only. A spot light's range too.
+#[test]
+fn explicit_range_windows_the_direct_term() {
+    let mut point = light(LightKind::Point { position: Vec3::new(0.5, 1.5, 0.5) });
+    point.range = Some(2.5);
+    compare_plane("range_point", &plane_scene(vec![point], ShadingModel::BlinnPhong));
+    let mut spot = light(LightKind::Spot {
+        position: Vec3::new(-1.0, 2.0, 0.0),
+        direction: Vec3::new(0.3, -1.0, 0.0).normalize(),
+        inner_deg: 25.0,
+        outer_deg: 40.0,
+    });
+    spot.range = Some(3.0);
+    compare_plane("range_spot", &plane_scene(vec![spot], ShadingModel::Phong));
+}
+
 #[test]
 fn point_light_phong_matches_s1() {
     let scene = plane_scene(vec![light(LightKind::Point { position: Vec3::new(-0.5, 1.5, 1.0) })], ShadingModel::Phong);

@@ -24,7 +24,7 @@ struct Light {
     float cos_outer;   // spot cone: cos of the outer and inner half-angles
     float cos_inner;
     float filter_size; // PCF kernel side, or Poisson radius in texels
-    float unused;
+    float windowed;    // 1: `range` is explicit and windows the direct term (range_window)
     uint kind;               // LIGHT_*
     uint first_shadow_view;  // index into shadow_views
     uint shadow_view_count;  // 0: unshadowed, 1: spot or directional, POINT_LIGHT_VIEWS: point

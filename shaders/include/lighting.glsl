@@ -47,6 +47,14 @@ LightColours light_colours(Light light, float a, vec3 b) {
     return c;
 }
 
+// An explicit range (the scene's `range` key) windows the direct term to zero there:
+// (1 − (d/r)⁴)², clamped (src/scene/light.rs `range_window`, which the reference uses too).
+float range_window(Light light, float d) {
+    float x = d / light.range;
+    float w = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+    return light.windowed != 0.0 ? w * w : 1.0;
+}
+
 LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn) {
     LightTerms t;
     // Ambient is neither attenuated nor limited by a spot cone (S1).
@@ -64,7 +72,7 @@ LightTerms shade_light(Light light, LightColours colours, vec3 p, vec3 n, vec3 v
         // A fragment exactly at the light: light arrives along the normal.
         l = d > 1e-12 ? to_light / d : n;
         float denominator = light.attenuation.x + (light.attenuation.y + light.attenuation.z * d) * d;
-        factor = 1.0 / max(denominator, 1e-12);
+        factor = range_window(light, d) / max(denominator, 1e-12);
         if (is_kind(light, LIGHT_SPOT)) {
             float c = dot(-l, light.direction.xyz);
             float t_cone = clamp((c - light.cos_outer) / max(light.cos_inner - light.cos_outer, 1e-7), 0.0, 1.0);

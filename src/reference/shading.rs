@@ -139,14 +139,16 @@ pub fn light_direction(light: &Light, position: DVec3, normal: DVec3) -> (DVec3,
     }
 }
 
-/// 1/(a + b·d + c·d²) in f64 (1 for directional lights), with the denominator kept positive.
+/// 1/(a + b·d + c·d²) in f64 (1 for directional lights), with the denominator kept positive,
+/// times the window of an explicit range (`range_window`).
 pub fn attenuation(light: &Light, d: f64) -> f64 {
     match light.kind {
         LightKind::Directional { .. } => 1.0,
         _ => {
             let [a, b, c] = light.attenuation.map(f64::from);
             let den = a + b * d + c * d * d;
-            if den.is_finite() { 1.0 / den.max(MIN_ATTENUATION_DENOMINATOR) } else { 0.0 }
+            let window = light.range.map_or(1.0, |r| crate::scene::light::range_window(d, f64::from(r)));
+            if den.is_finite() { window / den.max(MIN_ATTENUATION_DENOMINATOR) } else { 0.0 }
         }
     }
 }
@@ -342,6 +344,22 @@ mod tests {
 
     // If this fails, the reference's lights fall off with distance differently from S1's
     // 1/(a + b·d + c·d²), or a directional light is attenuated.
+    // If this fails, an explicit range does not window the direct term as documented: 1 at the
+    // light, (1 − (d/r)⁴)² between, exactly 0 from r on; and a light without one is unwindowed.
+    #[test]
+    fn an_explicit_range_windows_the_attenuation() {
+        let mut light = point_light(Vec3::ZERO);
+        let plain = attenuation(&light, 2.0);
+        light.range = Some(4.0);
+        assert_eq!(attenuation(&light, 0.0), 1.0);
+        let w = (1.0 - 0.5f64.powi(4)).powi(2);
+        assert!((attenuation(&light, 2.0) - plain * w).abs() < 1e-12);
+        assert_eq!(attenuation(&light, 4.0), 0.0);
+        assert_eq!(attenuation(&light, 9.0), 0.0);
+        assert!((crate::scene::light::range_window(0.8, 4.0) - (1.0 - 0.2f64.powi(4)).powi(2)).abs() < 1e-15);
+        assert_eq!(crate::render::light_views::light_range(&light), 4.0);
+    }
+
     #[test]
     fn attenuation_is_the_quadratic_of_s1() {
         let mut light = point_light(Vec3::ZERO);

@@ -125,7 +125,8 @@ pub struct GpuLight {
     pub cos_outer: f32,
     pub cos_inner: f32,
     pub filter_size: f32,
-    pub unused: f32,
+    /// 1: `range` is the light's explicit range and windows its direct term; 0: computed, no window.
+    pub windowed: f32,
     /// `LIGHT_*`.
     pub kind: u32,
     pub first_shadow_view: u32,
@@ -359,7 +360,7 @@ mod tests {
                     ("cos_outer", offset_of!(GpuLight, cos_outer)),
                     ("cos_inner", offset_of!(GpuLight, cos_inner)),
                     ("filter_size", offset_of!(GpuLight, filter_size)),
-                    ("unused", offset_of!(GpuLight, unused)),
+                    ("windowed", offset_of!(GpuLight, windowed)),
                     ("kind", offset_of!(GpuLight, kind)),
                     ("first_shadow_view", offset_of!(GpuLight, first_shadow_view)),
                     ("shadow_view_count", offset_of!(GpuLight, shadow_view_count)),

@@ -94,12 +94,16 @@ pub fn orthographic_reversed(half: f32, near: f32, far: f32) -> Mat4 {
     p
 }
 
-/// Distance at which the light's contribution falls below half an 8-bit step of its brightest
-/// channel (an upper bound on diffuse + specular for surface colours ≤ 1); infinite for
-/// directional lights and lights without distance falloff.
+/// The light's explicit `range`, or else the distance at which its contribution falls below half
+/// an 8-bit step of its brightest channel (an upper bound on diffuse + specular for surface
+/// colours ≤ 1); infinite for directional lights and lights without distance falloff.
 pub fn light_range(light: &Light) -> f32 {
     if matches!(light.kind, LightKind::Directional { .. }) {
         return f32::INFINITY;
+    }
+    // An explicit range windows the direct term to exactly zero there.
+    if let Some(r) = light.range {
+        return r;
     }
     let brightest = (light.diffuse * light.k_diffuse + light.specular * light.k_specular).max_element();
     let [a, b, c] = light.attenuation;
@@ -394,6 +398,7 @@ mod tests {
             k_diffuse: 1.25,
             k_specular: 2.375,
             attenuation: [1.0, 0.09, 0.032],
+            range: None,
             cast_shadows: true,
             marker: true,
             shadow: Default::default(),

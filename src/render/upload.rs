@@ -217,7 +217,7 @@ impl GpuLight {
             cos_outer,
             cos_inner,
             filter_size: shadow.filter_size,
-            unused: 0.0,
+            windowed: if light.range.is_some() { 1.0 } else { 0.0 },
             kind,
             first_shadow_view: shadow.first_view,
             shadow_view_count: shadow.view_count,

@@ -35,6 +35,10 @@ pub struct Light {
     pub k_specular: f32,
     /// a, b, c with a, b, c >= 0 and not all zero. Ignored for directional lights.
     pub attenuation: [f32; 3],
+    /// An explicit range (point and spot lights, > 0): the direct term is windowed smoothly to
+    /// zero there by `range_window`, and culling and the shadow view's far plane use it. `None`:
+    /// the computed range (`light_views::light_range`), with no window.
+    pub range: Option<f32>,
     pub cast_shadows: bool,
     /// Draw a small unlit marker in the light's colour (point and spot lights only, S14).
     pub marker: bool,
@@ -127,6 +131,17 @@ pub struct LightShadow {
     pub resolution_scale: f32,
 }
 
+/// The window an explicit range puts on the direct term at distance `d`: (1 − (d/r)⁴)², clamped
+/// to [0, 1] (the window of Karis's "Real Shading in Unreal Engine 4", 2013, without its 1/d²,
+/// which S1's attenuation already has). 1 at the light, 0 from `r` on, smooth at both ends; it
+/// dims the unwindowed term by 1 − w ≈ 2(d/r)⁴ near the light: 0.3 % at r/5, 12 % at r/2. Shared by
+/// the shader (`lighting.glsl`) and the reference.
+pub fn range_window(d: f64, range: f64) -> f64 {
+    let x = d / range;
+    let w = (1.0 - x * x * x * x).clamp(0.0, 1.0);
+    w * w
+}
+
 impl Light {
     /// A light of `kind` with S4's defaults (the seed's warm white (1.0, 0.9, 0.8) for every
     /// colour, strengths 0.125 / 1.25 / 2.375, attenuation (1, 0.09, 0.032)), no shadow and no
@@ -146,6 +161,7 @@ impl Light {
             k_diffuse,
             k_specular,
             attenuation: DEFAULT_ATTENUATION,
+            range: None,
             cast_shadows: false,
             marker: false,
             shadow: LightShadow::default(),
@@ -184,6 +200,7 @@ mod tests {
             k_diffuse: 1.0,
             k_specular: 1.0,
             attenuation: [1.0, 0.09, 0.032],
+            range: None,
             cast_shadows: false,
             marker: true,
             shadow: LightShadow::default(),

@@ -187,6 +187,10 @@ pub fn s1_through(
             let d = to.length();
             let [a, b, c] = light.attenuation.map(f64::from);
             let mut f = 1.0 / (a + b * d + c * d * d);
+            // An explicit range's window, as docs/SCENE.md states it: (1 − (d/r)⁴)², clamped.
+            if let Some(r) = light.range {
+                f *= (1.0 - (d / r as f64).powi(4)).clamp(0.0, 1.0).powi(2);
+            }
             if let LightKind::Spot { direction, inner_deg, outer_deg, .. } = light.kind {
                 let cos_t = (-to / d).dot(direction.as_dvec3());
                 let lo = (outer_deg as f64).to_radians().cos();

@@ -110,6 +110,7 @@ pub(super) struct RawLight {
     pub diffuse_strength: Option<Spanned<Num>>,
     pub specular_strength: Option<Spanned<Num>>,
     pub attenuation: Option<Spanned<Vector>>,
+    pub range: Option<Spanned<Num>>,
     pub inner_deg: Option<Spanned<Num>>,
     pub outer_deg: Option<Spanned<Num>>,
     pub cast_shadows: Option<bool>,

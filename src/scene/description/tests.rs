@@ -133,6 +133,21 @@ fn negative_attenuation_is_rejected() {
     }
 }
 
+/// An explicit range must be a positive distance, and only point and spot lights have one; a
+/// NaN or out-of-range number is refused as every number is. If this fails, a bad range reaches
+/// the shader as a division by zero, or a directional light silently ignores it.
+#[test]
+fn light_range_is_checked() {
+    for (value, fragment) in [("0", "> 0"), ("-2", "> 0"), ("nan", "finite"), ("1e39", "out of range")] {
+        let e = err(&format!("{POINT}range = {value}\n"));
+        check(&e, 4, 9, "lights[0].range", fragment);
+    }
+    let e = err("[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nrange = 5\n");
+    check(&e, 4, 9, "lights[0].range", "no range");
+    assert_eq!(parse(&format!("{POINT}range = 4.5\n")).expect("a valid range").lights[0].range, Some(4.5));
+    assert_eq!(parse(POINT).expect("no range").lights[0].range, None);
+}
+
 /// Negative strengths would subtract light.
 #[test]
 fn negative_strength_is_rejected() {

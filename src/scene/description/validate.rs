@@ -390,10 +390,27 @@ fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
         k_diffuse: non_negative(&l.diffuse_strength, kd)?,
         k_specular: non_negative(&l.specular_strength, ks)?,
         attenuation,
+        range: range(&l)?,
         cast_shadows: l.cast_shadows.unwrap_or(true),
         marker: l.marker.as_ref().map_or(l.kind != LightType::Directional, |m| *m.get_ref()),
         shadow: light_shadow(&l)?,
     })
+}
+
+/// The optional `range` of a point or spot light: where its direct term is windowed to zero.
+fn range(l: &RawLight) -> Result<Option<f32>, Fail> {
+    let Some(r) = &l.range else { return Ok(None) };
+    if l.kind == LightType::Directional {
+        return fail(r.span(), "directional lights have no range (they have no distance)");
+    }
+    let v = r.get_ref().0;
+    if v <= 0.0 {
+        return fail(
+            r.span(),
+            format!("range must be > 0 (the distance at which the light's direct term ends), found {v}"),
+        );
+    }
+    Ok(Some(v))
 }
 
 /// A directional light's direction; the keys only positioned lights take are refused.
