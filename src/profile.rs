@@ -94,8 +94,11 @@ pub struct ProfileReport {
     pub vertex_invocations: Vec<(&'static str, Vec<u64>)>,
     /// Pixels covered by opaque surfaces (fractional at MSAA edges), from one coverage frame.
     pub covered_pixels: f64,
-    /// CPU scopes (one per frame: wait for the slot, record, submit) and GPU scopes (one per pass).
+    /// CPU scopes (per frame: wait for the slot, plan, record, submit) and GPU scopes (one per pass).
     pub cpu_scopes: Vec<Scope>,
+    /// Per CPU phase of a frame (`CpuPhases`: wait, plan, record, submit), its time per measured
+    /// frame, ms.
+    pub cpu_phases: Vec<(&'static str, Vec<f64>)>,
     pub gpu_scopes: Vec<Scope>,
 }
 
@@ -137,6 +140,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
     let mut fragment_invocations: Vec<(&'static str, Vec<u64>)> = Vec::new();
     let mut vertex_invocations: Vec<(&'static str, Vec<u64>)> = Vec::new();
     let mut cpu_scopes = Vec::new();
+    let mut cpu_phases: Vec<(&'static str, Vec<f64>)> = Vec::new();
     // Per measured frame: when its submission ended on the CPU (µs), and its GPU pass times,
     // which arrive FRAMES_IN_FLIGHT frames later (read without stalling).
     let mut submitted_us: Vec<f64> = Vec::new();
@@ -149,11 +153,13 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         frame_ms.push(now.duration_since(last).as_secs_f64() * 1e3);
         let start_us = last.duration_since(origin).as_secs_f64() * 1e6;
         let end_us = now.duration_since(origin).as_secs_f64() * 1e6;
-        cpu_scopes.push(Scope {
-            name: format!("frame {frame}: wait, record, submit"),
-            start_us,
-            duration_us: end_us - start_us,
-        });
+        // The frame's phases laid end to end from its start (the loop's own time is after them).
+        let mut at = start_us;
+        for (name, ms) in headless.last_cpu.named() {
+            cpu_scopes.push(Scope { name: format!("frame {frame}: {name}"), start_us: at, duration_us: ms * 1e3 });
+            at += ms * 1e3;
+            push_series(&mut cpu_phases, name, ms);
+        }
         submitted_us.push(end_us);
         last = now;
         add_pass_times(&mut passes, &mut shadow_total_ms, &times);
@@ -187,6 +193,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         vertex_invocations,
         covered_pixels,
         cpu_scopes,
+        cpu_phases,
         gpu_scopes,
     })
 }
@@ -254,6 +261,12 @@ impl fmt::Display for ProfileReport {
         writeln!(f, "device: {}", self.device)?;
         writeln!(f, "{}×{}, {} samples, {} frames", self.width, self.height, self.samples, self.frame_ms.len())?;
         write_timing_table(f, &self.frame_ms, &self.passes, &self.shadow_total_ms)?;
+        writeln!(f, "| CPU | median ms | p95 ms |")?;
+        writeln!(f, "|---|---:|---:|")?;
+        for (name, values) in &self.cpu_phases {
+            let s = summarise(values);
+            writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
+        }
         if self.fragment_invocations.is_empty() {
             return writeln!(f, "shader invocations: no pipeline-statistics queries on this device");
         }
@@ -344,6 +357,7 @@ mod tests {
             vertex_invocations: Vec::new(),
             covered_pixels: 0.0,
             cpu_scopes: Vec::new(),
+            cpu_phases: Vec::new(),
             gpu_scopes: Vec::new(),
         };
         let text = report.to_string();

@@ -36,7 +36,27 @@ impl RenderedImage {
     }
 }
 
+/// Where a frame's CPU time went, ms: waiting for its frame slot's fence, building the frame
+/// plan, recording (the rest of `Renderer::record`: uniforms, shadow and main passes) and
+/// submitting.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CpuPhases {
+    pub wait_ms: f64,
+    pub plan_ms: f64,
+    pub record_ms: f64,
+    pub submit_ms: f64,
+}
+
+impl CpuPhases {
+    /// The phases as (name, ms), in order.
+    pub fn named(&self) -> [(&'static str, f64); 4] {
+        [("wait", self.wait_ms), ("plan", self.plan_ms), ("record", self.record_ms), ("submit", self.submit_ms)]
+    }
+}
+
 pub struct Headless {
+    /// The CPU phases of the last frame recorded and submitted.
+    pub last_cpu: CpuPhases,
     readback: Buffer,
     frames: Frames,
     targets: Targets,
@@ -57,7 +77,15 @@ impl Headless {
         let targets = Targets::new(device, &renderer.pass, extent)?;
         let frames = Frames::new(device)?;
         let readback = readback_buffer(device, extent)?;
-        Ok(Self { readback, frames, targets, renderer, last_stats: Vec::new(), device: device.clone() })
+        Ok(Self {
+            last_cpu: CpuPhases::default(),
+            readback,
+            frames,
+            targets,
+            renderer,
+            last_stats: Vec::new(),
+            device: device.clone(),
+        })
     }
 
     /// Render at `width`×`height` from now on. Waits for every frame in flight, then recreates
@@ -80,7 +108,9 @@ impl Headless {
     /// frame that used the same slot (empty for the first frames).
     pub fn frame(&mut self, scene: &Scene, camera: &Camera) -> Result<(FramePlan, Vec<PassTime>)> {
         let (plan, times) = self.record(scene, camera, false)?;
+        let submitting = std::time::Instant::now();
         self.frames.submit(None, None)?;
+        self.last_cpu.submit_ms = submitting.elapsed().as_secs_f64() * 1e3;
         Ok((plan, times))
     }
 
@@ -111,7 +141,10 @@ impl Headless {
     }
 
     fn record(&mut self, scene: &Scene, camera: &Camera, readback: bool) -> Result<(FramePlan, Vec<PassTime>)> {
+        let waiting = std::time::Instant::now();
         let frame = self.frames.begin()?;
+        let recording = std::time::Instant::now();
+        self.last_cpu.wait_ms = recording.duration_since(waiting).as_secs_f64() * 1e3;
         let slot = frame.slot;
         let cmd = frame.cmd;
         let times = std::mem::take(&mut frame.last_times);
@@ -120,6 +153,8 @@ impl Headless {
         // SAFETY: `frames.begin()` put `cmd` in the recording state; it is submitted by `frame`.
         let rec = unsafe { Recorder::new(&self.device, cmd) };
         let plan = self.renderer.record(rec, slot, &self.targets, scene, camera, slot_timestamps)?;
+        self.last_cpu.plan_ms = self.renderer.last_plan_ms;
+        self.last_cpu.record_ms = (recording.elapsed().as_secs_f64() * 1e3 - self.last_cpu.plan_ms).max(0.0);
         if readback {
             let extent = self.targets.extent;
             let d = &self.device.raw;

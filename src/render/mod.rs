@@ -196,6 +196,8 @@ pub struct Renderer {
     hierarchy_built: bool,
     /// Depth layers rendered by the last recorded frame (0 when the cache was used).
     pub shadow_layers_rendered: u32,
+    /// CPU time the last recorded frame spent building its plan (culling, sorting), ms.
+    pub last_plan_ms: f64,
     scene_radius: f32,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
@@ -273,6 +275,7 @@ impl Renderer {
             shadow_valid: vec![false; scene.lights.len()],
             hierarchy_built: true,
             shadow_layers_rendered: 0,
+            last_plan_ms: 0.0,
             scene_radius,
             bounds,
             device: device.clone(),
@@ -476,7 +479,9 @@ impl Renderer {
     ) -> Result<FramePlan> {
         let extent = targets.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        let planning = std::time::Instant::now();
         let plan = FramePlan::build(scene, camera, aspect, &self.bounds, self.skips);
+        self.last_plan_ms = planning.elapsed().as_secs_f64() * 1e3;
         let mut uniforms = FrameUniforms::new(
             camera.view_projection(aspect),
             camera.position,
