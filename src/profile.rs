@@ -261,11 +261,13 @@ impl fmt::Display for ProfileReport {
         writeln!(f, "device: {}", self.device)?;
         writeln!(f, "{}×{}, {} samples, {} frames", self.width, self.height, self.samples, self.frame_ms.len())?;
         write_timing_table(f, &self.frame_ms, &self.passes, &self.shadow_total_ms)?;
-        writeln!(f, "| CPU | median ms | p95 ms |")?;
-        writeln!(f, "|---|---:|---:|")?;
-        for (name, values) in &self.cpu_phases {
-            let s = summarise(values);
-            writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
+        if !self.cpu_phases.is_empty() {
+            writeln!(f, "| CPU | median ms | p95 ms |")?;
+            writeln!(f, "|---|---:|---:|")?;
+            for (name, values) in &self.cpu_phases {
+                let s = summarise(values);
+                writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
+            }
         }
         if self.fragment_invocations.is_empty() {
             return writeln!(f, "shader invocations: no pipeline-statistics queries on this device");
