@@ -705,7 +705,7 @@ fn retuned_filter_and_bias_render_what_a_new_renderer_renders() {
 
 // If this fails, the min/max hierarchy that the filters early-out on does not hold the farthest
 // and nearest stored depth under each of its texels (a lookup would decide a fragment against
-// depths that are not there): every level of every layer, read back and compared with the CPU
+// depths that are not there): every level of every opaque layer, read back and compared with the CPU
 // reduction of the layer read back, at a power of two and at odd and even non-powers of two
 // (where a level's last texel also takes the remainder).
 #[test]
@@ -718,7 +718,9 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
         let mut h = Headless::new(&gpu.device, &scene, 64, 36, 1).expect("renderer");
         h.render(&scene, &scene.camera).expect("render");
         h.finish().expect("finish");
-        let layers = h.renderer.shadow_plan().expect("shadows").depth_layers();
+        // The opaque layers: the transparent-depth layers have no chain (shadow.glsl decides them
+        // by their casters' box).
+        let layers = h.renderer.shadow_plan().expect("shadows").layers.len() as u32;
         let mut occupied = 0;
         for layer in 0..layers {
             let (side, depth) = h.renderer.read_shadow_layer(layer).expect("read").expect("a layer");

@@ -397,11 +397,11 @@ impl Renderer {
         }
     }
 
-    /// Level `level` of the min/max hierarchy of depth layer `layer` (`shadow/hierarchy.rs`), as
-    /// (side, (farthest, nearest) per texel); `None` without shadows.
+    /// Level `level` of the min/max hierarchy of opaque depth layer `layer` (`shadow/hierarchy.rs`),
+    /// as (side, (farthest, nearest) per texel); `None` without shadows or past the opaque layers.
     pub fn read_shadow_hierarchy(&self, layer: u32, level: u32) -> Result<Option<(u32, Vec<[f32; 2]>)>> {
         match &self.shadows {
-            Some(s) if layer < s.plan.depth_layers() => Ok(Some(s.read_hierarchy(layer, level)?)),
+            Some(s) if (layer as usize) < s.plan.layers.len() => Ok(Some(s.read_hierarchy(layer, level)?)),
             _ => Ok(None),
         }
     }

@@ -1,5 +1,6 @@
-//! The min/max depth hierarchy of the shadow layers (hierarchical shadow maps): for every depth
-//! layer a mip chain whose level k texel holds the nearest and the farthest stored depth of the
+//! The min/max depth hierarchy of the shadow layers (hierarchical shadow maps): for every opaque
+//! depth layer (the transparent-depth layers are decided without it, by `sees_transparent`) a mip
+//! chain whose level k texel holds the nearest and the farthest stored depth of the
 //! 2^(k+1) × 2^(k+1) depth texels under it (the last texel of an odd level takes the remainder).
 //! A shadow filter's first lookup reads the 2×2 texels of the level that cover its footprint
 //! (`shadow.glsl`, `footprint_class`): a receiver nearer than every stored depth there is fully

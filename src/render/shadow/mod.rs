@@ -143,7 +143,7 @@ impl Shadows {
         let transmittance = Transmittance::new(device, &plan, &vert, pipeline_layout.raw)?;
         let depth_sampler = device.sampler(&DEPTH_SAMPLER)?;
         let hierarchy =
-            Hierarchy::new(device, plan.resolution, plan.depth_layers(), depth.array_view.raw, depth_sampler)?;
+            Hierarchy::new(device, plan.resolution, plan.layers.len() as u32, depth.array_view.raw, depth_sampler)?;
 
         let pool = DescriptorPool::new(
             device,
@@ -478,7 +478,10 @@ impl Shadows {
         }
         rendered.sort_unstable();
         if hierarchy && !rendered.is_empty() {
-            self.hierarchy.record(rec, &rendered);
+            // Opaque layers only: the lit shader decides the transparent layer without a chain.
+            let opaque: Vec<u32> =
+                rendered.iter().copied().filter(|&l| (l as usize) < self.plan.layers.len()).collect();
+            self.hierarchy.record(rec, &opaque);
             mark(HIERARCHY_GROUP);
         }
         rendered.len() as u32
