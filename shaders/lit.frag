@@ -1,10 +1,11 @@
 #version 450
-// Forward shading of opaque and transparent surfaces: every light of the scene, S1-S3, and with
+// Forward shading of opaque and transparent surfaces: the lights of the fragment's cluster, S1-S3, and with
 // SHADOWS each light's shadow (S7, S8) and, with TRANSMITTANCE, light through transparent
 // objects (S9, S10). build.rs compiles the variants; a scene only gets the ones it needs (S21).
 #include "interface.glsl"
 #include "specialisation.glsl"
 #include "lighting.glsl"
+#include "clusters.glsl"
 #ifdef SHADOWS
 #include "depth.glsl"
 #include "shadow.glsl"
@@ -20,6 +21,13 @@ layout(location = 0) out vec4 out_colour;
 layout(set = SET_MATERIAL, binding = BINDING_DIFFUSE_TEXTURE) uniform sampler2D diffuse_texture;
 layout(set = SET_MATERIAL, binding = BINDING_SPECULAR_TEXTURE) uniform sampler2D specular_texture;
 #endif
+
+// Beyond its range a light is also beyond its shadow view's far plane (unshadowed), so only the
+// direct term, below half an 8-bit step there, is dropped: it adds its ambient only.
+bool beyond_range(Light light, vec3 p) {
+    return (frame.skips & SKIP_LIGHT_RANGE) != 0u && !is_kind(light, LIGHT_DIRECTIONAL)
+        && distance(light.position.xyz, p) > light.range;
+}
 
 void main() {
     vec3 v = safe_normalize(frame.eye.xyz - in_world, vec3(0.0, 0.0, 1.0));
@@ -40,23 +48,37 @@ void main() {
 #endif
     bool blinn = (pc.flags.x & MATERIAL_BLINN_PHONG) != 0u;
     float shininess = pc.specular.a;
-    // Lights culled by the plan (their range misses the view) still add their ambient, which S1
-    // does not attenuate; beyond its range a light's direct term is under half an 8-bit step.
-    vec3 colour = frame.culled_ambient * kd;
+    // Only the lights of the fragment's cluster are visited; the others (and the lights the plan
+    // culled) are beyond their range here, where a light adds only its ambient, which S1 does
+    // not attenuate: the cluster carries their sum. The list holds its unshadowed lights first,
+    // visited by a loop without any shadow code (lavapipe would run the filter for every light
+    // otherwise: it executes both sides of a branch), then the shadowed ones.
+    Cluster cluster = clusters[cluster_of(in_world)];
+    vec3 colour = cluster.ambient_rest.rgb * kd;
     vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
-    uint count = frame.light_count;
-    for (uint k = 0u; k < count; ++k) {
-        uint i = light_indices[k];
-        Light light = lights[i];
-        // Beyond its range a light is also beyond its shadow view's far plane (unshadowed), so
-        // only the direct term, below half an 8-bit step there, is dropped.
-        if ((frame.skips & SKIP_LIGHT_RANGE) != 0u && !is_kind(light, LIGHT_DIRECTIONAL)
-            && distance(light.position.xyz, in_world) > light.range) {
+#ifdef SHADOWS
+    uint split = cluster.first + cluster.unshadowed;
+#else
+    uint split = cluster.first + cluster.count;
+#endif
+    for (uint k = cluster.first; k < split; ++k) {
+        Light light = lights[cluster_lights[k]];
+        if (beyond_range(light, in_world)) {
             colour += light.ambient.rgb * light.ambient.w * kd;
             continue;
         }
         LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
+        colour += t.ambient + t.direct;
+    }
 #ifdef SHADOWS
+    for (uint k = split; k < cluster.first + cluster.count; ++k) {
+        uint i = cluster_lights[k];
+        Light light = lights[i];
+        if (beyond_range(light, in_world)) {
+            colour += light.ambient.rgb * light.ambient.w * kd;
+            continue;
+        }
+        LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
         // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
         // its frustum is a little wider than the cone for the filter's margin.
         vec3 l = light_vector(light, in_world, n);
@@ -90,11 +112,16 @@ void main() {
                 continue;
             }
         }
-#endif
         colour += t.ambient + t.direct;
     }
+#endif
     if (frame.debug_mode == DEBUG_COVERAGE) {
         debug = vec4(1.0);
+    }
+    if (frame.debug_mode == DEBUG_CLUSTERS) {
+        // A heat map of the lights visited (blue 0, green 8, red 16 and more), the count in alpha.
+        float t = min(float(cluster.count) / 16.0, 1.0);
+        debug = vec4(clamp(2.0 * t - 1.0, 0.0, 1.0), 1.0 - abs(2.0 * t - 1.0), clamp(1.0 - 2.0 * t, 0.0, 1.0), float(cluster.count));
     }
     // The largest half float: a brighter HDR value would round to infinity in the RGBA16F target
     // on some GPUs (lavapipe clamps), and the MSAA resolve would spread it.

@@ -96,7 +96,7 @@ pub struct ProfileReport {
     pub covered_pixels: f64,
     /// CPU scopes (per frame: wait for the slot, plan, record, submit) and GPU scopes (one per pass).
     pub cpu_scopes: Vec<Scope>,
-    /// Per CPU phase of a frame (`CpuPhases`: wait, plan, record, submit), its time per measured
+    /// Per CPU phase of a frame (`CpuPhases`: wait, plan, clusters, record, submit), its time per measured
     /// frame, ms.
     pub cpu_phases: Vec<(&'static str, Vec<f64>)>,
     pub gpu_scopes: Vec<Scope>,

@@ -61,11 +61,11 @@ fn profiler_reports_every_pass_consistently() {
         // The CPU frame is split into its phases, one value per timed frame each, and together
         // they fit in the frame's wall time (the loop's own bookkeeping is the rest).
         let phases: Vec<&str> = report.cpu_phases.iter().map(|p| p.0).collect();
-        assert_eq!(phases, ["wait", "plan", "record", "submit"]);
+        assert_eq!(phases, ["wait", "plan", "clusters", "record", "submit"]);
         assert!(report.cpu_phases.iter().all(|p| p.1.len() == 8 && p.1.iter().all(|t| t.is_finite() && *t >= 0.0)));
         let cpu: f64 = report.cpu_phases.iter().flat_map(|p| p.1.iter()).sum();
         assert!(cpu > 0.0 && cpu <= total_wall * 1.01, "CPU phases {cpu:.3} ms against {total_wall:.3} ms of frames");
-        assert_eq!(report.cpu_scopes.len(), 8 * 4);
+        assert_eq!(report.cpu_scopes.len(), 8 * 5);
         assert!(report.cpu_scopes.iter().any(|s| s.name == "frame 0: plan"), "{:?}", report.cpu_scopes.first());
         assert!(format!("{report}").contains("| CPU | median ms | p95 ms |"), "{report}");
     }

@@ -1,15 +1,17 @@
-// The CPU <-> GPU interface: the per-frame uniform block, the light storage buffer and the push
+// The CPU <-> GPU interface: the per-frame uniform block, the light and cluster storage buffers and the push
 // constants. Their Rust twins are in src/render/gpu_types.rs; a unit test checks sizes and offsets.
 // Binding numbers and light kinds are #defines injected by build.rs from src/render/constants.rs.
 
 layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     mat4 view_proj;
     vec4 eye;                     // xyz: camera position in world space
-    uint light_count;             // lights shaded (the first entries of light_indices)
+    vec4 view_forward;            // xyz: the camera's unit forward vector (view depth is along it)
+    uvec4 cluster_grid;           // tiles along x and y, depth slices, tile side in pixels
+    float slice_scale;            // a fragment's depth slice is floor(log2(depth) * scale + bias)
+    float slice_bias;
     uint debug_mode;              // DEBUG_*
     uint debug_light;             // the light DEBUG_SHADOW_FRACTIONS shows
     uint skips;                   // SKIP_* bits: the per-fragment skips that are on
-    vec3 culled_ambient;          // the ambient of the lights the plan culled (S1 does not attenuate it)
     float shadow_ambient_reduce;  // S7's reduce factor for the ambient term in shadow
 } frame;
 
@@ -35,9 +37,23 @@ layout(std430, set = SET_FRAME, binding = BINDING_LIGHTS) readonly buffer LightD
     Light lights[];
 };
 
-// The lights the frame's plan shades, as indices into `lights` (the others are out of view).
-layout(std430, set = SET_FRAME, binding = BINDING_LIGHT_INDICES) readonly buffer LightIndexData {
-    uint light_indices[];
+// The frame's light clusters (src/render/clusters.rs): each lists the lights that can reach it
+// and carries the ambient of the others (S1 does not attenuate it), which S1 adds unshadowed.
+struct Cluster {
+    vec4 ambient_rest;  // rgb: the ambient of the lights not in the list
+    uint first;         // the list: cluster_lights[first .. first + count]
+    uint count;
+    uint unshadowed;    // the list's first `unshadowed` lights have no shadow layer
+    uint pad;
+};
+
+layout(std430, set = SET_FRAME, binding = BINDING_CLUSTERS) readonly buffer ClusterData {
+    Cluster clusters[];
+};
+
+// Every cluster's list, as indices into `lights`.
+layout(std430, set = SET_FRAME, binding = BINDING_CLUSTER_LIGHTS) readonly buffer ClusterLightData {
+    uint cluster_lights[];
 };
 
 layout(push_constant) uniform Push {

@@ -1,4 +1,4 @@
-//! `ashlight plan`: what a frame draws and culls, the lights shaded, the shadow layers and the
+//! `ashlight plan`: what a frame draws and culls, the lights shaded and their clusters, the shadow layers and the
 //! shader variants, computed on the CPU without a device.
 
 use std::path::PathBuf;
@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{ModelArgs, SizeArgs, SkipArgs, load};
+use crate::render::clusters::ClusterLists;
 use crate::render::plan::{FramePlan, SceneBounds};
 
 #[derive(Args, Debug)]
@@ -24,8 +25,13 @@ pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
     let scene = load(args.scene.as_deref(), &args.model)?;
     let aspect = args.size.width as f32 / args.size.height.max(1) as f32;
     let bounds = SceneBounds::new(&scene);
-    println!("{}", FramePlan::build(&scene, &scene.camera, aspect, &bounds, args.skips.skips()));
+    let skips = args.skips.skips();
+    let plan = FramePlan::build(&scene, &scene.camera, aspect, &bounds, skips);
+    println!("{plan}");
+    let extent = [args.size.width, args.size.height];
     let shadow_plan = crate::render::shadow::plan(&scene);
+    let shadowed = shadow_plan.lights_with_layers();
+    println!("{}", ClusterLists::for_plan(&scene, &scene.camera, extent, &plan, &bounds, skips, &shadowed));
     println!("{}", crate::render::Features::of(&shadow_plan));
     println!("{}", crate::render::specialisation::Specialisation::of(&scene, &shadow_plan.light_info));
     print!("{shadow_plan}");

@@ -31,6 +31,10 @@ pub(super) struct RenderArgs {
     /// inside the shadow frustum in blue; one sample per pixel, no markers (for `compare --shadow`).
     #[arg(long, value_name = "LIGHT", conflicts_with = "debug_shadow")]
     visibility: Option<usize>,
+    /// Write a heat map of the lights each pixel visits (its light cluster's list: blue 0, green
+    /// 8, red 16 or more) instead of the image, and print their mean and maximum.
+    #[arg(long, conflicts_with_all = ["debug_shadow", "visibility"])]
+    debug_clusters: bool,
     #[command(flatten)]
     shadows: ShadowArgs,
     #[command(flatten)]
@@ -48,6 +52,7 @@ impl RenderArgs {
             debug_shadow: None,
             debug_hierarchy: None,
             visibility: None,
+            debug_clusters: false,
             shadows: ShadowArgs::default(),
             skips: SkipArgs::default(),
         }
@@ -77,7 +82,8 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let device = headless_device(gpu)?;
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
     headless.renderer.set_skips(args.skips.skips())?;
-    let image = headless.render(&scene, &scene.camera)?;
+    headless.renderer.debug_clusters = args.debug_clusters;
+    let mut image = headless.render(&scene, &scene.camera)?;
     if let Some(layer) = args.debug_shadow {
         return match args.debug_hierarchy {
             Some(level) => write_hierarchy_level(&mut headless, layer, level, output, &device),
@@ -87,6 +93,9 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let bad = image.non_finite_count();
     if bad > 0 {
         bail!("{bad} non-finite values in the rendered image (a renderer bug); nothing written");
+    }
+    if args.debug_clusters {
+        println!("{}", lights_per_pixel(&mut image.rgba));
     }
     // The error names the output file itself.
     crate::output::write_image(output, image.width, image.height, &image.rgba)?;
@@ -164,4 +173,21 @@ fn write_shadow_layer(
     check_validation(device)?;
     println!("wrote shadow layer {layer} of {layers} ({side}×{side}) to {}", output.display());
     Ok(())
+}
+
+/// `--debug-clusters`: the lights visited per covered pixel (the lit shader writes its cluster's
+/// count in alpha over a heat-map colour; the background is cleared to black), summarised, and
+/// alpha made opaque for the image file.
+fn lights_per_pixel(rgba: &mut [f32]) -> String {
+    let (mut covered, mut sum, mut max) = (0usize, 0.0f64, 0.0f32);
+    for px in rgba.chunks_exact_mut(4) {
+        if px[..3].iter().any(|&c| c > 0.0) {
+            covered += 1;
+            sum += f64::from(px[3]);
+            max = max.max(px[3]);
+        }
+        px[3] = 1.0;
+    }
+    let mean = sum / covered.max(1) as f64;
+    format!("lights visited per pixel: mean {mean:.2}, max {max:.0}, over {covered} covered pixels")
 }

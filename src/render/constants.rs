@@ -9,7 +9,10 @@ pub const SET_MATERIAL: u32 = 1;
 /// Set 0 bindings.
 pub const BINDING_FRAME_UBO: u32 = 0;
 pub const BINDING_LIGHTS: u32 = 1;
-pub const BINDING_LIGHT_INDICES: u32 = 2;
+/// The frame's light clusters (`render/clusters.rs`): per cluster its list and the ambient of the
+/// rest, and every list's light indices.
+pub const BINDING_CLUSTERS: u32 = 2;
+pub const BINDING_CLUSTER_LIGHTS: u32 = 3;
 /// Descriptor set 2: shadow maps (bound only when some light casts shadows).
 pub const SET_SHADOW: u32 = 2;
 pub const BINDING_SHADOW_VIEWS: u32 = 0;
@@ -49,6 +52,8 @@ pub const MAX_FILTER_RADIUS_TEXELS: u32 = 6;
 pub const DEBUG_OFF: u32 = 0;
 pub const DEBUG_SHADOW_FRACTIONS: u32 = 1;
 pub const DEBUG_COVERAGE: u32 = 2;
+/// The number of lights in the fragment's cluster, in alpha, over a heat-map colour.
+pub const DEBUG_CLUSTERS: u32 = 3;
 
 /// The per-fragment skips of the lit shader, as bits, each from the renderer's `Skips` so that
 /// `--skip-off` can show what it saves and that it changes nothing beyond its stated bound. Two
@@ -111,7 +116,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SET_MATERIAL", SET_MATERIAL),
     ("BINDING_FRAME_UBO", BINDING_FRAME_UBO),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
-    ("BINDING_LIGHT_INDICES", BINDING_LIGHT_INDICES),
+    ("BINDING_CLUSTERS", BINDING_CLUSTERS),
+    ("BINDING_CLUSTER_LIGHTS", BINDING_CLUSTER_LIGHTS),
     ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
     ("SET_SHADOW", SET_SHADOW),
     ("BINDING_SHADOW_VIEWS", BINDING_SHADOW_VIEWS),
@@ -130,6 +136,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("DEBUG_OFF", DEBUG_OFF),
     ("DEBUG_SHADOW_FRACTIONS", DEBUG_SHADOW_FRACTIONS),
     ("DEBUG_COVERAGE", DEBUG_COVERAGE),
+    ("DEBUG_CLUSTERS", DEBUG_CLUSTERS),
     ("POINT_LIGHT_VIEWS", POINT_LIGHT_VIEWS),
     ("SKIP_LIGHT_RANGE", SKIP_LIGHT_RANGE),
     ("SKIP_SHADOW_HIERARCHY", SKIP_SHADOW_HIERARCHY),

@@ -52,13 +52,43 @@ pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
 pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub eye: [f32; 4],
-    pub light_count: u32,
+    /// xyz: the camera's unit forward vector (a fragment's view depth is along it).
+    pub view_forward: [f32; 4],
+    /// Tiles along x and y, depth slices, tile side in pixels (`ClusterGrid`).
+    pub cluster_grid: [u32; 4],
+    /// A fragment's depth slice is floor(log2(depth)·scale + bias).
+    pub slice_scale: f32,
+    pub slice_bias: f32,
     pub debug_mode: u32,
     pub debug_light: u32,
     /// `SKIP_*` bits.
     pub skips: u32,
-    pub culled_ambient: [f32; 3],
     pub shadow_ambient_reduce: f32,
+}
+
+/// One element of `ClusterData.clusters[]` (std430): a cluster's list of lights in
+/// `ClusterLightData` and the ambient of the lights it does not list (`render/clusters.rs`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct GpuCluster {
+    /// rgb: Σ R_a·k_a of the lights not in the list (w unused).
+    pub ambient_rest: [f32; 4],
+    pub first: u32,
+    pub count: u32,
+    /// The list's first `unshadowed` lights have no shadow layer (the lit shader visits them in
+    /// a loop without shadow code).
+    pub unshadowed: u32,
+    pub _pad: u32,
+}
+
+impl GpuCluster {
+    pub fn new(ambient: Vec3, first: u32, count: u32, unshadowed: u32) -> Self {
+        Self { ambient_rest: v4(ambient, 0.0), first, count, unshadowed, _pad: 0 }
+    }
+
+    pub fn ambient(&self) -> Vec3 {
+        Vec3::from_slice(&self.ambient_rest[..3])
+    }
 }
 
 /// One element of `ShadowViewData.shadow_views[]` (std430): a light view of one layer.
@@ -154,15 +184,17 @@ pub(super) fn v4(v: Vec3, w: f32) -> [f32; 4] {
 }
 
 impl FrameUniforms {
-    pub fn new(view_proj: Mat4, eye: Vec3, light_count: u32, reduce: f32) -> Self {
+    pub fn new(view_proj: Mat4, eye: Vec3, forward: Vec3, reduce: f32) -> Self {
         Self {
             view_proj: view_proj.to_cols_array_2d(),
             eye: v4(eye, 1.0),
-            light_count,
+            view_forward: v4(forward, 0.0),
+            cluster_grid: [1, 1, 1, 1],
+            slice_scale: 0.0,
+            slice_bias: 0.0,
             debug_mode: DEBUG_OFF,
             debug_light: 0,
             skips: 0,
-            culled_ambient: [0.0; 3],
             shadow_ambient_reduce: reduce,
         }
     }
@@ -290,7 +322,8 @@ mod tests {
         let expected: HashMap<&str, (u32, u32, &str)> = [
             ("FrameData", (SET_FRAME, BINDING_FRAME_UBO, "uniform")),
             ("LightData", (SET_FRAME, BINDING_LIGHTS, "storage")),
-            ("LightIndexData", (SET_FRAME, BINDING_LIGHT_INDICES, "storage")),
+            ("ClusterData", (SET_FRAME, BINDING_CLUSTERS, "storage")),
+            ("ClusterLightData", (SET_FRAME, BINDING_CLUSTER_LIGHTS, "storage")),
             ("diffuse_texture", (SET_MATERIAL, BINDING_DIFFUSE_TEXTURE, "image")),
             ("specular_texture", (SET_MATERIAL, BINDING_SPECULAR_TEXTURE, "image")),
             ("ShadowViewData", (SET_SHADOW, BINDING_SHADOW_VIEWS, "storage")),
@@ -324,7 +357,7 @@ mod tests {
     // shader that has the block.
     #[test]
     fn every_shader_copy_of_a_block_matches_its_rust_twin() {
-        let twins: [(&str, Vec<(&str, usize)>); 5] = [
+        let twins: [(&str, Vec<(&str, usize)>); 6] = [
             (
                 "Push",
                 vec![
@@ -339,12 +372,24 @@ mod tests {
                 vec![
                     ("view_proj", offset_of!(FrameUniforms, view_proj)),
                     ("eye", offset_of!(FrameUniforms, eye)),
-                    ("light_count", offset_of!(FrameUniforms, light_count)),
+                    ("view_forward", offset_of!(FrameUniforms, view_forward)),
+                    ("cluster_grid", offset_of!(FrameUniforms, cluster_grid)),
+                    ("slice_scale", offset_of!(FrameUniforms, slice_scale)),
+                    ("slice_bias", offset_of!(FrameUniforms, slice_bias)),
                     ("debug_mode", offset_of!(FrameUniforms, debug_mode)),
                     ("debug_light", offset_of!(FrameUniforms, debug_light)),
                     ("skips", offset_of!(FrameUniforms, skips)),
-                    ("culled_ambient", offset_of!(FrameUniforms, culled_ambient)),
                     ("shadow_ambient_reduce", offset_of!(FrameUniforms, shadow_ambient_reduce)),
+                ],
+            ),
+            (
+                "Cluster",
+                vec![
+                    ("ambient_rest", offset_of!(GpuCluster, ambient_rest)),
+                    ("first", offset_of!(GpuCluster, first)),
+                    ("count", offset_of!(GpuCluster, count)),
+                    ("unshadowed", offset_of!(GpuCluster, unshadowed)),
+                    ("pad", offset_of!(GpuCluster, _pad)),
                 ],
             ),
             (
@@ -408,7 +453,7 @@ mod tests {
         // Blocks that a shader uses must be found in it (an unused block is compiled out).
         let has = |block: &str, file: &str| found.get(block).is_some_and(|f| f.iter().any(|x| x == file));
         for file in ["lit.frag.spv", "lit_shadow.frag.spv", "lit_textured_shadow_transmit.frag.spv"] {
-            assert!(has("Push", file) && has("Light", file), "{file}: {found:?}");
+            assert!(has("Push", file) && has("Light", file) && has("Cluster", file), "{file}: {found:?}");
         }
         for file in ["lit_shadow.frag.spv", "shadow.vert.spv", "shadow_layered.vert.spv"] {
             assert!(has("ShadowView", file), "{file}: ShadowView not found");
@@ -428,7 +473,8 @@ mod tests {
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
         assert_eq!(size_of::<GpuShadowView>(), 128);
-        assert_eq!(size_of::<FrameUniforms>(), 112);
+        assert_eq!(size_of::<FrameUniforms>(), 136);
+        assert_eq!(size_of::<GpuCluster>(), 32);
     }
 
     // If this fails, the vertex attributes would read garbage.

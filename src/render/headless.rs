@@ -37,20 +37,27 @@ impl RenderedImage {
 }
 
 /// Where a frame's CPU time went, ms: waiting for its frame slot's fence, building the frame
-/// plan, recording (the rest of `Renderer::record`: uniforms, shadow and main passes) and
-/// submitting.
+/// plan, assigning lights to clusters, recording (the rest of `Renderer::record`: uniforms,
+/// shadow and main passes) and submitting.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CpuPhases {
     pub wait_ms: f64,
     pub plan_ms: f64,
+    pub clusters_ms: f64,
     pub record_ms: f64,
     pub submit_ms: f64,
 }
 
 impl CpuPhases {
     /// The phases as (name, ms), in order.
-    pub fn named(&self) -> [(&'static str, f64); 4] {
-        [("wait", self.wait_ms), ("plan", self.plan_ms), ("record", self.record_ms), ("submit", self.submit_ms)]
+    pub fn named(&self) -> [(&'static str, f64); 5] {
+        [
+            ("wait", self.wait_ms),
+            ("plan", self.plan_ms),
+            ("clusters", self.clusters_ms),
+            ("record", self.record_ms),
+            ("submit", self.submit_ms),
+        ]
     }
 }
 
@@ -154,7 +161,9 @@ impl Headless {
         let rec = unsafe { Recorder::new(&self.device, cmd) };
         let plan = self.renderer.record(rec, slot, &self.targets, scene, camera, slot_timestamps)?;
         self.last_cpu.plan_ms = self.renderer.last_plan_ms;
-        self.last_cpu.record_ms = (recording.elapsed().as_secs_f64() * 1e3 - self.last_cpu.plan_ms).max(0.0);
+        self.last_cpu.clusters_ms = self.renderer.last_clusters_ms;
+        let recorded = recording.elapsed().as_secs_f64() * 1e3;
+        self.last_cpu.record_ms = (recorded - self.last_cpu.plan_ms - self.last_cpu.clusters_ms).max(0.0);
         if readback {
             let extent = self.targets.extent;
             let d = &self.device.raw;

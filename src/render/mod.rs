@@ -3,6 +3,7 @@
 //! into `Targets`. Headless rendering (`headless`) and the viewer (`crate::viewer`) both use it.
 
 pub mod bounds;
+pub mod clusters;
 pub mod constants;
 pub mod forward;
 pub mod gpu_types;
@@ -29,6 +30,7 @@ use crate::vk::pipeline::{Pipeline, PipelineLayout};
 use crate::vk::query::Timestamps;
 use crate::vk::shader::ShaderModule;
 use crate::vk::{Buffer, Device, Error, Recorder, Result};
+use clusters::{ClusterBuffers, ClusterLists};
 use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
 use plan::{FramePlan, SceneBounds, Skips};
@@ -157,8 +159,8 @@ impl DrawContext<'_> {
 struct FrameSlot {
     set: vk::DescriptorSet,
     uniforms: Buffer,
-    /// Indices of the lights the plan shades this frame (`LightIndexData`).
-    light_indices: Buffer,
+    /// The frame's light clusters (`ClusterData`, `ClusterLightData`).
+    clusters: ClusterBuffers,
 }
 
 pub struct Renderer {
@@ -184,6 +186,9 @@ pub struct Renderer {
     /// Debug output: opaque surfaces write 1 and nothing else is drawn, so the resolved image's
     /// red channel summed over pixels is the covered area in pixels (for the overdraw factor).
     pub debug_coverage: bool,
+    /// Debug output: opaque surfaces write a heat map of the lights their cluster lists, the
+    /// count in alpha; nothing else is drawn.
+    pub debug_clusters: bool,
     /// Re-render shadow maps only when they are out of date (true by default; false re-renders
     /// every frame, to measure the shadow passes).
     pub cache_shadows: bool,
@@ -198,6 +203,13 @@ pub struct Renderer {
     pub shadow_layers_rendered: u32,
     /// CPU time the last recorded frame spent building its plan (culling, sorting), ms.
     pub last_plan_ms: f64,
+    /// CPU time the last recorded frame spent building its light clusters, ms.
+    pub last_clusters_ms: f64,
+    /// What the last recorded frame's clusters were: grid and lights per cluster (`None`
+    /// before the first frame), for `profile` and tests.
+    pub last_clusters: Option<ClusterSummary>,
+    /// Whether a cluster list has overflowed its budget yet (warned once).
+    warned_overflow: bool,
     scene_radius: f32,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
@@ -270,12 +282,16 @@ impl Renderer {
             specialised: true,
             debug_shadow_fractions: None,
             debug_coverage: false,
+            debug_clusters: false,
             cache_shadows: true,
             skips: Skips::ALL,
             shadow_valid: vec![false; scene.lights.len()],
             hierarchy_built: true,
             shadow_layers_rendered: 0,
             last_plan_ms: 0.0,
+            last_clusters_ms: 0.0,
+            last_clusters: None,
+            warned_overflow: false,
             scene_radius,
             bounds,
             device: device.clone(),
@@ -482,19 +498,33 @@ impl Renderer {
         let planning = std::time::Instant::now();
         let plan = FramePlan::build(scene, camera, aspect, &self.bounds, self.skips);
         self.last_plan_ms = planning.elapsed().as_secs_f64() * 1e3;
-        let mut uniforms = FrameUniforms::new(
-            camera.view_projection(aspect),
-            camera.position,
-            plan.lights.len() as u32,
-            scene.shadows.reduce,
-        );
+        let clustering = std::time::Instant::now();
+        let extent_wh = [extent.width, extent.height];
+        let shadowed = self.shadows.as_ref().map(|s| s.plan.lights_with_layers()).unwrap_or_default();
+        let lists = ClusterLists::for_plan(scene, camera, extent_wh, &plan, &self.bounds, self.skips, &shadowed);
+        self.last_clusters_ms = clustering.elapsed().as_secs_f64() * 1e3;
+        if lists.dropped > 0 && !self.warned_overflow {
+            self.warned_overflow = true;
+            log::warn!(
+                "{} light cluster(s) are reached by more than {} lights: {} of their lights add only their ambient \
+                 there (the nearest are kept; `ashlight plan` prints the lists)",
+                lists.overflowed,
+                clusters::MAX_LIGHTS_PER_CLUSTER,
+                lists.dropped
+            );
+        }
+        self.last_clusters = Some(ClusterSummary::of(&lists));
+        let mut uniforms =
+            FrameUniforms::new(camera.view_projection(aspect), camera.position, camera.forward(), scene.shadows.reduce);
+        let g = &lists.grid;
+        uniforms.cluster_grid = [g.tiles[0], g.tiles[1], g.slices, g.tile_pixels];
+        [uniforms.slice_scale, uniforms.slice_bias] = g.slice_scale_bias();
         if plan.per_fragment_range {
             uniforms.skips |= SKIP_LIGHT_RANGE;
         }
         if self.hierarchy_active() {
             uniforms.skips |= SKIP_HIERARCHY_BUILT;
         }
-        uniforms.culled_ambient = plan.culled_ambient.to_array();
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.debug_mode = DEBUG_SHADOW_FRACTIONS;
             uniforms.debug_light = light;
@@ -502,15 +532,18 @@ impl Renderer {
         if self.debug_coverage {
             uniforms.debug_mode = DEBUG_COVERAGE;
         }
+        if self.debug_clusters {
+            uniforms.debug_mode = DEBUG_CLUSTERS;
+        }
         let frame_slot = &mut self.slots[slot];
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
-        let indices: Vec<u32> = plan.lights.iter().map(|&i| i as u32).collect();
-        frame_slot.light_indices.write(0, bytemuck::cast_slice(&indices))?;
+        frame_slot.clusters.write(&self.device, frame_slot.set, &lists)?;
         let frame_set = frame_slot.set;
 
         self.record_shadows(rec, scene, camera, aspect, &plan, timestamps.as_deref_mut());
         let cmd = rec.raw();
-        let bg = if self.debug_coverage { glam::Vec3::ZERO } else { scene.background };
+        let debug_opaque_only = self.debug_coverage || self.debug_clusters;
+        let bg = if debug_opaque_only { glam::Vec3::ZERO } else { scene.background };
         let clear = [
             vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
             // Reversed Z: the far plane is depth 0.
@@ -525,7 +558,7 @@ impl Renderer {
         }
         let ctx = DrawContext { rec, layout: self.pipeline_layout.raw, scene, scene_gpu: &self.scene_gpu };
         let (markers, transparent) =
-            if self.debug_coverage { (&[][..], &[][..]) } else { (&plan.markers[..], &plan.transparent[..]) };
+            if debug_opaque_only { (&[][..], &[][..]) } else { (&plan.markers[..], &plan.transparent[..]) };
         let mut pass = |name: &'static str, draw: &dyn Fn()| {
             let _label = rec.label(name);
             if let Some(ts) = timestamps.as_deref_mut() {
@@ -553,7 +586,7 @@ impl Renderer {
     }
 }
 
-/// The lit pipelines' descriptor set layouts: per frame (uniforms, lights, light indices), per
+/// The lit pipelines' descriptor set layouts: per frame (uniforms, lights, light clusters), per
 /// material (two textures) and the shadow set. Every binding of a bound set is written: the
 /// transmittance binding exists only when the scene has transmittance layers (lavapipe also
 /// reads all bindings of a bound set).
@@ -568,7 +601,8 @@ fn set_layouts(
         &[
             binding(BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, stages),
             binding(BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, fragment),
-            binding(BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, fragment),
+            binding(BINDING_CLUSTERS, vk::DescriptorType::STORAGE_BUFFER, fragment),
+            binding(BINDING_CLUSTER_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, fragment),
         ],
     )?;
     let material = DescriptorSetLayout::new(
@@ -591,7 +625,7 @@ fn set_layouts(
     Ok((frame, material, shadow))
 }
 
-/// One descriptor set, uniform buffer and light-index buffer per frame in flight.
+/// One descriptor set, uniform buffer and pair of cluster buffers per frame in flight.
 fn frame_slots(
     device: &Arc<Device>,
     scene: &Scene,
@@ -604,7 +638,7 @@ fn frame_slots(
         n,
         &[
             vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n },
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n },
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 * n },
         ],
     )?;
     let sets = frame_pool.allocate(&[frame_layout.raw; FRAMES_IN_FLIGHT])?;
@@ -619,16 +653,26 @@ fn frame_slots(
         )?;
         write_buffer(device, set, BINDING_FRAME_UBO, vk::DescriptorType::UNIFORM_BUFFER, uniforms.raw);
         write_buffer(device, set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, scene_gpu.lights.raw);
-        // At least one element: a zero-sized buffer is not allowed.
-        let light_indices = Buffer::new(
-            device,
-            &format!("light indices {i}"),
-            4 * scene.lights.len().max(1) as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
-        write_buffer(device, set, BINDING_LIGHT_INDICES, vk::DescriptorType::STORAGE_BUFFER, light_indices.raw);
-        Ok::<_, crate::vk::Error>(FrameSlot { set, uniforms, light_indices })
+        let clusters = ClusterBuffers::new(device, set, i, scene.lights.len())?;
+        Ok::<_, crate::vk::Error>(FrameSlot { set, uniforms, clusters })
     })?;
     Ok((frame_pool, slots))
+}
+
+/// A frame's light clusters in brief: the grid and the lights per cluster.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClusterSummary {
+    pub clusters: usize,
+    pub min: u32,
+    pub mean: f64,
+    pub max: u32,
+    /// Lights dropped from lists over their budget.
+    pub dropped: usize,
+}
+
+impl ClusterSummary {
+    fn of(lists: &ClusterLists) -> Self {
+        let (min, mean, max) = lists.per_cluster();
+        Self { clusters: lists.clusters.len(), min, mean, max, dropped: lists.dropped }
+    }
 }

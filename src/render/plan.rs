@@ -20,6 +20,9 @@ pub struct Skips {
     pub light_culling: bool,
     /// Per fragment, a point or spot light farther than its range adds only its ambient term.
     pub light_range: bool,
+    /// Each fragment visits only the lights of its cluster (`clusters.rs`): those whose range
+    /// can reach it. Needs `light_range` (a light left out adds only its ambient).
+    pub clusters: bool,
     /// Objects outside the camera frustum are not drawn in the main pass.
     pub object_culling: bool,
     /// Opaque objects are drawn front to back, so early depth testing rejects hidden fragments.
@@ -37,6 +40,7 @@ impl Skips {
     pub const ALL: Skips = Skips {
         light_culling: true,
         light_range: true,
+        clusters: true,
         object_culling: true,
         front_to_back: true,
         shadow_hierarchy: true,
@@ -46,6 +50,7 @@ impl Skips {
     pub const NONE: Skips = Skips {
         light_culling: false,
         light_range: false,
+        clusters: false,
         object_culling: false,
         front_to_back: false,
         shadow_hierarchy: false,
@@ -54,9 +59,10 @@ impl Skips {
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 8] = [
         "light-culling",
         "light-range",
+        "clusters",
         "object-culling",
         "front-to-back",
         "shadow-hierarchy",
@@ -80,6 +86,7 @@ impl Skips {
         match name {
             "light-culling" => self.light_culling = false,
             "light-range" => self.light_range = false,
+            "clusters" => self.clusters = false,
             "object-culling" => self.object_culling = false,
             "front-to-back" => self.front_to_back = false,
             "shadow-hierarchy" => self.shadow_hierarchy = false,

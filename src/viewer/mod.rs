@@ -575,6 +575,13 @@ impl App {
                 println!("shadow view: {:?}", state.renderer.debug_shadow_fractions);
             }
             KeyCode::KeyM => state.cycle_layer(),
+            KeyCode::KeyC => {
+                state.renderer.debug_clusters = !state.renderer.debug_clusters;
+                println!(
+                    "light clusters heat map: {} (blue 0, green 8, red 16 or more lights visited per pixel)",
+                    if state.renderer.debug_clusters { "on" } else { "off" }
+                );
+            }
             KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene, None) {
                 Ok(path) => println!("screenshot written to {}", path.display()),
                 Err(e) => eprintln!("screenshot failed: {e:#}"),

@@ -91,6 +91,11 @@ impl ShadowPlan {
         self.layers.is_empty()
     }
 
+    /// Per scene light, whether it has shadow layers.
+    pub fn lights_with_layers(&self) -> Vec<bool> {
+        self.light_info.iter().map(|l| l.view_count > 0).collect()
+    }
+
     /// Layers in the depth array: opaque layers first, then transparent-depth layers.
     pub fn depth_layers(&self) -> u32 {
         self.layers.len() as u32 + self.transparent_layers
