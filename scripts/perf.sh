@@ -24,3 +24,5 @@ for f in hard pcf3 pcf5 pcf7 poisson pcss; do
 done
 run many-noshadow assets/scenes/many-lights.toml --no-shadows
 for s in spot directional; do run "$s-rerender" "assets/scenes/$s.toml" --rerender-shadows; done
+# Issue 11: the lights-N series, clusters on and off (writes perf-out/lights-series.md).
+scripts/lights-series.sh "$( [ "$mode" = quick ] && echo 5 || echo 12 )" "$bin"

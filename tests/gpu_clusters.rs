@@ -143,3 +143,21 @@ fn lists_over_budget_are_cut_cleanly() {
     println!("300 lights in every cluster: {summary:?}, mean |on − off| {mean_abs:.5}");
     assert!(mean_abs < 0.05, "{mean_abs}");
 }
+
+// If this fails, the grid breaks at the extremes of the view size: a 1×1 view and an
+// 8192-wide strip (tiles capped at 64 per axis, so a tile is 128 px wide) must render as the
+// clusters-off loop does, on the 64-light scene.
+#[test]
+fn tiny_and_very_wide_views() {
+    let gpu = common::gpu();
+    let scene = scene_file("assets/scenes/bench/lights/lights-64.toml");
+    for size in [[1, 1], [8192, 8], [7, 3]] {
+        let (on, h) = render(&gpu, &scene, Skips::ALL, false, size);
+        let summary = h.renderer.last_clusters.expect("a frame");
+        drop(h);
+        let (off, _) = render(&gpu, &scene, clusters_off(), false, size);
+        let diff = max_difference(&on, &off);
+        println!("{size:?}: {} clusters, max |on − off| {diff:.6}", summary.clusters);
+        assert!(diff <= HALF_STEP, "{size:?}: {diff}");
+    }
+}
