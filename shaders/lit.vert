@@ -1,6 +1,7 @@
 #version 450
 // Object space to world and clip space for every lit or marker draw.
 #include "interface.glsl"
+#include "instances.glsl"
 
 layout(location = LOCATION_POSITION) in vec3 in_position;
 layout(location = LOCATION_NORMAL) in vec3 in_normal;
@@ -11,9 +12,10 @@ layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
 
 void main() {
-    vec4 world = pc.model * vec4(in_position, 1.0);
+    mat4 model = instance_model();
+    vec4 world = model * vec4(in_position, 1.0);
     // Normals transform by the inverse transpose, so non-uniform scale keeps them perpendicular.
-    mat3 normal_matrix = transpose(inverse(mat3(pc.model)));
+    mat3 normal_matrix = transpose(inverse(mat3(model)));
     out_world = world.xyz;
     out_normal = normal_matrix * in_normal;
     out_uv = in_uv;

@@ -4,7 +4,8 @@ layout(location = LOCATION_POSITION) in vec3 in_position;
 
 #define SHADOW_PASS_VERTEX
 #include "shadow_pass.glsl"
+#include "instances.glsl"
 
 void main() {
-    gl_Position = shadow_views[sp.view.x].view_proj * sp.model * vec4(in_position, 1.0);
+    gl_Position = shadow_views[instance_view()].view_proj * instance_model() * vec4(in_position, 1.0);
 }

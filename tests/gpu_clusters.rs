@@ -8,7 +8,7 @@ use std::path::Path;
 
 use ashlight::render::headless::{Headless, RenderedImage};
 use ashlight::render::plan::Skips;
-use ashlight::scene::description::{default_scene, load_scene_file};
+use ashlight::scene::description::load_scene_file;
 use ashlight::scene::{LightKind, Scene};
 use glam::Vec3;
 
@@ -36,22 +36,10 @@ fn scene_file(path: &str) -> Scene {
 }
 
 fn shipped_scenes() -> Vec<(String, Scene)> {
-    let mut scenes = vec![("default".to_string(), default_scene().expect("default scene"))];
-    for dir in ["assets/scenes", "assets/scenes/bench", "assets/scenes/bench/lights"] {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
-        let mut files: Vec<_> = std::fs::read_dir(&root)
-            .expect("scene folder")
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .filter(|p| !p.ends_with("lights-1024.toml") && !p.ends_with("lights-256.toml"))
-            .collect();
-        files.sort();
-        for f in files {
-            let name = f.strip_prefix(&root).unwrap_or(&f).to_string_lossy().into_owned();
-            scenes.push((name, load_scene_file(&f).expect("shipped scene loads")));
-        }
-    }
-    scenes
+    common::scenes_in(
+        &["assets/scenes", "assets/scenes/bench", "assets/scenes/bench/lights"],
+        &["lights-1024.toml", "lights-256.toml"],
+    )
 }
 
 fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {

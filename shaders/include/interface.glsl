@@ -57,7 +57,6 @@ layout(std430, set = SET_FRAME, binding = BINDING_CLUSTER_LIGHTS) readonly buffe
 };
 
 layout(push_constant) uniform Push {
-    mat4 model;      // object to world
     vec4 diffuse;    // rgb: R_xd when untextured, a: alpha
     vec4 specular;   // rgb: R_xs when untextured, a: shininess
     uvec4 flags;     // x: MATERIAL_* bits

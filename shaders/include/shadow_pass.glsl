@@ -1,6 +1,7 @@
 // The interface of the shadow passes (depth, layered depth and transmittance): the light views
-// in a storage buffer (the pass's own set 0, binding 0, vertex stage) and the push constants of
-// one caster. Rust twins: `GpuShadowView`, `ShadowPush` (src/render/gpu_types.rs).
+// in a storage buffer (the pass's own set 0, binding 0, vertex stage; the casters and views each
+// instance draws are in instances.glsl) and the push constants of one draw. Rust twins:
+// `GpuShadowView`, `ShadowPush` (src/render/gpu_types.rs).
 #include "shadow_view.glsl"
 
 #ifdef SHADOW_PASS_VERTEX
@@ -10,7 +11,5 @@ layout(std430, set = SET_SHADOW_PASS, binding = BINDING_SHADOW_PASS_VIEWS) reado
 #endif
 
 layout(push_constant) uniform ShadowPush {
-    mat4 model;
     vec4 colour;   // rgb: c_t, a: alpha (transmittance pass only)
-    uvec4 view;    // x: index into shadow_views (per-layer passes)
 } sp;

@@ -22,6 +22,12 @@ pub const BINDING_TRANSMITTANCE: u32 = 3;
 /// The min/max depth hierarchy of every depth layer (`shadow/hierarchy.rs`).
 pub const BINDING_SHADOW_HIERARCHY: u32 = 4;
 
+/// Descriptor set 3 of the lit and shadow pipelines: the object transforms and the frame's
+/// instance entries (`render/instances.rs`), read by the vertex stage.
+pub const SET_INSTANCES: u32 = 3;
+pub const BINDING_OBJECTS: u32 = 0;
+pub const BINDING_INSTANCES: u32 = 1;
+
 /// The hierarchy build's own set: the level below (or the depth array) and the level written.
 pub const HIERARCHY_SOURCE: u32 = 0;
 pub const HIERARCHY_TARGET: u32 = 1;
@@ -117,6 +123,9 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_FRAME_UBO", BINDING_FRAME_UBO),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
     ("BINDING_CLUSTERS", BINDING_CLUSTERS),
+    ("SET_INSTANCES", SET_INSTANCES),
+    ("BINDING_OBJECTS", BINDING_OBJECTS),
+    ("BINDING_INSTANCES", BINDING_INSTANCES),
     ("BINDING_CLUSTER_LIGHTS", BINDING_CLUSTER_LIGHTS),
     ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
     ("SET_SHADOW", SET_SHADOW),

@@ -7,6 +7,7 @@ use ash::vk;
 
 use super::constants::*;
 use super::gpu_types::{PushConstants, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::instances::Batch;
 use super::specialisation::Specialisation;
 use super::{DrawContext, Shaders};
 use crate::scene::{ColourSource, Scene, ShadingModel};
@@ -80,7 +81,6 @@ pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
         flags |= MATERIAL_BLINN_PHONG;
     }
     PushConstants {
-        model: o.transform.to_cols_array_2d(),
         diffuse: [diffuse.x, diffuse.y, diffuse.z, m.alpha],
         specular: [specular.x, specular.y, specular.z, m.shininess],
         flags: [flags, 0, 0, 0],
@@ -102,8 +102,8 @@ impl Forward {
         })
     }
 
-    /// Draw `objects` (opaque, already sorted) with the pipeline their material needs.
-    pub fn record(&self, ctx: &DrawContext<'_>, objects: &[usize]) {
-        ctx.draw_objects(objects, &self.plain, &self.textured);
+    /// Draw `batches` (opaque, already in order) with the pipeline their material needs.
+    pub fn record(&self, ctx: &DrawContext<'_>, batches: &[Batch]) {
+        ctx.draw_batches(batches, &self.plain, &self.textured);
     }
 }

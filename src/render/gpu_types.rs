@@ -122,9 +122,7 @@ pub struct GpuShadowView {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct ShadowPush {
-    pub model: [[f32; 4]; 4],
     pub colour: [f32; 4],
-    pub view: [u32; 4],
 }
 const _: () = assert!(std::mem::size_of::<ShadowPush>() <= PUSH_CONSTANT_LIMIT);
 
@@ -165,11 +163,10 @@ pub struct GpuLight {
     pub shadow_filter: u32,
 }
 
-/// `Push` (push constants): a draw's transform and material.
+/// `Push` (push constants): a draw's material (its objects' transforms are in `instances.rs`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct PushConstants {
-    pub model: [[f32; 4]; 4],
     pub diffuse: [f32; 4],
     pub specular: [f32; 4],
     pub flags: [u32; 4],
@@ -323,6 +320,8 @@ mod tests {
             ("FrameData", (SET_FRAME, BINDING_FRAME_UBO, "uniform")),
             ("LightData", (SET_FRAME, BINDING_LIGHTS, "storage")),
             ("ClusterData", (SET_FRAME, BINDING_CLUSTERS, "storage")),
+            ("ObjectData", (SET_INSTANCES, BINDING_OBJECTS, "storage")),
+            ("InstanceData", (SET_INSTANCES, BINDING_INSTANCES, "storage")),
             ("ClusterLightData", (SET_FRAME, BINDING_CLUSTER_LIGHTS, "storage")),
             ("diffuse_texture", (SET_MATERIAL, BINDING_DIFFUSE_TEXTURE, "image")),
             ("specular_texture", (SET_MATERIAL, BINDING_SPECULAR_TEXTURE, "image")),
@@ -361,7 +360,6 @@ mod tests {
             (
                 "Push",
                 vec![
-                    ("model", offset_of!(PushConstants, model)),
                     ("diffuse", offset_of!(PushConstants, diffuse)),
                     ("specular", offset_of!(PushConstants, specular)),
                     ("flags", offset_of!(PushConstants, flags)),
@@ -431,14 +429,7 @@ mod tests {
                     ("transparent_rect", offset_of!(GpuShadowView, transparent_rect)),
                 ],
             ),
-            (
-                "ShadowPush",
-                vec![
-                    ("model", offset_of!(ShadowPush, model)),
-                    ("colour", offset_of!(ShadowPush, colour)),
-                    ("view", offset_of!(ShadowPush, view)),
-                ],
-            ),
+            ("ShadowPush", vec![("colour", offset_of!(ShadowPush, colour))]),
         ];
         let mut found: HashMap<&str, Vec<String>> = HashMap::new();
         for (file, spirv) in compiled_shaders() {
@@ -469,7 +460,7 @@ mod tests {
     // indexing in the shaders would not match.
     #[test]
     fn interface_structs_have_the_sizes_the_shaders_assume() {
-        assert_eq!(size_of::<PushConstants>(), 112);
+        assert_eq!(size_of::<PushConstants>(), 48);
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
         assert_eq!(size_of::<GpuShadowView>(), 128);

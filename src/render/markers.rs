@@ -1,19 +1,17 @@
-//! Light markers (S14): a small unlit sphere in each point or spot light's colour.
+//! Light markers (S14): a small unlit sphere in each point or spot light's colour (its transform
+//! is in the object transforms after the scene's objects: `instances.rs`).
 
 use std::sync::Arc;
 
 use ash::vk;
-use glam::{Mat4, Vec3};
 
 use super::DrawContext;
 use super::gpu_types::PushConstants;
 use super::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::instances::Batch;
 use crate::scene::Scene;
 use crate::vk::pipeline::{GraphicsDesc, Pipeline};
 use crate::vk::{Device, Result};
-
-/// Marker radius relative to the scene: small enough not to hide what the light shines on.
-const MARKER_RADIUS_FRACTION: f32 = 0.012;
 
 pub struct Markers {
     pipeline: Pipeline,
@@ -38,27 +36,18 @@ impl Markers {
         Ok(Self { pipeline })
     }
 
-    pub fn record(&self, ctx: &DrawContext<'_>, scene: &Scene, lights: &[usize], scene_radius: f32) {
+    /// Draw the markers of `lights` (one batch each: `instances::marker_object`).
+    pub fn record(&self, ctx: &DrawContext<'_>, scene: &Scene, lights: &[(usize, Batch)]) {
         if lights.is_empty() {
             return;
         }
         ctx.rec.bind_pipeline(&self.pipeline);
-        // The marker mesh is a unit-diameter sphere.
-        let size = (scene_radius * MARKER_RADIUS_FRACTION * 2.0).max(1e-6);
-        for &i in lights {
-            let light = &scene.lights[i];
-            let Some(position) = light.position() else {
-                continue;
-            };
-            let colour = light.marker_colour();
-            let push = PushConstants {
-                model: (Mat4::from_translation(position) * Mat4::from_scale(Vec3::splat(size))).to_cols_array_2d(),
-                diffuse: [colour.x, colour.y, colour.z, 1.0],
-                specular: [0.0; 4],
-                flags: [0; 4],
-            };
+        for (i, batch) in lights {
+            let colour = scene.lights[*i].marker_colour();
+            let push =
+                PushConstants { diffuse: [colour.x, colour.y, colour.z, 1.0], specular: [0.0; 4], flags: [0; 4] };
             ctx.push(&push);
-            ctx.scene_gpu.marker_mesh.draw(&ctx.rec);
+            ctx.scene_gpu.marker_mesh.draw_instanced(&ctx.rec, batch.count, batch.first);
         }
     }
 }

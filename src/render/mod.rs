@@ -8,6 +8,7 @@ pub mod constants;
 pub mod forward;
 pub mod gpu_types;
 pub mod headless;
+pub mod instances;
 pub mod light_views;
 pub mod markers;
 pub mod plan;
@@ -33,6 +34,7 @@ use crate::vk::{Buffer, Device, Error, Recorder, Result};
 use clusters::{ClusterBuffers, ClusterLists};
 use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
+use instances::{Batch, FrameInstances, Instances};
 use plan::{FramePlan, SceneBounds, Skips};
 use specialisation::Specialisation;
 use targets::{Consumer, MainPass, Targets};
@@ -134,12 +136,12 @@ impl DrawContext<'_> {
         self.rec.push(self.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, push);
     }
 
-    /// Draw objects with `plain` or, for textured materials, `textured` (binding the material's
+    /// Draw `batches` with `plain` or, for textured materials, `textured` (binding the material's
     /// set), rebinding a pipeline only when it changes.
-    pub fn draw_objects(&self, objects: &[usize], plain: &Pipeline, textured: &Pipeline) {
+    pub fn draw_batches(&self, batches: &[Batch], plain: &Pipeline, textured: &Pipeline) {
         let mut bound = vk::Pipeline::null();
-        for &i in objects {
-            let o = &self.scene.objects[i];
+        for b in batches {
+            let o = &self.scene.objects[b.object];
             let set = self.scene_gpu.material_sets.get(o.material).copied().flatten();
             let pipeline = if set.is_some() { textured } else { plain };
             if pipeline.raw != bound {
@@ -149,8 +151,8 @@ impl DrawContext<'_> {
             if let Some(set) = set {
                 self.rec.bind_sets(self.layout, SET_MATERIAL, &[set]);
             }
-            self.push(&forward::push_constants(self.scene, i));
-            self.scene_gpu.meshes[o.mesh].draw(&self.rec);
+            self.push(&forward::push_constants(self.scene, b.object));
+            self.scene_gpu.meshes[o.mesh].draw_instanced(&self.rec, b.count, b.first);
         }
     }
 }
@@ -176,6 +178,9 @@ pub struct Renderer {
     _frame_layout: DescriptorSetLayout,
     _material_layout: DescriptorSetLayout,
     _shadow_layout: DescriptorSetLayout,
+    /// Object transforms and per-frame instance entries (set `SET_INSTANCES` of the lit and
+    /// shadow pipelines): after the shadows and the pipeline layout, which use its set layout.
+    instances: Instances,
     pub features: Features,
     /// The light kinds and shadow filters the scene uses (`ashlight plan` prints them).
     pub specialisation: Specialisation,
@@ -210,7 +215,6 @@ pub struct Renderer {
     pub last_clusters: Option<ClusterSummary>,
     /// Whether a cluster list has overflowed its budget yet (warned once).
     warned_overflow: bool,
-    scene_radius: f32,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
     device: Arc<Device>,
@@ -228,25 +232,31 @@ impl Renderer {
         let features = Features::of(&shadow_plan);
         let specialisation = Specialisation::of(scene, &shadow_plan.light_info);
         let (frame_layout, material_layout, shadow_layout) = set_layouts(device, &shadow_plan)?;
+        let scene_radius = (0..scene.objects.len()).map(|i| bounds.centre(scene, i).length()).fold(1.0f32, f32::max);
+        let instances = Instances::new(device, scene, scene_radius)?;
         let push_range = [vk::PushConstantRange {
             stage_flags: stages,
             offset: 0,
             size: std::mem::size_of::<PushConstants>() as u32,
         }];
-        let pipeline_layout =
-            PipelineLayout::new(device, &[frame_layout.raw, material_layout.raw, shadow_layout.raw], &push_range)?;
+        let pipeline_layout = PipelineLayout::new(
+            device,
+            &[frame_layout.raw, material_layout.raw, shadow_layout.raw, instances.layout.raw],
+            &push_range,
+        )?;
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let budget = shadow::check_shadow_budget(device, &shadow_plan)?;
-        let shadows = shadow::Shadows::new(device, scene, shadow_plan, bounds.objects.clone(), &shadow_layout)
-            .map_err(|e| match e {
-                // Under the limits but still too much for the memory free now: say what asked for it.
-                Error::Alloc { name, source } => Error::OutOfMemory(format!(
-                    "{budget}: allocating `{name}` failed ({source}); {}",
-                    shadow::SHADOW_ADVICE
-                )),
-                e => e,
-            })?;
+        let shadows =
+            shadow::Shadows::new(device, scene, shadow_plan, bounds.objects.clone(), &shadow_layout, &instances.layout)
+                .map_err(|e| match e {
+                    // Under the limits but still too much for the memory free now: say what asked for it.
+                    Error::Alloc { name, source } => Error::OutOfMemory(format!(
+                        "{budget}: allocating `{name}` failed ({source}); {}",
+                        shadow::SHADOW_ADVICE
+                    )),
+                    e => e,
+                })?;
 
         let (frame_pool, slots) = frame_slots(device, scene, &frame_layout, &scene_gpu)?;
 
@@ -262,8 +272,6 @@ impl Renderer {
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
 
-        let scene_radius = (0..scene.objects.len()).map(|i| bounds.centre(scene, i).length()).fold(1.0f32, f32::max);
-
         Ok(Self {
             shadows,
             markers,
@@ -277,6 +285,7 @@ impl Renderer {
             _frame_layout: frame_layout,
             _material_layout: material_layout,
             _shadow_layout: shadow_layout,
+            instances,
             features,
             specialisation,
             specialised: true,
@@ -292,7 +301,6 @@ impl Renderer {
             last_clusters_ms: 0.0,
             last_clusters: None,
             warned_overflow: false,
-            scene_radius,
             bounds,
             device: device.clone(),
         })
@@ -330,6 +338,11 @@ impl Renderer {
     /// chain every frame, which costs more than it saves on a CPU driver (docs/PERF.md).
     fn hierarchy_active(&self) -> bool {
         self.skips.shadow_hierarchy && self.cache_shadows
+    }
+
+    /// Bytes each frame slot's instance buffer holds now (`instances.rs`; it grows on demand).
+    pub fn instance_capacity(&self) -> Vec<u64> {
+        self.instances.capacity()
     }
 
     /// The work-skipping decisions in use.
@@ -440,24 +453,24 @@ impl Renderer {
         self.shadows.as_ref().map(|s| &s.plan)
     }
 
-    /// Render the shadow layers this frame needs: those of the lights the plan shades whose
-    /// layers are out of date. Shadow maps depend on the lights and casters, and a directional
-    /// light's also on the camera (its box is fitted to the view and changes only in whole
-    /// steps), so a static scene seen from a still camera renders each light's layers once, when
-    /// it first comes into view (S21); a moving camera re-renders the directional layers whose
-    /// box changed.
-    fn record_shadows(
+    /// Plan the shadow layers this frame needs: those of the lights the plan shades whose
+    /// layers are out of date, their casters' entries appended to `frame` (`None`: none).
+    /// Shadow maps depend on the lights and casters, and a directional light's also on the
+    /// camera (its box is fitted to the view and changes only in whole steps: the refit is
+    /// recorded into `rec` here), so a static scene seen from a still camera renders each light's
+    /// layers once, when it first comes into view (S21); a moving camera re-renders the
+    /// directional layers whose box changed.
+    fn plan_shadows(
         &mut self,
         rec: Recorder<'_>,
         scene: &Scene,
         camera: &Camera,
         aspect: f32,
         plan: &FramePlan,
-        timestamps: Option<&mut Timestamps>,
-    ) {
-        self.shadow_layers_rendered = 0;
+        frame: &mut FrameInstances,
+    ) -> Option<shadow::ShadowDraws> {
         let hierarchy = self.hierarchy_active();
-        let Some(shadows) = &mut self.shadows else { return };
+        let shadows = self.shadows.as_mut()?;
         if hierarchy && !self.hierarchy_built {
             self.shadow_valid.iter_mut().for_each(|v| *v = false);
         }
@@ -468,14 +481,14 @@ impl Renderer {
         let has_layers = |l: usize| shadows.plan.light_info[l].view_count > 0;
         let stale = |l: usize| !self.shadow_valid[l] || !self.cache_shadows;
         if !plan.lights.iter().any(|&l| has_layers(l) && stale(l)) {
-            return;
+            return None;
         }
         let render: Vec<bool> = (0..scene.lights.len()).map(|l| has_layers(l) && plan.shades(l) && stale(l)).collect();
         let layers: Vec<bool> = shadows.plan.layers.iter().map(|layer| render[layer.view.light]).collect();
-        self.shadow_layers_rendered = shadows.record(rec, scene, &self.scene_gpu, &layers, hierarchy, timestamps);
         for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
             *valid |= *rendered;
         }
+        Some(shadows.draws(scene, &layers, self.skips.batching, frame))
     }
 
     pub fn samples(&self) -> u32 {
@@ -540,9 +553,29 @@ impl Renderer {
         frame_slot.clusters.write(&self.device, frame_slot.set, &lists)?;
         let frame_set = frame_slot.set;
 
-        self.record_shadows(rec, scene, camera, aspect, &plan, timestamps.as_deref_mut());
-        let cmd = rec.raw();
+        // Every draw's instance entries, written before any command binds them.
+        let mut frame = FrameInstances::default();
+        let shadow_draws = self.plan_shadows(rec, scene, camera, aspect, &plan, &mut frame);
         let debug_opaque_only = self.debug_coverage || self.debug_clusters;
+        let opaque =
+            frame.grouped(&instances::lit(&plan.opaque), |i| (scene.objects[i].mesh, scene.objects[i].material));
+        let (transparent, markers) = if debug_opaque_only {
+            (Vec::new(), Vec::new())
+        } else {
+            let marked: Vec<usize> = plan.markers.iter().map(|&l| instances::marker_object(scene, l)).collect();
+            let markers: Vec<(usize, Batch)> =
+                plan.markers.iter().copied().zip(frame.each(&instances::lit(&marked))).collect();
+            (frame.each(&instances::lit(&plan.transparent)), markers)
+        };
+        let instance_set = self.instances.write(&self.device, slot, &frame)?;
+        self.shadow_layers_rendered = match (&self.shadows, &shadow_draws) {
+            (Some(shadows), Some(draws)) => {
+                let hierarchy = self.hierarchy_active();
+                shadows.record(rec, scene, &self.scene_gpu, draws, instance_set, hierarchy, timestamps.as_deref_mut())
+            }
+            _ => 0,
+        };
+        let cmd = rec.raw();
         let bg = if debug_opaque_only { glam::Vec3::ZERO } else { scene.background };
         let clear = [
             vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } },
@@ -556,9 +589,8 @@ impl Renderer {
         if let Some(shadows) = &self.shadows {
             rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW, &[shadows.main_set]);
         }
+        rec.bind_sets(self.pipeline_layout.raw, SET_INSTANCES, &[instance_set]);
         let ctx = DrawContext { rec, layout: self.pipeline_layout.raw, scene, scene_gpu: &self.scene_gpu };
-        let (markers, transparent) =
-            if debug_opaque_only { (&[][..], &[][..]) } else { (&plan.markers[..], &plan.transparent[..]) };
         let mut pass = |name: &'static str, draw: &dyn Fn()| {
             let _label = rec.label(name);
             if let Some(ts) = timestamps.as_deref_mut() {
@@ -574,9 +606,9 @@ impl Renderer {
         // that has bound no graphics pipeline yet (a frame whose shadow maps are cached), so one
         // is bound before the first query; the opaque pass binds its own again.
         rec.bind_pipeline(&self.forward.plain);
-        pass("opaque", &|| self.forward.record(&ctx, &plan.opaque));
-        pass("markers", &|| self.markers.record(&ctx, scene, markers, self.scene_radius));
-        pass("transparent", &|| self.transparent.record(&ctx, transparent));
+        pass("opaque", &|| self.forward.record(&ctx, &opaque));
+        pass("markers", &|| self.markers.record(&ctx, scene, &markers));
+        pass("transparent", &|| self.transparent.record(&ctx, &transparent));
         rec.end_render_pass();
         drop(main_pass);
         if let Some(ts) = timestamps {

@@ -27,6 +27,9 @@ pub struct Skips {
     pub object_culling: bool,
     /// Opaque objects are drawn front to back, so early depth testing rejects hidden fragments.
     pub front_to_back: bool,
+    /// Objects sharing a mesh (and, in the lit passes, a material) are one instanced draw
+    /// (`instances.rs`); off, every object is a draw of its own.
+    pub batching: bool,
     /// Shadow filters first read the min/max depth hierarchy and take no tap where it shows the
     /// receiver in front of, or behind, every depth under the footprint (`shadow/hierarchy.rs`).
     pub shadow_hierarchy: bool,
@@ -43,6 +46,7 @@ impl Skips {
         clusters: true,
         object_culling: true,
         front_to_back: true,
+        batching: true,
         shadow_hierarchy: true,
         shadowed_transparent: true,
         pcf_taps: true,
@@ -53,18 +57,20 @@ impl Skips {
         clusters: false,
         object_culling: false,
         front_to_back: false,
+        batching: false,
         shadow_hierarchy: false,
         shadowed_transparent: false,
         pcf_taps: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 8] = [
+    pub const NAMES: [&'static str; 9] = [
         "light-culling",
         "light-range",
         "clusters",
         "object-culling",
         "front-to-back",
+        "batching",
         "shadow-hierarchy",
         "shadowed-transparent",
         "pcf-taps",
@@ -89,6 +95,7 @@ impl Skips {
             "clusters" => self.clusters = false,
             "object-culling" => self.object_culling = false,
             "front-to-back" => self.front_to_back = false,
+            "batching" => self.batching = false,
             "shadow-hierarchy" => self.shadow_hierarchy = false,
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,

@@ -8,6 +8,7 @@ use ash::vk;
 
 use super::DrawContext;
 use super::forward::lit_pipeline_with;
+use super::instances::Batch;
 use crate::vk::pipeline::{Blend, Pipeline};
 use crate::vk::{Device, Result};
 
@@ -52,11 +53,12 @@ impl Transparent {
         })
     }
 
-    /// Draw `objects` (transparent, sorted back to front).
-    pub fn record(&self, ctx: &DrawContext<'_>, objects: &[usize]) {
-        for &object in objects {
-            ctx.draw_objects(&[object], &self.back_plain, &self.back_textured);
-            ctx.draw_objects(&[object], &self.front_plain, &self.front_textured);
+    /// Draw `objects` (transparent, sorted back to front, one batch each).
+    pub fn record(&self, ctx: &DrawContext<'_>, objects: &[Batch]) {
+        for object in objects {
+            let one = std::slice::from_ref(object);
+            ctx.draw_batches(one, &self.back_plain, &self.back_textured);
+            ctx.draw_batches(one, &self.front_plain, &self.front_textured);
         }
     }
 }

@@ -254,3 +254,26 @@ pub fn pin_shadow_plan(scene: &Scene, plan: &ashlight::render::shadow::ShadowPla
         }
     }
 }
+
+/// The default scene and every scene file in `dirs` (relative to the crate), by file name
+/// relative to its folder, sorted; files named in `except` are left out.
+pub fn scenes_in(dirs: &[&str], except: &[&str]) -> Vec<(String, Scene)> {
+    let mut scenes =
+        vec![("default".to_string(), ashlight::scene::description::default_scene().expect("default scene"))];
+    for dir in dirs {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+        let mut files: Vec<_> = std::fs::read_dir(&root)
+            .expect("scene folder")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .filter(|p| !except.iter().any(|e| p.ends_with(e)))
+            .collect();
+        files.sort();
+        for f in files {
+            let name = f.strip_prefix(&root).unwrap_or(&f).to_string_lossy().into_owned();
+            let scene = ashlight::scene::description::load_scene_file(&f).expect("shipped scene loads");
+            scenes.push((name, scene));
+        }
+    }
+    scenes
+}

@@ -9,11 +9,13 @@
 //! transparent surface along the ray (`transmittance.rs`, `transmit.frag`). Exact for transparent
 //! layers that do not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
 
+mod draws;
 pub mod hierarchy;
 mod layers;
 mod targets;
 mod transmittance;
 
+pub use draws::ShadowDraws;
 use hierarchy::Hierarchy;
 pub use layers::*;
 use targets::*;
@@ -29,6 +31,7 @@ use gpu_allocator::MemoryLocation;
 use super::bounds::Aabb;
 use super::constants::*;
 use super::gpu_types::{GpuShadowView, ShadowPush, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::instances::Batch;
 use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene};
@@ -53,6 +56,11 @@ pub struct Shadows {
     hierarchy: Hierarchy,
     pipeline_layout: PipelineLayout,
     pass_set: vk::DescriptorSet,
+    /// The frame's instance set (`instances.rs`), bound with the pass set by `begin`.
+    instance_set: std::cell::Cell<vk::DescriptorSet>,
+    /// Sets 1 and 2 of the shadow pipelines' layout, unused (the instance set is set 3, as in
+    /// the lit pipelines, so the shaders share one include).
+    _empty_layout: DescriptorSetLayout,
     /// Set `SET_SHADOW` of the main pass.
     pub main_set: vk::DescriptorSet,
     _pool: DescriptorPool,
@@ -99,6 +107,7 @@ impl Shadows {
         plan: ShadowPlan,
         bounds: Vec<Aabb>,
         main_layout: &DescriptorSetLayout,
+        instance_layout: &DescriptorSetLayout,
     ) -> Result<Option<Self>> {
         if plan.is_empty() {
             return Ok(None);
@@ -135,7 +144,9 @@ impl Shadows {
             offset: 0,
             size: std::mem::size_of::<ShadowPush>() as u32,
         }];
-        let pipeline_layout = PipelineLayout::new(device, &[pass_set_layout.raw], &push)?;
+        let empty_layout = DescriptorSetLayout::new(device, &[])?;
+        let set_layouts = [pass_set_layout.raw, empty_layout.raw, empty_layout.raw, instance_layout.raw];
+        let pipeline_layout = PipelineLayout::new(device, &set_layouts, &push)?;
         let vert =
             ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
         let depth_pipeline = depth_only_pipeline(device, &vert, pipeline_layout.raw, &depth_pass)?;
@@ -176,6 +187,8 @@ impl Shadows {
             hierarchy,
             pipeline_layout,
             pass_set,
+            instance_set: std::cell::Cell::new(vk::DescriptorSet::null()),
+            _empty_layout: empty_layout,
             main_set,
             _pool: pool,
             _pass_set_layout: pass_set_layout,
@@ -329,31 +342,26 @@ impl Shadows {
         self.hierarchy.read(&self.device, layer, level)
     }
 
-    /// Every opaque layer in one render pass: per light, one instanced draw per caster covers all
-    /// of that light's views (the instance index is the view, gl_Layer its layer).
-    fn record_layered(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, layered: &Layered, lights: &[bool]) {
+    /// Every opaque layer in one render pass: per light and mesh, one instanced draw covers every
+    /// caster in every view of that light that sees it (each entry's view picks gl_Layer).
+    fn record_layered(
+        &self,
+        rec: Recorder<'_>,
+        gpu: &SceneGpu,
+        scene: &Scene,
+        layered: &Layered,
+        lights: &[(usize, Vec<Batch>)],
+    ) {
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         self.begin(rec, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
         rec.bind_pipeline(&layered.pipeline);
-        let boxes = &self.bounds;
-        let rendered = |l: &usize| lights.get(*l).copied().unwrap_or(false);
-        for info in
-            self.plan.light_info.iter().enumerate().filter(|(l, i)| i.view_count > 0 && rendered(l)).map(|e| e.1)
-        {
-            let first = info.first_view as usize;
-            let views = &self.plan.layers[first..first + info.view_count as usize];
-            let layer = &views[0];
-            let _label = rec.label_with(|| format!("shadow layers of light {} (layered)", layer.view.light));
+        for (light, batches) in lights {
+            let info = &self.plan.light_info[*light];
+            let layer = &self.plan.layers[info.first_view as usize];
+            let _label = rec.label_with(|| format!("shadow layers of light {light} (layered)"));
             rec.set_viewport(vk::Extent2D { width: layer.size, height: layer.size });
             self.set_depth_bias(rec, layer);
-            for (i, o) in scene.objects.iter().enumerate() {
-                let seen = views.iter().any(|v| !boxes[i].outside(v.view.view_proj));
-                if !is_opaque_caster(scene, i) || !seen {
-                    continue;
-                }
-                self.push(rec, &ShadowPush { model: o.transform.to_cols_array_2d(), colour: [0.0; 4], view: [0; 4] });
-                gpu.meshes[o.mesh].draw_instanced(&rec, info.view_count, info.first_view);
-            }
+            self.draw_batches(rec, scene, gpu, batches);
         }
         rec.end_render_pass();
     }
@@ -385,23 +393,18 @@ impl Shadows {
         rec.push(self.pipeline_layout.raw, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, push);
     }
 
-    fn draw_casters(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, view: u32, objects: &[usize]) {
-        for &i in objects {
-            let o = &scene.objects[i];
+    /// Draw `batches` of casters, each with its object's colour and alpha in the push constants
+    /// (read only by the transmittance pass).
+    fn draw_batches(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, batches: &[Batch]) {
+        for b in batches {
+            let o = &scene.objects[b.object];
             let m = &scene.materials[o.material];
             let c = match m.diffuse {
                 ColourSource::Constant(c) => c,
                 ColourSource::Texture(_) => Vec3::ONE,
             };
-            self.push(
-                rec,
-                &ShadowPush {
-                    model: o.transform.to_cols_array_2d(),
-                    colour: [c.x, c.y, c.z, m.alpha],
-                    view: [view, 0, 0, 0],
-                },
-            );
-            gpu.meshes[o.mesh].draw(&rec);
+            self.push(rec, &ShadowPush { colour: [c.x, c.y, c.z, m.alpha] });
+            gpu.meshes[o.mesh].draw_instanced(&rec, b.count, b.first);
         }
     }
 
@@ -410,94 +413,76 @@ impl Shadows {
     fn begin(&self, rec: Recorder<'_>, pass: &RenderPass, framebuffer: &Framebuffer, size: u32, clear: vk::ClearValue) {
         rec.begin_render_pass(pass, framebuffer, &[clear]);
         rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW_PASS, &[self.pass_set]);
+        rec.bind_sets(self.pipeline_layout.raw, SET_INSTANCES, &[self.instance_set.get()]);
         rec.set_viewport(vk::Extent2D { width: size, height: size });
     }
 
-    /// Record the opaque depth layers marked in `layers` (indexed like `plan.layers`) and their
-    /// transparent layers (nearest transparent depth and composed transmittance, where the view
-    /// sees transparent casters), then, with `hierarchy`, the min/max chain of every depth layer
-    /// rendered. Returns the depth layers rendered.
+    /// Record `draws` (`Shadows::draws`, whose entries are in the frame's instance buffer,
+    /// bound as `instances`), then, with `hierarchy`, the min/max chain of every opaque depth
+    /// layer rendered. Returns the depth layers rendered.
     ///
     /// Timed per group (`SHADOW_GROUPS`), a mark after each group that rendered something, so at
     /// most four marks a frame whatever the layer count: the opaque layers grouped by their
     /// light's kind (or the one layered pass), then every transmittance layer. Each layer has its
     /// own framebuffer and render pass, so the order they are recorded in changes nothing.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         rec: Recorder<'_>,
         scene: &Scene,
         gpu: &SceneGpu,
-        layers: &[bool],
+        draws: &ShadowDraws,
+        instances: vk::DescriptorSet,
         hierarchy: bool,
         mut timestamps: Option<&mut Timestamps>,
     ) -> u32 {
+        self.instance_set.set(instances);
         let mut mark = |name: &'static str| {
             if let Some(ts) = timestamps.as_deref_mut() {
                 ts.mark(rec.raw(), name);
             }
         };
-        let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
-        let every_layer = layers.len() == self.plan.layers.len() && layers.iter().all(|&m| m);
-        let layered = self.layered.as_ref().filter(|_| self.use_layered && every_layer);
-        // The depth layers rendered, for the hierarchy.
-        let mut rendered: Vec<u32> = Vec::new();
-        if let Some(layered) = layered {
-            let lights: Vec<bool> = (0..scene.lights.len())
-                .map(|l| self.plan.layers.iter().zip(layers).any(|(layer, &m)| m && layer.view.light == l))
-                .collect();
+        if let (Some(layered), Some(lights)) = (&self.layered, &draws.layered) {
             let _label = rec.label(LAYERED_GROUP);
-            self.record_layered(rec, scene, gpu, layered, &lights);
-            let of_lights = (0..self.plan.layers.len()).filter(|&vi| lights[self.plan.layers[vi].view.light]);
-            rendered.extend(of_lights.map(|vi| vi as u32));
+            self.record_layered(rec, gpu, scene, layered, lights);
             mark(LAYERED_GROUP);
-        } else {
-            for (kind, name) in KIND_GROUPS.iter().enumerate() {
-                let group: Vec<usize> = (0..self.plan.layers.len())
-                    .filter(|&vi| wanted(vi) && kind_group(scene, &self.plan.layers[vi]) == kind)
-                    .collect();
-                let _label = (!group.is_empty()).then(|| rec.label(name));
-                for &vi in &group {
-                    self.record_opaque_layer(rec, scene, gpu, vi);
-                }
-                if !group.is_empty() {
-                    rendered.extend(group.iter().map(|&vi| vi as u32));
-                    mark(name);
-                }
+        }
+        for (group, name) in draws.layers.iter().zip(KIND_GROUPS) {
+            let _label = (!group.is_empty()).then(|| rec.label(name));
+            for (vi, batches) in group {
+                self.record_opaque_layer(rec, scene, gpu, *vi, batches);
+            }
+            if !group.is_empty() {
+                mark(name);
             }
         }
-        let transparent: Vec<usize> = (0..self.plan.layers.len())
-            .filter(|&vi| wanted(vi) && self.plan.layers[vi].transparent.is_some())
-            .collect();
-        let label = (!transparent.is_empty()).then(|| rec.label(TRANSMITTANCE_GROUP));
-        for &vi in &transparent {
-            rendered.extend(self.record_transparent_layers(rec, scene, gpu, vi));
+        let label = (!draws.transparent.is_empty()).then(|| rec.label(TRANSMITTANCE_GROUP));
+        for (vi, casters) in &draws.transparent {
+            self.record_transparent_layers(rec, scene, gpu, *vi, casters);
         }
         drop(label);
-        if !transparent.is_empty() {
+        if !draws.transparent.is_empty() {
             mark(TRANSMITTANCE_GROUP);
         }
-        rendered.sort_unstable();
-        if hierarchy && !rendered.is_empty() {
+        if hierarchy && !draws.rendered.is_empty() {
             // Opaque layers only: the lit shader decides the transparent layer without a chain.
             let opaque: Vec<u32> =
-                rendered.iter().copied().filter(|&l| (l as usize) < self.plan.layers.len()).collect();
+                draws.rendered.iter().copied().filter(|&l| (l as usize) < self.plan.layers.len()).collect();
             self.hierarchy.record(rec, &opaque);
             mark(HIERARCHY_GROUP);
         }
-        rendered.len() as u32
+        draws.rendered.len() as u32
     }
 
-    /// Opaque depth layer `vi`: the opaque casters its view sees.
-    fn record_opaque_layer(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) {
+    /// Opaque depth layer `vi`: the opaque casters its view sees, batched by mesh.
+    fn record_opaque_layer(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize, batches: &[Batch]) {
         let layer = &self.plan.layers[vi];
         let _label = rec.label_with(|| self.layer_label(scene, vi, vi));
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        let opaque: Vec<usize> =
-            (0..scene.objects.len()).filter(|&i| is_opaque_caster(scene, i) && self.sees(&layer.view, i)).collect();
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
         rec.bind_pipeline(&self.depth_pipeline);
         self.set_depth_bias(rec, layer);
-        self.draw_casters(rec, scene, gpu, vi as u32, &opaque);
+        self.draw_batches(rec, scene, gpu, batches);
         rec.end_render_pass();
     }
 
@@ -522,41 +507,31 @@ impl Shadows {
         !self.bounds[i].outside(view.view_proj)
     }
 
-    /// The transparent layers of view `vi` (if it sees transparent casters): the nearest
-    /// transparent depth and the composed transmittance. Returns the depth layer rendered.
-    fn record_transparent_layers(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize) -> Option<u32> {
+    /// The transparent layers of view `vi`: the nearest transparent depth and the composed
+    /// transmittance of `casters` (nearest the light first).
+    fn record_transparent_layers(
+        &self,
+        rec: Recorder<'_>,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        vi: usize,
+        casters: &[Batch],
+    ) {
         let layer = &self.plan.layers[vi];
-        let v = &layer.view;
         let (Some(t), Some(transmittance)) = (layer.transparent, &self.transmittance) else {
-            return None;
+            return;
         };
-        let mut transparent: Vec<(f32, usize)> = (0..scene.objects.len())
-            .filter(|&i| is_transparent_caster(scene, i) && self.sees(v, i))
-            .map(|i| {
-                let centre = self.bounds[i].centre();
-                let distance = match scene.lights[v.light].kind {
-                    LightKind::Directional { direction } => centre.dot(direction),
-                    _ => centre.distance(v.origin),
-                };
-                (distance, i)
-            })
-            .collect();
-        // Nearest the light first: the blend composes layers in drawing order.
-        transparent.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let ordered: Vec<usize> = transparent.iter().map(|e| e.1).collect();
-
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let depth_layer = self.plan.layers.len() + t as usize;
         let label = rec.label_with(|| self.layer_label(scene, vi, depth_layer));
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[depth_layer], layer.size, depth_clear);
         rec.bind_pipeline(&self.depth_pipeline);
         self.set_depth_bias(rec, layer);
-        self.draw_casters(rec, scene, gpu, vi as u32, &ordered);
+        self.draw_batches(rec, scene, gpu, casters);
         rec.end_render_pass();
         drop(label);
         let _label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
-        transmittance.record(self, rec, scene, gpu, (vi, t, layer.size), &ordered);
-        Some(depth_layer as u32)
+        transmittance.record(self, rec, scene, gpu, (t, layer.size), casters);
     }
 }
 

@@ -13,6 +13,7 @@ use super::TRANSMITTANCE_FORMAT;
 use super::targets::{LayeredTarget, layer_pass};
 use super::{ShadowPlan, Shadows};
 use crate::render::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use crate::render::instances::Batch;
 use crate::render::upload::SceneGpu;
 use crate::scene::Scene;
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
@@ -88,8 +89,8 @@ impl Transmittance {
         Ok(Some(Self { front, back, target, pass }))
     }
 
-    /// Compose transmittance layer `t` of view `vi` from the transparent casters `ordered`
-    /// (nearest the light first: the blend composes in drawing order), each object's faces
+    /// Compose transmittance layer `t` from the transparent casters `ordered` (one batch each,
+    /// nearest the light first: the blend composes in drawing order), each object's faces
     /// towards the light before those away from it.
     pub(super) fn record(
         &self,
@@ -97,16 +98,16 @@ impl Transmittance {
         rec: Recorder<'_>,
         scene: &Scene,
         gpu: &SceneGpu,
-        (vi, t, size): (usize, u32, u32),
-        ordered: &[usize],
+        (t, size): (u32, u32),
+        ordered: &[Batch],
     ) {
         let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
         shadows.begin(rec, &self.pass, &self.target.framebuffers[t as usize], size, clear);
-        for &i in ordered {
+        for batch in ordered {
             rec.bind_pipeline(&self.front);
-            shadows.draw_casters(rec, scene, gpu, vi as u32, &[i]);
+            shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch));
             rec.bind_pipeline(&self.back);
-            shadows.draw_casters(rec, scene, gpu, vi as u32, &[i]);
+            shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch));
         }
         rec.end_render_pass();
     }

@@ -1,0 +1,98 @@
+//! What a frame's shadow passes draw, planned on the CPU before recording (their instance
+//! entries must be in the frame's buffer before any command binds it): per pass, the casters
+//! each light view sees, as instanced batches (`instances.rs`). Opaque casters are batched by
+//! mesh (depth is order-free); transparent casters are one draw each, nearest the light first
+//! (the transmittance blend composes in drawing order).
+
+use super::layers::{is_opaque_caster, is_transparent_caster};
+use super::{KIND_GROUPS, Shadows, kind_group};
+use crate::render::instances::{Batch, FrameInstances};
+use crate::scene::{LightKind, Scene};
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShadowDraws {
+    /// The one layered pass (every opaque layer re-rendered): per light, its casters of each
+    /// mesh into every view of the light that sees them.
+    pub layered: Option<Vec<(usize, Vec<Batch>)>>,
+    /// Opaque layers rendered one pass each, grouped by light kind (`KIND_GROUPS`): (layer,
+    /// batches).
+    pub layers: [Vec<(usize, Vec<Batch>)>; 3],
+    /// Views whose transparent layers render: (view, casters nearest the light first).
+    pub transparent: Vec<(usize, Vec<Batch>)>,
+    /// Every depth layer rendered, ascending (for the min/max hierarchy and the count).
+    pub rendered: Vec<u32>,
+}
+
+impl ShadowDraws {
+    pub fn is_empty(&self) -> bool {
+        self.rendered.is_empty()
+    }
+}
+
+impl Shadows {
+    /// The draws that render the opaque layers marked in `layers` (indexed like `plan.layers`)
+    /// and their views' transparent layers, their entries appended to `frame`. Every layer
+    /// re-rendered goes through the layered pass where it exists and is on. Without `batch`
+    /// every caster is a draw of its own (the `batching` skip off).
+    pub fn draws(&self, scene: &Scene, layers: &[bool], batch: bool, frame: &mut FrameInstances) -> ShadowDraws {
+        let mut draws = ShadowDraws::default();
+        let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
+        let n = self.plan.layers.len();
+        let every_layer = layers.len() == n && layers.iter().all(|&m| m);
+        let group = |frame: &mut FrameInstances, pairs: &[(usize, u32)]| {
+            if batch { frame.grouped(pairs, |i| scene.objects[i].mesh) } else { frame.each(pairs) }
+        };
+        if self.layered.is_some() && self.use_layered && every_layer {
+            let mut lights = Vec::new();
+            for (l, info) in self.plan.light_info.iter().enumerate().filter(|(_, i)| i.view_count > 0) {
+                let views = info.first_view as usize..(info.first_view + info.view_count) as usize;
+                let pairs: Vec<(usize, u32)> = (0..scene.objects.len())
+                    .filter(|&i| is_opaque_caster(scene, i))
+                    .flat_map(|i| {
+                        views
+                            .clone()
+                            .filter(move |&vi| self.sees(&self.plan.layers[vi].view, i))
+                            .map(move |vi| (i, vi as u32))
+                    })
+                    .collect();
+                lights.push((l, group(frame, &pairs)));
+                draws.rendered.extend(views.map(|vi| vi as u32));
+            }
+            draws.layered = Some(lights);
+        } else {
+            for vi in (0..n).filter(|&vi| wanted(vi)) {
+                let view = &self.plan.layers[vi].view;
+                let pairs: Vec<(usize, u32)> = (0..scene.objects.len())
+                    .filter(|&i| is_opaque_caster(scene, i) && self.sees(view, i))
+                    .map(|i| (i, vi as u32))
+                    .collect();
+                let batches = group(frame, &pairs);
+                draws.layers[kind_group(scene, &self.plan.layers[vi])].push((vi, batches));
+                draws.rendered.push(vi as u32);
+            }
+        }
+        for vi in (0..n).filter(|&vi| wanted(vi)) {
+            let layer = &self.plan.layers[vi];
+            let Some(t) = layer.transparent.filter(|_| self.has_transmittance()) else { continue };
+            let v = &layer.view;
+            let mut casters: Vec<(f32, usize)> = (0..scene.objects.len())
+                .filter(|&i| is_transparent_caster(scene, i) && self.sees(v, i))
+                .map(|i| {
+                    let centre = self.bounds[i].centre();
+                    let distance = match scene.lights[v.light].kind {
+                        LightKind::Directional { direction } => centre.dot(direction),
+                        _ => centre.distance(v.origin),
+                    };
+                    (distance, i)
+                })
+                .collect();
+            casters.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let ordered: Vec<(usize, u32)> = casters.iter().map(|&(_, i)| (i, vi as u32)).collect();
+            draws.transparent.push((vi, frame.each(&ordered)));
+            draws.rendered.push((n + t as usize) as u32);
+        }
+        draws.rendered.sort_unstable();
+        debug_assert_eq!(KIND_GROUPS.len(), draws.layers.len());
+        draws
+    }
+}
