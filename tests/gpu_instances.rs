@@ -51,15 +51,17 @@ fn batching_changes_no_pixel() {
     }
 }
 
-/// The default scene's objects repeated `copies` times on a grid: objects sharing meshes and
-/// materials.
+/// The default scene's objects (but its ground) repeated `copies` times on a grid: objects
+/// sharing meshes and materials.
 fn crowd(copies: usize) -> Scene {
     let mut crowd = default_scene().expect("default scene");
     let originals = crowd.objects.clone();
+    // Apart, and not the ground: where two surfaces coincide, depth testing keeps the one drawn
+    // last, so a batch order other than front to back would pick the other.
     for k in 1..copies {
-        for o in &originals {
+        for o in originals.iter().filter(|o| o.name != "ground") {
             let mut copy = o.clone();
-            let offset = Vec3::new((k % 8) as f32 * 2.5 - 9.0, 0.0, -((k / 8) as f32) * 2.5);
+            let offset = Vec3::new((k % 8) as f32 * 7.3 - 26.0, 0.0, -((k / 8) as f32) * 7.9);
             copy.transform = glam::Mat4::from_translation(offset) * copy.transform;
             crowd.objects.push(copy);
         }
@@ -69,17 +71,19 @@ fn crowd(copies: usize) -> Scene {
 
 // If this fails, the instance buffer is replaced while a frame in flight still reads it, or a
 // grown buffer is not the one the frame's sets point at: the first frames look away from a
-// crowd of objects (few entries), then at it with every layer re-rendered, which needs larger
-// buffers in both frame slots; the images must be a fresh renderer's.
+// crowd of 480 objects (a few entries: the markers), then at all of it, which needs larger
+// buffers in both frame slots; the images must be a fresh renderer's. No shadows, so the first
+// frames' shadow passes do not grow the buffers first.
 #[test]
 fn instance_buffer_grows_between_frames() {
     let gpu = common::gpu();
-    let scene = crowd(40);
+    let mut scene = crowd(60);
+    scene.lights.iter_mut().for_each(|l| l.cast_shadows = false);
+    scene.camera.position = Vec3::new(0.0, 60.0, 30.0);
+    scene.camera.target = Vec3::new(0.0, 0.0, -25.0);
     let mut away = scene.camera;
     away.target = away.position + (away.position - scene.camera.target);
     let mut h = Headless::new(&gpu.device, &scene, 96, 54, 4).expect("renderer");
-    h.renderer.cache_shadows = false;
-    h.renderer.set_skips(Skips::ALL.without("light-culling").expect("a skip")).expect("skips");
     for _ in 0..3 {
         h.frame(&scene, &away).expect("frame");
     }
@@ -91,10 +95,45 @@ fn instance_buffer_grows_between_frames() {
     println!("instance buffers: {before:?} bytes, then {after:?}");
     assert!(before.iter().zip(&after).all(|(b, a)| a > b), "{before:?} → {after:?}");
     let mut fresh = Headless::new(&gpu.device, &scene, 96, 54, 4).expect("renderer");
-    fresh.renderer.cache_shadows = false;
-    fresh.renderer.set_skips(Skips::ALL.without("light-culling").expect("a skip")).expect("skips");
     let expected = fresh.render(&scene, &scene.camera).expect("render");
     drop(fresh);
     gpu.assert_clean();
     assert_eq!(max_difference(&grown, &expected), 0.0);
+}
+
+// If this fails, culling the back faces of closed meshes removes something visible: on every
+// shipped scene, a scene whose camera stands inside a closed cube (its inside walls are all that
+// is seen) and one with mirrored closed objects (negative scale turns the winding inside out),
+// the image with the culling must be the one without it, but for samples exactly on a
+// silhouette edge, which the rasteriser's tie rule may give to the culled back face (one sample
+// of four: a change of at most a quarter of the colour step there, in under 0.3 % of pixels).
+#[test]
+fn back_face_culling_changes_no_pixel() {
+    use ashlight::scene::primitives::{Primitive, build};
+    let gpu = common::gpu();
+    let no_culling = Skips::ALL.without("back-faces").expect("a skip");
+    let mut scenes = shipped_scenes();
+    let mut inside = default_scene().expect("default scene");
+    inside.meshes.push(build(Primitive::Cube));
+    let mut room = inside.objects[0].clone();
+    room.mesh = inside.meshes.len() - 1;
+    room.transform = glam::Mat4::from_translation(inside.camera.position) * glam::Mat4::from_scale(Vec3::splat(30.0));
+    room.casts_shadows = false;
+    inside.objects.push(room);
+    scenes.push(("camera inside a cube".into(), inside));
+    let mut mirrored = default_scene().expect("default scene");
+    for o in &mut mirrored.objects {
+        o.transform = glam::Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * o.transform;
+    }
+    scenes.push(("mirrored".into(), mirrored));
+    for (name, scene) in scenes {
+        let on = render(&gpu, &scene, Skips::ALL, true);
+        let off = render(&gpu, &scene, no_culling, true);
+        let diff = max_difference(&on, &off);
+        let changed = on.rgba.chunks_exact(4).zip(off.rgba.chunks_exact(4)).filter(|(a, b)| a != b).count();
+        let share = changed as f64 / (on.rgba.len() / 4) as f64;
+        println!("{name}: max |back faces culled − drawn| = {diff}, {changed} pixels ({:.3} %)", share * 100.0);
+        assert!(share < 0.003, "{name}: {changed} pixels changed");
+        assert!(diff <= 0.25 * on.rgba.iter().chain(&off.rgba).fold(0.0f32, |m, v| m.max(v.abs())), "{name}: {diff}");
+    }
 }

@@ -90,20 +90,31 @@ pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
 pub struct Forward {
     pub plain: Pipeline,
     textured: Pipeline,
+    closed_plain: Pipeline,
+    closed_textured: Pipeline,
 }
 
 impl Forward {
     pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>) -> Result<Self> {
         // Not culled: planes and open meshes are two-sided; the fragment shader flips back-face
-        // normals towards the viewer.
+        // normals towards the viewer. Closed meshes seen from outside cull their back faces,
+        // which are hidden behind their front faces anyway.
         Ok(Self {
             plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::NONE, Blend::Opaque)?,
             textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::NONE, Blend::Opaque)?,
+            closed_plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::BACK, Blend::Opaque)?,
+            closed_textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::BACK, Blend::Opaque)?,
         })
     }
 
-    /// Draw `batches` (opaque, already in order) with the pipeline their material needs.
-    pub fn record(&self, ctx: &DrawContext<'_>, batches: &[Batch]) {
-        ctx.draw_batches(batches, &self.plain, &self.textured);
+    /// Draw `batches` (opaque, already in order) with the pipeline their material needs, culling
+    /// back faces where `closed` says the batch's objects are closed and seen from outside.
+    pub fn record(&self, ctx: &DrawContext<'_>, batches: &[Batch], closed: &dyn Fn(usize) -> bool) {
+        ctx.draw_batches_with(batches, &|object, textured| match (closed(object), textured) {
+            (false, false) => &self.plain,
+            (false, true) => &self.textured,
+            (true, false) => &self.closed_plain,
+            (true, true) => &self.closed_textured,
+        });
     }
 }

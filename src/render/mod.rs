@@ -136,14 +136,19 @@ impl DrawContext<'_> {
         self.rec.push(self.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, push);
     }
 
-    /// Draw `batches` with `plain` or, for textured materials, `textured` (binding the material's
-    /// set), rebinding a pipeline only when it changes.
+    /// Draw `batches` with `plain` or, for textured materials, `textured`.
     pub fn draw_batches(&self, batches: &[Batch], plain: &Pipeline, textured: &Pipeline) {
+        self.draw_batches_with(batches, &|_, t| if t { textured } else { plain });
+    }
+
+    /// Draw `batches`, each with the pipeline `pick(object, textured)` names for its object,
+    /// binding the material's set where it has textures and a pipeline only when it changes.
+    pub fn draw_batches_with<'p>(&self, batches: &[Batch], pick: &dyn Fn(usize, bool) -> &'p Pipeline) {
         let mut bound = vk::Pipeline::null();
         for b in batches {
             let o = &self.scene.objects[b.object];
             let set = self.scene_gpu.material_sets.get(o.material).copied().flatten();
-            let pipeline = if set.is_some() { textured } else { plain };
+            let pipeline = pick(b.object, set.is_some());
             if pipeline.raw != bound {
                 self.rec.bind_pipeline(pipeline);
                 bound = pipeline.raw;
@@ -338,6 +343,21 @@ impl Renderer {
     /// chain every frame, which costs more than it saves on a CPU driver (docs/PERF.md).
     fn hierarchy_active(&self) -> bool {
         self.skips.shadow_hierarchy && self.cache_shadows
+    }
+
+    /// Whether object `i` shows only its outside this frame, so its back faces may be culled: a
+    /// closed mesh (`Mesh::is_closed`), not mirrored (a negative determinant turns its winding
+    /// inside out), with the eye outside its box by more than the near plane reaches (the near
+    /// plane cutting into it would show its inside).
+    fn shows_outside_only(&self, scene: &Scene, camera: &Camera, i: usize) -> bool {
+        let o = &scene.objects[i];
+        let reach = camera.near * 4.0;
+        let b = self.bounds.objects[i];
+        let around = bounds::Aabb::new(b.lo - glam::Vec3::splat(reach), b.hi + glam::Vec3::splat(reach));
+        self.skips.back_faces
+            && self.scene_gpu.closed.get(o.mesh).copied().unwrap_or(false)
+            && o.transform.determinant() > 0.0
+            && !(camera.position.cmpge(around.lo).all() && camera.position.cmple(around.hi).all())
     }
 
     /// Bytes each frame slot's instance buffer holds now (`instances.rs`; it grows on demand).
@@ -557,8 +577,15 @@ impl Renderer {
         let mut frame = FrameInstances::default();
         let shadow_draws = self.plan_shadows(rec, scene, camera, aspect, &plan, &mut frame);
         let debug_opaque_only = self.debug_coverage || self.debug_clusters;
-        let opaque =
-            frame.grouped(&instances::lit(&plan.opaque), |i| (scene.objects[i].mesh, scene.objects[i].material));
+        let outside_only: Vec<bool> =
+            (0..scene.objects.len()).map(|i| self.shows_outside_only(scene, camera, i)).collect();
+        let closed = |i: usize| outside_only[i];
+        let opaque = if self.skips.batching {
+            let key = |i: usize| (scene.objects[i].mesh, scene.objects[i].material, closed(i));
+            frame.grouped(&instances::lit(&plan.opaque), key)
+        } else {
+            frame.each(&instances::lit(&plan.opaque))
+        };
         let (transparent, markers) = if debug_opaque_only {
             (Vec::new(), Vec::new())
         } else {
@@ -606,7 +633,7 @@ impl Renderer {
         // that has bound no graphics pipeline yet (a frame whose shadow maps are cached), so one
         // is bound before the first query; the opaque pass binds its own again.
         rec.bind_pipeline(&self.forward.plain);
-        pass("opaque", &|| self.forward.record(&ctx, &opaque));
+        pass("opaque", &|| self.forward.record(&ctx, &opaque, &closed));
         pass("markers", &|| self.markers.record(&ctx, scene, &markers));
         pass("transparent", &|| self.transparent.record(&ctx, &transparent));
         rec.end_render_pass();

@@ -30,6 +30,9 @@ pub struct Skips {
     /// Objects sharing a mesh (and, in the lit passes, a material) are one instanced draw
     /// (`instances.rs`); off, every object is a draw of its own.
     pub batching: bool,
+    /// Closed meshes seen from outside are drawn with their back faces culled (hidden behind
+    /// their front faces anyway).
+    pub back_faces: bool,
     /// Shadow filters first read the min/max depth hierarchy and take no tap where it shows the
     /// receiver in front of, or behind, every depth under the footprint (`shadow/hierarchy.rs`).
     pub shadow_hierarchy: bool,
@@ -47,6 +50,7 @@ impl Skips {
         object_culling: true,
         front_to_back: true,
         batching: true,
+        back_faces: true,
         shadow_hierarchy: true,
         shadowed_transparent: true,
         pcf_taps: true,
@@ -58,19 +62,21 @@ impl Skips {
         object_culling: false,
         front_to_back: false,
         batching: false,
+        back_faces: false,
         shadow_hierarchy: false,
         shadowed_transparent: false,
         pcf_taps: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 10] = [
         "light-culling",
         "light-range",
         "clusters",
         "object-culling",
         "front-to-back",
         "batching",
+        "back-faces",
         "shadow-hierarchy",
         "shadowed-transparent",
         "pcf-taps",
@@ -96,6 +102,7 @@ impl Skips {
             "object-culling" => self.object_culling = false,
             "front-to-back" => self.front_to_back = false,
             "batching" => self.batching = false,
+            "back-faces" => self.back_faces = false,
             "shadow-hierarchy" => self.shadow_hierarchy = false,
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,

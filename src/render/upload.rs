@@ -87,6 +87,8 @@ impl GpuTexture {
 
 pub struct SceneGpu {
     pub meshes: Vec<GpuMesh>,
+    /// Per mesh: closed and outward-facing (`Mesh::is_closed`), so its back faces may be culled.
+    pub closed: Vec<bool>,
     /// The small sphere drawn at each point/spot light.
     pub marker_mesh: GpuMesh,
     /// `Some` for materials with at least one texture.
@@ -172,7 +174,8 @@ impl SceneGpu {
         };
 
         let lights = lights_buffer(device, scene, shadow_info)?;
-        Ok(Self { meshes, marker_mesh, material_sets, lights, _pool: pool, _textures: textures, _white: white })
+        let closed = scene.meshes.iter().map(|m| m.is_closed()).collect();
+        Ok(Self { meshes, closed, marker_mesh, material_sets, lights, _pool: pool, _textures: textures, _white: white })
     }
 }
 

@@ -18,6 +18,7 @@
 //! This file holds the `Mesh` type, the public entry points, the size limits and `assemble`; the
 //! tests (`tests.rs`) go through `parse_obj`, since every pass is only observable through it.
 
+mod closed;
 pub mod mtl;
 mod normals;
 mod parts;
@@ -56,6 +57,12 @@ pub struct Mesh {
 impl Mesh {
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
+    }
+
+    /// A closed, consistently wound, outward-facing surface: its back faces are never seen from
+    /// outside it (`closed.rs`).
+    pub fn is_closed(&self) -> bool {
+        closed::is_closed(self)
     }
 }
 
