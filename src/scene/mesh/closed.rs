@@ -11,7 +11,7 @@ use super::Mesh;
 
 /// True for a closed, consistently wound mesh with positive signed volume (see the module).
 pub fn is_closed(mesh: &Mesh) -> bool {
-    if mesh.indices.is_empty() || mesh.indices.len() % 3 != 0 {
+    if mesh.indices.is_empty() || !mesh.indices.len().is_multiple_of(3) {
         return false;
     }
     let mut ids: HashMap<[u32; 3], u32> = HashMap::with_capacity(mesh.positions.len());
