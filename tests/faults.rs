@@ -65,8 +65,13 @@ fn assert_clean_failure(dir: &Path, out: &Output, needles: &[&str]) -> String {
 
 /// A ground, a cube and `lights` shadowing point lights around it (each needs 6 layers).
 fn ring_of_lights(lights: usize, resolution: u32) -> TempDir {
+    ring_of_lights_with(lights, resolution, "")
+}
+
+/// `ring_of_lights` with more `[scene.shadows]` lines.
+fn ring_of_lights_with(lights: usize, resolution: u32, shadows: &str) -> TempDir {
     let mut scene = format!(
-        "[scene.shadows]\nresolution = {resolution}\n\n[camera]\nposition = [0.0, 6.0, 8.0]\n\n\
+        "[scene.shadows]\nresolution = {resolution}\n{shadows}\n[camera]\nposition = [0.0, 6.0, 8.0]\n\n\
          [[objects]]\nprimitive = \"plane\"\nscale = [40.0, 1.0, 40.0]\n\n\
          [[objects]]\nprimitive = \"cube\"\nposition = [0.0, 0.5, 0.0]\n"
     );
@@ -105,39 +110,43 @@ fn device_index_out_of_range_is_a_clear_error() {
     assert_clean_failure(dir.path(), &out, &["device index 99 out of range", "device(s) found", "ashlight info"]);
 }
 
-// If this fails, a shadow array far over the device's memory (128 point lights × 6 layers at
-// 8192², 192 GiB of depth and 128 GiB of min/max hierarchy) crashes, hangs or eats the machine's memory instead of failing at once with a
-// message naming the resolution, the size and the device's memory.
+// If this fails, a shadow array far over its budget (128 point lights × 6 layers at 8192², 192
+// GiB of depth, within a scene budget of 64 MiB) is refused, crashes or eats the machine's
+// memory instead of rendering within the budget: every layer lowered to 256² first, then the
+// least important lights' shadows dropped, and a warning that names both.
 #[test]
-fn shadow_array_over_device_memory_fails_cleanly() {
-    let dir = ring_of_lights(128, 8192);
+fn shadow_array_over_its_budget_renders_within_it() {
+    let dir = ring_of_lights_with(128, 8192, "max_memory_mib = 64\n");
     let out = ashlight(dir.path(), &["render", "scene.toml", "-o", "out.png", "--width", "32", "--height", "32"], &[]);
-    let stderr = assert_clean_failure(
-        dir.path(),
-        &out,
-        &["resolution 8192", "768 depth layer(s)", "327680 MiB", "MiB of device-local memory", "--shadow-resolution"],
-    );
-    eprintln!("{stderr}");
-    // Refused by the budget check before any shadow image was asked for: a refusal after trying
-    // names the allocation that failed (`allocating ... failed`, render/mod.rs).
-    assert!(!stderr.contains("allocating"), "refused only after trying to allocate: {stderr}");
-    // The CLI flag reaches the same check.
-    let out = ashlight(
-        dir.path(),
-        &["render", "scene.toml", "-o", "out.png", "--width", "32", "--height", "32", "--shadow-resolution", "8192"],
-        &[],
-    );
-    assert_clean_failure(dir.path(), &out, &["resolution 8192", "device-local memory"]);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("lowered from 8192² to 256²") && stderr.contains("lost their shadow"), "{stderr}");
+    assert!(stderr.contains("\"\"") || stderr.contains("light(s) lost"), "{stderr}");
+    let plan = ashlight(dir.path(), &["plan", "scene.toml"], &[]);
+    let printed = String::from_utf8_lossy(&plan.stdout).into_owned();
+    assert!(printed.contains("shadow budget:") && printed.contains("resolution lowered from 8192²"), "{printed}");
+}
+
+// If this fails, a scene whose single shadowed light cannot fit its budget even at the lowest
+// resolution renders over it, or fails without saying which limit: one point light at 8192²
+// within 1 MiB (six layers of 256² are 1.5 MiB) is refused, naming the budget.
+#[test]
+fn one_light_over_the_budget_is_refused() {
+    let dir = ring_of_lights_with(1, 8192, "max_memory_mib = 1\n");
+    let out = ashlight(dir.path(), &["render", "scene.toml", "-o", "out.png", "--width", "32", "--height", "32"], &[]);
+    assert_clean_failure(dir.path(), &out, &["exceed the shadow budget", "1 MiB", "max_memory_mib"]);
 }
 
 // If this fails, more shadow layers than the device's maxImageArrayLayers (400 point lights:
-// 2400 layers; 2048 is the common limit) reach vkCreateImage (invalid usage) instead of a message.
+// 2400 layers; 2048 is the common limit) reach vkCreateImage (invalid usage) or are refused,
+// instead of the least important lights losing their shadows with a warning naming them.
 #[test]
-fn shadow_layers_over_the_device_limit_fail_cleanly() {
+fn shadow_layers_over_the_device_limit_drop_the_least_important() {
     let dir = ring_of_lights(400, 64);
     let out = ashlight(dir.path(), &["render", "scene.toml", "-o", "out.png", "--width", "32", "--height", "32"], &[]);
-    let stderr = assert_clean_failure(dir.path(), &out, &["2400 layers exceed the device's maxImageArrayLayers"]);
-    eprintln!("{stderr}");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("59 light(s) lost their shadow"), "{stderr}");
 }
 
 // If this fails, a lost device (injected at queue submission) panics, hangs waiting on a fence

@@ -29,7 +29,9 @@ pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
     let plan = FramePlan::build(&scene, &scene.camera, aspect, &bounds, skips);
     println!("{plan}");
     let extent = [args.size.width, args.size.height];
-    let shadow_plan = crate::render::shadow::plan(&scene);
+    // Without a device: the default budget (the device's own limits apply when rendering).
+    let budget = crate::render::shadow::budget::ShadowBudget::DEFAULT.with_scene(&scene.shadows);
+    let shadow_plan = crate::render::shadow::budget::plan_within(&scene, &bounds.objects, budget);
     let shadowed = shadow_plan.lights_with_layers();
     println!("{}", ClusterLists::for_plan(&scene, &scene.camera, extent, &plan, &bounds, skips, &shadowed));
     println!("{}", crate::render::Features::of(&shadow_plan));

@@ -233,7 +233,24 @@ impl Renderer {
         // Every object's world box, computed once (it walks every vertex): the plan culls and
         // sorts by them every frame, and the shadow plan and passes cull casters by them.
         let bounds = SceneBounds::new(scene);
-        let shadow_plan = shadow::plan_with_boxes(scene, &bounds.objects);
+        // The shadow maps within the device's budget (and the scene's): a lower resolution, then
+        // the least important lights' shadows dropped, rather than a refusal.
+        let shadow_budget = shadow::budget::ShadowBudget::of_device(device).with_scene(&scene.shadows);
+        let shadow_plan = shadow::budget::plan_within(scene, &bounds.objects, shadow_budget);
+        if let Some(warning) = shadow_plan.budget.warning(scene, shadow_plan.resolution) {
+            log::warn!("{warning}");
+        }
+        if !shadow_budget.fits(&shadow_plan) {
+            return Err(Error::OutOfMemory(format!(
+                "shadow maps at resolution {} ({} depth layer(s), {} MiB) exceed the shadow budget ({shadow_budget}) \
+                 even with one light's shadow at the lowest resolution; raise the scene's [scene.shadows] \
+                 max_memory_mib or max_layers, or {}",
+                shadow_plan.resolution,
+                shadow_plan.depth_layers(),
+                shadow_plan.bytes().div_ceil(1 << 20),
+                shadow::SHADOW_ADVICE
+            )));
+        }
         let features = Features::of(&shadow_plan);
         let specialisation = Specialisation::of(scene, &shadow_plan.light_info);
         let (frame_layout, material_layout, shadow_layout) = set_layouts(device, &shadow_plan)?;
@@ -408,7 +425,8 @@ impl Renderer {
     /// for the GPU to go idle. Returns false, changing nothing, where the new settings need other
     /// shadow layers or shader variants: build a new renderer then.
     pub fn retune_shadows(&mut self, scene: &Scene) -> Result<bool> {
-        let new = shadow::plan_with_boxes(scene, &self.bounds.objects);
+        let budget = shadow::budget::ShadowBudget::of_device(&self.device).with_scene(&scene.shadows);
+        let new = shadow::budget::plan_within(scene, &self.bounds.objects, budget);
         if Features::of(&new) != self.features {
             return Ok(false);
         }

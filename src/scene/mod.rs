@@ -105,6 +105,10 @@ pub struct ShadowSettings {
     /// Side of each shadow map layer in texels.
     pub resolution: u32,
     pub bias: ShadowBias,
+    /// The scene's own limits on the shadow maps' array layers and memory (MiB), below the
+    /// device's (`render/shadow/budget.rs`).
+    pub max_layers: Option<u32>,
+    pub max_memory_mib: Option<u32>,
 }
 
 /// Default bias, chosen by measurement (docs/ACCURACY.md: the acne sweep).
@@ -112,7 +116,14 @@ pub const DEFAULT_SHADOW_BIAS: ShadowBias = ShadowBias { slope: 1.5, constant: 1
 
 impl Default for ShadowSettings {
     fn default() -> Self {
-        Self { reduce: 0.5, filter: ShadowFilter::default(), resolution: 1024, bias: DEFAULT_SHADOW_BIAS }
+        Self {
+            reduce: 0.5,
+            filter: ShadowFilter::default(),
+            resolution: 1024,
+            bias: DEFAULT_SHADOW_BIAS,
+            max_layers: None,
+            max_memory_mib: None,
+        }
     }
 }
 

@@ -84,6 +84,8 @@ pub struct ShadowPlan {
     pub layers: Vec<ShadowLayer>,
     pub light_info: Vec<LightShadowInfo>,
     pub transparent_layers: u32,
+    /// What the shadow budget decided (`budget.rs`).
+    pub budget: super::budget::BudgetDecision,
 }
 
 impl ShadowPlan {
@@ -94,6 +96,21 @@ impl ShadowPlan {
     /// Per scene light, whether it has shadow layers.
     pub fn lights_with_layers(&self) -> Vec<bool> {
         self.light_info.iter().map(|l| l.view_count > 0).collect()
+    }
+
+    /// Bytes the shadow images take at this plan's resolution (`bytes_at`).
+    pub fn bytes(&self) -> u64 {
+        self.bytes_at(self.resolution)
+    }
+
+    /// Bytes the shadow images of this plan's layers would take at `resolution`: D32 depth per
+    /// layer, RGBA16F transmittance per transparent layer, and the min/max hierarchy of the
+    /// opaque layers (two floats per texel from half the side down).
+    pub fn bytes_at(&self, resolution: u32) -> u64 {
+        let texels = u64::from(resolution) * u64::from(resolution);
+        texels * 4 * u64::from(self.depth_layers())
+            + texels * 8 * u64::from(self.transparent_layers)
+            + super::hierarchy::bytes(resolution, self.layers.len() as u32)
     }
 
     /// Layers in the depth array: opaque layers first, then transparent-depth layers.
@@ -146,6 +163,19 @@ impl std::fmt::Display for ShadowPlan {
             self.transparent_layers,
             self.resolution
         )?;
+        if let Some(budget) = self.budget.budget {
+            let mib = self.bytes().div_ceil(1 << 20);
+            match (self.budget.lowered_from, self.budget.dropped.as_slice()) {
+                (None, []) => writeln!(f, "shadow budget:       {budget}: fits ({mib} MiB)")?,
+                (lowered, dropped) => writeln!(
+                    f,
+                    "shadow budget:       {budget}: over it, so {}{}{} ({mib} MiB)",
+                    lowered.map_or(String::new(), |r| format!("resolution lowered from {r}²")),
+                    if lowered.is_some() && !dropped.is_empty() { "; " } else { "" },
+                    if dropped.is_empty() { String::new() } else { format!("lights {dropped:?} lost their shadow") }
+                )?,
+            }
+        }
         for (i, l) in self.layers.iter().enumerate() {
             let kind = match l.view.projection {
                 Projection::Perspective { fov_rad } => format!("perspective {:.1}°", fov_rad.to_degrees()),
@@ -181,9 +211,14 @@ pub fn plan(scene: &Scene) -> ShadowPlan {
     plan_with_boxes(scene, &SceneBounds::new(scene).objects)
 }
 
-/// `plan`, from each object's world box (`SceneBounds::objects`) computed once by the caller.
+/// `plan`, from each object's world box (`SceneBounds::objects`) computed once by the caller,
+/// with no budget (`budget::plan_within` applies one).
 pub fn plan_with_boxes(scene: &Scene, boxes: &[Aabb]) -> ShadowPlan {
-    let resolution = scene.shadows.resolution.max(16);
+    plan_filtered(scene, boxes, scene.shadows.resolution.max(16), &[])
+}
+
+/// The plan at `resolution` without the lights marked in `excluded` (the budget's choices).
+pub(super) fn plan_filtered(scene: &Scene, boxes: &[Aabb], resolution: u32, excluded: &[bool]) -> ShadowPlan {
     let mut plan = ShadowPlan {
         resolution,
         light_info: vec![LightShadowInfo::default(); scene.lights.len()],
@@ -191,7 +226,7 @@ pub fn plan_with_boxes(scene: &Scene, boxes: &[Aabb]) -> ShadowPlan {
     };
     let bounds = Aabb::union_of(boxes).sphere();
     for (li, light) in scene.lights.iter().enumerate() {
-        if !light.cast_shadows {
+        if !light.cast_shadows || excluded.get(li).copied().unwrap_or(false) {
             continue;
         }
         let views = views_of(scene, li, resolution, bounds);

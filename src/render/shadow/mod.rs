@@ -9,6 +9,7 @@
 //! transparent surface along the ray (`transmittance.rs`, `transmit.frag`). Exact for transparent
 //! layers that do not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
 
+pub mod budget;
 mod draws;
 pub mod hierarchy;
 mod layers;

@@ -171,8 +171,7 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
     // hierarchy (two floats per texel from half the side down, about two thirds of the depth).
     let texels = u64::from(res) * u64::from(res);
     let depth_bytes = texels * 4 * u64::from(layers);
-    let bytes =
-        depth_bytes + texels * 8 * u64::from(transparent) + super::hierarchy::bytes(res, plan.layers.len() as u32);
+    let bytes = plan.bytes();
     let mib = |b: u64| b.div_ceil(1 << 20);
     let what = format!(
         "shadow maps at resolution {res} ({layers} depth layer(s) of {res}×{res}{}, {} MiB)",

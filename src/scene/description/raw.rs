@@ -44,6 +44,8 @@ pub(super) struct RawShadows {
     pub filter: Option<RawFilter>,
     pub resolution: Option<Spanned<i64>>,
     pub bias: Option<RawBias>,
+    pub max_layers: Option<Spanned<i64>>,
+    pub max_memory_mib: Option<Spanned<i64>>,
 }
 
 /// A shadow filter by name (S8).

@@ -419,6 +419,12 @@ fn negative_colours_and_bad_scales_are_rejected() {
     check(&e, 2, 10, "scene.shadows.reduce", "(0, 1]");
     let e = err("[scene.shadows]\nresolution = 8\n");
     check(&e, 2, 14, "scene.shadows.resolution", "shadow map resolution");
+    let e = err("[scene.shadows]\nmax_layers = 0\n");
+    check(&e, 2, 14, "scene.shadows.max_layers", "1..=65536");
+    let e = err("[scene.shadows]\nmax_memory_mib = 2000000\n");
+    check(&e, 2, 18, "scene.shadows.max_memory_mib", "1..=1048576");
+    let e = err("[scene.shadows]\nmax_layers = 1.5\n");
+    check(&e, 2, 14, "scene.shadows.max_layers", "");
     let e = err("[scene.shadows]\nfilter = \"blurry\"\n");
     check(&e, 2, 10, "scene.shadows.filter", "unknown variant");
     let e = err("[scene.shadows]\nbias = { slope = -1 }\n");

@@ -185,6 +185,16 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
             if let Some(b) = &raw.bias {
                 shadows.bias = bias(b, shadows.bias)?;
             }
+            let limit = |v: &Option<Spanned<i64>>, max: i64, what: &str| match v {
+                Some(v) if !(1..=max).contains(v.get_ref()) => {
+                    fail(v.span(), format!("{what} must be 1..={max}, found {}", v.get_ref()))
+                }
+                Some(v) => Ok(Some(*v.get_ref() as u32)),
+                None => Ok(None),
+            };
+            shadows.max_layers = limit(&raw.max_layers, MAX_SHADOW_BUDGET_LAYERS, "the shadow budget's array layers")?;
+            shadows.max_memory_mib =
+                limit(&raw.max_memory_mib, MAX_SHADOW_BUDGET_MIB, "the shadow budget's memory in MiB")?;
         }
     }
 
@@ -534,6 +544,9 @@ fn light_shadow(l: &RawLight) -> Result<LightShadow, Fail> {
 /// Shadow map resolution limits: below 16 texels nothing is recognisable; 8192² × 4 bytes per
 /// layer is the most any device here should be asked for.
 pub const MIN_SHADOW_RESOLUTION: i64 = 16;
+/// The largest shadow budget a scene may set: more layers than any device has, and 1 TiB.
+pub const MAX_SHADOW_BUDGET_LAYERS: i64 = 65_536;
+pub const MAX_SHADOW_BUDGET_MIB: i64 = 1 << 20;
 pub const MAX_SHADOW_RESOLUTION: i64 = 8192;
 
 fn filter(f: RawFilter) -> ShadowFilter {
