@@ -1,5 +1,5 @@
 //! A shadow budget instead of a refusal. The shadow maps may use at most so many array layers
-//! and bytes (the device's `maxImageArrayLayers` and half its largest device-local heap, each
+//! and bytes (the device's `maxImageArrayLayers` and its largest device-local heap, each
 //! lowered by the scene's `max_layers` / `max_memory_mib`). A scene whose shadowed lights need
 //! more first gets a lower resolution for every layer (halving, down to `MIN_RESOLUTION`), since
 //! that keeps every light's shadow; if the layers still do not fit, the lights that matter least
@@ -36,8 +36,8 @@ impl ShadowBudget {
     /// 4 GiB.
     pub const DEFAULT: ShadowBudget = ShadowBudget { layers: 2048, bytes: 4 << 30 };
 
-    /// The device's array-layer limit and half its largest device-local heap (the rest is for
-    /// everything else).
+    /// The device's array-layer limit and its largest device-local heap: the limits the old
+    /// refusal used, so every scene accepted before renders as before.
     pub fn of_device(device: &Device) -> Self {
         let instance = &device.instance.raw;
         // SAFETY: a query of the physical device this device was made from.
@@ -49,7 +49,7 @@ impl ShadowBudget {
             .map(|h| h.size)
             .max()
             .unwrap_or(0);
-        Self { layers: device.info.max_image_array_layers, bytes: heap / 2 }
+        Self { layers: device.info.max_image_array_layers, bytes: heap }
     }
 
     /// This budget lowered by the scene's `max_layers` and `max_memory_mib`.
