@@ -23,8 +23,8 @@ measure() {
   echo "$frame | $record | $rss"
 }
 {
-  echo "| scene | re-rendered: frame ms / record ms / peak MiB | cached | re-rendered, batching off |"
-  echo "|---|---|---|---|"
+  echo "| scene | re-rendered: frame ms | record ms | peak MiB | cached: frame ms | record ms | peak MiB | re-rendered, batching off: frame ms | record ms | peak MiB |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
   for scene in cubes-64 cubes-1024 cubes-4096 cubes-16383 spheres-1024; do
     f="$out/$scene.toml"
     echo "| $scene | $(measure "$f" --rerender-shadows) | $(measure "$f") | $(measure "$f" --rerender-shadows --skip-off batching) |"
