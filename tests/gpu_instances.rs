@@ -126,6 +126,20 @@ fn back_face_culling_changes_no_pixel() {
         o.transform = glam::Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * o.transform;
     }
     scenes.push(("mirrored".into(), mirrored));
+    // A 150° view at 16:9 whose near plane (0.2 ahead, 1.33 to each side) cuts into the side of
+    // a cube 1.0 from the eye (between 4 and 7.7 × near, where its corners reach): the cut shows
+    // the cube's inside, all back faces.
+    let mut cut = default_scene().expect("default scene");
+    cut.meshes.push(build(Primitive::Cube));
+    let mut block = cut.objects[0].clone();
+    block.mesh = cut.meshes.len() - 1;
+    block.transform = glam::Mat4::from_translation(Vec3::new(3.0, 0.0, 0.0)) * glam::Mat4::from_scale(Vec3::splat(4.0));
+    cut.objects = vec![block];
+    cut.camera.fov_y_deg = 150.0;
+    cut.camera.near = 0.2;
+    cut.camera.position = Vec3::ZERO;
+    cut.camera.target = Vec3::new(0.0, 0.0, -1.0);
+    scenes.push(("near plane cutting a cube".into(), cut));
     for (name, scene) in scenes {
         let on = render(&gpu, &scene, Skips::ALL, true);
         let off = render(&gpu, &scene, no_culling, true);
@@ -136,4 +150,18 @@ fn back_face_culling_changes_no_pixel() {
         assert!(share < 0.003, "{name}: {changed} pixels changed");
         assert!(diff <= 0.25 * on.rgba.iter().chain(&off.rgba).fold(0.0f32, |m, v| m.max(v.abs())), "{name}: {diff}");
     }
+}
+
+// If this fails, a scene with no object and no light (an empty file is a valid scene) makes an
+// empty transforms buffer, a zero-byte copy the validation layer rejects.
+#[test]
+fn an_empty_scene_renders_clean() {
+    let gpu = common::gpu();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("empty.toml");
+    std::fs::write(&path, "").expect("written");
+    let scene = ashlight::scene::description::load_scene_file(&path).expect("an empty scene loads");
+    assert!(scene.objects.is_empty() && scene.lights.is_empty());
+    let image = render(&gpu, &scene, Skips::ALL, true);
+    assert_eq!(image.non_finite_count(), 0);
 }

@@ -329,29 +329,44 @@ impl ClusterLists {
         let frame = CameraFrame::of(camera);
         let ambient = |i: usize| (scene.lights[i].ambient * scene.lights[i].k_ambient).as_dvec3();
         let total = lights.iter().fold(culled_ambient.as_dvec3(), |sum, &i| sum + ambient(i));
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); grid.count()];
         let has_layers = |i: usize| shadowed.get(i).copied().unwrap_or(false);
         let (plain, with_shadow): (Vec<usize>, Vec<usize>) = lights.iter().partition(|&&i| !has_layers(i));
+        // Lights that reach everywhere are kept once, not copied into every cluster's list before
+        // it is cut to its budget: (unshadowed, shadowed), each in the plan's order.
+        let mut global: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); grid.count()];
+        // Each light's centre in view space, for the overflow's nearest-first cut.
+        let mut centres: Vec<Option<DVec3>> = vec![None; scene.lights.len()];
         for &i in plain.iter().chain(&with_shadow) {
             let reach = Reach::of(scene, i, &frame);
-            for c in clusters_met(&grid, &reach) {
-                lists[c].push(i as u32);
+            match reach.bounds() {
+                None => global[usize::from(has_layers(i))].push(i as u32),
+                Some((centre, _)) => {
+                    centres[i] = Some(centre);
+                    for c in clusters_met(&grid, &reach) {
+                        lists[c].push(i as u32);
+                    }
+                }
             }
         }
         let (mut overflowed, mut dropped) = (0, 0);
         let mut clusters = Vec::with_capacity(lists.len());
         let mut flat = Vec::new();
-        for (c, list) in lists.iter_mut().enumerate() {
+        for (c, local) in lists.iter().enumerate() {
+            // Unshadowed lights first (everywhere, then local), then the shadowed ones.
+            let split = local.partition_point(|&i| !has_layers(i as usize));
+            let mut list: Vec<u32> =
+                global[0].iter().chain(&local[..split]).chain(&global[1]).chain(&local[split..]).copied().collect();
             if list.len() > MAX_LIGHTS_PER_CLUSTER {
                 overflowed += 1;
                 dropped += list.len() - MAX_LIGHTS_PER_CLUSTER;
-                keep_nearest(scene, &grid, &frame, c, list);
+                keep_nearest(&grid, c, &centres, &mut list);
             }
             let listed = list.iter().fold(DVec3::ZERO, |sum, &i| sum + ambient(i as usize));
             let rest = (total - listed).max(DVec3::ZERO).as_vec3();
             let unshadowed = list.iter().take_while(|&&i| !has_layers(i as usize)).count() as u32;
             clusters.push(GpuCluster::new(rest, flat.len() as u32, list.len() as u32, unshadowed));
-            flat.extend_from_slice(list);
+            flat.extend_from_slice(&list);
         }
         Self { grid, clusters, lights: flat, overflowed, dropped }
     }
@@ -418,15 +433,12 @@ fn clusters_met(grid: &ClusterGrid, reach: &Reach) -> Vec<usize> {
 
 /// Cut cluster `c`'s list to the `MAX_LIGHTS_PER_CLUSTER` lights nearest its centre (lights that
 /// reach everywhere first), keeping their order (unshadowed lights first).
-fn keep_nearest(scene: &Scene, grid: &ClusterGrid, frame: &CameraFrame, c: usize, list: &mut Vec<u32>) {
+fn keep_nearest(grid: &ClusterGrid, c: usize, centres: &[Option<DVec3>], list: &mut Vec<u32>) {
     let (x, rest) = (c as u32 % grid.tiles[0], c as u32 / grid.tiles[0]);
     let (y, slice) = (rest % grid.tiles[1], rest / grid.tiles[1]);
     let (lo, hi) = grid.cluster_box(x, y, slice);
     let centre = (lo + hi.min(DVec3::splat(1e300))) * 0.5;
-    let distance = |i: u32| match Reach::of(scene, i as usize, frame).bounds() {
-        None => f64::NEG_INFINITY,
-        Some((p, _)) => p.distance(centre),
-    };
+    let distance = |i: u32| centres[i as usize].map_or(f64::NEG_INFINITY, |p| p.distance(centre));
     let mut ranked: Vec<(f64, usize, u32)> = list.iter().enumerate().map(|(k, &i)| (distance(i), k, i)).collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     ranked.truncate(MAX_LIGHTS_PER_CLUSTER);

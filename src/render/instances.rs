@@ -98,13 +98,17 @@ impl Instances {
     pub fn new(device: &Arc<Device>, scene: &Scene, scene_radius: f32) -> Result<Self> {
         let size = (scene_radius * MARKER_RADIUS_FRACTION * 2.0).max(1e-6);
         let marker = |p: Vec3| Mat4::from_translation(p) * Mat4::from_scale(Vec3::splat(size));
-        let transforms: Vec<[[f32; 4]; 4]> = scene
+        let mut transforms: Vec<[[f32; 4]; 4]> = scene
             .objects
             .iter()
             .map(|o| o.transform)
             .chain(scene.lights.iter().map(|l| l.position().map_or(Mat4::IDENTITY, marker)))
             .map(|m| m.to_cols_array_2d())
             .collect();
+        // A buffer cannot be empty (nor a copy of zero bytes): an empty scene gets one unused entry.
+        if transforms.is_empty() {
+            transforms.push(Mat4::IDENTITY.to_cols_array_2d());
+        }
         let objects = crate::vk::commands::upload_buffer(
             device,
             "object transforms",

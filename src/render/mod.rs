@@ -364,11 +364,13 @@ impl Renderer {
 
     /// Whether object `i` shows only its outside this frame, so its back faces may be culled: a
     /// closed mesh (`Mesh::is_closed`), not mirrored (a negative determinant turns its winding
-    /// inside out), with the eye outside its box by more than the near plane reaches (the near
-    /// plane cutting into it would show its inside).
-    fn shows_outside_only(&self, scene: &Scene, camera: &Camera, i: usize) -> bool {
+    /// inside out), with the eye outside its box by more than the near plane reaches at
+    /// `aspect` (the near plane cutting into it would show its inside).
+    fn shows_outside_only(&self, scene: &Scene, camera: &Camera, aspect: f32, i: usize) -> bool {
         let o = &scene.objects[i];
-        let reach = camera.near * 4.0;
+        // The near plane's corners: near · √(1 + tan²(fov/2) · (1 + aspect²)), with a margin.
+        let tan = (camera.fov_y_deg.to_radians() * 0.5).tan();
+        let reach = camera.near * (1.0 + tan * tan * (1.0 + aspect * aspect)).sqrt() * 1.01;
         let b = self.bounds.objects[i];
         let around = bounds::Aabb::new(b.lo - glam::Vec3::splat(reach), b.hi + glam::Vec3::splat(reach));
         self.skips.back_faces
@@ -451,7 +453,9 @@ impl Renderer {
         Ok(true)
     }
 
-    /// Mark the shadow maps out of date (a light or caster moved): the next frame re-renders them.
+    /// Mark the shadow maps out of date (their settings changed): the next frame re-renders them.
+    /// Objects do not move: their transforms are uploaded once (`instances.rs`), so moving one
+    /// needs a new renderer.
     pub fn invalidate_shadows(&mut self) {
         self.shadow_valid.iter_mut().for_each(|v| *v = false);
     }
@@ -596,7 +600,7 @@ impl Renderer {
         let shadow_draws = self.plan_shadows(rec, scene, camera, aspect, &plan, &mut frame);
         let debug_opaque_only = self.debug_coverage || self.debug_clusters;
         let outside_only: Vec<bool> =
-            (0..scene.objects.len()).map(|i| self.shows_outside_only(scene, camera, i)).collect();
+            (0..scene.objects.len()).map(|i| self.shows_outside_only(scene, camera, aspect, i)).collect();
         let closed = |i: usize| outside_only[i];
         let opaque = if self.skips.batching {
             let key = |i: usize| (scene.objects[i].mesh, scene.objects[i].material, closed(i));

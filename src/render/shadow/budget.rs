@@ -2,7 +2,7 @@
 //! and bytes (the device's `maxImageArrayLayers` and its largest device-local heap, each
 //! lowered by the scene's `max_layers` / `max_memory_mib`). A scene whose shadowed lights need
 //! more first gets a lower resolution for every layer (halving, down to `MIN_RESOLUTION`), since
-//! that keeps every light's shadow; if the layers still do not fit, the lights that matter least
+//! that keeps every light's shadow; if the layers or bytes still do not fit, the lights that matter least
 //! for the scene camera's view lose their maps, one at a time, until the rest fit. A light's
 //! score is its brightest colour channel times the share of the view its range sphere covers
 //! (the sphere's solid angle over the frustum's, 1 with the camera inside it, 0 when the sphere
@@ -93,9 +93,12 @@ impl BudgetDecision {
             parts.push(format!("every shadow map lowered from {from}² to {resolution}²"));
         }
         if !self.dropped.is_empty() {
+            // The first ten by name; `ashlight plan` lists every one.
             let names: Vec<String> =
-                self.dropped.iter().map(|&l| format!("{l} \"{}\"", scene.lights[l].name)).collect();
-            parts.push(format!("{} light(s) lost their shadow: {}", names.len(), names.join(", ")));
+                self.dropped.iter().take(10).map(|&l| format!("{l} \"{}\"", scene.lights[l].name)).collect();
+            let more = self.dropped.len().saturating_sub(10);
+            let rest = if more > 0 { format!(" and {more} more (`ashlight plan` lists them)") } else { String::new() };
+            parts.push(format!("{} light(s) lost their shadow: {}{rest}", self.dropped.len(), names.join(", ")));
         }
         Some(format!(
             "the shadow maps exceed their budget ({}): {}",
@@ -132,16 +135,26 @@ pub fn plan_within(scene: &Scene, boxes: &[Aabb], budget: ShadowBudget) -> Shado
         ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
         let mut excluded = vec![false; scene.lights.len()];
         let mut trial = plan_filtered(scene, boxes, res, &excluded);
-        let mut next = ranked.iter();
-        while !budget.fits(&trial) && excluded.iter().filter(|&&e| !e).count() > 1 {
-            let Some(&(_, light)) = next.next() else { break };
+        // Each plan walks every view, so a new one is made only once an estimate from the full
+        // plan (its layers less the dropped lights', bytes in proportion) fits.
+        let (layers, bytes) = (u64::from(plan.depth_layers().max(1)), plan.bytes_at(res));
+        let mut stale = false;
+        for &(_, light) in &ranked {
+            // The last shadowed light is kept: if it cannot fit, the scene is refused.
+            if budget.fits(&trial) || decision.dropped.len() + 1 >= ranked.len() {
+                break;
+            }
             excluded[light] = true;
             decision.dropped.push(light);
-            // Re-plan only once enough layers were freed by the count (each plan walks every view).
-            let freed = plan.layers_of(&excluded);
-            if plan.depth_layers().saturating_sub(freed) <= budget.layers || next.len() == 0 {
+            stale = true;
+            let left = layers - u64::from(plan.layers_of(&excluded));
+            if left <= u64::from(budget.layers) && bytes / layers * left <= budget.bytes {
                 trial = plan_filtered(scene, boxes, res, &excluded);
+                stale = false;
             }
+        }
+        if stale {
+            trial = plan_filtered(scene, boxes, res, &excluded);
         }
         plan = trial;
     }
@@ -229,6 +242,22 @@ mod tests {
         let warning = plan.budget.warning(&scene, plan.resolution).expect("a warning");
         assert!(warning.contains("\"lamp 399\"") && warning.contains("lowered from 2048²"), "{warning}");
         assert!(format!("{plan}").contains("budget"), "{plan}");
+    }
+
+    // If this fails, the last shadowed light is dropped to fit (the scene would render without
+    // any shadow instead of being refused), counting a light that casts none as a survivor:
+    // one shadowed and one unshadowed light within 1 MiB keep their plan, which is over budget.
+    #[test]
+    fn the_last_shadowed_light_is_kept() {
+        let mut scene = many_shadowed(2);
+        scene.lights[1].cast_shadows = false;
+        scene.shadows.max_memory_mib = Some(1);
+        let boxes = SceneBounds::new(&scene).objects;
+        let budget = ShadowBudget::DEFAULT.with_scene(&scene.shadows);
+        let plan = plan_within(&scene, &boxes, budget);
+        assert!(plan.budget.dropped.is_empty(), "{:?}", plan.budget.dropped);
+        assert_eq!(plan.light_info[0].view_count, 6);
+        assert!(!budget.fits(&plan));
     }
 
     // If this fails, the budget changes a scene that fits it, or a scene override is ignored:

@@ -24,7 +24,7 @@ pub fn is_closed(mesh: &Mesh) -> bool {
         })
         .collect();
     let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.indices.len());
-    let mut volume = 0.0f64;
+    let mut triangles: Vec<([u32; 3], f64)> = Vec::with_capacity(mesh.indices.len() / 3);
     for t in mesh.indices.chunks_exact(3) {
         let Some(&[a, b, c]) = t.iter().map(|&i| welded.get(i as usize)).collect::<Option<Vec<_>>>().as_deref() else {
             return false;
@@ -34,12 +34,39 @@ pub fn is_closed(mesh: &Mesh) -> bool {
         }
         edges.extend([(*a, *b), (*b, *c), (*c, *a)]);
         let [p, q, r] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize].as_dvec3());
-        volume += p.dot(q.cross(r));
+        triangles.push(([*a, *b, *c], p.dot(q.cross(r))));
     }
     edges.sort_unstable();
     // Every directed edge once, and its reverse present.
-    let unique = edges.windows(2).all(|w| w[0] != w[1]);
-    unique && volume > 0.0 && edges.iter().all(|&(a, b)| edges.binary_search(&(b, a)).is_ok())
+    let manifold =
+        edges.windows(2).all(|w| w[0] != w[1]) && edges.iter().all(|&(a, b)| edges.binary_search(&(b, a)).is_ok());
+    // Each connected shell must enclose positive volume: one shell inside out among others would
+    // otherwise pass on the total.
+    manifold && shell_volumes(ids.len(), &triangles).iter().all(|&v| v > 0.0)
+}
+
+/// The signed volume (×6) of each connected piece of a mesh of `vertices` welded vertices, from
+/// its triangles' vertices and signed volumes.
+fn shell_volumes(vertices: usize, triangles: &[([u32; 3], f64)]) -> Vec<f64> {
+    let mut parent: Vec<u32> = (0..vertices as u32).collect();
+    fn root(parent: &mut [u32], mut v: u32) -> u32 {
+        while parent[v as usize] != v {
+            parent[v as usize] = parent[parent[v as usize] as usize];
+            v = parent[v as usize];
+        }
+        v
+    }
+    for ([a, b, c], _) in triangles {
+        for (x, y) in [(*a, *b), (*b, *c)] {
+            let (rx, ry) = (root(&mut parent, x), root(&mut parent, y));
+            parent[rx as usize] = ry;
+        }
+    }
+    let mut volume: HashMap<u32, f64> = HashMap::new();
+    for ([a, _, _], v) in triangles {
+        *volume.entry(root(&mut parent, *a)).or_default() += v;
+    }
+    volume.into_values().collect()
 }
 
 #[cfg(test)]
@@ -69,6 +96,21 @@ mod tests {
         let mut holed = build(Primitive::Cube);
         holed.indices.truncate(holed.indices.len() - 3);
         assert!(!is_closed(&holed), "a cube missing a triangle");
+        // Two shells, the smaller inside out: the total volume is positive, the small shell's not.
+        let mut two = build(Primitive::Cube);
+        let mut small = build(Primitive::Cube);
+        for p in &mut small.positions {
+            *p = *p * 0.5 + glam::Vec3::splat(3.0);
+        }
+        for t in small.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+        let base = two.positions.len() as u32;
+        two.positions.extend(&small.positions);
+        two.normals.extend(&small.normals);
+        two.uvs.extend(&small.uvs);
+        two.indices.extend(small.indices.iter().map(|i| i + base));
+        assert!(!is_closed(&two), "a second shell inside out");
         let mut doubled = build(Primitive::Cube);
         let first: Vec<u32> = doubled.indices[..3].to_vec();
         doubled.indices.extend(first);
