@@ -353,20 +353,25 @@ impl ClusterLists {
         let mut clusters = Vec::with_capacity(lists.len());
         let mut flat = Vec::new();
         for (c, local) in lists.iter().enumerate() {
-            // Unshadowed lights first (everywhere, then local), then the shadowed ones.
+            // Unshadowed lights first (everywhere, then local), then the shadowed ones, written
+            // straight into the flat list (no allocation per cluster).
+            let first = flat.len();
             let split = local.partition_point(|&i| !has_layers(i as usize));
-            let mut list: Vec<u32> =
-                global[0].iter().chain(&local[..split]).chain(&global[1]).chain(&local[split..]).copied().collect();
-            if list.len() > MAX_LIGHTS_PER_CLUSTER {
-                overflowed += 1;
-                dropped += list.len() - MAX_LIGHTS_PER_CLUSTER;
-                keep_nearest(&grid, c, &centres, &mut list);
+            for part in [&global[0][..], &local[..split], &global[1][..], &local[split..]] {
+                flat.extend_from_slice(part);
             }
+            if flat.len() - first > MAX_LIGHTS_PER_CLUSTER {
+                overflowed += 1;
+                dropped += flat.len() - first - MAX_LIGHTS_PER_CLUSTER;
+                let mut list = flat.split_off(first);
+                keep_nearest(&grid, c, &centres, &mut list);
+                flat.extend_from_slice(&list);
+            }
+            let list = &flat[first..];
             let listed = list.iter().fold(DVec3::ZERO, |sum, &i| sum + ambient(i as usize));
             let rest = (total - listed).max(DVec3::ZERO).as_vec3();
             let unshadowed = list.iter().take_while(|&&i| !has_layers(i as usize)).count() as u32;
-            clusters.push(GpuCluster::new(rest, flat.len() as u32, list.len() as u32, unshadowed));
-            flat.extend_from_slice(&list);
+            clusters.push(GpuCluster::new(rest, first as u32, list.len() as u32, unshadowed));
         }
         Self { grid, clusters, lights: flat, overflowed, dropped }
     }
