@@ -103,8 +103,8 @@ struct ModelArgs {
 /// that it changes nothing (S21).
 #[derive(Args, Debug, Clone, Default)]
 struct SkipArgs {
-    /// Turn one skip off (repeatable): light-culling, light-range, object-culling, front-to-back,
-    /// shadow-hierarchy, shadowed-transparent, pcf-taps, all.
+    /// Turn one skip off (repeatable): light-culling, light-range, clusters, object-culling,
+    /// front-to-back, batching, back-faces, shadow-hierarchy, shadowed-transparent, pcf-taps, all.
     #[arg(long = "skip-off", value_name = "NAME", value_parser = parse_skip)]
     skip_off: Vec<String>,
 }
