@@ -362,21 +362,24 @@ impl Renderer {
         self.skips.shadow_hierarchy && self.cache_shadows
     }
 
-    /// Whether object `i` shows only its outside this frame, so its back faces may be culled: a
-    /// closed mesh (`Mesh::is_closed`), not mirrored (a negative determinant turns its winding
-    /// inside out), with the eye outside its box by more than the near plane reaches at
-    /// `aspect` (the near plane cutting into it would show its inside).
-    fn shows_outside_only(&self, scene: &Scene, camera: &Camera, aspect: f32, i: usize) -> bool {
-        let o = &scene.objects[i];
+    /// Per object, whether it shows only its outside from `camera` at `aspect`, so its back
+    /// faces may be culled: a closed, unmirrored mesh (`SceneGpu::closed`), with the eye outside
+    /// its box by more than the near plane reaches (the near plane cutting into it would show
+    /// its inside). Only `objects` (the opaque draws) are decided; the rest stay false.
+    fn shows_outside_only(&self, camera: &Camera, aspect: f32, objects: &[usize]) -> Vec<bool> {
+        let mut outside = vec![false; self.bounds.objects.len()];
+        if !self.skips.back_faces {
+            return outside;
+        }
         // The near plane's corners: near · √(1 + tan²(fov/2) · (1 + aspect²)), with a margin.
         let tan = (camera.fov_y_deg.to_radians() * 0.5).tan();
-        let reach = camera.near * (1.0 + tan * tan * (1.0 + aspect * aspect)).sqrt() * 1.01;
-        let b = self.bounds.objects[i];
-        let around = bounds::Aabb::new(b.lo - glam::Vec3::splat(reach), b.hi + glam::Vec3::splat(reach));
-        self.skips.back_faces
-            && self.scene_gpu.closed.get(o.mesh).copied().unwrap_or(false)
-            && o.transform.determinant() > 0.0
-            && !(camera.position.cmpge(around.lo).all() && camera.position.cmple(around.hi).all())
+        let reach = glam::Vec3::splat(camera.near * (1.0 + tan * tan * (1.0 + aspect * aspect)).sqrt() * 1.01);
+        for &i in objects.iter().filter(|&&i| self.scene_gpu.closed[i]) {
+            let b = self.bounds.objects[i];
+            let inside = camera.position.cmpge(b.lo - reach).all() && camera.position.cmple(b.hi + reach).all();
+            outside[i] = !inside;
+        }
+        outside
     }
 
     /// Bytes each frame slot's instance buffer holds now (`instances.rs`; it grows on demand).
@@ -599,8 +602,7 @@ impl Renderer {
         let mut frame = FrameInstances::default();
         let shadow_draws = self.plan_shadows(rec, scene, camera, aspect, &plan, &mut frame);
         let debug_opaque_only = self.debug_coverage || self.debug_clusters;
-        let outside_only: Vec<bool> =
-            (0..scene.objects.len()).map(|i| self.shows_outside_only(scene, camera, aspect, i)).collect();
+        let outside_only = self.shows_outside_only(camera, aspect, &plan.opaque);
         let closed = |i: usize| outside_only[i];
         let opaque = if self.skips.batching {
             let key = |i: usize| (scene.objects[i].mesh, scene.objects[i].material, closed(i));

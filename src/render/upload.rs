@@ -87,7 +87,9 @@ impl GpuTexture {
 
 pub struct SceneGpu {
     pub meshes: Vec<GpuMesh>,
-    /// Per mesh: closed and outward-facing (`Mesh::is_closed`), so its back faces may be culled.
+    /// Per object: a closed, outward-facing mesh (`Mesh::is_closed`) not mirrored by its
+    /// transform (a negative determinant turns its winding inside out), so seen from outside its
+    /// back faces may be culled. Decided once: meshes and transforms do not change.
     pub closed: Vec<bool>,
     /// The small sphere drawn at each point/spot light.
     pub marker_mesh: GpuMesh,
@@ -174,7 +176,8 @@ impl SceneGpu {
         };
 
         let lights = lights_buffer(device, scene, shadow_info)?;
-        let closed = scene.meshes.iter().map(|m| m.is_closed()).collect();
+        let closed_mesh: Vec<bool> = scene.meshes.iter().map(|m| m.is_closed()).collect();
+        let closed = scene.objects.iter().map(|o| closed_mesh[o.mesh] && o.transform.determinant() > 0.0).collect();
         Ok(Self { meshes, closed, marker_mesh, material_sets, lights, _pool: pool, _textures: textures, _white: white })
     }
 }

@@ -39,17 +39,7 @@ impl ShadowBudget {
     /// The device's array-layer limit and its largest device-local heap: the limits the old
     /// refusal used, so every scene accepted before renders as before.
     pub fn of_device(device: &Device) -> Self {
-        let instance = &device.instance.raw;
-        // SAFETY: a query of the physical device this device was made from.
-        let memory = unsafe { instance.get_physical_device_memory_properties(device.physical) };
-        let heap = memory
-            .memory_heaps_as_slice()
-            .iter()
-            .filter(|h| h.flags.contains(ash::vk::MemoryHeapFlags::DEVICE_LOCAL))
-            .map(|h| h.size)
-            .max()
-            .unwrap_or(0);
-        Self { layers: device.info.max_image_array_layers, bytes: heap }
+        Self { layers: device.info.max_image_array_layers, bytes: super::targets::largest_device_local_heap(device) }
     }
 
     /// This budget lowered by the scene's `max_layers` and `max_memory_mib`.
@@ -128,9 +118,10 @@ pub fn plan_within(scene: &Scene, boxes: &[Aabb], budget: ShadowBudget) -> Shado
             decision.lowered_from = Some(resolution);
         }
         // Least important first; each dropped light frees its layers.
+        let view_proj = scene.camera.view_projection(16.0 / 9.0);
         let mut ranked: Vec<(f64, usize)> = (0..scene.lights.len())
             .filter(|&l| plan.light_info[l].view_count > 0)
-            .map(|l| (score(scene, &scene.camera, l), l))
+            .map(|l| (score(scene, &scene.camera, &view_proj, l), l))
             .collect();
         ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
         let mut excluded = vec![false; scene.lights.len()];
@@ -163,7 +154,7 @@ pub fn plan_within(scene: &Scene, boxes: &[Aabb], budget: ShadowBudget) -> Shado
 }
 
 /// How much light `l` matters for `camera`'s view (see the module).
-fn score(scene: &Scene, camera: &Camera, l: usize) -> f64 {
+fn score(scene: &Scene, camera: &Camera, view_proj: &glam::Mat4, l: usize) -> f64 {
     let light = &scene.lights[l];
     let brightest = f64::from((light.diffuse * light.k_diffuse + light.specular * light.k_specular).max_element());
     let position = match light.kind {
@@ -171,8 +162,7 @@ fn score(scene: &Scene, camera: &Camera, l: usize) -> f64 {
         LightKind::Point { position } | LightKind::Spot { position, .. } => position,
     };
     let range = f64::from(light_range(light));
-    let view_proj = camera.view_projection(16.0 / 9.0);
-    if range.is_finite() && Aabb::around(position, range as f32).outside(view_proj) {
+    if range.is_finite() && Aabb::around(position, range as f32).outside(*view_proj) {
         return 0.0;
     }
     let d = f64::from(position.distance(camera.position));

@@ -5,7 +5,7 @@
 //! (the transmittance blend composes in drawing order).
 
 use super::layers::{is_opaque_caster, is_transparent_caster};
-use super::{KIND_GROUPS, Shadows, kind_group};
+use super::{Shadows, kind_group};
 use crate::render::instances::{Batch, FrameInstances};
 use crate::scene::{LightKind, Scene};
 
@@ -21,12 +21,6 @@ pub struct ShadowDraws {
     pub transparent: Vec<(usize, Vec<Batch>)>,
     /// Every depth layer rendered, ascending (for the min/max hierarchy and the count).
     pub rendered: Vec<u32>,
-}
-
-impl ShadowDraws {
-    pub fn is_empty(&self) -> bool {
-        self.rendered.is_empty()
-    }
 }
 
 impl Shadows {
@@ -92,7 +86,6 @@ impl Shadows {
             draws.rendered.push((n + t as usize) as u32);
         }
         draws.rendered.sort_unstable();
-        debug_assert_eq!(KIND_GROUPS.len(), draws.layers.len());
         draws
     }
 }

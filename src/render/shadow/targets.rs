@@ -156,6 +156,14 @@ pub(super) struct Layered {
 pub const SHADOW_ADVICE: &str = "lower the shadow resolution (--shadow-resolution or [shadows] resolution) or cast fewer shadows \
      (a point light takes 6 layers, `ashlight plan` lists them)";
 
+/// Bytes of the device's largest device-local memory heap (the shadow arrays' limit).
+pub fn largest_device_local_heap(device: &Device) -> u64 {
+    // SAFETY: a query of the physical device this device was made from.
+    let memory = unsafe { device.instance.raw.get_physical_device_memory_properties(device.physical) };
+    let heaps = memory.memory_heaps_as_slice().iter().filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL));
+    heaps.map(|h| h.size).max().unwrap_or(0)
+}
+
 /// Refuses a shadow-map array the device cannot hold before anything is created: a side over
 /// maxImageDimension2D, more layers than maxImageArrayLayers, or more bytes than the largest
 /// device-local heap holds. Without this a huge array fails deep in the driver, or on a CPU
@@ -191,10 +199,7 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
         )));
     }
     let instance = &device.instance.raw;
-    // SAFETY: a query of the physical device this device was made from.
-    let memory = unsafe { instance.get_physical_device_memory_properties(device.physical) };
-    let heap = memory.memory_heaps_as_slice().iter().filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL));
-    let heap = heap.map(|h| h.size).max().unwrap_or(0);
+    let heap = largest_device_local_heap(device);
     if bytes > heap {
         return Err(Error::OutOfMemory(format!(
             "{what}: more than the device's {} MiB of device-local memory; {SHADOW_ADVICE}",
