@@ -17,6 +17,12 @@ const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("lit.frag", "lit_textured_shadow.frag", &["TEXTURED", "SHADOWS"]),
     ("lit.frag", "lit_shadow_transmit.frag", &["SHADOWS", "TRANSMITTANCE"]),
     ("lit.frag", "lit_textured_shadow_transmit.frag", &["TEXTURED", "SHADOWS", "TRANSMITTANCE"]),
+    ("lit.frag", "lit_cutout.frag", &["TEXTURED", "CUTOUT"]),
+    ("lit.frag", "lit_cutout_shadow.frag", &["TEXTURED", "CUTOUT", "SHADOWS"]),
+    ("lit.frag", "lit_cutout_shadow_transmit.frag", &["TEXTURED", "CUTOUT", "SHADOWS", "TRANSMITTANCE"]),
+    ("shadow.vert", "shadow_cutout.vert", &["CUTOUT"]),
+    ("shadow_layered.vert", "shadow_layered_cutout.vert", &["CUTOUT"]),
+    ("transmit.frag", "transmit_cutout.frag", &["CUTOUT"]),
 ];
 
 fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {

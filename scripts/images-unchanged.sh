@@ -27,7 +27,10 @@ for scene in "${scenes[@]}"; do
   name=$(echo "${scene%.toml}" | sed "s|assets/scenes/||; s|/|-|g; s|^default$|embedded-default|")
   [ "$scene" = assets/scenes/default.toml ] && name=file-default
   arg=(); [ "$scene" != default ] && arg=("$root/$scene")
-  "$root/target/baseline/release/ashlight" render "${arg[@]}" -o "$out/$name-base.exr" --width 128 --height 72 --samples 4 >/dev/null
+  if ! "$root/target/baseline/release/ashlight" render "${arg[@]}" -o "$out/$name-base.exr" --width 128 --height 72 --samples 4 >/dev/null 2>&1; then
+    echo "new        $name (BASE cannot load it)"
+    continue
+  fi
   "$root/target/release/ashlight" render "${arg[@]}" -o "$out/$name-new.exr" --width 128 --height 72 --samples 4 >/dev/null
   max=$("$root/target/release/ashlight" compare "$out/$name-base.exr" "$out/$name-new.exr" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["all"]["max_abs"])')
   if [ "$max" = "0" ] || [ "$max" = "0.0" ]; then echo "identical  $name"; else echo "DIFFERENT  $name (max |Δ| $max)"; status=1; fi

@@ -1,7 +1,8 @@
 #version 450
 // Forward shading of opaque and transparent surfaces: the lights of the fragment's cluster, S1-S3, and with
 // SHADOWS each light's shadow (S7, S8) and, with TRANSMITTANCE, light through transparent
-// objects (S9, S10). build.rs compiles the variants; a scene only gets the ones it needs (S21).
+// objects (S9, S10), and with CUTOUT (always TEXTURED: the mask is in the material set) a cut-out
+// mask. build.rs compiles the variants; a scene only gets the ones it needs (S21).
 #include "interface.glsl"
 #include "specialisation.glsl"
 #include "lighting.glsl"
@@ -9,6 +10,9 @@
 #ifdef SHADOWS
 #include "depth.glsl"
 #include "shadow.glsl"
+#endif
+#ifdef CUTOUT
+#include "cutout.glsl"
 #endif
 
 layout(location = 0) in vec3 in_world;
@@ -45,6 +49,19 @@ void main() {
     if ((pc.flags.x & MATERIAL_SPECULAR_TEXTURE) != 0u) {
         ks = texture(specular_texture, in_uv).rgb;
     }
+#endif
+    float alpha = pc.diffuse.a;
+#ifdef CUTOUT
+    // After the texture lookups, whose implicit derivatives need every lane of the quad. With
+    // alpha to coverage (opaque, multisampled) the sharpened mask is the alpha the coverage
+    // comes from, and only a fragment covering no sample is discarded; otherwise the test is
+    // the threshold itself.
+    float coverage = cutout_coverage(in_uv);
+    bool to_coverage = (pc.flags.x & MATERIAL_CUTOUT_COVERAGE) != 0u;
+    if (to_coverage ? coverage <= 0.0 : coverage < 0.5) {
+        discard;
+    }
+    alpha = to_coverage ? coverage : alpha;
 #endif
     bool blinn = (pc.flags.x & MATERIAL_BLINN_PHONG) != 0u;
     float shininess = pc.specular.a;
@@ -126,5 +143,5 @@ void main() {
     // The largest half float: a brighter HDR value would round to infinity in the RGBA16F target
     // on some GPUs (lavapipe clamps), and the MSAA resolve would spread it.
     colour = min(colour, vec3(65504.0));
-    out_colour = frame.debug_mode != DEBUG_OFF ? debug : vec4(colour, pc.diffuse.a);
+    out_colour = frame.debug_mode != DEBUG_OFF ? debug : vec4(colour, alpha);
 }

@@ -17,7 +17,7 @@ mod common;
 use ashlight::bench::metrics::{ImageMetrics, compare};
 use ashlight::bench::visibility::{gpu_visibility, reference_visibility, visibility_errors};
 use ashlight::bench::{load_bench_scene, shadow_errors};
-use ashlight::reference::{Hit, Options, Receiver, Reference, primary_ray};
+use ashlight::reference::{Hit, ObjectFlags, Options, Receiver, Reference, primary_ray};
 use ashlight::render::shadow::ShadowPlan;
 use ashlight::scene::{Light, LightKind, Scene, ShadowFilter};
 use common::*;
@@ -32,9 +32,10 @@ const SPP: u32 = 4;
 /// Per scene: the FLIP-mean threshold at default settings, the value measured on lavapipe when it
 /// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering; see
 /// docs/ACCURACY.md for each measured value and where its error comes from.
-const FLIP_THRESHOLDS: [(&str, f64); 6] = [
+const FLIP_THRESHOLDS: [(&str, f64); 7] = [
     ("default", 0.018),         // measured 0.0140
     ("coloured-shadow", 0.025), // measured 0.0194
+    ("cutout", 0.019),          // measured 0.0152
     ("grazing", 0.019),         // measured 0.0150
     ("large-scale", 0.007),     // measured 0.0052
     ("many-lights", 0.014),     // measured 0.0111
@@ -276,12 +277,12 @@ fn opaque_hits(r: &Reference, scene: &Scene) -> Vec<Option<(Hit, DVec3)>> {
         .flat_map(|y| (0..W).map(move |x| (x, y)))
         .map(|(x, y)| {
             let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
+            // Opaque, and not where a cut-out mask removes the surface.
             let opaque = |h: &Hit| {
-                scene
-                    .objects
-                    .get(h.object as usize)
-                    .and_then(|o| scene.materials.get(o.material))
-                    .is_none_or(|m| !m.is_transparent())
+                scene.objects.get(h.object as usize).is_none_or(|o| {
+                    let f = ObjectFlags::of(scene, o);
+                    f.opaque && f.solid(scene, &r.tracer, h)
+                })
             };
             r.tracer.intersect_filtered(&ray, f64::INFINITY, opaque).map(|h| (h, ray.dir))
         })

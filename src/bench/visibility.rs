@@ -83,7 +83,7 @@ pub fn reference_visibility(
     let shadow = reference.shadow_image(light);
     let transparent_in_front = |x: u32, y: u32| {
         let ray = primary_ray(&scene.camera, width, height, x, y, 0.5, 0.5);
-        reference.tracer.intersect(&ray, f64::INFINITY).is_some_and(|h| {
+        reference.tracer.intersect_filtered(&ray, f64::INFINITY, |h| reference.is_solid(h)).is_some_and(|h| {
             let material = scene.objects.get(h.object as usize).and_then(|o| scene.materials.get(o.material));
             material.is_some_and(|m| m.is_transparent())
         })

@@ -119,20 +119,14 @@ static FALLBACK_MATERIAL: Material = Material {
     specular: ColourSource::Constant(Vec3::ZERO),
     shininess: 1.0,
     alpha: 1.0,
+    cutout: None,
     model: None,
 };
 
 impl<'a> Reference<'a> {
     pub fn new(scene: &'a Scene, options: Options) -> Self {
         let tracer = Tracer::new(scene);
-        let flags = scene
-            .objects
-            .iter()
-            .map(|o| {
-                let alpha = scene.materials.get(o.material).map_or(1.0, |m| f64::from(m.alpha).clamp(0.0, 1.0));
-                ObjectFlags { opaque: alpha >= 1.0, alpha, casts_shadows: o.casts_shadows }
-            })
-            .collect();
+        let flags = scene.objects.iter().map(|o| ObjectFlags::of(scene, o)).collect();
         Self { scene, tracer, options, flags }
     }
 
@@ -142,11 +136,18 @@ impl<'a> Reference<'a> {
     }
 
     fn flag(&self, object: u32) -> ObjectFlags {
-        self.flags.get(object as usize).copied().unwrap_or(ObjectFlags {
-            opaque: true,
-            alpha: 1.0,
-            casts_shadows: false,
-        })
+        self.flags.get(object as usize).copied().unwrap_or(ObjectFlags::FALLBACK)
+    }
+
+    /// Whether `hit` is on an opaque surface that its cut-out mask (if any) keeps.
+    fn is_opaque_surface(&self, hit: &Hit) -> bool {
+        let f = self.flag(hit.object);
+        f.opaque && f.solid(self.scene, &self.tracer, hit)
+    }
+
+    /// Whether `hit` is on a surface at all: false where a cut-out mask removes it.
+    pub fn is_solid(&self, hit: &Hit) -> bool {
+        self.flag(hit.object).solid(self.scene, &self.tracer, hit)
     }
 
     fn material(&self, object: u32) -> &Material {
@@ -221,13 +222,16 @@ impl<'a> Reference<'a> {
     /// Trace one camera ray: opaque base, then transparent layers composited far to near.
     /// `key` = (pixel index, sample index) seeds area-light sampling.
     pub fn trace(&self, ray: &Ray, key: (u64, u64)) -> SampleResult {
-        let opaque = self.tracer.intersect_filtered(ray, f64::INFINITY, |h| self.flag(h.object).opaque);
+        let opaque = self.tracer.intersect_filtered(ray, f64::INFINITY, |h| self.is_opaque_surface(h));
         let t_opaque = opaque.map_or(f64::INFINITY, |h| h.t);
         let mut colour = match &opaque {
             Some(h) => self.shade(h, ray.dir, (key.0, key.1, 0)),
             None => self.scene.background.as_dvec3(),
         };
-        let layers = self.tracer.all_hits_filtered(ray, t_opaque, |h| !self.flag(h.object).opaque);
+        let layers = self.tracer.all_hits_filtered(ray, t_opaque, |h| {
+            let f = self.flag(h.object);
+            !f.opaque && f.solid(self.scene, &self.tracer, h)
+        });
         for (i, h) in layers.iter().enumerate().rev() {
             let a = self.flag(h.object).alpha;
             let c = self.shade(h, ray.dir, (key.0, key.1, i as u64 + 1));
@@ -258,7 +262,7 @@ impl<'a> Reference<'a> {
                 let occ = &occ;
                 (0..w).map(move |px| {
                     let ray = primary_ray(&self.scene.camera, w, h, px, py, 0.5, 0.5);
-                    let hit = self.tracer.intersect_filtered(&ray, f64::INFINITY, |h| self.flag(h.object).opaque)?;
+                    let hit = self.tracer.intersect_filtered(&ray, f64::INFINITY, |h| self.is_opaque_surface(h))?;
                     let receiver = self.receiver(&hit, ray.dir);
                     let radius = self.options.light_radius.get(light).copied().flatten();
                     let mut rng = Rng::for_key(self.options.seed, u64::from(py * w + px), 0, light as u64);

@@ -81,6 +81,7 @@ fn material(colour: Vec3, alpha: f32, model: ShadingModel) -> Material {
         specular: ColourSource::Constant(Vec3::ONE),
         shininess: 32.0,
         alpha,
+        cutout: None,
         model: Some(model),
     }
 }

@@ -407,6 +407,19 @@ impl Tracer {
         hits
     }
 
+    /// The texture coordinate at `hit` (0 where the mesh has none).
+    pub fn uv(&self, scene: &Scene, hit: &Hit) -> DVec2 {
+        let tri = &self.triangles[hit.triangle as usize];
+        let b0 = 1.0 - hit.b1 - hit.b2;
+        let mesh = self.objects.get(tri.object as usize).and_then(|i| scene.meshes.get(i.mesh));
+        let [i0, i1, i2] = tri.vertices.map(|i| i as usize);
+        mesh.and_then(|m| {
+            let (a, b, c) = (m.uvs.get(i0)?, m.uvs.get(i1)?, m.uvs.get(i2)?);
+            Some(a.as_dvec2() * b0 + b.as_dvec2() * hit.b1 + c.as_dvec2() * hit.b2)
+        })
+        .unwrap_or(DVec2::ZERO)
+    }
+
     /// Position, normals and uv at `hit` seen along `ray_dir` (from the viewer towards the
     /// surface). `scene` must be the one this tracer was built from.
     pub fn surface(&self, scene: &Scene, hit: &Hit, ray_dir: DVec3) -> SurfaceGeom {
@@ -422,12 +435,7 @@ impl Tracer {
             let (a, b, c) = (m.normals.get(i0)?, m.normals.get(i1)?, m.normals.get(i2)?);
             Some(a.as_dvec3() * b0 + b.as_dvec3() * hit.b1 + c.as_dvec3() * hit.b2)
         });
-        let uv = mesh
-            .and_then(|m| {
-                let (a, b, c) = (m.uvs.get(i0)?, m.uvs.get(i1)?, m.uvs.get(i2)?);
-                Some(a.as_dvec2() * b0 + b.as_dvec2() * hit.b1 + c.as_dvec2() * hit.b2)
-            })
-            .unwrap_or(DVec2::ZERO);
+        let uv = self.uv(scene, hit);
         let n = n_obj
             .zip(info)
             .map(|(n, i)| (i.normal_matrix * n).normalize_or_zero())
@@ -482,6 +490,7 @@ pub(crate) mod tests {
                 specular: ColourSource::Constant(Vec3::ONE),
                 shininess: 32.0,
                 alpha: 1.0,
+                cutout: None,
                 model: None,
             }],
             meshes,

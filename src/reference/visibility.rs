@@ -18,7 +18,7 @@ use glam::DVec3;
 use super::camera_rays::multi_jitter;
 use super::shading::{LightColours, Rng, Visibility, light_direction, spot_factor, surface_colour};
 use super::tracer::{Hit, Ray, Tracer};
-use crate::scene::{Light, LightKind, Scene};
+use crate::scene::{CUTOUT_THRESHOLD, Light, LightKind, Scene};
 
 /// Relative shortening of shadow segments at both ends.
 pub const SHADOW_EPSILON: f64 = 1e-7;
@@ -42,6 +42,29 @@ pub struct ObjectFlags {
     pub opaque: bool,
     pub alpha: f64,
     pub casts_shadows: bool,
+    /// A cut-out mask: (index into `Scene::textures`, its mask channel).
+    pub cutout: Option<(usize, usize)>,
+}
+
+impl ObjectFlags {
+    /// What an index past the end gets: opaque, casting nothing, no mask.
+    pub const FALLBACK: Self = Self { opaque: true, alpha: 1.0, casts_shadows: false, cutout: None };
+
+    /// The flags of object `o` of `scene`.
+    pub fn of(scene: &Scene, o: &crate::scene::Object) -> Self {
+        let m = scene.materials.get(o.material);
+        let alpha = m.map_or(1.0, |m| f64::from(m.alpha).clamp(0.0, 1.0));
+        let cutout =
+            m.and_then(|m| m.cutout).and_then(|t| scene.textures.get(t).map(|image| (t, image.mask_channel())));
+        Self { opaque: alpha >= 1.0, alpha, casts_shadows: o.casts_shadows, cutout }
+    }
+
+    /// Whether `hit` (on an object with these flags) is on its surface: false where its cut-out
+    /// mask, sampled as the GPU's base level is, is below `CUTOUT_THRESHOLD`.
+    pub fn solid(&self, scene: &Scene, tracer: &Tracer, hit: &Hit) -> bool {
+        let Some((t, channel)) = self.cutout else { return true };
+        scene.textures.get(t).is_none_or(|image| image.sample_mask(tracer.uv(scene, hit), channel) >= CUTOUT_THRESHOLD)
+    }
 }
 
 /// Everything a visibility query needs, borrowed.
@@ -53,11 +76,7 @@ pub struct Occluders<'a> {
 
 impl Occluders<'_> {
     fn flag(&self, object: u32) -> ObjectFlags {
-        self.flags.get(object as usize).copied().unwrap_or(ObjectFlags {
-            opaque: true,
-            alpha: 1.0,
-            casts_shadows: false,
-        })
+        self.flags.get(object as usize).copied().unwrap_or(ObjectFlags::FALLBACK)
     }
 
     /// c_t of S9: the diffuse colour of the hit object's material at the hit.
@@ -77,16 +96,21 @@ impl Occluders<'_> {
         receiver: &Receiver,
     ) -> Option<LightColours> {
         let not_self = |h: &Hit| h.triangle != receiver.triangle;
+        let solid = |f: ObjectFlags, h: &Hit| f.solid(self.scene, self.tracer, h);
         let opaque_hit = self.tracer.any_hit(ray, t_max, |h| {
             let f = self.flag(h.object);
-            not_self(h) && f.casts_shadows && f.opaque
+            not_self(h) && f.casts_shadows && f.opaque && solid(f, h)
         });
         if opaque_hit {
             return None;
         }
         let layers = self.tracer.all_hits_filtered(ray, t_max, |h| {
             let f = self.flag(h.object);
-            not_self(h) && f.casts_shadows && !f.opaque && !(receiver.transparent && h.object == receiver.object)
+            not_self(h)
+                && f.casts_shadows
+                && !f.opaque
+                && !(receiver.transparent && h.object == receiver.object)
+                && solid(f, h)
         });
         // Nearest the light first: the largest t along the ray from the receiver.
         Some(layers.iter().rev().fold(colours, |c, h| {

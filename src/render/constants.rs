@@ -86,6 +86,8 @@ pub const POINT_LIGHT_VIEWS: u32 = 6;
 /// Set 1 bindings.
 pub const BINDING_DIFFUSE_TEXTURE: u32 = 0;
 pub const BINDING_SPECULAR_TEXTURE: u32 = 1;
+/// A cut-out material's mask (`R8_UNORM`), read by the cut-out variants only.
+pub const BINDING_CUTOUT_MASK: u32 = 2;
 
 /// Lights are in a storage buffer, so the count is a run-time value; this is the documented
 /// maximum a scene may have (the scene loader rejects more).
@@ -111,6 +113,9 @@ pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 
 pub const MATERIAL_DIFFUSE_TEXTURE: u32 = 1;
 pub const MATERIAL_SPECULAR_TEXTURE: u32 = 2;
 pub const MATERIAL_BLINN_PHONG: u32 = 4;
+/// A cut-out drawn with alpha to coverage (opaque, multisampled): the shader writes the mask,
+/// sharpened to a pixel's width, as alpha and discards only where it covers nothing.
+pub const MATERIAL_CUTOUT_COVERAGE: u32 = 8;
 
 /// Vertex input locations.
 pub const LOCATION_POSITION: u32 = 0;
@@ -156,6 +161,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("HIERARCHY_SOURCE", HIERARCHY_SOURCE),
     ("HIERARCHY_TARGET", HIERARCHY_TARGET),
     ("BINDING_SPECULAR_TEXTURE", BINDING_SPECULAR_TEXTURE),
+    ("BINDING_CUTOUT_MASK", BINDING_CUTOUT_MASK),
+    ("MATERIAL_CUTOUT_COVERAGE", MATERIAL_CUTOUT_COVERAGE),
     ("MAX_LIGHTS", MAX_LIGHTS),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_POINT", LIGHT_POINT),

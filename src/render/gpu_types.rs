@@ -325,6 +325,7 @@ mod tests {
             ("ClusterLightData", (SET_FRAME, BINDING_CLUSTER_LIGHTS, "storage")),
             ("diffuse_texture", (SET_MATERIAL, BINDING_DIFFUSE_TEXTURE, "image")),
             ("specular_texture", (SET_MATERIAL, BINDING_SPECULAR_TEXTURE, "image")),
+            ("cutout_mask", (SET_MATERIAL, BINDING_CUTOUT_MASK, "image")),
             ("ShadowViewData", (SET_SHADOW, BINDING_SHADOW_VIEWS, "storage")),
             ("shadow_map", (SET_SHADOW, BINDING_SHADOW_MAP, "image")),
             ("shadow_depth", (SET_SHADOW, BINDING_SHADOW_DEPTH, "image")),

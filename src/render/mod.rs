@@ -87,6 +87,15 @@ fn lit_variant(textured: bool, shadows: bool, transmittance: bool) -> (&'static 
     }
 }
 
+/// The cut-out fragment shader variant (always textured: the mask is in the material set).
+fn cutout_variant(shadows: bool, transmittance: bool) -> (&'static str, &'static [u8]) {
+    match (shadows, transmittance && shadows) {
+        (false, _) => ("lit_cutout.frag", spirv!("lit_cutout.frag")),
+        (true, false) => ("lit_cutout_shadow.frag", spirv!("lit_cutout_shadow.frag")),
+        (true, true) => ("lit_cutout_shadow_transmit.frag", spirv!("lit_cutout_shadow_transmit.frag")),
+    }
+}
+
 /// Every shader module, loaded while pipelines are built.
 pub struct Shaders {
     pub lit_vert: ShaderModule,
@@ -96,18 +105,24 @@ pub struct Shaders {
     /// Transparent surfaces: shadows, but never transmittance (no object tints itself).
     pub transparent_frag: ShaderModule,
     pub transparent_textured_frag: ShaderModule,
+    /// Cut-out materials, opaque and transparent: only where the scene draws one (S21).
+    pub lit_cutout_frag: Option<ShaderModule>,
+    pub transparent_cutout_frag: Option<ShaderModule>,
     pub marker_frag: ShaderModule,
 }
 
 impl Shaders {
-    fn load(device: &Arc<Device>, features: Features) -> Result<Self> {
+    fn load(device: &Arc<Device>, features: Features, cutouts: bool) -> Result<Self> {
         let load = |(name, spirv): (&str, &[u8])| ShaderModule::new(device, name, spirv);
+        let cutout = |transmittance| cutouts.then(|| load(cutout_variant(features.shadows, transmittance))).transpose();
         Ok(Self {
             lit_vert: ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))?,
             lit_frag: load(lit_variant(false, features.shadows, features.transmittance))?,
             lit_textured_frag: load(lit_variant(true, features.shadows, features.transmittance))?,
             transparent_frag: load(lit_variant(false, features.shadows, false))?,
             transparent_textured_frag: load(lit_variant(true, features.shadows, false))?,
+            lit_cutout_frag: cutout(features.transmittance)?,
+            transparent_cutout_frag: cutout(false)?,
             marker_frag: ShaderModule::new(device, "marker.frag", spirv!("marker.frag"))?,
         })
     }
@@ -129,6 +144,8 @@ pub struct DrawContext<'a> {
     pub layout: vk::PipelineLayout,
     pub scene: &'a Scene,
     pub scene_gpu: &'a SceneGpu,
+    /// More than one sample: opaque cut-outs take their coverage from alpha.
+    pub multisampled: bool,
 }
 
 impl DrawContext<'_> {
@@ -156,7 +173,11 @@ impl DrawContext<'_> {
             if let Some(set) = set {
                 self.rec.bind_sets(self.layout, SET_MATERIAL, &[set]);
             }
-            self.push(&forward::push_constants(self.scene, b.object));
+            let mut push = forward::push_constants(self.scene, b.object);
+            if self.multisampled && forward::is_cutout(self.scene, b.object) && push.diffuse[3] >= 1.0 {
+                push.flags[0] |= MATERIAL_CUTOUT_COVERAGE;
+            }
+            self.push(&push);
             self.scene_gpu.meshes[o.mesh].draw_instanced(&self.rec, b.count, b.first);
         }
     }
@@ -187,6 +208,8 @@ pub struct Renderer {
     /// shadow pipelines): after the shadows and the pipeline layout, which use its set layout.
     instances: Instances,
     pub features: Features,
+    /// Some object has a cut-out material: the cut-out variants are built (S21).
+    draws_cutouts: bool,
     /// The light kinds and shadow filters the scene uses (`ashlight plan` prints them).
     pub specialisation: Specialisation,
     /// Whether the lit pipelines are specialised with `specialisation` (the default).
@@ -269,20 +292,27 @@ impl Renderer {
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let budget = shadow::check_shadow_budget(device, &shadow_plan)?;
-        let shadows =
-            shadow::Shadows::new(device, scene, shadow_plan, bounds.objects.clone(), &shadow_layout, &instances.layout)
-                .map_err(|e| match e {
-                    // Under the limits but still too much for the memory free now: say what asked for it.
-                    Error::Alloc { name, source } => Error::OutOfMemory(format!(
-                        "{budget}: allocating `{name}` failed ({source}); {}",
-                        shadow::SHADOW_ADVICE
-                    )),
-                    e => e,
-                })?;
+        let shadows = shadow::Shadows::new(
+            device,
+            scene,
+            shadow_plan,
+            bounds.objects.clone(),
+            &shadow_layout,
+            (&material_layout, &instances.layout),
+        )
+        .map_err(|e| match e {
+            // Under the limits but still too much for the memory free now: say what asked for it.
+            Error::Alloc { name, source } => Error::OutOfMemory(format!(
+                "{budget}: allocating `{name}` failed ({source}); {}",
+                shadow::SHADOW_ADVICE
+            )),
+            e => e,
+        })?;
 
         let (frame_pool, slots) = frame_slots(device, scene, &frame_layout, &scene_gpu)?;
 
-        let shaders = Shaders::load(device, features)?;
+        let draws_cutouts = (0..scene.objects.len()).any(|i| forward::is_cutout(scene, i));
+        let shaders = Shaders::load(device, features, draws_cutouts)?;
         let ctx = PipelineContext {
             shaders: &shaders,
             layout: pipeline_layout.raw,
@@ -309,6 +339,7 @@ impl Renderer {
             _shadow_layout: shadow_layout,
             instances,
             features,
+            draws_cutouts,
             specialisation,
             specialised: true,
             debug_shadow_fractions: None,
@@ -410,7 +441,7 @@ impl Renderer {
     /// Unspecialised pipelines keep every light kind and filter, but the shadow skips still come
     /// from `skips`: the hierarchy a pipeline reads must be the one the frames build.
     fn rebuild_lit_pipelines(&mut self) -> Result<()> {
-        let shaders = Shaders::load(&self.device, self.features)?;
+        let shaders = Shaders::load(&self.device, self.features, self.draws_cutouts)?;
         let base = if self.specialised { self.specialisation } else { Specialisation::ALL };
         let ctx = PipelineContext {
             shaders: &shaders,
@@ -641,7 +672,9 @@ impl Renderer {
             rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW, &[shadows.main_set]);
         }
         rec.bind_sets(self.pipeline_layout.raw, SET_INSTANCES, &[instance_set]);
-        let ctx = DrawContext { rec, layout: self.pipeline_layout.raw, scene, scene_gpu: &self.scene_gpu };
+        let multisampled = self.pass.samples != vk::SampleCountFlags::TYPE_1;
+        let ctx =
+            DrawContext { rec, layout: self.pipeline_layout.raw, scene, scene_gpu: &self.scene_gpu, multisampled };
         let mut pass = |name: &'static str, draw: &dyn Fn()| {
             let _label = rec.label(name);
             if let Some(ts) = timestamps.as_deref_mut() {
@@ -670,7 +703,7 @@ impl Renderer {
 }
 
 /// The lit pipelines' descriptor set layouts: per frame (uniforms, lights, light clusters), per
-/// material (two textures) and the shadow set. Every binding of a bound set is written: the
+/// material (two textures and a cut-out mask) and the shadow set. Every binding of a bound set is written: the
 /// transmittance binding exists only when the scene has transmittance layers (lavapipe also
 /// reads all bindings of a bound set).
 fn set_layouts(
@@ -693,6 +726,7 @@ fn set_layouts(
         &[
             binding(BINDING_DIFFUSE_TEXTURE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
             binding(BINDING_SPECULAR_TEXTURE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
+            binding(BINDING_CUTOUT_MASK, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
         ],
     )?;
     let mut shadow_bindings = vec![

@@ -139,6 +139,8 @@ pub struct FramePlan {
     pub per_fragment_range: bool,
     /// Whether any drawn material samples a texture (else the textured pipeline is never bound).
     pub textured: bool,
+    /// The drawn objects with a cut-out material, ascending (drawn with the cut-out variants).
+    pub cutouts: Vec<usize>,
 }
 
 impl FramePlan {
@@ -208,6 +210,9 @@ impl FramePlan {
             let m = &scene.materials[scene.objects[i].material];
             matches!(m.diffuse, ColourSource::Texture(_)) || matches!(m.specular, ColourSource::Texture(_))
         });
+        let mut cutouts: Vec<usize> =
+            drawn.clone().filter(|&i| scene.materials[scene.objects[i].material].is_cutout()).collect();
+        cutouts.sort_unstable();
         Self {
             opaque: opaque.into_iter().map(|e| e.1).collect(),
             transparent: transparent.into_iter().map(|e| e.1).collect(),
@@ -218,6 +223,7 @@ impl FramePlan {
             culled_ambient,
             per_fragment_range: skips.light_range,
             textured,
+            cutouts,
         }
     }
 
@@ -244,7 +250,16 @@ impl fmt::Display for FramePlan {
         writeln!(f, "transparent draws:   {:?} (back to front, back faces then front faces)", self.transparent)?;
         writeln!(f, "objects culled:      {:?} (outside the camera frustum)", self.culled_objects)?;
         writeln!(f, "light markers:       {:?}", self.markers)?;
-        write!(f, "textured pipeline:   {}", if self.textured { "used" } else { "not used" })
+        writeln!(f, "textured pipeline:   {}", if self.textured { "used" } else { "not used" })?;
+        if self.cutouts.is_empty() {
+            write!(f, "cut-out pipelines:   not used")
+        } else {
+            write!(
+                f,
+                "cut-out pipelines:   {:?} (mask at its base level; alpha to coverage with MSAA; shadow passes discard too)",
+                self.cutouts
+            )
+        }
     }
 }
 

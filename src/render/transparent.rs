@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::DrawContext;
-use super::forward::lit_pipeline_with;
+use super::forward::{is_cutout, lit_pipeline_with};
 use super::instances::Batch;
 use crate::vk::pipeline::{Blend, Pipeline};
 use crate::vk::{Device, Result};
@@ -17,6 +17,9 @@ pub struct Transparent {
     back_textured: Pipeline,
     front_plain: Pipeline,
     front_textured: Pipeline,
+    /// Back and front faces of transparent cut-outs, where the scene has them (a plain test of
+    /// the mask: alpha is the material's, for blending).
+    cutout: Option<[Pipeline; 2]>,
 }
 
 impl Transparent {
@@ -28,6 +31,7 @@ impl Transparent {
                 &ctx.shaders.transparent_frag,
                 vk::CullModeFlags::FRONT,
                 Blend::Alpha,
+                false,
             )?,
             back_textured: lit_pipeline_with(
                 device,
@@ -35,6 +39,7 @@ impl Transparent {
                 &ctx.shaders.transparent_textured_frag,
                 vk::CullModeFlags::FRONT,
                 Blend::Alpha,
+                false,
             )?,
             front_plain: lit_pipeline_with(
                 device,
@@ -42,6 +47,7 @@ impl Transparent {
                 &ctx.shaders.transparent_frag,
                 vk::CullModeFlags::BACK,
                 Blend::Alpha,
+                false,
             )?,
             front_textured: lit_pipeline_with(
                 device,
@@ -49,7 +55,15 @@ impl Transparent {
                 &ctx.shaders.transparent_textured_frag,
                 vk::CullModeFlags::BACK,
                 Blend::Alpha,
+                false,
             )?,
+            cutout: match &ctx.shaders.transparent_cutout_frag {
+                Some(f) => Some([
+                    lit_pipeline_with(device, ctx, f, vk::CullModeFlags::FRONT, Blend::Alpha, false)?,
+                    lit_pipeline_with(device, ctx, f, vk::CullModeFlags::BACK, Blend::Alpha, false)?,
+                ]),
+                None => None,
+            },
         })
     }
 
@@ -57,6 +71,11 @@ impl Transparent {
     pub fn record(&self, ctx: &DrawContext<'_>, objects: &[Batch]) {
         for object in objects {
             let one = std::slice::from_ref(object);
+            if let Some([back, front]) = self.cutout.as_ref().filter(|_| is_cutout(ctx.scene, object.object)) {
+                ctx.draw_batches(one, back, back);
+                ctx.draw_batches(one, front, front);
+                continue;
+            }
             ctx.draw_batches(one, &self.back_plain, &self.back_textured);
             ctx.draw_batches(one, &self.front_plain, &self.front_textured);
         }

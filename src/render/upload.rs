@@ -72,13 +72,19 @@ pub struct GpuTexture {
 }
 
 impl GpuTexture {
+    /// sRGB-encoded RGBA8 texels, decoded to linear by the sampler before filtering (S6).
     fn new(device: &Arc<Device>, name: &str, width: u32, height: u32, levels: &[&[u8]]) -> Result<Self> {
-        let desc = ImageDesc::new_2d(
-            vk::Extent2D { width, height },
-            // sRGB-encoded texels, decoded to linear by the sampler before filtering (S6).
-            vk::Format::R8G8B8A8_SRGB,
-            vk::ImageUsageFlags::SAMPLED,
-        );
+        Self::with_format(device, name, vk::Format::R8G8B8A8_SRGB, (width, height), levels)
+    }
+
+    fn with_format(
+        device: &Arc<Device>,
+        name: &str,
+        format: vk::Format,
+        (width, height): (u32, u32),
+        levels: &[&[u8]],
+    ) -> Result<Self> {
+        let desc = ImageDesc::new_2d(vk::Extent2D { width, height }, format, vk::ImageUsageFlags::SAMPLED);
         let image = upload_image(device, name, desc, levels)?;
         let view = image.view(name)?;
         Ok(Self { view, image })
@@ -93,11 +99,13 @@ pub struct SceneGpu {
     pub closed: Vec<bool>,
     /// The small sphere drawn at each point/spot light.
     pub marker_mesh: GpuMesh,
-    /// `Some` for materials with at least one texture.
+    /// `Some` for materials with at least one texture or a cut-out mask.
     pub material_sets: Vec<Option<vk::DescriptorSet>>,
     pub lights: Buffer,
     _pool: Option<DescriptorPool>,
     _textures: Vec<GpuTexture>,
+    /// Cut-out masks (`R8_UNORM`), per texture index that some material uses as its mask.
+    _masks: Vec<GpuTexture>,
     _white: Option<GpuTexture>,
 }
 
@@ -136,13 +144,40 @@ impl SceneGpu {
             all_levels: true,
             max_anisotropy: Some(8),
         })?;
+        // Masks are read at their base level (`cutout.glsl`), bilinear as the CPU reference reads
+        // them, and never anisotropically: lavapipe's anisotropic filter spreads even an
+        // explicit-level lookup along the pixel's footprint, which moves a minified mask's edges
+        // by several texels.
+        let mask_sampler = device.sampler(&SamplerDesc {
+            filter: vk::Filter::LINEAR,
+            mipmap: vk::SamplerMipmapMode::NEAREST,
+            address: [vk::SamplerAddressMode::REPEAT; 3],
+            border: vk::BorderColor::FLOAT_TRANSPARENT_BLACK,
+            compare: None,
+            all_levels: false,
+            max_anisotropy: None,
+        })?;
+
+        // One mask per texture some material cuts out with: its mask channel alone, linear.
+        let mut mask_of = std::collections::HashMap::new();
+        let mut masks = Vec::new();
+        for t in scene.materials.iter().filter_map(|m| m.cutout) {
+            let Some(image) = scene.textures.get(t).filter(|_| !mask_of.contains_key(&t)) else { continue };
+            let texels = image.mask_texels();
+            let name = format!("cut-out mask {}", image.name);
+            let size = (image.width, image.height);
+            mask_of.insert(t, masks.len());
+            masks.push(GpuTexture::with_format(device, &name, vk::Format::R8_UNORM, size, &[&texels])?);
+        }
 
         let textured: Vec<usize> = scene
             .materials
             .iter()
             .enumerate()
             .filter(|(_, m)| {
-                matches!(m.diffuse, ColourSource::Texture(_)) || matches!(m.specular, ColourSource::Texture(_))
+                matches!(m.diffuse, ColourSource::Texture(_))
+                    || matches!(m.specular, ColourSource::Texture(_))
+                    || m.is_cutout()
             })
             .map(|(i, _)| i)
             .collect();
@@ -152,13 +187,14 @@ impl SceneGpu {
             (None, None)
         } else {
             // Both samplers are statically used by the textured shader, so a material with only
-            // one texture binds this 1×1 white image for the other.
+            // one texture binds this 1×1 white image for the other (and, as its mask, where it
+            // has none: lavapipe reads every binding of a bound set).
             let white = GpuTexture::new(device, "white 1x1", 1, 1, &[&[255, 255, 255, 255]])?;
             let n = textured.len() as u32;
             let pool = DescriptorPool::new(
                 device,
                 n,
-                &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 * n }],
+                &[vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 3 * n }],
             )?;
             let layouts = vec![material_layout.raw; textured.len()];
             let sets = pool.allocate(&layouts)?;
@@ -170,6 +206,8 @@ impl SceneGpu {
                 };
                 write_image(device, set, BINDING_DIFFUSE_TEXTURE, view_of(&m.diffuse), sampler);
                 write_image(device, set, BINDING_SPECULAR_TEXTURE, view_of(&m.specular), sampler);
+                let mask = m.cutout.and_then(|t| mask_of.get(&t)).map_or(white.view.raw, |&i| masks[i].view.raw);
+                write_image(device, set, BINDING_CUTOUT_MASK, mask, mask_sampler);
                 material_sets[mi] = Some(set);
             }
             (Some(pool), Some(white))
@@ -177,8 +215,21 @@ impl SceneGpu {
 
         let lights = lights_buffer(device, scene, shadow_info)?;
         let closed_mesh: Vec<bool> = scene.meshes.iter().map(|m| m.is_closed()).collect();
-        let closed = scene.objects.iter().map(|o| closed_mesh[o.mesh] && o.transform.determinant() > 0.0).collect();
-        Ok(Self { meshes, closed, marker_mesh, material_sets, lights, _pool: pool, _textures: textures, _white: white })
+        // A cut-out opens its surface: its back faces can show.
+        let cut = |o: &crate::scene::Object| scene.materials.get(o.material).is_some_and(|m| m.is_cutout());
+        let closed =
+            scene.objects.iter().map(|o| closed_mesh[o.mesh] && o.transform.determinant() > 0.0 && !cut(o)).collect();
+        Ok(Self {
+            meshes,
+            closed,
+            marker_mesh,
+            material_sets,
+            lights,
+            _pool: pool,
+            _textures: textures,
+            _masks: masks,
+            _white: white,
+        })
     }
 }
 

@@ -61,13 +61,24 @@ pub struct Material {
     pub shininess: f32,
     /// 0 = fully transparent, 1 = opaque. Objects with alpha < 1 are drawn blended, after opaque ones.
     pub alpha: f32,
+    /// A cut-out mask (alpha testing): index into `Scene::textures` of the image whose mask
+    /// channel (`TextureImage::mask_channel`) removes the surface wherever it is below
+    /// `CUTOUT_THRESHOLD`, for the camera and for every light.
+    pub cutout: Option<usize>,
     /// `None`: the scene's model.
     pub model: Option<ShadingModel>,
 }
 
+/// A cut-out mask removes the surface where it is below this (MTL `map_d`, foliage).
+pub const CUTOUT_THRESHOLD: f64 = 0.5;
+
 impl Material {
     pub fn is_transparent(&self) -> bool {
         self.alpha < 1.0
+    }
+
+    pub fn is_cutout(&self) -> bool {
+        self.cutout.is_some()
     }
 }
 
@@ -168,6 +179,7 @@ mod tests {
             specular: ColourSource::Constant(Vec3::ONE),
             shininess: 1.0,
             alpha,
+            cutout: None,
             model: None,
         };
         assert!(!m(1.0).is_transparent());

@@ -241,6 +241,45 @@ impl TextureImage {
     }
 }
 
+/// Cut-out masks (alpha testing): one linear channel of a texture, the alpha where the image has
+/// any texel that is not opaque, else the first channel (a grey `map_d` image has no alpha).
+impl TextureImage {
+    /// Whether some texel of level 0 has alpha below 255.
+    pub fn has_alpha(&self) -> bool {
+        self.levels.first().is_some_and(|l| l.chunks_exact(4).any(|t| t[3] < 255))
+    }
+
+    /// The RGBA channel a cut-out mask reads: 3 (alpha) or 0 (red, taken as stored, not decoded
+    /// from sRGB: a mask is a coverage, not a colour).
+    pub fn mask_channel(&self) -> usize {
+        if self.has_alpha() { 3 } else { 0 }
+    }
+
+    /// The mask as one 8-bit linear channel (`R8_UNORM` texels) of level 0: a mask is read at
+    /// its base level only (`shaders/include/cutout.glsl` says why), so it has no mip chain.
+    pub fn mask_texels(&self) -> Vec<u8> {
+        let c = self.mask_channel();
+        self.levels.first().map_or_else(Vec::new, |l| l.chunks_exact(4).map(|t| t[c]).collect())
+    }
+
+    /// Bilinear sample of channel `c` (`mask_channel`, found once by the caller: it reads every
+    /// texel) at level 0 in [0, 1], repeat wrapping: what the GPU's sampler returns from the
+    /// `R8_UNORM` mask at its base level. For the CPU reference.
+    pub fn sample_mask(&self, uv: DVec2, c: usize) -> f64 {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let Some(level0) = self.levels.first().filter(|l| w > 0 && h > 0 && l.len() >= w * h * 4) else {
+            return 1.0;
+        };
+        let c = c.min(3);
+        let (x0, x1, fx) = wrap_axis(uv.x, w);
+        let (y0, y1, fy) = wrap_axis(uv.y, h);
+        let texel = |x: usize, y: usize| f64::from(level0[(y * w + x) * 4 + c]) / 255.0;
+        let top = texel(x0, y0) * (1.0 - fx) + texel(x1, y0) * fx;
+        let bottom = texel(x0, y1) * (1.0 - fx) + texel(x1, y1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+}
+
 /// The two texels bilinear filtering reads along one axis of `size` texels, and the weight of
 /// the second, with repeat wrapping.
 fn wrap_axis(t: f64, size: usize) -> (usize, usize, f64) {

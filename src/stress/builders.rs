@@ -16,6 +16,7 @@ pub(super) fn material(name: &str, colour: Vec3, alpha: f32) -> Material {
         specular: ColourSource::Constant(Vec3::ONE),
         shininess: 32.0,
         alpha,
+        cutout: None,
         model: None,
     }
 }

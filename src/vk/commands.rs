@@ -218,6 +218,8 @@ pub fn upload_image(device: &Arc<Device>, name: &str, desc: ImageDesc, levels: &
     let mut packed = Vec::with_capacity(total);
     let mut offsets = Vec::with_capacity(levels.len());
     for level in levels {
+        // Every level at a 4-byte offset (one-byte texels, cut-out masks, may leave odd ends).
+        packed.resize(packed.len().next_multiple_of(4), 0);
         offsets.push(packed.len() as u64);
         packed.extend_from_slice(level);
     }

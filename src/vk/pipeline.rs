@@ -65,6 +65,8 @@ pub struct GraphicsDesc<'a> {
     pub depth_clamp: bool,
     pub blend: Blend,
     pub samples: vk::SampleCountFlags,
+    /// Sample coverage from the fragment's alpha (cut-outs, multisampled).
+    pub alpha_to_coverage: bool,
     pub layout: vk::PipelineLayout,
     pub render_pass: vk::RenderPass,
 }
@@ -88,6 +90,7 @@ impl<'a> GraphicsDesc<'a> {
             depth_clamp: false,
             blend: Blend::Opaque,
             samples: vk::SampleCountFlags::TYPE_1,
+            alpha_to_coverage: false,
             layout,
             render_pass,
         }
@@ -132,7 +135,9 @@ impl Pipeline {
             .depth_clamp_enable(desc.depth_clamp)
             .depth_bias_enable(desc.dynamic_depth_bias)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(desc.samples)
+            .alpha_to_coverage_enable(desc.alpha_to_coverage);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_test)
             .depth_write_enable(desc.depth_write)

@@ -77,6 +77,7 @@ pub fn material(name: &str, colour: Vec3, alpha: f32) -> Material {
         specular: ColourSource::Constant(Vec3::ONE),
         shininess: 32.0,
         alpha,
+        cutout: None,
         model: None,
     }
 }

@@ -1,9 +1,10 @@
 //! What a frame's shadow passes draw, planned on the CPU before recording (their instance
 //! entries must be in the frame's buffer before any command binds it): per pass, the casters
 //! each light view sees, as instanced batches (`instances.rs`). Opaque casters are batched by
-//! mesh (depth is order-free); transparent casters are one draw each, nearest the light first
+//! mesh, cut-out ones by mesh and material (depth is order-free); transparent casters are one draw each, nearest the light first
 //! (the transmittance blend composes in drawing order).
 
+use super::cutout::is_cutout_caster;
 use super::layers::{is_opaque_caster, is_transparent_caster};
 use super::{Shadows, kind_group};
 use crate::render::instances::{Batch, FrameInstances};
@@ -34,7 +35,12 @@ impl Shadows {
         let n = self.plan.layers.len();
         let every_layer = layers.len() == n && layers.iter().all(|&m| m);
         let group = |frame: &mut FrameInstances, pairs: &[(usize, u32)]| {
-            if batch { frame.grouped(pairs, |i| scene.objects[i].mesh) } else { frame.each(pairs) }
+            // Cut-out casters apart, by material: each draws with its own mask.
+            let key = |i: usize| {
+                let o = &scene.objects[i];
+                (o.mesh, is_cutout_caster(scene, i).then_some(o.material))
+            };
+            if batch { frame.grouped(pairs, key) } else { frame.each(pairs) }
         };
         if self.layered.is_some() && self.use_layered && every_layer {
             let mut lights = Vec::new();

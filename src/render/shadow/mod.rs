@@ -10,12 +10,14 @@
 //! layers that do not interleave with receivers along a light ray; docs/ARCHITECTURE.md says more.
 
 pub mod budget;
+mod cutout;
 mod draws;
 pub mod hierarchy;
 mod layers;
 mod targets;
 mod transmittance;
 
+use cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders, is_cutout_caster};
 pub use draws::ShadowDraws;
 use hierarchy::Hierarchy;
 pub use layers::*;
@@ -50,7 +52,7 @@ pub struct Shadows {
     /// is re-rendered (on by default where supported: measured faster, docs/PERF.md). A subset
     /// (a light coming into view, a refitted directional box) always renders layer by layer.
     pub use_layered: bool,
-    depth_pipeline: Pipeline,
+    depth_pipeline: CasterPipelines,
     /// Coloured shadows: `Some` when some light view sees a transparent caster.
     transmittance: Option<Transmittance>,
     /// The min/max chain of every depth layer, rebuilt for the layers each frame renders.
@@ -59,8 +61,8 @@ pub struct Shadows {
     pass_set: vk::DescriptorSet,
     /// The frame's instance set (`instances.rs`), bound with the pass set by `begin`.
     instance_set: std::cell::Cell<vk::DescriptorSet>,
-    /// Sets 1 and 2 of the shadow pipelines' layout, unused (the instance set is set 3, as in
-    /// the lit pipelines, so the shaders share one include).
+    /// Set 2 of the shadow pipelines' layout, unused (set 1 is the material set, for cut-out
+    /// masks; the instance set is set 3, as in the lit pipelines, so the shaders share includes).
     _empty_layout: DescriptorSetLayout,
     /// Set `SET_SHADOW` of the main pass.
     pub main_set: vk::DescriptorSet,
@@ -108,8 +110,9 @@ impl Shadows {
         plan: ShadowPlan,
         bounds: Vec<Aabb>,
         main_layout: &DescriptorSetLayout,
-        instance_layout: &DescriptorSetLayout,
+        layouts: (&DescriptorSetLayout, &DescriptorSetLayout),
     ) -> Result<Option<Self>> {
+        let (material_layout, instance_layout) = layouts;
         if plan.is_empty() {
             return Ok(None);
         }
@@ -146,13 +149,21 @@ impl Shadows {
             size: std::mem::size_of::<ShadowPush>() as u32,
         }];
         let empty_layout = DescriptorSetLayout::new(device, &[])?;
-        let set_layouts = [pass_set_layout.raw, empty_layout.raw, empty_layout.raw, instance_layout.raw];
+        let set_layouts = [pass_set_layout.raw, material_layout.raw, empty_layout.raw, instance_layout.raw];
         let pipeline_layout = PipelineLayout::new(device, &set_layouts, &push)?;
         let vert =
             ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
-        let depth_pipeline = depth_only_pipeline(device, &vert, pipeline_layout.raw, &depth_pass)?;
-        let layered = layered_pass(device, &plan, &depth, &depth_pass, pipeline_layout.raw)?;
-        let transmittance = Transmittance::new(device, &plan, &vert, pipeline_layout.raw)?;
+        let cutout = CutoutShaders::load(device, scene)?;
+        let layout = pipeline_layout.raw;
+        let depth_pipeline = CasterPipelines {
+            solid: depth_only_pipeline(device, (&vert, None), layout, &depth_pass)?,
+            cutout: cutout
+                .as_ref()
+                .map(|c| depth_only_pipeline(device, (&c.vert, Some(&c.frag)), layout, &depth_pass))
+                .transpose()?,
+        };
+        let layered = layered_pass(device, &plan, &depth, &depth_pass, (layout, cutout.as_ref()))?;
+        let transmittance = Transmittance::new(device, &plan, (&vert, cutout.as_ref()), layout)?;
         let depth_sampler = device.sampler(&DEPTH_SAMPLER)?;
         let hierarchy =
             Hierarchy::new(device, plan.resolution, plan.layers.len() as u32, depth.array_view.raw, depth_sampler)?;
@@ -355,14 +366,13 @@ impl Shadows {
     ) {
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         self.begin(rec, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
-        rec.bind_pipeline(&layered.pipeline);
         for (light, batches) in lights {
             let info = &self.plan.light_info[*light];
             let layer = &self.plan.layers[info.first_view as usize];
             let _label = rec.label_with(|| format!("shadow layers of light {light} (layered)"));
             rec.set_viewport(vk::Extent2D { width: layer.size, height: layer.size });
             self.set_depth_bias(rec, layer);
-            self.draw_batches(rec, scene, gpu, batches);
+            self.draw_batches(rec, scene, gpu, batches, &layered.pipeline);
         }
         rec.end_render_pass();
     }
@@ -394,12 +404,30 @@ impl Shadows {
         rec.push(self.pipeline_layout.raw, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, push);
     }
 
-    /// Draw `batches` of casters, each with its object's colour and alpha in the push constants
-    /// (read only by the transmittance pass).
-    fn draw_batches(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, batches: &[Batch]) {
+    /// Draw `batches` of casters with `pipelines` (cut-out casters with its cut-out variant and
+    /// their material's set, for the mask), each with its object's colour and alpha in the push
+    /// constants (read only by the transmittance pass). Binds a pipeline only when it changes.
+    fn draw_batches(
+        &self,
+        rec: Recorder<'_>,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        batches: &[Batch],
+        pipelines: &CasterPipelines,
+    ) {
+        let mut bound = vk::Pipeline::null();
         for b in batches {
             let o = &scene.objects[b.object];
             let m = &scene.materials[o.material];
+            let cutout = is_cutout_caster(scene, b.object);
+            let pipeline = pipelines.of(cutout);
+            if pipeline.raw != bound {
+                rec.bind_pipeline(pipeline);
+                bound = pipeline.raw;
+            }
+            if let Some(set) = gpu.material_sets.get(o.material).copied().flatten().filter(|_| cutout) {
+                rec.bind_sets(self.pipeline_layout.raw, SET_MATERIAL, &[set]);
+            }
             let c = match m.diffuse {
                 ColourSource::Constant(c) => c,
                 ColourSource::Texture(_) => Vec3::ONE,
@@ -481,9 +509,8 @@ impl Shadows {
         let _label = rec.label_with(|| self.layer_label(scene, vi, vi));
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
-        rec.bind_pipeline(&self.depth_pipeline);
         self.set_depth_bias(rec, layer);
-        self.draw_batches(rec, scene, gpu, batches);
+        self.draw_batches(rec, scene, gpu, batches, &self.depth_pipeline);
         rec.end_render_pass();
     }
 
@@ -526,9 +553,8 @@ impl Shadows {
         let depth_layer = self.plan.layers.len() + t as usize;
         let label = rec.label_with(|| self.layer_label(scene, vi, depth_layer));
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[depth_layer], layer.size, depth_clear);
-        rec.bind_pipeline(&self.depth_pipeline);
         self.set_depth_bias(rec, layer);
-        self.draw_batches(rec, scene, gpu, casters);
+        self.draw_batches(rec, scene, gpu, casters, &self.depth_pipeline);
         rec.end_render_pass();
         drop(label);
         let _label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
@@ -537,12 +563,13 @@ impl Shadows {
 }
 
 /// The depth-only pipeline of the shadow passes, for the per-layer vertex shader or the layered
-/// one: both faces cast (open meshes and planes shadow from either side), reversed-Z depth,
-/// depth bias set per layer, and depth clamping where the device has it, so casters between the
-/// light and its near plane still cast (pancaking).
+/// one (with a fragment shader: a cut-out caster's, which reads the mask at the texture
+/// coordinate): both faces cast (open meshes and planes shadow from either side), reversed-Z
+/// depth, depth bias set per layer, and depth clamping where the device has it, so casters
+/// between the light and its near plane still cast (pancaking).
 fn depth_only_pipeline(
     device: &Arc<Device>,
-    vertex: &ShaderModule,
+    (vertex, fragment): (&ShaderModule, Option<&ShaderModule>),
     layout: vk::PipelineLayout,
     pass: &RenderPass,
 ) -> Result<Pipeline> {
@@ -550,8 +577,9 @@ fn depth_only_pipeline(
     Pipeline::graphics(
         device,
         &GraphicsDesc {
+            fragment,
             vertex_bindings: &VERTEX_BINDINGS,
-            vertex_attributes: &position_only,
+            vertex_attributes: if fragment.is_some() { &CUTOUT_ATTRIBUTES } else { &position_only },
             depth_test: true,
             depth_write: true,
             depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
@@ -570,7 +598,7 @@ fn layered_pass(
     plan: &ShadowPlan,
     depth: &LayeredTarget,
     depth_pass: &RenderPass,
-    layout: vk::PipelineLayout,
+    (layout, cutout): (vk::PipelineLayout, Option<&CutoutShaders>),
 ) -> Result<Option<Layered>> {
     if !device.info.shader_output_layer {
         return Ok(None);
@@ -580,7 +608,18 @@ fn layered_pass(
         "shadow_layered.vert",
         include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
     )?;
-    let pipeline = depth_only_pipeline(device, &vert, layout, depth_pass)?;
+    let pipeline = CasterPipelines {
+        solid: depth_only_pipeline(device, (&vert, None), layout, depth_pass)?,
+        cutout: match cutout {
+            Some(c) => Some(depth_only_pipeline(
+                device,
+                (&CutoutShaders::layered_vert(device)?, Some(&c.frag)),
+                layout,
+                depth_pass,
+            )?),
+            None => None,
+        },
+    };
     let n = plan.layers.len() as u32;
     let range = vk::ImageSubresourceRange {
         aspect_mask: vk::ImageAspectFlags::DEPTH,

@@ -9,7 +9,6 @@ use ash::vk;
 
 use crate::vk::commands::{ImageState, image_barrier, one_shot};
 use crate::vk::image::ImageDesc;
-use crate::vk::pipeline::Pipeline;
 use crate::vk::render_pass::{Framebuffer, RenderPass};
 use crate::vk::{Device, Error, Image, ImageView, Result};
 
@@ -148,7 +147,7 @@ pub(super) fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) 
 
 /// The layered alternative to one render pass per layer (measured in docs/PERF.md).
 pub(super) struct Layered {
-    pub(super) pipeline: Pipeline,
+    pub(super) pipeline: super::cutout::CasterPipelines,
     pub(super) framebuffer: Framebuffer,
     pub(super) _view: ImageView,
 }

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::TRANSMITTANCE_FORMAT;
+use super::cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders};
 use super::targets::{LayeredTarget, layer_pass};
 use super::{ShadowPlan, Shadows};
 use crate::render::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
@@ -29,19 +30,20 @@ pub(super) const TRANSMITTANCE_SAMPLER: SamplerDesc =
 /// The transmittance pass, its array and its two pipelines (the faces towards the light, then
 /// those away from it).
 pub(super) struct Transmittance {
-    front: Pipeline,
-    back: Pipeline,
+    front: CasterPipelines,
+    back: CasterPipelines,
     pub(super) target: LayeredTarget,
     pass: RenderPass,
 }
 
 impl Transmittance {
     /// `None` when no light view sees a transparent caster. `vert` is the per-layer shadow vertex
-    /// shader; `layout` the shadow passes' pipeline layout.
+    /// shader, with the cut-out shaders where the scene has cut-out casters; `layout` the shadow
+    /// passes' pipeline layout.
     pub(super) fn new(
         device: &Arc<Device>,
         plan: &ShadowPlan,
-        vert: &ShaderModule,
+        (vert, cutout): (&ShaderModule, Option<&CutoutShaders>),
         layout: vk::PipelineLayout,
     ) -> Result<Option<Self>> {
         if plan.transparent_layers == 0 {
@@ -71,21 +73,28 @@ impl Transmittance {
             .alpha_blend_op(vk::BlendOp::ADD)
             .color_write_mask(vk::ColorComponentFlags::RGBA);
         let position_only = [VERTEX_ATTRIBUTES[0]];
-        let make = |cull| {
-            Pipeline::graphics(
-                device,
-                &GraphicsDesc {
-                    fragment: Some(&frag),
-                    vertex_bindings: &VERTEX_BINDINGS,
-                    vertex_attributes: &position_only,
-                    cull,
-                    blend: Blend::Custom(blend),
-                    ..GraphicsDesc::new(vert, layout, pass.raw)
-                },
-            )
+        let make =
+            |cull, vert: &ShaderModule, frag: &ShaderModule, attributes: &[vk::VertexInputAttributeDescription]| {
+                Pipeline::graphics(
+                    device,
+                    &GraphicsDesc {
+                        fragment: Some(frag),
+                        vertex_bindings: &VERTEX_BINDINGS,
+                        vertex_attributes: attributes,
+                        cull,
+                        blend: Blend::Custom(blend),
+                        ..GraphicsDesc::new(vert, layout, pass.raw)
+                    },
+                )
+            };
+        let both = |cull| -> Result<CasterPipelines> {
+            Ok(CasterPipelines {
+                solid: make(cull, vert, &frag, &position_only)?,
+                cutout: cutout.map(|c| make(cull, &c.vert, &c.transmit_frag, &CUTOUT_ATTRIBUTES)).transpose()?,
+            })
         };
         // The light views flip y like the camera, so front faces face the light.
-        let (front, back) = (make(vk::CullModeFlags::BACK)?, make(vk::CullModeFlags::FRONT)?);
+        let (front, back) = (both(vk::CullModeFlags::BACK)?, both(vk::CullModeFlags::FRONT)?);
         Ok(Some(Self { front, back, target, pass }))
     }
 
@@ -104,10 +113,8 @@ impl Transmittance {
         let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
         shadows.begin(rec, &self.pass, &self.target.framebuffers[t as usize], size, clear);
         for batch in ordered {
-            rec.bind_pipeline(&self.front);
-            shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch));
-            rec.bind_pipeline(&self.back);
-            shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch));
+            shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch), &self.front);
+            shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch), &self.back);
         }
         rec.end_render_pass();
     }

@@ -302,12 +302,19 @@ impl Loader<'_> {
         };
         let diffuse = layer(&m.diffuse_map, "map_Kd", diffuse_colour);
         let specular = layer(&m.specular_map, "map_Ks", m.specular.unwrap_or(Vec3::ZERO));
+        // `map_d` is the mask; without one, a diffuse texture with an alpha channel that is not
+        // opaque everywhere is (as other OBJ loaders read foliage exports).
+        let cutout = m.cutout_map.as_ref().and_then(|t| self.texture(folder, library, t, "map_d")).or(match diffuse {
+            ColourSource::Texture(t) if self.textures.get(t).is_some_and(TextureImage::has_alpha) => Some(t),
+            _ => None,
+        });
         Material {
             name: m.name.clone(),
             diffuse,
             specular,
             shininess: m.shininess.unwrap_or(DEFAULT_SHININESS),
             alpha: m.alpha.unwrap_or(1.0),
+            cutout,
             model: None,
         }
     }
@@ -337,7 +344,11 @@ impl Loader<'_> {
                 Some(self.textures.len() - 1)
             }
             Err(mut w) => {
-                w.message.push_str("; the material's colour is used instead");
+                w.message.push_str(if key == "map_d" {
+                    "; the material has no cut-out"
+                } else {
+                    "; the material's colour is used instead"
+                });
                 self.warnings.push(w);
                 None
             }

@@ -252,3 +252,65 @@ fn a_model_used_twice_shares_meshes_and_materials() {
     assert_eq!(scene.materials.len(), 3);
     assert_eq!(scene.objects[1].material, scene.objects[4].material);
 }
+
+/// A 2×2 RGBA PNG whose texels have alpha `alpha`.
+fn png_with_alpha(alpha: [u8; 4]) -> Vec<u8> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    let mut image = image::RgbaImage::new(2, 2);
+    for (i, p) in image.pixels_mut().enumerate() {
+        *p = image::Rgba([40, 160, 30, alpha[i]]);
+    }
+    image.write_to(&mut out, image::ImageFormat::Png).expect("a PNG");
+    out.into_inner()
+}
+
+const LEAF_OBJ: &str = "mtllib leaf.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n\
+                        usemtl masked\nf 1/1 2/2 3/3\nusemtl alpha\nf 1/1 3/3 2/2\nusemtl opaque\nf 3/3 2/2 1/1\n";
+
+const LEAF_MTL: &str = "newmtl masked\nKd 0.2 0.6 0.1\nmap_d -clamp on mask.png\n\
+                        newmtl alpha\nmap_Kd leaf.png\n\
+                        newmtl opaque\nmap_Kd solid.png\n";
+
+// If this fails, an OBJ's cut-outs are lost (foliage renders as solid quads): `map_d` (with a
+// texture option, reported as ignored) is the mask, a diffuse texture with an alpha channel that
+// is not opaque everywhere is one too, and a fully opaque diffuse texture is not (so it costs
+// no cut-out pipeline).
+#[test]
+fn map_d_and_a_diffuse_alpha_channel_are_cut_outs() {
+    let files = MemFiles::default()
+        .with("/data/scenes/m.obj", LEAF_OBJ.as_bytes())
+        .with("/data/scenes/leaf.mtl", LEAF_MTL.as_bytes())
+        .with("/data/scenes/mask.png", &png())
+        .with("/data/scenes/leaf.png", &png_with_alpha([255, 0, 255, 0]))
+        .with("/data/scenes/solid.png", &png_with_alpha([255; 4]));
+    let (scene, warnings) = load(MODEL, &files);
+    assert!(warnings.iter().all(|w| !w.contains("map_d` (line")), "map_d is used, not listed as ignored: {warnings:?}");
+    let cutout = |name: &str| {
+        let o = scene.objects.iter().find(|o| o.name == format!("m [{name}]")).expect("the part");
+        scene.materials[o.material].cutout.map(|t| scene.textures[t].name.clone())
+    };
+    assert_eq!(cutout("masked").as_deref(), Some("mask"));
+    assert_eq!(cutout("alpha").as_deref(), Some("leaf"));
+    assert_eq!(cutout("opaque"), None);
+    let mask = scene.textures.iter().find(|t| t.name == "mask").expect("mask");
+    assert_eq!(mask.mask_channel(), 0, "a mask without alpha is read from its first channel");
+    let leaf = scene.textures.iter().find(|t| t.name == "leaf").expect("leaf");
+    assert_eq!((leaf.mask_channel(), leaf.mask_texels()), (3, vec![255, 0, 255, 0]));
+}
+
+// If this fails, a missing `map_d` file fails the load (other loaders warn and go on) or its
+// warning does not name the file and line.
+#[test]
+fn a_missing_map_d_is_a_warning_and_no_cut_out() {
+    let files = MemFiles::default()
+        .with("/data/scenes/m.obj", LEAF_OBJ.as_bytes())
+        .with("/data/scenes/leaf.mtl", LEAF_MTL.as_bytes())
+        .with("/data/scenes/leaf.png", &png_with_alpha([255; 4]))
+        .with("/data/scenes/solid.png", &png_with_alpha([255; 4]));
+    let (scene, warnings) = load(MODEL, &files);
+    assert!(
+        warnings.iter().any(|w| w.contains("leaf.mtl:3:17") && w.contains("mask.png") && w.contains("no cut-out")),
+        "{warnings:?}"
+    );
+    assert!(scene.materials.iter().all(|m| m.cutout.is_none()));
+}

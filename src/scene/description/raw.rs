@@ -131,6 +131,8 @@ pub(super) struct RawMaterial {
     pub specular: Option<Spanned<Surface>>,
     pub shininess: Option<Spanned<Num>>,
     pub alpha: Option<Spanned<Num>>,
+    /// A cut-out mask image (its alpha channel, or its first channel where it has no alpha).
+    pub cutout: Option<Spanned<String>>,
     pub model: Option<ShadingModel>,
 }
 

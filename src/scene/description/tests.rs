@@ -279,6 +279,24 @@ fn missing_texture_names_field_and_path() {
     check(&e, 4, 12, "materials[0].specular", "cannot read texture `scenes/tex/mask.png`");
 }
 
+/// A cut-out mask is a texture like the others: resolved against the scene's folder, shared with
+/// a diffuse texture of the same file, and a missing file is an error at the `cutout` field.
+#[test]
+fn a_cutout_is_a_texture_at_its_field() {
+    let text = "[[materials]]\nname = \"leaf\"\ndiffuse = \"../textures/leaf.png\"\ncutout = \"../textures/leaf.png\"\n\
+                [[materials]]\nname = \"plain\"\n";
+    let d = parse_scene_str(text, Path::new("/data/scenes/s.toml")).map_err(|e| e.to_string());
+    let Ok(d) = d else { panic!("{d:?}") };
+    assert_eq!(d.textures.len(), 1);
+    assert_eq!((d.materials[0].cutout, d.materials[1].cutout), (Some(0), None));
+    let text = "[[materials]]\nname = \"m\"\ncutout = \"tex/leaf.png\"\n";
+    let e = match load_scene_str(text, Path::new(SOURCE), &MemFiles::default()) {
+        Ok(_) => panic!("a missing mask must fail"),
+        Err(e) => e,
+    };
+    check(&e, 3, 10, "materials[0].cutout", "cannot read texture `scenes/tex/leaf.png`");
+}
+
 /// A model or texture that is there but broken reports its own file (the OBJ or image
 /// loader's error, passed through), not the scene.
 #[test]

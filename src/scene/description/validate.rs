@@ -314,6 +314,7 @@ fn builtin_default_material() -> Material {
         specular: ColourSource::Constant(c),
         shininess: DEFAULT_SHININESS,
         alpha: 1.0,
+        cutout: None,
         model: None,
     }
 }
@@ -621,7 +622,8 @@ fn material(
             return fail(a.span(), format!("must lie in [0, 1] (0 = fully transparent, 1 = opaque), found {alpha}"));
         }
     }
-    Ok(Material { name, diffuse, specular, shininess, alpha, model: m.model })
+    let cutout = m.cutout.as_ref().map(|c| ctx.texture(c.get_ref(), &c.span(), format!("materials[{index}].cutout")));
+    Ok(Material { name, diffuse, specular, shininess, alpha, cutout, model: m.model })
 }
 
 fn count(v: &Spanned<i64>, min: u32, max: u32, what: &str) -> Result<u32, Fail> {

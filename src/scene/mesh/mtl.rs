@@ -5,7 +5,8 @@
 //! panics on `Kd 1 1` and takes `-s 2 2 wood.png` for a file name).
 //!
 //! What maps onto S1: `Kd`/`map_Kd` the diffuse colour or texture, `Ks`/`map_Ks` the specular,
-//! `Ns` the shininess, `d` (or `Tr` = 1 − d; `d` wins where both are given) the alpha. `Ka` is
+//! `Ns` the shininess, `d` (or `Tr` = 1 − d; `d` wins where both are given) the alpha, `map_d`
+//! a cut-out mask (alpha testing; a diffuse texture with alpha is one too, decided on loading). `Ka` is
 //! checked and dropped: S1's ambient is the light's colour times the diffuse colour. The other
 //! MTL keys are reported once per library as not used, unknown keys once as unknown, texture
 //! options (`-s`, `-o`, `-clamp`, …) once as ignored; a negative colour component, an `Ns` outside
@@ -51,6 +52,8 @@ pub struct MtlMaterial {
     pub alpha: Option<f32>,
     pub diffuse_map: Option<TextureRef>,
     pub specular_map: Option<TextureRef>,
+    /// `map_d`: a cut-out mask (alpha testing).
+    pub cutout_map: Option<TextureRef>,
 }
 
 /// A parsed library: its materials in file order, each name once (the first definition).
@@ -107,6 +110,7 @@ struct Found {
     line: usize,
     diffuse_map: Option<TextureRef>,
     specular_map: Option<TextureRef>,
+    cutout_map: Option<TextureRef>,
 }
 
 /// The scan's state between lines.
@@ -150,7 +154,7 @@ impl<'a> MtlScan<'a> {
         if key == "newmtl" {
             return self.newmtl(at, kw_off, warnings);
         }
-        let used = matches!(key.as_str(), "ka" | "kd" | "ks" | "ns" | "d" | "tr" | "map_kd" | "map_ks");
+        let used = matches!(key.as_str(), "ka" | "kd" | "ks" | "ns" | "d" | "tr" | "map_kd" | "map_ks" | "map_d");
         if !used {
             let list =
                 if NOT_USED.contains(&key.as_str()) { &mut self.notes.not_used } else { &mut self.notes.unknown };
@@ -197,12 +201,17 @@ impl<'a> MtlScan<'a> {
             _ => {
                 let texture = self.texture(at, kw_off, keyword, args)?;
                 if write && let Some(found) = self.found.last_mut() {
-                    let canonical = if key == "map_kd" { "map_Kd" } else { "map_Ks" };
-                    let _ = writeln!(self.clean, "{canonical} {}", texture.path);
-                    if key == "map_kd" {
-                        found.diffuse_map = Some(texture);
-                    } else {
-                        found.specular_map = Some(texture);
+                    // `map_d` stays out of the copy: only the scan's value is read.
+                    match key {
+                        "map_kd" => {
+                            let _ = writeln!(self.clean, "map_Kd {}", texture.path);
+                            found.diffuse_map = Some(texture);
+                        }
+                        "map_ks" => {
+                            let _ = writeln!(self.clean, "map_Ks {}", texture.path);
+                            found.specular_map = Some(texture);
+                        }
+                        _ => found.cutout_map = Some(texture),
                     }
                 }
             }
@@ -236,7 +245,13 @@ impl<'a> MtlScan<'a> {
         }
         self.first_line.insert(name.to_owned(), at.number);
         let _ = writeln!(self.clean, "newmtl {name}");
-        self.found.push(Found { name: name.to_owned(), line: at.number, diffuse_map: None, specular_map: None });
+        self.found.push(Found {
+            name: name.to_owned(),
+            line: at.number,
+            diffuse_map: None,
+            specular_map: None,
+            cutout_map: None,
+        });
         self.in_material = true;
         self.has_d = false;
         Ok(())
@@ -374,7 +389,6 @@ const NOT_USED: &[&str] = &[
     "sharpness",
     "map_ka",
     "map_ns",
-    "map_d",
     "map_bump",
     "bump",
     "disp",
@@ -498,6 +512,7 @@ fn read_with_tobj(clean: &str, found: Vec<Found>, file: &Path) -> Result<MtlLibr
             alpha: m.dissolve,
             diffuse_map: f.diffuse_map,
             specular_map: f.specular_map,
+            cutout_map: f.cutout_map,
         });
     }
     Ok(library)
