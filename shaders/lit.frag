@@ -33,6 +33,10 @@ bool beyond_range(Light light, vec3 p) {
         && distance(light.position.xyz, p) > light.range;
 }
 
+// n·l at and below which a closed surface is in its own shadow (measured against the reference
+// on every bench scene: docs/ACCURACY.md, "Surfaces facing away from the light").
+const float FACING_AWAY_NDL = -0.06;
+
 void main() {
     vec3 v = safe_normalize(frame.eye.xyz - in_world, vec3(0.0, 0.0, 1.0));
     vec3 n = safe_normalize(in_normal, v);
@@ -103,15 +107,21 @@ void main() {
         if (light.shadow_view_count != 0u && in_cone) {
             ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
             ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
-            if (sc.inside) {
-                float s = 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
+            // A closed opaque surface seen from outside and turned away from the light is in its
+            // own shadow: the ray cast towards the light enters the solid. By its shading normal,
+            // past FACING_AWAY_NDL: just beyond the terminator the reference, which starts its
+            // shadow rays on the smooth surface the normals describe, still finds the facet lit.
+            bool facing_away = skip_on(SKIP_FACING_AWAY) && (pc.flags.x & MATERIAL_CLOSED) != 0u
+                && gl_FrontFacing && dot(n, l) <= FACING_AWAY_NDL;
+            if (sc.inside || facing_away) {
+                float s = facing_away ? 1.0 : 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
                 float st = 0.0;
                 vec3 through = vec3(0.0);
 #ifdef TRANSMITTANCE
                 // Transparent surfaces do not receive transparent shadows (so no object shadows
                 // itself); only opaque ones do. Where the opaque layer shadows fully, opaque wins
                 // (S10): the transparent layer cannot change the colour, so it takes no tap.
-                bool opaque_wins = skip_on(SKIP_SHADOWED_TRANSPARENT) && s >= 1.0;
+                bool opaque_wins = (skip_on(SKIP_SHADOWED_TRANSPARENT) || facing_away) && s >= 1.0;
                 bool none = sv.transparent_layer < 0.0 || pc.diffuse.a < 1.0 || opaque_wins
                     || !sees_transparent(sv, sc, filter_reach(light));
                 float layer = max(sv.transparent_layer, 0.0);
@@ -120,6 +130,10 @@ void main() {
                 vec4 ab = tt.ab / max(tt.weight, 1e-30);
                 through = terms_through(light, t, ab.a, ab.rgb, kd, ks);
 #endif
+                // Past a directional light's last cascade its shadow fades out.
+                float fade = cascade_fade(light, in_world);
+                s *= fade;
+                st *= fade;
                 if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
                     debug = vec4(s, st, 1.0, 1.0);
                 }

@@ -29,9 +29,18 @@ fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Fea
 }
 
 /// Every skip of the frame plan off, the shadow filters' options on: those change the filter
-/// (`pcf-taps` its kernel's sampling) and are checked apart, each against its own bound below.
-const PLAN_SKIPS_OFF: Skips =
-    Skips { shadow_hierarchy: true, shadowed_transparent: true, pcf_taps: true, ..Skips::NONE };
+/// (`pcf-taps` its kernel's sampling, `facing-away` a closed surface's own shadow) and are
+/// checked apart, each against its own bound below. Back-face culling is checked apart too
+/// (tests/gpu_instances.rs): it may change a sample exactly on a silhouette edge, which the
+/// horizon scene's hundreds of sub-pixel pillars have.
+const PLAN_SKIPS_OFF: Skips = Skips {
+    shadow_hierarchy: true,
+    shadowed_transparent: true,
+    pcf_taps: true,
+    facing_away: true,
+    back_faces: true,
+    ..Skips::NONE
+};
 
 fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
     a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
@@ -102,6 +111,44 @@ fn with_lights_out_of_view(far: usize) -> Scene {
         scene.objects.push(object);
     }
     scene
+}
+
+// If this fails, `facing-away` (a closed surface turned away from a light is in its own shadow)
+// does not do what it claims: on the horizon scene (pillars whose dark sides the map read as
+// lit) it brings the image closer to the ray cast (FLIP mean down by over 0.001), and on the
+// default scene it costs no more than the 0.0005 of FLIP that issue 10 allows (measured 0.0003:
+// just past a terminator the reference, which starts shadow rays on the smooth surface, finds
+// some facets lit; docs/ACCURACY.md).
+#[test]
+fn facing_away_brings_the_image_closer_to_the_reference() {
+    use ashlight::bench::metrics::compare;
+    use ashlight::reference::Options;
+    let gpu = common::gpu();
+    let horizon = load_scene_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/bench/horizon.toml"))
+        .expect("bench scene");
+    let mut default = default_scene().expect("default scene");
+    default.markers = false;
+    for (name, mut scene) in [("horizon", horizon), ("default", default)] {
+        scene.markers = false;
+        let (w, h) = (160, 90);
+        let flip = |skips: Skips| {
+            let mut r = Headless::new(&gpu.device, &scene, w, h, 4).expect("renderer");
+            r.renderer.set_skips(skips).expect("skips");
+            let image = r.render(&scene, &scene.camera).expect("render");
+            drop(r);
+            let options = Options { width: w, height: h, spp: 4, ..Options::default() };
+            let reference = ashlight::reference::render(&scene, &options).to_rgba_f32();
+            compare(&image.rgba, &reference, w, h, None).expect("metrics").flip_mean
+        };
+        let on = flip(Skips::ALL);
+        let off = flip(Skips::ALL.without("facing-away").expect("a skip"));
+        gpu.assert_clean();
+        println!("{name}: FLIP {on:.5} with facing-away, {off:.5} without");
+        assert!(on <= off + 5e-4, "{name}: {on} with facing-away, {off} without");
+        if name == "horizon" {
+            assert!(on < off - 0.001, "{name}: {on} with facing-away, {off} without: no gain");
+        }
+    }
 }
 
 // If this fails, a light whose range misses the view is still shaded or shadowed (wasted work,

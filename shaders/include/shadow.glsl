@@ -20,9 +20,48 @@ layout(set = SET_SHADOW, binding = BINDING_TRANSMITTANCE) uniform sampler2DArray
 // the view margin less the bilinear tap and normal offset), so taps stay inside the margin.
 const float MAX_FILTER_RADIUS = float(MAX_FILTER_RADIUS_TEXELS);
 
+// Per-pixel noise in [0, 1) (Jimenez 2014, interleaved gradient noise): Poisson's rotation, the
+// cascades' dithered hand-over.
+float interleaved_gradient_noise(vec2 xy) {
+    return fract(52.9829189 * fract(dot(xy, vec2(0.06711056, 0.00583715))));
+}
+
+// A fragment's view depth, the depth cascade splits are in (src/render/cascades.rs).
+float view_depth(vec3 p) {
+    return dot(p - frame.eye.xyz, frame.view_forward.xyz);
+}
+
+// A directional light's cascade for p: the one whose slice of the view depth holds p, except
+// that across each cascade's band (the last BAND of its slice) a growing share of the pixels
+// takes the next, chosen by per-pixel noise so that the hand-over is a dither, not a seam, at
+// the cost of one filter per fragment.
+uint cascade_of(Light light, vec3 p) {
+    float depth = view_depth(p);
+    float noise = interleaved_gradient_noise(gl_FragCoord.xy);
+    uint index = 0u;
+    for (uint k = 0u; k + 1u < light.shadow_view_count; ++k) {
+        vec4 c = shadow_views[light.first_shadow_view + k].cascade;
+        index += (depth - c.x) / max(c.y - c.x, 1e-30) > noise ? 1u : 0u;
+    }
+    return light.first_shadow_view + index;
+}
+
+// The share of a cascaded light's shadow that remains at p: 1 up to its last cascade's band,
+// falling to 0 at the shadow distance (beyond it the light is unshadowed, with no edge).
+float cascade_fade(Light light, vec3 p) {
+    if (!is_kind(light, LIGHT_DIRECTIONAL) || light.shadow_view_count <= 1u) {
+        return 1.0;
+    }
+    vec4 c = shadow_views[light.first_shadow_view + light.shadow_view_count - 1u].cascade;
+    return clamp((c.y - view_depth(p)) / max(c.y - c.x, 1e-30), 0.0, 1.0);
+}
+
 // Which view of `light` covers p: the cube face of p's major axis for point lights (compiled out
-// when the scene has none).
+// when the scene has none), a directional light's cascade.
 uint shadow_view_index(Light light, vec3 p) {
+    if (is_kind(light, LIGHT_DIRECTIONAL) && light.shadow_view_count > 1u) {
+        return cascade_of(light, p);
+    }
     if (is_kind(light, LIGHT_POINT) && light.shadow_view_count == POINT_LIGHT_VIEWS) {
         vec3 d = p - light.position.xyz;
         vec3 a = abs(d);
@@ -93,7 +132,9 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     // Normal offset (S11): move the lookup off the surface by a number of shadow texels scaled
     // by sin(angle to the light): nothing where the light is head-on (no acne there, and no shift
     // of the shadow), a full texel count at grazing angles where the depth slope is largest.
-    float sin_theta = sqrt(max(1.0 - ndl * ndl, 0.0));
+    // A surface turned away from the light gets none: along its normal the lookup would leave
+    // the silhouette of the very object that shadows it (the dark side of a pillar read as lit).
+    float sin_theta = ndl > 0.0 ? sqrt(max(1.0 - ndl * ndl, 0.0)) : 0.0;
     vec4 c = sv.view_proj * vec4(p + n * (sv.normal_offset * texel * sin_theta), 1.0);
     ShadowCoord sc;
     vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
@@ -106,10 +147,6 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     sc.texel_world = texel;
     sc.dz_duv = receiver_plane(sv, c, ndc, n);
     return sc;
-}
-
-float interleaved_gradient_noise(vec2 xy) {
-    return fract(52.9829189 * fract(dot(xy, vec2(0.06711056, 0.00583715))));
 }
 
 // How the filters below are built for a CPU rasteriser as well as a GPU: lavapipe (llvmpipe)

@@ -17,4 +17,5 @@ struct ShadowView {
     float transmittance_layer;  // the transmittance colour layer
     float transparent_depth;    // the nearest depth a transparent caster reaches (reversed Z)
     vec4 transparent_rect;      // the box around the transparent casters in uv: min xy, max xy
+    vec4 cascade;               // a directional cascade: x its band's start, y its end (view depths); else FLT_MAX
 };

@@ -37,5 +37,39 @@ pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
     println!("{}", crate::render::Features::of(&shadow_plan));
     println!("{}", crate::render::specialisation::Specialisation::of(&scene, &shadow_plan.light_info));
     print!("{shadow_plan}");
+    print_cascades(&scene, &shadow_plan, &bounds, aspect);
     Ok(())
+}
+
+/// Each cascaded light's splits and its cascades fitted to the scene's camera: the slice of view
+/// depth, the box and its texel size. Later frames re-render a cascade only when its snapped box
+/// changes (`Shadows::fit_to_camera`).
+fn print_cascades(
+    scene: &crate::scene::Scene,
+    plan: &crate::render::shadow::ShadowPlan,
+    bounds: &SceneBounds,
+    aspect: f32,
+) {
+    use crate::render::bounds::Aabb;
+    use crate::render::light_views::{Projection, views_for_camera};
+    let scene_box = Aabb::union_of(&bounds.objects);
+    for (li, info) in plan.light_info.iter().enumerate() {
+        let first = plan.layers.get(info.first_view as usize);
+        if info.view_count < 2 || first.is_none_or(|l| l.view.cascade.is_none()) {
+            continue;
+        }
+        let views = views_for_camera(scene, li, plan.resolution, scene_box.sphere(), scene_box, &scene.camera, aspect);
+        println!("cascades of light {li}: {} (split λ {})", views.len(), scene.shadows.cascade_lambda);
+        for (k, v) in views.iter().enumerate() {
+            let (Some(c), Projection::Orthographic { width }) = (v.cascade, v.projection) else { continue };
+            let size = plan.layers.get(info.first_view as usize + k).map_or(plan.resolution, |l| l.size);
+            println!(
+                "  cascade {k}: view depth {:.3} to {:.3} m (hand-over from {:.3}), box {width:.3} m wide, texel {:.4} m",
+                c.start,
+                c.end,
+                c.band_start,
+                width / size as f32
+            );
+        }
+    }
 }

@@ -79,6 +79,10 @@ pub const SKIP_SHADOWED_TRANSPARENT: u32 = 4;
 /// PCF's k×k bilinear taps replaced by ((k+1)/2)² bilinear taps with weights (Castaño 2013),
 /// the same kernel over the same texels.
 pub const SKIP_PCF_TAPS: u32 = 8;
+/// A closed, opaque surface seen from outside and facing away from a light (n·l ≤ 0) is in its
+/// own shadow, s̃ = 1, as the reference's ray cast (which enters the solid) says, instead of
+/// whatever its map reads through the slope bias.
+pub const SKIP_FACING_AWAY: u32 = 32;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
 pub const POINT_LIGHT_VIEWS: u32 = 6;
@@ -106,7 +110,7 @@ pub const SPEC_SHADOW_FILTERS: u32 = 1;
 pub const SPEC_SHADOW_SKIPS: u32 = 2;
 pub const ALL_LIGHT_KINDS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) | (1 << LIGHT_SPOT);
 /// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
-pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS;
+pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS | SKIP_FACING_AWAY;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
 
 /// Bits of `PushConstants::flags.x`.
@@ -116,6 +120,9 @@ pub const MATERIAL_BLINN_PHONG: u32 = 4;
 /// A cut-out drawn with alpha to coverage (opaque, multisampled): the shader writes the mask,
 /// sharpened to a pixel's width, as alpha and discards only where it covers nothing.
 pub const MATERIAL_CUTOUT_COVERAGE: u32 = 8;
+/// The object is a closed mesh, opaque and not mirrored (`SceneGpu::closed`): a front face
+/// turned away from a light is in its own shadow (`SKIP_FACING_AWAY`).
+pub const MATERIAL_CLOSED: u32 = 16;
 
 /// Vertex input locations.
 pub const LOCATION_POSITION: u32 = 0;
@@ -156,6 +163,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SKIP_SHADOW_HIERARCHY", SKIP_SHADOW_HIERARCHY),
     ("SKIP_SHADOWED_TRANSPARENT", SKIP_SHADOWED_TRANSPARENT),
     ("SKIP_PCF_TAPS", SKIP_PCF_TAPS),
+    ("SKIP_FACING_AWAY", SKIP_FACING_AWAY),
+    ("MATERIAL_CLOSED", MATERIAL_CLOSED),
     ("SKIP_HIERARCHY_BUILT", SKIP_HIERARCHY_BUILT),
     ("BINDING_SHADOW_HIERARCHY", BINDING_SHADOW_HIERARCHY),
     ("HIERARCHY_SOURCE", HIERARCHY_SOURCE),

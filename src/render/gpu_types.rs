@@ -116,6 +116,9 @@ pub struct GpuShadowView {
     pub transparent_depth: f32,
     /// The box around this view's transparent casters in uv (min x, min y, max x, max y).
     pub transparent_rect: [f32; 4],
+    /// A directional light's cascade (`cascades.rs`): the view depths where its hand-over band
+    /// starts and where it ends; `f32::MAX` for views that are not cascades.
+    pub cascade: [f32; 4],
 }
 
 /// `ShadowPush` (push constants of the shadow and transmittance passes).
@@ -428,6 +431,7 @@ mod tests {
                     ("transmittance_layer", offset_of!(GpuShadowView, transmittance_layer)),
                     ("transparent_depth", offset_of!(GpuShadowView, transparent_depth)),
                     ("transparent_rect", offset_of!(GpuShadowView, transparent_rect)),
+                    ("cascade", offset_of!(GpuShadowView, cascade)),
                 ],
             ),
             ("ShadowPush", vec![("colour", offset_of!(ShadowPush, colour))]),
@@ -464,7 +468,7 @@ mod tests {
         assert_eq!(size_of::<PushConstants>(), 48);
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
-        assert_eq!(size_of::<GpuShadowView>(), 128);
+        assert_eq!(size_of::<GpuShadowView>(), 144);
         assert_eq!(size_of::<FrameUniforms>(), 136);
         assert_eq!(size_of::<GpuCluster>(), 32);
     }

@@ -11,6 +11,7 @@
 use glam::{DVec3, Mat4, Vec3};
 
 use super::bounds::Aabb;
+use super::cascades::{self, CascadeSlice};
 use super::constants::POINT_LIGHT_VIEWS;
 use crate::scene::{Camera, Light, LightKind, Scene};
 
@@ -51,6 +52,8 @@ pub struct LightView {
     pub far: f32,
     /// Light-space position of the view (for sorting transparent casters from the light).
     pub origin: Vec3,
+    /// A directional light's cascade: the slice of the camera's view depth this view serves.
+    pub cascade: Option<CascadeSlice>,
 }
 
 impl LightView {
@@ -134,8 +137,9 @@ pub fn cube_face_fov(resolution: u32, margin_texels: f32) -> f32 {
 
 /// The views of light `index` for a map of `resolution` texels; `bounds` is the scene's sphere
 /// (`SceneBounds::scene_sphere`, from the object boxes the caller computed once).
-pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32)) -> Vec<LightView> {
+pub fn views_of(scene: &Scene, index: usize, resolution: u32, scene_box: Aabb) -> Vec<LightView> {
     let light = &scene.lights[index];
+    let bounds = scene_box.sphere();
     let (centre, radius) = bounds;
     match light.kind {
         LightKind::Spot { position, direction, outer_deg, .. } => {
@@ -155,6 +159,7 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
                 near,
                 far,
                 origin: position,
+                cascade: None,
             }]
         }
         LightKind::Point { position } => {
@@ -176,6 +181,7 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
                         near,
                         far,
                         origin: position,
+                        cascade: None,
                     }
                 })
                 .collect()
@@ -190,7 +196,13 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, bounds: (Vec3, f32
             let c = basis.transform_point3(centre);
             let snapped = Vec3::new((c.x / texel).round() * texel, (c.y / texel).round() * texel, c.z);
             let eye_light = snapped + Vec3::new(0.0, 0.0, 2.0 * radius);
-            vec![orthographic_view(index, basis.inverse().transform_point3(eye_light), direction, half, radius)]
+            let whole = orthographic_view(index, basis.inverse().transform_point3(eye_light), direction, half, radius);
+            // Every cascade starts as the whole scene's box, until a camera fits it.
+            let slices = cascades::slices_of(scene, index, scene_box);
+            if slices.is_empty() {
+                return vec![whole];
+            }
+            slices.into_iter().map(|s| LightView { cascade: Some(s), ..whole }).collect()
         }
     }
 }
@@ -216,19 +228,36 @@ pub fn views_for_camera(
     camera: &Camera,
     aspect: f32,
 ) -> Vec<LightView> {
-    let whole = views_of(scene, index, resolution, bounds);
+    let whole = views_of(scene, index, resolution, scene_box);
     let LightKind::Directional { direction } = scene.lights[index].kind else { return whole };
+    // Each cascade fitted to its slice of the view; one cascade, to all the camera sees.
+    whole
+        .into_iter()
+        .map(|w| {
+            let (near, far) = match w.cascade {
+                Some(s) => (f64::from(s.start), Some(f64::from(s.end))),
+                None => (f64::from(camera.near), None),
+            };
+            let points = visible_slice(camera, aspect, scene_box, near, far);
+            fitted_view(w, direction, &points, resolution, bounds)
+        })
+        .collect()
+}
+
+/// `whole` (a directional light's view of the whole scene) fitted to `points` (what a camera, or
+/// one cascade's slice of it, sees): `whole` itself where the points are none or the fit would
+/// not be smaller.
+fn fitted_view(whole: LightView, direction: Vec3, points: &[DVec3], resolution: u32, bounds: (Vec3, f32)) -> LightView {
     let (centre, radius) = bounds;
     let res = resolution as f32;
     let factor = 1.0 - (2.0 * MAX_FILTER_TEXELS + FIT_SNAP_TEXELS) / res;
-    let points = visible_region(camera, aspect, scene_box);
     if points.is_empty() || factor < 0.5 {
         return whole;
     }
     let basis = Mat4::look_at_rh(Vec3::ZERO, direction, up_for(direction));
     let mut lo = Vec3::splat(f32::MAX);
     let mut hi = Vec3::splat(f32::MIN);
-    for p in &points {
+    for p in points {
         let l = basis.transform_point3(p.as_vec3());
         lo = lo.min(l);
         hi = hi.max(l);
@@ -245,7 +274,8 @@ pub fn views_for_camera(
     let mid = (lo + hi) * 0.5;
     let c = basis.transform_point3(centre);
     let eye_light = Vec3::new((mid.x / step).round() * step, (mid.y / step).round() * step, c.z + 2.0 * radius);
-    vec![orthographic_view(index, basis.inverse().transform_point3(eye_light), direction, half, radius)]
+    let eye = basis.inverse().transform_point3(eye_light);
+    LightView { cascade: whole.cascade, ..orthographic_view(whole.light, eye, direction, half, radius) }
 }
 
 /// A directional light's view from `eye` along `direction`: a box `2·half` wide whose depth range
@@ -263,6 +293,7 @@ fn orthographic_view(light: usize, eye: Vec3, direction: Vec3, half: f32, radius
         near,
         far,
         origin: eye,
+        cascade: None,
     }
 }
 
@@ -271,6 +302,12 @@ fn orthographic_view(light: usize, eye: Vec3, direction: Vec3, half: f32, radius
 /// plane is at infinity) and the box's six faces, as the points where three of its planes meet.
 /// Empty when the camera sees nothing of the box.
 pub fn visible_region(camera: &Camera, aspect: f32, scene_box: Aabb) -> Vec<DVec3> {
+    visible_slice(camera, aspect, scene_box, f64::from(camera.near), None)
+}
+
+/// `visible_region` between the view depths `near` and `far` (`None`: the box's farthest
+/// corner): what one cascade's slice of the view holds of the scene.
+pub fn visible_slice(camera: &Camera, aspect: f32, scene_box: Aabb, near: f64, far: Option<f64>) -> Vec<DVec3> {
     let (lo, hi) = (scene_box.lo.as_dvec3(), scene_box.hi.as_dvec3());
     if lo.x > hi.x || aspect.is_nan() || aspect <= 0.0 {
         return Vec::new();
@@ -288,8 +325,8 @@ pub fn visible_region(camera: &Camera, aspect: f32, scene_box: Aabb) -> Vec<DVec
             if k & 4 == 0 { lo.z } else { hi.z },
         )
     });
-    let far = corners.map(|c| (c - pos).dot(f)).fold(f64::MIN, f64::max);
-    let near = f64::from(camera.near);
+    let box_far = corners.map(|c| (c - pos).dot(f)).fold(f64::MIN, f64::max);
+    let far = far.map_or(box_far, |d| d.min(box_far));
     if far <= near {
         return Vec::new();
     }
@@ -372,6 +409,7 @@ mod tests {
             near: 0.5,
             far: 20.0,
             origin: Vec3::ZERO,
+            cascade: None,
         };
         let p = view(Projection::Perspective { fov_rad: 1.0 }, perspective_reversed(1.0, 0.5, 20.0));
         let o = view(Projection::Orthographic { width: 6.0 }, orthographic_reversed(3.0, 0.5, 20.0));
@@ -439,15 +477,20 @@ mod tests {
         }
     }
 
+    /// The large-scale bench scene with one cascade: these tests are about the one fitted box
+    /// (the cascades' boxes are each fitted the same way to their slice: tests/gpu_cascades.rs).
     fn large_scale() -> Scene {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/bench/large-scale.toml");
-        crate::scene::description::load_scene_file(std::path::Path::new(path)).expect("the bench scene loads")
+        let mut scene =
+            crate::scene::description::load_scene_file(std::path::Path::new(path)).expect("the bench scene loads");
+        scene.shadows.cascades = Some(1);
+        scene
     }
 
     fn sun_views(scene: &Scene, camera: &Camera) -> (LightView, LightView) {
         let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
         let bounds = crate::render::bounds::SceneBounds::new(scene);
-        let whole = views_of(scene, sun, 1024, bounds.scene_sphere())[0];
+        let whole = views_of(scene, sun, 1024, Aabb::union_of(&bounds.objects))[0];
         let fitted =
             views_for_camera(scene, sun, 1024, bounds.scene_sphere(), bounds.scene_box(), camera, 16.0 / 9.0)[0];
         (whole, fitted)
@@ -544,5 +587,40 @@ mod tests {
             }
             assert!(seen > 100, "the camera must see part of the scene ({seen} points)");
         }
+    }
+
+    // If this fails, a cascade's box misses part of its slice of the view (a receiver there would
+    // read as lit): with four cascades, every point the camera sees of the scene's triangles
+    // projects inside the box of the cascade whose depth slice holds it.
+    #[test]
+    fn every_visible_receiver_is_inside_its_cascade() {
+        let mut scene = large_scale();
+        scene.shadows.cascades = Some(4);
+        let bounds = crate::render::plan::SceneBounds::new(&scene);
+        let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
+        let scene_box = Aabb::union_of(&bounds.objects);
+        let camera = scene.camera;
+        let views = views_for_camera(&scene, sun, 1024, scene_box.sphere(), scene_box, &camera, 16.0 / 9.0);
+        assert_eq!(views.len(), 4);
+        let vp = camera.view_projection(16.0 / 9.0);
+        let mut seen = 0;
+        for o in &scene.objects {
+            let m = &scene.meshes[o.mesh];
+            for p in m.positions.iter().map(|p| o.transform.transform_point3(*p)) {
+                let q = vp * p.extend(1.0);
+                if q.w <= 0.0 || q.x.abs() > q.w || q.y.abs() > q.w || q.z > q.w {
+                    continue;
+                }
+                let depth = (p - camera.position).dot(camera.forward());
+                let Some(v) = views.iter().find(|v| v.cascade.is_some_and(|c| c.start <= depth && depth < c.end))
+                else {
+                    continue;
+                };
+                seen += 1;
+                let l = v.view_proj * p.extend(1.0);
+                assert!(l.x.abs() <= 1.0 && l.y.abs() <= 1.0 && (0.0..=1.0).contains(&l.z), "{p} outside its cascade");
+            }
+        }
+        assert!(seen > 100, "the camera must see part of the scene ({seen} points)");
     }
 }

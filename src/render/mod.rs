@@ -3,6 +3,7 @@
 //! into `Targets`. Headless rendering (`headless`) and the viewer (`crate::viewer`) both use it.
 
 pub mod bounds;
+pub mod cascades;
 pub mod clusters;
 pub mod constants;
 pub mod forward;
@@ -176,6 +177,9 @@ impl DrawContext<'_> {
             let mut push = forward::push_constants(self.scene, b.object);
             if self.multisampled && forward::is_cutout(self.scene, b.object) && push.diffuse[3] >= 1.0 {
                 push.flags[0] |= MATERIAL_CUTOUT_COVERAGE;
+            }
+            if self.scene_gpu.closed.get(b.object).copied().unwrap_or(false) && push.diffuse[3] >= 1.0 {
+                push.flags[0] |= MATERIAL_CLOSED;
             }
             self.push(&push);
             self.scene_gpu.meshes[o.mesh].draw_instanced(&self.rec, b.count, b.first);

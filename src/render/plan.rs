@@ -40,6 +40,9 @@ pub struct Skips {
     pub shadowed_transparent: bool,
     /// PCF k×k in ((k+1)/2)² weighted bilinear taps instead of k² (the same kernel).
     pub pcf_taps: bool,
+    /// A closed opaque surface facing away from a light is fully in its own shadow, with no
+    /// regard to its map (`SKIP_FACING_AWAY`).
+    pub facing_away: bool,
 }
 
 impl Skips {
@@ -54,6 +57,7 @@ impl Skips {
         shadow_hierarchy: true,
         shadowed_transparent: true,
         pcf_taps: true,
+        facing_away: true,
     };
     pub const NONE: Skips = Skips {
         light_culling: false,
@@ -66,10 +70,11 @@ impl Skips {
         shadow_hierarchy: false,
         shadowed_transparent: false,
         pcf_taps: false,
+        facing_away: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 11] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -80,6 +85,7 @@ impl Skips {
         "shadow-hierarchy",
         "shadowed-transparent",
         "pcf-taps",
+        "facing-away",
     ];
 
     /// The shadow skips that are on, as the lit shader's `SHADOW_SKIPS` specialisation constant.
@@ -89,6 +95,7 @@ impl Skips {
             (self.shadow_hierarchy, SKIP_SHADOW_HIERARCHY),
             (self.shadowed_transparent, SKIP_SHADOWED_TRANSPARENT),
             (self.pcf_taps, SKIP_PCF_TAPS),
+            (self.facing_away, SKIP_FACING_AWAY),
         ];
         on.iter().filter(|s| s.0).fold(0, |bits, s| bits | s.1)
     }
@@ -106,6 +113,7 @@ impl Skips {
             "shadow-hierarchy" => self.shadow_hierarchy = false,
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,
+            "facing-away" => self.facing_away = false,
             "all" => self = Skips::NONE,
             _ => return None,
         }

@@ -129,6 +129,8 @@ pub struct LightShadow {
     pub radius: f32,
     /// Shadow map resolution as a fraction of the scene's: 1, 1/2 or 1/4.
     pub resolution_scale: f32,
+    /// A directional light's cascades, overriding the scene's `ShadowSettings::cascades`.
+    pub cascades: Option<u32>,
 }
 
 /// The window an explicit range puts on the direct term at distance `d`: (1 − (d/r)⁴)², clamped

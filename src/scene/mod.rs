@@ -120,7 +120,20 @@ pub struct ShadowSettings {
     /// device's (`render/shadow/budget.rs`).
     pub max_layers: Option<u32>,
     pub max_memory_mib: Option<u32>,
+    /// Cascades of every directional light (`render/cascades.rs`): `None` chooses by the depth
+    /// range the camera sees (`cascades::auto_count`), 1 is one box fitted to the view.
+    pub cascades: Option<u32>,
+    /// The practical split scheme's blend of logarithmic (1) and uniform (0) splits.
+    pub cascade_lambda: f32,
+    /// Where the last cascade ends (from the camera, along its view); beyond it directional
+    /// lights are unshadowed. `None`: the farthest point of the scene from the scene's camera.
+    pub shadow_distance: Option<f32>,
 }
+
+/// Most cascades a directional light may have.
+pub const MAX_CASCADES: u32 = 8;
+/// The split scheme's default λ (measured: docs/ACCURACY.md, cascades).
+pub const DEFAULT_CASCADE_LAMBDA: f32 = 0.95;
 
 /// Default bias, chosen by measurement (docs/ACCURACY.md: the acne sweep).
 pub const DEFAULT_SHADOW_BIAS: ShadowBias = ShadowBias { slope: 1.5, constant: 1.0, normal_offset: 1.0 };
@@ -134,6 +147,9 @@ impl Default for ShadowSettings {
             bias: DEFAULT_SHADOW_BIAS,
             max_layers: None,
             max_memory_mib: None,
+            cascades: None,
+            cascade_lambda: DEFAULT_CASCADE_LAMBDA,
+            shadow_distance: None,
         }
     }
 }

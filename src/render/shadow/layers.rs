@@ -224,12 +224,12 @@ pub(super) fn plan_filtered(scene: &Scene, boxes: &[Aabb], resolution: u32, excl
         light_info: vec![LightShadowInfo::default(); scene.lights.len()],
         ..Default::default()
     };
-    let bounds = Aabb::union_of(boxes).sphere();
+    let scene_box = Aabb::union_of(boxes);
     for (li, light) in scene.lights.iter().enumerate() {
         if !light.cast_shadows || excluded.get(li).copied().unwrap_or(false) {
             continue;
         }
-        let views = views_of(scene, li, resolution, bounds);
+        let views = views_of(scene, li, resolution, scene_box);
         let sees = |v: &LightView, pred: &dyn Fn(usize) -> bool| {
             (0..scene.objects.len()).any(|i| pred(i) && !boxes[i].outside(v.view_proj))
         };
@@ -341,6 +341,7 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan, bounds: &[Aabb]) -> Ve
                 transmittance_layer: layer.transparent.map_or(0.0, |t| t as f32),
                 transparent_depth: extent.1,
                 transparent_rect: extent.0,
+                cascade: v.cascade.map_or([f32::MAX, f32::MAX, 0.0, 0.0], |c| [c.band_start, c.end, 0.0, 0.0]),
             }
         })
         .collect()

@@ -250,19 +250,24 @@ impl Shadows {
     /// re-rendering. Stable boxes (light_views::views_for_camera) make this empty for small moves.
     pub fn fit_to_camera(&mut self, cmd: vk::CommandBuffer, scene: &Scene, camera: &Camera, aspect: f32) -> Vec<usize> {
         let mut changed = Vec::new();
-        for (i, layer) in self.plan.layers.iter_mut().enumerate() {
-            let li = layer.view.light;
-            if !matches!(scene.lights.get(li).map(|l| l.kind), Some(LightKind::Directional { .. })) {
+        for (li, info) in self.plan.light_info.iter().enumerate() {
+            if info.view_count == 0
+                || !matches!(scene.lights.get(li).map(|l| l.kind), Some(LightKind::Directional { .. }))
+            {
                 continue;
             }
             let res = self.plan.resolution;
+            // One view per cascade, in the order of the light's layers.
             let fitted = views_for_camera(scene, li, res, self.scene_box.sphere(), self.scene_box, camera, aspect);
-            let Some(view) = fitted.first() else { continue };
-            if *view != layer.view {
-                layer.view = *view;
-                // Orthographic: the clamp does not depend on the nearest caster.
-                layer.bias_clamp = bias_clamp(view, layer.size, &layer.bias, view.near);
-                changed.push(i);
+            for (k, view) in fitted.iter().enumerate().take(info.view_count as usize) {
+                let i = info.first_view as usize + k;
+                let Some(layer) = self.plan.layers.get_mut(i) else { continue };
+                if *view != layer.view {
+                    layer.view = *view;
+                    // Orthographic: the clamp does not depend on the nearest caster.
+                    layer.bias_clamp = bias_clamp(view, layer.size, &layer.bias, view.near);
+                    changed.push(i);
+                }
             }
         }
         if changed.is_empty() {

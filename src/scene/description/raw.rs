@@ -46,6 +46,9 @@ pub(super) struct RawShadows {
     pub bias: Option<RawBias>,
     pub max_layers: Option<Spanned<i64>>,
     pub max_memory_mib: Option<Spanned<i64>>,
+    pub cascades: Option<Spanned<i64>>,
+    pub cascade_lambda: Option<Spanned<Num>>,
+    pub shadow_distance: Option<Spanned<Num>>,
 }
 
 /// A shadow filter by name (S8).
@@ -121,6 +124,7 @@ pub(super) struct RawLight {
     pub shadow_bias: Option<RawBias>,
     pub shadow_resolution: Option<RawResolutionClass>,
     pub radius: Option<Spanned<Num>>,
+    pub cascades: Option<Spanned<i64>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -761,3 +761,29 @@ fn dotted_keys_and_inline_tables_work() {
     let e = err("lights = [{ type = \"point\" }]\n");
     check(&e, 1, 11, "lights[0]", "needs `position");
 }
+
+/// Cascades (issue 17): counts outside 1..=MAX_CASCADES, on a light that is not directional, a
+/// split λ outside [0, 1] and a shadow distance that is not positive are errors at their key;
+/// good values reach the scene.
+#[test]
+fn cascade_settings_are_checked_where_they_are_written() {
+    let sun = "[[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\n";
+    let e = err("[scene.shadows]\ncascades = 0\n");
+    check(&e, 2, 12, "scene.shadows.cascades", "cascades must be an integer in [1, 8]");
+    let e = err("[scene.shadows]\ncascades = 9\n");
+    check(&e, 2, 12, "scene.shadows.cascades", "found 9");
+    let e = err("[scene.shadows]\ncascade_lambda = 1.5\n");
+    check(&e, 2, 18, "scene.shadows.cascade_lambda", "[0, 1]");
+    let e = err("[scene.shadows]\nshadow_distance = -1\n");
+    check(&e, 2, 19, "scene.shadows.shadow_distance", "must be > 0");
+    let e = err("[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\ncascades = 2\n");
+    check(&e, 4, 12, "lights[0].cascades", "directional lights only");
+    let e = err(&format!("{sun}cascades = 12\n"));
+    check(&e, 4, 12, "lights[0].cascades", "found 12");
+    let text =
+        format!("[scene.shadows]\ncascades = 3\ncascade_lambda = 0.5\nshadow_distance = 250\n{sun}cascades = 2\n");
+    let d = parse(&text).map_err(|e| e.to_string());
+    let Ok(d) = d else { panic!("{d:?}") };
+    assert_eq!((d.shadows.cascades, d.shadows.cascade_lambda, d.shadows.shadow_distance), (Some(3), 0.5, Some(250.0)));
+    assert_eq!(d.lights[0].shadow.cascades, Some(2));
+}

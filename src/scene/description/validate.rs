@@ -26,8 +26,8 @@ use super::{
 use crate::scene::mesh::DEFAULT_CREASE_ANGLE_DEG;
 use crate::scene::primitives::Primitive;
 use crate::scene::{
-    Camera, ColourSource, DEFAULT_SHADOW_BIAS, Light, LightKind, LightShadow, Material, MeshSource, Object,
-    ShadingModel, ShadowBias, ShadowFilter, ShadowSettings,
+    Camera, ColourSource, DEFAULT_SHADOW_BIAS, Light, LightKind, LightShadow, MAX_CASCADES, Material, MeshSource,
+    Object, ShadingModel, ShadowBias, ShadowFilter, ShadowSettings,
 };
 
 /// A validation failure: the span of the offending value (or of its table) and what is wrong.
@@ -195,6 +195,27 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
             shadows.max_layers = limit(&raw.max_layers, MAX_SHADOW_BUDGET_LAYERS, "the shadow budget's array layers")?;
             shadows.max_memory_mib =
                 limit(&raw.max_memory_mib, MAX_SHADOW_BUDGET_MIB, "the shadow budget's memory in MiB")?;
+            shadows.cascades = raw.cascades.as_ref().map(cascades).transpose()?;
+            if let Some(l) = &raw.cascade_lambda {
+                let v = l.get_ref().0;
+                if !(0.0..=1.0).contains(&v) {
+                    return fail(
+                        l.span(),
+                        format!("cascade_lambda must lie in [0, 1] (0 uniform, 1 logarithmic splits), found {v}"),
+                    );
+                }
+                shadows.cascade_lambda = v;
+            }
+            if let Some(d) = &raw.shadow_distance {
+                let v = d.get_ref().0;
+                if !(v > 0.0 && v <= MAX_MAGNITUDE) {
+                    return fail(
+                        d.span(),
+                        format!("shadow_distance must be > 0 and at most {MAX_MAGNITUDE}, found {v}"),
+                    );
+                }
+                shadows.shadow_distance = Some(v);
+            }
         }
     }
 
@@ -539,7 +560,19 @@ fn light_shadow(l: &RawLight) -> Result<LightShadow, Fail> {
             Some(RawResolutionClass::Half) => 0.5,
             Some(RawResolutionClass::Quarter) => 0.25,
         },
+        cascades: match &l.cascades {
+            Some(c) if l.kind != LightType::Directional => {
+                return fail(c.span(), "cascades are for directional lights only");
+            }
+            Some(c) => Some(cascades(c)?),
+            None => None,
+        },
     })
+}
+
+/// A cascade count: 1 (one box fitted to the view) to `MAX_CASCADES`.
+fn cascades(v: &Spanned<i64>) -> Result<u32, Fail> {
+    count(v, 1, MAX_CASCADES, "cascades")
 }
 
 /// Shadow map resolution limits: below 16 texels nothing is recognisable; 8192² × 4 bytes per

@@ -1,0 +1,132 @@
+//! Cascaded shadow maps for directional lights (issue 17) on the horizon bench scene (an 800 m
+//! ground under a sun, the camera at eye height, pillars from 2 m to the horizon), against the
+//! CPU reference's ray-cast visibility; validation on, any message fails a test.
+
+mod common;
+
+use ashlight::bench::load_bench_scene;
+use ashlight::bench::metrics::compare;
+use ashlight::bench::visibility::{gpu_visibility, reference_visibility, visibility_errors};
+use ashlight::reference::Options;
+use ashlight::render::bounds::Aabb;
+use ashlight::render::light_views::{Projection, views_for_camera};
+use ashlight::render::plan::SceneBounds;
+use ashlight::scene::Scene;
+use common::*;
+use glam::Vec3;
+
+const W: u32 = 240;
+const H: u32 = 135;
+
+fn horizon() -> Scene {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/bench/horizon.toml");
+    let mut bench = load_bench_scene(path).unwrap_or_else(|e| panic!("{e}"));
+    bench.scene.markers = false;
+    bench.scene
+}
+
+fn with_cascades(scene: &Scene, n: u32) -> Scene {
+    let mut s = scene.clone();
+    s.shadows.cascades = Some(n);
+    s
+}
+
+// If this fails, the sun's shadows are lost again at a distance (the issue's 100 % leak with
+// one 2.6 km box) or in the hand-over between cascades: of the pixels the ray cast calls fully
+// shadowed, at most 2 % may read as lit, against a control with one box that must leak most.
+// The image stays near the reference too (FLIP measured at this size, docs/ACCURACY.md).
+#[test]
+fn cascades_keep_the_sun_s_shadows_at_every_distance() {
+    let gpu = gpu();
+    let scene = horizon();
+    let reference = reference_visibility(&scene, W, H, 0, 1).expect("reference visibility");
+    let cascaded = gpu_visibility(&gpu.device, &scene, W, H, 0).expect("GPU visibility");
+    let one_box = gpu_visibility(&gpu.device, &with_cascades(&scene, 1), W, H, 0).expect("GPU visibility");
+    gpu.assert_clean();
+    let e = visibility_errors(&cascaded, &reference).expect("errors");
+    let c = visibility_errors(&one_box, &reference).expect("errors");
+    let image = gpu.render(&scene, W, H, 4);
+    let options = Options { width: W, height: H, spp: 4, ..Options::default() };
+    let expected = ashlight::reference::render(&scene, &options).to_rgba_f32();
+    let m = compare(&image.rgba, &expected, W, H, None).expect("metrics");
+    gpu.assert_clean();
+    eprintln!(
+        "cascades: leaking {:.2} % of {} fully shadowed, acne {:.2} %, FLIP {:.4}; one box: leaking {:.2} %",
+        100.0 * e.wrongly_lit_share,
+        e.shadowed_pixels,
+        100.0 * e.wrongly_shadowed_share,
+        m.flip_mean,
+        100.0 * c.wrongly_lit_share
+    );
+    assert!(e.shadowed_pixels > 1000, "the reference has only {} shadowed pixels", e.shadowed_pixels);
+    assert!(e.wrongly_lit_share <= 0.02, "leaking {:.2} %", 100.0 * e.wrongly_lit_share);
+    assert!(e.wrongly_shadowed_share <= 0.02, "acne {:.2} %", 100.0 * e.wrongly_shadowed_share);
+    assert!(c.wrongly_lit_share > 0.02, "the control (one box) leaks only {:.2} %", 100.0 * c.wrongly_lit_share);
+    assert!(m.flip_mean <= 0.025, "FLIP {:.4}", m.flip_mean);
+}
+
+// If this fails, the cascade that holds a point 10 m from the camera has coarse texels (the
+// issue asks at most 5 cm at 1024²; one box gives 2.6 m here), or the splits do not cover the
+// view in order.
+#[test]
+fn texels_ten_metres_from_the_camera_are_centimetres() {
+    let scene = horizon();
+    let bounds = SceneBounds::new(&scene);
+    let scene_box = Aabb::union_of(&bounds.objects);
+    let texel_at = |scene: &Scene, depth: f32| {
+        let views = views_for_camera(scene, 0, 1024, scene_box.sphere(), scene_box, &scene.camera, 16.0 / 9.0);
+        let v = views.iter().find(|v| v.cascade.is_none_or(|c| c.start <= depth && depth < c.end)).expect("a view");
+        let Projection::Orthographic { width } = v.projection else { panic!("not orthographic") };
+        (width / 1024.0, views)
+    };
+    let (texel, views) = texel_at(&scene, 10.0);
+    assert!(views.len() >= 2, "{} cascades", views.len());
+    for w in views.windows(2) {
+        let (a, b) = (w[0].cascade.expect("a cascade"), w[1].cascade.expect("a cascade"));
+        assert_eq!(a.end, b.start, "slices must meet");
+    }
+    let (one_box, _) = texel_at(&with_cascades(&scene, 1), 10.0);
+    eprintln!("texel at 10 m: {texel:.4} m with cascades, {one_box:.3} m with one box");
+    assert!(texel <= 0.05, "texel at 10 m is {texel} m");
+    assert!(one_box > 0.2, "the control (one box) has {one_box} m texels: not the scene meant");
+}
+
+// If this fails, cascaded shadows shimmer: moving the camera 1 cm sideways resizes a cascade's
+// box or moves it by a fraction of a texel (its edges would crawl), or changes the GPU's shadow decision on more
+// pixels than twice those the same move changes in the ray cast (edges shifting under the pixel
+// grid; the filtered edge is wider than the ray cast's, so more of its pixels cross 0.5).
+#[test]
+fn a_centimetre_of_camera_motion_moves_no_shadow_edge() {
+    let gpu = gpu();
+    let scene = horizon();
+    let mut moved = scene.clone();
+    let step = Vec3::new(0.01, 0.0, 0.0);
+    moved.camera.position += step;
+    moved.camera.target += step;
+    let bounds = SceneBounds::new(&scene);
+    let scene_box = Aabb::union_of(&bounds.objects);
+    let aspect = W as f32 / H as f32;
+    let boxes = |s: &Scene| views_for_camera(s, 0, 1024, scene_box.sphere(), scene_box, &s.camera, aspect);
+    for (a, b) in boxes(&scene).iter().zip(&boxes(&moved)) {
+        assert_eq!(a.projection, b.projection, "a cascade's box changed size with a 1 cm camera move");
+        let Projection::Orthographic { width } = a.projection else { panic!("not orthographic") };
+        // The move in the light's own x and y (the view's translation), in texels.
+        let shift = (b.view.w_axis - a.view.w_axis).truncate() / (width / 1024.0);
+        let off_grid = (shift.x - shift.x.round()).abs().max((shift.y - shift.y.round()).abs());
+        assert!(off_grid < 0.05, "a cascade's box moved by {shift:?} texels: not whole texels");
+    }
+    let shadowed = |v: &[f32]| v.chunks_exact(4).map(|p| p[2] > 0.5 && p[0] > 0.5).collect::<Vec<bool>>();
+    let changed = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    let g0 = shadowed(&gpu_visibility(&gpu.device, &scene, W, H, 0).expect("GPU visibility"));
+    let g1 = shadowed(&gpu_visibility(&gpu.device, &moved, W, H, 0).expect("GPU visibility"));
+    gpu.assert_clean();
+    let r0 = shadowed(&reference_visibility(&scene, W, H, 0, 1).expect("reference"));
+    let r1 = shadowed(&reference_visibility(&moved, W, H, 0, 1).expect("reference"));
+    let (gpu_changed, ref_changed) = (changed(&g0, &g1), changed(&r0, &r1));
+    eprintln!("1 cm sideways: {gpu_changed} pixels change their shadow on the GPU, {ref_changed} in the reference");
+    let slack = (W * H) as usize / 1000;
+    assert!(
+        gpu_changed <= 2 * ref_changed + slack,
+        "{gpu_changed} changed pixels against the reference's {ref_changed}"
+    );
+}
