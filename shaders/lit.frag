@@ -33,6 +33,13 @@ bool beyond_range(Light light, vec3 p) {
         && distance(light.position.xyz, p) > light.range;
 }
 
+// The debug view's colour of cascade k (DEBUG_CASCADES).
+vec3 cascade_colour(uint k) {
+    const vec3 colours[8] = vec3[8](vec3(1, 0.2, 0.2), vec3(0.2, 1, 0.2), vec3(0.3, 0.4, 1), vec3(1, 1, 0.2),
+                                    vec3(1, 0.2, 1), vec3(0.2, 1, 1), vec3(1), vec3(0.5));
+    return colours[min(k, 7u)];
+}
+
 // n·l at and below which a closed surface is in its own shadow (measured against the reference
 // on every bench scene: docs/ACCURACY.md, "Surfaces facing away from the light").
 const float FACING_AWAY_NDL = -0.06;
@@ -105,7 +112,8 @@ void main() {
         vec3 l = light_vector(light, in_world, n);
         bool in_cone = !is_kind(light, LIGHT_SPOT) || dot(-l, light.direction.xyz) > light.cos_outer;
         if (light.shadow_view_count != 0u && in_cone) {
-            ShadowView sv = shadow_views[shadow_view_index(light, in_world)];
+            uint view_index = shadow_view_index(light, in_world);
+            ShadowView sv = shadow_views[view_index];
             ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             // A closed opaque surface seen from outside and turned away from the light is in its
             // own shadow: the ray cast towards the light enters the solid. By its shading normal,
@@ -134,6 +142,10 @@ void main() {
                 float fade = cascade_fade(light, in_world);
                 s *= fade;
                 st *= fade;
+                if (frame.debug_mode == DEBUG_CASCADES && is_kind(light, LIGHT_DIRECTIONAL)
+                    && light.shadow_view_count > 1u && debug.a == 1.0) {
+                    debug = vec4(cascade_colour(view_index - light.first_shadow_view) * (1.0 - 0.6 * s), 0.5);
+                }
                 if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
                     debug = vec4(s, st, 1.0, 1.0);
                 }
@@ -146,6 +158,9 @@ void main() {
         colour += t.ambient + t.direct;
     }
 #endif
+    if (frame.debug_mode == DEBUG_CASCADES) {
+        debug.a = 1.0;
+    }
     if (frame.debug_mode == DEBUG_COVERAGE) {
         debug = vec4(1.0);
     }

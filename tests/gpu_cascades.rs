@@ -130,3 +130,42 @@ fn a_centimetre_of_camera_motion_moves_no_shadow_edge() {
         "{gpu_changed} changed pixels against the reference's {ref_changed}"
     );
 }
+
+// If this fails, the cascade debug view does not show which cascade a pixel reads: on the
+// horizon scene every cascade must appear, the nearest ground (the image's bottom row) in
+// cascade 0 (red) and farther ground, higher in the image, in later ones.
+#[test]
+fn the_debug_view_shows_each_cascade() {
+    use ashlight::render::headless::Headless;
+    let gpu = gpu();
+    let scene = horizon();
+    let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
+    h.renderer.debug_cascades = true;
+    let image = h.render(&scene, &scene.camera).expect("render");
+    drop(h);
+    gpu.assert_clean();
+    // Cascade k's colour (lit or in shadow), by its dominant channels.
+    let cascade = |p: &[f32]| -> Option<usize> {
+        let [r, g, b] = [p[0], p[1], p[2]];
+        let hi = |x: f32| x > 0.5 * r.max(g).max(b);
+        match (hi(r), hi(g), hi(b)) {
+            _ if r.max(g).max(b) < 0.05 => None,
+            (true, false, false) => Some(0),
+            (false, true, false) => Some(1),
+            (false, false, true) => Some(2),
+            (true, true, false) => Some(3),
+            _ => None,
+        }
+    };
+    let mut seen = [0usize; 4];
+    for p in image.rgba.chunks_exact(4) {
+        if let Some(k) = cascade(p) {
+            seen[k] += 1;
+        }
+    }
+    let row = |y: u32| (0..W).filter_map(|x| cascade(&image.rgba[4 * (y * W + x) as usize..][..4])).max();
+    eprintln!("pixels per cascade: {seen:?}; bottom row's highest {:?}, row 70's {:?}", row(H - 1), row(70));
+    assert!(seen.iter().all(|&n| n > 0), "every cascade must show: {seen:?}");
+    assert_eq!(row(H - 1), Some(0), "the nearest ground reads cascade 0");
+    assert!(row(70) > Some(1), "the far ground reads a far cascade");
+}

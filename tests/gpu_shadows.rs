@@ -289,7 +289,8 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
 
 // If this fails, the default bias leaves acne: a lone plane that shadows nothing but itself,
 // lit from 0° to 85° incidence in 5° steps, must have no pixel with any shadow (s~ > 0.02), with
-// every filter.
+// every filter, for a spot light and a directional light with one box and with four cascades
+// (each cascade's bias is in its own texels).
 #[test]
 fn no_acne_from_0_to_85_degrees_at_default_bias() {
     let gpu = gpu();
@@ -317,19 +318,25 @@ fn acne_sweep(gpu: &Gpu, filter: ShadowFilter) -> Vec<(u32, usize, f32)> {
     let mut worst = Vec::new();
     for step in 0..=17u32 {
         let theta = (step as f32 * 5.0).to_radians();
-        for kind in [
-            LightKind::Directional { direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0) },
-            LightKind::Spot {
-                position: Vec3::new(4.0 * theta.sin(), 4.0 * theta.cos(), 0.0),
-                direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0),
-                inner_deg: 50.0,
-                outer_deg: 60.0,
-            },
+        let sun = LightKind::Directional { direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0) };
+        for (kind, cascades) in [
+            (sun, 1),
+            (sun, 4),
+            (
+                LightKind::Spot {
+                    position: Vec3::new(4.0 * theta.sin(), 4.0 * theta.cos(), 0.0),
+                    direction: Vec3::new(-theta.sin(), -theta.cos(), 0.0),
+                    inner_deg: 50.0,
+                    outer_deg: 60.0,
+                },
+                1,
+            ),
         ] {
             let mut l = light(kind);
             l.cast_shadows = true;
             let mut scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
             scene.shadows.filter = filter;
+            scene.shadows.cascades = Some(cascades);
             let fr = gpu_fractions(gpu, &scene, 0);
             assert!(fr.plan.is_some(), "the plane casts onto itself, so it has a shadow layer");
             // Positive control: "no acne" means nothing unless the lookup ran, inside the light's

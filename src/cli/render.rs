@@ -35,6 +35,11 @@ pub(super) struct RenderArgs {
     /// 8, red 16 or more) instead of the image, and print their mean and maximum.
     #[arg(long, conflicts_with_all = ["debug_shadow", "visibility"])]
     debug_clusters: bool,
+    /// Write the shadow cascade each pixel reads of the first cascaded directional light instead
+    /// of the image: red, green, blue, yellow, magenta, cyan, white, grey for cascades 0 to 7,
+    /// darker in shadow; black where no cascade applies.
+    #[arg(long, conflicts_with_all = ["debug_shadow", "visibility", "debug_clusters"])]
+    debug_cascades: bool,
     #[command(flatten)]
     shadows: ShadowArgs,
     #[command(flatten)]
@@ -53,6 +58,7 @@ impl RenderArgs {
             debug_hierarchy: None,
             visibility: None,
             debug_clusters: false,
+            debug_cascades: false,
             shadows: ShadowArgs::default(),
             skips: SkipArgs::default(),
         }
@@ -83,6 +89,7 @@ pub(super) fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let mut headless = Headless::new(&device, &scene, size.width, size.height, size.samples)?;
     headless.renderer.set_skips(args.skips.skips())?;
     headless.renderer.debug_clusters = args.debug_clusters;
+    headless.renderer.debug_cascades = args.debug_cascades;
     let mut image = headless.render(&scene, &scene.camera)?;
     if let Some(layer) = args.debug_shadow {
         return match args.debug_hierarchy {

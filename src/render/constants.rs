@@ -60,6 +60,9 @@ pub const DEBUG_SHADOW_FRACTIONS: u32 = 1;
 pub const DEBUG_COVERAGE: u32 = 2;
 /// The number of lights in the fragment's cluster, in alpha, over a heat-map colour.
 pub const DEBUG_CLUSTERS: u32 = 3;
+/// The cascade each pixel reads of the first cascaded directional light (`--debug-cascades`):
+/// red, green, blue, yellow, magenta, cyan, white, grey for cascades 0 to 7, darker in shadow.
+pub const DEBUG_CASCADES: u32 = 4;
 
 /// The per-fragment skips of the lit shader, as bits, each from the renderer's `Skips` so that
 /// `--skip-off` can show what it saves and that it changes nothing beyond its stated bound. Two
@@ -158,6 +161,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("DEBUG_SHADOW_FRACTIONS", DEBUG_SHADOW_FRACTIONS),
     ("DEBUG_COVERAGE", DEBUG_COVERAGE),
     ("DEBUG_CLUSTERS", DEBUG_CLUSTERS),
+    ("DEBUG_CASCADES", DEBUG_CASCADES),
     ("POINT_LIGHT_VIEWS", POINT_LIGHT_VIEWS),
     ("SKIP_LIGHT_RANGE", SKIP_LIGHT_RANGE),
     ("SKIP_SHADOW_HIERARCHY", SKIP_SHADOW_HIERARCHY),

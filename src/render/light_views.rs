@@ -589,6 +589,35 @@ mod tests {
         }
     }
 
+    // If this fails, a camera looking straight along the sun's direction (down it or up it)
+    // gives a cascade a degenerate or non-finite box: every cascade's view must stay finite
+    // and the slices ordered.
+    #[test]
+    fn a_camera_along_the_light_direction_keeps_finite_cascades() {
+        let mut scene = large_scale();
+        scene.shadows.cascades = Some(4);
+        let bounds = crate::render::plan::SceneBounds::new(&scene);
+        let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
+        let LightKind::Directional { direction } = scene.lights[sun].kind else { unreachable!() };
+        let scene_box = Aabb::union_of(&bounds.objects);
+        let centre = scene_box.sphere().0;
+        for along in [direction, -direction] {
+            let camera = Camera {
+                position: centre - along * 30.0,
+                target: centre,
+                up: if along.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y },
+                ..scene.camera
+            };
+            let views = views_for_camera(&scene, sun, 1024, scene_box.sphere(), scene_box, &camera, 16.0 / 9.0);
+            assert_eq!(views.len(), 4);
+            for v in &views {
+                assert!(v.view_proj.is_finite() && v.view.is_finite(), "{v:?}");
+                let Projection::Orthographic { width } = v.projection else { panic!("not orthographic") };
+                assert!(width.is_finite() && width > 0.0, "{v:?}");
+            }
+        }
+    }
+
     // If this fails, a cascade's box misses part of its slice of the view (a receiver there would
     // read as lit): with four cascades, every point the camera sees of the scene's triangles
     // projects inside the box of the cascade whose depth slice holds it.

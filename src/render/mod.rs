@@ -226,6 +226,9 @@ pub struct Renderer {
     /// Debug output: opaque surfaces write a heat map of the lights their cluster lists, the
     /// count in alpha; nothing else is drawn.
     pub debug_clusters: bool,
+    /// Debug output: opaque surfaces write the cascade they read of the first cascaded
+    /// directional light (`DEBUG_CASCADES`); nothing else is drawn.
+    pub debug_cascades: bool,
     /// Re-render shadow maps only when they are out of date (true by default; false re-renders
     /// every frame, to measure the shadow passes).
     pub cache_shadows: bool,
@@ -349,6 +352,7 @@ impl Renderer {
             debug_shadow_fractions: None,
             debug_coverage: false,
             debug_clusters: false,
+            debug_cascades: false,
             cache_shadows: true,
             skips: Skips::ALL,
             shadow_valid: vec![false; scene.lights.len()],
@@ -628,6 +632,9 @@ impl Renderer {
         if self.debug_clusters {
             uniforms.debug_mode = DEBUG_CLUSTERS;
         }
+        if self.debug_cascades {
+            uniforms.debug_mode = DEBUG_CASCADES;
+        }
         let frame_slot = &mut self.slots[slot];
         frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
         frame_slot.clusters.write(&self.device, frame_slot.set, &lists)?;
@@ -636,7 +643,7 @@ impl Renderer {
         // Every draw's instance entries, written before any command binds them.
         let mut frame = FrameInstances::default();
         let shadow_draws = self.plan_shadows(rec, scene, camera, aspect, &plan, &mut frame);
-        let debug_opaque_only = self.debug_coverage || self.debug_clusters;
+        let debug_opaque_only = self.debug_coverage || self.debug_clusters || self.debug_cascades;
         let outside_only = self.shows_outside_only(camera, aspect, &plan.opaque);
         let closed = |i: usize| outside_only[i];
         let opaque = if self.skips.batching {
