@@ -67,12 +67,13 @@ fn bench_two_point_sweep() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "scene,resolution,filter,samples,bias,gpu_ms_median,gpu_ms_p95,shadow_ms,frame_ms,flip_mean,flip_p99,rmse,share_over_2_255,pareto"
+        "scene,resolution,filter,samples,bias,gpu_ms_median,gpu_ms_p95,shadow_ms,frame_ms,flip_mean,flip_p99,rmse,share_over_2_255,pareto,cascades"
     );
     assert_eq!(lines.len(), 3, "{csv}");
     for (row, filter) in lines[1..].iter().zip(["hard", "pcf3"]) {
         let cells: Vec<&str> = row.split(',').collect();
-        assert_eq!(cells.len(), 14, "{row}");
+        assert_eq!(cells.len(), 15, "{row}");
+        assert_eq!(cells[14], "scene", "{row}");
         assert_eq!(&cells[..5], ["grazing", "256", filter, "1", "default"], "{row}");
         for cell in &cells[5..13] {
             let v: f64 = cell.parse().unwrap_or_else(|_| panic!("not a number: {cell} in {row}"));
@@ -83,7 +84,7 @@ fn bench_two_point_sweep() {
         assert!(["true", "false"].contains(&cells[13]), "{row}");
     }
     // At least one of two points is always on the front.
-    assert!(lines[1..].iter().any(|r| r.ends_with(",true")), "{csv}");
+    assert!(lines[1..].iter().any(|r| r.ends_with(",true,scene")), "{csv}");
 
     let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
     assert!(md.contains("## grazing") && (md.contains("| pcf3 |") || md.contains("**pcf3**")), "{md}");

@@ -5,10 +5,10 @@
 use std::fmt::Write as _;
 
 use super::results::{BenchRun, PointResult};
-use super::sweep::filter_name;
+use super::sweep::{cascades_name, filter_name};
 
 /// The columns of `bench.csv`, in order.
-pub const CSV_COLUMNS: [&str; 14] = [
+pub const CSV_COLUMNS: [&str; 15] = [
     "scene",
     "resolution",
     "filter",
@@ -23,6 +23,7 @@ pub const CSV_COLUMNS: [&str; 14] = [
     "rmse",
     "share_over_2_255",
     "pareto",
+    "cascades",
 ];
 
 /// One row per point. `samples` is the count the device used; `shadow_ms` and `frame_ms` are
@@ -35,7 +36,7 @@ pub fn csv(results: &[PointResult]) -> String {
         // Writing to a String cannot fail.
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{}",
             r.scene,
             r.point.resolution,
             filter_name(r.point.filter),
@@ -49,7 +50,8 @@ pub fn csv(results: &[PointResult]) -> String {
             m.flip_p99,
             m.rmse,
             m.share_over_2_255,
-            r.pareto
+            r.pareto,
+            cascades_name(r.point.cascades)
         );
     }
     out
@@ -105,9 +107,9 @@ pub fn markdown(run: &BenchRun) -> String {
         let _ = writeln!(
             out,
             "| pareto | resolution | filter | samples | bias | GPU ms median | GPU ms p95 | shadow ms | frame ms | \
-             FLIP mean | FLIP p99 | RMSE | > 2/255 |"
+             FLIP mean | FLIP p99 | RMSE | > 2/255 | cascades |"
         );
-        let _ = writeln!(out, "|:---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+        let _ = writeln!(out, "|:---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in &rows {
             let m = &r.metrics;
             let cells = [
@@ -123,6 +125,7 @@ pub fn markdown(run: &BenchRun) -> String {
                 format!("{:.5}", m.flip_p99),
                 format!("{:.5}", m.rmse),
                 format!("{:.2}%", m.share_over_2_255 * 100.0),
+                cascades_name(r.point.cascades),
             ];
             let cells: Vec<String> =
                 if r.pareto { cells.iter().map(|c| format!("**{c}**")).collect() } else { cells.to_vec() };
@@ -169,7 +172,7 @@ mod tests {
     fn result(filter: ShadowFilter, ms: f64, flip: f64, pareto: bool) -> PointResult {
         PointResult {
             scene: "s".into(),
-            point: SweepPoint { resolution: 512, filter, samples: 1, bias: BiasPreset::Default },
+            point: SweepPoint { resolution: 512, filter, samples: 1, bias: BiasPreset::Default, cascades: None },
             samples_used: 1,
             gpu_ms: Summary { median: ms, p95: ms * 1.5 },
             shadow_ms: Summary { median: ms / 2.0, p95: ms },
@@ -205,7 +208,8 @@ mod tests {
         assert_eq!(row[6].parse::<f64>().unwrap(), 3.0);
         assert_eq!(row[9].parse::<f64>().unwrap(), 0.1);
         assert_eq!(row[13], "true");
-        assert!(lines[2].starts_with("s,512,pcss,") && lines[2].ends_with(",false"));
+        assert_eq!(row[14], "scene");
+        assert!(lines[2].starts_with("s,512,pcss,") && lines[2].ends_with(",false,scene"));
     }
 
     // The Markdown must mark exactly the Pareto rows and list the passes.

@@ -160,11 +160,12 @@ pub fn run_bench(
                 error: r.metrics.flip_mean,
                 pareto: r.pareto,
                 label: format!(
-                    "{} {} S{} {}",
+                    "{} {} S{} {}{}",
                     r.point.resolution,
                     super::sweep::filter_name(r.point.filter),
                     r.samples_used,
-                    r.point.bias
+                    r.point.bias,
+                    r.point.cascades.map_or(String::new(), |n| format!(" C{n}"))
                 ),
             })
             .collect();

@@ -7,7 +7,9 @@
 //! - `filter`: `hard`, `pcf3`, `pcf5`, `pcf7`, `poisson`, `pcss`;
 //! - `samples`: MSAA samples per pixel, `1`, `2`, `4`, `8`, `16`, `32`, `64`;
 //! - `bias`: a preset (`none`, `low`, `default`, `high`, see [`BiasPreset`]) or a custom
-//!   `SLOPE:CONSTANT:NORMAL_OFFSET` triple in shadow texels, each in [0, 64].
+//!   `SLOPE:CONSTANT:NORMAL_OFFSET` triple in shadow texels, each in [0, 64];
+//! - `cascades`: directional lights' cascade counts, `scene` (the scene's own setting, the
+//!   default) or integers in 1..=8 (e.g. `1,2,4`).
 //!
 //! Each `--sweep` names one axis; an axis that is not named keeps its default list (the full
 //! grid, or the small `--quick` one meant for lavapipe). The grid is the cross product, ordered
@@ -15,7 +17,7 @@
 
 use std::fmt;
 
-use crate::scene::{DEFAULT_SHADOW_BIAS, Scene, ShadowBias, ShadowFilter};
+use crate::scene::{DEFAULT_SHADOW_BIAS, MAX_CASCADES, Scene, ShadowBias, ShadowFilter};
 
 /// Shadow-map sides the sweep accepts: the scene file's own bounds.
 pub const MIN_RESOLUTION: u32 = 16;
@@ -25,7 +27,7 @@ pub const MAX_RESOLUTION: u32 = 8192;
 const MAX_BIAS: f32 = 64.0;
 
 /// The axes, as named on the command line.
-pub const AXES: [&str; 4] = ["resolution", "filter", "samples", "bias"];
+pub const AXES: [&str; 5] = ["resolution", "filter", "samples", "bias", "cascades"];
 
 /// A named or custom shadow bias (S11).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,6 +85,13 @@ pub struct SweepPoint {
     pub filter: ShadowFilter,
     pub samples: u32,
     pub bias: BiasPreset,
+    /// Directional lights' cascades; `None`: the scene's own setting.
+    pub cascades: Option<u32>,
+}
+
+/// A cascade setting as the reports write it: `scene` or the count.
+pub fn cascades_name(cascades: Option<u32>) -> String {
+    cascades.map_or_else(|| "scene".into(), |n| n.to_string())
 }
 
 impl SweepPoint {
@@ -95,6 +104,10 @@ impl SweepPoint {
         scene.shadows.resolution = self.resolution;
         scene.shadows.filter = self.filter;
         scene.shadows.bias = self.bias.bias();
+        if let Some(n) = self.cascades {
+            scene.shadows.cascades = Some(n);
+            scene.lights.iter_mut().for_each(|l| l.shadow.cascades = None);
+        }
         for light in &mut scene.lights {
             light.shadow.filter = None;
             light.shadow.bias = None;
@@ -102,10 +115,12 @@ impl SweepPoint {
         scene.markers = false;
     }
 
-    /// A short name for files and progress lines, e.g. `r1024-pcf3-s4-default`.
+    /// A short name for files and progress lines, e.g. `r1024-pcf3-s4-default` (and `-c4` where
+    /// the point sets the cascades).
     pub fn slug(&self) -> String {
         let bias = self.bias.to_string().replace(':', "_");
-        format!("r{}-{}-s{}-{bias}", self.resolution, filter_name(self.filter), self.samples)
+        let cascades = self.cascades.map_or(String::new(), |n| format!("-c{n}"));
+        format!("r{}-{}-s{}-{bias}{cascades}", self.resolution, filter_name(self.filter), self.samples)
     }
 }
 
@@ -113,11 +128,12 @@ impl fmt::Display for SweepPoint {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "resolution {} filter {} samples {} bias {}",
+            "resolution {} filter {} samples {} bias {} cascades {}",
             self.resolution,
             filter_name(self.filter),
             self.samples,
-            self.bias
+            self.bias,
+            cascades_name(self.cascades)
         )
     }
 }
@@ -146,6 +162,7 @@ pub struct SweepSpec {
     pub filters: Vec<ShadowFilter>,
     pub samples: Vec<u32>,
     pub biases: Vec<BiasPreset>,
+    pub cascades: Vec<Option<u32>>,
 }
 
 impl SweepSpec {
@@ -163,6 +180,7 @@ impl SweepSpec {
             ],
             samples: vec![1, 4],
             biases: vec![BiasPreset::Default, BiasPreset::Low, BiasPreset::High],
+            cascades: vec![None],
         }
     }
 
@@ -173,6 +191,7 @@ impl SweepSpec {
             filters: vec![ShadowFilter::Hard, ShadowFilter::Pcf { size: 3 }, ShadowFilter::Poisson, ShadowFilter::Pcss],
             samples: vec![1],
             biases: vec![BiasPreset::Default],
+            cascades: vec![None],
         }
     }
 
@@ -191,6 +210,7 @@ impl SweepSpec {
                 "filter" => "filter",
                 "samples" | "msaa" => "samples",
                 "bias" => "bias",
+                "cascades" => "cascades",
                 "" => return Err(SpecError::Syntax { text: text.to_string() }),
                 _ => return Err(SpecError::UnknownAxis { axis: name }),
             };
@@ -203,6 +223,7 @@ impl SweepSpec {
                 "resolution" => spec.resolutions = parse_list(axis, &items, parse_resolution)?,
                 "filter" => spec.filters = parse_list(axis, &items, str::parse::<ShadowFilter>)?,
                 "samples" => spec.samples = parse_list(axis, &items, parse_samples)?,
+                "cascades" => spec.cascades = parse_list(axis, &items, parse_cascades)?,
                 _ => spec.biases = parse_list(axis, &items, parse_bias)?,
             }
         }
@@ -211,21 +232,23 @@ impl SweepSpec {
 
     /// Number of points in the grid.
     pub fn len(&self) -> usize {
-        self.resolutions.len() * self.filters.len() * self.samples.len() * self.biases.len()
+        self.resolutions.len() * self.filters.len() * self.samples.len() * self.biases.len() * self.cascades.len()
     }
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// Every point, resolution-major, then filter, samples and bias.
+    /// Every point, resolution-major, then filter, samples, bias and cascades.
     pub fn points(&self) -> Vec<SweepPoint> {
         let mut points = Vec::with_capacity(self.len());
         for &resolution in &self.resolutions {
             for &filter in &self.filters {
                 for &samples in &self.samples {
                     for &bias in &self.biases {
-                        points.push(SweepPoint { resolution, filter, samples, bias });
+                        for &cascades in &self.cascades {
+                            points.push(SweepPoint { resolution, filter, samples, bias, cascades });
+                        }
                     }
                 }
             }
@@ -267,6 +290,16 @@ fn parse_resolution(text: &str) -> Result<u32, String> {
         return Err(range());
     }
     Ok(value)
+}
+
+fn parse_cascades(text: &str) -> Result<Option<u32>, String> {
+    if text.eq_ignore_ascii_case("scene") {
+        return Ok(None);
+    }
+    match text.parse::<u32>() {
+        Ok(n) if (1..=MAX_CASCADES).contains(&n) => Ok(Some(n)),
+        _ => Err(format!("expected `scene` or a cascade count in 1..={MAX_CASCADES}")),
+    }
 }
 
 fn parse_samples(text: &str) -> Result<u32, String> {
@@ -318,8 +351,13 @@ mod tests {
         let points = spec.points();
         assert_eq!(points.len(), 8);
         assert_eq!(spec.len(), 8);
-        let expected_first =
-            SweepPoint { resolution: 512, filter: ShadowFilter::Hard, samples: 1, bias: BiasPreset::Default };
+        let expected_first = SweepPoint {
+            resolution: 512,
+            filter: ShadowFilter::Hard,
+            samples: 1,
+            bias: BiasPreset::Default,
+            cascades: None,
+        };
         assert_eq!(points[0], expected_first);
         assert_eq!(points[1], SweepPoint { samples: 4, ..expected_first });
         assert_eq!(points[2], SweepPoint { filter: ShadowFilter::Pcf { size: 3 }, ..expected_first });
@@ -374,6 +412,27 @@ mod tests {
         assert!(e.contains("filter") && e.contains("twice"), "{e}");
         let e = err(&["samples=4,4"]);
         assert!(e.contains("samples") && e.contains("`4`") && e.contains("twice"), "{e}");
+        let e = err(&["cascades=0"]);
+        assert!(e.contains("cascades") && e.contains("`0`") && e.contains("1..=8"), "{e}");
+        let e = err(&["cascades=2,9"]);
+        assert!(e.contains("cascades") && e.contains("`9`"), "{e}");
+    }
+
+    // The cascades axis: `scene` keeps the scene's own count, a number sets it for every light
+    // (a light's own count cleared), and the points carry it in their names.
+    #[test]
+    fn the_cascades_axis_sets_every_directional_light() {
+        let spec = SweepSpec::parse(&["cascades=scene,1,4"], true).unwrap();
+        assert_eq!(spec.cascades, vec![None, Some(1), Some(4)]);
+        assert_eq!(spec.len(), SweepSpec::quick().len() * 3);
+        let mut scene = crate::scene::description::default_scene().unwrap();
+        scene.lights[0].shadow.cascades = Some(2);
+        let point = SweepPoint { cascades: Some(4), ..spec.points()[0] };
+        point.apply(&mut scene);
+        assert_eq!(scene.shadows.cascades, Some(4));
+        assert!(scene.lights.iter().all(|l| l.shadow.cascades.is_none()));
+        assert!(point.slug().ends_with("-c4"), "{}", point.slug());
+        assert!(!spec.points()[0].slug().contains("-c"));
     }
 
     // Applying a point must set the scene-wide settings and clear per-light overrides; if a
@@ -383,8 +442,13 @@ mod tests {
         let mut scene = crate::scene::description::default_scene().unwrap();
         scene.lights[0].shadow.filter = Some(ShadowFilter::Pcss);
         scene.lights[0].shadow.bias = Some(DEFAULT_SHADOW_BIAS);
-        let point =
-            SweepPoint { resolution: 2048, filter: ShadowFilter::Pcf { size: 5 }, samples: 4, bias: BiasPreset::Low };
+        let point = SweepPoint {
+            resolution: 2048,
+            filter: ShadowFilter::Pcf { size: 5 },
+            samples: 4,
+            bias: BiasPreset::Low,
+            cascades: None,
+        };
         point.apply(&mut scene);
         assert_eq!(scene.shadows.resolution, 2048);
         assert_eq!(scene.shadows.filter, ShadowFilter::Pcf { size: 5 });

@@ -13,7 +13,8 @@ pub(super) struct BenchArgs {
     #[arg(value_name = "SCENE")]
     scenes: Vec<String>,
     /// AXIS=V1,V2,...: resolution (16..=8192), filter (hard, pcf3, pcf5, pcf7, poisson, pcss),
-    /// samples (1, 2, 4, ...), bias (none, low, default, high, or SLOPE:CONSTANT:NORMAL_OFFSET).
+    /// samples (1, 2, 4, ...), bias (none, low, default, high, or SLOPE:CONSTANT:NORMAL_OFFSET),
+    /// cascades (scene, or 1..=8: every directional light's cascade count).
     /// Repeat for several axes; unnamed axes keep their defaults.
     #[arg(long = "sweep", value_name = "AXIS=VALUES")]
     sweep: Vec<String>,
