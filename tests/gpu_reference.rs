@@ -17,7 +17,7 @@ mod common;
 use ashlight::bench::metrics::{ImageMetrics, compare};
 use ashlight::bench::visibility::{gpu_visibility, reference_visibility, visibility_errors};
 use ashlight::bench::{load_bench_scene, shadow_errors};
-use ashlight::reference::{Hit, ObjectFlags, Options, Receiver, Reference, primary_ray};
+use ashlight::reference::{Hit, Options, Receiver, Reference, primary_ray};
 use ashlight::render::shadow::ShadowPlan;
 use ashlight::scene::{Light, LightKind, Scene, ShadowFilter};
 use common::*;
@@ -279,13 +279,7 @@ fn opaque_hits(r: &Reference, scene: &Scene) -> Vec<Option<(Hit, DVec3)>> {
         .map(|(x, y)| {
             let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
             // Opaque, and not where a cut-out mask removes the surface.
-            let opaque = |h: &Hit| {
-                scene.objects.get(h.object as usize).is_none_or(|o| {
-                    let f = ObjectFlags::of(scene, o);
-                    f.opaque && f.solid(scene, &r.tracer, h)
-                })
-            };
-            r.tracer.intersect_filtered(&ray, f64::INFINITY, opaque).map(|h| (h, ray.dir))
+            r.tracer.intersect_filtered(&ray, f64::INFINITY, |h| r.is_opaque_surface(h)).map(|h| (h, ray.dir))
         })
         .collect()
 }

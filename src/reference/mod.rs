@@ -126,7 +126,7 @@ static FALLBACK_MATERIAL: Material = Material {
 impl<'a> Reference<'a> {
     pub fn new(scene: &'a Scene, options: Options) -> Self {
         let tracer = Tracer::new(scene);
-        let flags = scene.objects.iter().map(|o| ObjectFlags::of(scene, o)).collect();
+        let flags = ObjectFlags::of_scene(scene);
         Self { scene, tracer, options, flags }
     }
 
@@ -140,7 +140,7 @@ impl<'a> Reference<'a> {
     }
 
     /// Whether `hit` is on an opaque surface that its cut-out mask (if any) keeps.
-    fn is_opaque_surface(&self, hit: &Hit) -> bool {
+    pub fn is_opaque_surface(&self, hit: &Hit) -> bool {
         let f = self.flag(hit.object);
         f.opaque && f.solid(self.scene, &self.tracer, hit)
     }

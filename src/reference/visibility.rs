@@ -50,13 +50,23 @@ impl ObjectFlags {
     /// What an index past the end gets: opaque, casting nothing, no mask.
     pub const FALLBACK: Self = Self { opaque: true, alpha: 1.0, casts_shadows: false, cutout: None };
 
-    /// The flags of object `o` of `scene`.
-    pub fn of(scene: &Scene, o: &crate::scene::Object) -> Self {
-        let m = scene.materials.get(o.material);
-        let alpha = m.map_or(1.0, |m| f64::from(m.alpha).clamp(0.0, 1.0));
-        let cutout =
-            m.and_then(|m| m.cutout).and_then(|t| scene.textures.get(t).map(|image| (t, image.mask_channel())));
-        Self { opaque: alpha >= 1.0, alpha, casts_shadows: o.casts_shadows, cutout }
+    /// The flags of every object of `scene`. A mask's channel is found once per texture (it
+    /// reads every texel), however many objects cut out with it.
+    pub fn of_scene(scene: &Scene) -> Vec<Self> {
+        let mut channels: std::collections::HashMap<usize, usize> = std::collections::HashMap::new();
+        scene
+            .objects
+            .iter()
+            .map(|o| {
+                let m = scene.materials.get(o.material);
+                let alpha = m.map_or(1.0, |m| f64::from(m.alpha).clamp(0.0, 1.0));
+                let cutout = m.and_then(|m| m.cutout).and_then(|t| {
+                    let image = scene.textures.get(t)?;
+                    Some((t, *channels.entry(t).or_insert_with(|| image.mask_channel())))
+                });
+                Self { opaque: alpha >= 1.0, alpha, casts_shadows: o.casts_shadows, cutout }
+            })
+            .collect()
     }
 
     /// Whether `hit` (on an object with these flags) is on its surface: false where its cut-out

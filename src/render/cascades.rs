@@ -35,16 +35,13 @@ pub struct CascadeSlice {
 }
 
 /// The cascade count of light `index` (a directional light; others have none): its own
-/// `cascades`, else the scene's, else `auto_count` of the depth range.
-pub fn count(scene: &Scene, index: usize, scene_box: Aabb) -> u32 {
+/// `cascades`, else the scene's, else `auto_count` of the depth range (`depth_range`).
+pub fn count(scene: &Scene, index: usize, (near, far): (f32, f32)) -> u32 {
     let Some(light) = scene.lights.get(index) else { return 1 };
     if !matches!(light.kind, LightKind::Directional { .. }) {
         return 1;
     }
-    light.shadow.cascades.or(scene.shadows.cascades).unwrap_or_else(|| {
-        let (near, far) = depth_range(scene, &scene.camera, scene_box);
-        auto_count(near, far)
-    })
+    light.shadow.cascades.or(scene.shadows.cascades).unwrap_or_else(|| auto_count(near, far))
 }
 
 /// One cascade per `AUTO_RANGE_PER_CASCADE` of the range far / near, 1 to `AUTO_MAX_CASCADES`: a
@@ -90,11 +87,11 @@ pub fn slices(near: f32, far: f32, count: u32, lambda: f32) -> Vec<CascadeSlice>
 /// The slices of light `index` for the scene's own camera (the splits do not move with the
 /// viewer's camera: see the module header). Empty for a light with one cascade.
 pub fn slices_of(scene: &Scene, index: usize, scene_box: Aabb) -> Vec<CascadeSlice> {
-    let n = count(scene, index, scene_box);
+    let (near, far) = depth_range(scene, &scene.camera, scene_box);
+    let n = count(scene, index, (near, far));
     if n <= 1 {
         return Vec::new();
     }
-    let (near, far) = depth_range(scene, &scene.camera, scene_box);
     slices(near, far, n, scene.shadows.cascade_lambda)
 }
 
