@@ -114,13 +114,16 @@ void main() {
         if (light.shadow_view_count != 0u && in_cone) {
             uint view_index = shadow_view_index(light, in_world);
             ShadowView sv = shadow_views[view_index];
-            ShadowCoord sc = shadow_coord(sv, in_world, n, clamp(dot(n, l), -1.0, 1.0));
             // A closed opaque surface seen from outside and turned away from the light is in its
             // own shadow: the ray cast towards the light enters the solid. By its shading normal,
             // past FACING_AWAY_NDL: just beyond the terminator the reference, which starts its
-            // shadow rays on the smooth surface the normals describe, still finds the facet lit.
-            bool facing_away = skip_on(SKIP_FACING_AWAY) && (pc.flags.x & MATERIAL_CLOSED) != 0u
-                && gl_FrontFacing && dot(n, l) <= FACING_AWAY_NDL;
+            // shadow rays on the smooth surface the normals describe, still finds the facet lit,
+            // so there (n.l in (FACING_AWAY_NDL, 0]) the lookup keeps the normal offset of a lit
+            // surface, which moves it off the facet as the smooth surface would.
+            bool closed_front = skip_on(SKIP_FACING_AWAY) && (pc.flags.x & MATERIAL_CLOSED) != 0u && gl_FrontFacing;
+            float ndl = clamp(dot(n, l), -1.0, 1.0);
+            bool facing_away = closed_front && ndl <= FACING_AWAY_NDL;
+            ShadowCoord sc = shadow_coord(sv, in_world, n, closed_front ? abs(ndl) : ndl);
             if (sc.inside || facing_away) {
                 float s = facing_away ? 1.0 : 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
                 float st = 0.0;

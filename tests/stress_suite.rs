@@ -49,6 +49,7 @@ cases! {
     camera_inside_object => "camera-inside-object",
     degenerate_triangles => "degenerate-triangles",
     scale_1e6_and_1e_6 => "scale-1e6-and-1e-6",
+    translation_1e4_to_1e6 => "translation-1e4-to-1e6",
     million_triangles => "million-triangles",
     shadowed_lights_64 => "64-shadowed-lights",
     shininess_0_1_1e4 => "shininess-0-1-1e4",

@@ -27,6 +27,8 @@ pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
     let bounds = SceneBounds::new(&scene);
     let skips = args.skips.skips();
     let plan = FramePlan::build(&scene, &scene.camera, aspect, &bounds, skips);
+    let o = scene.origin;
+    println!("scene origin:        ({}, {}, {}) (positions below are relative to it: Scene::origin)", o.x, o.y, o.z);
     println!("{plan}");
     let extent = [args.size.width, args.size.height];
     // Without a device: the default budget (the device's own limits apply when rendering).

@@ -107,6 +107,7 @@ fn scene(parts: Vec<(Mesh, Material)>, lights: Vec<Light>, camera: Camera) -> Sc
         });
     }
     Scene {
+        origin: glam::DVec3::ZERO,
         source: "test".into(),
         camera,
         lights,

@@ -481,6 +481,7 @@ pub(crate) mod tests {
             })
             .collect();
         Scene {
+            origin: glam::DVec3::ZERO,
             source: "test".into(),
             camera: Camera::default(),
             lights: vec![],

@@ -148,7 +148,7 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, scene_box: Aabb) -
             // The cone plus the filter margin on each side.
             let half = outer_deg.to_radians().min(89.0f32.to_radians());
             let fov = 2.0 * (half.tan() * (1.0 + 2.0 * MAX_FILTER_TEXELS / resolution as f32)).atan();
-            let view = Mat4::look_at_rh(position, position + direction, up_for(direction));
+            let view = Mat4::look_to_rh(position, direction, up_for(direction));
             let proj = perspective_reversed(fov, near, far);
             vec![LightView {
                 light: index,
@@ -171,7 +171,7 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, scene_box: Aabb) -
                 .iter()
                 .enumerate()
                 .map(|(face, (dir, up))| {
-                    let view = Mat4::look_at_rh(position, position + *dir, *up);
+                    let view = Mat4::look_to_rh(position, *dir, *up);
                     LightView {
                         light: index,
                         face: face as u32,
@@ -187,15 +187,13 @@ pub fn views_of(scene: &Scene, index: usize, resolution: u32, scene_box: Aabb) -
                 .collect()
         }
         LightKind::Directional { direction } => {
-            // A box around the whole scene: it does not depend on the camera, so shadow edges
-            // cannot shimmer as the camera moves; its origin is snapped to whole texels anyway so
-            // that moving objects (which change the bounds) move the grid by whole texels only.
+            // A box around the whole scene, centred on it: it depends on neither the camera (so
+            // shadow edges cannot shimmer as the camera moves) nor where the scene lies in the
+            // world (its texel grid is the scene's own, so a scene moved anywhere casts the same
+            // shadows: tests/gpu_far_origin.rs).
             let half = radius * (1.0 + 2.0 * MAX_FILTER_TEXELS / resolution as f32);
-            let texel = 2.0 * half / resolution as f32;
             let basis = Mat4::look_at_rh(Vec3::ZERO, direction, up_for(direction));
-            let c = basis.transform_point3(centre);
-            let snapped = Vec3::new((c.x / texel).round() * texel, (c.y / texel).round() * texel, c.z);
-            let eye_light = snapped + Vec3::new(0.0, 0.0, 2.0 * radius);
+            let eye_light = basis.transform_point3(centre) + Vec3::new(0.0, 0.0, 2.0 * radius);
             let whole = orthographic_view(index, basis.inverse().transform_point3(eye_light), direction, half, radius);
             // Every cascade starts as the whole scene's box, until a camera fits it.
             let slices = cascades::slices_of(scene, index, scene_box);
@@ -270,10 +268,14 @@ fn fitted_view(whole: LightView, direction: Vec3, points: &[DVec3], resolution: 
     if !half.is_finite() || half >= whole_half {
         return whole;
     }
+    // Snapped on a grid anchored at the scene's centre, which moves with the scene: anchored at the
+    // world's origin, the same scene placed elsewhere would see its texel grid shifted by a
+    // fraction of a texel against its objects, and its shadow edges with it.
     let step = FIT_SNAP_TEXELS * 2.0 * half / res;
-    let mid = (lo + hi) * 0.5;
     let c = basis.transform_point3(centre);
-    let eye_light = Vec3::new((mid.x / step).round() * step, (mid.y / step).round() * step, c.z + 2.0 * radius);
+    let mid = (lo + hi) * 0.5 - c;
+    let eye_light =
+        Vec3::new(c.x + (mid.x / step).round() * step, c.y + (mid.y / step).round() * step, c.z + 2.0 * radius);
     let eye = basis.inverse().transform_point3(eye_light);
     LightView { cascade: whole.cascade, ..orthographic_view(whole.light, eye, direction, half, radius) }
 }
@@ -282,7 +284,9 @@ fn fitted_view(whole: LightView, direction: Vec3, points: &[DVec3], resolution: 
 /// (from `radius`·1e-3 to 4·`radius`) holds a scene of bounding radius `radius` seen from
 /// 2·`radius` away.
 fn orthographic_view(light: usize, eye: Vec3, direction: Vec3, half: f32, radius: f32) -> LightView {
-    let view = Mat4::look_at_rh(eye, eye + direction, up_for(direction));
+    // Along `direction` itself: `look_at_rh(eye, eye + direction)` would take the direction back
+    // from a difference of two points ~1000 m out, tilting the box by 1e-4 rad (0.1 m here).
+    let view = Mat4::look_to_rh(eye, direction, up_for(direction));
     let (near, far) = (radius * 1e-3, 4.0 * radius);
     LightView {
         light,

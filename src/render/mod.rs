@@ -284,7 +284,11 @@ impl Renderer {
         let features = Features::of(&shadow_plan);
         let specialisation = Specialisation::of(scene, &shadow_plan.light_info);
         let (frame_layout, material_layout, shadow_layout) = set_layouts(device, &shadow_plan)?;
-        let scene_radius = (0..scene.objects.len()).map(|i| bounds.centre(scene, i).length()).fold(1.0f32, f32::max);
+        // How far the objects' centres spread, measured from the middle of their box (not from the
+        // world's origin: a scene's markers keep their size wherever it lies).
+        let centres: Vec<glam::Vec3> = (0..scene.objects.len()).map(|i| bounds.centre(scene, i)).collect();
+        let middle = centres.iter().fold(bounds::Aabb::EMPTY, |b, &c| b.union(bounds::Aabb::new(c, c))).centre();
+        let scene_radius = centres.iter().map(|c| c.distance(middle)).fold(1.0f32, f32::max);
         let instances = Instances::new(device, scene, scene_radius)?;
         let push_range = [vk::PushConstantRange {
             stage_flags: stages,

@@ -12,6 +12,7 @@
 mod load;
 mod locate;
 mod raw;
+pub mod translate;
 mod validate;
 
 #[cfg(test)]
@@ -181,6 +182,8 @@ pub struct SceneDescription {
     pub objects: Vec<Object>,
     /// One per object: `Some` for a model object that takes its materials from the model.
     pub model_materials: Vec<Option<ModelMaterials>>,
+    /// The world position every position here is relative to (`Scene::origin`).
+    pub origin: glam::DVec3,
     pub meshes: Vec<AssetRef<MeshSource>>,
     /// Resolved texture paths.
     pub textures: Vec<AssetRef<PathBuf>>,

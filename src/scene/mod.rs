@@ -159,6 +159,11 @@ impl Default for ShadowSettings {
 pub struct Scene {
     /// Where it came from (a path, or `<embedded default>`), for messages.
     pub source: String,
+    /// Where, in the scene file's world coordinates, this scene's origin is: every position
+    /// below (camera, lights, object transforms) is relative to it, rebased in f64 when the file
+    /// was read (`description::validate::origin_of`: the grid point nearest the camera), so the
+    /// renderer and the reference work in f32 near the camera wherever the scene lies.
+    pub origin: glam::DVec3,
     pub camera: Camera,
     pub lights: Vec<Light>,
     pub materials: Vec<Material>,

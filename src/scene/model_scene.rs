@@ -220,15 +220,17 @@ mod tests {
             let text = model_scene_text("m.obj", "m", lo, hi, &ModelSceneOptions::default()).expect("text");
             let d = parse_scene_str(&text, Path::new("/x/m.obj.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
             let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
-            assert!((d.camera.target - centre).length() < 1e-4 * scale);
-            let distance = (d.camera.position - centre).length() / radius;
+            // Positions are relative to the scene's origin (the grid point nearest the camera).
+            let world = |p: Vec3| (p.as_dvec3() + d.origin).as_vec3();
+            assert!((world(d.camera.target) - centre).length() < 1e-4 * scale);
+            let distance = (world(d.camera.position) - centre).length() / radius;
             assert!((2.5..4.0).contains(&distance), "camera at {distance} radii");
             assert!(d.camera.near < (distance - 1.0) * radius, "near plane cuts the model");
             assert_eq!(d.lights.len(), 2);
             let LightKind::Spot { position, .. } = d.lights[0].kind else { panic!("the key is a spot light") };
-            assert!(((position - centre).length() / radius - KEY_DISTANCE).abs() < 1e-3);
+            assert!(((world(position) - centre).length() / radius - KEY_DISTANCE).abs() < 1e-3);
             assert!(d.lights[0].cast_shadows && !d.lights[1].cast_shadows);
-            let ground = d.objects[0].transform.w_axis.truncate();
+            let ground = world(d.objects[0].transform.w_axis.truncate());
             assert!(ground.y < lo.y && ground.y > lo.y - 0.01 * radius, "ground at {}", ground.y);
             assert_eq!(d.objects.len(), 2);
         }

@@ -32,6 +32,7 @@ pub(super) const AMBIENT_RED: f32 = 0.05;
 /// A 20×20 grey (0.4) ground at y = 0 (mesh 0, material 0), seen from (0, 4, 5).
 pub(super) fn ground_scene(lights: Vec<Light>) -> Scene {
     Scene {
+        origin: glam::DVec3::ZERO,
         source: "stress".into(),
         camera: Camera {
             position: Vec3::new(0.0, 4.0, 5.0),

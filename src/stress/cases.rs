@@ -58,8 +58,8 @@ fn extreme_placement_cases() -> Vec<Case> {
     ]
 }
 
-/// Geometry at its extremes: degenerate triangles, very large and very small scales, a million
-/// triangles.
+/// Geometry at its extremes: degenerate triangles, very large and very small scales, a scene far
+/// from the world's origin, a million triangles.
 fn geometry_cases() -> Vec<Case> {
     vec![
         Case {
@@ -79,6 +79,15 @@ fn geometry_cases() -> Vec<Case> {
             samples: 4,
             scene: scale_scene,
             check: scale_check,
+        },
+        Case {
+            name: "translation-1e4-to-1e6",
+            property: "the default scene moved 10⁴, 10⁵ and 10⁶ m along x and z renders as at the origin (FLIP mean ≤ 0.002)",
+            width: 128,
+            height: 72,
+            samples: 4,
+            scene: translation_scene,
+            check: translation_check,
         },
         Case {
             name: "million-triangles",
@@ -391,6 +400,41 @@ pub(super) fn scale_check(probe: &mut Probe<'_>, scene: &Scene, image: &Rendered
         return Err(format!("FLIP mean against unit scale: 10⁶ {big:.4}, 10⁻⁶ {tiny:.4} (limit 0.01)"));
     }
     Ok(format!("FLIP mean vs unit scale: 10⁶ {big:.4}, 10⁻⁶ {tiny:.4}"))
+}
+
+// --- translation
+
+/// The default scene with every position moved by `d` along x and z (in f64, in its file).
+fn default_scene_moved(d: f64) -> Result<Scene, String> {
+    use crate::scene::assets::{DEFAULT_SCENE_SOURCE, DEFAULT_SCENE_TOML, EmbeddedFiles};
+    let text = crate::scene::description::translate::translated(DEFAULT_SCENE_TOML, glam::DVec3::new(d, 0.0, d))?;
+    crate::scene::description::load_scene_str(
+        &text,
+        std::path::Path::new(DEFAULT_SCENE_SOURCE),
+        &EmbeddedFiles::default_assets(),
+    )
+    .map_err(|e| e.to_string())
+}
+
+pub(super) fn translation_scene() -> Result<Scene, String> {
+    default_scene_moved(1e6)
+}
+
+pub(super) fn translation_check(probe: &mut Probe<'_>, _: &Scene, image: &RenderedImage) -> Result<String, String> {
+    let base = probe.render(&default_scene_moved(0.0)?)?;
+    let flip = |img: &RenderedImage| {
+        crate::bench::compare(&img.rgba, &base.rgba, img.width, img.height, None)
+            .map(|m| m.flip_mean)
+            .map_err(|e| e.to_string())
+    };
+    let near = flip(&probe.render(&default_scene_moved(1e4)?)?)?;
+    let mid = flip(&probe.render(&default_scene_moved(1e5)?)?)?;
+    let far = flip(image)?;
+    let text = format!("FLIP mean vs the origin: 10⁴ {near:.5}, 10⁵ {mid:.5}, 10⁶ {far:.5}");
+    if near.max(mid).max(far) > 0.002 {
+        return Err(format!("{text} (limit 0.002)"));
+    }
+    Ok(text)
 }
 
 // --- a million triangles

@@ -582,6 +582,13 @@ impl App {
                     if state.renderer.debug_clusters { "on" } else { "off" }
                 );
             }
+            KeyCode::KeyK => {
+                state.renderer.debug_cascades = !state.renderer.debug_cascades;
+                println!(
+                    "cascade view: {} (each pixel in its directional light's cascade colour: red, green, blue, yellow, …; darker where shadowed)",
+                    if state.renderer.debug_cascades { "on" } else { "off" }
+                );
+            }
             KeyCode::KeyP | KeyCode::F12 => match state.screenshot(&self.scene, None) {
                 Ok(path) => println!("screenshot written to {}", path.display()),
                 Err(e) => eprintln!("screenshot failed: {e:#}"),

@@ -96,6 +96,7 @@ pub fn light(kind: LightKind) -> Light {
 /// A 20×20 grey plane at y = 0 seen from above at an angle, lit by `lights`.
 pub fn plane_scene(lights: Vec<Light>, model: ShadingModel) -> Scene {
     Scene {
+        origin: glam::DVec3::ZERO,
         source: "test plane".into(),
         camera: Camera {
             position: Vec3::new(0.0, 4.0, 5.0),

@@ -75,6 +75,7 @@ pub(super) fn load(d: SceneDescription, files: &dyn FileSource, warnings: &mut W
     let objects = loader.objects(&d, &loaded)?;
     Ok(Scene {
         source: d.source,
+        origin: d.origin,
         camera: d.camera,
         lights: d.lights,
         materials: loader.materials,

@@ -84,8 +84,8 @@ pub(super) enum RawResolutionClass {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawCamera {
-    pub position: Option<Spanned<Vector>>,
-    pub target: Option<Spanned<Vector>>,
+    pub position: Option<Spanned<Point>>,
+    pub target: Option<Spanned<Point>>,
     pub up: Option<Spanned<Vector>>,
     pub fov_y_deg: Option<Spanned<Num>>,
     pub near: Option<Spanned<Num>>,
@@ -105,7 +105,7 @@ pub(super) struct RawLight {
     #[serde(rename = "type")]
     pub kind: LightType,
     pub name: Option<String>,
-    pub position: Option<Spanned<Vector>>,
+    pub position: Option<Spanned<Point>>,
     pub direction: Option<Spanned<Vector>>,
     pub colour: Option<Colour>,
     pub ambient: Option<Colour>,
@@ -160,7 +160,7 @@ pub(super) struct RawObject {
     pub primitive: Option<Spanned<PrimitiveKind>>,
     pub segments: Option<Spanned<i64>>,
     pub rings: Option<Spanned<i64>>,
-    pub position: Option<Vector>,
+    pub position: Option<Point>,
     pub rotation_deg: Option<Vector>,
     pub scale: Option<Scale>,
     pub material: Option<Spanned<String>>,
@@ -175,14 +175,20 @@ pub(super) struct RawObject {
 pub(super) struct Num(pub f32);
 
 fn check_number<E: de::Error>(v: f64) -> Result<f32, E> {
+    // In range, so the conversion neither overflows nor loses more than rounding.
+    check_coordinate(v).map(|v| v as f32)
+}
+
+/// `check_number` without the rounding to f32: positions keep double precision until they are
+/// rebased onto the scene's origin (`validate::origin_of`).
+fn check_coordinate<E: de::Error>(v: f64) -> Result<f64, E> {
     if !v.is_finite() {
         return Err(E::custom(format!("must be a finite number, found {v}")));
     }
     if v.abs() > f64::from(MAX_MAGNITUDE) {
         return Err(E::custom(format!("{v} is out of range: numbers in a scene must lie within ±{MAX_MAGNITUDE:e}")));
     }
-    // In range, so the conversion neither overflows nor loses more than rounding.
-    Ok(v as f32)
+    Ok(v)
 }
 
 /// Reads one number and applies a field-specific check inside the visitor, where a failure
@@ -237,15 +243,19 @@ impl<'de> Deserialize<'de> for Num {
     }
 }
 
-/// Reads exactly three numbers, each checked by `check` (which names what is wrong).
-fn visit_three<'de, A: SeqAccess<'de>>(
+/// Reads exactly three numbers, each read (and checked, naming what is wrong) by `seed`.
+fn visit_three<'de, A: SeqAccess<'de>, S>(
     mut seq: A,
     what: &dyn fmt::Display,
-    check: fn(f32) -> Result<(), String>,
-) -> Result<[f32; 3], A::Error> {
-    let mut out = [0.0; 3];
+    seed: S,
+) -> Result<[S::Value; 3], A::Error>
+where
+    S: de::DeserializeSeed<'de> + Copy,
+    S::Value: Default + Copy,
+{
+    let mut out = [S::Value::default(); 3];
     for (i, slot) in out.iter_mut().enumerate() {
-        let Some(v) = seq.next_element_seed(NumVisitor(check))? else {
+        let Some(v) = seq.next_element_seed(seed)? else {
             return Err(de::Error::custom(format!(
                 "expected {what}, found {i} number{}",
                 if i == 1 { "" } else { "s" }
@@ -272,7 +282,61 @@ impl<'de> Deserialize<'de> for Vector {
                 f.write_str("an array of 3 numbers [x, y, z]")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Vector, A::Error> {
-                visit_three(seq, &"3 numbers [x, y, z]", any_number).map(Vector)
+                visit_three(seq, &"3 numbers [x, y, z]", NumVisitor(any_number)).map(Vector)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A point `[x, y, z]` in double precision: camera, light and object positions. Each is rebased
+/// onto the scene's origin before it is rounded to f32 (`validate::rebase`), so a scene placed
+/// 10⁶ m from the world's origin keeps the detail it has at the origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Point(pub [f64; 3]);
+
+/// Reads one coordinate of a `Point` (its own span on failure, as `NumVisitor`).
+#[derive(Clone, Copy)]
+struct CoordinateSeed;
+
+impl Visitor<'_> for CoordinateSeed {
+    type Value = f64;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number")
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+        check_coordinate(v as f64)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+        check_coordinate(v as f64)
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+        check_coordinate(v)
+    }
+}
+
+impl<'de> de::DeserializeSeed<'de> for CoordinateSeed {
+    type Value = f64;
+
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<f64, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Point {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Point;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an array of 3 numbers [x, y, z]")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Point, A::Error> {
+                visit_three(seq, &"3 numbers [x, y, z]", CoordinateSeed).map(Point)
             }
         }
         d.deserialize_any(V)
@@ -300,7 +364,7 @@ impl<'de> Deserialize<'de> for Colour {
                 f.write_str("a linear RGB colour [r, g, b]")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Colour, A::Error> {
-                visit_three(seq, &"a colour [r, g, b]", check_colour_component).map(Colour)
+                visit_three(seq, &"a colour [r, g, b]", NumVisitor(check_colour_component)).map(Colour)
             }
         }
         d.deserialize_any(V)
@@ -329,7 +393,7 @@ impl<'de> Deserialize<'de> for Surface {
                 Ok(Surface::Texture(v.to_owned()))
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Surface, A::Error> {
-                visit_three(seq, &"a colour [r, g, b] or a texture path string", check_colour_component)
+                visit_three(seq, &"a colour [r, g, b] or a texture path string", NumVisitor(check_colour_component))
                     .map(Surface::Colour)
             }
         }
@@ -375,7 +439,7 @@ impl<'de> Deserialize<'de> for Scale {
                 Self::uniform(v)
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Scale, A::Error> {
-                visit_three(seq, &"3 scale factors [x, y, z]", check_scale_component).map(Scale)
+                visit_three(seq, &"3 scale factors [x, y, z]", NumVisitor(check_scale_component)).map(Scale)
             }
         }
         d.deserialize_any(V)

@@ -14,7 +14,7 @@ use toml::Spanned;
 
 use super::locate::LineIndex;
 use super::raw::{
-    LightType, Num, PrimitiveKind, RawBias, RawCamera, RawFile, RawFilter, RawLight, RawMaterial, RawObject,
+    LightType, Num, Point, PrimitiveKind, RawBias, RawCamera, RawFile, RawFilter, RawLight, RawMaterial, RawObject,
     RawResolutionClass, Surface, Vector,
 };
 use super::{
@@ -51,6 +51,28 @@ fn forbid<T>(value: &Option<Spanned<T>>, message: impl FnOnce() -> String) -> Re
 
 fn vec3(v: [f32; 3]) -> Vec3 {
     Vec3::from_array(v)
+}
+
+/// The grid, in metres, the scene's origin is snapped to: a scene whose camera is within half of
+/// it of the world's origin keeps the world's origin (every shipped scene, whose images stay bit
+/// for bit), and the camera is at most 64 m from its scene's origin on each axis, where f32
+/// resolves 4 µm (at 10⁶ m from the world's origin it resolves 6 cm).
+pub const ORIGIN_GRID: f64 = 128.0;
+
+/// The scene's origin: the grid point nearest the camera (`ORIGIN_GRID`). Every position of the
+/// scene is stored relative to it, rebased in f64 (`rebase`), so what reaches the renderer and the
+/// reference is relative to (about) the camera whatever the world coordinates: f32 keeps 8 mm at
+/// 10⁵ m and 6 cm at 10⁶ m, where shadows would show acne and geometry would wobble.
+fn origin_of(camera: Option<&RawCamera>) -> DVec3 {
+    let position = camera
+        .and_then(|c| c.position.as_ref())
+        .map_or(Camera::default().position.as_dvec3(), |p| DVec3::from_array(p.get_ref().0));
+    (position / ORIGIN_GRID).round() * ORIGIN_GRID
+}
+
+/// A position of the scene file relative to the scene's origin, subtracted in f64.
+fn rebase(p: &Point, origin: DVec3) -> Vec3 {
+    (DVec3::from_array(p.0) - origin).as_vec3()
 }
 
 /// Unit vector in double precision (so tiny but non-zero inputs survive), `None` for zero.
@@ -102,6 +124,8 @@ struct Ctx<'a> {
     texture_index: HashMap<PathBuf, usize>,
     /// Upper bound on the vertices of the distinct primitives so far (see `MAX_PRIMITIVE_VERTICES`).
     primitive_vertices: u64,
+    /// Where positions are measured from (`origin_of`).
+    origin: DVec3,
 }
 
 impl Ctx<'_> {
@@ -146,6 +170,7 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
         textures: Vec::new(),
         texture_index: HashMap::new(),
         primitive_vertices: 0,
+        origin: origin_of(raw.camera.as_ref()),
     };
 
     let mut shading = ShadingModel::default();
@@ -219,9 +244,10 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
         }
     }
 
-    let camera = camera(raw.camera)?;
+    let camera = camera(raw.camera, ctx.origin)?;
 
-    let lights = raw.lights.0.into_iter().enumerate().map(|(i, l)| light(i, l)).collect::<Result<Vec<_>, _>>()?;
+    let lights =
+        raw.lights.0.into_iter().enumerate().map(|(i, l)| light(i, l, ctx.origin)).collect::<Result<Vec<_>, _>>()?;
 
     let mut materials = Vec::with_capacity(raw.materials.0.len());
     let mut by_name: HashMap<String, (usize, Range<usize>)> = HashMap::new();
@@ -258,6 +284,7 @@ pub(super) fn validate(raw: RawFile, text: &str, source: &Path) -> Result<SceneD
         materials,
         objects,
         model_materials,
+        origin: ctx.origin,
         meshes: ctx.meshes,
         textures: ctx.textures,
         shading,
@@ -340,12 +367,18 @@ fn builtin_default_material() -> Material {
     }
 }
 
-fn camera(raw: Option<RawCamera>) -> Result<Camera, Fail> {
+fn camera(raw: Option<RawCamera>, origin: DVec3) -> Result<Camera, Fail> {
     let d = Camera::default();
     let Some(raw) = raw else {
-        return Ok(d);
+        return Ok(Camera {
+            position: (d.position.as_dvec3() - origin).as_vec3(),
+            target: (d.target.as_dvec3() - origin).as_vec3(),
+            ..d
+        });
     };
-    let get = |v: &Option<Spanned<Vector>>, default: Vec3| v.as_ref().map_or(default, |v| vec3(v.get_ref().0));
+    let get = |v: &Option<Spanned<Point>>, default: Vec3| {
+        v.as_ref().map_or((default.as_dvec3() - origin).as_vec3(), |v| rebase(v.get_ref(), origin))
+    };
     let position = get(&raw.position, d.position);
     let target = get(&raw.target, d.target);
     let mut up = d.up;
@@ -398,15 +431,15 @@ fn non_negative(v: &Option<Spanned<super::raw::Num>>, default: f32) -> Result<f3
     }
 }
 
-fn light(index: usize, raw: Spanned<RawLight>) -> Result<Light, Fail> {
+fn light(index: usize, raw: Spanned<RawLight>, origin: DVec3) -> Result<Light, Fail> {
     let span = raw.span();
     let l = raw.into_inner();
     let name = l.name.clone().unwrap_or_else(|| format!("light {index}"));
 
     let kind = match l.kind {
         LightType::Directional => directional(&l, span)?,
-        LightType::Point => point(&l, span)?,
-        LightType::Spot => spot(&l, span)?,
+        LightType::Point => point(&l, span, origin)?,
+        LightType::Spot => spot(&l, span, origin)?,
     };
     let attenuation = attenuation(&l.attenuation)?;
 
@@ -464,7 +497,7 @@ fn directional(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
 }
 
 /// A point light's position; a direction or cone angles are refused.
-fn point(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
+fn point(l: &RawLight, span: Range<usize>, origin: DVec3) -> Result<LightKind, Fail> {
     forbid(&l.direction, || {
         "point lights shine in every direction and take no `direction` (use type = \"spot\")".into()
     })?;
@@ -472,7 +505,7 @@ fn point(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
     let Some(position) = &l.position else {
         return fail(span, "a point light needs `position = [x, y, z]`");
     };
-    Ok(LightKind::Point { position: vec3(position.get_ref().0) })
+    Ok(LightKind::Point { position: rebase(position.get_ref(), origin) })
 }
 
 /// Cone angles belong to spot lights alone; other kinds refuse them rather than ignore them.
@@ -482,7 +515,7 @@ fn forbid_cone(l: &RawLight) -> Result<(), Fail> {
 }
 
 /// A spot light's position, axis and cone: 0 <= inner < outer < `MAX_SPOT_OUTER_DEG`.
-fn spot(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
+fn spot(l: &RawLight, span: Range<usize>, origin: DVec3) -> Result<LightKind, Fail> {
     let Some(position) = &l.position else {
         return fail(span, "a spot light needs `position = [x, y, z]`");
     };
@@ -511,7 +544,7 @@ fn spot(l: &RawLight, span: Range<usize>) -> Result<LightKind, Fail> {
             ),
         );
     }
-    Ok(LightKind::Spot { position: vec3(position.get_ref().0), direction, inner_deg, outer_deg })
+    Ok(LightKind::Spot { position: rebase(position.get_ref(), origin), direction, inner_deg, outer_deg })
 }
 
 /// Attenuation coefficients [a, b, c]: none negative and not all zero, so 1/(a + b·d + c·d²)
@@ -691,7 +724,7 @@ fn object(index: usize, o: RawObject, span: Range<usize>, material: usize, ctx: 
         (None, Some(p)) => primitive_mesh(index, &o, p, ctx)?,
     };
 
-    let position = vec3(o.position.map_or([0.0; 3], |v| v.0));
+    let position = rebase(&o.position.unwrap_or(Point([0.0; 3])), ctx.origin);
     let [rx, ry, rz] = o.rotation_deg.map_or([0.0; 3], |v| v.0).map(f32::to_radians);
     let scale = vec3(o.scale.map_or([1.0; 3], |s| s.0));
     let transform = Mat4::from_translation(position)
