@@ -134,7 +134,7 @@ void main() {
                 // (S10): the transparent layer cannot change the colour, so it takes no tap.
                 bool opaque_wins = (skip_on(SKIP_SHADOWED_TRANSPARENT) || facing_away) && s >= 1.0;
                 bool none = sv.transparent_layer < 0.0 || pc.diffuse.a < 1.0 || opaque_wins
-                    || !sees_transparent(sv, sc, filter_reach(light));
+                    || !sees_transparent(sv, sc, filter_reach(light, sv));
                 float layer = max(sv.transparent_layer, 0.0);
                 Taps tt = filter_taps(light, sv, sc, layer, sv.transmittance_layer, true, none);
                 st = none ? 0.0 : 1.0 - tt.lit;

@@ -32,7 +32,7 @@ const SPP: u32 = 4;
 /// Per scene: the FLIP-mean threshold at default settings, the value measured on lavapipe when it
 /// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering; see
 /// docs/ACCURACY.md for each measured value and where its error comes from.
-const FLIP_THRESHOLDS: [(&str, f64); 8] = [
+const FLIP_THRESHOLDS: [(&str, f64); 9] = [
     ("default", 0.018),         // measured 0.0140
     ("coloured-shadow", 0.025), // measured 0.0194
     ("cutout", 0.019),          // measured 0.0152
@@ -40,7 +40,8 @@ const FLIP_THRESHOLDS: [(&str, f64); 8] = [
     ("horizon", 0.030),         // measured 0.0239
     ("large-scale", 0.007),     // measured 0.0052
     ("many-lights", 0.014),     // measured 0.0111
-    ("soft-shadow", 0.034),     // measured 0.0269
+    ("soft-shadow", 0.016),     // measured 0.0124 (0.0269 before PCSS's clamp was lifted)
+    ("softbox", 0.011),         // measured 0.0084
 ];
 
 /// The default scene and every bench scene, by name, as `ashlight bench` loads them. Light

@@ -87,6 +87,10 @@ struct ShadowCoord {
     // Receiver plane (see receiver_plane): the receiver's own depth change per unit of uv.
     vec2 dz_duv;
     bool inside;
+    // The lookup point in the world (the normal offset applied) and the receiver's normal: PCSS
+    // taps that leave a point light's face find their own face from them (cube_tap).
+    vec3 world;
+    vec3 normal;
 };
 
 float view_distance(ShadowView sv, float depth) {
@@ -135,8 +139,11 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     // A surface turned away from the light gets none: along its normal the lookup would leave
     // the silhouette of the very object that shadows it (the dark side of a pillar read as lit).
     float sin_theta = ndl > 0.0 ? sqrt(max(1.0 - ndl * ndl, 0.0)) : 0.0;
-    vec4 c = sv.view_proj * vec4(p + n * (sv.normal_offset * texel * sin_theta), 1.0);
+    vec3 lookup = p + n * (sv.normal_offset * texel * sin_theta);
+    vec4 c = sv.view_proj * vec4(lookup, 1.0);
     ShadowCoord sc;
+    sc.world = lookup;
+    sc.normal = n;
     vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
     // Outside the frustum or beyond the far plane: lit (S12).
     sc.inside = c.w > 0.0 && abs(ndc.x) <= 1.0 && abs(ndc.y) <= 1.0 && ndc.z >= 0.0;
@@ -268,9 +275,13 @@ Decision decide(ShadowCoord sc, float layer, float radius, float res, bool trans
     return d;
 }
 
+// The widest PCSS kernel and blocker search, as a share of the layer's side: a light whose
+// penumbra would be wider (a radius larger than its distance to the caster) gets this.
+const float PCSS_WIDEST = 0.25;
+
 // The farthest, in texels each way, a filter of `light` reads from its centre: the PCF kernel's
 // half side, Poisson's radius or the widest PCSS kernel, plus the bilinear tap.
-float filter_reach(Light light) {
+float filter_reach(Light light, ShadowView sv) {
     if (is_filter(light.shadow_filter, FILTER_HARD)) {
         return 1.0;
     }
@@ -278,7 +289,7 @@ float filter_reach(Light light) {
         return float(int(light.filter_size) / 2) + 1.0;
     }
     if (is_filter(light.shadow_filter, FILTER_PCSS)) {
-        return MAX_FILTER_RADIUS + 1.0;
+        return PCSS_WIDEST * sv.resolution + 1.0;
     }
     return min(light.filter_size, MAX_FILTER_RADIUS) + 1.0;
 }
@@ -380,36 +391,121 @@ Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_
     return t;
 }
 
-// PCSS (Fernando 2005): average blocker depth over the light's footprint, then a Poisson filter
-// as wide as the penumbra that a light of `radius` would cast from there. One hierarchy lookup
-// over the widest kernel the penumbra can ask for decides both: no blocker there means none in
-// the search either (lit), and a receiver behind everything there is shadowed by every kernel.
-Taps pcss_taps(ShadowView sv, ShadowCoord sc, float layer, float res, float t_layer, bool transparent, bool skip) {
+// PCSS blocker-search taps, and filter taps: about one per texel of the kernel's radius, between
+// these two counts.
+const int PCSS_SEARCH_TAPS = 16;
+const int PCSS_MIN_TAPS = 32;
+const int PCSS_MAX_TAPS = 64;
+
+// One tap of a point light's PCSS that may leave the receiver's cube face: the receiver's face tap
+// `o` (in texels from sc) turned into a ray from the light through the receiver's tangent plane
+// (lateral texels at the receiver's distance), so the tap lands in whichever face that ray
+// crosses (as a cube sampler would) and compares against the receiver plane's depth there.
+// Returns (uv, depth) in the face whose view is written to `view`.
+vec3 cube_tap(Light light, ShadowCoord sc, vec2 o, out uint view) {
+    vec3 to = sc.world - light.position.xyz;
+    vec3 b1 = normalize(cross(to, abs(to.y) < 0.9 * length(to) ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+    vec3 b2 = cross(normalize(to), b1);
+    vec3 w = sc.world + (o.x * b1 + o.y * b2) * sc.texel_world;
+    vec3 dir = w - light.position.xyz;
+    // Where the ray meets the receiver's plane; past it (a plane seen edge-on), the point beside
+    // the receiver.
+    float along = dot(sc.normal, dir);
+    float t = along != 0.0 ? dot(sc.normal, sc.world - light.position.xyz) / along : -1.0;
+    vec3 q = t > 0.0 && t < 4.0 ? light.position.xyz + dir * t : w;
+    vec3 a = abs(dir);
+    uint face = a.x >= a.y && a.x >= a.z ? (dir.x > 0.0 ? 0u : 1u) : (a.y >= a.z ? (dir.y > 0.0 ? 2u : 3u) : (dir.z > 0.0 ? 4u : 5u));
+    view = light.first_shadow_view + face;
+    ShadowView f = shadow_views[view];
+    vec4 c = f.view_proj * vec4(q, 1.0);
+    vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
+    return vec3((ndc.xy * 0.5 + 0.5) * f.uv_scale, clamp(ndc.z, 0.0, 1.0));
+}
+
+// Whether `uv` is in the square of sv's layer that was rendered: past it the array holds other
+// layers' texels (uv_scale < 1) or the border, so a wide kernel's tap there reads as lit.
+bool in_view(ShadowView sv, vec2 uv) {
+    return all(greaterThanEqual(uv, vec2(0.0))) && all(lessThanEqual(uv, vec2(sv.uv_scale)));
+}
+
+// Whether taps within `reach` texels of sc stay in the square of sv's layer that was rendered.
+bool stays_in_view(ShadowView sv, ShadowCoord sc, float reach, float res) {
+    float e = (reach + 1.0) / res;
+    return all(greaterThanEqual(sc.uv - e, vec2(0.0))) && all(lessThanEqual(sc.uv + e, vec2(sv.uv_scale)));
+}
+
+// PCSS (Fernando 2005): average blocker depth over the light's footprint, then a filter as wide
+// as the penumbra that a light of `radius` would cast from there, with no clamp below PCSS_WIDEST
+// of the layer: the search and the kernel are Vogel discs of a fixed tap count (the search) and of
+// about one tap per texel of radius (the kernel), rotated per pixel. The hierarchy decides each
+// over its own footprint: no blocker anywhere in the search region is lit, a receiver behind
+// everything under the kernel is shadowed. A point light's taps that leave the receiver's face
+// (beyond its margin) are looked up in the face they land in (cube_tap); a spot or directional
+// view's taps past its layer read the border (lit). The transparent layer keeps its own face.
+Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float res, float t_layer, bool transparent, bool skip) {
     float radius = sv.light_radius;
-    float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
-    Decision d = decide(sc, layer, MAX_FILTER_RADIUS, res, transparent, skip);
+    float widest = PCSS_WIDEST * res;
+    float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, widest);
+    // A point light's taps are all rays through the receiver's tangent plane (cube_tap): a disc
+    // about the light's direction, read in whichever face each lands in. Its footprint on the
+    // receiver's face is within twice the radius (the face's uv stretch is at most 2 at its
+    // corners), so the hierarchy decides over that where it stays in the face.
+    bool across = is_kind(light, LIGHT_POINT) && light.shadow_view_count == POINT_LIGHT_VIEWS && !transparent;
+    float stretch = across ? 2.0 : 1.0;
+    Decision d = Decision(skip, 1.0);
+    if (!across || stays_in_view(sv, sc, stretch * search + 1.0, res)) {
+        d = decide(sc, layer, stretch * search + 1.0, res, transparent, skip);
+        // Behind everything over the search's footprint is not yet shadowed: the kernel may be wider.
+        d.decided = d.decided && (skip || d.lit == 1.0);
+    }
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     float blockers = 0.0;
-    float blocker_depth = 0.0;
-    for (int i = 0; i < (d.decided ? 0 : 16); ++i) {
-        vec2 o = disc_tap(i, 16, angle) * (search / res);
+    // The blockers' distance from the light over the receiver's, averaged: a ratio, so taps read in
+    // another face (whose depth axis differs) add the same measure.
+    float nearness = 0.0;
+    float d_receiver = sc.distance;
+    for (int i = 0; i < (d.decided || across ? 0 : PCSS_SEARCH_TAPS); ++i) {
+        vec2 o = disc_tap(i, PCSS_SEARCH_TAPS, angle) * (search / res);
         float z = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
-        if (z > receiver_depth(sc, sc.uv + o)) {
+        if (in_view(sv, sc.uv + o) && z > receiver_depth(sc, sc.uv + o)) {
             blockers += 1.0;
-            blocker_depth += z;
+            nearness += view_distance(sv, z) / max(d_receiver, 1e-30);
+        }
+    }
+    for (int i = 0; i < (!d.decided && across ? PCSS_SEARCH_TAPS : 0); ++i) {
+        uint view;
+        vec3 t = cube_tap(light, sc, disc_tap(i, PCSS_SEARCH_TAPS, angle) * search, view);
+        ShadowView f = shadow_views[view];
+        float z = textureLod(shadow_depth, vec3(t.xy, f.depth_layer), 0.0).r;
+        if (z > t.z) {
+            blockers += 1.0;
+            nearness += view_distance(f, z) / max(view_distance(f, t.z), 1e-30);
         }
     }
     // No blocker in the search region: lit, as the hierarchy would say.
     if (!d.decided && blockers == 0.0) {
         d = Decision(true, 1.0);
     }
-    float d_blocker = view_distance(sv, blocker_depth / max(blockers, 1.0));
-    float d_receiver = sc.distance;
+    float d_blocker = d_receiver * nearness / max(blockers, 1.0);
     float penumbra_world = sv.perspective != 0u
         ? radius * max(d_receiver - d_blocker, 0.0) / max(d_blocker, 1e-30)
         : radius * max(d_receiver - d_blocker, 0.0);
-    float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, MAX_FILTER_RADIUS);
-    return poisson_taps(sc, layer, filter_radius, res, t_layer, transparent, d);
+    float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, widest);
+
+    int n = clamp(int(ceil(filter_radius)), PCSS_MIN_TAPS, PCSS_MAX_TAPS);
+    Taps taps = Taps(0.0, vec4(0.0), 0.0);
+    for (int i = 0; i < (d.decided || across ? 0 : n); ++i) {
+        vec2 uv = sc.uv + disc_tap(i, n, angle) * (filter_radius / res);
+        add_tap(taps, sc, uv, layer, t_layer, transparent, in_view(sv, uv) ? 1.0 : 0.0);
+        taps.lit += in_view(sv, uv) ? 0.0 : 1.0;
+    }
+    for (int i = 0; i < (!d.decided && across ? n : 0); ++i) {
+        uint view;
+        vec3 t = cube_tap(light, sc, disc_tap(i, n, angle) * filter_radius, view);
+        taps.lit += texture(shadow_map, vec4(t.xy, shadow_views[view].depth_layer, t.z));
+    }
+    taps.lit = d.decided ? d.lit : taps.lit / float(n);
+    return taps;
 }
 
 // The light's filter over `layer` at sc: the lit fraction 1 - s~ and, with `transparent` (the
@@ -441,7 +537,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         return pcf_grid_taps(sc, layer, r, res, t_layer, transparent, d);
     }
     if (is_filter(filter_kind, FILTER_PCSS)) {
-        return pcss_taps(sv, sc, layer, res, t_layer, transparent, skip);
+        return pcss_taps(light, sv, sc, layer, res, t_layer, transparent, skip);
     }
     if ((USED_SHADOW_FILTERS & (1u << FILTER_POISSON)) != 0u) {
         float radius = min(size, MAX_FILTER_RADIUS);

@@ -73,11 +73,8 @@ pub fn reference_visibility(
 ) -> anyhow::Result<Vec<f32>> {
     check_light(scene, light)?;
     // `shadow_image` takes light radii from the options only; use the scene's, as `shade` does.
-    let light_radius = scene
-        .lights
-        .iter()
-        .map(|l| (l.shadow.radius > 0.0 && l.position().is_some()).then_some(f64::from(l.shadow.radius)))
-        .collect();
+    let light_radius =
+        scene.lights.iter().map(|l| (l.shadow.radius > 0.0).then_some(f64::from(l.shadow.radius))).collect();
     let options = Options { width, height, spp: 1, light_samples, light_radius, ..Options::default() };
     let reference = Reference::new(scene, options);
     let shadow = reference.shadow_image(light);

@@ -200,10 +200,14 @@ impl<'a> Reference<'a> {
         for (i, light) in self.scene.lights.iter().enumerate() {
             let vis = if self.options.shadows {
                 // An explicit option wins; otherwise the scene's light radius (positional lights:
-                // a sphere of that radius; directional lights keep exact point visibility).
-                let radius = self.options.light_radius.get(i).copied().flatten().or_else(|| {
-                    (light.shadow.radius > 0.0 && light.position().is_some()).then_some(f64::from(light.shadow.radius))
-                });
+                // a sphere of that radius; directional lights: a disc of that angular radius).
+                let radius = self
+                    .options
+                    .light_radius
+                    .get(i)
+                    .copied()
+                    .flatten()
+                    .or_else(|| (light.shadow.radius > 0.0).then_some(f64::from(light.shadow.radius)));
                 let mut rng = Rng::for_key(
                     self.options.seed,
                     rng_key.0,

@@ -153,7 +153,9 @@ impl Occluders<'_> {
     /// Visibility of a spherical light of `radius` around the light's position: the average over
     /// `samples` stratified directions uniform in the solid angle the sphere subtends (what a
     /// sphere of uniform radiance shows the point), each traced to the sphere's near surface.
-    /// Directional lights, radius ≤ 0 and points inside the sphere fall back to the centre.
+    /// A directional light's `radius` is its angular radius in degrees (a disc like the sun's):
+    /// the directions uniform in that cone, each traced to infinity. Radius ≤ 0 and points
+    /// inside the sphere fall back to the centre.
     pub fn sphere_visibility(
         &self,
         light: &Light,
@@ -163,7 +165,7 @@ impl Occluders<'_> {
         rng: &mut Rng,
     ) -> Visibility {
         let Some(centre) = light.position().map(|c| c.as_dvec3()) else {
-            return self.point_visibility(light, receiver);
+            return self.disc_visibility(light, receiver, radius, samples, rng);
         };
         let p = receiver.position;
         let to = centre - p;
@@ -172,24 +174,48 @@ impl Occluders<'_> {
         if !usable || samples == 0 {
             return self.point_visibility(light, receiver);
         }
-        let w = to / dist;
-        let (u, v) = orthonormal_basis(w);
         let sin_max = radius / dist;
-        let cos_max = (1.0 - sin_max * sin_max).max(0.0).sqrt();
+        let cone = Cone::new(to / dist, (1.0 - sin_max * sin_max).max(0.0).sqrt());
         let colours = LightColours::of(light);
         let per: Vec<Option<LightColours>> = multi_jitter(samples, rng.next_u64())
             .into_iter()
             .map(|s| {
-                let cos_t = 1.0 - s.x * (1.0 - cos_max);
-                let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-                let phi = std::f64::consts::TAU * s.y;
-                let dir = (u * phi.cos() + v * phi.sin()) * sin_t + w * cos_t;
+                let (dir, cos_t, sin_t) = cone.direction(s);
                 // Near intersection with the sphere; the discriminant is ≥ 0 inside the cone.
                 let b = dist * cos_t;
                 let disc = (radius * radius - dist * dist * sin_t * sin_t).max(0.0);
                 let s_hit = b - disc.sqrt();
                 let ray = Ray { origin: p, dir: dir * s_hit, t_min: SHADOW_EPSILON };
                 self.transmission(colours, &ray, 1.0 - SHADOW_EPSILON, receiver)
+            })
+            .collect();
+        Visibility::average(light, &per)
+    }
+
+    /// A directional light of angular radius `radius_deg`: the average over `samples` stratified
+    /// directions uniform in the cone of that half-angle about the direction to the light.
+    fn disc_visibility(
+        &self,
+        light: &Light,
+        receiver: &Receiver,
+        radius_deg: f64,
+        samples: u32,
+        rng: &mut Rng,
+    ) -> Visibility {
+        if radius_deg.is_nan() || radius_deg <= 0.0 || samples == 0 {
+            return self.point_visibility(light, receiver);
+        }
+        let p = receiver.position;
+        let (w, _) = light_direction(light, p, DVec3::Y);
+        let cone = Cone::new(w, radius_deg.min(90.0).to_radians().cos());
+        let scale = self.tracer.bounds().diagonal().max(p.length()).max(1e-30);
+        let colours = LightColours::of(light);
+        let per: Vec<Option<LightColours>> = multi_jitter(samples, rng.next_u64())
+            .into_iter()
+            .map(|s| {
+                let (dir, _, _) = cone.direction(s);
+                let ray = Ray { origin: p, dir, t_min: SHADOW_EPSILON * scale };
+                self.transmission(colours, &ray, f64::INFINITY, receiver)
             })
             .collect();
         Visibility::average(light, &per)
@@ -218,6 +244,29 @@ impl Occluders<'_> {
             Some(r) if r > 0.0 => self.sphere_visibility(light, receiver, r, samples, rng),
             _ => self.point_visibility(light, receiver),
         }
+    }
+}
+
+/// The directions within `acos(cos_max)` of the unit axis `w`, sampled uniformly in solid angle.
+struct Cone {
+    w: DVec3,
+    u: DVec3,
+    v: DVec3,
+    cos_max: f64,
+}
+
+impl Cone {
+    fn new(w: DVec3, cos_max: f64) -> Self {
+        let (u, v) = orthonormal_basis(w);
+        Self { w, u, v, cos_max }
+    }
+
+    /// The direction for the stratified sample `s` in [0, 1)², with its angle's cosine and sine.
+    fn direction(&self, s: glam::DVec2) -> (DVec3, f64, f64) {
+        let cos_t = 1.0 - s.x * (1.0 - self.cos_max);
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        let phi = std::f64::consts::TAU * s.y;
+        ((self.u * phi.cos() + self.v * phi.sin()) * sin_t + self.w * cos_t, cos_t, sin_t)
     }
 }
 
