@@ -63,7 +63,8 @@ fn a_softbox_casts_a_penumbra_as_wide_as_the_reference_s() {
 }
 
 // If this fails, an extreme PCSS light breaks the filter: a light whose radius exceeds its distance
-// to the caster (the penumbra covers the whole view) and layers of 16 texels must still give
+// to the caster (the penumbra covers the whole view), a light lying on the floor it lights (a
+// receiver at the light's position) and layers of 16 texels must still give
 // finite shadow fractions in [0, 1] with no validation message, and the huge light must still
 // shade the ground under the cube more than the ground far from it.
 #[test]
@@ -73,7 +74,12 @@ fn extreme_lights_and_layers_stay_finite() {
     huge.lights[0].shadow.radius = 6.0;
     let mut tiny = bench("softbox");
     tiny.shadows.resolution = 16;
-    for (name, scene) in [("radius 6", &huge), ("16² layers", &tiny)] {
+    // The light on the floor: receivers at (and around) the light's own position.
+    let mut on_floor = bench("softbox");
+    if let ashlight::scene::LightKind::Point { position } = &mut on_floor.lights[0].kind {
+        position.y = 0.0;
+    }
+    for (name, scene) in [("radius 6", &huge), ("16² layers", &tiny), ("light on the floor", &on_floor)] {
         let image = gpu_visibility(&gpu.device, scene, W, H, 0).expect("GPU visibility");
         gpu.assert_clean();
         assert!(

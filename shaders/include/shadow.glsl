@@ -404,8 +404,10 @@ const int PCSS_MAX_TAPS = 64;
 // Returns (uv, depth) in the face whose view is written to `view`.
 vec3 cube_tap(Light light, ShadowCoord sc, vec2 o, out uint view) {
     vec3 to = sc.world - light.position.xyz;
-    vec3 b1 = normalize(cross(to, abs(to.y) < 0.9 * length(to) ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
-    vec3 b2 = cross(normalize(to), b1);
+    // A receiver at the light itself has no direction from it: any axis will do (S20: no NaN).
+    vec3 axis = length(to) > 0.0 ? normalize(to) : vec3(0.0, -1.0, 0.0);
+    vec3 b1 = normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+    vec3 b2 = cross(axis, b1);
     vec3 w = sc.world + (o.x * b1 + o.y * b2) * sc.texel_world;
     vec3 dir = w - light.position.xyz;
     // Where the ray meets the receiver's plane; past it (a plane seen edge-on), the point beside
