@@ -129,14 +129,17 @@ void main() {
                 float st = 0.0;
                 vec3 through = vec3(0.0);
 #ifdef TRANSMITTANCE
-                // Transparent surfaces do not receive transparent shadows (so no object shadows
-                // itself); only opaque ones do. Where the opaque layer shadows fully, opaque wins
-                // (S10): the transparent layer cannot change the colour, so it takes no tap.
+                // A transparent surface reads its receiver layer, which composes only the
+                // casters before it from the light (so no object tints itself); one without a
+                // layer (the nearest, or past MAX_RECEIVERS) receives no transparent shadow.
+                // Where the opaque layer shadows fully, opaque wins (S10): the transparent layer
+                // cannot change the colour, so it takes no tap.
+                float t_layer = pc.diffuse.a < 1.0 ? receiver_layer(sv, pc.flags.y) : sv.transmittance_layer;
                 bool opaque_wins = (skip_on(SKIP_SHADOWED_TRANSPARENT) || facing_away) && s >= 1.0;
-                bool none = sv.transparent_layer < 0.0 || pc.diffuse.a < 1.0 || opaque_wins
+                bool none = sv.transparent_layer < 0.0 || t_layer < 0.0 || opaque_wins
                     || !sees_transparent(sv, sc, filter_reach(light, sv));
                 float layer = max(sv.transparent_layer, 0.0);
-                Taps tt = filter_taps(light, sv, sc, layer, sv.transmittance_layer, true, none);
+                Taps tt = filter_taps(light, sv, sc, layer, max(t_layer, 0.0), true, none);
                 st = none ? 0.0 : 1.0 - tt.lit;
                 vec4 ab = tt.ab / max(tt.weight, 1e-30);
                 through = terms_through(light, t, ab.a, ab.rgb, kd, ks);

@@ -33,8 +33,8 @@ const SPP: u32 = 4;
 /// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering; see
 /// docs/ACCURACY.md for each measured value and where its error comes from.
 const FLIP_THRESHOLDS: [(&str, f64); 9] = [
-    ("default", 0.018),         // measured 0.0140
-    ("coloured-shadow", 0.025), // measured 0.0194
+    ("default", 0.016),         // measured 0.0126 (0.0140 against the base-level texture reference)
+    ("coloured-shadow", 0.015), // measured 0.0113 (0.0197 before transparent receivers)
     ("cutout", 0.019),          // measured 0.0152
     ("grazing", 0.019),         // measured 0.0150
     ("horizon", 0.030),         // measured 0.0239

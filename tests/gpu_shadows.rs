@@ -5,7 +5,7 @@
 mod common;
 
 use ashlight::reference::visibility::Receiver;
-use ashlight::reference::{Options, Reference, primary_ray};
+use ashlight::reference::{Options, Ray, Reference, primary_ray};
 use ashlight::render::headless::Headless;
 use ashlight::render::shadow::ShadowPlan;
 use ashlight::scene::{LightKind, Object, Scene, ShadingModel, ShadowFilter, primitives};
@@ -553,6 +553,95 @@ fn coloured_shadows_match_s9() {
         assert!(bad <= allowed, "{name}: {bad} of {checked} pixels off by more than 2/255 (worst {worst}/255)");
         eprintln!("{name}: {bad} of {checked} pixels off by more than 2/255 ({tinted} in coloured shadow)");
     }
+}
+
+// If this fails, a transparent surface does not receive the transparent shadows of what lies
+// between it and the light (S9), or tints itself: a green pane under a red one, over a black
+// floor (so a pane pixel is the pane's own shading), must match the reference (which composes
+// every other transparent object along the shadow ray and ignores the receiver's own) within
+// 2/255 on the green pane away from the red shadow's edge, both inside that shadow and out. The
+// control shows the check can fail: the reference with the red pane casting nothing differs
+// by more than 2/255 on most of the pane's pixels inside the red shadow.
+#[test]
+fn transparent_receivers_take_the_tint_of_panes_before_them() {
+    let gpu = gpu();
+    let panes = [(Vec3::new(1.0, 0.0, 0.0), 0.4, 1.6), (Vec3::new(0.0, 1.0, 0.0), 0.5, 1.0)];
+    let mut scene = coloured_scene(&panes, ShadowFilter::Hard);
+    scene.materials[0] = ashlight::scene::Material {
+        specular: ashlight::scene::ColourSource::Constant(Vec3::ZERO),
+        ..material("black", Vec3::ZERO, 1.0)
+    };
+    let (red, green) = (1u32, 2u32);
+    // Both panes larger than coloured_scene's, and part of the green one outside the red one's shadow.
+    for k in [red, green] {
+        let o = &mut scene.objects[k as usize];
+        o.transform *= Mat4::from_scale(Vec3::splat(1.6));
+    }
+    scene.objects[red as usize].transform =
+        Mat4::from_translation(Vec3::new(0.45, 0.0, 0.0)) * scene.objects[red as usize].transform;
+    let image = gpu.render(&scene, W, H, 1);
+    let options = Options { width: W, height: H, spp: 1, shadows: true, ..Options::default() };
+    let reference = ashlight::reference::render(&scene, &options);
+    let mut untinted = scene.clone();
+    untinted.objects[red as usize].casts_shadows = false;
+    let control = ashlight::reference::render(&untinted, &options);
+    let r = Reference::new(&scene, options);
+    let light = match scene.lights[0].kind {
+        LightKind::Point { position } => position.as_dvec3(),
+        _ => unreachable!("coloured_scene has a point light"),
+    };
+    // Per pixel: None where the camera's first hit is not the green pane, else whether the
+    // shadow ray from that point to the light crosses the red pane.
+    let class: Vec<Option<bool>> = (0..H)
+        .flat_map(|y| (0..W).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
+            let hit = r.tracer.intersect(&ray, f64::INFINITY).filter(|h| h.object == green)?;
+            let p = ray.at(hit.t);
+            let to_light = Ray::new(p, light - p);
+            Some(r.tracer.intersect_filtered(&to_light, 1.0, |h| h.object == red).is_some())
+        })
+        .collect();
+    let (mut tinted, mut clear, mut bad, mut discriminated, mut worst) = (0, 0, 0, 0, 0.0f64);
+    for y in 2..H - 2 {
+        for x in 2..W - 2 {
+            let i = (y * W + x) as usize;
+            let Some(c) = class[i] else { continue };
+            let uniform = (-2i32..=2).all(|dy| {
+                (-2i32..=2).all(|dx| class[((y as i32 + dy) as u32 * W + (x as i32 + dx) as u32) as usize] == Some(c))
+            });
+            if !uniform {
+                continue;
+            }
+            let a = rgb(&image, x, y);
+            let srgb_diff = |e: DVec3| (0..3).map(|k| (to_srgb8(a[k]) - to_srgb8(e[k])).abs()).fold(0.0, f64::max);
+            let diff = srgb_diff(reference.pixels[i]);
+            worst = worst.max(diff);
+            bad += usize::from(diff > 2.0);
+            if c {
+                tinted += 1;
+                discriminated += usize::from(srgb_diff(control.pixels[i]) > 2.0);
+            } else {
+                clear += 1;
+            }
+        }
+    }
+    gpu.assert_clean();
+    eprintln!(
+        "green pane: {tinted} pixels under the red pane, {clear} not; {bad} off by more than 2/255 (worst {worst}/255); control differs on {discriminated}"
+    );
+    assert!(tinted > 60 && clear > 60, "both parts of the green pane must be in view ({tinted}, {clear})");
+    assert!(
+        discriminated * 10 >= tinted * 9,
+        "control: the red tint must show on the pane ({discriminated} of {tinted})"
+    );
+    // As coloured_shadows_match_s9 with two panes: rasteriser and ray-cast ties along a
+    // triangle edge, at most 1 in 500.
+    assert!(
+        bad <= (tinted + clear) / 500,
+        "{bad} of {} pane pixels off by more than 2/255 (worst {worst}/255)",
+        tinted + clear
+    );
 }
 
 // If this fails, S10's three-region mix is wrong: where an opaque shadow's penumbra crosses a

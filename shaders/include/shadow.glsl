@@ -294,6 +294,16 @@ float filter_reach(Light light, ShadowView sv) {
     return min(light.filter_size, MAX_FILTER_RADIUS) + 1.0;
 }
 
+// The transmittance layer transparent object `object` reads in view sv (its receiver layer), -1
+// where it has none. Selects, no branch: four compares.
+float receiver_layer(ShadowView sv, uint object) {
+    float layer = -1.0;
+    for (int j = 0; j < 4; ++j) {
+        layer = sv.receiver_objects[j] == object ? sv.receiver_layers[j] : layer;
+    }
+    return layer;
+}
+
 // Whether a filter reaching `reach` texels from sc can see a transparent caster of this view:
 // its footprint overlaps the box around them (ShadowView.transparent_rect, from the CPU) and the
 // receiver is not nearer the light than every one of them. Plain arithmetic, no texture read:

@@ -18,4 +18,6 @@ struct ShadowView {
     float transparent_depth;    // the nearest depth a transparent caster reaches (reversed Z)
     vec4 transparent_rect;      // the box around the transparent casters in uv: min xy, max xy
     vec4 cascade;               // a directional cascade: x its band's start, y its end (view depths); else FLT_MAX
+    uvec4 receiver_objects;     // transparent receivers: object indices, 0xffffffff none
+    vec4 receiver_layers;       // the transmittance layer composing what lies before each, -1 none
 };

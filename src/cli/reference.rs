@@ -34,6 +34,11 @@ pub(super) struct ReferenceArgs {
     /// directly) in blue.
     #[arg(long, value_name = "LIGHT")]
     visibility: Option<usize>,
+    /// Read textures at their base level at each sample instead of averaging them over the
+    /// sample's share of the pixel (the reference before it filtered textures; aliases where a
+    /// texture is minified).
+    #[arg(long)]
+    unfiltered_textures: bool,
 }
 
 pub(super) fn run(args: &ReferenceArgs) -> anyhow::Result<()> {
@@ -65,6 +70,7 @@ pub(super) fn run(args: &ReferenceArgs) -> anyhow::Result<()> {
         light_samples,
         shadows: true,
         progress: true,
+        filter_textures: !args.unfiltered_textures,
         ..Default::default()
     };
     let start = std::time::Instant::now();

@@ -9,7 +9,9 @@
 //! Per sample: the nearest opaque hit is shaded (or the background taken); every transparent
 //! crossing in front of it is then composited far to near, c = α·shade + (1 − α)·c, which is
 //! what the GPU's back-faces-then-front-faces blending gives for convex transparent objects.
-//! A pixel is the box-filtered mean of its samples.
+//! A pixel is the box-filtered mean of its samples, and each sample's texture colours are
+//! averaged over its share of the pixel (`Footprint`, ray differentials), as a camera's pixel
+//! integrates them; cut-out masks, being geometry, are read at level 0.
 
 pub mod camera_rays;
 pub mod shading;
@@ -21,7 +23,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 pub use camera_rays::{primary_ray, sample_offsets};
-pub use shading::{LightColours, SurfacePoint, Visibility, light_terms, shade_light, surface_colour, transmit};
+pub use shading::{
+    LightColours, SurfacePoint, Visibility, light_terms, shade_light, surface_colour, surface_colour_over, transmit,
+};
 pub use tracer::{Hit, Ray, SurfaceGeom, Tracer};
 pub use visibility::{ObjectFlags, Occluders, Receiver};
 
@@ -46,6 +50,11 @@ pub struct Options {
     /// normals describe (`SurfaceGeom::shadow_origin`), so tessellated curved objects do not
     /// self-shadow facet by facet at their terminators. Flat geometry is unaffected.
     pub smooth_terminator: bool,
+    /// Average each camera sample's texture colours over its share of the pixel (a square of
+    /// 1/√spp pixel around it, by ray differentials: `Footprint`), as a camera's pixel
+    /// integrates them; off, textures are read at level 0 at the sample, which aliases where
+    /// they are minified (the GPU's mipmaps do not).
+    pub filter_textures: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
     /// Seed of the area-light sampling (the pixel sample pattern has its own fixed seed).
@@ -62,10 +71,22 @@ impl Default for Options {
             light_radius: Vec::new(),
             light_samples: 64,
             smooth_terminator: true,
+            filter_textures: true,
             progress: false,
             seed: 0,
         }
     }
+}
+
+/// A camera sample's footprint, by ray differentials: the rays from `origin` through the middles
+/// of the left and right (`x`) and top and bottom (`y`) edges of the sample's share of its pixel.
+/// Each surface a ray meets maps them onto its triangle's plane for the uv parallelogram its
+/// textures are averaged over (`Tracer::uv_on_plane`, `TextureImage::sample_footprint`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footprint {
+    pub origin: DVec3,
+    pub x: [DVec3; 2],
+    pub y: [DVec3; 2],
 }
 
 /// A reference image: linear RGB per pixel, rows top to bottom.
@@ -160,14 +181,29 @@ impl<'a> Reference<'a> {
 
     /// The S1 surface description at a hit seen along `ray_dir`.
     pub fn surface_point(&self, hit: &Hit, ray_dir: DVec3) -> (SurfacePoint, SurfaceGeom) {
+        self.surface_point_over(hit, ray_dir, None)
+    }
+
+    /// `surface_point`, its textures averaged over `footprint` where one is given.
+    pub fn surface_point_over(
+        &self,
+        hit: &Hit,
+        ray_dir: DVec3,
+        footprint: Option<&Footprint>,
+    ) -> (SurfacePoint, SurfaceGeom) {
         let geom = self.tracer.surface(self.scene, hit, ray_dir);
         let m = self.material(hit.object);
+        let textured = |c: &ColourSource| matches!(c, ColourSource::Texture(_));
+        let uv_box = footprint.filter(|_| textured(&m.diffuse) || textured(&m.specular)).and_then(|f| {
+            let uv = |dir: DVec3| self.tracer.uv_on_plane(self.scene, hit, f.origin, dir);
+            Some((uv(f.x[1])? - uv(f.x[0])?, uv(f.y[1])? - uv(f.y[0])?))
+        });
         let sp = SurfacePoint {
             position: geom.position,
             normal: geom.shading_normal,
             view: (-ray_dir).normalize_or(geom.shading_normal),
-            diffuse: surface_colour(self.scene, &m.diffuse, geom.uv),
-            specular: surface_colour(self.scene, &m.specular, geom.uv),
+            diffuse: surface_colour_over(self.scene, &m.diffuse, geom.uv, uv_box),
+            specular: surface_colour_over(self.scene, &m.specular, geom.uv, uv_box),
             shininess: f64::from(m.shininess),
             model: self.scene.model_of(m),
         };
@@ -192,7 +228,18 @@ impl<'a> Reference<'a> {
     /// Sum over lights of S1 with shadows at `hit`. `rng_key` decorrelates area-light samples
     /// between pixels, samples and layers.
     pub fn shade(&self, hit: &Hit, ray_dir: DVec3, rng_key: (u64, u64, u64)) -> DVec3 {
-        let (sp, geom) = self.surface_point(hit, ray_dir);
+        self.shade_over(hit, ray_dir, None, rng_key)
+    }
+
+    /// `shade`, textures averaged over `footprint` where one is given.
+    pub fn shade_over(
+        &self,
+        hit: &Hit,
+        ray_dir: DVec3,
+        footprint: Option<&Footprint>,
+        rng_key: (u64, u64, u64),
+    ) -> DVec3 {
+        let (sp, geom) = self.surface_point_over(hit, ray_dir, footprint);
         let receiver = self.receiver_of(hit, &geom);
         let occ = self.occluders();
         let reduce = f64::from(self.scene.shadows.reduce);
@@ -226,10 +273,15 @@ impl<'a> Reference<'a> {
     /// Trace one camera ray: opaque base, then transparent layers composited far to near.
     /// `key` = (pixel index, sample index) seeds area-light sampling.
     pub fn trace(&self, ray: &Ray, key: (u64, u64)) -> SampleResult {
+        self.trace_over(ray, None, key)
+    }
+
+    /// `trace`, every surface's textures averaged over `footprint` where one is given.
+    pub fn trace_over(&self, ray: &Ray, footprint: Option<&Footprint>, key: (u64, u64)) -> SampleResult {
         let opaque = self.tracer.intersect_filtered(ray, f64::INFINITY, |h| self.is_opaque_surface(h));
         let t_opaque = opaque.map_or(f64::INFINITY, |h| h.t);
         let mut colour = match &opaque {
-            Some(h) => self.shade(h, ray.dir, (key.0, key.1, 0)),
+            Some(h) => self.shade_over(h, ray.dir, footprint, (key.0, key.1, 0)),
             None => self.scene.background.as_dvec3(),
         };
         let layers = self.tracer.all_hits_filtered(ray, t_opaque, |h| {
@@ -238,7 +290,7 @@ impl<'a> Reference<'a> {
         });
         for (i, h) in layers.iter().enumerate().rev() {
             let a = self.flag(h.object).alpha;
-            let c = self.shade(h, ray.dir, (key.0, key.1, i as u64 + 1));
+            let c = self.shade_over(h, ray.dir, footprint, (key.0, key.1, i as u64 + 1));
             colour = a * c + (1.0 - a) * colour;
         }
         // FNV-1a over the objects crossed, in order.
@@ -286,6 +338,8 @@ impl<'a> Reference<'a> {
             return RefImage { width: w, height: h, pixels: Vec::new(), pure: Vec::new(), hit_object: Vec::new() };
         }
         let offsets = sample_offsets(self.options.spp);
+        // A sample's share of its pixel: a square of 1/√n pixel (n samples tile the pixel).
+        let share = 1.0 / (offsets.len().max(1) as f64).sqrt();
         let inv = camera_rays::inverse_view_projection(&self.scene.camera, w, h);
         let eye = self.scene.camera.position.as_dvec3();
         let bar = if self.options.progress {
@@ -309,7 +363,18 @@ impl<'a> Reference<'a> {
                         for (s, o) in offsets.iter().enumerate() {
                             let pos = glam::DVec2::new(f64::from(i) + o.x, f64::from(j) + o.y);
                             let ray = camera_rays::primary_ray_with(&inv, eye, w, h, pos);
-                            let r = self.trace(&ray, (pixel_index, s as u64));
+                            let footprint = self.options.filter_textures.then(|| {
+                                let dir = |dx: f64, dy: f64| {
+                                    camera_rays::primary_ray_with(&inv, eye, w, h, pos + glam::DVec2::new(dx, dy)).dir
+                                };
+                                let half = 0.5 * share;
+                                Footprint {
+                                    origin: eye,
+                                    x: [dir(-half, 0.0), dir(half, 0.0)],
+                                    y: [dir(0.0, -half), dir(0.0, half)],
+                                }
+                            });
+                            let r = self.trace_over(&ray, footprint.as_ref(), (pixel_index, s as u64));
                             sum += r.colour;
                             match &first {
                                 None => first = Some(r),

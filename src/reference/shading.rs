@@ -16,9 +16,23 @@ const MIN_ATTENUATION_DENOMINATOR: f64 = 1e-12;
 /// A surface colour at texture coordinate `uv`: the constant, or the texture's bilinear sample
 /// (linear RGB). A texture index past the end gives black rather than a panic.
 pub fn surface_colour(scene: &Scene, source: &ColourSource, uv: DVec2) -> DVec3 {
+    surface_colour_over(scene, source, uv, None)
+}
+
+/// `surface_colour`, a texture's averaged over the footprint (`du`, `dv`: the parallelogram's
+/// edges in texture coordinates, `TextureImage::sample_footprint`) where one is given.
+pub fn surface_colour_over(
+    scene: &Scene,
+    source: &ColourSource,
+    uv: DVec2,
+    footprint: Option<(DVec2, DVec2)>,
+) -> DVec3 {
     match source {
         ColourSource::Constant(c) => c.as_dvec3(),
-        ColourSource::Texture(i) => scene.textures.get(*i).map_or(DVec3::ZERO, |t| t.sample_linear(uv)),
+        ColourSource::Texture(i) => scene.textures.get(*i).map_or(DVec3::ZERO, |t| match footprint {
+            Some((du, dv)) => t.sample_footprint(uv, du, dv),
+            None => t.sample_linear(uv),
+        }),
     }
 }
 

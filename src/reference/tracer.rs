@@ -420,6 +420,33 @@ impl Tracer {
         .unwrap_or(DVec2::ZERO)
     }
 
+    /// The texture coordinate where the ray from `origin` along `dir` meets the plane of `hit`'s
+    /// triangle, interpolated as on the triangle (extended past its edges, as a GPU's derivatives
+    /// are): a ray differential's uv. `None` where the ray runs parallel to the plane or meets it
+    /// behind the origin, or the triangle is degenerate.
+    pub fn uv_on_plane(&self, scene: &Scene, hit: &Hit, origin: DVec3, dir: DVec3) -> Option<DVec2> {
+        let tri = &self.triangles[hit.triangle as usize];
+        let n = tri.e1.cross(tri.e2);
+        let denom = n.dot(dir);
+        let t = n.dot(tri.p0 - origin) / denom;
+        if !(t.is_finite() && t > 0.0) {
+            return None;
+        }
+        // Barycentrics of the point from the 2×2 normal equations of e1, e2.
+        let d = origin + dir * t - tri.p0;
+        let (a, b, c) = (tri.e1.dot(tri.e1), tri.e1.dot(tri.e2), tri.e2.dot(tri.e2));
+        let det = a * c - b * b;
+        let (d1, d2) = (d.dot(tri.e1), d.dot(tri.e2));
+        let (b1, b2) = ((c * d1 - b * d2) / det, (a * d2 - b * d1) / det);
+        if !(b1.is_finite() && b2.is_finite()) {
+            return None;
+        }
+        let mesh = self.objects.get(tri.object as usize).and_then(|i| scene.meshes.get(i.mesh))?;
+        let [i0, i1, i2] = tri.vertices.map(|i| i as usize);
+        let (u0, u1, u2) = (mesh.uvs.get(i0)?.as_dvec2(), mesh.uvs.get(i1)?.as_dvec2(), mesh.uvs.get(i2)?.as_dvec2());
+        Some(u0 * (1.0 - b1 - b2) + u1 * b1 + u2 * b2)
+    }
+
     /// Position, normals and uv at `hit` seen along `ray_dir` (from the viewer towards the
     /// surface). `scene` must be the one this tracer was built from.
     pub fn surface(&self, scene: &Scene, hit: &Hit, ray_dir: DVec3) -> SurfaceGeom {
@@ -623,6 +650,17 @@ pub(crate) mod tests {
         assert!((s.shadow_origin - s.position).dot(s.geometric_normal) >= 0.0);
         // uv at x = 3/4 of the way, z = 0.75 of the way: u = 0.875, v = 0.75.
         assert!((s.uv - DVec2::new(0.875, 0.75)).length() < 1e-7, "{:?}", s.uv);
+        // A ray differential meets the triangle's plane past the quad's edge: the uv mapping
+        // extends linearly (u = (x / 4 + 1) / 2, v = (z + 1) / 2), as a GPU's derivatives do.
+        let off = tracer.uv_on_plane(&scene, &hit, ray.origin, DVec3::new(6.0, 2.0, 0.5) - ray.origin);
+        assert!(off.is_some_and(|uv| (uv - DVec2::new(1.25, 0.75)).length() < 1e-9), "{off:?}");
+        assert_eq!(
+            tracer.uv_on_plane(&scene, &hit, ray.origin, ray.dir).map(|uv| (uv - s.uv).length() < 1e-9),
+            Some(true)
+        );
+        // Parallel to the plane, or away from it: no uv.
+        assert_eq!(tracer.uv_on_plane(&scene, &hit, ray.origin, DVec3::X), None);
+        assert_eq!(tracer.uv_on_plane(&scene, &hit, ray.origin, DVec3::Y), None);
         // Seen from below, the face is a back face and the shading normal flips.
         let up = Ray::new(DVec3::new(3.0, -5.0, 0.5), DVec3::Y);
         let h = tracer.intersect(&up, f64::INFINITY).expect("two-sided");

@@ -119,6 +119,10 @@ pub struct GpuShadowView {
     /// A directional light's cascade (`cascades.rs`): the view depths where its hand-over band
     /// starts and where it ends; `f32::MAX` for views that are not cascades.
     pub cascade: [f32; 4],
+    /// Transparent receivers (`ShadowLayer::receivers`): object indices, `u32::MAX` for none.
+    pub receiver_objects: [u32; 4],
+    /// The transmittance layer of each receiver, -1: none.
+    pub receiver_layers: [f32; 4],
 }
 
 /// `ShadowPush` (push constants of the shadow and transmittance passes).
@@ -432,6 +436,8 @@ mod tests {
                     ("transparent_depth", offset_of!(GpuShadowView, transparent_depth)),
                     ("transparent_rect", offset_of!(GpuShadowView, transparent_rect)),
                     ("cascade", offset_of!(GpuShadowView, cascade)),
+                    ("receiver_objects", offset_of!(GpuShadowView, receiver_objects)),
+                    ("receiver_layers", offset_of!(GpuShadowView, receiver_layers)),
                 ],
             ),
             ("ShadowPush", vec![("colour", offset_of!(ShadowPush, colour))]),
@@ -468,7 +474,7 @@ mod tests {
         assert_eq!(size_of::<PushConstants>(), 48);
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
-        assert_eq!(size_of::<GpuShadowView>(), 144);
+        assert_eq!(size_of::<GpuShadowView>(), 176);
         assert_eq!(size_of::<FrameUniforms>(), 136);
         assert_eq!(size_of::<GpuCluster>(), 32);
     }

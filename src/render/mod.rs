@@ -54,13 +54,20 @@ pub struct Features {
     pub shadows: bool,
     /// Some shadow view sees a transparent caster.
     pub transmittance: bool,
+    /// Some shadow view sees a transparent caster behind another: transparent surfaces then
+    /// read the transmittance too (their receiver layers).
+    pub receivers: bool,
 }
 
 impl Features {
     /// The features a scene's shadow plan needs: shadows where some light has a layer, and
     /// transmittance where some layer sees a transparent caster.
     pub fn of(plan: &shadow::ShadowPlan) -> Self {
-        Self { shadows: !plan.is_empty(), transmittance: !plan.is_empty() && plan.transparent_layers > 0 }
+        Self {
+            shadows: !plan.is_empty(),
+            transmittance: !plan.is_empty() && plan.transparent_layers > 0,
+            receivers: !plan.is_empty() && plan.receiver_layers > 0,
+        }
     }
 
     /// The fragment shader variants the opaque pass uses: (untextured, textured).
@@ -72,7 +79,8 @@ impl Features {
 impl std::fmt::Display for Features {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let (plain, textured) = self.opaque_variants();
-        write!(f, "shader variants:     {plain}, {textured} (opaque); transparent without transmittance")
+        let transparent = if self.receivers { "with" } else { "without" };
+        write!(f, "shader variants:     {plain}, {textured} (opaque); transparent {transparent} transmittance")
     }
 }
 
@@ -103,7 +111,8 @@ pub struct Shaders {
     /// Opaque surfaces: every feature the scene uses.
     pub lit_frag: ShaderModule,
     pub lit_textured_frag: ShaderModule,
-    /// Transparent surfaces: shadows, but never transmittance (no object tints itself).
+    /// Transparent surfaces: shadows, and transmittance where a view has transparent receivers
+    /// (each reads the layer that stops before it, so no object tints itself).
     pub transparent_frag: ShaderModule,
     pub transparent_textured_frag: ShaderModule,
     /// Cut-out materials, opaque and transparent: only where the scene draws one (S21).
@@ -120,8 +129,8 @@ impl Shaders {
             lit_vert: ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))?,
             lit_frag: load(lit_variant(false, features.shadows, features.transmittance))?,
             lit_textured_frag: load(lit_variant(true, features.shadows, features.transmittance))?,
-            transparent_frag: load(lit_variant(false, features.shadows, false))?,
-            transparent_textured_frag: load(lit_variant(true, features.shadows, false))?,
+            transparent_frag: load(lit_variant(false, features.shadows, features.receivers))?,
+            transparent_textured_frag: load(lit_variant(true, features.shadows, features.receivers))?,
             lit_cutout_frag: cutout(features.transmittance)?,
             transparent_cutout_frag: cutout(false)?,
             marker_frag: ShaderModule::new(device, "marker.frag", spirv!("marker.frag"))?,
@@ -181,6 +190,8 @@ impl DrawContext<'_> {
             if self.scene_gpu.closed.get(b.object).copied().unwrap_or(false) && push.diffuse[3] >= 1.0 {
                 push.flags[0] |= MATERIAL_CLOSED;
             }
+            // The batch's first object: a transparent draw (one object) finds its receiver layer by it.
+            push.flags[1] = b.object as u32;
             self.push(&push);
             self.scene_gpu.meshes[o.mesh].draw_instanced(&self.rec, b.count, b.first);
         }

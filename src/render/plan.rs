@@ -310,7 +310,8 @@ mod tests {
         assert!(front_to_back(&scene, &plan.opaque));
         assert!(plan.textured);
         let shadows = shadow::plan(&scene);
-        assert_eq!(Features::of(&shadows), Features { shadows: true, transmittance: true });
+        // One pane: nothing transparent lies behind another, so no receiver layers.
+        assert_eq!(Features::of(&shadows), Features { shadows: true, transmittance: true, receivers: false });
         assert_eq!(Features::of(&shadows).opaque_variants().1, "lit_textured_shadow_transmit.frag");
     }
 
@@ -333,6 +334,14 @@ mod tests {
         assert_eq!(plan.transparent.len(), 2, "two panes in a row");
         let layers = shadow::plan(&coloured);
         assert!(layers.transparent_layers > 0, "the panes tint the light: transmittance layers");
+        // The cyan pane lies behind the yellow one from the spot: it receives the yellow's tint
+        // through a layer that composes the yellow pane alone.
+        let cyan = coloured.objects.iter().position(|o| o.name == "cyan pane").expect("cyan pane");
+        let yellow = coloured.objects.iter().position(|o| o.name == "yellow pane").expect("yellow pane");
+        let spot = layers.layers.iter().find(|l| l.view.light == 0).expect("the spot's layer");
+        assert_eq!(spot.receivers.iter().map(|r| r.0).collect::<Vec<_>>(), vec![cyan]);
+        assert!(!spot.receivers.iter().any(|r| r.0 == yellow), "the nearest pane receives nothing transparent");
+        assert!(Features::of(&layers).receivers);
         assert_eq!(Features::of(&layers).opaque_variants().0, "lit_shadow_transmit.frag");
 
         let large = bench("large-scale.toml");

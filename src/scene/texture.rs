@@ -217,18 +217,61 @@ impl TextureImage {
     /// v = 0 is the first (top) row of the image, as in Vulkan. Each texel is decoded from sRGB
     /// before interpolation, as an `_SRGB` format sampler does. Non-finite coordinates sample at 0.
     pub fn sample_linear(&self, uv: DVec2) -> DVec3 {
-        let (w, h) = (self.width as usize, self.height as usize);
-        let Some(level0) = self.levels.first() else {
+        self.sample_level(uv, 0)
+    }
+}
+
+/// Sub-samples of a footprint filter at most along its shorter and its longer edge: past these
+/// the sub-samples read a coarser level instead of more texels. The longer edge takes more, so
+/// a footprint stretched along one axis (a surface seen at a grazing angle) is not blurred
+/// across the other, as a GPU's anisotropic filtering keeps it.
+const FOOTPRINT_SAMPLES: (f64, f64) = (8.0, 32.0);
+
+/// Filtering over a footprint, for the CPU reference's camera samples.
+impl TextureImage {
+    /// The mean of the texture (linear RGB) over the parallelogram centred at `uv` with edge
+    /// vectors `du` and `dv` (texture coordinates): what a camera pixel integrates, the box
+    /// filter that a GPU's trilinear and anisotropic filtering approximate. Bilinear
+    /// sub-samples on a regular grid over it, one per texel of each edge up to
+    /// `FOOTPRINT_SAMPLES`; where their spacing is then wider than a texel, each reads the mip
+    /// levels of that spacing (linear between the two nearest), so no texel is skipped. A
+    /// footprint under a texel is one bilinear sample of level 0.
+    pub fn sample_footprint(&self, uv: DVec2, du: DVec2, dv: DVec2) -> DVec3 {
+        let size = DVec2::new(f64::from(self.width), f64::from(self.height));
+        let (lu, lv) = ((du * size).length(), (dv * size).length());
+        if !(lu.is_finite() && lv.is_finite()) || lu.max(lv) <= 1.0 {
+            return self.sample_linear(uv);
+        }
+        let (short, long) = FOOTPRINT_SAMPLES;
+        let cap = |l: f64, other: f64| l.ceil().clamp(1.0, if l >= other { long } else { short });
+        let (nu, nv) = (cap(lu, lv), cap(lv, lu));
+        let spacing = (lu / nu).max(lv / nv);
+        let last = self.levels.len().saturating_sub(1) as f64;
+        let level = spacing.log2().clamp(0.0, last);
+        let (l0, frac) = (level.floor(), level - level.floor());
+        let mut sum = DVec3::ZERO;
+        for j in 0..nv as usize {
+            for i in 0..nu as usize {
+                let p = uv + du * ((i as f64 + 0.5) / nu - 0.5) + dv * ((j as f64 + 0.5) / nv - 0.5);
+                let a = self.sample_level(p, l0 as usize);
+                sum += if frac > 0.0 { a.lerp(self.sample_level(p, l0 as usize + 1), frac) } else { a };
+            }
+        }
+        sum / (nu * nv)
+    }
+
+    /// Bilinear sample of mip level `level` (as `sample_linear` of level 0); black past the chain.
+    fn sample_level(&self, uv: DVec2, level: usize) -> DVec3 {
+        let (w, h) = mip_size(self.width, self.height, level as u32);
+        let (w, h) = (w as usize, h as usize);
+        let Some(texels) = self.levels.get(level).filter(|l| w > 0 && h > 0 && l.len() >= w * h * 4) else {
             return DVec3::ZERO;
         };
-        if w == 0 || h == 0 || level0.len() < w * h * 4 {
-            return DVec3::ZERO;
-        }
         let (x0, x1, fx) = wrap_axis(uv.x, w);
         let (y0, y1, fy) = wrap_axis(uv.y, h);
         let lut = srgb_byte_table();
         let texel = |x: usize, y: usize| {
-            let t = &level0[(y * w + x) * 4..][..3];
+            let t = &texels[(y * w + x) * 4..][..3];
             DVec3::new(
                 f64::from(lut[usize::from(t[0])]),
                 f64::from(lut[usize::from(t[1])]),
@@ -296,6 +339,46 @@ fn wrap_axis(t: f64, size: usize) -> (usize, usize, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A `side`² texture whose texel (x, y) is white where `white(x, y)`, else black.
+    fn pattern(side: u32, white: impl Fn(u32, u32) -> bool) -> TextureImage {
+        let rgba: Vec<u8> = (0..side * side)
+            .flat_map(|i| {
+                let v = if white(i % side, i / side) { 255 } else { 0 };
+                [v, v, v, 255]
+            })
+            .collect();
+        TextureImage { name: "pattern".into(), width: side, height: side, levels: mip_chain(rgba, side, side) }
+    }
+
+    // If this fails, the reference's texture filter does not integrate the footprint: a checker
+    // of one-texel squares seen over 16 × 16 texels must average to linear 0.5 (a base-level
+    // sample reads 0 or 1), stripes along u over a footprint long in u and short in v average to
+    // 0.5 while stripes along v keep their value (no blur across the short axis), and a footprint
+    // under a texel is the bilinear sample itself.
+    #[test]
+    fn footprint_filter_averages_what_the_footprint_covers() {
+        let side = 64u32;
+        let texel = 1.0 / f64::from(side);
+        let centre = DVec2::splat(20.5 * texel);
+        let checker = pattern(side, |x, y| (x + y) % 2 == 0);
+        let base = checker.sample_linear(centre);
+        assert!(base.x == 0.0 || base.x == 1.0, "{base}");
+        for k in [2.0, 5.0, 16.0, 40.0] {
+            let m = checker.sample_footprint(centre, DVec2::new(k * texel, 0.0), DVec2::new(0.0, k * texel));
+            assert!((m.x - 0.5).abs() < 0.06, "{k} texels: {m}");
+        }
+        let across_u = pattern(side, |x, _| x % 2 == 0);
+        let along_u = pattern(side, |_, y| y % 2 == 0);
+        let (du, dv) = (DVec2::new(24.0 * texel, 0.0), DVec2::new(0.0, 0.5 * texel));
+        let m = across_u.sample_footprint(centre, du, dv);
+        assert!((m.x - 0.5).abs() < 0.06, "stripes across the long axis: {m}");
+        let m = along_u.sample_footprint(centre, du, dv);
+        assert!((m.x - along_u.sample_linear(centre).x).abs() < 0.15, "stripes along the long axis: {m}");
+        let small = checker.sample_footprint(centre, DVec2::new(0.5 * texel, 0.0), DVec2::new(0.0, 0.5 * texel));
+        assert_eq!(small, base);
+        assert_eq!(checker.sample_footprint(centre, DVec2::splat(f64::NAN), DVec2::ZERO), base);
+    }
 
     fn png_bytes(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
         use image::ImageEncoder;

@@ -5,10 +5,10 @@
 //! (the transmittance blend composes in drawing order).
 
 use super::cutout::is_cutout_caster;
-use super::layers::{is_opaque_caster, is_transparent_caster};
+use super::layers::{is_opaque_caster, light_distance, light_order};
 use super::{Shadows, kind_group};
 use crate::render::instances::{Batch, FrameInstances};
-use crate::scene::{LightKind, Scene};
+use crate::scene::Scene;
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ShadowDraws {
@@ -18,10 +18,19 @@ pub struct ShadowDraws {
     /// Opaque layers rendered one pass each, grouped by light kind (`KIND_GROUPS`): (layer,
     /// batches).
     pub layers: [Vec<(usize, Vec<Batch>)>; 3],
-    /// Views whose transparent layers render: (view, casters nearest the light first).
-    pub transparent: Vec<(usize, Vec<Batch>)>,
+    /// Views whose transparent layers render.
+    pub transparent: Vec<TransparentDraws>,
     /// Every depth layer rendered, ascending (for the min/max hierarchy and the count).
     pub rendered: Vec<u32>,
+}
+
+/// One view's transparent layers: its casters, nearest the light first, and per transparent
+/// receiver (`ShadowLayer::receivers`) its transmittance layer and the casters before it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TransparentDraws {
+    pub view: usize,
+    pub casters: Vec<Batch>,
+    pub receivers: Vec<(u32, Vec<Batch>)>,
 }
 
 impl Shadows {
@@ -75,20 +84,21 @@ impl Shadows {
             let layer = &self.plan.layers[vi];
             let Some(t) = layer.transparent.filter(|_| self.has_transmittance()) else { continue };
             let v = &layer.view;
-            let mut casters: Vec<(f32, usize)> = (0..scene.objects.len())
-                .filter(|&i| is_transparent_caster(scene, i) && self.sees(v, i))
-                .map(|i| {
-                    let centre = self.bounds[i].centre();
-                    let distance = match scene.lights[v.light].kind {
-                        LightKind::Directional { direction } => centre.dot(direction),
-                        _ => centre.distance(v.origin),
-                    };
-                    (distance, i)
+            let casters = light_order(scene, &self.bounds, v);
+            let ordered: Vec<(usize, u32)> = casters.iter().map(|&(_, i)| (i, vi as u32)).collect();
+            let batches = frame.each(&ordered);
+            // A receiver's layer: the casters before it in the same order (this frame's, which a
+            // fitted view may have narrowed; one it no longer sees covers none of its texels).
+            let receivers = layer
+                .receivers
+                .iter()
+                .map(|&(r, t)| {
+                    let key = (light_distance(scene, &self.bounds, v, r), r);
+                    let before = casters.iter().take_while(|&&(d, i)| (d, i) < key).count();
+                    (t, batches[..before].to_vec())
                 })
                 .collect();
-            casters.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let ordered: Vec<(usize, u32)> = casters.iter().map(|&(_, i)| (i, vi as u32)).collect();
-            draws.transparent.push((vi, frame.each(&ordered)));
+            draws.transparent.push(TransparentDraws { view: vi, casters: batches, receivers });
             draws.rendered.push((n + t as usize) as u32);
         }
         draws.rendered.sort_unstable();

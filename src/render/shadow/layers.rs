@@ -26,11 +26,21 @@ pub struct ShadowLayer {
     pub size: u32,
     /// Index among transparent layers, for views that see a transparent caster.
     pub transparent: Option<u32>,
+    /// Transparent receivers (`MAX_RECEIVERS` at most): the transparent casters this view sees
+    /// after the nearest (in `light_order`), each with the transmittance layer that composes only
+    /// the casters before it, so a transparent surface is tinted by those and not by itself.
+    pub receivers: Vec<(usize, u32)>,
     /// Largest depth bias (depth units, ≥ 0) the rasteriser may add to this layer's casters: the
     /// slope-scaled bias of a surface at `BIAS_CLAMP_DEGREES` to the light at the nearest caster
     /// distance (see `bias_clamp`). Applied where the device has `depthBiasClamp`.
     pub bias_clamp: f32,
 }
+
+/// Transparent receivers per view: the casters after the nearest that get a transmittance layer of
+/// their own. A fifth or later transparent caster in one view receives no transparent shadow
+/// (as every transparent surface did before receivers); each receiver costs one RGBA16F layer
+/// and a draw of each caster before it.
+pub const MAX_RECEIVERS: usize = 4;
 
 /// The slope-scaled bias stops growing at this angle between a caster's surface and the light's
 /// view direction. The slope term is slope × tan θ texels of depth, unbounded as a face turns
@@ -84,6 +94,9 @@ pub struct ShadowPlan {
     pub layers: Vec<ShadowLayer>,
     pub light_info: Vec<LightShadowInfo>,
     pub transparent_layers: u32,
+    /// Transmittance layers of transparent receivers (`ShadowLayer::receivers`), after the
+    /// `transparent_layers` in the transmittance array.
+    pub receiver_layers: u32,
     /// What the shadow budget decided (`budget.rs`).
     pub budget: super::budget::BudgetDecision,
 }
@@ -109,7 +122,7 @@ impl ShadowPlan {
     pub fn bytes_at(&self, resolution: u32) -> u64 {
         let texels = u64::from(resolution) * u64::from(resolution);
         texels * 4 * u64::from(self.depth_layers())
-            + texels * 8 * u64::from(self.transparent_layers)
+            + texels * 8 * u64::from(self.transparent_layers + self.receiver_layers)
             + super::hierarchy::bytes(resolution, self.layers.len() as u32)
     }
 
@@ -157,10 +170,11 @@ impl std::fmt::Display for ShadowPlan {
         }
         writeln!(
             f,
-            "shadow layers:       {} opaque + {} transparent depth, {} transmittance, {}² texels",
+            "shadow layers:       {} opaque + {} transparent depth, {} transmittance ({} for transparent receivers), {}² texels",
             self.layers.len(),
             self.transparent_layers,
-            self.transparent_layers,
+            self.transparent_layers + self.receiver_layers,
+            self.receiver_layers,
             self.resolution
         )?;
         if let Some(budget) = self.budget.budget {
@@ -183,13 +197,19 @@ impl std::fmt::Display for ShadowPlan {
             };
             writeln!(
                 f,
-                "  layer {i:3}: light {} face {} {kind}, near {:.4} far {:.3}, {}², transparent {}",
+                "  layer {i:3}: light {} face {} {kind}, near {:.4} far {:.3}, {}², transparent {}{}",
                 l.view.light,
                 l.view.face,
                 l.view.near,
                 l.view.far,
                 l.size,
-                l.transparent.map_or("-".to_string(), |t| t.to_string())
+                l.transparent.map_or("-".to_string(), |t| t.to_string()),
+                if l.receivers.is_empty() {
+                    String::new()
+                } else {
+                    let r: Vec<String> = l.receivers.iter().map(|(o, t)| format!("object {o} in {t}")).collect();
+                    format!(", receivers {}", r.join(", "))
+                }
             )?;
         }
         Ok(())
@@ -204,6 +224,29 @@ pub(super) fn is_transparent_caster(scene: &Scene, i: usize) -> bool {
 pub(super) fn is_opaque_caster(scene: &Scene, i: usize) -> bool {
     let o = &scene.objects[i];
     o.casts_shadows && !scene.materials[o.material].is_transparent()
+}
+
+/// The transparent casters `view` sees, nearest its light first (by box centre: the distance
+/// from a point or spot light, the depth along a directional light; ties by index), with that
+/// key. The transmittance blend composes in this order, and a receiver's layer composes what
+/// comes before it; objects whose boxes interleave along the light are ordered by their centres
+/// only (docs/ARCHITECTURE.md, "Transparent receivers").
+pub(super) fn light_order(scene: &Scene, boxes: &[Aabb], view: &LightView) -> Vec<(f32, usize)> {
+    let mut casters: Vec<(f32, usize)> = (0..scene.objects.len())
+        .filter(|&i| is_transparent_caster(scene, i) && boxes.get(i).is_some_and(|b| !b.outside(view.view_proj)))
+        .map(|i| (light_distance(scene, boxes, view, i), i))
+        .collect();
+    casters.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    casters
+}
+
+/// `light_order`'s key of object `i` in `view`.
+pub(super) fn light_distance(scene: &Scene, boxes: &[Aabb], view: &LightView, i: usize) -> f32 {
+    let centre = boxes[i].centre();
+    match scene.lights[view.light].kind {
+        LightKind::Directional { direction } => centre.dot(direction),
+        _ => centre.distance(view.origin),
+    }
 }
 
 /// Which layers the scene needs: lights that cast shadows and have a caster in some view.
@@ -263,7 +306,23 @@ pub(super) fn plan_filtered(scene: &Scene, boxes: &[Aabb], resolution: u32, excl
             let bias = light.shadow.bias.unwrap_or(scene.shadows.bias);
             let nearest = nearest_caster(&v, boxes, |i| scene.objects[i].casts_shadows);
             let bias_clamp = bias_clamp(&v, size_texels, &bias, nearest);
-            plan.layers.push(ShadowLayer { view: v, bias, size: size_texels, transparent, bias_clamp });
+            plan.layers.push(ShadowLayer {
+                view: v,
+                bias,
+                size: size_texels,
+                transparent,
+                receivers: Vec::new(),
+                bias_clamp,
+            });
+        }
+    }
+    // Receiver layers follow every view's own transmittance layer in the array.
+    let first = plan.transparent_layers;
+    for layer in plan.layers.iter_mut().filter(|l| l.transparent.is_some()) {
+        let order = light_order(scene, boxes, &layer.view);
+        for &(_, object) in order.iter().skip(1).take(MAX_RECEIVERS) {
+            layer.receivers.push((object, first + plan.receiver_layers));
+            plan.receiver_layers += 1;
         }
     }
     plan
@@ -341,6 +400,8 @@ pub(super) fn gpu_views(scene: &Scene, plan: &ShadowPlan, bounds: &[Aabb]) -> Ve
                 transmittance_layer: layer.transparent.map_or(0.0, |t| t as f32),
                 transparent_depth: extent.1,
                 transparent_rect: extent.0,
+                receiver_objects: std::array::from_fn(|j| layer.receivers.get(j).map_or(u32::MAX, |r| r.0 as u32)),
+                receiver_layers: std::array::from_fn(|j| layer.receivers.get(j).map_or(-1.0, |r| r.1 as f32)),
                 cascade: v.cascade.map_or([f32::MAX, f32::MAX, 0.0, 0.0], |c| [c.band_start, c.end, 0.0, 0.0]),
             }
         })
@@ -412,5 +473,53 @@ mod tests {
         }
         assert_eq!(plan.depth_layer_view(plan.depth_layers()), None);
         assert_eq!(plan.depth_layer_view(u32::MAX), None);
+    }
+
+    // If this fails, a transparent receiver reads a transmittance layer that is not its own or
+    // composes the wrong casters: six panes in a row under a spot light give the five after the
+    // nearest, in light order, the first MAX_RECEIVERS of them a layer each after the views'
+    // own transmittance layers (distinct, counted in the plan's bytes), the sixth none.
+    #[test]
+    fn receivers_are_the_casters_after_the_nearest_in_light_order() {
+        use crate::render::bounds::SceneBounds;
+        let mut scene = crate::scene::description::default_scene().expect("default scene");
+        let glass = scene.materials.iter().position(|m| m.is_transparent()).expect("a transparent material");
+        scene.objects.retain(|o| !scene.materials[o.material].is_transparent());
+        scene.lights.truncate(1);
+        scene.lights[0].kind = crate::scene::LightKind::Spot {
+            position: glam::Vec3::new(0.0, 8.0, 0.0),
+            direction: glam::Vec3::NEG_Y,
+            inner_deg: 30.0,
+            outer_deg: 40.0,
+        };
+        scene.lights[0].cast_shadows = true;
+        let mesh = scene.objects[0].mesh;
+        // Listed far to near, so the order is the light's and not the file's.
+        for k in 0..6 {
+            scene.objects.push(crate::scene::Object {
+                name: format!("pane {k}"),
+                mesh,
+                transform: glam::Mat4::from_translation(glam::Vec3::new(0.0, 1.0 + k as f32, 0.0))
+                    * glam::Mat4::from_scale(glam::Vec3::new(1.0, 0.02, 1.0)),
+                material: glass,
+                casts_shadows: true,
+            });
+        }
+        let first = scene.objects.len() - 6;
+        let plan = super::plan(&scene);
+        let layer = plan.layers.iter().find(|l| l.transparent.is_some()).expect("the spot sees the panes");
+        let receivers: Vec<usize> = layer.receivers.iter().map(|r| r.0).collect();
+        // Nearest the light: pane 5 (y = 6); the receivers are panes 4, 3, 2, 1; pane 0 none.
+        assert_eq!(receivers, (first + 1..first + 5).rev().collect::<Vec<_>>());
+        let t: Vec<u32> = layer.receivers.iter().map(|r| r.1).collect();
+        assert_eq!(t, (plan.transparent_layers..plan.transparent_layers + 4).collect::<Vec<_>>());
+        assert_eq!(plan.receiver_layers, 4);
+        let bounds = SceneBounds::new(&scene).objects;
+        let order: Vec<usize> = super::light_order(&scene, &bounds, &layer.view).iter().map(|o| o.1).collect();
+        assert_eq!(order, (first..first + 6).rev().collect::<Vec<_>>());
+        let mut without = plan.clone();
+        without.receiver_layers = 0;
+        let texels = u64::from(plan.resolution).pow(2);
+        assert_eq!(plan.bytes() - without.bytes(), 4 * texels * 8, "receiver layers are RGBA16F, counted");
     }
 }

@@ -18,7 +18,7 @@ mod targets;
 mod transmittance;
 
 use cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders, is_cutout_caster};
-pub use draws::ShadowDraws;
+pub use draws::{ShadowDraws, TransparentDraws};
 use hierarchy::Hierarchy;
 pub use layers::*;
 use targets::*;
@@ -223,9 +223,11 @@ impl Shadows {
     pub(super) fn retune(&mut self, scene: &Scene, new: &ShadowPlan) -> Result<bool> {
         let same_layers = new.resolution == self.plan.resolution
             && new.transparent_layers == self.plan.transparent_layers
+            && new.receiver_layers == self.plan.receiver_layers
             && new.layers.len() == self.plan.layers.len()
             && new.layers.iter().zip(&self.plan.layers).all(|(n, l)| {
-                (n.view.light, n.view.face, n.size, n.transparent) == (l.view.light, l.view.face, l.size, l.transparent)
+                (n.view.light, n.view.face, n.size, n.transparent, &n.receivers)
+                    == (l.view.light, l.view.face, l.size, l.transparent, &l.receivers)
             });
         if !same_layers {
             return Ok(false);
@@ -491,8 +493,8 @@ impl Shadows {
             }
         }
         let label = (!draws.transparent.is_empty()).then(|| rec.label(TRANSMITTANCE_GROUP));
-        for (vi, casters) in &draws.transparent {
-            self.record_transparent_layers(rec, scene, gpu, *vi, casters);
+        for t in &draws.transparent {
+            self.record_transparent_layers(rec, scene, gpu, t);
         }
         drop(label);
         if !draws.transparent.is_empty() {
@@ -540,16 +542,11 @@ impl Shadows {
         !self.bounds[i].outside(view.view_proj)
     }
 
-    /// The transparent layers of view `vi`: the nearest transparent depth and the composed
-    /// transmittance of `casters` (nearest the light first).
-    fn record_transparent_layers(
-        &self,
-        rec: Recorder<'_>,
-        scene: &Scene,
-        gpu: &SceneGpu,
-        vi: usize,
-        casters: &[Batch],
-    ) {
+    /// The transparent layers of one view: the nearest transparent depth, the composed
+    /// transmittance of its casters (nearest the light first), and each transparent receiver's
+    /// transmittance of the casters before it.
+    fn record_transparent_layers(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, draws: &TransparentDraws) {
+        let (vi, casters) = (draws.view, draws.casters.as_slice());
         let layer = &self.plan.layers[vi];
         let (Some(t), Some(transmittance)) = (layer.transparent, &self.transmittance) else {
             return;
@@ -562,8 +559,13 @@ impl Shadows {
         self.draw_batches(rec, scene, gpu, casters, &self.depth_pipeline);
         rec.end_render_pass();
         drop(label);
-        let _label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
+        let label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
         transmittance.record(self, rec, scene, gpu, (t, layer.size), casters);
+        drop(label);
+        for (r, before) in &draws.receivers {
+            let _label = rec.label_with(|| format!("transmittance layer {r} (view {vi}, a transparent receiver)"));
+            transmittance.record(self, rec, scene, gpu, (*r, layer.size), before);
+        }
     }
 }
 

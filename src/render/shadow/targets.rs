@@ -173,7 +173,10 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
         return Ok(String::new());
     }
     let info = &device.info;
-    let (res, layers, transparent) = (plan.resolution, plan.depth_layers(), plan.transparent_layers);
+    let (res, layers) = (plan.resolution, plan.depth_layers());
+    // The transmittance array: one layer per view that sees a transparent caster, then the
+    // transparent receivers'.
+    let transparent = plan.transparent_layers + plan.receiver_layers;
     // D32 depth per layer, plus RGBA16F transmittance per transparent layer, plus the min/max
     // hierarchy (two floats per texel from half the side down, about two thirds of the depth).
     let texels = u64::from(res) * u64::from(res);
@@ -191,9 +194,10 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
             info.max_image_dimension_2d
         )));
     }
-    if layers > info.max_image_array_layers {
+    if layers.max(transparent) > info.max_image_array_layers {
         return Err(Error::OutOfMemory(format!(
-            "{what}: {layers} layers exceed the device's maxImageArrayLayers of {}; {SHADOW_ADVICE}",
+            "{what}: {} layers exceed the device's maxImageArrayLayers of {}; {SHADOW_ADVICE}",
+            layers.max(transparent),
             info.max_image_array_layers
         )));
     }

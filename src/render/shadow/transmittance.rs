@@ -3,7 +3,10 @@
 //! in the view, composed in order from the light (`transmit.frag`'s blend). The lit shader reads
 //! it where the transparent-depth layer (rendered with the opaque depth pipeline into the depth
 //! array) says the fragment lies behind a transparent surface. Everything here exists only when
-//! the scene has a transparent caster: `Shadows::transmittance` is then `Some`.
+//! the scene has a transparent caster: `Shadows::transmittance` is then `Some`. After those
+//! layers come the transparent receivers' (`ShadowLayer::receivers`): the same composition
+//! stopped before the receiver, so a transparent surface is tinted by what lies between it and
+//! the light and not by itself.
 
 use std::sync::Arc;
 
@@ -56,7 +59,7 @@ impl Transmittance {
             TRANSMITTANCE_FORMAT,
             vk::ImageUsageFlags::COLOR_ATTACHMENT,
             plan.resolution,
-            plan.transparent_layers,
+            plan.transparent_layers + plan.receiver_layers,
             &pass,
         )?;
         target.initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
