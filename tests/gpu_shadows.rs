@@ -644,6 +644,38 @@ fn transparent_receivers_take_the_tint_of_panes_before_them() {
     );
 }
 
+// If this fails, a wide spot cone loses its shadows towards the cone's edge: a spot 3 m above a
+// floor with an 85° outer cone (tests/data/wide-spot.toml, 32 posts out to 12 m, the default
+// PCF 5 at 1024²) must be rendered as six cube faces, and leave at most 4 % of the reference's
+// fully shadowed floor pixels lit (measured 2.2 % at 256×144; the one 170° frustum it had before
+// left 8.5 %, its texels 131× wider at the cone's edge than on its axis), with no more acne.
+#[test]
+fn wide_spot_cones_keep_their_shadows_to_the_edge() {
+    use ashlight::bench::visibility::{gpu_visibility, reference_visibility, visibility_errors};
+    let gpu = gpu();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wide-spot.toml");
+    let scene = ashlight::scene::description::load_scene_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let plan = ashlight::render::shadow::plan(&scene);
+    assert_eq!(plan.layers.len(), 6, "an 85° spot is rendered as six cube faces");
+    let (w, h) = (256, 144);
+    let reference = reference_visibility(&scene, w, h, 0, 64).expect("reference visibility");
+    let image = gpu_visibility(&gpu.device, &scene, w, h, 0).expect("GPU visibility");
+    gpu.assert_clean();
+    let e = visibility_errors(&image, &reference).expect("errors");
+    let leak = e.wrongly_lit as f64 / e.shadowed_pixels.max(1) as f64;
+    let acne = e.wrongly_shadowed as f64 / e.lit_pixels.max(1) as f64;
+    eprintln!(
+        "wide spot: leaking {:.2} % of {} fully shadowed, acne {:.3} % of {} fully lit",
+        100.0 * leak,
+        e.shadowed_pixels,
+        100.0 * acne,
+        e.lit_pixels
+    );
+    assert!(e.shadowed_pixels > 1000, "the posts' shadows must be in view ({})", e.shadowed_pixels);
+    assert!(leak <= 0.04, "{:.2} % of the fully shadowed pixels are lit", 100.0 * leak);
+    assert!(acne <= 0.001, "{:.3} % of the fully lit pixels are shadowed", 100.0 * acne);
+}
+
 // If this fails, S10's three-region mix is wrong: where an opaque shadow's penumbra crosses a
 // transparent shadow's penumbra, the colour must be s~·reduce·amb + (1−s~)(1−s~_t)·full +
 // (1−s~)·s~_t·full|light_o, computed on the CPU from the GPU's own s~ and s~_t, within 2/255.

@@ -29,7 +29,7 @@ struct Light {
     float windowed;    // 1: `range` is explicit and windows the direct term (range_window)
     uint kind;               // LIGHT_*
     uint first_shadow_view;  // index into shadow_views
-    uint shadow_view_count;  // 0: unshadowed, 1: spot or directional, POINT_LIGHT_VIEWS: point
+    uint shadow_view_count;  // 0: unshadowed, 1: spot or directional, POINT_LIGHT_VIEWS: point or wide spot, more: cascades
     uint shadow_filter;      // FILTER_*
 };
 

@@ -56,13 +56,13 @@ float cascade_fade(Light light, vec3 p) {
     return clamp((c.y - view_depth(p)) / max(c.y - c.x, 1e-30), 0.0, 1.0);
 }
 
-// Which view of `light` covers p: the cube face of p's major axis for point lights (compiled out
-// when the scene has none), a directional light's cascade.
+// Which view of `light` covers p: the cube face of p's major axis for point lights and wide spots
+// (compiled out when the scene has neither), a directional light's cascade.
 uint shadow_view_index(Light light, vec3 p) {
     if (is_kind(light, LIGHT_DIRECTIONAL) && light.shadow_view_count > 1u) {
         return cascade_of(light, p);
     }
-    if (is_kind(light, LIGHT_POINT) && light.shadow_view_count == POINT_LIGHT_VIEWS) {
+    if (has_face_views(light)) {
         vec3 d = p - light.position.xyz;
         vec3 a = abs(d);
         uint face;
@@ -462,7 +462,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     // about the light's direction, read in whichever face each lands in. Its footprint on the
     // receiver's face is within twice the radius (the face's uv stretch is at most 2 at its
     // corners), so the hierarchy decides over that where it stays in the face.
-    bool across = is_kind(light, LIGHT_POINT) && light.shadow_view_count == POINT_LIGHT_VIEWS && !transparent;
+    bool across = has_face_views(light) && !transparent;
     float stretch = across ? 2.0 : 1.0;
     Decision d = Decision(skip, 1.0);
     if (!across || stays_in_view(sv, sc, stretch * search + 1.0, res)) {

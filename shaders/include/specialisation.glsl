@@ -14,7 +14,15 @@ layout(constant_id = SPEC_SHADOW_SKIPS) const uint SHADOW_SKIPS = ALL_SHADOW_SKI
 // false when no light of the scene has it, a run-time test otherwise.
 bool is_kind(Light light, uint kind) {
     uint bit = 1u << kind;
-    return USED_LIGHT_KINDS == bit || ((USED_LIGHT_KINDS & bit) != 0u && light.kind == kind);
+    uint kinds = USED_LIGHT_KINDS & LIGHT_KIND_BITS;
+    return kinds == bit || ((kinds & bit) != 0u && light.kind == kind);
+}
+
+// Whether `light`'s shadow views are six cube faces: a point light's, or a wide spot's (a
+// constant false for spots where the scene has no wide spot, LIGHT_SPOT_FACES).
+bool has_face_views(Light light) {
+    bool spot_faces = (USED_LIGHT_KINDS & (1u << LIGHT_SPOT_FACES)) != 0u && is_kind(light, LIGHT_SPOT);
+    return (is_kind(light, LIGHT_POINT) || spot_faces) && light.shadow_view_count == POINT_LIGHT_VIEWS;
 }
 
 // Whether filter kind `used` (a light's FILTER_*) is `filter_kind`, folded in the same way.

@@ -104,6 +104,12 @@ pub const MAX_LIGHTS: u32 = 4096;
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
+/// Not a kind stored in `GpuLight::kind`: the light-kinds mask's bit for "some spot is rendered
+/// as cube faces" (wider than `light_views::WIDE_SPOT_DEGREES`), so the spot face path is
+/// compiled only into scenes that have one.
+pub const LIGHT_SPOT_FACES: u32 = 3;
+/// The bits of the light-kinds mask that are kinds.
+pub const LIGHT_KIND_BITS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) | (1 << LIGHT_SPOT);
 
 /// Specialisation constants of the lit fragment shader (`specialisation.glsl`): bitmasks of the
 /// light kinds (bit `LIGHT_*`) and shadow filters (bit `FILTER_*`) the scene uses. The defaults,
@@ -111,7 +117,7 @@ pub const LIGHT_SPOT: u32 = 2;
 pub const SPEC_LIGHT_KINDS: u32 = 0;
 pub const SPEC_SHADOW_FILTERS: u32 = 1;
 pub const SPEC_SHADOW_SKIPS: u32 = 2;
-pub const ALL_LIGHT_KINDS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) | (1 << LIGHT_SPOT);
+pub const ALL_LIGHT_KINDS: u32 = LIGHT_KIND_BITS | (1 << LIGHT_SPOT_FACES);
 /// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
 pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS | SKIP_FACING_AWAY;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
@@ -180,6 +186,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_SPOT", LIGHT_SPOT),
+    ("LIGHT_SPOT_FACES", LIGHT_SPOT_FACES),
+    ("LIGHT_KIND_BITS", LIGHT_KIND_BITS),
     ("SPEC_LIGHT_KINDS", SPEC_LIGHT_KINDS),
     ("SPEC_SHADOW_FILTERS", SPEC_SHADOW_FILTERS),
     ("SPEC_SHADOW_SKIPS", SPEC_SHADOW_SKIPS),

@@ -137,54 +137,65 @@ pub fn cube_face_fov(resolution: u32, margin_texels: f32) -> f32 {
 
 /// The views of light `index` for a map of `resolution` texels; `bounds` is the scene's sphere
 /// (`SceneBounds::scene_sphere`, from the object boxes the caller computed once).
+/// Spot cones wider than this (outer half-angle, degrees) are rendered as a point light's six
+/// cube faces instead of one frustum: one perspective view's texels grow as 1 / cos² of the
+/// angle off its axis (×4 at 60°, ×131 at 85°), the faces' at most ×3 at their corners, so the
+/// shadows near a wide cone's edge keep their detail (docs/ACCURACY.md, "Wide spot cones").
+/// The faces the cone cannot reach see no receiver that looks them up (the shader tests the
+/// cone first) and are empty where nothing casts into them.
+pub const WIDE_SPOT_DEGREES: f32 = 60.0;
+
+/// A point light's six cube faces at `position` (`CUBE_FACES` order), and a wide spot's.
+fn cube_views(index: usize, position: Vec3, far: f32, resolution: u32) -> Vec<LightView> {
+    let fov = cube_face_fov(resolution, MAX_FILTER_TEXELS);
+    CUBE_FACES
+        .iter()
+        .enumerate()
+        .map(|(face, &(dir, up))| perspective_view((index, face as u32), position, (dir, up), fov, far))
+        .collect()
+}
+
+/// View `face` of light `index`: from `position` along `dir` (`up` its up), `fov` wide, out to
+/// `far` (the near plane at 1e-4 of it).
+fn perspective_view(
+    (index, face): (usize, u32),
+    position: Vec3,
+    (dir, up): (Vec3, Vec3),
+    fov: f32,
+    far: f32,
+) -> LightView {
+    let near = (far * 1e-4).max(1e-6);
+    let view = Mat4::look_to_rh(position, dir, up);
+    LightView {
+        light: index,
+        face,
+        view,
+        view_proj: perspective_reversed(fov, near, far) * view,
+        projection: Projection::Perspective { fov_rad: fov },
+        near,
+        far,
+        origin: position,
+        cascade: None,
+    }
+}
+
 pub fn views_of(scene: &Scene, index: usize, resolution: u32, scene_box: Aabb) -> Vec<LightView> {
     let light = &scene.lights[index];
     let bounds = scene_box.sphere();
     let (centre, radius) = bounds;
     match light.kind {
+        LightKind::Spot { position, outer_deg, .. } if outer_deg > WIDE_SPOT_DEGREES => {
+            cube_views(index, position, far_plane(light, position, centre, radius), resolution)
+        }
         LightKind::Spot { position, direction, outer_deg, .. } => {
             let far = far_plane(light, position, centre, radius);
-            let near = (far * 1e-4).max(1e-6);
             // The cone plus the filter margin on each side.
             let half = outer_deg.to_radians().min(89.0f32.to_radians());
             let fov = 2.0 * (half.tan() * (1.0 + 2.0 * MAX_FILTER_TEXELS / resolution as f32)).atan();
-            let view = Mat4::look_to_rh(position, direction, up_for(direction));
-            let proj = perspective_reversed(fov, near, far);
-            vec![LightView {
-                light: index,
-                face: 0,
-                view,
-                view_proj: proj * view,
-                projection: Projection::Perspective { fov_rad: fov },
-                near,
-                far,
-                origin: position,
-                cascade: None,
-            }]
+            vec![perspective_view((index, 0), position, (direction, up_for(direction)), fov, far)]
         }
         LightKind::Point { position } => {
-            let far = far_plane(light, position, centre, radius);
-            let near = (far * 1e-4).max(1e-6);
-            let fov = cube_face_fov(resolution, MAX_FILTER_TEXELS);
-            let proj = perspective_reversed(fov, near, far);
-            CUBE_FACES
-                .iter()
-                .enumerate()
-                .map(|(face, (dir, up))| {
-                    let view = Mat4::look_to_rh(position, *dir, *up);
-                    LightView {
-                        light: index,
-                        face: face as u32,
-                        view,
-                        view_proj: proj * view,
-                        projection: Projection::Perspective { fov_rad: fov },
-                        near,
-                        far,
-                        origin: position,
-                        cascade: None,
-                    }
-                })
-                .collect()
+            cube_views(index, position, far_plane(light, position, centre, radius), resolution)
         }
         LightKind::Directional { direction } => {
             // A box around the whole scene, centred on it: it depends on neither the camera (so

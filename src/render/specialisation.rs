@@ -48,6 +48,12 @@ impl Specialisation {
                 LightKind::Spot { .. } => LIGHT_SPOT,
             })
             .fold(0, |mask, kind| mask | 1 << kind);
+        let spot_faces = scene
+            .lights
+            .iter()
+            .zip(shadow_info)
+            .any(|(l, i)| matches!(l.kind, LightKind::Spot { .. }) && i.view_count == POINT_LIGHT_VIEWS);
+        let light_kinds = light_kinds | u32::from(spot_faces) << LIGHT_SPOT_FACES;
         let shadow_filters =
             shadow_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
         Self { light_kinds, shadow_filters, shadow_skips: ALL_SHADOW_SKIPS }
@@ -80,11 +86,16 @@ fn names(mask: u32, names: &[(u32, &str)]) -> String {
 
 impl fmt::Display for Specialisation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let kinds = [(LIGHT_DIRECTIONAL, "directional"), (LIGHT_POINT, "point"), (LIGHT_SPOT, "spot")];
+        let kinds = [
+            (LIGHT_DIRECTIONAL, "directional"),
+            (LIGHT_POINT, "point"),
+            (LIGHT_SPOT, "spot"),
+            (LIGHT_SPOT_FACES, "spot-faces"),
+        ];
         let filters = [(FILTER_HARD, "hard"), (FILTER_PCF, "pcf"), (FILTER_POISSON, "poisson"), (FILTER_PCSS, "pcss")];
         write!(
             f,
-            "specialised for:     light kinds {} (mask {:#05b}), shadow filters {} (mask {:#06b}), shadow skips {}",
+            "specialised for:     light kinds {} (mask {:#06b}), shadow filters {} (mask {:#06b}), shadow skips {}",
             names(self.light_kinds, &kinds),
             self.light_kinds,
             names(self.shadow_filters, &filters),
@@ -139,6 +150,10 @@ mod tests {
                 "{path}: {s}"
             );
         }
+        // A spot wider than WIDE_SPOT_DEGREES has cube faces: the spot-faces bit.
+        let wide = load_scene_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/wide-spot.toml"))
+            .expect("wide spot scene");
+        assert_eq!(of(&wide).light_kinds, S | 1 << LIGHT_SPOT_FACES);
         let default = default_scene().expect("default scene");
         assert_eq!(
             of(&default),
@@ -163,7 +178,7 @@ mod tests {
         assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0, shadow_skips: ALL_SHADOW_SKIPS });
         assert_eq!(
             format!("{}", of(&s)),
-            "specialised for:     light kinds point+spot (mask 0b110), shadow filters none (mask 0b0000), \
+            "specialised for:     light kinds point+spot (mask 0b0110), shadow filters none (mask 0b0000), \
              shadow skips shadow-hierarchy+shadowed-transparent+pcf-taps+facing-away"
         );
     }
@@ -179,6 +194,6 @@ mod tests {
         assert_eq!(MAP_ENTRIES[0].constant_id, SPEC_LIGHT_KINDS);
         assert_eq!(MAP_ENTRIES[1].offset as usize, std::mem::size_of::<u32>());
         assert_eq!(MAP_ENTRIES[2].constant_id, SPEC_SHADOW_SKIPS);
-        assert_eq!(Specialisation::ALL.data(), [0b111, 0b1111, 0b10_1110]);
+        assert_eq!(Specialisation::ALL.data(), [0b1111, 0b1111, 0b10_1110]);
     }
 }

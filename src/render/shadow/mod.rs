@@ -528,8 +528,9 @@ impl Shadows {
         let v = &self.plan.layers[vi].view;
         let name = scene.lights.get(v.light).map_or("", |l| l.name.as_str());
         let kind = if depth_layer >= self.plan.layers.len() { "transparent shadow layer" } else { "shadow layer" };
+        let faces = self.plan.light_info.get(v.light).is_some_and(|i| i.view_count == POINT_LIGHT_VIEWS);
         match scene.lights.get(v.light).map(|l| l.kind) {
-            Some(LightKind::Point { .. }) => {
+            Some(LightKind::Point { .. } | LightKind::Spot { .. }) if faces => {
                 let face = FACES.get(v.face as usize).copied().unwrap_or("?");
                 format!("{kind} {depth_layer} (light {} \"{name}\", face {face})", v.light)
             }
