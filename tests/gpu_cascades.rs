@@ -74,7 +74,7 @@ fn texels_ten_metres_from_the_camera_are_centimetres() {
     let bounds = SceneBounds::new(&scene);
     let scene_box = Aabb::union_of(&bounds.objects);
     let texel_at = |scene: &Scene, depth: f32| {
-        let views = views_for_camera(scene, 0, 1024, scene_box.sphere(), scene_box, &scene.camera, 16.0 / 9.0);
+        let views = views_for_camera(scene, 0, 1024, scene_box.sphere(), scene_box, &scene.camera, 16.0 / 9.0, &[]);
         let v = views.iter().find(|v| v.cascade.is_none_or(|c| c.start <= depth && depth < c.end)).expect("a view");
         let Projection::Orthographic { width } = v.projection else { panic!("not orthographic") };
         (width / 1024.0, views)
@@ -106,7 +106,7 @@ fn a_centimetre_of_camera_motion_moves_no_shadow_edge() {
     let bounds = SceneBounds::new(&scene);
     let scene_box = Aabb::union_of(&bounds.objects);
     let aspect = W as f32 / H as f32;
-    let boxes = |s: &Scene| views_for_camera(s, 0, 1024, scene_box.sphere(), scene_box, &s.camera, aspect);
+    let boxes = |s: &Scene| views_for_camera(s, 0, 1024, scene_box.sphere(), scene_box, &s.camera, aspect, &[]);
     for (a, b) in boxes(&scene).iter().zip(&boxes(&moved)) {
         assert_eq!(a.projection, b.projection, "a cascade's box changed size with a 1 cm camera move");
         let Projection::Orthographic { width } = a.projection else { panic!("not orthographic") };

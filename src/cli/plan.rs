@@ -60,7 +60,8 @@ fn print_cascades(
         if info.view_count < 2 || first.is_none_or(|l| l.view.cascade.is_none()) {
             continue;
         }
-        let views = views_for_camera(scene, li, plan.resolution, scene_box.sphere(), scene_box, &scene.camera, aspect);
+        let views =
+            views_for_camera(scene, li, plan.resolution, scene_box.sphere(), scene_box, &scene.camera, aspect, &[]);
         println!("cascades of light {li}: {} (split λ {})", views.len(), scene.shadows.cascade_lambda);
         for (k, v) in views.iter().enumerate() {
             let (Some(c), Projection::Orthographic { width }) = (v.cascade, v.projection) else { continue };

@@ -228,6 +228,13 @@ pub const FIT_SNAP_TEXELS: f32 = 4.0;
 /// quantised to steps of 2^(1/4) and its centre snapped to `FIT_SNAP_TEXELS` texels in the
 /// light's fixed basis, so it changes only when the visible region crosses a step, never by a
 /// fraction of a texel (no shimmering edges).
+///
+/// `previous` (the views in use, one per cascade in order; empty for none) adds hysteresis: a
+/// box is kept while it still holds its slice with the filter margin and is at most
+/// `KEEP_WIDER` wider than a fresh fit (`keeps`), so a cascade re-renders when its slice leaves
+/// the slack its box has, which grows with the box: a far cascade, metres wide per texel,
+/// re-renders after tens of metres of camera travel instead of every snap step.
+#[allow(clippy::too_many_arguments)]
 pub fn views_for_camera(
     scene: &Scene,
     index: usize,
@@ -236,21 +243,54 @@ pub fn views_for_camera(
     scene_box: Aabb,
     camera: &Camera,
     aspect: f32,
+    previous: &[LightView],
 ) -> Vec<LightView> {
     let whole = views_of(scene, index, resolution, scene_box);
     let LightKind::Directional { direction } = scene.lights[index].kind else { return whole };
     // Each cascade fitted to its slice of the view; one cascade, to all the camera sees.
     whole
         .into_iter()
-        .map(|w| {
+        .enumerate()
+        .map(|(k, w)| {
             let (near, far) = match w.cascade {
                 Some(s) => (f64::from(s.start), Some(f64::from(s.end))),
                 None => (f64::from(camera.near), None),
             };
             let points = visible_slice(camera, aspect, scene_box, near, far);
-            fitted_view(w, direction, &points, resolution, bounds)
+            let fresh = fitted_view(w, direction, &points, resolution, bounds);
+            // The whole-scene box a cascade starts as is not kept: the first fit is the fresh one.
+            match previous.get(k) {
+                Some(old) if *old != w && keeps(old, &fresh, &points, resolution) => *old,
+                _ => fresh,
+            }
         })
         .collect()
+}
+
+/// How much wider than a fresh fit a kept box may be: two of the fit's size steps (2^(1/4) each),
+/// so a camera moving towards what a cascade sees gets its finer box back soon.
+pub const KEEP_WIDER: f32 = std::f32::consts::SQRT_2;
+
+/// Whether the box `old` may stay in place of `fresh` (the box fitted now) for a slice whose
+/// visible points are `points`: the same light, cascade and depth range, every point inside
+/// `old` by the filter margin (`MAX_FILTER_TEXELS` texels), and `old` at most `KEEP_WIDER`
+/// wider than `fresh`. No points (the slice sees nothing): keep.
+pub fn keeps(old: &LightView, fresh: &LightView, points: &[DVec3], resolution: u32) -> bool {
+    let (Projection::Orthographic { width: old_width }, Projection::Orthographic { width: fresh_width }) =
+        (old.projection, fresh.projection)
+    else {
+        return false;
+    };
+    if (old.light, old.cascade, old.near, old.far) != (fresh.light, fresh.cascade, fresh.near, fresh.far)
+        || old_width > fresh_width * KEEP_WIDER
+    {
+        return false;
+    }
+    let inner = 0.5 * old_width - MAX_FILTER_TEXELS * old_width / resolution as f32;
+    points.iter().all(|p| {
+        let l = old.view.transform_point3(p.as_vec3());
+        l.x.abs() <= inner && l.y.abs() <= inner
+    })
 }
 
 /// `whole` (a directional light's view of the whole scene) fitted to `points` (what a camera, or
@@ -507,7 +547,7 @@ mod tests {
         let bounds = crate::render::bounds::SceneBounds::new(scene);
         let whole = views_of(scene, sun, 1024, Aabb::union_of(&bounds.objects))[0];
         let fitted =
-            views_for_camera(scene, sun, 1024, bounds.scene_sphere(), bounds.scene_box(), camera, 16.0 / 9.0)[0];
+            views_for_camera(scene, sun, 1024, bounds.scene_sphere(), bounds.scene_box(), camera, 16.0 / 9.0, &[])[0];
         (whole, fitted)
     }
 
@@ -623,7 +663,7 @@ mod tests {
                 up: if along.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y },
                 ..scene.camera
             };
-            let views = views_for_camera(&scene, sun, 1024, scene_box.sphere(), scene_box, &camera, 16.0 / 9.0);
+            let views = views_for_camera(&scene, sun, 1024, scene_box.sphere(), scene_box, &camera, 16.0 / 9.0, &[]);
             assert_eq!(views.len(), 4);
             for v in &views {
                 assert!(v.view_proj.is_finite() && v.view.is_finite(), "{v:?}");
@@ -644,7 +684,7 @@ mod tests {
         let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
         let scene_box = Aabb::union_of(&bounds.objects);
         let camera = scene.camera;
-        let views = views_for_camera(&scene, sun, 1024, scene_box.sphere(), scene_box, &camera, 16.0 / 9.0);
+        let views = views_for_camera(&scene, sun, 1024, scene_box.sphere(), scene_box, &camera, 16.0 / 9.0, &[]);
         assert_eq!(views.len(), 4);
         let vp = camera.view_projection(16.0 / 9.0);
         let mut seen = 0;
@@ -666,5 +706,62 @@ mod tests {
             }
         }
         assert!(seen > 100, "the camera must see part of the scene ({seen} points)");
+    }
+
+    // If this fails, the cascades' hysteresis does not save what it claims or loses coverage: on
+    // the horizon scene, a camera walking 100 m along its view in 0.5 m steps re-fits its far
+    // cascade at least 4× less often with hysteresis than without (measured: see
+    // docs/ACCURACY.md), every cascade no more often than without, and after every step every
+    // point the camera sees of the pillars and ground lies inside the box of its cascade.
+    #[test]
+    fn hysteresis_keeps_far_cascades_and_their_coverage() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/bench/horizon.toml");
+        let scene = crate::scene::description::load_scene_file(std::path::Path::new(path)).expect("horizon");
+        let sun = scene.lights.iter().position(|l| matches!(l.kind, LightKind::Directional { .. })).expect("a sun");
+        let bounds = crate::render::bounds::SceneBounds::new(&scene);
+        let (scene_box, sphere) = (bounds.scene_box(), bounds.scene_sphere());
+        let aspect = 16.0 / 9.0;
+        let mut camera = scene.camera;
+        let step = camera.forward() * 0.5;
+        let fit = |camera: &Camera, previous: &[LightView]| {
+            views_for_camera(&scene, sun, 1024, sphere, scene_box, camera, aspect, previous)
+        };
+        let mut stateless = fit(&camera, &[]);
+        let mut kept = stateless.clone();
+        let n = stateless.len();
+        assert_eq!(n, 4, "the horizon scene has four cascades");
+        let (mut refits, mut refits_kept) = (vec![0; n], vec![0; n]);
+        for _ in 0..200 {
+            camera.position += step;
+            camera.target += step;
+            let fresh = fit(&camera, &[]);
+            let next = fit(&camera, &kept);
+            for k in 0..n {
+                refits[k] += usize::from(fresh[k] != stateless[k]);
+                refits_kept[k] += usize::from(next[k] != kept[k]);
+            }
+            (stateless, kept) = (fresh, next);
+            let vp = camera.view_projection(aspect);
+            for o in scene.objects.iter().step_by(7) {
+                for p in scene.meshes[o.mesh].positions.iter().map(|p| o.transform.transform_point3(*p)) {
+                    let q = vp * p.extend(1.0);
+                    if q.w <= 0.0 || q.x.abs() > q.w || q.y.abs() > q.w {
+                        continue;
+                    }
+                    let depth = (p - camera.position).dot(camera.forward());
+                    let Some(v) = kept.iter().find(|v| v.cascade.is_some_and(|c| c.start <= depth && depth < c.end))
+                    else {
+                        continue;
+                    };
+                    let l = v.view_proj * p.extend(1.0);
+                    assert!(l.x.abs() <= 1.0 && l.y.abs() <= 1.0, "{p} at depth {depth} outside its kept cascade");
+                }
+            }
+        }
+        eprintln!("refits per cascade over 200 steps: without hysteresis {refits:?}, with {refits_kept:?}");
+        for k in 0..n {
+            assert!(refits_kept[k] <= refits[k], "cascade {k}: {refits_kept:?} vs {refits:?}");
+        }
+        assert!(refits_kept[n - 1] * 4 <= refits[n - 1], "far cascade: {refits_kept:?} vs {refits:?}");
     }
 }

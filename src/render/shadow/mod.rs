@@ -259,8 +259,13 @@ impl Shadows {
                 continue;
             }
             let res = self.plan.resolution;
-            // One view per cascade, in the order of the light's layers.
-            let fitted = views_for_camera(scene, li, res, self.scene_box.sphere(), self.scene_box, camera, aspect);
+            // One view per cascade, in the order of the light's layers; a box that still holds
+            // its slice stays (hysteresis: `light_views::keeps`).
+            let first = info.first_view as usize;
+            let previous: Vec<LightView> =
+                self.plan.layers[first..first + info.view_count as usize].iter().map(|l| l.view).collect();
+            let fitted =
+                views_for_camera(scene, li, res, self.scene_box.sphere(), self.scene_box, camera, aspect, &previous);
             for (k, view) in fitted.iter().enumerate().take(info.view_count as usize) {
                 let i = info.first_view as usize + k;
                 let Some(layer) = self.plan.layers.get_mut(i) else { continue };
