@@ -82,6 +82,13 @@ pub const DEFAULT_MATERIAL_NAME: &str = "default";
 pub trait FileSource {
     /// The whole file at `path` (already resolved against the scene file's folder).
     fn read(&self, path: &Path) -> io::Result<Vec<u8>>;
+
+    /// The OBJ model at `path` with `crease_angle_deg`, where the caller has parsed it already
+    /// (the scene made for a model, which parses it first to frame it): taken once, so a large
+    /// model is not read and parsed twice. `None`: read and parse it here.
+    fn parsed_model(&self, _path: &Path, _crease_angle_deg: f32) -> Option<crate::scene::mesh::ObjModel> {
+        None
+    }
 }
 
 /// Reads files from the file system, refusing any larger than `MAX_ASSET_BYTES`.

@@ -14,7 +14,7 @@ use std::path::{Component, Path, PathBuf};
 use glam::Vec3;
 
 use super::description::{DiskFiles, FileSource, MAX_MAGNITUDE, load_scene_str_reporting, normalise_path};
-use super::mesh::{DEFAULT_CREASE_ANGLE_DEG, parse_obj};
+use super::mesh::{DEFAULT_CREASE_ANGLE_DEG, ObjModel, parse_obj_model};
 use super::{InputError, Scene, Warnings};
 
 /// What the scene made for a model includes.
@@ -71,9 +71,13 @@ pub fn load_model_scene(
 ) -> Result<ModelScene, InputError> {
     let obj = absolute(obj)?;
     let bytes = DiskFiles.read(&obj).map_err(|e| InputError::new(&obj, format!("cannot read model: {e}")))?;
-    let mesh = parse_obj(&bytes, &obj, DEFAULT_CREASE_ANGLE_DEG)?;
-    let (lo, hi) =
-        mesh.positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    // Parsed once: the scene's loader takes this parse (`Preloaded::parsed_model`).
+    let model = parse_obj_model(&bytes, &obj, DEFAULT_CREASE_ANGLE_DEG)?;
+    let (lo, hi) = model
+        .parts
+        .iter()
+        .flat_map(|p| &p.mesh.positions)
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
     let scene_file = match scene_file {
         Some(f) => absolute(f)?,
         None => obj.with_extension("obj.toml"),
@@ -85,7 +89,7 @@ pub fn load_model_scene(
     };
     let name = obj.file_stem().map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
     let text = model_scene_text(model_ref, &name, lo, hi, options).map_err(|m| InputError::new(&obj, m))?;
-    let files = Preloaded { path: &obj, bytes: &bytes };
+    let files = Preloaded { path: &obj, bytes: &bytes, model: std::cell::RefCell::new(Some(model)) };
     let (mut scene, warnings) = load_scene_str_reporting(&text, &scene_file, &files)?;
     scene.source = format!("{} (the scene made for the model)", obj.display());
     Ok(ModelScene { text, scene, warnings })
@@ -196,11 +200,18 @@ fn relative_path(target: &Path, base: &Path) -> PathBuf {
 struct Preloaded<'a> {
     path: &'a Path,
     bytes: &'a [u8],
+    /// The model's parse at the default crease angle, until the loader takes it.
+    model: std::cell::RefCell<Option<ObjModel>>,
 }
 
 impl FileSource for Preloaded<'_> {
     fn read(&self, path: &Path) -> std::io::Result<Vec<u8>> {
         if path == self.path { Ok(self.bytes.to_vec()) } else { DiskFiles.read(path) }
+    }
+
+    fn parsed_model(&self, path: &Path, crease_angle_deg: f32) -> Option<ObjModel> {
+        let same = path == self.path && crease_angle_deg.to_bits() == DEFAULT_CREASE_ANGLE_DEG.to_bits();
+        if same { self.model.borrow_mut().take() } else { None }
     }
 }
 
@@ -258,5 +269,32 @@ mod tests {
         let odd = model_scene_text("dir with \"quotes\"/m.obj", "m \"1\"", Vec3::ZERO, Vec3::ONE, &options);
         let d = parse_scene_str(&odd.expect("text"), Path::new("/x/s.toml")).expect("quotes are escaped");
         assert_eq!(d.objects[1].name, "m \"1\"");
+    }
+
+    // If this fails, the scene made for a model parses the model twice (a 10M-triangle OBJ took
+    // twice as long: docs/PERF.md) or hands the loader another parse than its own: the preloaded
+    // parse is given once, for its own path at the default crease angle only, and the scene
+    // loaded through it has the model's triangles.
+    #[test]
+    fn the_model_is_parsed_once() {
+        let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let path = Path::new("/m/tri.obj");
+        let model = parse_obj_model(text, path, DEFAULT_CREASE_ANGLE_DEG).expect("parses");
+        let files = Preloaded { path, bytes: text, model: std::cell::RefCell::new(Some(model.clone())) };
+        assert_eq!(files.parsed_model(Path::new("/m/other.obj"), DEFAULT_CREASE_ANGLE_DEG), None);
+        assert_eq!(files.parsed_model(path, 30.0), None);
+        assert_eq!(files.parsed_model(path, DEFAULT_CREASE_ANGLE_DEG), Some(model));
+        assert_eq!(files.parsed_model(path, DEFAULT_CREASE_ANGLE_DEG), None, "taken once");
+        let scene_text =
+            model_scene_text("tri.obj", "tri", Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0), &ModelSceneOptions::default())
+                .expect("frames");
+        let files = Preloaded {
+            path,
+            bytes: text,
+            model: std::cell::RefCell::new(parse_obj_model(text, path, DEFAULT_CREASE_ANGLE_DEG).ok()),
+        };
+        let (scene, _) = load_scene_str_reporting(&scene_text, Path::new("/m/tri.obj.toml"), &files).expect("loads");
+        assert!(files.model.borrow().is_none(), "the loader took the preloaded parse");
+        assert!(scene.meshes.iter().any(|m| m.indices.len() == 3), "the model's one triangle is in the scene");
     }
 }

@@ -97,12 +97,17 @@ fn read_meshes(d: &SceneDescription, files: &dyn FileSource) -> Result<(Vec<Mesh
         let start = meshes.len();
         let model = match &m.source {
             MeshSource::Obj { path, crease_angle_deg } => {
-                let bytes = files.read(path).map_err(|e| {
-                    InputError::new(&d.file, format!("cannot read model `{}`: {e}", path.display()))
-                        .at(m.line, m.column)
-                        .field(&m.field)
-                })?;
-                let model = parse_obj_model(&bytes, path, *crease_angle_deg)?;
+                let model = match files.parsed_model(path, *crease_angle_deg) {
+                    Some(model) => model,
+                    None => {
+                        let bytes = files.read(path).map_err(|e| {
+                            InputError::new(&d.file, format!("cannot read model `{}`: {e}", path.display()))
+                                .at(m.line, m.column)
+                                .field(&m.field)
+                        })?;
+                        parse_obj_model(&bytes, path, *crease_angle_deg)?
+                    }
+                };
                 let uses = model.parts.iter().map(|p| p.material.clone()).collect();
                 meshes.extend(model.parts.into_iter().map(|p| p.mesh));
                 Some(ModelParts { path: path.clone(), uses, libraries: model.libraries })

@@ -15,6 +15,8 @@
 //!    welds corners into shared vertices; `parts.rs` then splits the mesh by material. Normals
 //!    are computed on the whole model first, so a seam between two materials stays smooth.
 //!
+//! A file of 32 MiB or more shows a bar over these stages and logs their times (`progress.rs`).
+//!
 //! This file holds the `Mesh` type, the public entry points, the size limits and `assemble`; the
 //! tests (`tests.rs`) go through `parse_obj`, since every pass is only observable through it.
 
@@ -22,6 +24,7 @@ mod closed;
 pub mod mtl;
 mod normals;
 mod parts;
+mod progress;
 mod scan;
 mod tobj_bridge;
 mod triangulate;
@@ -124,18 +127,22 @@ fn parse_obj_limited(
             format!("file is {} bytes; OBJ files over {} bytes are refused", bytes.len(), MAX_FILE_BYTES),
         ));
     }
+    let mut progress = progress::LoadProgress::new(file, bytes.len());
+    progress.stage(0);
     let text = decode_utf8(bytes, file, "OBJ")?;
     let scan = scan(text, file, limits)?;
     if scan.faces.is_empty() {
         return Err(InputError::new(file, "no faces (`f` lines) found"));
     }
+    progress.stage(1);
     let geometry = read_with_tobj(&scan, file)?;
     let crease = if crease_angle_deg.is_nan() { DEFAULT_CREASE_ANGLE_DEG } else { crease_angle_deg.clamp(0.0, 180.0) };
     let name = scan
         .name
         .clone()
         .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
-    let (mesh, triangle_materials) = assemble(&scan, &geometry, crease, name);
+    let (mesh, triangle_materials) = assemble(&scan, &geometry, crease, name, &mut progress);
+    progress.finish();
     Ok((mesh, triangle_materials, scan))
 }
 
@@ -221,7 +228,14 @@ fn triangulate_faces(scan: &Scan, g: &Geometry) -> (Vec<[u32; 3]>, Vec<u32>) {
 
 /// Build the final mesh: triangles, normals (given or computed) and shared vertices; and each
 /// triangle's `usemtl` group (an index into `scan.materials`, `NONE` for none).
-fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> (Mesh, Vec<u32>) {
+fn assemble(
+    scan: &Scan,
+    g: &Geometry,
+    crease_deg: f32,
+    name: String,
+    progress: &mut progress::LoadProgress,
+) -> (Mesh, Vec<u32>) {
+    progress.stage(2);
     // Weld corners by exact position, so smoothing sees through duplicated vertices (the teapot
     // repeats positions along its patch seams) and across objects/groups.
     let mut weld_of_position = Vec::with_capacity(g.positions.len());
@@ -237,6 +251,7 @@ fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> (Mesh, 
         weld_of_position.push(id);
     }
 
+    progress.stage(3);
     let (tri_corners, tri_face) = triangulate_faces(scan, g);
     let tri_welds: Vec<[u32; 3]> =
         tri_corners.iter().map(|t| t.map(|c| weld_of_position[g.corners[c as usize].p as usize])).collect();
@@ -252,9 +267,12 @@ fn assemble(scan: &Scan, g: &Geometry, crease_deg: f32, name: String) -> (Mesh, 
         Vec::new()
     };
 
+    progress.stage(4);
     let has_uvs = g.corners.iter().any(|c| c.t != NONE);
     let mut mesh = Mesh { name, has_uvs, indices: Vec::with_capacity(tri_corners.len() * 3), ..Default::default() };
-    let mut vertex_map: HashMap<(u32, u32, [u32; 3]), u32> = HashMap::new();
+    // At least one vertex per welded position: sized once, not grown by doubling (a 10M-triangle
+    // model's map would be rehashed some twenty times).
+    let mut vertex_map: HashMap<(u32, u32, [u32; 3]), u32> = HashMap::with_capacity(weld_positions.len());
     for (t, tri) in tri_corners.iter().enumerate() {
         for (j, &c) in tri.iter().enumerate() {
             let corner = g.corners[c as usize];
