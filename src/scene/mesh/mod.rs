@@ -130,12 +130,14 @@ fn parse_obj_limited(
     let mut progress = progress::LoadProgress::new(file, bytes.len());
     progress.stage(0);
     let text = decode_utf8(bytes, file, "OBJ")?;
-    let scan = scan(text, file, limits)?;
+    let mut scan = scan(text, file, limits)?;
     if scan.faces.is_empty() {
         return Err(InputError::new(file, "no faces (`f` lines) found"));
     }
     progress.stage(1);
     let geometry = read_with_tobj(&scan, file)?;
+    // tobj has read the sanitised copy (as large as the file): free it before the largest arrays.
+    scan.clean = String::new();
     let crease = if crease_angle_deg.is_nan() { DEFAULT_CREASE_ANGLE_DEG } else { crease_angle_deg.clamp(0.0, 180.0) };
     let name = scan
         .name
