@@ -53,7 +53,8 @@ pub struct Options {
     /// Average each camera sample's texture colours over its share of the pixel (a square of
     /// 1/√spp pixel around it, by ray differentials: `Footprint`), as a camera's pixel
     /// integrates them; off, textures are read at level 0 at the sample, which aliases where
-    /// they are minified (the GPU's mipmaps do not).
+    /// they are minified (the GPU's mipmaps do not). Where a differential ray misses the
+    /// surface's plane (a grazing hit near the horizon), that sample reads level 0.
     pub filter_textures: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
@@ -338,7 +339,9 @@ impl<'a> Reference<'a> {
             return RefImage { width: w, height: h, pixels: Vec::new(), pure: Vec::new(), hit_object: Vec::new() };
         }
         let offsets = sample_offsets(self.options.spp);
-        // A sample's share of its pixel: a square of 1/√n pixel (n samples tile the pixel).
+        // A sample's share of its pixel: a square of 1/√n pixel around it (n such squares have the
+        // pixel's area; around the rotated MSAA positions they overlap a little and reach past
+        // its edges, which blurs by a fraction of a pixel).
         let share = 1.0 / (offsets.len().max(1) as f64).sqrt();
         let inv = camera_rays::inverse_view_projection(&self.scene.camera, w, h);
         let eye = self.scene.camera.position.as_dvec3();

@@ -247,13 +247,19 @@ pub fn views_for_camera(
 ) -> Vec<LightView> {
     let whole = views_of(scene, index, resolution, scene_box);
     let LightKind::Directional { direction } = scene.lights[index].kind else { return whole };
-    // Each cascade fitted to its slice of the view; one cascade, to all the camera sees.
+    // Each cascade fitted to its slice of the view; one cascade, to all the camera sees. A
+    // cascade's slice starts where the one before it starts handing over (its band): the lit
+    // shader sends some of that band's pixels here (`cascade_of`), so they must be inside.
+    let band_starts: Vec<Option<f32>> = whole.iter().map(|w| w.cascade.map(|c| c.band_start)).collect();
     whole
         .into_iter()
         .enumerate()
         .map(|(k, w)| {
             let (near, far) = match w.cascade {
-                Some(s) => (f64::from(s.start), Some(f64::from(s.end))),
+                Some(s) => {
+                    let start = k.checked_sub(1).and_then(|j| band_starts[j]).map_or(s.start, |b| b.min(s.start));
+                    (f64::from(start), Some(f64::from(s.end)))
+                }
                 None => (f64::from(camera.near), None),
             };
             let points = visible_slice(camera, aspect, scene_box, near, far);
@@ -282,7 +288,7 @@ pub fn keeps(old: &LightView, fresh: &LightView, points: &[DVec3], resolution: u
         return false;
     };
     if (old.light, old.cascade, old.near, old.far) != (fresh.light, fresh.cascade, fresh.near, fresh.far)
-        || old_width > fresh_width * KEEP_WIDER
+        || old_width > fresh_width * KEEP_WIDER * (1.0 + 1e-5)
     {
         return false;
     }
@@ -711,8 +717,9 @@ mod tests {
     // If this fails, the cascades' hysteresis does not save what it claims or loses coverage: on
     // the horizon scene, a camera walking 100 m along its view in 0.5 m steps re-fits its far
     // cascade at least 4× less often with hysteresis than without (measured: see
-    // docs/ACCURACY.md), every cascade no more often than without, and after every step every
-    // point the camera sees of the pillars and ground lies inside the box of its cascade.
+    // docs/ARCHITECTURE.md), every cascade no more often than without, and after every step every
+    // point the camera sees of the pillars and ground lies inside the box of its cascade, and,
+    // in a cascade's hand-over band, inside the next one's too (the shader may pick either).
     #[test]
     fn hysteresis_keeps_far_cascades_and_their_coverage() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/bench/horizon.toml");
@@ -749,12 +756,17 @@ mod tests {
                         continue;
                     }
                     let depth = (p - camera.position).dot(camera.forward());
-                    let Some(v) = kept.iter().find(|v| v.cascade.is_some_and(|c| c.start <= depth && depth < c.end))
+                    let Some(k) =
+                        kept.iter().position(|v| v.cascade.is_some_and(|c| c.start <= depth && depth < c.end))
                     else {
                         continue;
                     };
-                    let l = v.view_proj * p.extend(1.0);
-                    assert!(l.x.abs() <= 1.0 && l.y.abs() <= 1.0, "{p} at depth {depth} outside its kept cascade");
+                    // In cascade k's hand-over band the shader may pick k + 1 too.
+                    let band = kept[k].cascade.is_some_and(|c| depth >= c.band_start);
+                    for v in kept.iter().skip(k).take(if band { 2 } else { 1 }) {
+                        let l = v.view_proj * p.extend(1.0);
+                        assert!(l.x.abs() <= 1.0 && l.y.abs() <= 1.0, "{p} at depth {depth} outside a kept cascade");
+                    }
                 }
             }
         }

@@ -243,8 +243,9 @@ impl TextureImage {
             return self.sample_linear(uv);
         }
         let (short, long) = FOOTPRINT_SAMPLES;
-        let cap = |l: f64, other: f64| l.ceil().clamp(1.0, if l >= other { long } else { short });
-        let (nu, nv) = (cap(lu, lv), cap(lv, lu));
+        // The longer edge takes the long cap (u on a tie, so a square footprint has one).
+        let cap = |l: f64, longer: bool| l.ceil().clamp(1.0, if longer { long } else { short });
+        let (nu, nv) = (cap(lu, lu >= lv), cap(lv, lv > lu));
         let spacing = (lu / nu).max(lv / nv);
         let last = self.levels.len().saturating_sub(1) as f64;
         let level = spacing.log2().clamp(0.0, last);

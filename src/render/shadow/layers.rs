@@ -36,11 +36,15 @@ pub struct ShadowLayer {
     pub bias_clamp: f32,
 }
 
-/// Transparent receivers per view: the casters after the nearest that get a transmittance layer of
-/// their own. A fifth or later transparent caster in one view receives no transparent shadow
-/// (as every transparent surface did before receivers); each receiver costs one RGBA16F layer
-/// and a draw of each caster before it.
+/// Transparent receivers per view: the casters after the nearest (cut-out ones aside: their shader
+/// reads no transmittance) that get a transmittance layer of their own, the second to the fifth
+/// in light order. A sixth or later transparent caster in one view receives no transparent
+/// shadow (as every transparent surface did before receivers), nor does a transparent object that
+/// casts no shadow (it is in no light order); each receiver costs one RGBA16F layer and a draw of
+/// each caster before it.
 pub const MAX_RECEIVERS: usize = 4;
+// The shader's ShadowView holds four receivers (uvec4 / vec4).
+const _: () = assert!(MAX_RECEIVERS == 4);
 
 /// The slope-scaled bias stops growing at this angle between a caster's surface and the light's
 /// view direction. The slope term is slope × tan θ texels of depth, unbounded as a face turns
@@ -320,7 +324,8 @@ pub(super) fn plan_filtered(scene: &Scene, boxes: &[Aabb], resolution: u32, excl
     let first = plan.transparent_layers;
     for layer in plan.layers.iter_mut().filter(|l| l.transparent.is_some()) {
         let order = light_order(scene, boxes, &layer.view);
-        for &(_, object) in order.iter().skip(1).take(MAX_RECEIVERS) {
+        let receivers = order.iter().skip(1).filter(|&&(_, o)| !super::cutout::is_cutout_caster(scene, o));
+        for &(_, object) in receivers.take(MAX_RECEIVERS) {
             layer.receivers.push((object, first + plan.receiver_layers));
             plan.receiver_layers += 1;
         }

@@ -37,7 +37,7 @@ use super::gpu_types::{GpuShadowView, ShadowPush, VERTEX_ATTRIBUTES, VERTEX_BIND
 use super::instances::Batch;
 use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;
-use crate::scene::{Camera, ColourSource, LightKind, Scene};
+use crate::scene::{Camera, ColourSource, LightKind, Scene, ShadowBias};
 use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer, write_image, write_images};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
@@ -380,21 +380,28 @@ impl Shadows {
         self.begin(rec, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
         for (light, batches) in lights {
             let info = &self.plan.light_info[*light];
-            let layer = &self.plan.layers[info.first_view as usize];
+            let first = info.first_view as usize;
+            let views = &self.plan.layers[first..first + info.view_count as usize];
+            let layer = &views[0];
             let _label = rec.label_with(|| format!("shadow layers of light {light} (layered)"));
             rec.set_viewport(vk::Extent2D { width: layer.size, height: layer.size });
-            self.set_depth_bias(rec, layer);
+            // One bias for all of the light's layers: the loosest clamp of them, so no face gets
+            // less bias than its own clamp allows (a face that sees no caster has a tiny one, and
+            // a wide spot's first face may be such a face).
+            let loosest = views.iter().map(|l| l.bias_clamp).fold(0.0f32, f32::max);
+            self.set_depth_bias(rec, &layer.bias, loosest);
             self.draw_batches(rec, scene, gpu, batches, &layered.pipeline);
         }
         rec.end_render_pass();
     }
 
-    /// The layer's rasteriser bias. Reversed depth: pushing a caster away from the light makes
-    /// its depth smaller, so every term is negative, and so is the clamp (a floor on the sum).
-    /// Without the `depthBiasClamp` feature the clamp must be 0 (none).
-    fn set_depth_bias(&self, rec: Recorder<'_>, layer: &ShadowLayer) {
-        let clamp = if self.device.info.depth_bias_clamp { -layer.bias_clamp } else { 0.0 };
-        rec.set_depth_bias(-layer.bias.constant, clamp, -layer.bias.slope);
+    /// A layer's rasteriser bias and its clamp (`ShadowLayer::bias_clamp`). Reversed depth:
+    /// pushing a caster away from the light makes its depth smaller, so every term is negative,
+    /// and so is the clamp (a floor on the sum). Without the `depthBiasClamp` feature the clamp
+    /// must be 0 (none).
+    fn set_depth_bias(&self, rec: Recorder<'_>, bias: &ShadowBias, bias_clamp: f32) {
+        let clamp = if self.device.info.depth_bias_clamp { -bias_clamp } else { 0.0 };
+        rec.set_depth_bias(-bias.constant, clamp, -bias.slope);
     }
 
     /// The depth array's 2D-array view (every layer) and the non-comparison sampler that reads
@@ -521,7 +528,7 @@ impl Shadows {
         let _label = rec.label_with(|| self.layer_label(scene, vi, vi));
         let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
-        self.set_depth_bias(rec, layer);
+        self.set_depth_bias(rec, &layer.bias, layer.bias_clamp);
         self.draw_batches(rec, scene, gpu, batches, &self.depth_pipeline);
         rec.end_render_pass();
     }
@@ -561,7 +568,7 @@ impl Shadows {
         let depth_layer = self.plan.layers.len() + t as usize;
         let label = rec.label_with(|| self.layer_label(scene, vi, depth_layer));
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[depth_layer], layer.size, depth_clear);
-        self.set_depth_bias(rec, layer);
+        self.set_depth_bias(rec, &layer.bias, layer.bias_clamp);
         self.draw_batches(rec, scene, gpu, casters, &self.depth_pipeline);
         rec.end_render_pass();
         drop(label);

@@ -52,7 +52,8 @@ impl LoadProgress {
         }
     }
 
-    /// The load is over: clear the bar and log the stages' times for a large file.
+    /// The load is over: clear the bar and log the stages' times for a large file. (A load that
+    /// fails drops the progress instead, which clears the bar: `Drop`.)
     pub(super) fn finish(mut self) {
         self.end_stage();
         if let Some(b) = self.bar.take() {
@@ -60,6 +61,15 @@ impl LoadProgress {
             let stages: Vec<String> =
                 self.times.iter().map(|(name, t)| format!("{name} {:.1} s", t.as_secs_f64())).collect();
             log::info!("loaded {}: {}", self.file, stages.join(", "));
+        }
+    }
+}
+
+impl Drop for LoadProgress {
+    /// A failed load's bar is cleared, so its error is not printed beside a half-drawn bar.
+    fn drop(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
         }
     }
 }
