@@ -644,6 +644,64 @@ fn transparent_receivers_take_the_tint_of_panes_before_them() {
     );
 }
 
+// If this fails, transparent receivers break on the edge cases: two panes crossing
+// through each other, a pane touching another edge to edge, and a pane edge-on to the light (its
+// plane through the light). Each must render finite, validation-clean and near the reference
+// (FLIP mean at most 0.03 at 192×144; measured 0.0193 crossing, the approximate case: ordered by
+// centres, where the pair crosses the first misses the other's tint; 0.0070 touching; 0.0055
+// edge-on), the crossing and touching pairs with a receiver layer.
+#[test]
+fn transparent_receivers_edge_cases() {
+    use ashlight::bench::metrics::compare;
+    let gpu = gpu();
+    let red = (Vec3::new(1.0, 0.0, 0.0), 0.4, 1.2);
+    let green = (Vec3::new(0.0, 1.0, 0.0), 0.5, 1.2);
+    let quad = |t: Vec3, r: Mat4| Mat4::from_translation(t) * r * Mat4::from_scale(Vec3::new(1.2, 1.0, 1.2));
+    let cases: [(&str, [Mat4; 2], bool); 3] = [
+        (
+            "crossing",
+            [
+                quad(Vec3::new(-0.6, 1.2, -0.2), Mat4::IDENTITY),
+                quad(Vec3::new(-0.6, 1.2, -0.2), Mat4::from_rotation_x(0.6)),
+            ],
+            true,
+        ),
+        (
+            "touching",
+            [quad(Vec3::new(-0.6, 1.2, -0.2), Mat4::IDENTITY), quad(Vec3::new(0.6, 1.0, -0.2), Mat4::IDENTITY)],
+            true,
+        ),
+        // The light is at (-1.5, 4, -0.5): the plane x = -1.5 holds it.
+        (
+            "edge-on",
+            [
+                quad(Vec3::new(-1.5, 1.5, -0.5), Mat4::from_rotation_z(std::f32::consts::FRAC_PI_2)),
+                quad(Vec3::new(0.4, 0.8, 0.3), Mat4::IDENTITY),
+            ],
+            false,
+        ),
+    ];
+    for (name, transforms, receivers) in cases {
+        let mut scene = coloured_scene(&[red, green], ShadowFilter::Pcf { size: 3 });
+        for (k, t) in transforms.into_iter().enumerate() {
+            scene.objects[k + 1].transform = t;
+        }
+        let plan = ashlight::render::shadow::plan(&scene);
+        let has = plan.layers.iter().any(|l| !l.receivers.is_empty());
+        if receivers {
+            assert!(has, "{name}: one pane lies behind the other from the light: a receiver layer");
+        }
+        let image = gpu.render(&scene, W, H, 4);
+        gpu.assert_clean();
+        assert!(image.rgba.iter().all(|v| v.is_finite()), "{name}: non-finite pixels");
+        let options = Options { width: W, height: H, spp: 4, shadows: true, ..Options::default() };
+        let reference = ashlight::reference::render(&scene, &options).to_rgba_f32();
+        let m = compare(&image.rgba, &reference, W, H, None).expect("metrics");
+        eprintln!("{name}: FLIP mean {:.5}, receiver layers {has}", m.flip_mean);
+        assert!(m.flip_mean <= 0.03, "{name}: FLIP mean {:.5}", m.flip_mean);
+    }
+}
+
 // If this fails, a wide spot cone loses its shadows towards the cone's edge: a spot 3 m above a
 // floor with an 85° outer cone (tests/data/wide-spot.toml, 32 posts out to 12 m, the default
 // PCF 5 at 1024²) must be rendered as six cube faces, and leave at most 4 % of the reference's
