@@ -409,15 +409,17 @@ impl Tracer {
 
     /// The texture coordinate at `hit` (0 where the mesh has none).
     pub fn uv(&self, scene: &Scene, hit: &Hit) -> DVec2 {
-        let tri = &self.triangles[hit.triangle as usize];
-        let b0 = 1.0 - hit.b1 - hit.b2;
-        let mesh = self.objects.get(tri.object as usize).and_then(|i| scene.meshes.get(i.mesh));
+        self.uv_at(scene, hit.triangle, hit.b1, hit.b2).unwrap_or(DVec2::ZERO)
+    }
+
+    /// The texture coordinate at barycentrics (b1, b2) of `triangle`; `None` where its mesh has no
+    /// uv there.
+    fn uv_at(&self, scene: &Scene, triangle: u32, b1: f64, b2: f64) -> Option<DVec2> {
+        let tri = &self.triangles[triangle as usize];
+        let mesh = self.objects.get(tri.object as usize).and_then(|i| scene.meshes.get(i.mesh))?;
         let [i0, i1, i2] = tri.vertices.map(|i| i as usize);
-        mesh.and_then(|m| {
-            let (a, b, c) = (m.uvs.get(i0)?, m.uvs.get(i1)?, m.uvs.get(i2)?);
-            Some(a.as_dvec2() * b0 + b.as_dvec2() * hit.b1 + c.as_dvec2() * hit.b2)
-        })
-        .unwrap_or(DVec2::ZERO)
+        let (a, b, c) = (mesh.uvs.get(i0)?, mesh.uvs.get(i1)?, mesh.uvs.get(i2)?);
+        Some(a.as_dvec2() * (1.0 - b1 - b2) + b.as_dvec2() * b1 + c.as_dvec2() * b2)
     }
 
     /// The texture coordinate where the ray from `origin` along `dir` meets the plane of `hit`'s
@@ -441,10 +443,7 @@ impl Tracer {
         if !(b1.is_finite() && b2.is_finite()) {
             return None;
         }
-        let mesh = self.objects.get(tri.object as usize).and_then(|i| scene.meshes.get(i.mesh))?;
-        let [i0, i1, i2] = tri.vertices.map(|i| i as usize);
-        let (u0, u1, u2) = (mesh.uvs.get(i0)?.as_dvec2(), mesh.uvs.get(i1)?.as_dvec2(), mesh.uvs.get(i2)?.as_dvec2());
-        Some(u0 * (1.0 - b1 - b2) + u1 * b1 + u2 * b2)
+        self.uv_at(scene, hit.triangle, b1, b2)
     }
 
     /// Position, normals and uv at `hit` seen along `ray_dir` (from the viewer towards the

@@ -89,7 +89,9 @@ pub fn load_model_scene(
     };
     let name = obj.file_stem().map_or_else(|| "model".to_owned(), |s| s.to_string_lossy().into_owned());
     let text = model_scene_text(model_ref, &name, lo, hi, options).map_err(|m| InputError::new(&obj, m))?;
-    let files = Preloaded { path: &obj, bytes: &bytes, model: std::cell::RefCell::new(Some(model)) };
+    // The file's bytes are not needed again: the loader takes the parse.
+    drop(bytes);
+    let files = Preloaded { path: &obj, model: std::cell::RefCell::new(Some(model)) };
     let (mut scene, warnings) = load_scene_str_reporting(&text, &scene_file, &files)?;
     scene.source = format!("{} (the scene made for the model)", obj.display());
     Ok(ModelScene { text, scene, warnings })
@@ -196,17 +198,16 @@ fn relative_path(target: &Path, base: &Path) -> PathBuf {
     out
 }
 
-/// The disk, except the model, whose bytes were already read to frame it.
+/// The disk, except the model, already parsed to frame it.
 struct Preloaded<'a> {
     path: &'a Path,
-    bytes: &'a [u8],
     /// The model's parse at the default crease angle, until the loader takes it.
     model: std::cell::RefCell<Option<ObjModel>>,
 }
 
 impl FileSource for Preloaded<'_> {
     fn read(&self, path: &Path) -> std::io::Result<Vec<u8>> {
-        if path == self.path { Ok(self.bytes.to_vec()) } else { DiskFiles.read(path) }
+        DiskFiles.read(path)
     }
 
     fn parsed_model(&self, path: &Path, crease_angle_deg: f32) -> Option<ObjModel> {
@@ -280,7 +281,7 @@ mod tests {
         let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
         let path = Path::new("/m/tri.obj");
         let model = parse_obj_model(text, path, DEFAULT_CREASE_ANGLE_DEG).expect("parses");
-        let files = Preloaded { path, bytes: text, model: std::cell::RefCell::new(Some(model.clone())) };
+        let files = Preloaded { path, model: std::cell::RefCell::new(Some(model.clone())) };
         assert_eq!(files.parsed_model(Path::new("/m/other.obj"), DEFAULT_CREASE_ANGLE_DEG), None);
         assert_eq!(files.parsed_model(path, 30.0), None);
         assert_eq!(files.parsed_model(path, DEFAULT_CREASE_ANGLE_DEG), Some(model));
@@ -290,7 +291,6 @@ mod tests {
                 .expect("frames");
         let files = Preloaded {
             path,
-            bytes: text,
             model: std::cell::RefCell::new(parse_obj_model(text, path, DEFAULT_CREASE_ANGLE_DEG).ok()),
         };
         let (scene, _) = load_scene_str_reporting(&scene_text, Path::new("/m/tri.obj.toml"), &files).expect("loads");

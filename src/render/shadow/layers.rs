@@ -126,8 +126,14 @@ impl ShadowPlan {
     pub fn bytes_at(&self, resolution: u32) -> u64 {
         let texels = u64::from(resolution) * u64::from(resolution);
         texels * 4 * u64::from(self.depth_layers())
-            + texels * 8 * u64::from(self.transparent_layers + self.receiver_layers)
+            + texels * 8 * u64::from(self.transmittance_layers())
             + super::hierarchy::bytes(resolution, self.layers.len() as u32)
+    }
+
+    /// Layers in the transmittance array: one per view that sees a transparent caster, then the
+    /// transparent receivers'.
+    pub fn transmittance_layers(&self) -> u32 {
+        self.transparent_layers + self.receiver_layers
     }
 
     /// Layers in the depth array: opaque layers first, then transparent-depth layers.
@@ -177,7 +183,7 @@ impl std::fmt::Display for ShadowPlan {
             "shadow layers:       {} opaque + {} transparent depth, {} transmittance ({} for transparent receivers), {}² texels",
             self.layers.len(),
             self.transparent_layers,
-            self.transparent_layers + self.receiver_layers,
+            self.transmittance_layers(),
             self.receiver_layers,
             self.resolution
         )?;

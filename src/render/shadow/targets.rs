@@ -173,10 +173,7 @@ pub fn check_shadow_budget(device: &Device, plan: &super::ShadowPlan) -> Result<
         return Ok(String::new());
     }
     let info = &device.info;
-    let (res, layers) = (plan.resolution, plan.depth_layers());
-    // The transmittance array: one layer per view that sees a transparent caster, then the
-    // transparent receivers'.
-    let transparent = plan.transparent_layers + plan.receiver_layers;
+    let (res, layers, transparent) = (plan.resolution, plan.depth_layers(), plan.transmittance_layers());
     // D32 depth per layer, plus RGBA16F transmittance per transparent layer, plus the min/max
     // hierarchy (two floats per texel from half the side down, about two thirds of the depth).
     let texels = u64::from(res) * u64::from(res);

@@ -59,7 +59,7 @@ impl Transmittance {
             TRANSMITTANCE_FORMAT,
             vk::ImageUsageFlags::COLOR_ATTACHMENT,
             plan.resolution,
-            plan.transparent_layers + plan.receiver_layers,
+            plan.transmittance_layers(),
             &pass,
         )?;
         target.initialise(device, vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })?;
