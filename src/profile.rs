@@ -100,6 +100,9 @@ pub struct ProfileReport {
     /// frame, ms.
     pub cpu_phases: Vec<(&'static str, Vec<f64>)>,
     pub gpu_scopes: Vec<Scope>,
+    /// The last measured frame's opaque receivers per tier (`render/receivers.rs`, `Tier::ALL`'s
+    /// order); `None` where the tiers were not decided.
+    pub tiers: Option<[usize; 3]>,
 }
 
 /// Append `value` to the series called `name`, creating it in order of first appearance (a cached
@@ -174,6 +177,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
     }
     headless.finish()?;
     let gpu_scopes = gpu_timeline(&gpu_frames, &submitted_us);
+    let tiers = headless.renderer.last_tiers();
 
     // One frame that writes coverage instead of colour: the area the opaque pass must shade once.
     headless.renderer.debug_coverage = true;
@@ -195,6 +199,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         cpu_scopes,
         cpu_phases,
         gpu_scopes,
+        tiers,
     })
 }
 
@@ -268,6 +273,13 @@ impl fmt::Display for ProfileReport {
                 let s = summarise(values);
                 writeln!(f, "| {name} | {:.3} | {:.3} |", s.median, s.p95)?;
             }
+        }
+        match self.tiers {
+            Some([u, o, t]) => writeln!(
+                f,
+                "receiver tiers (opaque receivers): {u} unshadowed, {o} opaque shadows only, {t} every shadow feature"
+            )?,
+            None => writeln!(f, "receiver tiers: not decided (every opaque draw has every shadow feature)")?,
         }
         if self.fragment_invocations.is_empty() {
             return writeln!(f, "shader invocations: no pipeline-statistics queries on this device");
@@ -361,6 +373,7 @@ mod tests {
             cpu_scopes: Vec::new(),
             cpu_phases: Vec::new(),
             gpu_scopes: Vec::new(),
+            tiers: None,
         };
         let text = report.to_string();
         let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| pass")).collect();

@@ -342,6 +342,30 @@ fn shadow_hierarchy_changes_nothing() {
     }
 }
 
+// If this fails, a draw got a receiver tier below what its fragments need (`receivers.rs`): a
+// shadow, or a transparent caster's tint, is lost where a chunk of the floor or an object was
+// judged out of every caster's reach; for some scene, filter or layer size (the smallest layers
+// make the reach widest). The tiers only drop code whose result is "fully lit", so the image is
+// the full shader's up to rounding, bound 1e-4 linear (as the hierarchy's).
+#[test]
+fn receiver_tiers_change_nothing() {
+    let gpu = common::gpu();
+    // The test compares something: the default scene's floor is partly out of every shadow,
+    // partly in one, and its pane's tint reaches some of it.
+    let scene = default_scene().expect("default scene");
+    let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+    h.render(&scene, &scene.camera).expect("render");
+    let tiers = h.renderer.last_tiers().expect("tiers decided");
+    drop(h);
+    println!("default: receivers per tier (unshadowed, opaque shadows, every feature) {tiers:?}");
+    assert!(tiers.iter().all(|&n| n > 0), "{tiers:?}");
+    for (name, scene) in shadow_skip_scenes() {
+        let diff = shadow_skip_difference(&gpu, &scene, "receiver-tiers");
+        println!("{name}: max |receiver tiers on − off| = {diff:.7}");
+        assert!(diff <= 1e-4, "{name}: {diff}");
+    }
+}
+
 // If this fails, skipping the transparent layer where the opaque layer is fully shadowed changes
 // the colour, which S10 says it cannot (opaque wins): bound 1e-5, rounding only.
 #[test]

@@ -9,10 +9,13 @@ use ash::vk;
 use super::constants::*;
 use super::gpu_types::{PushConstants, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::instances::Batch;
+use super::receivers::Tier;
 use super::specialisation::Specialisation;
+use super::upload::SceneGpu;
 use super::{DrawContext, Shaders};
 use crate::scene::{ColourSource, Scene, ShadingModel};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
+use crate::vk::shader::ShaderModule;
 use crate::vk::{Device, Result};
 
 /// A lit pipeline: `lit.vert` with the plain or textured fragment shader.
@@ -36,7 +39,40 @@ pub fn lit_pipeline(
 pub fn lit_pipeline_with(
     device: &Arc<Device>,
     ctx: &super::PipelineContext<'_>,
-    fragment: &crate::vk::shader::ShaderModule,
+    fragment: &ShaderModule,
+    cull: vk::CullModeFlags,
+    blend: Blend,
+    alpha_to_coverage: bool,
+) -> Result<Pipeline> {
+    let target = Target::of(ctx);
+    lit_pipeline_for(device, &ctx.shaders.lit_vert, &target, fragment, cull, blend, alpha_to_coverage)
+}
+
+/// What a lit pipeline is built for: the layout, render pass, samples and specialisation.
+#[derive(Clone, Copy)]
+struct Target {
+    layout: vk::PipelineLayout,
+    render_pass: vk::RenderPass,
+    samples: vk::SampleCountFlags,
+    specialisation: Option<Specialisation>,
+}
+
+impl Target {
+    fn of(ctx: &super::PipelineContext<'_>) -> Self {
+        Self {
+            layout: ctx.layout,
+            render_pass: ctx.render_pass,
+            samples: ctx.samples,
+            specialisation: ctx.specialisation,
+        }
+    }
+}
+
+fn lit_pipeline_for(
+    device: &Arc<Device>,
+    vertex: &ShaderModule,
+    ctx: &Target,
+    fragment: &ShaderModule,
     cull: vk::CullModeFlags,
     blend: Blend,
     alpha_to_coverage: bool,
@@ -66,7 +102,7 @@ pub fn lit_pipeline_with(
             blend,
             samples: ctx.samples,
             alpha_to_coverage,
-            ..GraphicsDesc::new(&ctx.shaders.lit_vert, ctx.layout, ctx.render_pass)
+            ..GraphicsDesc::new(vertex, ctx.layout, ctx.render_pass)
         },
     )
 }
@@ -105,6 +141,48 @@ pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
     }
 }
 
+/// An opaque draw and the least shadow code it needs (`receivers.rs`).
+pub type OpaqueDraw = (Batch, Tier);
+
+/// The lower receiver tiers' pipelines (`Tier::Unshadowed`, and `Tier::Opaque` where the scene
+/// has transmittance: otherwise the full pipelines are that tier), each built the first time a
+/// draw needs it: most scenes use one or two of the eight, and each costs a shader compile on
+/// lavapipe.
+struct LowerTiers {
+    device: Arc<Device>,
+    vertex: ShaderModule,
+    /// [tier][textured]: the unshadowed variant, and the shadow variant without transmittance.
+    fragments: [[Option<ShaderModule>; 2]; 2],
+    target: Target,
+    /// [tier][kind]: kind = textured + 2 · closed.
+    pipelines: [[Option<Pipeline>; 4]; 2],
+}
+
+impl LowerTiers {
+    fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, transmittance: bool) -> Result<Self> {
+        let module = |textured, shadows| super::lit_module(device, textured, shadows, false).map(Some);
+        let opaque = |textured| if transmittance { module(textured, true) } else { Ok(None) };
+        Ok(Self {
+            device: device.clone(),
+            vertex: super::lit_vert_module(device)?,
+            fragments: [[module(false, false)?, module(true, false)?], [opaque(false)?, opaque(true)?]],
+            target: Target::of(ctx),
+            pipelines: Default::default(),
+        })
+    }
+
+    fn ensure(&mut self, tier: usize, kind: usize) -> Result<()> {
+        if self.pipelines[tier][kind].is_none()
+            && let Some(fragment) = &self.fragments[tier][kind & 1]
+        {
+            let cull = if kind >= 2 { vk::CullModeFlags::BACK } else { vk::CullModeFlags::NONE };
+            let p = lit_pipeline_for(&self.device, &self.vertex, &self.target, fragment, cull, Blend::Opaque, false)?;
+            self.pipelines[tier][kind] = Some(p);
+        }
+        Ok(())
+    }
+}
+
 pub struct Forward {
     pub plain: Pipeline,
     textured: Pipeline,
@@ -112,15 +190,19 @@ pub struct Forward {
     closed_textured: Pipeline,
     /// Where the scene draws an opaque cut-out material (S21: no variant otherwise).
     cutout: Option<Pipeline>,
+    /// Where the scene has shadows: the pipelines of the lower receiver tiers.
+    lower: Option<LowerTiers>,
 }
 
 impl Forward {
-    pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>) -> Result<Self> {
+    /// `features`: with shadow layers, the scene's draws may take the lower tiers.
+    pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, features: super::Features) -> Result<Self> {
         let multisampled = ctx.samples != vk::SampleCountFlags::TYPE_1;
         // Not culled: planes and open meshes are two-sided; the fragment shader flips back-face
         // normals towards the viewer. Closed meshes seen from outside cull their back faces,
         // which are hidden behind their front faces anyway.
         Ok(Self {
+            lower: features.shadows.then(|| LowerTiers::new(device, ctx, features.transmittance)).transpose()?,
             plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::NONE, Blend::Opaque)?,
             textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::NONE, Blend::Opaque)?,
             closed_plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::BACK, Blend::Opaque)?,
@@ -135,16 +217,58 @@ impl Forward {
         })
     }
 
-    /// Draw `batches` (opaque, already in order) with the pipeline their material needs, culling
-    /// back faces where `closed` says the batch's objects are closed and seen from outside (a
-    /// cut-out object never is).
-    pub fn record(&self, ctx: &DrawContext<'_>, batches: &[Batch], closed: &dyn Fn(usize) -> bool) {
-        ctx.draw_batches_with(batches, &|object, textured| match (closed(object), textured) {
-            _ if is_cutout(ctx.scene, object) => self.cutout.as_ref().unwrap_or(&self.textured),
-            (false, false) => &self.plain,
-            (false, true) => &self.textured,
-            (true, false) => &self.closed_plain,
-            (true, true) => &self.closed_textured,
-        });
+    /// Build the pipelines `draws` need that are not built yet (before recording them).
+    pub fn prepare(
+        &mut self,
+        scene: &Scene,
+        scene_gpu: &SceneGpu,
+        draws: &[OpaqueDraw],
+        closed: &dyn Fn(usize) -> bool,
+    ) -> Result<()> {
+        let Some(lower) = self.lower.as_mut() else { return Ok(()) };
+        for (b, tier) in draws {
+            if *tier != Tier::Transmitted && !is_cutout(scene, b.object) {
+                lower.ensure(*tier as usize, kind(scene, scene_gpu, b.object, closed))?;
+            }
+        }
+        Ok(())
     }
+
+    /// Draw `draws` (opaque, already in order) with the pipeline their material and tier need,
+    /// culling back faces where `closed` says the batch's objects are closed and seen from outside
+    /// (a cut-out object never is). A cut-out, and a tier without a pipeline of its own (opaque
+    /// shadows in a scene without transmittance), takes the full one.
+    pub fn record(&self, ctx: &DrawContext<'_>, draws: &[OpaqueDraw], closed: &dyn Fn(usize) -> bool) {
+        let mut start = 0;
+        while start < draws.len() {
+            let tier = draws[start].1;
+            let end = start + draws[start..].iter().take_while(|d| d.1 == tier).count();
+            let batches: Vec<Batch> = draws[start..end].iter().map(|d| d.0).collect();
+            let lower = self.lower.as_ref().filter(|_| tier != Tier::Transmitted);
+            ctx.draw_batches_with(&batches, &|object, textured| {
+                let k = usize::from(textured) + 2 * usize::from(closed(object));
+                match lower.and_then(|l| l.pipelines[tier as usize][k].as_ref()) {
+                    Some(p) if !is_cutout(ctx.scene, object) => p,
+                    _ => self.full(ctx.scene, object, k),
+                }
+            });
+            start = end;
+        }
+    }
+
+    /// The pipeline with every shadow feature the scene has, for an object of `kind`.
+    fn full(&self, scene: &Scene, object: usize, kind: usize) -> &Pipeline {
+        if is_cutout(scene, object) {
+            return self.cutout.as_ref().unwrap_or(&self.textured);
+        }
+        [&self.plain, &self.textured, &self.closed_plain, &self.closed_textured][kind]
+    }
+}
+
+/// An object's pipeline kind: textured + 2 · closed (as `draw_batches_with` decides textured:
+/// a material set, which cut-outs also have).
+fn kind(scene: &Scene, scene_gpu: &SceneGpu, object: usize, closed: &dyn Fn(usize) -> bool) -> usize {
+    let textured =
+        scene.objects.get(object).and_then(|o| scene_gpu.material_sets.get(o.material)).is_some_and(|s| s.is_some());
+    usize::from(textured) + 2 * usize::from(closed(object))
 }

@@ -4,6 +4,7 @@
 
 pub mod bounds;
 pub mod cascades;
+pub mod chunks;
 pub mod clusters;
 pub mod constants;
 pub mod forward;
@@ -14,6 +15,7 @@ pub mod light_views;
 pub mod markers;
 pub mod plan;
 pub mod present;
+pub mod receivers;
 pub mod shadow;
 pub mod specialisation;
 pub mod targets;
@@ -37,6 +39,7 @@ use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
 use instances::{Batch, FrameInstances, Instances};
 use plan::{FramePlan, SceneBounds, Skips};
+use receivers::{Caster, Receiver, Tier, TierView};
 use specialisation::Specialisation;
 use targets::{Consumer, MainPass, Targets};
 use upload::SceneGpu;
@@ -94,6 +97,17 @@ fn lit_variant(textured: bool, shadows: bool, transmittance: bool) -> (&'static 
         (false, true, true) => ("lit_shadow_transmit.frag", spirv!("lit_shadow_transmit.frag")),
         (true, true, true) => ("lit_textured_shadow_transmit.frag", spirv!("lit_textured_shadow_transmit.frag")),
     }
+}
+
+/// The lit fragment shader variant, as a module.
+fn lit_module(device: &Arc<Device>, textured: bool, shadows: bool, transmittance: bool) -> Result<ShaderModule> {
+    let (name, spirv) = lit_variant(textured, shadows, transmittance);
+    ShaderModule::new(device, name, spirv)
+}
+
+/// The lit vertex shader, as a module.
+fn lit_vert_module(device: &Arc<Device>) -> Result<ShaderModule> {
+    ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))
 }
 
 /// The cut-out fragment shader variant (always textured: the mask is in the material set).
@@ -193,9 +207,20 @@ impl DrawContext<'_> {
             // The batch's first object: a transparent draw (one object) finds its receiver layer by it.
             push.flags[1] = b.object as u32;
             self.push(&push);
-            self.scene_gpu.meshes[o.mesh].draw_instanced(&self.rec, b.count, b.first);
+            let mesh = &self.scene_gpu.meshes[o.mesh];
+            match b.range {
+                Some(range) => mesh.draw_range(&self.rec, range, b.count, b.first),
+                None => mesh.draw_instanced(&self.rec, b.count, b.first),
+            }
         }
     }
+}
+
+/// A frame's receiver tiers: per opaque receiver object (in the plan's order), its index in
+/// `draws`, where it has one tier, or one per chunk of a chunked object.
+struct FrameTiers {
+    objects: Vec<(usize, usize)>,
+    draws: Vec<Tier>,
 }
 
 /// Per frame in flight: the buffers the CPU writes while the other frame is on the GPU.
@@ -261,6 +286,8 @@ pub struct Renderer {
     pub last_clusters: Option<ClusterSummary>,
     /// Whether a cluster list has overflowed its budget yet (warned once).
     warned_overflow: bool,
+    /// Receivers per tier in the last recorded frame (`last_tiers`).
+    last_tiers: Option<[usize; 3]>,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
     device: Arc<Device>,
@@ -342,7 +369,7 @@ impl Renderer {
             samples,
             specialisation: Some(specialisation),
         };
-        let forward = forward::Forward::new(device, &ctx)?;
+        let forward = forward::Forward::new(device, &ctx, features)?;
         let transparent = transparent::Transparent::new(device, &ctx)?;
         let markers = markers::Markers::new(device, &ctx)?;
 
@@ -377,6 +404,7 @@ impl Renderer {
             last_clusters_ms: 0.0,
             last_clusters: None,
             warned_overflow: false,
+            last_tiers: None,
             bounds,
             device: device.clone(),
         })
@@ -436,6 +464,113 @@ impl Renderer {
         outside
     }
 
+    /// The receiver tiers of `plan`'s opaque draws (`receivers.rs`), with the `receiver-tiers`
+    /// skip on and shadows in the scene; `None` otherwise, or where there are too many to decide.
+    fn receiver_tiers(&self, scene: &Scene, plan: &FramePlan) -> Option<FrameTiers> {
+        let shadows = self.shadows.as_ref().filter(|_| self.skips.receiver_tiers)?;
+        let sp = &shadows.plan;
+        let views: Vec<TierView<'_>> = sp
+            .layers
+            .iter()
+            .filter(|layer| plan.shades(layer.view.light))
+            .filter_map(|layer| {
+                let info = sp.light_info.get(layer.view.light)?;
+                Some(TierView {
+                    view: &layer.view,
+                    size: layer.size,
+                    reach_texels: receivers::reach_texels(info, sp.resolution, layer.bias.normal_offset),
+                    transparent: layer.transparent.is_some(),
+                })
+            })
+            .collect();
+        let casters: Vec<Caster> = (0..scene.objects.len())
+            .filter(|&i| scene.objects[i].casts_shadows)
+            .map(|i| Caster {
+                object: i,
+                bounds: self.bounds.objects[i],
+                transparent: scene.materials.get(scene.objects[i].material).is_some_and(|m| m.is_transparent()),
+                plane: self.scene_gpu.planes[i],
+            })
+            .collect();
+        // Cut-outs keep the full shader (their variant has no lower tiers); the others are
+        // receivers, a chunked object's chunks each.
+        let mut receivers = Vec::new();
+        let mut objects = Vec::new();
+        for &o in plan.opaque.iter().filter(|&&o| !forward::is_cutout(scene, o)) {
+            let object = &scene.objects[o];
+            let planar = self.scene_gpu.planes[o].is_some();
+            let chunks = &self.scene_gpu.meshes[object.mesh].chunks;
+            objects.push((o, receivers.len()));
+            if chunks.is_empty() {
+                receivers.push(Receiver { object: o, bounds: self.bounds.objects[o], planar });
+            }
+            for c in chunks {
+                let bounds = c.bounds.corners().iter().fold(bounds::Aabb::EMPTY, |b, &p| {
+                    let q = object.transform.transform_point3(p);
+                    b.union(bounds::Aabb::new(q, q))
+                });
+                receivers.push(Receiver { object: o, bounds, planar });
+            }
+        }
+        let draws = receivers::tiers(&views, &casters, &receivers)?;
+        Some(FrameTiers { objects, draws })
+    }
+
+    /// The opaque pass's draws in order, each with its receiver tier: objects sharing a mesh, a
+    /// material and a tier batched (with the `batching` skip), then each chunked object's runs of
+    /// chunks of one tier. Without `tiers` every object is one draw of the full shader.
+    fn opaque_draws(
+        &self,
+        scene: &Scene,
+        plan: &FramePlan,
+        tiers: Option<&FrameTiers>,
+        closed: &dyn Fn(usize) -> bool,
+        frame: &mut FrameInstances,
+    ) -> Vec<forward::OpaqueDraw> {
+        let mut tier_of = vec![Tier::Transmitted; scene.objects.len()];
+        let mut chunked: Vec<(usize, &[Tier])> = Vec::new();
+        if let Some(t) = tiers {
+            for (k, &(o, first)) in t.objects.iter().enumerate() {
+                let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
+                let chunks = &self.scene_gpu.meshes[scene.objects[o].mesh].chunks;
+                if chunks.is_empty() {
+                    tier_of[o] = t.draws[first];
+                } else {
+                    chunked.push((o, &t.draws[first..end]));
+                }
+            }
+        }
+        let whole: Vec<usize> = plan.opaque.iter().copied().filter(|o| !chunked.iter().any(|c| c.0 == *o)).collect();
+        let batches = if self.skips.batching {
+            let key = |i: usize| (scene.objects[i].mesh, scene.objects[i].material, closed(i), tier_of[i]);
+            frame.grouped(&instances::lit(&whole), key)
+        } else {
+            frame.each(&instances::lit(&whole))
+        };
+        let mut draws: Vec<forward::OpaqueDraw> = batches.into_iter().map(|b| (b, tier_of[b.object])).collect();
+        for (o, chunk_tiers) in chunked {
+            let Some(&entry) = frame.each(&[(o, 0)]).first() else { continue };
+            let chunks = &self.scene_gpu.meshes[scene.objects[o].mesh].chunks;
+            let mut k = 0;
+            while k < chunks.len() {
+                let tier = chunk_tiers[k];
+                let run = chunk_tiers[k..].iter().take_while(|&&t| t == tier).count();
+                let first = chunks[k].first_index;
+                let last = &chunks[k + run - 1];
+                let range = (first, last.first_index + last.index_count - first);
+                draws.push((Batch { range: Some(range), ..entry }, tier));
+                k += run;
+            }
+        }
+        draws
+    }
+
+    /// Receivers per tier in the last recorded frame (`Tier::ALL`'s order); `None` when the
+    /// tiers were not decided (no shadows, the skip off, a debug view, or too many tests).
+    pub fn last_tiers(&self) -> Option<[usize; 3]> {
+        self.last_tiers
+    }
+
     /// Bytes each frame slot's instance buffer holds now (`instances.rs`; it grows on demand).
     pub fn instance_capacity(&self) -> Vec<u64> {
         self.instances.capacity()
@@ -473,7 +608,7 @@ impl Renderer {
             samples: self.pass.samples,
             specialisation: Some(Specialisation { shadow_skips: self.skips.shadow_bits(), ..base }),
         };
-        self.forward = forward::Forward::new(&self.device, &ctx)?;
+        self.forward = forward::Forward::new(&self.device, &ctx, self.features)?;
         self.transparent = transparent::Transparent::new(&self.device, &ctx)?;
         Ok(())
     }
@@ -661,12 +796,14 @@ impl Renderer {
         let debug_opaque_only = self.debug_coverage || self.debug_clusters || self.debug_cascades;
         let outside_only = self.shows_outside_only(camera, aspect, &plan.opaque);
         let closed = |i: usize| outside_only[i];
-        let opaque = if self.skips.batching {
-            let key = |i: usize| (scene.objects[i].mesh, scene.objects[i].material, closed(i));
-            frame.grouped(&instances::lit(&plan.opaque), key)
+        let tiers = if debug_opaque_only || self.debug_shadow_fractions.is_some() {
+            None
         } else {
-            frame.each(&instances::lit(&plan.opaque))
+            self.receiver_tiers(scene, &plan)
         };
+        self.last_tiers = tiers.as_ref().map(|t| receivers::counts(&t.draws));
+        let opaque = self.opaque_draws(scene, &plan, tiers.as_ref(), &closed, &mut frame);
+        self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed)?;
         let (transparent, markers) = if debug_opaque_only {
             (Vec::new(), Vec::new())
         } else {

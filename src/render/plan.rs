@@ -43,6 +43,10 @@ pub struct Skips {
     /// A closed opaque surface facing away from a light is fully in its own shadow, with no
     /// regard to its map (`SKIP_FACING_AWAY`).
     pub facing_away: bool,
+    /// Each opaque draw (a planar object's chunks each) is drawn with the least shadow code its
+    /// fragments can need (`receivers.rs`): none where no caster can reach it, no transparent
+    /// layer where no transparent caster can.
+    pub receiver_tiers: bool,
 }
 
 impl Skips {
@@ -58,6 +62,7 @@ impl Skips {
         shadowed_transparent: true,
         pcf_taps: true,
         facing_away: true,
+        receiver_tiers: true,
     };
     pub const NONE: Skips = Skips {
         light_culling: false,
@@ -71,10 +76,11 @@ impl Skips {
         shadowed_transparent: false,
         pcf_taps: false,
         facing_away: false,
+        receiver_tiers: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -86,6 +92,7 @@ impl Skips {
         "shadowed-transparent",
         "pcf-taps",
         "facing-away",
+        "receiver-tiers",
     ];
 
     /// The shadow skips that are on, as the lit shader's `SHADOW_SKIPS` specialisation constant.
@@ -114,6 +121,7 @@ impl Skips {
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,
             "facing-away" => self.facing_away = false,
+            "receiver-tiers" => self.receiver_tiers = false,
             "all" => self = Skips::NONE,
             _ => return None,
         }

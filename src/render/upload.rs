@@ -7,6 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 use glam::Vec3;
 
+use super::chunks::{self, Chunk};
 use super::constants::*;
 use super::gpu_types::{GpuLight, LightShadowInfo, Vertex, v4};
 use super::light_views::light_range;
@@ -20,10 +21,19 @@ pub struct GpuMesh {
     pub vertices: Buffer,
     pub indices: Buffer,
     pub index_count: u32,
+    /// A planar mesh drawn by one object: its index buffer in chunks (`chunks.rs`), which the
+    /// opaque pass may draw with different shaders. Empty otherwise.
+    pub chunks: Vec<Chunk>,
 }
 
 impl GpuMesh {
-    pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh) -> Result<Self> {
+    /// `chunked`: split a planar mesh into chunks (`chunks::chunk`; other meshes are not).
+    pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh, chunked: bool) -> Result<Self> {
+        let split = if chunked { chunks::chunk(mesh) } else { None };
+        let (indices, chunks) = match &split {
+            Some(c) => (&c.indices, c.chunks.clone()),
+            None => (&mesh.indices, Vec::new()),
+        };
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -36,7 +46,7 @@ impl GpuMesh {
             .collect();
         // An empty mesh still gets valid (tiny) buffers; it just draws nothing.
         let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 32] } else { bytemuck::cast_slice(&vertices) };
-        let index_bytes: &[u8] = if mesh.indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&mesh.indices) };
+        let index_bytes: &[u8] = if indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(indices) };
         Ok(Self {
             vertices: upload_buffer(
                 device,
@@ -50,7 +60,8 @@ impl GpuMesh {
                 index_bytes,
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?,
-            index_count: mesh.indices.len() as u32,
+            index_count: indices.len() as u32,
+            chunks,
         })
     }
 
@@ -61,7 +72,14 @@ impl GpuMesh {
     /// `count` instances starting at `first` (the layered shadow pass: one per light view).
     pub fn draw_instanced(&self, rec: &Recorder<'_>, count: u32, first: u32) {
         if self.index_count > 0 {
-            rec.draw_indexed(&self.vertices, &self.indices, self.index_count, count, first);
+            rec.draw_indexed(&self.vertices, &self.indices, (0, self.index_count), count, first);
+        }
+    }
+
+    /// Indices `range` (first, count: a run of chunks) of `count` instances from `first`.
+    pub fn draw_range(&self, rec: &Recorder<'_>, range: (u32, u32), count: u32, first: u32) {
+        if range.1 > 0 && range.0 + range.1 <= self.index_count {
+            rec.draw_indexed(&self.vertices, &self.indices, range, count, first);
         }
     }
 }
@@ -93,6 +111,9 @@ impl GpuTexture {
 
 pub struct SceneGpu {
     pub meshes: Vec<GpuMesh>,
+    /// Per object: the world plane (unit normal n, offset d: n·p = d) its mesh lies on, if it is
+    /// planar (`chunks::plane_of`): such an object cannot shadow itself.
+    pub planes: Vec<Option<(Vec3, f32)>>,
     /// Per object: a closed, outward-facing mesh (`Mesh::is_closed`) not mirrored by its
     /// transform (a negative determinant turns its winding inside out), so seen from outside its
     /// back faces may be culled. Decided once: meshes and transforms do not change.
@@ -116,14 +137,28 @@ impl SceneGpu {
         material_layout: &DescriptorSetLayout,
         shadow_info: &[LightShadowInfo],
     ) -> Result<Self> {
+        // Only a mesh one object draws is chunked: chunks are drawn per object, and instanced
+        // meshes stay one draw for all their objects.
+        let mut users = vec![0usize; scene.meshes.len()];
+        for o in &scene.objects {
+            if let Some(u) = users.get_mut(o.mesh) {
+                *u += 1;
+            }
+        }
         let meshes = scene
             .meshes
             .iter()
             .enumerate()
-            .map(|(i, m)| GpuMesh::new(device, &format!("mesh {i} {}", m.name), m))
+            .map(|(i, m)| GpuMesh::new(device, &format!("mesh {i} {}", m.name), m, users[i] == 1))
             .collect::<Result<Vec<_>>>()?;
+        let mesh_planes: Vec<Option<(Vec3, f32)>> = scene.meshes.iter().map(chunks::plane_of).collect();
+        let planes = scene
+            .objects
+            .iter()
+            .map(|o| mesh_planes.get(o.mesh).copied().flatten().and_then(|p| world_plane(o.transform, p)))
+            .collect();
         let marker = primitives::build(primitives::Primitive::Sphere { segments: 16, rings: 8 });
-        let marker_mesh = GpuMesh::new(device, "light marker", &marker)?;
+        let marker_mesh = GpuMesh::new(device, "light marker", &marker, false)?;
 
         let textures = scene
             .textures
@@ -221,6 +256,7 @@ impl SceneGpu {
             scene.objects.iter().map(|o| closed_mesh[o.mesh] && o.transform.determinant() > 0.0 && !cut(o)).collect();
         Ok(Self {
             meshes,
+            planes,
             closed,
             marker_mesh,
             material_sets,
@@ -231,6 +267,13 @@ impl SceneGpu {
             _white: white,
         })
     }
+}
+
+/// The mesh-space plane n·p = d through `transform`, as a world plane with a unit normal.
+fn world_plane(transform: glam::Mat4, (n, d): (Vec3, f32)) -> Option<(Vec3, f32)> {
+    let point = transform.transform_point3(n * d);
+    let normal = transform.inverse().transpose().transform_vector3(n).try_normalize()?;
+    point.is_finite().then(|| (normal, normal.dot(point)))
 }
 
 /// The lights storage buffer: every light as the shaders read it, with its shadow info.

@@ -21,7 +21,8 @@ pub const MAX_SEGMENTS: u32 = 1024;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Primitive {
-    /// 1 × 1 in the XZ plane at y = 0, facing +Y.
+    /// 1 × 1 in the XZ plane at y = 0, facing +Y: a grid of `PLANE_CELLS`² squares, so the
+    /// renderer can draw parts of it with different shaders (`render/chunks.rs`).
     Plane,
     /// Side 1, flat faces.
     Cube,
@@ -39,7 +40,7 @@ pub fn build(p: Primitive) -> Mesh {
     let mut b = Builder::new();
     let name = match p {
         Primitive::Plane => {
-            b.square(Vec3::ZERO, Vec3::Y, Vec3::NEG_Z);
+            plane(&mut b);
             "plane"
         }
         Primitive::Cube => {
@@ -74,6 +75,31 @@ pub fn build(p: Primitive) -> Mesh {
     };
     b.mesh.name = name.to_owned();
     b.mesh
+}
+
+/// Squares along each side of the plane primitive. A power of two: every vertex position and uv
+/// is exact in f32, so the grid interpolates as the single square it replaces.
+pub const PLANE_CELLS: u32 = 16;
+
+/// The unit plane as a grid of squares, rows from -Z to +Z, each row from -X to +X.
+fn plane(b: &mut Builder) {
+    let n = PLANE_CELLS;
+    let at = |k: u32| k as f32 / n as f32 - 0.5;
+    for j in 0..=n {
+        for i in 0..=n {
+            let p = Vec3::new(at(i), 0.0, at(j));
+            b.vertex(p, Vec3::Y, Vec2::new(p.x + 0.5, p.z + 0.5));
+        }
+    }
+    let v = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            // Counter-clockwise seen from +Y: (-x,+z) → (+x,+z) → (+x,-z).
+            let (a, b2, c, d) = (v(i, j + 1), v(i + 1, j + 1), v(i + 1, j), v(i, j));
+            b.triangle(a, b2, c);
+            b.triangle(a, c, d);
+        }
+    }
 }
 
 struct Builder {
@@ -374,10 +400,10 @@ mod tests {
     fn shapes_have_the_specified_geometry() {
         let plane = build(Primitive::Plane);
         assert_well_formed(&plane);
-        assert_eq!(plane.indices.len(), 6);
+        assert_eq!(plane.indices.len() as u32, 6 * PLANE_CELLS * PLANE_CELLS);
         assert!(plane.normals.iter().all(|n| *n == Vec3::Y));
         assert!(plane.positions.iter().all(|p| p.y == 0.0));
-        let area: f32 = (0..2)
+        let area: f32 = (0..plane.triangle_count())
             .map(|t| {
                 let [a, b, c] = corners(&plane, t).map(|i| plane.positions[i]);
                 (b - a).cross(c - a).y / 2.0

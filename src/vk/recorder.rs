@@ -140,14 +140,22 @@ impl<'a> Recorder<'a> {
 
     /// `count` instances from `first` of an indexed mesh (32-bit indices, interleaved vertices
     /// at binding 0).
-    pub fn draw_indexed(&self, vertices: &Buffer, indices: &Buffer, index_count: u32, count: u32, first: u32) {
+    /// Indices `(first_index, index_count)` of `count` instances from instance `first`.
+    pub fn draw_indexed(
+        &self,
+        vertices: &Buffer,
+        indices: &Buffer,
+        (first_index, index_count): (u32, u32),
+        count: u32,
+        first: u32,
+    ) {
         let d = &self.device.raw;
         // SAFETY: recording inside a render pass with a bound pipeline; the buffers are alive and
-        // hold `index_count` indices into the vertices.
+        // hold the range's indices into the vertices.
         unsafe {
             d.cmd_bind_vertex_buffers(self.cmd, 0, &[vertices.raw], &[0]);
             d.cmd_bind_index_buffer(self.cmd, indices.raw, 0, vk::IndexType::UINT32);
-            d.cmd_draw_indexed(self.cmd, index_count, count, 0, 0, first);
+            d.cmd_draw_indexed(self.cmd, index_count, count, first_index, 0, first);
         }
     }
 

@@ -705,7 +705,8 @@ pub fn primitive_vertex_bound(p: Primitive) -> u64 {
     match p {
         Primitive::Sphere { segments, rings } => (u64::from(segments) + 1) * (u64::from(rings) + 1),
         Primitive::Cone { segments } | Primitive::Cylinder { segments } => 6 * (u64::from(segments) + 1) + 2,
-        Primitive::Plane | Primitive::Cube | Primitive::Tetrahedron => 64,
+        Primitive::Plane => (u64::from(crate::scene::primitives::PLANE_CELLS) + 1).pow(2),
+        Primitive::Cube | Primitive::Tetrahedron => 64,
     }
 }
 

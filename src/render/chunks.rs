@@ -1,0 +1,166 @@
+//! Mesh chunks: a planar mesh (a floor, a wall) split into spatially compact runs of its index
+//! buffer, each with its box, so that the opaque pass can draw each part with the least shadow
+//! code its fragments need (`receivers.rs`): a floor is mostly far from any shadow, but as one
+//! draw it pays for the filter everywhere. Only planar meshes are split: a plane cannot shadow
+//! itself, so a part of it away from every other caster needs no lookup at all, while any other
+//! surface may shadow itself and gains nothing from being split.
+
+use glam::Vec3;
+
+use super::bounds::Aabb;
+use crate::scene::Mesh;
+
+/// Triangles per chunk at least (the plane primitive's 2 × 16² triangles make 256 chunks, one
+/// square each).
+pub const CHUNK_TRIANGLES: usize = 2;
+/// Chunks per mesh at most: larger meshes get larger chunks, so the draws stay few.
+pub const MAX_CHUNKS: usize = 256;
+/// Positions within this share of the mesh's box diagonal of its plane count as on it.
+const PLANAR_TOLERANCE: f32 = 1e-5;
+
+/// One run of a chunked mesh's index buffer and the box of its vertices (mesh space).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chunk {
+    pub first_index: u32,
+    pub index_count: u32,
+    pub bounds: Aabb,
+}
+
+/// A planar mesh's triangles reordered chunk by chunk, and the chunks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshChunks {
+    pub indices: Vec<u32>,
+    pub chunks: Vec<Chunk>,
+}
+
+/// The plane (unit normal n, offset d: n·p = d, mesh space) that every vertex of `mesh` lies on,
+/// if there is one: the area-weighted normal of its triangles, within `PLANAR_TOLERANCE`.
+pub fn plane_of(mesh: &Mesh) -> Option<(Vec3, f32)> {
+    let p = &mesh.positions;
+    let mut sum = Vec3::ZERO;
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| p.get(i as usize).copied().unwrap_or(Vec3::ZERO));
+        sum += (b - a).cross(c - a);
+    }
+    let n = sum.try_normalize()?;
+    let bounds = p.iter().fold(Aabb::EMPTY, |b, &q| b.union(Aabb::new(q, q)));
+    let tolerance = PLANAR_TOLERANCE * (bounds.hi - bounds.lo).length().max(1e-30);
+    let d = n.dot(p.get(mesh.indices[0] as usize).copied()?);
+    p.iter().all(|q| (n.dot(*q) - d).abs() <= tolerance).then_some((n, d))
+}
+
+/// A planar mesh with at least two chunks' worth of triangles, split by recursive median cuts
+/// of its triangle centres along the longest axis; `None` for any other mesh.
+pub fn chunk(mesh: &Mesh) -> Option<MeshChunks> {
+    let triangles = mesh.indices.len() / 3;
+    if triangles < 2 * CHUNK_TRIANGLES || plane_of(mesh).is_none() {
+        return None;
+    }
+    let leaf = CHUNK_TRIANGLES.max(triangles.div_ceil(MAX_CHUNKS));
+    let centre = |t: u32| {
+        let i = 3 * t as usize;
+        (0..3).map(|k| mesh.positions[mesh.indices[i + k] as usize]).sum::<Vec3>() / 3.0
+    };
+    let mut order: Vec<u32> = (0..triangles as u32).collect();
+    let mut leaves = Vec::new();
+    split(&mut order, 0, leaf, &centre, &mut leaves);
+    let mut indices = Vec::with_capacity(mesh.indices.len());
+    let mut chunks = Vec::with_capacity(leaves.len());
+    for (start, end) in leaves {
+        let first_index = indices.len() as u32;
+        let mut bounds = Aabb::EMPTY;
+        for &t in &order[start..end] {
+            for k in 0..3 {
+                let v = mesh.indices[3 * t as usize + k];
+                let q = mesh.positions[v as usize];
+                bounds = bounds.union(Aabb::new(q, q));
+                indices.push(v);
+            }
+        }
+        chunks.push(Chunk { first_index, index_count: indices.len() as u32 - first_index, bounds });
+    }
+    Some(MeshChunks { indices, chunks })
+}
+
+/// Cut `order[..]` (triangles, starting at `offset` in the whole order) at the median of its
+/// centres along their longest axis until a part holds at most `leaf`, appending the parts.
+fn split(order: &mut [u32], offset: usize, leaf: usize, centre: &dyn Fn(u32) -> Vec3, out: &mut Vec<(usize, usize)>) {
+    if order.len() <= leaf {
+        out.push((offset, offset + order.len()));
+        return;
+    }
+    let bounds = order.iter().fold(Aabb::EMPTY, |b, &t| {
+        let c = centre(t);
+        b.union(Aabb::new(c, c))
+    });
+    let extent = bounds.hi - bounds.lo;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    // Whole leaves on the left, so chunks come out of equal size where the count allows.
+    let half = (order.len() / 2).div_ceil(leaf) * leaf;
+    let half = half.clamp(1, order.len() - 1);
+    order.select_nth_unstable_by(half, |&a, &b| centre(a)[axis].total_cmp(&centre(b)[axis]).then(a.cmp(&b)));
+    let (left, right) = order.split_at_mut(half);
+    split(left, offset, leaf, centre, out);
+    split(right, offset + half, leaf, centre, out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::primitives::{Primitive, build};
+
+    // If this fails, a chunked mesh lost, duplicated or re-wound a triangle (the floor would show
+    // holes or doubled pixels), or a chunk's box misses one of its vertices (its shadow tier could
+    // be decided for the wrong place).
+    #[test]
+    fn chunks_keep_every_triangle_and_bound_their_vertices() {
+        let plane = build(Primitive::Plane);
+        let chunks = chunk(&plane).expect("the plane primitive is planar and large enough");
+        assert_eq!(chunks.chunks.len(), plane.triangle_count() / CHUNK_TRIANGLES);
+        let key = |t: &[u32]| {
+            let k = t.iter().position(|v| v == t.iter().min().unwrap()).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        };
+        let mut before: Vec<[u32; 3]> = plane.indices.chunks_exact(3).map(key).collect();
+        let mut after: Vec<[u32; 3]> = chunks.indices.chunks_exact(3).map(key).collect();
+        before.sort();
+        after.sort();
+        assert_eq!(before, after);
+        let mut next = 0;
+        for c in &chunks.chunks {
+            assert_eq!(c.first_index, next);
+            next += c.index_count;
+            for &v in &chunks.indices[c.first_index as usize..next as usize] {
+                let p = plane.positions[v as usize];
+                assert!(p.cmpge(c.bounds.lo).all() && p.cmple(c.bounds.hi).all());
+            }
+            // Compact: one square of the grid.
+            let side = c.bounds.hi - c.bounds.lo;
+            let cell = 1.0 / crate::scene::primitives::PLANE_CELLS as f32;
+            assert!(side.x <= cell + 1e-6 && side.z <= cell + 1e-6, "chunk {side:?}");
+        }
+        assert_eq!(next as usize, plane.indices.len());
+    }
+
+    // If this fails, a curved or closed mesh is taken for a plane (it would be drawn without
+    // the shadow it casts on itself) or a plane is missed.
+    #[test]
+    fn only_planar_meshes_are_planes() {
+        let (n, d) = plane_of(&build(Primitive::Plane)).expect("planar");
+        assert!((n - Vec3::Y).length() < 1e-6 && d.abs() < 1e-6);
+        for p in [Primitive::Cube, Primitive::Tetrahedron, Primitive::Sphere { segments: 16, rings: 8 }] {
+            assert!(plane_of(&build(p)).is_none(), "{p:?}");
+            assert!(chunk(&build(p)).is_none(), "{p:?}");
+        }
+        let mut bent = build(Primitive::Plane);
+        bent.positions[0].y = 0.01;
+        assert!(plane_of(&bent).is_none());
+        assert!(plane_of(&Mesh::default()).is_none());
+    }
+}
