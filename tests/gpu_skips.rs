@@ -345,8 +345,11 @@ fn shadow_hierarchy_changes_nothing() {
 // If this fails, a draw got a receiver tier below what its fragments need (`receivers.rs`): a
 // shadow, or a transparent caster's tint, is lost where a chunk of the floor or an object was
 // judged out of every caster's reach; for some scene, filter or layer size (the smallest layers
-// make the reach widest). The tiers only drop code whose result is "fully lit", so the image is
-// the full shader's up to rounding, bound 1e-4 linear (as the hierarchy's).
+// make the reach widest). The tiers only drop code whose result is "fully lit", so the same draws
+// with the full shader give the same image bit for bit (bound 1e-6). Against the tiers off, where
+// a chunked floor is drawn as its outline (two triangles for the grid), the interpolation's
+// rounding may move a lookup by an ulp: bound 1e-3 linear, a quarter of an 8-bit step (a lost
+// shadow is tens of steps).
 #[test]
 fn receiver_tiers_change_nothing() {
     let gpu = common::gpu();
@@ -360,9 +363,17 @@ fn receiver_tiers_change_nothing() {
     println!("default: receivers per tier (unshadowed, opaque shadows, every feature) {tiers:?}");
     assert!(tiers.iter().all(|&n| n > 0), "{tiers:?}");
     for (name, scene) in shadow_skip_scenes() {
-        let diff = shadow_skip_difference(&gpu, &scene, "receiver-tiers");
-        println!("{name}: max |receiver tiers on − off| = {diff:.7}");
-        assert!(diff <= 1e-4, "{name}: {diff}");
+        let (tiered, _) = render(&gpu, &scene, Skips::ALL);
+        let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+        h.renderer.full_shader_everywhere = true;
+        let full = h.render(&scene, &scene.camera).expect("render");
+        drop(h);
+        gpu.assert_clean();
+        let exact = max_difference(&tiered, &full);
+        let off = shadow_skip_difference(&gpu, &scene, "receiver-tiers");
+        println!("{name}: max |tiers − full shader| = {exact:.7}, |tiers on − off| = {off:.7}");
+        assert!(exact <= 1e-6, "{name}: {exact}");
+        assert!(off <= 1e-3, "{name}: {off}");
     }
 }
 

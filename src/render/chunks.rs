@@ -49,6 +49,48 @@ pub fn plane_of(mesh: &Mesh) -> Option<(Vec3, f32)> {
     p.iter().all(|q| (n.dot(*q) - d).abs() <= tolerance).then_some((n, d))
 }
 
+/// Two triangles (indices into the mesh's vertices) covering exactly what a planar mesh covers,
+/// where its triangles tile the rectangle of four of its vertices: the plane primitive's grid as
+/// the one square it was, which the shadow passes draw instead (a depth-only pass shades whole
+/// pixel blocks along every edge, and a plane's depth is the same plane either way). `None`
+/// for any other mesh.
+pub fn outline(mesh: &Mesh) -> Option<[u32; 6]> {
+    let (n, _) = plane_of(mesh)?;
+    let p = &mesh.positions;
+    let [a, b] = [mesh.indices[0], mesh.indices[1]].map(|i| p.get(i as usize).copied());
+    let u = (b? - a?).try_normalize()?;
+    let v = n.cross(u);
+    let (mut lo, mut hi) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
+    for q in p {
+        let w = glam::Vec2::new(q.dot(u), q.dot(v));
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
+    let side = hi - lo;
+    let tolerance = PLANAR_TOLERANCE * side.length().max(1e-30);
+    let corner = |c: glam::Vec2| {
+        p.iter()
+            .position(|q| (glam::Vec2::new(q.dot(u), q.dot(v)) - c).abs().max_element() <= tolerance)
+            .map(|i| i as u32)
+    };
+    // Counter-clockwise about n (u × v = n), as the mesh's own triangles wind.
+    let [c0, c1, c2, c3] = [lo, glam::Vec2::new(hi.x, lo.y), hi, glam::Vec2::new(lo.x, hi.y)].map(corner);
+    let area: f32 = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [x, y, z] = [t[0], t[1], t[2]].map(|i| p[i as usize]);
+            (y - x).cross(z - x).dot(n) * 0.5
+        })
+        .sum();
+    let rectangle = side.x * side.y;
+    if !area.is_finite() || (area - rectangle).abs() > 1e-4 * rectangle {
+        return None;
+    }
+    let [c0, c1, c2, c3] = [c0?, c1?, c2?, c3?];
+    Some([c0, c1, c2, c0, c2, c3])
+}
+
 /// A planar mesh with at least two chunks' worth of triangles, split by recursive median cuts
 /// of its triangle centres along the longest axis; `None` for any other mesh.
 pub fn chunk(mesh: &Mesh) -> Option<MeshChunks> {
@@ -146,6 +188,28 @@ mod tests {
             assert!(side.x <= cell + 1e-6 && side.z <= cell + 1e-6, "chunk {side:?}");
         }
         assert_eq!(next as usize, plane.indices.len());
+    }
+
+    // If this fails, the shadow passes draw a floor that is not the floor: the outline of the
+    // plane primitive is not its square (area, winding, corners), or a mesh that does not tile
+    // a rectangle gets one.
+    #[test]
+    fn the_planes_outline_is_its_square() {
+        let plane = build(Primitive::Plane);
+        let o = outline(&plane).expect("the plane tiles its square");
+        let corner = |k: usize| plane.positions[o[k] as usize];
+        for t in [0, 3] {
+            let [a, b, c] = [corner(t), corner(t + 1), corner(t + 2)];
+            assert!(((b - a).cross(c - a).y * 0.5 - 0.5).abs() < 1e-6, "triangle {t}: area or winding");
+        }
+        for k in 0..6 {
+            let q = corner(k);
+            assert!(q.x.abs() == 0.5 && q.z.abs() == 0.5, "{q:?}");
+        }
+        let mut holed = plane.clone();
+        holed.indices.truncate(holed.indices.len() - 3);
+        assert!(outline(&holed).is_none());
+        assert!(outline(&build(Primitive::Cube)).is_none());
     }
 
     // If this fails, a curved or closed mesh is taken for a plane (it would be drawn without

@@ -216,6 +216,14 @@ impl DrawContext<'_> {
     }
 }
 
+/// The world box around `b` (object space) through `transform`.
+fn world_box(b: bounds::Aabb, transform: glam::Mat4) -> bounds::Aabb {
+    b.corners().iter().fold(bounds::Aabb::EMPTY, |a, &p| {
+        let q = transform.transform_point3(p);
+        a.union(bounds::Aabb::new(q, q))
+    })
+}
+
 /// A frame's receiver tiers: per opaque receiver object (in the plan's order), its index in
 /// `draws`, where it has one tier, or one per chunk of a chunked object.
 struct FrameTiers {
@@ -265,6 +273,9 @@ pub struct Renderer {
     /// Debug output: opaque surfaces write the cascade they read of the first cascaded
     /// directional light (`DEBUG_CASCADES`); nothing else is drawn.
     pub debug_cascades: bool,
+    /// Debug: draw every opaque draw with the full shader, after the receiver tiers decided the
+    /// draws (the chunks as they are): the lower tiers must render this image bit for bit.
+    pub full_shader_everywhere: bool,
     /// Re-render shadow maps only when they are out of date (true by default; false re-renders
     /// every frame, to measure the shadow passes).
     pub cache_shadows: bool,
@@ -396,6 +407,7 @@ impl Renderer {
             debug_clusters: false,
             debug_cascades: false,
             cache_shadows: true,
+            full_shader_everywhere: false,
             skips: Skips::ALL,
             shadow_valid: vec![false; scene.lights.len()],
             hierarchy_built: true,
@@ -505,11 +517,7 @@ impl Renderer {
                 receivers.push(Receiver { object: o, bounds: self.bounds.objects[o], planar });
             }
             for c in chunks {
-                let bounds = c.bounds.corners().iter().fold(bounds::Aabb::EMPTY, |b, &p| {
-                    let q = object.transform.transform_point3(p);
-                    b.union(bounds::Aabb::new(q, q))
-                });
-                receivers.push(Receiver { object: o, bounds, planar });
+                receivers.push(Receiver { object: o, bounds: world_box(c.bounds, object.transform), planar });
             }
         }
         let draws = receivers::tiers(&views, &casters, &receivers)?;
@@ -524,6 +532,7 @@ impl Renderer {
         scene: &Scene,
         plan: &FramePlan,
         tiers: Option<&FrameTiers>,
+        (view_proj, extent): (glam::Mat4, [u32; 2]),
         closed: &dyn Fn(usize) -> bool,
         frame: &mut FrameInstances,
     ) -> Vec<forward::OpaqueDraw> {
@@ -532,11 +541,17 @@ impl Renderer {
         if let Some(t) = tiers {
             for (k, &(o, first)) in t.objects.iter().enumerate() {
                 let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
-                let chunks = &self.scene_gpu.meshes[scene.objects[o].mesh].chunks;
-                if chunks.is_empty() {
-                    tier_of[o] = t.draws[first];
+                let object = &scene.objects[o];
+                let chunk_tiers = &t.draws[first..end];
+                let chunks: Vec<bounds::Aabb> = self.scene_gpu.meshes[object.mesh]
+                    .chunks
+                    .iter()
+                    .map(|c| world_box(c.bounds, object.transform))
+                    .collect();
+                if !chunks.is_empty() && receivers::chunking_pays(view_proj, extent, &chunks, chunk_tiers) {
+                    chunked.push((o, chunk_tiers));
                 } else {
-                    chunked.push((o, &t.draws[first..end]));
+                    tier_of[o] = chunk_tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
                 }
             }
         }
@@ -547,7 +562,10 @@ impl Renderer {
         } else {
             frame.each(&instances::lit(&whole))
         };
-        let mut draws: Vec<forward::OpaqueDraw> = batches.into_iter().map(|b| (b, tier_of[b.object])).collect();
+        // A chunked mesh drawn whole is drawn as its outline where it has one (no inner edges).
+        let outline = |b: &Batch| self.scene_gpu.meshes[scene.objects[b.object].mesh].outline;
+        let mut draws: Vec<forward::OpaqueDraw> =
+            batches.into_iter().map(|b| (Batch { range: b.range.or(outline(&b)), ..b }, tier_of[b.object])).collect();
         for (o, chunk_tiers) in chunked {
             let Some(&entry) = frame.each(&[(o, 0)]).first() else { continue };
             let chunks = &self.scene_gpu.meshes[scene.objects[o].mesh].chunks;
@@ -802,7 +820,11 @@ impl Renderer {
             self.receiver_tiers(scene, &plan)
         };
         self.last_tiers = tiers.as_ref().map(|t| receivers::counts(&t.draws));
-        let opaque = self.opaque_draws(scene, &plan, tiers.as_ref(), &closed, &mut frame);
+        let screen = (camera.view_projection(aspect), extent_wh);
+        let mut opaque = self.opaque_draws(scene, &plan, tiers.as_ref(), screen, &closed, &mut frame);
+        if self.full_shader_everywhere {
+            opaque.iter_mut().for_each(|d| d.1 = Tier::Transmitted);
+        }
         self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed)?;
         let (transparent, markers) = if debug_opaque_only {
             (Vec::new(), Vec::new())

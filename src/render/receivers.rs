@@ -222,6 +222,44 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
     Some(out)
 }
 
+/// Relative cost per fragment of each tier's shader on lavapipe, and the fragments a triangle
+/// edge adds per pixel of its length (the rasteriser shades whole pixel blocks along an edge):
+/// measured on the peer and default scenes (docs/PERF.md, "Receiver tiers").
+pub const TIER_COST: [f32; 3] = [1.0, 2.5, 4.0];
+pub const EDGE_FRAGMENTS_PER_PIXEL: f32 = 2.0;
+
+/// Whether drawing a chunked object chunk by chunk (each with its tier, each chunk's edges
+/// shaded twice) is estimated to cost less than drawing its outline whole with its highest
+/// tier, from each chunk's box on screen (`view_proj`, an `extent` view): a floor mostly in
+/// shadow gains less from its unshadowed chunks than its chunks' edges cost.
+pub fn chunking_pays(view_proj: glam::Mat4, extent: [u32; 2], chunks: &[Aabb], tiers: &[Tier]) -> bool {
+    let (w, h) = (extent[0] as f32, extent[1] as f32);
+    let top = tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
+    let (mut split, mut whole) = (0.0f32, 0.0f32);
+    for (b, t) in chunks.iter().zip(tiers) {
+        let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
+        let mut behind = false;
+        for c in b.corners() {
+            let clip = view_proj * c.extend(1.0);
+            behind |= clip.w <= 1e-6;
+            let ndc = Vec2::new(clip.x, clip.y) / clip.w.max(1e-6);
+            lo = lo.min(ndc);
+            hi = hi.max(ndc);
+        }
+        let (lo, hi) = if behind {
+            (Vec2::splat(-1.0), Vec2::splat(1.0))
+        } else {
+            (lo.max(Vec2::splat(-1.0)), hi.min(Vec2::splat(1.0)))
+        };
+        let size = ((hi - lo) * 0.5 * Vec2::new(w, h)).max(Vec2::ZERO);
+        let area = size.x * size.y;
+        let edges = if area > 0.0 { 2.0 * (size.x + size.y) } else { 0.0 };
+        split += (area + EDGE_FRAGMENTS_PER_PIXEL * edges) * TIER_COST[*t as usize];
+        whole += area * TIER_COST[top as usize];
+    }
+    split < whole
+}
+
 /// The receivers per tier (counts), for the profile.
 pub fn counts(tiers: &[Tier]) -> [usize; 3] {
     let mut n = [0; 3];
@@ -345,6 +383,22 @@ mod tests {
     fn the_widest_pcss_kernel_is_the_shaders() {
         let shader = include_str!("../../shaders/include/shadow.glsl");
         assert!(shader.contains(&format!("const float PCSS_WIDEST = {PCSS_WIDEST:?};")));
+    }
+
+    // If this fails, a floor far from every shadow is drawn whole with the shadow shader, or
+    // one in shadow everywhere is drawn in chunks whose edges cost more than they save.
+    #[test]
+    fn chunks_are_drawn_apart_only_where_it_pays() {
+        let view_proj = glam::Mat4::perspective_rh(1.0, 16.0 / 9.0, 0.1, 100.0)
+            * Mat4::look_at_rh(Vec3::new(0.0, 4.0, 8.0), Vec3::ZERO, Vec3::Y);
+        let chunks: Vec<Aabb> = (0..16).map(|k| floor_chunk((k % 4) as f32 - 1.5, (k / 4) as f32 - 1.5)).collect();
+        let mut tiers = vec![Tier::Unshadowed; 16];
+        tiers[5] = Tier::Transmitted;
+        assert!(chunking_pays(view_proj, [1280, 720], &chunks, &tiers));
+        let mut shadowed = vec![Tier::Transmitted; 16];
+        shadowed[0] = Tier::Opaque;
+        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &shadowed));
+        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &[Tier::Unshadowed; 16]));
     }
 
     // If this fails, the planning cost is unbounded on scenes of many objects.

@@ -24,16 +24,27 @@ pub struct GpuMesh {
     /// A planar mesh drawn by one object: its index buffer in chunks (`chunks.rs`), which the
     /// opaque pass may draw with different shaders. Empty otherwise.
     pub chunks: Vec<Chunk>,
+    /// Where a chunked mesh tiles a rectangle: the two triangles after its own indices
+    /// (`chunks::outline`), which the shadow passes draw instead, and the opaque pass wherever it
+    /// draws the mesh whole.
+    pub outline: Option<(u32, u32)>,
+    /// Indices in the buffer: `index_count`, and the outline's after them.
+    buffer_indices: u32,
 }
 
 impl GpuMesh {
     /// `chunked`: split a planar mesh into chunks (`chunks::chunk`; other meshes are not).
     pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh, chunked: bool) -> Result<Self> {
-        let split = if chunked { chunks::chunk(mesh) } else { None };
-        let (indices, chunks) = match &split {
-            Some(c) => (&c.indices, c.chunks.clone()),
+        let mut split = if chunked { chunks::chunk(mesh) } else { None };
+        let outline = split.as_ref().and_then(|_| chunks::outline(mesh));
+        let (indices, chunks) = match &mut split {
+            Some(c) => {
+                c.indices.extend(outline.iter().flatten());
+                (&c.indices, c.chunks.clone())
+            }
             None => (&mesh.indices, Vec::new()),
         };
+        let drawn = indices.len() as u32 - if outline.is_some() { 6 } else { 0 };
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -60,8 +71,10 @@ impl GpuMesh {
                 index_bytes,
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?,
-            index_count: indices.len() as u32,
+            index_count: drawn,
             chunks,
+            outline: outline.map(|_| (drawn, 6)),
+            buffer_indices: indices.len() as u32,
         })
     }
 
@@ -76,9 +89,17 @@ impl GpuMesh {
         }
     }
 
+    /// `count` instances from `first` into a shadow layer: the mesh, or its outline where it has one.
+    pub fn draw_caster(&self, rec: &Recorder<'_>, count: u32, first: u32) {
+        match self.outline {
+            Some(range) => rec.draw_indexed(&self.vertices, &self.indices, range, count, first),
+            None => self.draw_instanced(rec, count, first),
+        }
+    }
+
     /// Indices `range` (first, count: a run of chunks) of `count` instances from `first`.
     pub fn draw_range(&self, rec: &Recorder<'_>, range: (u32, u32), count: u32, first: u32) {
-        if range.1 > 0 && range.0 + range.1 <= self.index_count {
+        if range.1 > 0 && range.0.saturating_add(range.1) <= self.buffer_indices {
             rec.draw_indexed(&self.vertices, &self.indices, range, count, first);
         }
     }

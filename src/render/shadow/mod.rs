@@ -452,7 +452,7 @@ impl Shadows {
                 ColourSource::Texture(_) => Vec3::ONE,
             };
             self.push(rec, &ShadowPush { colour: [c.x, c.y, c.z, m.alpha] });
-            gpu.meshes[o.mesh].draw_instanced(&rec, b.count, b.first);
+            gpu.meshes[o.mesh].draw_caster(&rec, b.count, b.first);
         }
     }
 
