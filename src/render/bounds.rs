@@ -65,6 +65,17 @@ impl Aabb {
         })
     }
 
+    /// The box around this box's corners through `transform` (an object-space box in world space).
+    pub fn transformed(&self, transform: Mat4) -> Aabb {
+        if self.is_empty() {
+            return *self;
+        }
+        self.corners().iter().fold(Aabb::EMPTY, |a, &p| {
+            let q = transform.transform_point3(p);
+            a.union(Aabb::new(q, q))
+        })
+    }
+
     /// True when the box lies entirely outside one clip plane of `view_proj` (a conservative
     /// cull: a box near a frustum corner may be kept though it is outside). An empty box is
     /// outside everything.

@@ -54,8 +54,8 @@ pub fn plane_of(mesh: &Mesh) -> Option<(Vec3, f32)> {
 /// the one square it was, which the shadow passes draw instead (a depth-only pass shades whole
 /// pixel blocks along every edge, and a plane's depth is the same plane either way). `None`
 /// for any other mesh.
-pub fn outline(mesh: &Mesh) -> Option<[u32; 6]> {
-    let (n, _) = plane_of(mesh)?;
+/// `plane`: the mesh's, from `plane_of`.
+pub fn outline(mesh: &Mesh, (n, _): (Vec3, f32)) -> Option<[u32; 6]> {
     let p = &mesh.positions;
     let [a, b] = [mesh.indices[0], mesh.indices[1]].map(|i| p.get(i as usize).copied());
     let u = (b? - a?).try_normalize()?;
@@ -91,11 +91,12 @@ pub fn outline(mesh: &Mesh) -> Option<[u32; 6]> {
     Some([c0, c1, c2, c0, c2, c3])
 }
 
-/// A planar mesh with at least two chunks' worth of triangles, split by recursive median cuts
-/// of its triangle centres along the longest axis; `None` for any other mesh.
-pub fn chunk(mesh: &Mesh) -> Option<MeshChunks> {
+/// A planar mesh (`plane`: its plane, from `plane_of`) with at least two chunks' worth of
+/// triangles, split by recursive median cuts of its triangle centres along the longest axis;
+/// `None` for any other mesh.
+pub fn chunk(mesh: &Mesh, plane: Option<(Vec3, f32)>) -> Option<MeshChunks> {
     let triangles = mesh.indices.len() / 3;
-    if triangles < 2 * CHUNK_TRIANGLES || plane_of(mesh).is_none() {
+    if triangles < 2 * CHUNK_TRIANGLES || plane.is_none() {
         return None;
     }
     let leaf = CHUNK_TRIANGLES.max(triangles.div_ceil(MAX_CHUNKS));
@@ -163,7 +164,7 @@ mod tests {
     #[test]
     fn chunks_keep_every_triangle_and_bound_their_vertices() {
         let plane = build(Primitive::Plane);
-        let chunks = chunk(&plane).expect("the plane primitive is planar and large enough");
+        let chunks = chunk(&plane, plane_of(&plane)).expect("the plane primitive is planar and large enough");
         assert_eq!(chunks.chunks.len(), plane.triangle_count() / CHUNK_TRIANGLES);
         let key = |t: &[u32]| {
             let k = t.iter().position(|v| v == t.iter().min().unwrap()).unwrap();
@@ -196,7 +197,7 @@ mod tests {
     #[test]
     fn the_planes_outline_is_its_square() {
         let plane = build(Primitive::Plane);
-        let o = outline(&plane).expect("the plane tiles its square");
+        let o = outline(&plane, plane_of(&plane).unwrap()).expect("the plane tiles its square");
         let corner = |k: usize| plane.positions[o[k] as usize];
         for t in [0, 3] {
             let [a, b, c] = [corner(t), corner(t + 1), corner(t + 2)];
@@ -208,8 +209,7 @@ mod tests {
         }
         let mut holed = plane.clone();
         holed.indices.truncate(holed.indices.len() - 3);
-        assert!(outline(&holed).is_none());
-        assert!(outline(&build(Primitive::Cube)).is_none());
+        assert!(outline(&holed, plane_of(&holed).unwrap()).is_none());
     }
 
     // If this fails, a curved or closed mesh is taken for a plane (it would be drawn without
@@ -220,7 +220,7 @@ mod tests {
         assert!((n - Vec3::Y).length() < 1e-6 && d.abs() < 1e-6);
         for p in [Primitive::Cube, Primitive::Tetrahedron, Primitive::Sphere { segments: 16, rings: 8 }] {
             assert!(plane_of(&build(p)).is_none(), "{p:?}");
-            assert!(chunk(&build(p)).is_none(), "{p:?}");
+            assert!(chunk(&build(p), plane_of(&build(p))).is_none(), "{p:?}");
         }
         let mut bent = build(Primitive::Plane);
         bent.positions[0].y = 0.01;

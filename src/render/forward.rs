@@ -246,7 +246,7 @@ impl Forward {
             let batches: Vec<Batch> = draws[start..end].iter().map(|d| d.0).collect();
             let lower = self.lower.as_ref().filter(|_| tier != Tier::Transmitted);
             ctx.draw_batches_with(&batches, &|object, textured| {
-                let k = usize::from(textured) + 2 * usize::from(closed(object));
+                let k = kind_of(textured, closed(object));
                 match lower.and_then(|l| l.pipelines[tier as usize][k].as_ref()) {
                     Some(p) if !is_cutout(ctx.scene, object) => p,
                     _ => self.full(ctx.scene, object, k),
@@ -270,5 +270,10 @@ impl Forward {
 fn kind(scene: &Scene, scene_gpu: &SceneGpu, object: usize, closed: &dyn Fn(usize) -> bool) -> usize {
     let textured =
         scene.objects.get(object).and_then(|o| scene_gpu.material_sets.get(o.material)).is_some_and(|s| s.is_some());
-    usize::from(textured) + 2 * usize::from(closed(object))
+    kind_of(textured, closed(object))
+}
+
+/// The index of a pipeline kind in `LowerTiers::pipelines` and `Forward::full`.
+fn kind_of(textured: bool, closed: bool) -> usize {
+    usize::from(textured) + 2 * usize::from(closed)
 }

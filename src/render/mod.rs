@@ -216,14 +216,6 @@ impl DrawContext<'_> {
     }
 }
 
-/// The world box around `b` (object space) through `transform`.
-fn world_box(b: bounds::Aabb, transform: glam::Mat4) -> bounds::Aabb {
-    b.corners().iter().fold(bounds::Aabb::EMPTY, |a, &p| {
-        let q = transform.transform_point3(p);
-        a.union(bounds::Aabb::new(q, q))
-    })
-}
-
 /// A frame's receiver tiers: per opaque receiver object (in the plan's order), its index in
 /// `draws`, where it has one tier, or one per chunk of a chunked object.
 struct FrameTiers {
@@ -509,16 +501,13 @@ impl Renderer {
         let mut receivers = Vec::new();
         let mut objects = Vec::new();
         for &o in plan.opaque.iter().filter(|&&o| !forward::is_cutout(scene, o)) {
-            let object = &scene.objects[o];
             let planar = self.scene_gpu.planes[o].is_some();
-            let chunks = &self.scene_gpu.meshes[object.mesh].chunks;
+            let chunks = &self.scene_gpu.chunk_boxes[o];
             objects.push((o, receivers.len()));
             if chunks.is_empty() {
                 receivers.push(Receiver { object: o, bounds: self.bounds.objects[o], planar });
             }
-            for c in chunks {
-                receivers.push(Receiver { object: o, bounds: world_box(c.bounds, object.transform), planar });
-            }
+            receivers.extend(chunks.iter().map(|&bounds| Receiver { object: o, bounds, planar }));
         }
         let draws = receivers::tiers(&views, &casters, &receivers)?;
         Some(FrameTiers { objects, draws })
@@ -541,14 +530,9 @@ impl Renderer {
         if let Some(t) = tiers {
             for (k, &(o, first)) in t.objects.iter().enumerate() {
                 let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
-                let object = &scene.objects[o];
                 let chunk_tiers = &t.draws[first..end];
-                let chunks: Vec<bounds::Aabb> = self.scene_gpu.meshes[object.mesh]
-                    .chunks
-                    .iter()
-                    .map(|c| world_box(c.bounds, object.transform))
-                    .collect();
-                if !chunks.is_empty() && receivers::chunking_pays(view_proj, extent, &chunks, chunk_tiers) {
+                let chunks = &self.scene_gpu.chunk_boxes[o];
+                if !chunks.is_empty() && receivers::chunking_pays(view_proj, extent, chunks, chunk_tiers) {
                     chunked.push((o, chunk_tiers));
                 } else {
                     tier_of[o] = chunk_tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);

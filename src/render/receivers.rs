@@ -89,7 +89,8 @@ pub fn reach_texels(info: &LightShadowInfo, resolution: u32, normal_offset: f32)
 }
 
 /// Above this many (receiver, caster, view) triples the tiers are not decided (every draw gets
-/// the full shader, as with the skip off): about 20 ms of planning at most.
+/// the full shader, as with the skip off), so the planning work per frame stays bounded
+/// (not timed: the shipped scenes stay far below it).
 pub const MAX_TESTS: usize = 4_000_000;
 
 /// The slack of test (2), in filter reaches: a receiver plane at `BIAS_CLAMP_DEGREES` to the light

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 use glam::Vec3;
 
+use super::bounds::Aabb;
 use super::chunks::{self, Chunk};
 use super::constants::*;
 use super::gpu_types::{GpuLight, LightShadowInfo, Vertex, v4};
@@ -33,10 +34,11 @@ pub struct GpuMesh {
 }
 
 impl GpuMesh {
-    /// `chunked`: split a planar mesh into chunks (`chunks::chunk`; other meshes are not).
-    pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh, chunked: bool) -> Result<Self> {
-        let mut split = if chunked { chunks::chunk(mesh) } else { None };
-        let outline = split.as_ref().and_then(|_| chunks::outline(mesh));
+    /// `chunk_plane`: the plane of a planar mesh to split into chunks (`chunks::chunk`), `None`
+    /// to keep it whole.
+    pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh, chunk_plane: Option<(Vec3, f32)>) -> Result<Self> {
+        let mut split = chunks::chunk(mesh, chunk_plane);
+        let outline = split.as_ref().zip(chunk_plane).and_then(|(_, p)| chunks::outline(mesh, p));
         let (indices, chunks) = match &mut split {
             Some(c) => {
                 c.indices.extend(outline.iter().flatten());
@@ -135,6 +137,9 @@ pub struct SceneGpu {
     /// Per object: the world plane (unit normal n, offset d: n·p = d) its mesh lies on, if it is
     /// planar (`chunks::plane_of`): such an object cannot shadow itself.
     pub planes: Vec<Option<(Vec3, f32)>>,
+    /// Per object: the world boxes of its mesh's chunks (empty for a mesh drawn whole), computed
+    /// once: objects do not move.
+    pub chunk_boxes: Vec<Vec<Aabb>>,
     /// Per object: a closed, outward-facing mesh (`Mesh::is_closed`) not mirrored by its
     /// transform (a negative determinant turns its winding inside out), so seen from outside its
     /// back faces may be culled. Decided once: meshes and transforms do not change.
@@ -166,20 +171,22 @@ impl SceneGpu {
                 *u += 1;
             }
         }
+        let mesh_planes: Vec<Option<(Vec3, f32)>> = scene.meshes.iter().map(chunks::plane_of).collect();
         let meshes = scene
             .meshes
             .iter()
             .enumerate()
-            .map(|(i, m)| GpuMesh::new(device, &format!("mesh {i} {}", m.name), m, users[i] == 1))
+            .map(|(i, m)| {
+                GpuMesh::new(device, &format!("mesh {i} {}", m.name), m, mesh_planes[i].filter(|_| users[i] == 1))
+            })
             .collect::<Result<Vec<_>>>()?;
-        let mesh_planes: Vec<Option<(Vec3, f32)>> = scene.meshes.iter().map(chunks::plane_of).collect();
         let planes = scene
             .objects
             .iter()
             .map(|o| mesh_planes.get(o.mesh).copied().flatten().and_then(|p| world_plane(o.transform, p)))
             .collect();
         let marker = primitives::build(primitives::Primitive::Sphere { segments: 16, rings: 8 });
-        let marker_mesh = GpuMesh::new(device, "light marker", &marker, false)?;
+        let marker_mesh = GpuMesh::new(device, "light marker", &marker, None)?;
 
         let textures = scene
             .textures
@@ -275,9 +282,15 @@ impl SceneGpu {
         let cut = |o: &crate::scene::Object| scene.materials.get(o.material).is_some_and(|m| m.is_cutout());
         let closed =
             scene.objects.iter().map(|o| closed_mesh[o.mesh] && o.transform.determinant() > 0.0 && !cut(o)).collect();
+        let chunk_boxes = scene
+            .objects
+            .iter()
+            .map(|o| meshes[o.mesh].chunks.iter().map(|c| c.bounds.transformed(o.transform)).collect())
+            .collect();
         Ok(Self {
             meshes,
             planes,
+            chunk_boxes,
             closed,
             marker_mesh,
             material_sets,
