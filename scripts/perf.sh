@@ -26,5 +26,7 @@ run many-noshadow assets/scenes/many-lights.toml --no-shadows
 for s in spot directional; do run "$s-rerender" "assets/scenes/$s.toml" --rerender-shadows; done
 # Issue 11: the lights-N series, clusters on and off (writes perf-out/lights-series.md).
 scripts/lights-series.sh "$( [ "$mode" = quick ] && echo 5 || echo 12 )" "$bin"
+# Issue 11 item 4: the shadow budget re-decided along an orbit (writes perf-out/budget-orbit.txt).
+scripts/budget-orbit.sh "$( [ "$mode" = quick ] && echo 30 || echo 120 )" "$bin"
 # Issue 12: the scale series, batching on and off (writes perf-out/scale-series.md).
 scripts/scale-series.sh "$( [ "$mode" = quick ] && echo 5 || echo 10 )" "$bin"

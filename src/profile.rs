@@ -226,6 +226,23 @@ fn gpu_timeline(frames: &[(usize, Vec<PassTime>)], submitted_us: &[f64]) -> Vec<
         .collect()
 }
 
+/// The shadow budget's re-decisions during a run (`Renderer::shadow_swap_ms`): how many, how many
+/// of them needed new shadow resources (`rebuilds`), and how long each took on the CPU. Empty where the budget never changed its choice.
+pub fn swap_line(swap_ms: &[f64], rebuilds: u32) -> String {
+    if swap_ms.is_empty() {
+        return String::new();
+    }
+    let s = summarise(swap_ms);
+    let max = swap_ms.iter().copied().fold(0.0, f64::max);
+    format!(
+        "shadow budget: {} re-decision(s) as the camera moved ({} in place, {rebuilds} with new shadow resources), \
+         each median {:.1} ms, max {max:.1} ms\n",
+        swap_ms.len(),
+        swap_ms.len() as u32 - rebuilds.min(swap_ms.len() as u32),
+        s.median
+    )
+}
+
 /// The frame-time line and the per-pass GPU table (median, p95, and the shadow groups' per-frame
 /// sum after the last of them), as `ashlight profile` prints them; the viewer's benchmark mode
 /// (`view --frames N`) prints the same.

@@ -931,3 +931,147 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
         gpu.assert_clean();
     }
 }
+
+/// The largest |a − b| over every channel of two renders of one size.
+fn largest_difference(
+    a: &ashlight::render::headless::RenderedImage,
+    b: &ashlight::render::headless::RenderedImage,
+) -> f32 {
+    a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
+/// Write two renders and their difference (×8) for a failing comparison.
+fn write_pair(
+    name: &str,
+    actual: &ashlight::render::headless::RenderedImage,
+    expected: &ashlight::render::headless::RenderedImage,
+) {
+    let rgb = |i: &ashlight::render::headless::RenderedImage| -> Vec<DVec3> {
+        i.rgba.chunks(4).map(|p| DVec3::new(p[0].into(), p[1].into(), p[2].into())).collect()
+    };
+    write_failure_images(name, actual.width, actual.height, &rgb(actual), &rgb(expected));
+}
+
+/// tests/data/budget-walk.toml and a camera over its lamp B (the scene's camera is over lamp A).
+fn budget_walk() -> (Scene, ashlight::scene::Camera) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/budget-walk.toml");
+    let scene = ashlight::scene::description::load_scene_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let over_b = ashlight::scene::Camera {
+        position: Vec3::new(10.0, 9.0, 0.01),
+        target: Vec3::new(10.0, 0.0, 0.0),
+        ..scene.camera
+    };
+    (scene, over_b)
+}
+
+/// Per scene light, whether it has shadow maps in the renderer's plan.
+fn kept(h: &Headless) -> Vec<bool> {
+    h.renderer.shadow_plan().expect("shadows").lights_with_layers()
+}
+
+// If this fails, the shadow budget's choice does not follow the camera (issue 11 item 4), or the
+// new choice's resources are incomplete: tests/data/budget-walk.toml has room for one of its two
+// lamps' maps. Seen from over lamp A, A has them; moved over lamp B, one frame must move the maps
+// to B (one swap), and that frame must equal, within rounding (1e-6), a renderer made with that
+// camera as the scene's — whose shader variants differ (B's views see a transparent pane), so
+// the lights buffer, the shadow set's layout and the lit pipelines must all be new. A control
+// shows the comparison can fail: B without its shadow differs. Moving back must restore the first
+// image, and the camera staying put must decide nothing. Validation clean throughout.
+#[test]
+fn the_shadow_budget_follows_the_camera() {
+    let gpu = gpu();
+    let (scene, over_b) = budget_walk();
+    let (w, h) = (96, 54);
+    let mut walk = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
+    let first = walk.render(&scene, &scene.camera).expect("render");
+    assert_eq!(kept(&walk), [true, false], "lamp A under the scene camera keeps the maps");
+    assert!(!walk.renderer.features.transmittance);
+    walk.render(&scene, &scene.camera).expect("render");
+    assert_eq!(walk.renderer.shadow_swap_ms.len(), 0, "an unmoved camera decided again");
+    let moved = walk.render(&scene, &over_b).expect("render");
+    assert_eq!(walk.renderer.shadow_swap_ms.len(), 1);
+    assert_eq!(walk.renderer.shadow_rebuilds, 1, "new shader variants need new resources");
+    assert_eq!(kept(&walk), [false, true], "the maps moved to lamp B");
+    assert!(walk.renderer.features.transmittance, "lamp B's views see the pane");
+    let mut at_b = scene.clone();
+    at_b.camera = over_b;
+    let mut fresh = Headless::new(&gpu.device, &at_b, w, h, 1).expect("renderer");
+    let expected = fresh.render(&at_b, &over_b).expect("render");
+    assert_eq!(kept(&fresh), [false, true]);
+    drop(fresh);
+    let mut unshadowed = at_b.clone();
+    unshadowed.lights[1].cast_shadows = false;
+    let mut control = Headless::new(&gpu.device, &unshadowed, w, h, 1).expect("renderer");
+    let without = control.render(&unshadowed, &over_b).expect("render");
+    drop(control);
+    let diff = largest_difference(&moved, &expected);
+    let control_diff = largest_difference(&without, &expected);
+    println!("over lamp B: |moved − fresh| = {diff:.7}; the control (B unshadowed) differs by {control_diff:.4}");
+    if diff > 1e-6 {
+        write_pair("budget-walk", &moved, &expected);
+    }
+    assert!(diff <= 1e-6, "{diff}");
+    assert!(control_diff > 0.05, "the control shows no shadow of lamp B: {control_diff}");
+    let back = walk.render(&scene, &scene.camera).expect("render");
+    assert_eq!(walk.renderer.shadow_swap_ms.len(), 2);
+    assert_eq!(kept(&walk), [true, false]);
+    let diff_back = largest_difference(&back, &first);
+    assert!(diff_back <= 1e-6, "back over lamp A: {diff_back}");
+    drop(walk);
+    gpu.assert_clean();
+}
+
+// If this fails, a swap of maps between two lights of the same shape is not made in place (it
+// waits for the GPU and re-renders every light's maps), or making it in place leaves a stale
+// view or light behind: budget-walk without its pane, and a third, brighter lamp C that keeps
+// its maps from both cameras (listed between A and B, so the in-place layers are ordered
+// otherwise than a fresh plan's). Moving over lamp B must re-render only B's six layers, build
+// nothing, and give the image of a renderer made with that camera (1e-6); moving back likewise.
+#[test]
+fn a_shadow_swap_of_like_lights_is_made_in_place() {
+    let gpu = gpu();
+    let (mut scene, over_b) = budget_walk();
+    scene.objects.retain(|o| o.name != "pane B");
+    let mut c = scene.lights[0].clone();
+    c.name = "lamp C".into();
+    c.kind = LightKind::Point { position: Vec3::new(0.0, 2.0, 0.0) };
+    c.range = Some(30.0);
+    scene.lights.insert(1, c);
+    let mut cube = scene.objects.iter().find(|o| o.name == "cube A").expect("cube A").clone();
+    cube.transform = Mat4::from_translation(Vec3::new(0.5, 0.5, 0.5));
+    scene.objects.push(cube);
+    scene.shadows.max_layers = Some(12);
+    let (w, h) = (96, 54);
+    let mut walk = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
+    let first = walk.render(&scene, &scene.camera).expect("render");
+    assert_eq!(kept(&walk), [true, true, false], "A and C keep their maps");
+    let moved = walk.render(&scene, &over_b).expect("render");
+    assert_eq!(kept(&walk), [false, true, true], "the maps moved from A to B, C kept its own");
+    assert_eq!((walk.renderer.shadow_swap_ms.len(), walk.renderer.shadow_rebuilds), (1, 0), "made in place");
+    assert_eq!(walk.renderer.shadow_layers_rendered, 6, "only lamp B's layers are rendered");
+    let plan = walk.renderer.shadow_plan().expect("shadows");
+    assert_eq!((plan.light_info[2].first_view, plan.light_info[1].first_view), (0, 6), "B took A's layers");
+    let mut at_b = scene.clone();
+    at_b.camera = over_b;
+    let mut fresh = Headless::new(&gpu.device, &at_b, w, h, 1).expect("renderer");
+    let expected = fresh.render(&at_b, &over_b).expect("render");
+    assert_eq!(
+        fresh.renderer.shadow_plan().expect("shadows").light_info[2].first_view,
+        6,
+        "a fresh plan orders by light"
+    );
+    drop(fresh);
+    let diff = largest_difference(&moved, &expected);
+    println!("over lamp B, swapped in place: |moved − fresh| = {diff:.7}");
+    if diff > 1e-6 {
+        write_pair("budget-walk-in-place", &moved, &expected);
+    }
+    assert!(diff <= 1e-6, "{diff}");
+    let back = walk.render(&scene, &scene.camera).expect("render");
+    assert_eq!((walk.renderer.shadow_swap_ms.len(), walk.renderer.shadow_rebuilds), (2, 0));
+    assert_eq!(walk.renderer.shadow_layers_rendered, 6);
+    let diff_back = largest_difference(&back, &first);
+    assert!(diff_back <= 1e-6, "back over lamp A: {diff_back}");
+    drop(walk);
+    gpu.assert_clean();
+}

@@ -293,6 +293,15 @@ pub struct Renderer {
     last_tiers: Option<[usize; 3]>,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
+    /// Where the shadow budget dropped lights' maps: re-decides which lights keep them as the
+    /// camera moves (`redecide_shadows`).
+    redecider: Option<shadow::budget::Redecider>,
+    /// Each time a camera move changed which lights have shadow maps: how long the CPU took to
+    /// decide and make the change (ms; with new resources, the wait for the GPU too), for the
+    /// viewer's benchmark and tests.
+    pub shadow_swap_ms: Vec<f64>,
+    /// How many of those swaps needed new shadow resources (the rest were made in place).
+    pub shadow_rebuilds: u32,
     device: Arc<Device>,
 }
 
@@ -300,14 +309,13 @@ impl Renderer {
     /// Upload `scene` and build every pipeline for `samples` (clamped to what the device supports).
     pub fn new(device: &Arc<Device>, scene: &Scene, samples: u32, consumer: Consumer) -> Result<Self> {
         let samples = device.info.clamp_samples(samples);
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         // Every object's world box, computed once (it walks every vertex): the plan culls and
         // sorts by them every frame, and the shadow plan and passes cull casters by them.
         let bounds = SceneBounds::new(scene);
         // The shadow maps within the device's budget (and the scene's): a lower resolution, then
         // the least important lights' shadows dropped, rather than a refusal.
         let shadow_budget = shadow::budget::ShadowBudget::of_device(device).with_scene(&scene.shadows);
-        let shadow_plan = shadow::budget::plan_within(scene, &bounds.objects, shadow_budget);
+        let (shadow_plan, redecider) = shadow::budget::plan_and_redecider(scene, &bounds.objects, shadow_budget);
         if let Some(warning) = shadow_plan.budget.warning(scene, shadow_plan.resolution) {
             log::warn!("{warning}");
         }
@@ -331,16 +339,8 @@ impl Renderer {
         let middle = centres.iter().fold(bounds::Aabb::EMPTY, |b, &c| b.union(bounds::Aabb::new(c, c))).centre();
         let scene_radius = centres.iter().map(|c| c.distance(middle)).fold(1.0f32, f32::max);
         let instances = Instances::new(device, scene, scene_radius)?;
-        let push_range = [vk::PushConstantRange {
-            stage_flags: stages,
-            offset: 0,
-            size: std::mem::size_of::<PushConstants>() as u32,
-        }];
-        let pipeline_layout = PipelineLayout::new(
-            device,
-            &[frame_layout.raw, material_layout.raw, shadow_layout.raw, instances.layout.raw],
-            &push_range,
-        )?;
+        let pipeline_layout =
+            lit_pipeline_layout(device, [&frame_layout, &material_layout, &shadow_layout, &instances.layout])?;
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let budget = shadow::check_shadow_budget(device, &shadow_plan)?;
@@ -410,6 +410,9 @@ impl Renderer {
             warned_overflow: false,
             last_tiers: None,
             bounds,
+            redecider,
+            shadow_swap_ms: Vec::new(),
+            shadow_rebuilds: 0,
             device: device.clone(),
         })
     }
@@ -621,8 +624,14 @@ impl Renderer {
     /// for the GPU to go idle. Returns false, changing nothing, where the new settings need other
     /// shadow layers or shader variants: build a new renderer then.
     pub fn retune_shadows(&mut self, scene: &Scene) -> Result<bool> {
-        let budget = shadow::budget::ShadowBudget::of_device(&self.device).with_scene(&scene.shadows);
-        let new = shadow::budget::plan_within(scene, &self.bounds.objects, budget);
+        let new = match &self.redecider {
+            // The lights that have maps now keep them.
+            Some(r) => r.plan_in_use(scene, &self.bounds.objects),
+            None => {
+                let budget = shadow::budget::ShadowBudget::of_device(&self.device).with_scene(&scene.shadows);
+                shadow::budget::plan_within(scene, &self.bounds.objects, budget)
+            }
+        };
         if Features::of(&new) != self.features {
             return Ok(false);
         }
@@ -633,11 +642,7 @@ impl Renderer {
         if !shadows.retune(scene, &new)? {
             return Ok(false);
         }
-        self.scene_gpu.lights = upload::lights_buffer(&self.device, scene, &new.light_info)?;
-        for slot in self.slots.iter() {
-            let lights = self.scene_gpu.lights.raw;
-            write_buffer(&self.device, slot.set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, lights);
-        }
+        self.write_lights(scene, &new.light_info)?;
         let specialisation = Specialisation::of(scene, &new.light_info);
         if specialisation != self.specialisation {
             self.specialisation = specialisation;
@@ -645,6 +650,120 @@ impl Renderer {
         }
         self.invalidate_shadows();
         Ok(true)
+    }
+
+    /// A new lights buffer with each light's shadow layers `info`, in every frame slot's set (the
+    /// GPU is idle).
+    fn write_lights(&mut self, scene: &Scene, info: &[gpu_types::LightShadowInfo]) -> Result<()> {
+        self.scene_gpu.lights = upload::lights_buffer(&self.device, scene, info)?;
+        for slot in self.slots.iter() {
+            let lights = self.scene_gpu.lights.raw;
+            write_buffer(&self.device, slot.set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, lights);
+        }
+        Ok(())
+    }
+
+    /// Where the shadow budget dropped lights' maps, re-decide for `camera` which lights keep
+    /// them (`budget::Redecider`: unmoved cameras and changes within the hysteresis decide
+    /// nothing), logged as a warning naming the lights that gained and lost their shadow. Where
+    /// each light that gained maps can take the layers of one that lost them
+    /// (`budget::swapped_in_place`) and the specialisation stays, the swap is recorded into `rec`:
+    /// the changed views and lights are written in the command buffer, every other light keeps
+    /// its cached maps, nothing waits. Otherwise the choice gets new shadow resources
+    /// (`replace_shadows`).
+    fn redecide_shadows(&mut self, rec: Recorder<'_>, scene: &Scene, camera: &Camera, aspect: f32) -> Result<()> {
+        let Some(redecider) = &mut self.redecider else {
+            return Ok(());
+        };
+        let start = std::time::Instant::now();
+        let Some((fresh, gained, lost)) = redecider.redecide(scene, &self.bounds.objects, camera, aspect) else {
+            return Ok(());
+        };
+        let in_place = self
+            .shadows
+            .as_ref()
+            .and_then(|s| shadow::budget::swapped_in_place(&s.plan, &fresh, &gained, &lost))
+            .filter(|(p, _)| Specialisation::of(scene, &p.light_info) == self.specialisation);
+        let how = match (in_place, self.shadows.as_mut()) {
+            (Some((plan, changed)), Some(shadows)) => {
+                let info = plan.light_info.clone();
+                shadows.adopt_in_place(rec.raw(), scene, plan, &changed);
+                let size = std::mem::size_of::<gpu_types::GpuLight>();
+                let lights: Vec<(usize, gpu_types::GpuLight)> = gained
+                    .iter()
+                    .chain(&lost)
+                    .map(|&l| (l, gpu_types::GpuLight::from_light(&scene.lights[l], info[l])))
+                    .collect();
+                let updates: Vec<(u64, &[u8])> =
+                    lights.iter().map(|(l, g)| ((l * size) as u64, bytemuck::bytes_of(g))).collect();
+                crate::vk::commands::record_buffer_updates(&self.device, rec.raw(), &self.scene_gpu.lights, &updates);
+                gained.iter().for_each(|&l| self.shadow_valid[l] = false);
+                "in place"
+            }
+            _ => {
+                self.replace_shadows(scene, fresh)?;
+                self.shadow_rebuilds += 1;
+                "new shadow resources"
+            }
+        };
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        self.shadow_swap_ms.push(ms);
+        let warning = shadow::budget::Redecider::swap_warning(scene, &gained, &lost);
+        // A moving camera may re-decide every frame: the first is a warning, the rest information.
+        if self.shadow_swap_ms.len() == 1 {
+            log::warn!("{warning} ({how}, {ms:.1} ms; later re-decisions are logged at the info level)");
+        } else {
+            log::info!("{warning} ({how}, {ms:.1} ms)");
+        }
+        Ok(())
+    }
+
+    /// New shadow resources for `plan`, another choice of lights within the same budget and
+    /// resolution: the images, views and passes follow the layers, the lights buffer each light's
+    /// layers, and the lit pipelines (with their layout) where the shader variants or the
+    /// specialisation change. Waits for the GPU to go idle; every layer is re-rendered when next
+    /// needed.
+    fn replace_shadows(&mut self, scene: &Scene, plan: shadow::ShadowPlan) -> Result<()> {
+        self.device.wait_idle()?;
+        let layered = self.shadows.as_ref().map(|s| s.use_layered);
+        // The old maps go first: the budget counts the memory they hold.
+        self.shadows = None;
+        let features = Features::of(&plan);
+        let relayout = features != self.features;
+        if relayout {
+            // The shadow set has a transmittance binding only where there are transmittance layers.
+            self._shadow_layout = shadow_set_layout(&self.device, &plan)?;
+            let layouts = [&self._frame_layout, &self._material_layout, &self._shadow_layout, &self.instances.layout];
+            self.pipeline_layout = lit_pipeline_layout(&self.device, layouts)?;
+            self.features = features;
+        }
+        let bounds = self.bounds.objects.clone();
+        let layouts = (&self._material_layout, &self.instances.layout);
+        let mut shadows = shadow::Shadows::new(&self.device, scene, plan, bounds, &self._shadow_layout, layouts)?;
+        if let (Some(s), Some(on)) = (shadows.as_mut(), layered) {
+            s.use_layered = on && s.supports_layered();
+        }
+        let info = shadows.as_ref().map(|s| s.plan.light_info.clone()).unwrap_or_default();
+        self.shadows = shadows;
+        self.write_lights(scene, &info)?;
+        let specialisation = Specialisation::of(scene, &info);
+        if relayout || specialisation != self.specialisation {
+            self.specialisation = specialisation;
+            self.rebuild_lit_pipelines()?;
+        }
+        if relayout {
+            let shaders = Shaders::load(&self.device, self.features, self.draws_cutouts)?;
+            let ctx = PipelineContext {
+                shaders: &shaders,
+                layout: self.pipeline_layout.raw,
+                render_pass: self.pass.raw.raw,
+                samples: self.pass.samples,
+                specialisation: Some(self.specialisation),
+            };
+            self.markers = markers::Markers::new(&self.device, &ctx)?;
+        }
+        self.invalidate_shadows();
+        Ok(())
     }
 
     /// Mark the shadow maps out of date (their settings changed): the next frame re-renders them.
@@ -744,6 +863,8 @@ impl Renderer {
     ) -> Result<FramePlan> {
         let extent = targets.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
+        // Before anything of this frame uses the shadow resources: a new choice replaces them.
+        self.redecide_shadows(rec, scene, camera, aspect)?;
         let planning = std::time::Instant::now();
         let plan = FramePlan::build(scene, camera, aspect, &self.bounds, self.skips);
         self.last_plan_ms = planning.elapsed().as_secs_f64() * 1e3;
@@ -898,6 +1019,23 @@ fn set_layouts(
             binding(BINDING_CUTOUT_MASK, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
         ],
     )?;
+    Ok((frame, material, shadow_set_layout(device, shadow_plan)?))
+}
+
+/// The lit pipelines' layout over the frame, material, shadow and instance sets, with the push constants.
+fn lit_pipeline_layout(device: &Arc<Device>, sets: [&DescriptorSetLayout; 4]) -> Result<PipelineLayout> {
+    let push_range = [vk::PushConstantRange {
+        stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        offset: 0,
+        size: std::mem::size_of::<PushConstants>() as u32,
+    }];
+    PipelineLayout::new(device, &sets.map(|s| s.raw), &push_range)
+}
+
+/// The shadow set's layout for `shadow_plan`: views, the comparison and depth views of the
+/// array, the hierarchy, and the transmittance array where the plan has transmittance layers.
+fn shadow_set_layout(device: &Arc<Device>, shadow_plan: &shadow::ShadowPlan) -> Result<DescriptorSetLayout> {
+    let fragment = vk::ShaderStageFlags::FRAGMENT;
     let mut shadow_bindings = vec![
         binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
         binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
@@ -907,8 +1045,7 @@ fn set_layouts(
     if shadow_plan.transparent_layers > 0 {
         shadow_bindings.push(binding(BINDING_TRANSMITTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment));
     }
-    let shadow = DescriptorSetLayout::new(device, &shadow_bindings)?;
-    Ok((frame, material, shadow))
+    DescriptorSetLayout::new(device, &shadow_bindings)
 }
 
 /// One descriptor set, uniform buffer and pair of cluster buffers per frame in flight.

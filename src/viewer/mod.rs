@@ -507,7 +507,10 @@ impl State {
         let Some(bench) = &self.bench else { return Ok(None) };
         let device = format!("{} ({})", self.device.info.name, self.device.info.driver);
         let extent = self.swapchain.extent;
-        Ok(Some(bench.report(&device, extent.width, extent.height, self.renderer.samples(), options.camera_path)))
+        let mut report =
+            bench.report(&device, extent.width, extent.height, self.renderer.samples(), options.camera_path);
+        report.push_str(&crate::profile::swap_line(&self.renderer.shadow_swap_ms, self.renderer.shadow_rebuilds));
+        Ok(Some(report))
     }
 }
 

@@ -271,3 +271,48 @@ pub fn upload_image(device: &Arc<Device>, name: &str, desc: ImageDesc, levels: &
     })?;
     Ok(image)
 }
+
+/// Record into `cmd` (recording, outside any render pass) writes of `updates` ((offset, bytes),
+/// each a multiple of 4 bytes at a 4-byte offset, at most 65,536 bytes) into `buffer` (created
+/// with `TRANSFER_DST`), between barriers: after earlier submissions' vertex and fragment shader
+/// reads of it (frames in flight may still read the old contents) and before this submission's.
+/// For the few small per-frame changes of a buffer the shaders read (`vkCmdUpdateBuffer`).
+pub fn record_buffer_updates(device: &Device, cmd: vk::CommandBuffer, buffer: &Buffer, updates: &[(u64, &[u8])]) {
+    if updates.is_empty() {
+        return;
+    }
+    let d = &device.raw;
+    let shaders = vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER;
+    let before = vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::SHADER_READ)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
+    let after = vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::SHADER_READ);
+    // SAFETY: the caller hands over a recording command buffer outside a render pass and a
+    // buffer that outlives its execution; the updates lie inside it with the alignment
+    // vkCmdUpdateBuffer needs, and the barriers order them against every shader read around.
+    unsafe {
+        d.cmd_pipeline_barrier(
+            cmd,
+            shaders,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[before],
+            &[],
+            &[],
+        );
+        for &(offset, bytes) in updates {
+            d.cmd_update_buffer(cmd, buffer.raw, offset, bytes);
+        }
+        d.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            shaders,
+            vk::DependencyFlags::empty(),
+            &[after],
+            &[],
+            &[],
+        );
+    }
+}

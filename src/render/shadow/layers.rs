@@ -196,7 +196,14 @@ impl std::fmt::Display for ShadowPlan {
                     "shadow budget:       {budget}: over it, so {}{}{} ({mib} MiB)",
                     lowered.map_or(String::new(), |r| format!("resolution lowered from {r}²")),
                     if lowered.is_some() && !dropped.is_empty() { "; " } else { "" },
-                    if dropped.is_empty() { String::new() } else { format!("lights {dropped:?} lost their shadow") }
+                    if dropped.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            "lights {dropped:?} lost their shadow for this camera (re-decided as it moves, hysteresis ×{})",
+                            super::budget::HYSTERESIS
+                        )
+                    }
                 )?,
             }
         }

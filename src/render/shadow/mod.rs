@@ -38,7 +38,7 @@ use super::instances::Batch;
 use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;
 use crate::scene::{Camera, ColourSource, LightKind, Scene, ShadowBias};
-use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
+use crate::vk::commands::{ImageState, image_barrier, one_shot, record_buffer_updates, transfer_to_host_barrier};
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer, write_image, write_images};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::vk::query::Timestamps;
@@ -277,48 +277,29 @@ impl Shadows {
                 }
             }
         }
+        self.record_view_updates(cmd, scene, &changed);
+        changed
+    }
+
+    /// Take `plan`, the plan in use with the layers `changed` given to other lights
+    /// (`budget::swapped_in_place`): their views are written into the views buffer, recorded into
+    /// `cmd` as `fit_to_camera` does; every other layer keeps its view and its cached map.
+    pub fn adopt_in_place(&mut self, cmd: vk::CommandBuffer, scene: &Scene, plan: ShadowPlan, changed: &[usize]) {
+        self.plan = plan;
+        self.record_view_updates(cmd, scene, changed);
+    }
+
+    /// Record into `cmd` the writes of layers `changed`'s views into the views buffer, ordered after
+    /// earlier frames' reads and before this frame's passes.
+    fn record_view_updates(&self, cmd: vk::CommandBuffer, scene: &Scene, changed: &[usize]) {
         if changed.is_empty() {
-            return changed;
+            return;
         }
         let views = gpu_views(scene, &self.plan, &self.bounds);
-        let d = &self.device.raw;
-        let shaders = vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER;
-        let before = vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_READ)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
-        let after = vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ);
         let size = std::mem::size_of::<GpuShadowView>();
-        // SAFETY: `cmd` is the frame's command buffer, recording, outside any render pass (the
-        // shadow passes follow); the views buffer lives as long as `self`, each update is one
-        // 16-byte-aligned view inside it, and the barriers order it against earlier frames'
-        // shader reads and this frame's.
-        unsafe {
-            // Earlier frames (same queue, earlier submissions) may still read the old views.
-            d.cmd_pipeline_barrier(
-                cmd,
-                shaders,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[before],
-                &[],
-                &[],
-            );
-            for &i in &changed {
-                d.cmd_update_buffer(cmd, self.views.raw, (i * size) as u64, bytemuck::bytes_of(&views[i]));
-            }
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                shaders,
-                vk::DependencyFlags::empty(),
-                &[after],
-                &[],
-                &[],
-            );
-        }
-        changed
+        let updates: Vec<(u64, &[u8])> =
+            changed.iter().map(|&i| ((i * size) as u64, bytemuck::bytes_of(&views[i]))).collect();
+        record_buffer_updates(&self.device, cmd, &self.views, &updates);
     }
 
     /// Read back depth layer `layer` (after the frame that rendered it has completed), as
