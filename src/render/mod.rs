@@ -352,14 +352,7 @@ impl Renderer {
             &shadow_layout,
             (&material_layout, &instances.layout),
         )
-        .map_err(|e| match e {
-            // Under the limits but still too much for the memory free now: say what asked for it.
-            Error::Alloc { name, source } => Error::OutOfMemory(format!(
-                "{budget}: allocating `{name}` failed ({source}); {}",
-                shadow::SHADOW_ADVICE
-            )),
-            e => e,
-        })?;
+        .map_err(|e| shadow_alloc_error(&budget, e))?;
 
         let (frame_pool, slots) = frame_slots(device, scene, &frame_layout, &scene_gpu)?;
 
@@ -625,8 +618,12 @@ impl Renderer {
     /// shadow layers or shader variants: build a new renderer then.
     pub fn retune_shadows(&mut self, scene: &Scene) -> Result<bool> {
         let new = match &self.redecider {
-            // The lights that have maps now keep them.
-            Some(r) => r.plan_in_use(scene, &self.bounds.objects),
+            // The lights that have maps now keep them, in the layers they have now.
+            Some(r) => {
+                let fresh = r.plan_in_use(scene, &self.bounds.objects);
+                let current = self.shadows.as_ref().map(|s| &s.plan);
+                current.and_then(|c| shadow::budget::in_layout_of(c, &fresh)).unwrap_or(fresh)
+            }
             None => {
                 let budget = shadow::budget::ShadowBudget::of_device(&self.device).with_scene(&scene.shadows);
                 shadow::budget::plan_within(scene, &self.bounds.objects, budget)
@@ -722,7 +719,8 @@ impl Renderer {
     /// resolution: the images, views and passes follow the layers, the lights buffer each light's
     /// layers, and the lit pipelines (with their layout) where the shader variants or the
     /// specialisation change. Waits for the GPU to go idle; every layer is re-rendered when next
-    /// needed.
+    /// needed. An error (the memory free now too small for the new maps) leaves the renderer
+    /// without shadow resources: like any error from `record`, it ends the renderer's use.
     fn replace_shadows(&mut self, scene: &Scene, plan: shadow::ShadowPlan) -> Result<()> {
         self.device.wait_idle()?;
         let layered = self.shadows.as_ref().map(|s| s.use_layered);
@@ -739,7 +737,9 @@ impl Renderer {
         }
         let bounds = self.bounds.objects.clone();
         let layouts = (&self._material_layout, &self.instances.layout);
-        let mut shadows = shadow::Shadows::new(&self.device, scene, plan, bounds, &self._shadow_layout, layouts)?;
+        let budget = shadow::check_shadow_budget(&self.device, &plan)?;
+        let mut shadows = shadow::Shadows::new(&self.device, scene, plan, bounds, &self._shadow_layout, layouts)
+            .map_err(|e| shadow_alloc_error(&budget, e))?;
         if let (Some(s), Some(on)) = (shadows.as_mut(), layered) {
             s.use_layered = on && s.supports_layered();
         }
@@ -1020,6 +1020,17 @@ fn set_layouts(
         ],
     )?;
     Ok((frame, material, shadow_set_layout(device, shadow_plan)?))
+}
+
+/// A failed shadow allocation under the limits (too much for the memory free now), said with
+/// what asked for it (`budget`: `check_shadow_budget`'s description of the shadow maps).
+fn shadow_alloc_error(budget: &str, e: Error) -> Error {
+    match e {
+        Error::Alloc { name, source } => {
+            Error::OutOfMemory(format!("{budget}: allocating `{name}` failed ({source}); {}", shadow::SHADOW_ADVICE))
+        }
+        e => e,
+    }
 }
 
 /// The lit pipelines' layout over the frame, material, shadow and instance sets, with the push constants.

@@ -158,14 +158,14 @@ pub struct Redecider {
     budget: ShadowBudget,
     resolution: u32,
     lowered_from: Option<u32>,
-    /// Depth layers each scene light's maps take at `resolution` (0: it has none to keep).
-    layers: Vec<u32>,
-    /// Every shadowed light's depth layers and bytes together (the estimate's scale).
-    total: (u64, u64),
+    /// Per scene light, the depth layers and bytes its maps take at `resolution` (0 layers: it
+    /// has none to keep): `ShadowPlan::bytes_at` is a sum over layers, each of one light, so the
+    /// sums of these are a plan's, exactly.
+    cost: Vec<(u64, u64)>,
     /// Which lights have maps in the plan in use.
     kept: Vec<bool>,
-    /// The lights the estimate dropped for the plan in use: a camera whose estimate drops the same
-    /// lights keeps that plan without making a new one.
+    /// The lights the estimate dropped for the last choice made (applied, or refused as over the
+    /// budget): a camera whose estimate drops the same lights makes no new plan.
     estimated: Vec<bool>,
     /// The camera (view-projection) the plan in use was decided for: an unmoved camera decides nothing.
     decided_for: Option<Mat4>,
@@ -174,16 +174,23 @@ pub struct Redecider {
 impl Redecider {
     /// From the plan of every shadowed light (`full`) and the resolution the budget chose.
     fn new(full: &ShadowPlan, budget: ShadowBudget, resolution: u32) -> Self {
-        let mut layers = vec![0u32; full.light_info.len()];
+        let texels = u64::from(resolution).pow(2);
+        let mut cost = vec![(0u64, 0u64); full.light_info.len()];
         for l in &full.layers {
-            layers[l.view.light] += 1 + u32::from(l.transparent.is_some());
+            // `bytes_at`'s terms for one layer: its depth (and transparent depth), its
+            // transmittance layers (its own and its receivers'), its hierarchy.
+            let transparent = u64::from(l.transparent.is_some());
+            let c = &mut cost[l.view.light];
+            c.0 += 1 + transparent;
+            c.1 += texels * 4 * (1 + transparent)
+                + texels * 8 * (transparent + l.receivers.len() as u64)
+                + super::hierarchy::bytes(resolution, 1);
         }
         Self {
             budget,
             resolution,
             lowered_from: None,
-            layers,
-            total: (u64::from(full.depth_layers().max(1)), full.bytes_at(resolution)),
+            cost,
             kept: Vec::new(),
             estimated: Vec::new(),
             decided_for: None,
@@ -196,7 +203,7 @@ impl Redecider {
     fn ranked(&self, scene: &Scene, camera: &Camera, view_proj: &Mat4, kept: Option<&[bool]>) -> Vec<usize> {
         let has = |l: usize| kept.is_some_and(|k| k.get(l).copied().unwrap_or(false));
         let mut ranked: Vec<(f64, bool, usize)> = (0..scene.lights.len())
-            .filter(|&l| self.layers[l] > 0)
+            .filter(|&l| self.cost[l].0 > 0)
             .map(|l| {
                 let s = score(scene, camera, view_proj, l);
                 (if has(l) { s * HYSTERESIS } else { s }, has(l), l)
@@ -206,25 +213,30 @@ impl Redecider {
         ranked.into_iter().map(|(_, _, l)| l).collect()
     }
 
-    /// The lights `ranked` drops, least important first, by the estimate (the full plan's layers
-    /// less the dropped lights', bytes in proportion), keeping the last: each exact plan walks
-    /// every view, so one is made only once the estimate fits.
+    /// The lights `ranked` (least important first) drops, from each light's cost without making
+    /// a plan (each walks every view): the most important first, every light whose maps still
+    /// fit beside those taken, so a light too large for what is left leaves it to smaller, less
+    /// important ones. Where none fits alone the most important is kept (`plan_and_redecider`
+    /// refuses that scene; `redecide` refuses that choice).
     fn estimate(&self, ranked: &[usize]) -> Vec<bool> {
-        let (layers, bytes) = self.total;
-        let mut excluded = vec![false; self.layers.len()];
-        let mut left = layers;
-        for &light in &ranked[..ranked.len().saturating_sub(1)] {
-            if left <= u64::from(self.budget.layers) && bytes / layers * left <= self.budget.bytes {
-                break;
+        let mut excluded = vec![false; self.cost.len()];
+        let (mut layers, mut bytes) = (0u64, 0u64);
+        for &light in ranked.iter().rev() {
+            let (l, b) = self.cost[light];
+            if layers + l <= u64::from(self.budget.layers) && bytes + b <= self.budget.bytes {
+                (layers, bytes) = (layers + l, bytes + b);
+            } else {
+                excluded[light] = true;
             }
-            excluded[light] = true;
-            left -= u64::from(self.layers[light]);
+        }
+        if let Some(&top) = ranked.last().filter(|_| layers == 0) {
+            excluded[top] = false;
         }
         excluded
     }
 
-    /// The plan without the lights `ranked` drops: the estimate's, then one more at a time until
-    /// the exact plan fits (the last shadowed light is kept: if it cannot fit, the scene is refused).
+    /// The plan without the lights `ranked` drops: the estimate's (exact, so the loop after it is a
+    /// guard), then one more at a time until the plan fits, the last shadowed light kept.
     fn decide(&mut self, scene: &Scene, boxes: &[Aabb], ranked: &[usize]) -> ShadowPlan {
         let mut excluded = self.estimate(ranked);
         self.estimated = excluded.clone();
@@ -240,13 +252,14 @@ impl Redecider {
         }
         let dropped = ranked.iter().copied().filter(|&l| excluded[l]).collect();
         plan.budget = BudgetDecision { budget: Some(self.budget), lowered_from: self.lowered_from, dropped };
-        self.kept = (0..self.layers.len()).map(|l| self.layers[l] > 0 && !excluded[l]).collect();
+        self.kept = (0..self.cost.len()).map(|l| self.cost[l].0 > 0 && !excluded[l]).collect();
         plan
     }
 
-    /// The plan for `camera` at `aspect` where its choice differs from the plan in use (`None`: the
-    /// camera has not moved, or the same lights keep their maps), and the lights that gained and
-    /// lost their maps.
+    /// The plan for `camera` at `aspect` where its choice differs from the plan in use, and the
+    /// lights that gained and lost their maps. `None`: the camera has not moved, the same lights
+    /// keep their maps, or the choice does not fit the budget (its most important light alone is
+    /// too large): the plan in use stays.
     pub fn redecide(
         &mut self,
         scene: &Scene,
@@ -265,6 +278,10 @@ impl Redecider {
         }
         let before = self.kept.clone();
         let plan = self.decide(scene, boxes, &ranked);
+        if !self.budget.fits(&plan) {
+            self.kept = before;
+            return None;
+        }
         let changed = |gain: bool| -> Vec<usize> {
             (0..before.len()).filter(|&l| self.kept[l] != before[l] && self.kept[l] == gain).collect()
         };
@@ -282,7 +299,7 @@ impl Redecider {
     pub fn plan_in_use(&self, scene: &Scene, boxes: &[Aabb]) -> ShadowPlan {
         let excluded: Vec<bool> = self.kept.iter().map(|&k| !k).collect();
         let mut plan = plan_filtered(scene, boxes, self.resolution, &excluded);
-        let dropped = (0..self.layers.len()).filter(|&l| self.layers[l] > 0 && !self.kept[l]).collect();
+        let dropped = (0..self.cost.len()).filter(|&l| self.cost[l].0 > 0 && !self.kept[l]).collect();
         plan.budget = BudgetDecision { budget: Some(self.budget), lowered_from: self.lowered_from, dropped };
         plan
     }
@@ -337,6 +354,27 @@ pub fn swapped_in_place(
     }
     plan.budget = fresh.budget.clone();
     Some((plan, changed))
+}
+
+/// `fresh`, a plan of the same lights as `current` (the plan in use) made again after their
+/// filters or biases changed, with each light's layers at the indices they have in `current`
+/// (swaps in place move lights' layers out of light order). `None` where a light has another
+/// number of layers in the two.
+pub fn in_layout_of(current: &ShadowPlan, fresh: &ShadowPlan) -> Option<ShadowPlan> {
+    if current.layers.len() != fresh.layers.len() || current.light_info.len() != fresh.light_info.len() {
+        return None;
+    }
+    let mut plan = fresh.clone();
+    for (l, info) in current.light_info.iter().enumerate() {
+        if info.view_count != fresh.light_info[l].view_count {
+            return None;
+        }
+        for (i, layer) in layers_of(fresh, l)?.iter().enumerate() {
+            plan.layers[info.first_view as usize + i] = layer.clone();
+        }
+        plan.light_info[l].first_view = info.first_view;
+    }
+    Some(plan)
 }
 
 /// Light `l`'s layers in `plan` (`None` where its views lie past the layers).
@@ -625,5 +663,64 @@ mod tests {
         let fresh = plan_filtered(&spot, &boxes, 256, &[true, false]);
         assert_eq!(fresh.light_info[1].view_count, 1);
         assert!(swapped_in_place(&current, &fresh, &[1], &[0]).is_none(), "a spot in a point light's layers");
+    }
+
+    // If this fails, changing a filter after swaps in place (the viewer's F key) rebuilds the
+    // renderer or scrambles the layers: lamps A, C, B with room for two; B takes A's layers, so
+    // B's come before C's, out of light order; the plan made again for the same lights, put in
+    // that layout, is the in-place plan with the new filter.
+    #[test]
+    fn a_plan_made_again_keeps_the_layout_of_swaps_in_place() {
+        let mut scene = two_lamps();
+        let mut c = scene.lights[0].clone();
+        c.kind = LightKind::Point { position: Vec3::new(0.0, 2.0, 0.0) };
+        scene.lights.insert(1, c);
+        let boxes = SceneBounds::new(&scene).objects;
+        let current = plan_filtered(&scene, &boxes, 256, &[false, false, true]);
+        let fresh = plan_filtered(&scene, &boxes, 256, &[true, false, false]);
+        let (swapped, _) = swapped_in_place(&current, &fresh, &[2], &[0]).expect("same shape");
+        assert_eq!((swapped.light_info[2].first_view, swapped.light_info[1].first_view), (0, 6));
+        assert_eq!((fresh.light_info[2].first_view, fresh.light_info[1].first_view), (6, 0));
+        scene.shadows.filter = crate::scene::ShadowFilter::Hard;
+        let again = plan_filtered(&scene, &boxes, 256, &[true, false, false]);
+        let laid = in_layout_of(&swapped, &again).expect("same lights");
+        assert_eq!(laid.light_info[2].first_view, 0);
+        assert!(laid.light_info.iter().all(|i| i.view_count == 0 || i.filter == crate::render::constants::FILTER_HARD));
+        let views = |p: &ShadowPlan| p.layers.iter().map(|l| (l.view.light, l.view.face)).collect::<Vec<_>>();
+        assert_eq!(views(&laid), views(&swapped));
+        assert!(in_layout_of(&current, &again).is_none(), "another choice of lights has other layers");
+    }
+
+    // If this fails, a re-decision goes over the budget (nothing checks it after the renderer is
+    // made): a spot lamp (one layer) under the scene camera and a point lamp (six) within four
+    // layers; turned to the point lamp, whose maps cannot fit at all, the spot keeps its map, and
+    // the estimate, which counts each light's layers and bytes exactly, makes no plan for it.
+    #[test]
+    fn a_light_too_large_for_the_budget_never_takes_the_maps() {
+        let mut scene = two_lamps();
+        scene.lights[0].kind = LightKind::Spot {
+            position: Vec3::new(-10.0, 2.0, 0.0),
+            direction: -Vec3::Y,
+            inner_deg: 30.0,
+            outer_deg: 40.0,
+        };
+        scene.shadows.max_layers = Some(4);
+        let boxes = SceneBounds::new(&scene).objects;
+        let budget = ShadowBudget::DEFAULT.with_scene(&scene.shadows);
+        let (plan, redecider) = plan_and_redecider(&scene, &boxes, budget);
+        let mut redecider = redecider.expect("the point lamp was dropped");
+        assert_eq!(plan.lights_with_layers(), [true, false]);
+        for x in [0.0, 5.0, 10.0] {
+            assert!(redecider.redecide(&scene, &boxes, &at(x), SCENE_ASPECT).is_none(), "at x = {x}");
+            assert_eq!(redecider.kept(), [true, false], "at x = {x}");
+        }
+        // Where the point lamp alone fits, it takes the maps once it matters enough.
+        scene.shadows.max_layers = Some(6);
+        let budget = ShadowBudget::DEFAULT.with_scene(&scene.shadows);
+        let (_, redecider) = plan_and_redecider(&scene, &boxes, budget);
+        let mut redecider = redecider.expect("one lamp was dropped");
+        let (plan, gained, lost) = redecider.redecide(&scene, &boxes, &at(10.0), SCENE_ASPECT).expect("a swap");
+        assert_eq!((gained, lost), (vec![1], vec![0]));
+        assert!(budget.fits(&plan));
     }
 }
