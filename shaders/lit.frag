@@ -63,16 +63,16 @@ void main() {
 #endif
     float alpha = pc.diffuse.a;
 #ifdef CUTOUT
-    // After the texture lookups, whose implicit derivatives need every lane of the quad. With
-    // alpha to coverage (opaque, multisampled) the sharpened mask is the alpha the coverage
-    // comes from, and only a fragment covering no sample is discarded; otherwise the test is
-    // the threshold itself.
-    float coverage = cutout_coverage(in_uv);
-    bool to_coverage = (pc.flags.x & MATERIAL_CUTOUT_COVERAGE) != 0u;
-    if (to_coverage ? coverage <= 0.0 : coverage < 0.5) {
+    // After the texture lookups, whose implicit derivatives need every lane of the quad. Opaque
+    // and multisampled: each sample is kept where the mask keeps it (its coverage bit), and only
+    // a fragment covering no sample is discarded; otherwise the test is the threshold itself.
+    // Every path writes the sample mask (a path that did not would leave it undefined).
+    bool per_sample = (pc.flags.x & MATERIAL_CUTOUT_COVERAGE) != 0u;
+    int covered = per_sample ? cutout_sample_mask(in_uv, frame.samples) : -1;
+    if (per_sample ? covered == 0 : textureLod(cutout_mask, in_uv, 0.0).r < CUTOUT_THRESHOLD) {
         discard;
     }
-    alpha = to_coverage ? coverage : alpha;
+    gl_SampleMask[0] = covered;
 #endif
     bool blinn = (pc.flags.x & MATERIAL_BLINN_PHONG) != 0u;
     float shininess = pc.specular.a;

@@ -1,7 +1,7 @@
 //! Cut-out materials (alpha testing, issue 14) on the GPU against the CPU reference: a leaf
 //! mask with three holes (assets/textures/leaf.png) on a quad. The shadow it casts has the mask's
 //! shape (holes included) in the depth passes, the camera sees through its holes, and with MSAA
-//! its edges are anti-aliased by alpha to coverage. Validation on: any message fails a test.
+//! its edges are anti-aliased by testing the mask at each sample. Validation on: any message fails a test.
 
 mod common;
 
@@ -150,11 +150,13 @@ fn partial_pixels(rgba: &[f32], lo: f32, hi: f32) -> usize {
     rgba.chunks_exact(4).filter(|p| p[1] > lo + step && p[1] < hi - step).count()
 }
 
-// If this fails, multisampled cut-out edges are not anti-aliased (alpha to coverage off, or the
-// sharpened mask wrong), or the covered area moved: at 4× the leaf's edge pixels take partial
-// coverage where 1× has none, and the image matches the 16-sample reference of the same scene.
+// If this fails, multisampled cut-out edges are not anti-aliased (the per-sample coverage off,
+// or tested at the wrong positions), or the covered area moved: at 4× the leaf's edge pixels take
+// partial coverage where 1× has none, the image is closer to the 16-sample reference of the same
+// scene, and against a 4-sample reference (the same standard sample positions) the edge pixels
+// take the same coverage.
 #[test]
-fn alpha_to_coverage_smooths_cut_out_edges() {
+fn multisampled_cut_out_edges_take_each_samples_coverage() {
     let gpu = gpu();
     let mut scene = leaf_scene();
     // Unshadowed and lit only by ambient: every leaf pixel is one colour, the floor another.
@@ -187,6 +189,26 @@ fn alpha_to_coverage_smooths_cut_out_edges() {
     assert_eq!(p1, 0, "one sample: every pixel is the leaf or the floor");
     assert!(p4 > 50, "4×: only {p4} partly covered pixels along the outline and the holes");
     assert!(m4.rmse < 0.6 * m1.rmse, "4× ({:.5}) is not closer to the reference than 1× ({:.5})", m4.rmse, m1.rmse);
+    // The same four sample positions: a pixel off by half a sample's share of the contrast or
+    // more took another coverage than the reference's.
+    let options = Options { spp: 4, ..options };
+    let four_ref = ashlight::reference::render(&scene, &options).to_rgba_f32();
+    // Only pixels between the leaf and the floor: the floor's far edge lies on a sample row, where
+    // the rasteriser's tie rule and the ray cast may differ by a sample (a geometric edge, no cut-out).
+    let half_sample = (floor - leaf) / 8.0;
+    let on_leaf_or_floor = |v: f32| v > leaf - half_sample && v < floor + half_sample;
+    let off = four
+        .rgba
+        .chunks_exact(4)
+        .zip(four_ref.chunks_exact(4))
+        .filter(|(a, b)| on_leaf_or_floor(a[1]) || on_leaf_or_floor(b[1]))
+        .filter(|(a, b)| (a[1] - b[1]).abs() > half_sample)
+        .count();
+    eprintln!("against the 4-sample reference: {off} of {p4} partly covered pixels take another coverage");
+    assert!(
+        off * 50 <= p4,
+        "{off} pixels take another coverage than the reference's four samples ({p4} partly covered)"
+    );
 }
 
 // If this fails, the cut-out variants cost a scene that has no cut-out (S21), or a scene that has

@@ -35,8 +35,8 @@ const SPP: u32 = 4;
 const FLIP_THRESHOLDS: [(&str, f64); 9] = [
     ("default", 0.016),         // measured 0.0126 (0.0140 against the base-level texture reference)
     ("coloured-shadow", 0.015), // measured 0.0113 (0.0197 before transparent receivers)
-    ("cutout", 0.019),          // measured 0.0152
-    ("grazing", 0.019),         // measured 0.0150
+    ("cutout", 0.012),          // measured 0.0092 (0.0152 with alpha to coverage)
+    ("grazing", 0.019),         // measured 0.0149
     ("horizon", 0.030),         // measured 0.0239
     ("large-scale", 0.007),     // measured 0.0052
     ("many-lights", 0.014),     // measured 0.0111

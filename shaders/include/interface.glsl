@@ -13,6 +13,7 @@ layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     uint debug_light;             // the light DEBUG_SHADOW_FRACTIONS shows
     uint skips;                   // SKIP_* bits: the per-fragment skips that are on
     float shadow_ambient_reduce;  // S7's reduce factor for the ambient term in shadow
+    uint samples;                 // the main pass's samples per pixel (cut-out coverage per sample)
 } frame;
 
 struct Light {

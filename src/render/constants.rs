@@ -126,8 +126,8 @@ pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 
 pub const MATERIAL_DIFFUSE_TEXTURE: u32 = 1;
 pub const MATERIAL_SPECULAR_TEXTURE: u32 = 2;
 pub const MATERIAL_BLINN_PHONG: u32 = 4;
-/// A cut-out drawn with alpha to coverage (opaque, multisampled): the shader writes the mask,
-/// sharpened to a pixel's width, as alpha and discards only where it covers nothing.
+/// An opaque cut-out in a multisampled pass: the shader keeps each sample where the mask keeps
+/// it (`gl_SampleMask`, `cutout_sample_mask`) and discards only where it covers none.
 pub const MATERIAL_CUTOUT_COVERAGE: u32 = 8;
 /// The object is a closed mesh, opaque and not mirrored (`SceneGpu::closed`): a front face
 /// turned away from a light is in its own shadow (`SKIP_FACING_AWAY`).

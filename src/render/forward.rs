@@ -28,24 +28,22 @@ pub fn lit_pipeline(
 ) -> Result<Pipeline> {
     let shaders: &Shaders = ctx.shaders;
     let fragment = if textured { &shaders.lit_textured_frag } else { &shaders.lit_frag };
-    lit_pipeline_with(device, ctx, fragment, cull, blend, false)
+    lit_pipeline_with(device, ctx, fragment, cull, blend)
 }
 
 /// A lit pipeline with a given fragment shader variant, specialised for the light kinds and
-/// shadow filters the scene uses when `ctx.specialisation` says so. With `alpha_to_coverage`
-/// (opaque cut-outs, multisampled: `lit_cutout*` writes the sharpened mask as alpha) it takes
-/// its coverage from alpha and writes none: the coverage is not the surface's opacity, and the
-/// target keeps the alpha 1 it was cleared to.
+/// shadow filters the scene uses when `ctx.specialisation` says so. (Opaque cut-outs in a
+/// multisampled pass need no alpha to coverage: `lit_cutout*` writes each sample's coverage
+/// from the mask at that sample, `cutout_sample_mask` in cutout.glsl.)
 pub fn lit_pipeline_with(
     device: &Arc<Device>,
     ctx: &super::PipelineContext<'_>,
     fragment: &ShaderModule,
     cull: vk::CullModeFlags,
     blend: Blend,
-    alpha_to_coverage: bool,
 ) -> Result<Pipeline> {
     let target = Target::of(ctx);
-    lit_pipeline_for(device, &ctx.shaders.lit_vert, &target, fragment, cull, blend, alpha_to_coverage)
+    lit_pipeline_for(device, &ctx.shaders.lit_vert, &target, fragment, cull, blend)
 }
 
 /// What a lit pipeline is built for: the layout, render pass, samples and specialisation.
@@ -75,17 +73,9 @@ fn lit_pipeline_for(
     fragment: &ShaderModule,
     cull: vk::CullModeFlags,
     blend: Blend,
-    alpha_to_coverage: bool,
 ) -> Result<Pipeline> {
     let data = ctx.specialisation.map(|s| s.data());
     let info = data.as_ref().map(Specialisation::info);
-    let rgb = vk::ColorComponentFlags::R | vk::ColorComponentFlags::G | vk::ColorComponentFlags::B;
-    let blend = match blend {
-        Blend::Opaque if alpha_to_coverage => {
-            Blend::Custom(vk::PipelineColorBlendAttachmentState::default().color_write_mask(rgb))
-        }
-        other => other,
-    };
     Pipeline::graphics(
         device,
         &GraphicsDesc {
@@ -101,7 +91,6 @@ fn lit_pipeline_for(
             depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
             blend,
             samples: ctx.samples,
-            alpha_to_coverage,
             ..GraphicsDesc::new(vertex, ctx.layout, ctx.render_pass)
         },
     )
@@ -176,7 +165,7 @@ impl LowerTiers {
             && let Some(fragment) = &self.fragments[tier][kind & 1]
         {
             let cull = if kind >= 2 { vk::CullModeFlags::BACK } else { vk::CullModeFlags::NONE };
-            let p = lit_pipeline_for(&self.device, &self.vertex, &self.target, fragment, cull, Blend::Opaque, false)?;
+            let p = lit_pipeline_for(&self.device, &self.vertex, &self.target, fragment, cull, Blend::Opaque)?;
             self.pipelines[tier][kind] = Some(p);
         }
         Ok(())
@@ -197,7 +186,6 @@ pub struct Forward {
 impl Forward {
     /// `features`: with shadow layers, the scene's draws may take the lower tiers.
     pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, features: super::Features) -> Result<Self> {
-        let multisampled = ctx.samples != vk::SampleCountFlags::TYPE_1;
         // Not culled: planes and open meshes are two-sided; the fragment shader flips back-face
         // normals towards the viewer. Closed meshes seen from outside cull their back faces,
         // which are hidden behind their front faces anyway.
@@ -212,7 +200,7 @@ impl Forward {
                 .shaders
                 .lit_cutout_frag
                 .as_ref()
-                .map(|f| lit_pipeline_with(device, ctx, f, vk::CullModeFlags::NONE, Blend::Opaque, multisampled))
+                .map(|f| lit_pipeline_with(device, ctx, f, vk::CullModeFlags::NONE, Blend::Opaque))
                 .transpose()?,
         })
     }

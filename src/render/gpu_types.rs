@@ -64,6 +64,9 @@ pub struct FrameUniforms {
     /// `SKIP_*` bits.
     pub skips: u32,
     pub shadow_ambient_reduce: f32,
+    /// The main pass's samples per pixel (a cut-out's coverage is tested at each).
+    pub samples: u32,
+    pub _pad: u32,
 }
 
 /// One element of `ClusterData.clusters[]` (std430): a cluster's list of lights in
@@ -200,6 +203,8 @@ impl FrameUniforms {
             debug_light: 0,
             skips: 0,
             shadow_ambient_reduce: reduce,
+            samples: 1,
+            _pad: 0,
         }
     }
 }
@@ -386,6 +391,7 @@ mod tests {
                     ("debug_light", offset_of!(FrameUniforms, debug_light)),
                     ("skips", offset_of!(FrameUniforms, skips)),
                     ("shadow_ambient_reduce", offset_of!(FrameUniforms, shadow_ambient_reduce)),
+                    ("samples", offset_of!(FrameUniforms, samples)),
                 ],
             ),
             (
@@ -475,7 +481,7 @@ mod tests {
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
         assert_eq!(size_of::<GpuShadowView>(), 176);
-        assert_eq!(size_of::<FrameUniforms>(), 136);
+        assert_eq!(size_of::<FrameUniforms>(), 144);
         assert_eq!(size_of::<GpuCluster>(), 32);
     }
 

@@ -895,6 +895,7 @@ impl Renderer {
         if self.hierarchy_active() {
             uniforms.skips |= SKIP_HIERARCHY_BUILT;
         }
+        uniforms.samples = self.pass.samples.as_raw();
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.debug_mode = DEBUG_SHADOW_FRACTIONS;
             uniforms.debug_light = light;

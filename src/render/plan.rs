@@ -272,7 +272,7 @@ impl fmt::Display for FramePlan {
         } else {
             write!(
                 f,
-                "cut-out pipelines:   {:?} (mask at its base level; alpha to coverage with MSAA; shadow passes discard too)",
+                "cut-out pipelines:   {:?} (mask at its base level; coverage per sample with MSAA; shadow passes discard too)",
                 self.cutouts
             )
         }

@@ -31,7 +31,6 @@ impl Transparent {
                 &ctx.shaders.transparent_frag,
                 vk::CullModeFlags::FRONT,
                 Blend::Alpha,
-                false,
             )?,
             back_textured: lit_pipeline_with(
                 device,
@@ -39,7 +38,6 @@ impl Transparent {
                 &ctx.shaders.transparent_textured_frag,
                 vk::CullModeFlags::FRONT,
                 Blend::Alpha,
-                false,
             )?,
             front_plain: lit_pipeline_with(
                 device,
@@ -47,7 +45,6 @@ impl Transparent {
                 &ctx.shaders.transparent_frag,
                 vk::CullModeFlags::BACK,
                 Blend::Alpha,
-                false,
             )?,
             front_textured: lit_pipeline_with(
                 device,
@@ -55,12 +52,11 @@ impl Transparent {
                 &ctx.shaders.transparent_textured_frag,
                 vk::CullModeFlags::BACK,
                 Blend::Alpha,
-                false,
             )?,
             cutout: match &ctx.shaders.transparent_cutout_frag {
                 Some(f) => Some([
-                    lit_pipeline_with(device, ctx, f, vk::CullModeFlags::FRONT, Blend::Alpha, false)?,
-                    lit_pipeline_with(device, ctx, f, vk::CullModeFlags::BACK, Blend::Alpha, false)?,
+                    lit_pipeline_with(device, ctx, f, vk::CullModeFlags::FRONT, Blend::Alpha)?,
+                    lit_pipeline_with(device, ctx, f, vk::CullModeFlags::BACK, Blend::Alpha)?,
                 ]),
                 None => None,
             },
