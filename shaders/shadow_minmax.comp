@@ -4,34 +4,45 @@
 // the 2×2 block below it, or of the depth array itself for the first level (FROM_DEPTH). Where a
 // level has an odd side, its last texel also takes the source's last row or column, so every
 // source texel is under some texel of every level and a lookup that clamps to a level's edge
-// still covers what it asks for.
+// still covers what it asks for. Every level lives in one atlas (hierarchy_atlas.glsl): the
+// level below is read from it, and this level written into it, at their own origins.
+#include "hierarchy_atlas.glsl"
+
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 
-layout(set = 0, binding = HIERARCHY_SOURCE) uniform sampler2DArray source;
-layout(set = 0, binding = HIERARCHY_TARGET, rg32f) uniform writeonly image2DArray target;
+layout(set = 0, binding = HIERARCHY_SOURCE) uniform sampler2DArray depth_layers;
+layout(set = 0, binding = HIERARCHY_TARGET, rg32f) uniform image2DArray atlas;
 
 layout(push_constant) uniform HierarchyPush {
     uint first_layer;  // the first array layer of this dispatch (z counts from it)
+    uint level;        // the level built
+    uint base;         // level 0's side
 } hp;
 
 // (min, max) of one source texel.
 vec2 range_at(ivec2 xy, int layer) {
 #ifdef FROM_DEPTH
-    float d = texelFetch(source, ivec3(xy, layer), 0).r;
+    float d = texelFetch(depth_layers, ivec3(xy, layer), 0).r;
     return vec2(d, d);
 #else
-    return texelFetch(source, ivec3(xy, layer), 0).rg;
+    return imageLoad(atlas, ivec3(hierarchy_level_origin(int(hp.level) - 1, int(hp.base)) + xy, layer)).rg;
 #endif
 }
 
 void main() {
-    ivec2 size = imageSize(target).xy;
+    int base = int(hp.base);
+    int level = int(hp.level);
+    ivec2 size = ivec2(hierarchy_level_side(level, base));
     ivec2 xy = ivec2(gl_GlobalInvocationID.xy);
     if (xy.x >= size.x || xy.y >= size.y) {
         return;
     }
     int layer = int(hp.first_layer + gl_GlobalInvocationID.z);
-    ivec2 source_size = textureSize(source, 0).xy;
+#ifdef FROM_DEPTH
+    ivec2 source_size = textureSize(depth_layers, 0).xy;
+#else
+    ivec2 source_size = ivec2(hierarchy_level_side(level - 1, base));
+#endif
     ivec2 lo = 2 * xy;
     // The block is 2×2, 3 wide on the last column or row of an odd source, 1 where the source is
     // a single texel wide.
@@ -43,5 +54,5 @@ void main() {
             r = vec2(min(r.x, t.x), max(r.y, t.y));
         }
     }
-    imageStore(target, ivec3(xy, layer), vec4(r, 0.0, 0.0));
+    imageStore(atlas, ivec3(hierarchy_level_origin(level, base) + xy, layer), vec4(r, 0.0, 0.0));
 }

@@ -136,15 +136,28 @@ fn a_centimetre_of_camera_motion_moves_no_shadow_edge() {
 // cascade 0 (red) and farther ground, higher in the image, in later ones.
 #[test]
 fn the_debug_view_shows_each_cascade() {
-    use ashlight::render::headless::Headless;
     let gpu = gpu();
     let scene = horizon();
-    let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
-    h.renderer.debug_cascades = true;
-    let image = h.render(&scene, &scene.camera).expect("render");
-    drop(h);
+    let cascades = cascade_per_pixel(&gpu, &scene, W, H);
     gpu.assert_clean();
-    // Cascade k's colour (lit or in shadow), by its dominant channels.
+    let mut seen = [0usize; 4];
+    for k in cascades.iter().flatten() {
+        seen[*k] += 1;
+    }
+    let row = |y: u32| (0..W).filter_map(|x| cascades[(y * W + x) as usize]).max();
+    eprintln!("pixels per cascade: {seen:?}; bottom row's highest {:?}, row 70's {:?}", row(H - 1), row(70));
+    assert!(seen.iter().all(|&n| n > 0), "every cascade must show: {seen:?}");
+    assert_eq!(row(H - 1), Some(0), "the nearest ground reads cascade 0");
+    assert!(row(70) > Some(1), "the far ground reads a far cascade");
+}
+
+/// The cascade (0 to 3) each pixel of `scene` reads, from the renderer's cascade debug view (cascade
+/// k's colour, lit or in shadow, by its dominant channels); None where none applies.
+fn cascade_per_pixel(gpu: &Gpu, scene: &Scene, w: u32, h: u32) -> Vec<Option<usize>> {
+    use ashlight::render::headless::Headless;
+    let mut headless = Headless::new(&gpu.device, scene, w, h, 1).expect("renderer");
+    headless.renderer.debug_cascades = true;
+    let image = headless.render(scene, &scene.camera).expect("render");
     let cascade = |p: &[f32]| -> Option<usize> {
         let [r, g, b] = [p[0], p[1], p[2]];
         let hi = |x: f32| x > 0.5 * r.max(g).max(b);
@@ -157,15 +170,85 @@ fn the_debug_view_shows_each_cascade() {
             _ => None,
         }
     };
-    let mut seen = [0usize; 4];
-    for p in image.rgba.chunks_exact(4) {
-        if let Some(k) = cascade(p) {
-            seen[k] += 1;
+    image.rgba.chunks_exact(4).map(cascade).collect()
+}
+
+/// Per cascade 0 to 3 of `scene`'s sun, over the ground the reference measures: its penumbra
+/// pixels (0.02 < 1 − V < 0.98), the GPU's (0.02 < s̃ < 0.98), and the GPU's mean |error| and
+/// mean signed error over the reference's penumbra pixels.
+fn penumbra_per_cascade(gpu: &Gpu, scene: &Scene, w: u32, h: u32) -> [(usize, usize, f64, f64); 4] {
+    let reference = reference_visibility(scene, w, h, 0, 64).expect("reference visibility");
+    let image = gpu_visibility(&gpu.device, scene, w, h, 0).expect("GPU visibility");
+    let cascades = cascade_per_pixel(gpu, scene, w, h);
+    gpu.assert_clean();
+    let soft = |v: f32| v > 0.02 && v < 0.98;
+    let mut per = [(0usize, 0usize, 0.0f64, 0.0f64); 4];
+    for ((g, r), k) in image.chunks_exact(4).zip(reference.chunks_exact(4)).zip(&cascades) {
+        let Some(k) = *k else { continue };
+        if r[2] <= 0.5 {
+            continue;
+        }
+        if soft(r[0]) {
+            let e = f64::from(g[0] - r[0]);
+            per[k].0 += 1;
+            per[k].2 += e.abs();
+            per[k].3 += e;
+        }
+        if soft(g[0]) {
+            per[k].1 += 1;
         }
     }
-    let row = |y: u32| (0..W).filter_map(|x| cascade(&image.rgba[4 * (y * W + x) as usize..][..4])).max();
-    eprintln!("pixels per cascade: {seen:?}; bottom row's highest {:?}, row 70's {:?}", row(H - 1), row(70));
-    assert!(seen.iter().all(|&n| n > 0), "every cascade must show: {seen:?}");
-    assert_eq!(row(H - 1), Some(0), "the nearest ground reads cascade 0");
-    assert!(row(70) > Some(1), "the far ground reads a far cascade");
+    for p in &mut per {
+        let n = p.0.max(1) as f64;
+        (p.2, p.3) = (p.2 / n, p.3 / n);
+    }
+    per
+}
+
+// If this fails, a wide sun's penumbra changes width in metres where its shadow crosses from one
+// cascade to the next (a kernel or a blocker search sized in one cascade's texels), or it is
+// cut again (the hierarchy's wrong early-outs left lit specks in the umbra and cut the outer
+// penumbra: 0.127 mean error in cascade 1). Along a 120 m wall whose top edge casts a penumbra of
+// one width in metres everywhere, the GPU's penumbra covers the same share of the reference's in
+// each cascade that has one (within 25 % from cascade to cascade), against a control whose
+// kernel is a fixed number of texels (PCF 5), which must jump. Measured: 0.62× and 0.63× the
+// reference's pixels in cascades 1 and 2, mean error 0.089 and 0.101.
+#[test]
+fn a_wide_sun_s_penumbra_keeps_its_width_across_cascades() {
+    const PW: u32 = 256;
+    const PH: u32 = 144;
+    let gpu = gpu();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sun-wall.toml");
+    let mut bench = load_bench_scene(path).unwrap_or_else(|e| panic!("{e}"));
+    bench.scene.markers = false;
+    let scene = bench.scene;
+    let mut texels = scene.clone();
+    texels.shadows.filter = ashlight::scene::ShadowFilter::Pcf { size: 5 };
+    // Cascades with a penumbra wide enough on screen to measure.
+    let measured = |per: &[(usize, usize, f64, f64); 4]| -> Vec<(usize, f64)> {
+        (0..4).filter(|&k| per[k].0 >= 100).map(|k| (k, per[k].1 as f64 / per[k].0 as f64)).collect()
+    };
+    let pcss = penumbra_per_cascade(&gpu, &scene, PW, PH);
+    let pcf = penumbra_per_cascade(&gpu, &texels, PW, PH);
+    for (name, per) in [("pcss", &pcss), ("pcf5 (control)", &pcf)] {
+        for (k, (n_ref, n_gpu, abs, signed)) in per.iter().enumerate() {
+            eprintln!(
+                "{name}, cascade {k}: reference {n_ref} penumbra pixels, GPU {n_gpu} ({:.2}×), error {abs:.4} (signed {signed:+.4})",
+                *n_gpu as f64 / (*n_ref).max(1) as f64
+            );
+        }
+    }
+    let jumps = |m: &[(usize, f64)]| m.windows(2).map(|w| w[1].1 / w[0].1).collect::<Vec<f64>>();
+    let (m, c) = (measured(&pcss), measured(&pcf));
+    assert!(m.len() >= 2, "only cascades {m:?} show a penumbra: not the scene meant");
+    for j in jumps(&m) {
+        assert!((0.8..=1.25).contains(&j), "the penumbra's share changes by {j:.2}× at a cascade boundary: {m:?}");
+    }
+    for &(k, _) in &m {
+        assert!(pcss[k].2 <= 0.12, "cascade {k}: mean penumbra error {:.4}", pcss[k].2);
+    }
+    assert!(
+        jumps(&c).iter().any(|j| !(0.8..=1.25).contains(j)),
+        "the control (a kernel in texels) does not jump either ({c:?}): the test cannot see a jump"
+    );
 }

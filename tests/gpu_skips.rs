@@ -324,6 +324,13 @@ fn shadow_skip_scenes() -> Vec<(String, Scene)> {
         s.lights.iter_mut().for_each(|l| l.shadow.filter = Some(ShadowFilter::Pcf { size: 7 }));
         scenes.push((format!("default, {resolution}² pcf7"), s));
     }
+    // A wide sun's PCSS in cascades: searches a dozen texels wide and more, whose hierarchy lookups
+    // read its fifth level and beyond (where lavapipe's mip levels read wrong: wrongly lit specks
+    // in the umbra, until the chain moved into one atlas level).
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sun-wall.toml");
+    let mut sun = ashlight::bench::load_bench_scene(path).expect("tests/data/sun-wall.toml").scene;
+    sun.markers = false;
+    scenes.push(("sun over a wall, pcss in cascades".to_string(), sun));
     scenes
 }
 

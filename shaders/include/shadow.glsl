@@ -5,6 +5,7 @@
 // stored depth: 1 = lit.
 
 #include "shadow_view.glsl"
+#include "hierarchy_atlas.glsl"
 
 layout(std430, set = SET_SHADOW, binding = BINDING_SHADOW_VIEWS) readonly buffer ShadowViewData {
     ShadowView shadow_views[];
@@ -213,16 +214,19 @@ vec2 stored_range(float layer, ivec2 lo, ivec2 hi, int res) {
     ivec2 a = max(lo, ivec2(0));
     ivec2 b = min(hi, ivec2(res - 1));
     int w = max(b.x - a.x, b.y - a.y) + 1;
-    int k = clamp(findMSB(max(w - 1, 0)), 0, textureQueryLevels(shadow_minmax) - 1);
+    // The atlas is as tall as level 0 (hierarchy_atlas.glsl).
+    int base = textureSize(shadow_minmax, 0).y;
+    int k = clamp(findMSB(max(w - 1, 0)), 0, findMSB(base));
     // A level's last texel also covers the remainder of an odd side: clamp onto it.
-    ivec2 last = textureSize(shadow_minmax, k).xy - 1;
-    ivec2 p = min(a >> (k + 1), last);
-    ivec2 q = min(b >> (k + 1), last);
+    ivec2 last = ivec2(hierarchy_level_side(k, base) - 1);
+    ivec2 origin = hierarchy_level_origin(k, base);
+    ivec2 p = origin + min(a >> (k + 1), last);
+    ivec2 q = origin + min(b >> (k + 1), last);
     int l = int(layer);
-    vec2 r00 = texelFetch(shadow_minmax, ivec3(p, l), k).rg;
-    vec2 r10 = texelFetch(shadow_minmax, ivec3(q.x, p.y, l), k).rg;
-    vec2 r01 = texelFetch(shadow_minmax, ivec3(p.x, q.y, l), k).rg;
-    vec2 r11 = texelFetch(shadow_minmax, ivec3(q, l), k).rg;
+    vec2 r00 = texelFetch(shadow_minmax, ivec3(p, l), 0).rg;
+    vec2 r10 = texelFetch(shadow_minmax, ivec3(q.x, p.y, l), 0).rg;
+    vec2 r01 = texelFetch(shadow_minmax, ivec3(p.x, q.y, l), 0).rg;
+    vec2 r11 = texelFetch(shadow_minmax, ivec3(q, l), 0).rg;
     vec2 r = vec2(min(min(r00.x, r10.x), min(r01.x, r11.x)), max(max(r00.y, r10.y), max(r01.y, r11.y)));
     // Taps past the array's edge read the border, depth 0: nothing there occludes.
     if (any(lessThan(lo, ivec2(0))) || any(greaterThan(hi, ivec2(res - 1)))) {

@@ -9,9 +9,13 @@
 //! would take agrees.
 //!
 //! Built on the GPU (`shadow_minmax.comp`, one dispatch per level) right after the shadow passes
-//! and only for the layers they rendered this frame, so it is cached with them. The chain stays
-//! in GENERAL layout: written as a storage image level by level, read by the next level and the
-//! lit shader. Its barriers are below, next to the dispatches they order.
+//! and only for the layers they rendered this frame, so it is cached with them. The whole chain
+//! of a layer lives in one image level, an atlas (`level_origin`, shaders/include/
+//! hierarchy_atlas.glsl), not in mip levels: on lavapipe a fragment shader read other values than
+//! the stored ones from every mip level from the fifth on (docs/ARCHITECTURE.md "Hierarchical
+//! shadow maps"). The atlas stays in GENERAL layout: written as a storage image level by level,
+//! read by the next level and the lit shader. Its barriers are below, next to the dispatches they
+//! order.
 
 use std::sync::Arc;
 
@@ -29,14 +33,14 @@ use crate::vk::{Device, Image, ImageView, Recorder, Result, SamplerDesc};
 /// use of this format are mandatory in Vulkan, so no device lacks it.
 pub const HIERARCHY_FORMAT: vk::Format = vk::Format::R32G32_SFLOAT;
 
-/// Texels read as stored: nearest, one level at a time (the shader picks the level).
+/// Texels read as stored (the lit shader fetches them: the sampler only completes the descriptor).
 pub(super) const HIERARCHY_SAMPLER: SamplerDesc = SamplerDesc {
     filter: vk::Filter::NEAREST,
     mipmap: vk::SamplerMipmapMode::NEAREST,
     address: [vk::SamplerAddressMode::CLAMP_TO_EDGE; 3],
     border: vk::BorderColor::FLOAT_TRANSPARENT_BLACK,
     compare: None,
-    all_levels: true,
+    all_levels: false,
     max_anisotropy: None,
 };
 
@@ -61,27 +65,53 @@ pub fn levels(resolution: u32) -> (u32, u32) {
     (base, base.ilog2() + 1)
 }
 
+/// The side of level `level` of a chain whose level 0 has side `base`.
+pub fn level_side(level: u32, base: u32) -> u32 {
+    (base >> level).max(1)
+}
+
+/// Where level `level` lies in the atlas (`hierarchy_atlas.glsl` has the same rule): level 0 at
+/// the origin, level k ≥ 1 in the column right of it, each below the one before (level k starts
+/// where base − base >> (k − 1) leaves room for it and the rest).
+pub fn level_origin(level: u32, base: u32) -> (u32, u32) {
+    if level == 0 { (0, 0) } else { (base, base - (base >> (level - 1))) }
+}
+
+/// The atlas's extent for level 0 of side `base`: level 0 and, beside it, level 1's column.
+pub fn atlas_extent(base: u32) -> vk::Extent2D {
+    vk::Extent2D { width: base + (base >> 1), height: base }
+}
+
 /// Bytes of the hierarchy of `layers` layers at `resolution` (for the shadow budget).
 pub fn bytes(resolution: u32, layers: u32) -> u64 {
-    let (base, count) = levels(resolution);
-    let texels: u64 = (0..count).map(|k| u64::from((base >> k).max(1)).pow(2)).sum();
-    texels * 8 * u64::from(layers)
+    let extent = atlas_extent(levels(resolution).0);
+    u64::from(extent.width) * u64::from(extent.height) * 8 * u64::from(layers)
 }
 
 pub(super) struct Hierarchy {
-    /// Every level and layer, for the lit shader (`shadow_minmax` in shadow.glsl).
+    /// Every layer's atlas, for the lit shader (`shadow_minmax` in shadow.glsl) and the build.
     pub(super) view: ImageView,
-    /// One descriptor set per level: its source (the depth array, or the level below) and itself.
-    sets: Vec<vk::DescriptorSet>,
+    /// The build's descriptor set: the depth array (level 0's source) and the atlas.
+    set: vk::DescriptorSet,
     from_depth: Pipeline,
     from_level: Pipeline,
     layout: PipelineLayout,
-    _level_views: Vec<ImageView>,
     _pool: DescriptorPool,
     _set_layout: DescriptorSetLayout,
     /// The side of level 0.
     base: u32,
+    /// The number of levels, down to 1×1.
+    count: u32,
     image: Image,
+}
+
+/// The build's push constants (`HierarchyPush` in shadow_minmax.comp).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct HierarchyPush {
+    first_layer: u32,
+    level: u32,
+    base: u32,
 }
 
 impl Hierarchy {
@@ -101,9 +131,8 @@ impl Hierarchy {
             "shadow hierarchy",
             ImageDesc {
                 layers,
-                mip_levels: count,
                 ..ImageDesc::new_2d(
-                    vk::Extent2D { width: base, height: base },
+                    atlas_extent(base),
                     HIERARCHY_FORMAT,
                     vk::ImageUsageFlags::STORAGE
                         | vk::ImageUsageFlags::SAMPLED
@@ -114,19 +143,6 @@ impl Hierarchy {
         )?;
         let array = vk::ImageViewType::TYPE_2D_ARRAY;
         let view = ImageView::new(device, "shadow hierarchy", image.raw, HIERARCHY_FORMAT, array, image.full_range())?;
-        let level_views = (0..count)
-            .map(|k| {
-                let range = vk::ImageSubresourceRange { base_mip_level: k, level_count: 1, ..image.full_range() };
-                ImageView::new(
-                    device,
-                    &format!("shadow hierarchy level {k}"),
-                    image.raw,
-                    HIERARCHY_FORMAT,
-                    array,
-                    range,
-                )
-            })
-            .collect::<Result<Vec<_>>>()?;
         let compute = vk::ShaderStageFlags::COMPUTE;
         let set_layout = DescriptorSetLayout::new(
             device,
@@ -137,31 +153,17 @@ impl Hierarchy {
         )?;
         let pool = DescriptorPool::new(
             device,
-            count,
+            1,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: count },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: count },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: 1 },
             ],
         )?;
-        let sets = pool.allocate(&vec![set_layout.raw; count as usize])?;
-        let sampler = device.sampler(&HIERARCHY_SAMPLER)?;
-        for (k, &set) in sets.iter().enumerate() {
-            if k == 0 {
-                write_images(
-                    device,
-                    set,
-                    HIERARCHY_SOURCE,
-                    depth,
-                    depth_sampler,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                );
-            } else {
-                let below = level_views[k - 1].raw;
-                write_images(device, set, HIERARCHY_SOURCE, below, sampler, vk::ImageLayout::GENERAL);
-            }
-            write_storage_image(device, set, HIERARCHY_TARGET, level_views[k].raw);
-        }
-        let push = [vk::PushConstantRange { stage_flags: compute, offset: 0, size: 4 }];
+        let set = pool.allocate(&[set_layout.raw])?[0];
+        write_images(device, set, HIERARCHY_SOURCE, depth, depth_sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        write_storage_image(device, set, HIERARCHY_TARGET, view.raw);
+        let push_size = std::mem::size_of::<HierarchyPush>() as u32;
+        let push = [vk::PushConstantRange { stage_flags: compute, offset: 0, size: push_size }];
         let layout = PipelineLayout::new(device, &[set_layout.raw], &push)?;
         let spirv_depth = include_bytes!(concat!(env!("OUT_DIR"), "/shadow_minmax_depth.comp.spv"));
         let spirv_level = include_bytes!(concat!(env!("OUT_DIR"), "/shadow_minmax.comp.spv"));
@@ -174,14 +176,14 @@ impl Hierarchy {
             Pipeline::compute(device, &ShaderModule::new(device, "shadow_minmax.comp", spirv_level)?, layout.raw)?;
         let hierarchy = Self {
             view,
-            sets,
+            set,
             from_depth,
             from_level,
             layout,
-            _level_views: level_views,
             _pool: pool,
             _set_layout: set_layout,
             base,
+            count,
             image,
         };
         hierarchy.initialise(device)?;
@@ -224,12 +226,13 @@ impl Hierarchy {
             (compute, read | write),
         );
         let runs = runs(layers);
-        for (k, &set) in self.sets.iter().enumerate() {
+        for k in 0..self.count {
             let pipeline = if k == 0 { &self.from_depth } else { &self.from_level };
-            rec.bind_compute(pipeline, self.layout.raw, 0, &[set]);
-            let side = (self.base >> k).max(1);
+            rec.bind_compute(pipeline, self.layout.raw, 0, &[self.set]);
+            let side = level_side(k, self.base);
             for &(first, count) in &runs {
-                rec.push(self.layout.raw, vk::ShaderStageFlags::COMPUTE, &first);
+                let push = HierarchyPush { first_layer: first, level: k, base: self.base };
+                rec.push(self.layout.raw, vk::ShaderStageFlags::COMPUTE, &push);
                 rec.dispatch([side.div_ceil(GROUP), side.div_ceil(GROUP), count]);
             }
             // Level k is the next level's source.
@@ -245,7 +248,9 @@ impl Hierarchy {
     /// (side, the (farthest, nearest) depth of each texel, row-major). For tests and tools.
     pub(super) fn read(&self, device: &Arc<Device>, layer: u32, level: u32) -> Result<(u32, Vec<[f32; 2]>)> {
         use crate::vk::commands::{ImageState, image_barrier, one_shot, transfer_to_host_barrier};
-        let side = (self.base >> level).max(1);
+        // Past the last level there is nothing stored: the last one (1×1) stands for them.
+        let level = level.min(self.count - 1);
+        let side = level_side(level, self.base);
         let bytes = u64::from(side) * u64::from(side) * 8;
         let buffer = crate::vk::Buffer::new(
             device,
@@ -255,15 +260,12 @@ impl Hierarchy {
             gpu_allocator::MemoryLocation::GpuToCpu,
         )?;
         let extent = vk::Extent2D { width: side, height: side };
-        let region = [crate::vk::commands::level_to_buffer(vk::ImageAspectFlags::COLOR, level, layer, extent)];
+        let mut copy = crate::vk::commands::level_to_buffer(vk::ImageAspectFlags::COLOR, 0, layer, extent);
+        let (x, y) = level_origin(level, self.base);
+        copy.image_offset = vk::Offset3D { x: x as i32, y: y as i32, z: 0 };
+        let region = [copy];
         let (image, raw) = (self.image.raw, buffer.raw);
-        let range = vk::ImageSubresourceRange {
-            base_mip_level: level,
-            level_count: 1,
-            base_array_layer: layer,
-            layer_count: 1,
-            ..self.image.full_range()
-        };
+        let range = vk::ImageSubresourceRange { base_array_layer: layer, layer_count: 1, ..self.image.full_range() };
         // SAFETY: `one_shot` hands over a recording command buffer and waits for it; the image and
         // the buffer outlive that wait; the level goes from GENERAL (after the compute writes) to
         // TRANSFER_SRC for the copy and back, and the copy is made visible to the host.
@@ -337,11 +339,36 @@ mod tests {
         assert_eq!(runs(&[]), vec![]);
     }
 
-    // If this fails, the budget under-counts the chain.
+    // If this fails, the budget under-counts the chain: the atlas of 1024² layers is 768 × 512
+    // texels of 8 bytes, per layer, and holds every level.
     #[test]
     fn bytes_count_every_level() {
-        // 512² + 256² + … + 1 texels of 8 bytes, per layer.
+        assert_eq!(bytes(1024, 3), 768 * 512 * 8 * 3);
         let texels: u64 = (0..10).map(|k| (512u64 >> k).pow(2)).sum();
-        assert_eq!(bytes(1024, 3), texels * 8 * 3);
+        assert!(bytes(1024, 1) >= texels * 8);
+    }
+
+    // If this fails, two levels of the atlas overlap or one leaves it (a build would overwrite a
+    // level another lookup reads): at powers of two and odd and even sides between, every level's
+    // square lies inside the atlas, level 0 alone in its square, each later one below the last.
+    #[test]
+    fn atlas_levels_are_disjoint_and_inside() {
+        for resolution in 2..=3000 {
+            let (base, count) = levels(resolution);
+            let extent = atlas_extent(base);
+            let mut bottom = 0;
+            for k in 0..count {
+                let (x, y) = level_origin(k, base);
+                let side = level_side(k, base);
+                assert!(x + side <= extent.width && y + side <= extent.height, "resolution {resolution}, level {k}");
+                if k == 0 {
+                    assert_eq!((x, y, side), (0, 0, base));
+                } else {
+                    assert_eq!(x, base, "resolution {resolution}, level {k}");
+                    assert!(y >= bottom, "resolution {resolution}: level {k} overlaps level {}", k - 1);
+                    bottom = y + side;
+                }
+            }
+        }
     }
 }
