@@ -207,12 +207,14 @@ fn penumbra_per_cascade(gpu: &Gpu, scene: &Scene, w: u32, h: u32) -> [(usize, us
 
 // If this fails, a wide sun's penumbra changes width in metres where its shadow crosses from one
 // cascade to the next (a kernel or a blocker search sized in one cascade's texels), or it is
-// cut again (the hierarchy's wrong early-outs left lit specks in the umbra and cut the outer
-// penumbra: 0.127 mean error in cascade 1). Along a 120 m wall whose top edge casts a penumbra of
-// one width in metres everywhere, the GPU's penumbra covers the same share of the reference's in
-// each cascade that has one (within 25 % from cascade to cascade), against a control whose
-// kernel is a fixed number of texels (PCF 5), which must jump. Measured: 0.62× and 0.63× the
-// reference's pixels in cascades 1 and 2, mean error 0.089 and 0.101.
+// cut again: by a blocker search that reaches only what a blocker 1 m up can shadow (0.62× the
+// reference's penumbra, mean error 0.089 / 0.102 in cascades 1 / 2), or by the hierarchy's wrong
+// early-outs (lit specks in the umbra: 0.127 in cascade 1). Along a 120 m wall whose top edge
+// casts a penumbra of one width in metres everywhere, the GPU's penumbra covers the same share of
+// the reference's in each cascade that has one (within 25 % from cascade to cascade) with a mean
+// error of at most 0.05 (the penumbra bound of issue 13), against a control whose kernel is a
+// fixed number of texels (PCF 5), which must jump. Measured: 0.97× and 0.96× the reference's
+// pixels in cascades 1 and 2, mean error 0.024 and 0.037.
 #[test]
 fn a_wide_sun_s_penumbra_keeps_its_width_across_cascades() {
     const PW: u32 = 256;
@@ -245,7 +247,7 @@ fn a_wide_sun_s_penumbra_keeps_its_width_across_cascades() {
         assert!((0.8..=1.25).contains(&j), "the penumbra's share changes by {j:.2}× at a cascade boundary: {m:?}");
     }
     for &(k, _) in &m {
-        assert!(pcss[k].2 <= 0.12, "cascade {k}: mean penumbra error {:.4}", pcss[k].2);
+        assert!(pcss[k].2 <= 0.05, "cascade {k}: mean penumbra error {:.4}", pcss[k].2);
     }
     assert!(
         jumps(&c).iter().any(|j| !(0.8..=1.25).contains(j)),

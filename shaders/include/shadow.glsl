@@ -410,6 +410,9 @@ Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_
 const int PCSS_SEARCH_TAPS = 16;
 const int PCSS_MIN_TAPS = 32;
 const int PCSS_MAX_TAPS = 64;
+// A directional light's reach rings before its search (pcss_taps): rings, and taps on each.
+const int PCSS_REACH_RINGS = 4;
+const int PCSS_RING_TAPS = 4;
 
 // One tap of a point light's PCSS that may leave the receiver's cube face: the receiver's face tap
 // `o` (in texels from sc) turned into a ray from the light through the receiver's tangent plane
@@ -462,6 +465,28 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     float radius = sv.light_radius;
     float widest = PCSS_WIDEST * res;
     float search = clamp(radius / max(sc.texel_world, 1e-30), 1.0, widest);
+    float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
+    float d_receiver = sc.distance;
+    // A directional light's `radius` is tan θ, so the search above reaches what a blocker 1 m
+    // above the receiver can shadow; one h metres above (along the light) shadows it from up to
+    // tan θ · h away. Rings of taps at 2, 4, 8 and 16 times that reach find the highest blocker
+    // whose reach covers the receiver, and the search widens to its height.
+    float reach = 1.0;
+    // is_kind compiles the rings out of a scene without directional lights (on lavapipe a loop of
+    // no trips still costs its body: the point and spot PCSS scene was 11 % slower with it).
+    bool rings = is_kind(light, LIGHT_DIRECTIONAL) && sv.perspective == 0u && !skip;
+    for (int ring = 0; ring < (rings ? PCSS_REACH_RINGS : 0); ++ring) {
+        float r = min(search * float(2 << ring), widest);
+        for (int j = 0; j < PCSS_RING_TAPS; ++j) {
+            float a = angle + 6.2831853 * (float(j) + 0.5 * float(ring & 1)) / float(PCSS_RING_TAPS);
+            vec2 uv = sc.uv + vec2(cos(a), sin(a)) * (r / res);
+            float z = textureLod(shadow_depth, vec3(uv, layer), 0.0).r;
+            float height = d_receiver - view_distance(sv, z);
+            bool blocks = in_view(sv, uv) && z > receiver_depth(sc, uv);
+            reach = blocks && radius * height >= r * sc.texel_world ? max(reach, height) : reach;
+        }
+    }
+    search = clamp(radius * reach / max(sc.texel_world, 1e-30), 1.0, widest);
     // A point light's taps are all rays through the receiver's tangent plane (cube_tap): a disc
     // about the light's direction, read in whichever face each lands in. Its footprint on the
     // receiver's face is within twice the radius (the face's uv stretch is at most 2 at its
@@ -474,12 +499,10 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
         // Behind everything over the search's footprint is not yet shadowed: the kernel may be wider.
         d.decided = d.decided && (skip || d.lit == 1.0);
     }
-    float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
     float blockers = 0.0;
     // The blockers' distance from the light over the receiver's, averaged: a ratio, so taps read in
     // another face (whose depth axis differs) add the same measure.
     float nearness = 0.0;
-    float d_receiver = sc.distance;
     for (int i = 0; i < (d.decided || across ? 0 : PCSS_SEARCH_TAPS); ++i) {
         vec2 o = disc_tap(i, PCSS_SEARCH_TAPS, angle) * (search / res);
         float z = textureLod(shadow_depth, vec3(sc.uv + o, layer), 0.0).r;
