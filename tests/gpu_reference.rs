@@ -144,6 +144,40 @@ fn every_scene_is_near_the_reference_at_default_settings() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
+// If this fails, drawing closed casters' front faces only into the opaque shadow layers (the
+// `caster-back-faces` skip) takes a shipped scene farther from the ground truth: on every scene,
+// FLIP against the reference with the culling must be within 0.0005 of the image without it
+// (issue 10: error does not grow). The two differ only where a caster's back face, biased less
+// than its steep front face at a silhouette, was the nearer biased depth of a texel.
+#[test]
+fn culling_casters_back_faces_keeps_every_scene_near_the_reference() {
+    use ashlight::render::headless::Headless;
+    use ashlight::render::plan::Skips;
+    let gpu = gpu();
+    let off = Skips::ALL.without("caster-back-faces").expect("a skip");
+    let mut failures = Vec::new();
+    for (name, scene) in scenes() {
+        let mut images = Vec::new();
+        for skips in [Skips::ALL, off] {
+            let mut h = Headless::new(&gpu.device, &scene, W, H, 4).expect("renderer");
+            h.renderer.set_skips(skips).expect("skips");
+            images.push(h.render(&scene, &scene.camera).expect("render"));
+        }
+        gpu.assert_clean();
+        let options = Options { width: W, height: H, spp: SPP, shadows: true, ..Options::default() };
+        let reference = ashlight::reference::render(&scene, &options).to_rgba_f32();
+        let culled = compare(&images[0].rgba, &reference, W, H, None).expect("metrics").flip_mean;
+        let drawn = compare(&images[1].rgba, &reference, W, H, None).expect("metrics").flip_mean;
+        let changed =
+            images[0].rgba.chunks_exact(4).zip(images[1].rgba.chunks_exact(4)).filter(|(a, b)| a != b).count();
+        eprintln!("{name:<16} FLIP culled {culled:.5}, both faces {drawn:.5}; {changed} pixels differ");
+        if culled > drawn + 0.0005 {
+            failures.push(format!("{name}: FLIP {culled:.5} with the culling, {drawn:.5} without"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
 /// A sphere scaled (2, 0.6, 1) and turned, over the test plane, under the test light (whose
 /// ambient, diffuse and specular colours all differ): its normals are right only through the
 /// inverse-transpose normal matrix (`mat3(model)` tilts them towards the long axis), and a

@@ -7,6 +7,7 @@ mod common;
 use ashlight::reference::visibility::Receiver;
 use ashlight::reference::{Options, Ray, Reference, primary_ray};
 use ashlight::render::headless::Headless;
+use ashlight::render::plan::Skips;
 use ashlight::render::shadow::ShadowPlan;
 use ashlight::scene::{LightKind, Object, Scene, ShadingModel, ShadowFilter, primitives};
 use common::*;
@@ -828,26 +829,60 @@ fn no_shadow_work_changes_nothing() {
     }
 }
 
+// If this fails, a closed caster drawn into the opaque shadow layers with its front faces only
+// (the `caster-back-faces` skip) loses its shadow where the light sees its inside: a point light
+// inside a closed box sees only back faces, so culled they would leave the floor lit. With the
+// culling on and off the shadow fractions must be the same, and the floor in the box's shadow.
+#[test]
+fn a_light_inside_a_closed_caster_keeps_its_shadow() {
+    let gpu = gpu();
+    let centre = Vec3::new(0.0, 1.5, 0.0);
+    let mut scene = cube_scene(LightKind::Point { position: centre }, ShadowFilter::Pcf { size: 3 }, true);
+    scene.objects[1].transform = Mat4::from_translation(centre) * Mat4::from_scale(Vec3::splat(1.2));
+    let mut fractions = Vec::new();
+    for skips in [Skips::ALL, Skips::ALL.without("caster-back-faces").expect("a skip")] {
+        let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
+        h.renderer.set_skips(skips).expect("skips");
+        h.renderer.debug_shadow_fractions = Some(0);
+        fractions.push(h.render(&scene, &scene.camera).expect("render").rgba);
+    }
+    gpu.assert_clean();
+    let differ = fractions[0].iter().zip(&fractions[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+    let shadowed = fractions[0].chunks_exact(4).filter(|p| p[0] > 0.5).count() as f64 / f64::from(W * H);
+    println!("light inside a closed box: {:.1} % of pixels shadowed, {differ} values differ", 100.0 * shadowed);
+    assert_eq!(differ, 0, "{differ} values differ with the casters' back faces culled");
+    assert!(shadowed > 0.8, "only {:.1} % of the image in the box's shadow", 100.0 * shadowed);
+}
+
 // If this fails, the layered shadow pass (one instanced draw per caster and light, gl_Layer per
-// view) renders different shadow maps from the pass-per-layer path it is measured against.
+// view) renders different shadow maps from the pass-per-layer path it is measured against. With
+// both faces of every caster drawn the two must agree exactly. With a closed caster's front faces
+// only (`caster-back-faces`), a steep front face at the cube's silhouette reaches its layer's
+// bias clamp, which the layered pass takes loosest over the light's faces (`record_layered`):
+// there, and only there, a value may differ (2 of 36,864 measured; at most 0.1 % allowed).
 #[test]
 fn layered_pass_matches_per_layer_pass() {
     let gpu = gpu();
     let scene =
         cube_scene(LightKind::Point { position: Vec3::new(0.8, 3.5, 0.6) }, ShadowFilter::Pcf { size: 3 }, true);
-    let mut images = Vec::new();
-    for layered in [false, true] {
-        let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
-        if !h.renderer.set_layered_shadows(layered) {
-            ashlight::testing::skip("this device has no shaderOutputLayer");
-            return;
+    let both_faces = Skips::ALL.without("caster-back-faces").expect("a skip");
+    for (skips, allowed) in [(both_faces, 0), (Skips::ALL, (W * H * 4) as usize / 1000)] {
+        let mut images = Vec::new();
+        for layered in [false, true] {
+            let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
+            h.renderer.set_skips(skips).expect("skips");
+            if !h.renderer.set_layered_shadows(layered) {
+                ashlight::testing::skip("this device has no shaderOutputLayer");
+                return;
+            }
+            h.renderer.debug_shadow_fractions = Some(0);
+            images.push(h.render(&scene, &scene.camera).expect("render").rgba);
         }
-        h.renderer.debug_shadow_fractions = Some(0);
-        images.push(h.render(&scene, &scene.camera).expect("render").rgba);
+        gpu.assert_clean();
+        let differ = images[0].iter().zip(&images[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+        println!("caster back faces culled {}: {differ} values differ", skips.caster_back_faces);
+        assert!(differ <= allowed, "{differ} values differ between the layered and per-layer shadow passes");
     }
-    gpu.assert_clean();
-    let differ = images[0].iter().zip(&images[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
-    assert_eq!(differ, 0, "{differ} values differ between the layered and per-layer shadow passes");
 }
 
 // If this fails, the viewer's F, B and N keys (filter and slope bias changed in place, without a

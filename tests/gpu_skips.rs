@@ -32,13 +32,15 @@ fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Fea
 /// (`pcf-taps` its kernel's sampling, `facing-away` a closed surface's own shadow) and are
 /// checked apart, each against its own bound below. Back-face culling is checked apart too
 /// (tests/gpu_instances.rs): it may change a sample exactly on a silhouette edge, which the
-/// horizon scene's hundreds of sub-pixel pillars have.
+/// horizon scene's hundreds of sub-pixel pillars have; so is culling them in the shadow layers
+/// (`caster-back-faces`, tests/gpu_shadows.rs), which moves the depth bias at casters' edges.
 const PLAN_SKIPS_OFF: Skips = Skips {
     shadow_hierarchy: true,
     shadowed_transparent: true,
     pcf_taps: true,
     facing_away: true,
     back_faces: true,
+    caster_back_faces: true,
     ..Skips::NONE
 };
 

@@ -104,7 +104,8 @@ struct ModelArgs {
 #[derive(Args, Debug, Clone, Default)]
 struct SkipArgs {
     /// Turn one skip off (repeatable): light-culling, light-range, clusters, object-culling,
-    /// front-to-back, batching, back-faces, shadow-hierarchy, shadowed-transparent, pcf-taps, facing-away, all.
+    /// front-to-back, batching, back-faces, caster-back-faces, shadow-hierarchy, shadowed-transparent,
+    /// pcf-taps, facing-away, receiver-tiers, all.
     #[arg(long = "skip-off", value_name = "NAME", value_parser = parse_skip)]
     skip_off: Vec<String>,
 }

@@ -32,13 +32,15 @@ const MARKER_RADIUS_FRACTION: f32 = 0.012;
 
 /// One instanced draw: `count` entries from `first` of the frame's instance list, all of the
 /// mesh and material of object `object`; the whole mesh, or with `range` (first index, index
-/// count) a run of its chunks (`chunks.rs`).
+/// count) a run of its chunks (`chunks.rs`). `front_faces`: a shadow pass may cull the draw's
+/// back faces (`shadow::Shadows::front_faces_cast`; the lit passes decide their culling apart).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Batch {
     pub object: usize,
     pub first: u32,
     pub count: u32,
     pub range: Option<(u32, u32)>,
+    pub front_faces: bool,
 }
 
 /// A frame's instance entries, (object, view) each, in the order the draws read them.
@@ -72,7 +74,7 @@ impl FrameInstances {
     fn push(&mut self, group: &[(usize, u32)]) -> Batch {
         let first = self.entries.len() as u32;
         self.entries.extend(group.iter().map(|&(o, v)| [o as u32, v]));
-        Batch { object: group[0].0, first, count: group.len() as u32, range: None }
+        Batch { object: group[0].0, first, count: group.len() as u32, range: None, front_faces: false }
     }
 }
 
@@ -195,9 +197,9 @@ mod tests {
         assert_eq!(
             batches,
             vec![
-                Batch { object: 5, first: 0, count: 3, range: None },
-                Batch { object: 1, first: 3, count: 2, range: None },
-                Batch { object: 2, first: 5, count: 1, range: None }
+                Batch { object: 5, first: 0, count: 3, range: None, front_faces: false },
+                Batch { object: 1, first: 3, count: 2, range: None, front_faces: false },
+                Batch { object: 2, first: 5, count: 1, range: None, front_faces: false }
             ]
         );
         let order: Vec<u32> = frame.entries.iter().map(|e| e[0]).collect();
@@ -206,8 +208,8 @@ mod tests {
         assert_eq!(
             each,
             vec![
-                Batch { object: 4, first: 6, count: 1, range: None },
-                Batch { object: 6, first: 7, count: 1, range: None }
+                Batch { object: 4, first: 6, count: 1, range: None, front_faces: false },
+                Batch { object: 6, first: 7, count: 1, range: None, front_faces: false }
             ]
         );
         assert_eq!(&frame.entries[6..], &[[4, 2], [6, 3]]);

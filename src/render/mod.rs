@@ -843,7 +843,8 @@ impl Renderer {
         for (valid, rendered) in self.shadow_valid.iter_mut().zip(&render) {
             *valid |= *rendered;
         }
-        Some(shadows.draws(scene, &layers, self.skips.batching, frame))
+        let closed: &[bool] = if self.skips.caster_back_faces { &self.scene_gpu.closed } else { &[] };
+        Some(shadows.draws(scene, &layers, (self.skips.batching, closed), frame))
     }
 
     pub fn samples(&self) -> u32 {

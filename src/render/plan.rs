@@ -33,6 +33,9 @@ pub struct Skips {
     /// Closed meshes seen from outside are drawn with their back faces culled (hidden behind
     /// their front faces anyway).
     pub back_faces: bool,
+    /// In the opaque shadow layers, closed casters the light sees from outside are drawn with
+    /// their back faces culled (`shadow::Shadows::front_faces_cast`).
+    pub caster_back_faces: bool,
     /// Shadow filters first read the min/max depth hierarchy and take no tap where it shows the
     /// receiver in front of, or behind, every depth under the footprint (`shadow/hierarchy.rs`).
     pub shadow_hierarchy: bool,
@@ -58,6 +61,7 @@ impl Skips {
         front_to_back: true,
         batching: true,
         back_faces: true,
+        caster_back_faces: true,
         shadow_hierarchy: true,
         shadowed_transparent: true,
         pcf_taps: true,
@@ -72,6 +76,7 @@ impl Skips {
         front_to_back: false,
         batching: false,
         back_faces: false,
+        caster_back_faces: false,
         shadow_hierarchy: false,
         shadowed_transparent: false,
         pcf_taps: false,
@@ -80,7 +85,7 @@ impl Skips {
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 12] = [
+    pub const NAMES: [&'static str; 13] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -88,6 +93,7 @@ impl Skips {
         "front-to-back",
         "batching",
         "back-faces",
+        "caster-back-faces",
         "shadow-hierarchy",
         "shadowed-transparent",
         "pcf-taps",
@@ -117,6 +123,7 @@ impl Skips {
             "front-to-back" => self.front_to_back = false,
             "batching" => self.batching = false,
             "back-faces" => self.back_faces = false,
+            "caster-back-faces" => self.caster_back_faces = false,
             "shadow-hierarchy" => self.shadow_hierarchy = false,
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,

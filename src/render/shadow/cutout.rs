@@ -14,17 +14,20 @@ use crate::vk::pipeline::Pipeline;
 use crate::vk::shader::ShaderModule;
 use crate::vk::{Device, Result};
 
-/// One pass's pipelines: for ordinary casters, and for cut-out ones where the scene has any.
+/// One pass's pipelines: for ordinary casters, for cut-out ones where the scene has any, and in
+/// the opaque depth passes for casters whose back faces are culled (`Batch::front_faces`).
 pub(super) struct CasterPipelines {
     pub(super) solid: Pipeline,
     pub(super) cutout: Option<Pipeline>,
+    pub(super) front_faces: Option<Pipeline>,
 }
 
 impl CasterPipelines {
-    /// The pipeline that draws a caster, cut-out or not.
-    pub(super) fn of(&self, cutout: bool) -> &Pipeline {
-        match &self.cutout {
-            Some(c) if cutout => c,
+    /// The pipeline that draws a caster, cut-out or not, culling its back faces or not.
+    pub(super) fn of(&self, cutout: bool, front_faces: bool) -> &Pipeline {
+        match (&self.cutout, &self.front_faces) {
+            (Some(c), _) if cutout => c,
+            (_, Some(f)) if front_faces => f,
             _ => &self.solid,
         }
     }

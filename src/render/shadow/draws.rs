@@ -37,19 +37,33 @@ impl Shadows {
     /// The draws that render the opaque layers marked in `layers` (indexed like `plan.layers`)
     /// and their views' transparent layers, their entries appended to `frame`. Every layer
     /// re-rendered goes through the layered pass where it exists and is on. Without `batch`
-    /// every caster is a draw of its own (the `batching` skip off).
-    pub fn draws(&self, scene: &Scene, layers: &[bool], batch: bool, frame: &mut FrameInstances) -> ShadowDraws {
+    /// every caster is a draw of its own (the `batching` skip off). `closed` (per object,
+    /// `SceneGpu::closed`; empty with the `caster-back-faces` skip off): the opaque casters that may
+    /// cull their back faces (`front_faces_cast`).
+    pub fn draws(
+        &self,
+        scene: &Scene,
+        layers: &[bool],
+        (batch, closed): (bool, &[bool]),
+        frame: &mut FrameInstances,
+    ) -> ShadowDraws {
         let mut draws = ShadowDraws::default();
         let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
         let n = self.plan.layers.len();
         let every_layer = layers.len() == n && layers.iter().all(|&m| m);
-        let group = |frame: &mut FrameInstances, pairs: &[(usize, u32)]| {
-            // Cut-out casters apart, by material: each draws with its own mask.
+        let group = |frame: &mut FrameInstances, pairs: &[(usize, u32)], light: usize| {
+            let front = |i: usize| self.front_faces_cast(closed, i, light);
+            // Cut-out casters apart, by material: each draws with its own mask; culled and
+            // two-sided casters apart, each with its pipeline.
             let key = |i: usize| {
                 let o = &scene.objects[i];
-                (o.mesh, is_cutout_caster(scene, i).then_some(o.material))
+                (o.mesh, is_cutout_caster(scene, i).then_some(o.material), front(i))
             };
-            if batch { frame.grouped(pairs, key) } else { frame.each(pairs) }
+            let mut batches = if batch { frame.grouped(pairs, key) } else { frame.each(pairs) };
+            for b in &mut batches {
+                b.front_faces = front(b.object);
+            }
+            batches
         };
         if self.layered.is_some() && self.use_layered && every_layer {
             let mut lights = Vec::new();
@@ -64,7 +78,7 @@ impl Shadows {
                             .map(move |vi| (i, vi as u32))
                     })
                     .collect();
-                lights.push((l, group(frame, &pairs)));
+                lights.push((l, group(frame, &pairs, l)));
                 draws.rendered.extend(views.map(|vi| vi as u32));
             }
             draws.layered = Some(lights);
@@ -75,7 +89,7 @@ impl Shadows {
                     .filter(|&i| is_opaque_caster(scene, i) && self.sees(view, i))
                     .map(|i| (i, vi as u32))
                     .collect();
-                let batches = group(frame, &pairs);
+                let batches = group(frame, &pairs, view.light);
                 draws.layers[kind_group(scene, &self.plan.layers[vi])].push((vi, batches));
                 draws.rendered.push(vi as u32);
             }

@@ -155,12 +155,20 @@ impl Shadows {
             ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
         let cutout = CutoutShaders::load(device, scene)?;
         let layout = pipeline_layout.raw;
+        let none = vk::CullModeFlags::NONE;
         let depth_pipeline = CasterPipelines {
-            solid: depth_only_pipeline(device, (&vert, None), layout, &depth_pass)?,
+            solid: depth_only_pipeline(device, (&vert, None), layout, &depth_pass, none)?,
             cutout: cutout
                 .as_ref()
-                .map(|c| depth_only_pipeline(device, (&c.vert, Some(&c.frag)), layout, &depth_pass))
+                .map(|c| depth_only_pipeline(device, (&c.vert, Some(&c.frag)), layout, &depth_pass, none))
                 .transpose()?,
+            front_faces: Some(depth_only_pipeline(
+                device,
+                (&vert, None),
+                layout,
+                &depth_pass,
+                vk::CullModeFlags::BACK,
+            )?),
         };
         let layered = layered_pass(device, &plan, &depth, &depth_pass, (layout, cutout.as_ref()))?;
         let transmittance = Transmittance::new(device, &plan, (&vert, cutout.as_ref()), layout)?;
@@ -420,7 +428,7 @@ impl Shadows {
             let o = &scene.objects[b.object];
             let m = &scene.materials[o.material];
             let cutout = is_cutout_caster(scene, b.object);
-            let pipeline = pipelines.of(cutout);
+            let pipeline = pipelines.of(cutout, b.front_faces);
             if pipeline.raw != bound {
                 rec.bind_pipeline(pipeline);
                 bound = pipeline.raw;
@@ -536,6 +544,37 @@ impl Shadows {
         !self.bounds[i].outside(view.view_proj)
     }
 
+    /// Whether caster `i` may cull its back faces in light `light`'s opaque depth layers: a
+    /// closed, unmirrored mesh (`closed`, `SceneGpu::closed`) that the light sees from outside.
+    /// A ray from the light enters such a solid through a front face, so its front faces alone
+    /// hold the nearest depth of every texel it covers, and the layer keeps its depths with half
+    /// the triangles rasterised. From outside: a point or spot light outside the object's box by
+    /// more than its views' near planes reach (a near plane cutting into the solid would show its
+    /// inside); a directional light's views are fitted around their casters, and only where the
+    /// device clamps depth (no near-plane clipping) is that enough.
+    pub(super) fn front_faces_cast(&self, closed: &[bool], i: usize, light: usize) -> bool {
+        if !closed.get(i).copied().unwrap_or(false) {
+            return false;
+        }
+        let Some(info) = self.plan.light_info.get(light).filter(|info| info.view_count > 0) else {
+            return false;
+        };
+        let Some(layer) = self.plan.layers.get(info.first_view as usize) else {
+            return false;
+        };
+        let view = &layer.view;
+        match view.projection {
+            Projection::Orthographic { .. } => self.device.info.depth_clamp,
+            Projection::Perspective { fov_rad } => {
+                // The near plane's corners, with a margin.
+                let reach = view.near * (1.0 + (fov_rad * 0.5).tan() * std::f32::consts::SQRT_2) * 1.01;
+                let b = self.bounds[i];
+                let inside = view.origin.cmpge(b.lo - reach).all() && view.origin.cmple(b.hi + reach).all();
+                !inside
+            }
+        }
+    }
+
     /// The transparent layers of one view: the nearest transparent depth, the composed
     /// transmittance of its casters (nearest the light first), and each transparent receiver's
     /// transmittance of the casters before it.
@@ -565,7 +604,8 @@ impl Shadows {
 
 /// The depth-only pipeline of the shadow passes, for the per-layer vertex shader or the layered
 /// one (with a fragment shader: a cut-out caster's, which reads the mask at the texture
-/// coordinate): both faces cast (open meshes and planes shadow from either side), reversed-Z
+/// coordinate): both faces cast (`cull` NONE: open meshes and planes shadow from either side)
+/// or, for closed casters the light sees from outside, the front faces only (BACK), reversed-Z
 /// depth, depth bias set per layer, and depth clamping where the device has it, so casters
 /// between the light and its near plane still cast (pancaking).
 fn depth_only_pipeline(
@@ -573,6 +613,7 @@ fn depth_only_pipeline(
     (vertex, fragment): (&ShaderModule, Option<&ShaderModule>),
     layout: vk::PipelineLayout,
     pass: &RenderPass,
+    cull: vk::CullModeFlags,
 ) -> Result<Pipeline> {
     let position_only = [VERTEX_ATTRIBUTES[0]];
     Pipeline::graphics(
@@ -587,6 +628,7 @@ fn depth_only_pipeline(
             dynamic_depth_bias: true,
             depth_clamp: device.info.depth_clamp,
             blend: Blend::NoColour,
+            cull,
             ..GraphicsDesc::new(vertex, layout, pass.raw)
         },
     )
@@ -609,17 +651,20 @@ fn layered_pass(
         "shadow_layered.vert",
         include_bytes!(concat!(env!("OUT_DIR"), "/shadow_layered.vert.spv")),
     )?;
+    let none = vk::CullModeFlags::NONE;
     let pipeline = CasterPipelines {
-        solid: depth_only_pipeline(device, (&vert, None), layout, depth_pass)?,
+        solid: depth_only_pipeline(device, (&vert, None), layout, depth_pass, none)?,
         cutout: match cutout {
             Some(c) => Some(depth_only_pipeline(
                 device,
                 (&CutoutShaders::layered_vert(device)?, Some(&c.frag)),
                 layout,
                 depth_pass,
+                none,
             )?),
             None => None,
         },
+        front_faces: Some(depth_only_pipeline(device, (&vert, None), layout, depth_pass, vk::CullModeFlags::BACK)?),
     };
     let n = plan.layers.len() as u32;
     let range = vk::ImageSubresourceRange {

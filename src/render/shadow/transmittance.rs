@@ -94,6 +94,7 @@ impl Transmittance {
             Ok(CasterPipelines {
                 solid: make(cull, vert, &frag, &position_only)?,
                 cutout: cutout.map(|c| make(cull, &c.vert, &c.transmit_frag, &CUTOUT_ATTRIBUTES)).transpose()?,
+                front_faces: None,
             })
         };
         // The light views flip y like the camera, so front faces face the light.
