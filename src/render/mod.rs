@@ -522,14 +522,15 @@ impl Renderer {
         frame: &mut FrameInstances,
     ) -> Vec<forward::OpaqueDraw> {
         let mut tier_of = vec![Tier::Transmitted; scene.objects.len()];
-        let mut chunked: Vec<(usize, &[Tier])> = Vec::new();
+        let mut chunked: Vec<(usize, Vec<chunks::Piece<Tier>>)> = Vec::new();
         if let Some(t) = tiers {
             for (k, &(o, first)) in t.objects.iter().enumerate() {
                 let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
                 let chunk_tiers = &t.draws[first..end];
-                let chunks = &self.scene_gpu.chunk_boxes[o];
-                if !chunks.is_empty() && receivers::chunking_pays(view_proj, extent, chunks, chunk_tiers) {
-                    chunked.push((o, chunk_tiers));
+                let boxes = &self.scene_gpu.chunk_boxes[o];
+                let pieces = chunks::pieces(&self.scene_gpu.meshes[scene.objects[o].mesh].regions, chunk_tiers);
+                if !boxes.is_empty() && receivers::chunking_pays(view_proj, extent, boxes, chunk_tiers, &pieces) {
+                    chunked.push((o, pieces));
                 } else {
                     tier_of[o] = chunk_tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
                 }
@@ -546,18 +547,16 @@ impl Renderer {
         let outline = |b: &Batch| self.scene_gpu.meshes[scene.objects[b.object].mesh].outline;
         let mut draws: Vec<forward::OpaqueDraw> =
             batches.into_iter().map(|b| (Batch { range: b.range.or(outline(&b)), ..b }, tier_of[b.object])).collect();
-        for (o, chunk_tiers) in chunked {
+        for (o, pieces) in chunked {
             let Some(&entry) = frame.each(&[(o, 0)]).first() else { continue };
-            let chunks = &self.scene_gpu.meshes[scene.objects[o].mesh].chunks;
-            let mut k = 0;
-            while k < chunks.len() {
-                let tier = chunk_tiers[k];
-                let run = chunk_tiers[k..].iter().take_while(|&&t| t == tier).count();
-                let first = chunks[k].first_index;
-                let last = &chunks[k + run - 1];
-                let range = (first, last.first_index + last.index_count - first);
-                draws.push((Batch { range: Some(range), ..entry }, tier));
-                k += run;
+            let mesh = &self.scene_gpu.meshes[scene.objects[o].mesh];
+            for p in pieces {
+                let outline = p.region.and_then(|r| mesh.region_outlines.get(r).copied().flatten());
+                let range = outline.unwrap_or_else(|| {
+                    let (first, last) = (mesh.chunks[p.chunks.0].first_index, &mesh.chunks[p.chunks.1 - 1]);
+                    (first, last.first_index + last.index_count - first)
+                });
+                draws.push((Batch { range: Some(range), ..entry }, p.tier));
             }
         }
         draws

@@ -229,15 +229,41 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
 pub const TIER_COST: [f32; 3] = [1.0, 2.5, 4.0];
 pub const EDGE_FRAGMENTS_PER_PIXEL: f32 = 2.0;
 
-/// Whether drawing a chunked object chunk by chunk (each with its tier, each chunk's edges
-/// shaded twice) is estimated to cost less than drawing its outline whole with its highest
-/// tier, from each chunk's box on screen (`view_proj`, an `extent` view): a floor mostly in
-/// shadow gains less from its unshadowed chunks than its chunks' edges cost.
-pub fn chunking_pays(view_proj: glam::Mat4, extent: [u32; 2], chunks: &[Aabb], tiers: &[Tier]) -> bool {
-    let (w, h) = (extent[0] as f32, extent[1] as f32);
+/// Whether drawing a chunked object in `pieces` (`chunks::pieces`: each with its tier, each
+/// piece's edges shaded twice, and a piece drawn as its run of chunks their inner edges too) is
+/// estimated to cost less than drawing its outline whole with its highest tier, from each
+/// chunk's box (`chunks`, with its tier in `tiers`) on screen (`view_proj`, an `extent` view):
+/// a floor mostly in shadow gains less from its unshadowed chunks than its pieces' edges cost.
+pub fn chunking_pays(
+    view_proj: glam::Mat4,
+    extent: [u32; 2],
+    chunks: &[Aabb],
+    tiers: &[Tier],
+    pieces: &[crate::render::chunks::Piece<Tier>],
+) -> bool {
     let top = tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
-    let (mut split, mut whole) = (0.0f32, 0.0f32);
-    for (b, t) in chunks.iter().zip(tiers) {
+    let screen = |b: &Aabb| screen_box(view_proj, extent, b);
+    let whole: f32 = chunks.iter().map(|b| screen(b).0 * TIER_COST[top as usize]).sum();
+    let mut split = 0.0f32;
+    for p in pieces {
+        let cost = TIER_COST[p.tier as usize];
+        let inside = chunks.get(p.chunks.0..p.chunks.1).unwrap_or(&[]);
+        let area: f32 = inside.iter().map(|b| screen(b).0).sum();
+        let edges: f32 = if p.region.is_some() {
+            screen(&Aabb::union_of(inside)).1
+        } else {
+            inside.iter().map(|b| screen(b).1).sum()
+        };
+        split += (area + EDGE_FRAGMENTS_PER_PIXEL * edges) * cost;
+    }
+    split < whole
+}
+
+/// The area (pixels) and perimeter (pixels) of box `b`'s bounding rectangle on an `extent`
+/// screen, clipped to it (a box reaching behind the eye covers the screen).
+fn screen_box(view_proj: glam::Mat4, extent: [u32; 2], b: &Aabb) -> (f32, f32) {
+    let (w, h) = (extent[0] as f32, extent[1] as f32);
+    {
         let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
         let mut behind = false;
         for c in b.corners() {
@@ -255,10 +281,8 @@ pub fn chunking_pays(view_proj: glam::Mat4, extent: [u32; 2], chunks: &[Aabb], t
         let size = ((hi - lo) * 0.5 * Vec2::new(w, h)).max(Vec2::ZERO);
         let area = size.x * size.y;
         let edges = if area > 0.0 { 2.0 * (size.x + size.y) } else { 0.0 };
-        split += (area + EDGE_FRAGMENTS_PER_PIXEL * edges) * TIER_COST[*t as usize];
-        whole += area * TIER_COST[top as usize];
+        (area, edges)
     }
-    split < whole
 }
 
 /// The receivers per tier (counts), for the profile.
@@ -388,6 +412,10 @@ mod tests {
 
     // If this fails, a floor far from every shadow is drawn whole with the shadow shader, or
     // one in shadow everywhere is drawn in chunks whose edges cost more than they save.
+    fn runs(tiers: &[Tier]) -> Vec<crate::render::chunks::Piece<Tier>> {
+        crate::render::chunks::pieces(&[], tiers)
+    }
+
     #[test]
     fn chunks_are_drawn_apart_only_where_it_pays() {
         let view_proj = glam::Mat4::perspective_rh(1.0, 16.0 / 9.0, 0.1, 100.0)
@@ -395,11 +423,12 @@ mod tests {
         let chunks: Vec<Aabb> = (0..16).map(|k| floor_chunk((k % 4) as f32 - 1.5, (k / 4) as f32 - 1.5)).collect();
         let mut tiers = vec![Tier::Unshadowed; 16];
         tiers[5] = Tier::Transmitted;
-        assert!(chunking_pays(view_proj, [1280, 720], &chunks, &tiers));
+        assert!(chunking_pays(view_proj, [1280, 720], &chunks, &tiers, &runs(&tiers)));
         let mut shadowed = vec![Tier::Transmitted; 16];
         shadowed[0] = Tier::Opaque;
-        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &shadowed));
-        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &[Tier::Unshadowed; 16]));
+        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &shadowed, &runs(&shadowed)));
+        let none = [Tier::Unshadowed; 16];
+        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &none, &runs(&none)));
     }
 
     // If this fails, the planning cost is unbounded on scenes of many objects.

@@ -29,6 +29,10 @@ pub struct GpuMesh {
     /// (`chunks::outline`), which the shadow passes draw instead, and the opaque pass wherever it
     /// draws the mesh whole.
     pub outline: Option<(u32, u32)>,
+    /// A chunked mesh's tree of cuts (`chunks::Region`), and per region the index range of its
+    /// outline (after the mesh's outline) where it has one.
+    pub regions: Vec<chunks::Region>,
+    pub region_outlines: Vec<Option<(u32, u32)>>,
     /// Indices in the buffer: `index_count`, and the outline's after them.
     buffer_indices: u32,
 }
@@ -39,14 +43,22 @@ impl GpuMesh {
     pub fn new(device: &Arc<Device>, name: &str, mesh: &Mesh, chunk_plane: Option<(Vec3, f32)>) -> Result<Self> {
         let mut split = chunks::chunk(mesh, chunk_plane);
         let outline = split.as_ref().zip(chunk_plane).and_then(|(_, p)| chunks::outline(mesh, p));
-        let (indices, chunks) = match &mut split {
+        let mut region_outlines = Vec::new();
+        let drawn = split.as_ref().map_or(mesh.indices.len(), |c| c.indices.len()) as u32;
+        let (indices, chunks, regions) = match &mut split {
             Some(c) => {
                 c.indices.extend(outline.iter().flatten());
-                (&c.indices, c.chunks.clone())
+                for r in &c.regions {
+                    region_outlines.push(r.outline.map(|o| {
+                        let first = c.indices.len() as u32;
+                        c.indices.extend(o);
+                        (first, 6)
+                    }));
+                }
+                (&c.indices, c.chunks.clone(), std::mem::take(&mut c.regions))
             }
-            None => (&mesh.indices, Vec::new()),
+            None => (&mesh.indices, Vec::new(), Vec::new()),
         };
-        let drawn = indices.len() as u32 - if outline.is_some() { 6 } else { 0 };
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -76,6 +88,8 @@ impl GpuMesh {
             index_count: drawn,
             chunks,
             outline: outline.map(|_| (drawn, 6)),
+            regions,
+            region_outlines,
             buffer_indices: indices.len() as u32,
         })
     }
