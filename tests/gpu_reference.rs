@@ -33,14 +33,14 @@ const SPP: u32 = 4;
 /// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering; see
 /// docs/ACCURACY.md for each measured value and where its error comes from.
 const FLIP_THRESHOLDS: [(&str, f64); 9] = [
-    ("default", 0.016),         // measured 0.0126 (0.0140 against the base-level texture reference)
-    ("coloured-shadow", 0.015), // measured 0.0113 (0.0197 before transparent receivers)
+    ("default", 0.015),         // measured 0.0118 (0.0126 with planes in layers where they shadow nothing)
+    ("coloured-shadow", 0.013), // measured 0.0103 (0.0197 before transparent receivers)
     ("cutout", 0.012),          // measured 0.0092 (0.0152 with alpha to coverage)
-    ("grazing", 0.019),         // measured 0.0149
-    ("horizon", 0.030),         // measured 0.0239
-    ("large-scale", 0.007),     // measured 0.0052
-    ("many-lights", 0.014),     // measured 0.0111
-    ("soft-shadow", 0.016),     // measured 0.0124 (0.0269 before PCSS's clamp was lifted)
+    ("grazing", 0.018),         // measured 0.0142
+    ("horizon", 0.029),         // measured 0.0228
+    ("large-scale", 0.006),     // measured 0.0045
+    ("many-lights", 0.014),     // measured 0.0105
+    ("soft-shadow", 0.014),     // measured 0.0110 (0.0269 before PCSS's clamp was lifted)
     ("softbox", 0.011),         // measured 0.0084
 ];
 
@@ -144,36 +144,39 @@ fn every_scene_is_near_the_reference_at_default_settings() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
-// If this fails, drawing closed casters' front faces only into the opaque shadow layers (the
-// `caster-back-faces` skip) takes a shipped scene farther from the ground truth: on every scene,
-// FLIP against the reference with the culling must be within 0.0005 of the image without it
-// (issue 10: error does not grow). The two differ only where a caster's back face, biased less
-// than its steep front face at a silhouette, was the nearer biased depth of a texel.
+// If this fails, drawing less into the opaque shadow layers takes a shipped scene farther from
+// the ground truth: closed casters' front faces only (`caster-back-faces`; the two differ only
+// where a caster's back face, biased less than its steep front face at a silhouette, was the
+// nearer biased depth of a texel) or planes left out where they can shadow nothing
+// (`idle-planes`; their depth only occluded what a plane cannot shadow). On every scene, FLIP
+// against the reference with each skip on must be within 0.0005 of the image with it off
+// (issue 10: error does not grow).
 #[test]
-fn culling_casters_back_faces_keeps_every_scene_near_the_reference() {
+fn shadow_pass_skips_keep_every_scene_near_the_reference() {
     use ashlight::render::headless::Headless;
     use ashlight::render::plan::Skips;
     let gpu = gpu();
-    let off = Skips::ALL.without("caster-back-faces").expect("a skip");
     let mut failures = Vec::new();
     for (name, scene) in scenes() {
-        let mut images = Vec::new();
-        for skips in [Skips::ALL, off] {
-            let mut h = Headless::new(&gpu.device, &scene, W, H, 4).expect("renderer");
-            h.renderer.set_skips(skips).expect("skips");
-            images.push(h.render(&scene, &scene.camera).expect("render"));
-        }
-        gpu.assert_clean();
         let options = Options { width: W, height: H, spp: SPP, shadows: true, ..Options::default() };
         let reference = ashlight::reference::render(&scene, &options).to_rgba_f32();
-        let culled = compare(&images[0].rgba, &reference, W, H, None).expect("metrics").flip_mean;
-        let drawn = compare(&images[1].rgba, &reference, W, H, None).expect("metrics").flip_mean;
-        let changed =
-            images[0].rgba.chunks_exact(4).zip(images[1].rgba.chunks_exact(4)).filter(|(a, b)| a != b).count();
-        eprintln!("{name:<16} FLIP culled {culled:.5}, both faces {drawn:.5}; {changed} pixels differ");
-        if culled > drawn + 0.0005 {
-            failures.push(format!("{name}: FLIP {culled:.5} with the culling, {drawn:.5} without"));
+        let render = |skips: Skips| {
+            let mut h = Headless::new(&gpu.device, &scene, W, H, 4).expect("renderer");
+            h.renderer.set_skips(skips).expect("skips");
+            h.render(&scene, &scene.camera).expect("render")
+        };
+        let on = render(Skips::ALL);
+        let on_flip = compare(&on.rgba, &reference, W, H, None).expect("metrics").flip_mean;
+        for skip in ["caster-back-faces", "idle-planes"] {
+            let off = render(Skips::ALL.without(skip).expect("a skip"));
+            let off_flip = compare(&off.rgba, &reference, W, H, None).expect("metrics").flip_mean;
+            let changed = on.rgba.chunks_exact(4).zip(off.rgba.chunks_exact(4)).filter(|(a, b)| a != b).count();
+            eprintln!("{name:<16} {skip:<18} FLIP on {on_flip:.5}, off {off_flip:.5}; {changed} pixels differ");
+            if on_flip > off_flip + 0.0005 {
+                failures.push(format!("{name}: FLIP {on_flip:.5} with {skip}, {off_flip:.5} without"));
+            }
         }
+        gpu.assert_clean();
     }
     assert!(failures.is_empty(), "{failures:?}");
 }

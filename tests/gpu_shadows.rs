@@ -23,7 +23,12 @@ struct Fractions {
 }
 
 fn gpu_fractions(gpu: &Gpu, scene: &Scene, light: u32) -> Fractions {
+    gpu_fractions_with(gpu, scene, light, Skips::ALL)
+}
+
+fn gpu_fractions_with(gpu: &Gpu, scene: &Scene, light: u32, skips: Skips) -> Fractions {
     let mut headless = Headless::new(&gpu.device, scene, W, H, 1).expect("renderer");
+    headless.renderer.set_skips(skips).expect("skips");
     headless.renderer.debug_shadow_fractions = if std::env::var_os("NODEBUG").is_some() { None } else { Some(light) };
     let image = headless.render(scene, &scene.camera).expect("render");
     let plan = headless.renderer.shadow_plan().cloned();
@@ -288,7 +293,8 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
     }
 }
 
-// If this fails, the default bias leaves acne: a lone plane that shadows nothing but itself,
+// If this fails, the default bias leaves acne: a lone plane that shadows nothing but itself
+// (drawn into its layer although it can shadow nothing: the `idle-planes` skip off),
 // lit from 0° to 85° incidence in 5° steps, must have no pixel with any shadow (s~ > 0.02), with
 // every filter, for a spot light and a directional light with one box and with four cascades
 // (each cascade's bias is in its own texels).
@@ -338,7 +344,9 @@ fn acne_sweep(gpu: &Gpu, filter: ShadowFilter) -> Vec<(u32, usize, f32)> {
             let mut scene = plane_scene(vec![l], ShadingModel::BlinnPhong);
             scene.shadows.filter = filter;
             scene.shadows.cascades = Some(cascades);
-            let fr = gpu_fractions(gpu, &scene, 0);
+            // The plane drawn into its own layer: left out (nothing lies past it, `idle-planes`),
+            // it could not show acne whatever the bias, and this test is of the bias.
+            let fr = gpu_fractions_with(gpu, &scene, 0, Skips::ALL.without("idle-planes").expect("a skip"));
             assert!(fr.plan.is_some(), "the plane casts onto itself, so it has a shadow layer");
             // Positive control: "no acne" means nothing unless the lookup ran, inside the light's
             // frustum, on most of the plane in view.
@@ -854,6 +862,48 @@ fn a_light_inside_a_closed_caster_keeps_its_shadow() {
     assert!(shadowed > 0.8, "only {:.1} % of the image in the box's shadow", 100.0 * shadowed);
 }
 
+// If this fails, a plane left out of a light's shadow layers (the `idle-planes` skip) no longer
+// shadows what lies past it: a point light over a raised plane (a table top) must leave the
+// cube under it in shadow, with the skip on and off alike.
+#[test]
+fn a_plane_still_shadows_what_lies_past_it() {
+    let gpu = gpu();
+    let mut scene =
+        cube_scene(LightKind::Point { position: Vec3::new(0.0, 4.0, 0.0) }, ShadowFilter::Pcf { size: 3 }, false);
+    scene.meshes.push(quad());
+    scene.objects.push(Object {
+        name: "table top".into(),
+        mesh: 2,
+        transform: Mat4::from_translation(Vec3::new(0.0, 1.5, 0.0)) * Mat4::from_scale(Vec3::splat(3.0)),
+        material: 0,
+        casts_shadows: true,
+    });
+    let mut fractions = Vec::new();
+    for skips in [Skips::ALL, Skips::ALL.without("idle-planes").expect("a skip")] {
+        let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
+        h.renderer.set_skips(skips).expect("skips");
+        h.renderer.debug_shadow_fractions = Some(0);
+        fractions.push(h.render(&scene, &scene.camera).expect("render").rgba);
+    }
+    gpu.assert_clean();
+    let differ = fractions[0].iter().zip(&fractions[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+    // The cube under the table top: the reference's hits on it, all of them in shadow.
+    let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, ..Options::default() });
+    let (mut on_cube, mut shadowed) = (0, 0);
+    for y in 0..H {
+        for x in 0..W {
+            let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
+            if r.tracer.intersect(&ray, f64::INFINITY).is_some_and(|h| h.object == 1) {
+                on_cube += 1;
+                shadowed += usize::from(fractions[0][((y * W + x) * 4) as usize] > 0.5);
+            }
+        }
+    }
+    println!("plane over a cube: {shadowed} of {on_cube} cube pixels shadowed, {differ} values differ");
+    assert_eq!(differ, 0, "{differ} values differ with idle planes left out");
+    assert!(on_cube > 50 && shadowed == on_cube, "{shadowed} of {on_cube} cube pixels in the table top's shadow");
+}
+
 // If this fails, the layered shadow pass (one instanced draw per caster and light, gl_Layer per
 // view) renders different shadow maps from the pass-per-layer path it is measured against. With
 // both faces of every caster drawn the two must agree exactly. With a closed caster's front faces
@@ -937,6 +987,8 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
         let mut scene = ashlight::scene::description::default_scene().expect("default scene");
         scene.shadows.resolution = resolution;
         let mut h = Headless::new(&gpu.device, &scene, 64, 36, 1).expect("renderer");
+        // The floor drawn into the layers too (`idle-planes` off), so most layers hold depth.
+        h.renderer.set_skips(Skips::ALL.without("idle-planes").expect("a skip")).expect("skips");
         h.render(&scene, &scene.camera).expect("render");
         h.finish().expect("finish");
         // The opaque layers: the transparent-depth layers have no chain (shadow.glsl decides them

@@ -41,6 +41,7 @@ const PLAN_SKIPS_OFF: Skips = Skips {
     facing_away: true,
     back_faces: true,
     caster_back_faces: true,
+    idle_planes: true,
     ..Skips::NONE
 };
 

@@ -104,7 +104,7 @@ struct ModelArgs {
 #[derive(Args, Debug, Clone, Default)]
 struct SkipArgs {
     /// Turn one skip off (repeatable): light-culling, light-range, clusters, object-culling,
-    /// front-to-back, batching, back-faces, caster-back-faces, shadow-hierarchy, shadowed-transparent,
+    /// front-to-back, batching, back-faces, caster-back-faces, idle-planes, shadow-hierarchy, shadowed-transparent,
     /// pcf-taps, facing-away, receiver-tiers, all.
     #[arg(long = "skip-off", value_name = "NAME", value_parser = parse_skip)]
     skip_off: Vec<String>,

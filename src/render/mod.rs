@@ -584,7 +584,13 @@ impl Renderer {
     /// whose hierarchy was not built while it was off.
     pub fn set_skips(&mut self, skips: Skips) -> Result<()> {
         let shader_changed = skips.shadow_bits() != self.skips.shadow_bits();
+        // What the shadow passes draw changed: cached layers are stale.
+        let casters_changed =
+            (skips.caster_back_faces, skips.idle_planes) != (self.skips.caster_back_faces, self.skips.idle_planes);
         self.skips = skips;
+        if casters_changed {
+            self.invalidate_shadows();
+        }
         if shader_changed {
             self.device.wait_idle()?;
             self.rebuild_lit_pipelines()?;
@@ -843,7 +849,9 @@ impl Renderer {
             *valid |= *rendered;
         }
         let closed: &[bool] = if self.skips.caster_back_faces { &self.scene_gpu.closed } else { &[] };
-        Some(shadows.draws(scene, &layers, (self.skips.batching, closed), frame))
+        let planes: &[Option<(glam::Vec3, f32)>] = if self.skips.idle_planes { &self.scene_gpu.planes } else { &[] };
+        let choice = shadow::CasterChoice { batch: self.skips.batching, closed, planes };
+        Some(shadows.draws(scene, &layers, choice, frame))
     }
 
     pub fn samples(&self) -> u32 {

@@ -36,6 +36,9 @@ pub struct Skips {
     /// In the opaque shadow layers, closed casters the light sees from outside are drawn with
     /// their back faces culled (`shadow::Shadows::front_faces_cast`).
     pub caster_back_faces: bool,
+    /// A planar caster is left out of a light's opaque shadow layers where no other object
+    /// reaches past its far side from the light (`shadow::Shadows::casts_into`).
+    pub idle_planes: bool,
     /// Shadow filters first read the min/max depth hierarchy and take no tap where it shows the
     /// receiver in front of, or behind, every depth under the footprint (`shadow/hierarchy.rs`).
     pub shadow_hierarchy: bool,
@@ -62,6 +65,7 @@ impl Skips {
         batching: true,
         back_faces: true,
         caster_back_faces: true,
+        idle_planes: true,
         shadow_hierarchy: true,
         shadowed_transparent: true,
         pcf_taps: true,
@@ -77,6 +81,7 @@ impl Skips {
         batching: false,
         back_faces: false,
         caster_back_faces: false,
+        idle_planes: false,
         shadow_hierarchy: false,
         shadowed_transparent: false,
         pcf_taps: false,
@@ -85,7 +90,7 @@ impl Skips {
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 13] = [
+    pub const NAMES: [&'static str; 14] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -94,6 +99,7 @@ impl Skips {
         "batching",
         "back-faces",
         "caster-back-faces",
+        "idle-planes",
         "shadow-hierarchy",
         "shadowed-transparent",
         "pcf-taps",
@@ -124,6 +130,7 @@ impl Skips {
             "batching" => self.batching = false,
             "back-faces" => self.back_faces = false,
             "caster-back-faces" => self.caster_back_faces = false,
+            "idle-planes" => self.idle_planes = false,
             "shadow-hierarchy" => self.shadow_hierarchy = false,
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,

@@ -156,7 +156,10 @@ pub(super) fn grazing_scene() -> Result<Scene, String> {
 }
 
 pub(super) fn grazing_check(probe: &mut Probe<'_>, scene: &Scene, _: &RenderedImage) -> Result<String, String> {
-    let fractions = probe.shadow_fractions(scene, &[0, 1])?;
+    // The ground drawn into its own layers (`idle-planes` off: it shadows nothing, so it would be
+    // left out and could show no acne whatever the bias): this case is of the bias.
+    let skips = crate::render::plan::Skips::ALL.without("idle-planes").ok_or("no idle-planes skip")?;
+    let fractions = probe.shadow_fractions_with(scene, &[0, 1], skips)?;
     let mut figures = Vec::new();
     for (name, fr) in ["directional", "spot"].iter().zip(&fractions) {
         let inside = fr.iter().filter(|s| s[2] > 0.5).count();

@@ -98,8 +98,19 @@ impl Probe<'_> {
     /// renderer's debug output, at one sample per pixel. One renderer serves every light, so the
     /// shadow maps are rendered once.
     pub fn shadow_fractions(&mut self, scene: &Scene, lights: &[u32]) -> Result<Vec<Vec<[f32; 3]>>, String> {
+        self.shadow_fractions_with(scene, lights, crate::render::plan::Skips::ALL)
+    }
+
+    /// `shadow_fractions` with the frame plan's `skips`.
+    pub fn shadow_fractions_with(
+        &mut self,
+        scene: &Scene,
+        lights: &[u32],
+        skips: crate::render::plan::Skips,
+    ) -> Result<Vec<Vec<[f32; 3]>>, String> {
         let mut headless =
             Headless::new(self.device, scene, self.width, self.height, 1).map_err(|e| format!("renderer: {e}"))?;
+        headless.renderer.set_skips(skips).map_err(|e| format!("skips: {e}"))?;
         let mut out = Vec::with_capacity(lights.len());
         for &light in lights {
             headless.renderer.debug_shadow_fractions = Some(light);

@@ -24,6 +24,14 @@ pub struct ShadowDraws {
     pub rendered: Vec<u32>,
 }
 
+/// What the shadow passes' draws are made of: see `Shadows::draws`.
+#[derive(Clone, Copy, Debug)]
+pub struct CasterChoice<'a> {
+    pub batch: bool,
+    pub closed: &'a [bool],
+    pub planes: &'a [Option<(glam::Vec3, f32)>],
+}
+
 /// One view's transparent layers: its casters, nearest the light first, and per transparent
 /// receiver (`ShadowLayer::receivers`) its transmittance layer and the casters before it.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,12 +47,14 @@ impl Shadows {
     /// re-rendered goes through the layered pass where it exists and is on. Without `batch`
     /// every caster is a draw of its own (the `batching` skip off). `closed` (per object,
     /// `SceneGpu::closed`; empty with the `caster-back-faces` skip off): the opaque casters that may
-    /// cull their back faces (`front_faces_cast`).
+    /// cull their back faces (`front_faces_cast`). `planes` (per object, `SceneGpu::planes`;
+    /// empty with the `idle-planes` skip off): the planar casters left out of a light's layers
+    /// where they can shadow nothing (`casts_into`).
     pub fn draws(
         &self,
         scene: &Scene,
         layers: &[bool],
-        (batch, closed): (bool, &[bool]),
+        CasterChoice { batch, closed, planes }: CasterChoice<'_>,
         frame: &mut FrameInstances,
     ) -> ShadowDraws {
         let mut draws = ShadowDraws::default();
@@ -70,7 +80,7 @@ impl Shadows {
             for (l, info) in self.plan.light_info.iter().enumerate().filter(|(_, i)| i.view_count > 0) {
                 let views = info.first_view as usize..(info.first_view + info.view_count) as usize;
                 let pairs: Vec<(usize, u32)> = (0..scene.objects.len())
-                    .filter(|&i| is_opaque_caster(scene, i))
+                    .filter(|&i| is_opaque_caster(scene, i) && self.casts_into(scene, planes, i, l))
                     .flat_map(|i| {
                         views
                             .clone()
@@ -86,7 +96,11 @@ impl Shadows {
             for vi in (0..n).filter(|&vi| wanted(vi)) {
                 let view = &self.plan.layers[vi].view;
                 let pairs: Vec<(usize, u32)> = (0..scene.objects.len())
-                    .filter(|&i| is_opaque_caster(scene, i) && self.sees(view, i))
+                    .filter(|&i| {
+                        is_opaque_caster(scene, i)
+                            && self.sees(view, i)
+                            && self.casts_into(scene, planes, i, view.light)
+                    })
                     .map(|i| (i, vi as u32))
                     .collect();
                 let batches = group(frame, &pairs, view.light);

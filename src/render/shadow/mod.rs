@@ -18,7 +18,7 @@ mod targets;
 mod transmittance;
 
 use cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders, is_cutout_caster};
-pub use draws::{ShadowDraws, TransparentDraws};
+pub use draws::{CasterChoice, ShadowDraws, TransparentDraws};
 use hierarchy::Hierarchy;
 pub use layers::*;
 use targets::*;
@@ -79,6 +79,9 @@ pub struct Shadows {
     /// World-space bounds of every object, computed once: culling casters per view must not walk
     /// every vertex every frame.
     bounds: Vec<Aabb>,
+    /// The (planar object, light) pairs where the plane can shadow nothing (`plane_shadows`),
+    /// found the first time the draws are planned: objects and lights do not move.
+    idle_planes: std::cell::OnceCell<std::collections::HashSet<(usize, usize)>>,
     device: Arc<Device>,
 }
 
@@ -219,6 +222,7 @@ impl Shadows {
             depth_sampler,
             plan,
             bounds,
+            idle_planes: std::cell::OnceCell::new(),
             device: device.clone(),
         }))
     }
@@ -544,6 +548,28 @@ impl Shadows {
         !self.bounds[i].outside(view.view_proj)
     }
 
+    /// Whether opaque caster `i` is drawn into light `light`'s opaque depth layers: not where it
+    /// is planar (`planes`, per object, `SceneGpu::planes`) and no other object reaches past the
+    /// plane's far side from the light (`plane_shadows`).
+    pub(super) fn casts_into(&self, scene: &Scene, planes: &[Option<(Vec3, f32)>], i: usize, light: usize) -> bool {
+        // The skip off (no planes given): every plane casts, and the cache is left for the planes.
+        if planes.is_empty() {
+            return true;
+        }
+        let idle = self.idle_planes.get_or_init(|| {
+            let mut idle = std::collections::HashSet::new();
+            for (p, plane) in planes.iter().enumerate().filter_map(|(p, plane)| Some((p, (*plane)?))) {
+                for (l, source) in scene.lights.iter().enumerate() {
+                    if !plane_shadows(&self.bounds, p, plane, source) {
+                        idle.insert((p, l));
+                    }
+                }
+            }
+            idle
+        });
+        !idle.contains(&(i, light))
+    }
+
     /// Whether caster `i` may cull its back faces in light `light`'s opaque depth layers: a
     /// closed, unmirrored mesh (`closed`, `SceneGpu::closed`) that the light sees from outside.
     /// A ray from the light enters such a solid through a front face, so its front faces alone
@@ -600,6 +626,30 @@ impl Shadows {
             transmittance.record(self, rec, scene, gpu, (*r, layer.size), before);
         }
     }
+}
+
+/// Whether planar object `p` (its world plane `(n, d)`) can shadow anything from `light`: only a
+/// point on the plane's far side from the light can have the plane between it and the light, so
+/// where every other object's box lies on the light's side (or on the plane, within a hair of the
+/// scene's size: a box standing on a floor), the plane is left out of the light's opaque layers.
+/// Its depth there only ever occluded what it cannot shadow: the receiver plane's extrapolation
+/// across a filter, near the contact of an object standing on it, and the floor's own acne. A
+/// light in the plane (or a directional light along it) keeps it.
+fn plane_shadows(bounds: &[Aabb], p: usize, (n, d): (Vec3, f32), light: &crate::scene::Light) -> bool {
+    let side = match light.kind {
+        LightKind::Directional { direction } => -n.dot(direction),
+        LightKind::Point { position } | LightKind::Spot { position, .. } => n.dot(position) - d,
+    };
+    let scene = Aabb::union_of(bounds);
+    let hair = 1e-5 * (scene.hi - scene.lo).length().max(1e-30) + 1e-6;
+    if side.abs() <= hair || !side.is_finite() {
+        return true;
+    }
+    bounds
+        .iter()
+        .enumerate()
+        .filter(|(j, b)| *j != p && !b.is_empty())
+        .any(|(_, b)| b.corners().iter().any(|c| side.signum() * (n.dot(*c) - d) < -hair))
 }
 
 /// The depth-only pipeline of the shadow passes, for the per-layer vertex shader or the layered
