@@ -837,6 +837,21 @@ fn no_shadow_work_changes_nothing() {
     }
 }
 
+/// Light 0's shadow fractions (rgba per pixel) with every skip on and with `skip` off, and how
+/// many values differ between the two.
+fn fractions_with_and_without(gpu: &Gpu, scene: &Scene, skip: &str) -> ([Vec<f32>; 2], usize) {
+    let render = |skips: Skips| {
+        let mut h = Headless::new(&gpu.device, scene, W, H, 1).expect("renderer");
+        h.renderer.set_skips(skips).expect("skips");
+        h.renderer.debug_shadow_fractions = Some(0);
+        h.render(scene, &scene.camera).expect("render").rgba
+    };
+    let fractions = [render(Skips::ALL), render(Skips::ALL.without(skip).expect("a skip"))];
+    gpu.assert_clean();
+    let differ = fractions[0].iter().zip(&fractions[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+    (fractions, differ)
+}
+
 // If this fails, a closed caster drawn into the opaque shadow layers with its front faces only
 // (the `caster-back-faces` skip) loses its shadow where the light sees its inside: a point light
 // inside a closed box sees only back faces, so culled they would leave the floor lit. With the
@@ -847,15 +862,7 @@ fn a_light_inside_a_closed_caster_keeps_its_shadow() {
     let centre = Vec3::new(0.0, 1.5, 0.0);
     let mut scene = cube_scene(LightKind::Point { position: centre }, ShadowFilter::Pcf { size: 3 }, true);
     scene.objects[1].transform = Mat4::from_translation(centre) * Mat4::from_scale(Vec3::splat(1.2));
-    let mut fractions = Vec::new();
-    for skips in [Skips::ALL, Skips::ALL.without("caster-back-faces").expect("a skip")] {
-        let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
-        h.renderer.set_skips(skips).expect("skips");
-        h.renderer.debug_shadow_fractions = Some(0);
-        fractions.push(h.render(&scene, &scene.camera).expect("render").rgba);
-    }
-    gpu.assert_clean();
-    let differ = fractions[0].iter().zip(&fractions[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+    let (fractions, differ) = fractions_with_and_without(&gpu, &scene, "caster-back-faces");
     let shadowed = fractions[0].chunks_exact(4).filter(|p| p[0] > 0.5).count() as f64 / f64::from(W * H);
     println!("light inside a closed box: {:.1} % of pixels shadowed, {differ} values differ", 100.0 * shadowed);
     assert_eq!(differ, 0, "{differ} values differ with the casters' back faces culled");
@@ -878,15 +885,7 @@ fn a_plane_still_shadows_what_lies_past_it() {
         material: 0,
         casts_shadows: true,
     });
-    let mut fractions = Vec::new();
-    for skips in [Skips::ALL, Skips::ALL.without("idle-planes").expect("a skip")] {
-        let mut h = Headless::new(&gpu.device, &scene, W, H, 1).expect("renderer");
-        h.renderer.set_skips(skips).expect("skips");
-        h.renderer.debug_shadow_fractions = Some(0);
-        fractions.push(h.render(&scene, &scene.camera).expect("render").rgba);
-    }
-    gpu.assert_clean();
-    let differ = fractions[0].iter().zip(&fractions[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
+    let (fractions, differ) = fractions_with_and_without(&gpu, &scene, "idle-planes");
     // The cube under the table top: the reference's hits on it, all of them in shadow.
     let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, ..Options::default() });
     let (mut on_cube, mut shadowed) = (0, 0);
