@@ -85,11 +85,13 @@ void main() {
     vec3 colour = cluster.ambient_rest.rgb * kd;
     vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
 #ifdef SHADOWS
-    uint split = cluster.first + cluster.unshadowed;
+    // Where every light has shadow layers no list holds an unshadowed light: the loop below is
+    // compiled out (the constant is the scene's, specialisation.glsl).
+    uint split = cluster.first + (has_unshadowed_lights() ? cluster.unshadowed : 0u);
 #else
     uint split = cluster.first + cluster.count;
 #endif
-    for (uint k = cluster.first; k < split; ++k) {
+    for (uint k = cluster.first; has_unshadowed_lights() && k < split; ++k) {
         Light light = lights[cluster_lights[k]];
         if (beyond_range(light, in_world)) {
             colour += light.ambient.rgb * light.ambient.w * kd;

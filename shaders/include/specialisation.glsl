@@ -25,6 +25,16 @@ bool has_face_views(Light light) {
     return (is_kind(light, LIGHT_POINT) || spot_faces) && light.shadow_view_count == POINT_LIGHT_VIEWS;
 }
 
+// Whether some light of the scene has no shadow layer (LIGHT_UNSHADOWED): a constant, true in the
+// variants without shadows, where every light is shaded unshadowed.
+bool has_unshadowed_lights() {
+#ifdef SHADOWS
+    return (USED_LIGHT_KINDS & (1u << LIGHT_UNSHADOWED)) != 0u;
+#else
+    return true;
+#endif
+}
+
 // Whether filter kind `used` (a light's FILTER_*) is `filter_kind`, folded in the same way.
 bool is_filter(uint used, uint filter_kind) {
     uint bit = 1u << filter_kind;

@@ -108,6 +108,10 @@ pub const LIGHT_SPOT: u32 = 2;
 /// as cube faces" (wider than `light_views::WIDE_SPOT_DEGREES`), so the spot face path is
 /// compiled only into scenes that have one.
 pub const LIGHT_SPOT_FACES: u32 = 3;
+/// Not a kind either: the mask's bit for "some light has no shadow layer", so the lit shader's
+/// loop over a cluster's unshadowed lights is compiled into the shadow variants only where a
+/// light can be in it (a loop that runs zero times still costs its body once on lavapipe).
+pub const LIGHT_UNSHADOWED: u32 = 4;
 /// The bits of the light-kinds mask that are kinds.
 pub const LIGHT_KIND_BITS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) | (1 << LIGHT_SPOT);
 
@@ -117,7 +121,7 @@ pub const LIGHT_KIND_BITS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) |
 pub const SPEC_LIGHT_KINDS: u32 = 0;
 pub const SPEC_SHADOW_FILTERS: u32 = 1;
 pub const SPEC_SHADOW_SKIPS: u32 = 2;
-pub const ALL_LIGHT_KINDS: u32 = LIGHT_KIND_BITS | (1 << LIGHT_SPOT_FACES);
+pub const ALL_LIGHT_KINDS: u32 = LIGHT_KIND_BITS | (1 << LIGHT_SPOT_FACES) | (1 << LIGHT_UNSHADOWED);
 /// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
 pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS | SKIP_FACING_AWAY;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
@@ -187,6 +191,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_SPOT", LIGHT_SPOT),
     ("LIGHT_SPOT_FACES", LIGHT_SPOT_FACES),
+    ("LIGHT_UNSHADOWED", LIGHT_UNSHADOWED),
     ("LIGHT_KIND_BITS", LIGHT_KIND_BITS),
     ("SPEC_LIGHT_KINDS", SPEC_LIGHT_KINDS),
     ("SPEC_SHADOW_FILTERS", SPEC_SHADOW_FILTERS),

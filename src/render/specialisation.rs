@@ -53,7 +53,9 @@ impl Specialisation {
             .iter()
             .zip(shadow_info)
             .any(|(l, i)| matches!(l.kind, LightKind::Spot { .. }) && i.view_count == POINT_LIGHT_VIEWS);
-        let light_kinds = light_kinds | u32::from(spot_faces) << LIGHT_SPOT_FACES;
+        let unshadowed = (0..scene.lights.len()).any(|i| shadow_info.get(i).is_none_or(|info| info.view_count == 0));
+        let light_kinds =
+            light_kinds | u32::from(spot_faces) << LIGHT_SPOT_FACES | u32::from(unshadowed) << LIGHT_UNSHADOWED;
         let shadow_filters =
             shadow_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
         Self { light_kinds, shadow_filters, shadow_skips: ALL_SHADOW_SKIPS }
@@ -91,6 +93,7 @@ impl fmt::Display for Specialisation {
             (LIGHT_POINT, "point"),
             (LIGHT_SPOT, "spot"),
             (LIGHT_SPOT_FACES, "spot-faces"),
+            (LIGHT_UNSHADOWED, "unshadowed"),
         ];
         let filters = [(FILTER_HARD, "hard"), (FILTER_PCF, "pcf"), (FILTER_POISSON, "poisson"), (FILTER_PCSS, "pcss")];
         write!(
@@ -123,6 +126,8 @@ mod tests {
     }
 
     const D: u32 = 1 << LIGHT_DIRECTIONAL;
+    /// Some light without a shadow layer.
+    const U: u32 = 1 << LIGHT_UNSHADOWED;
     const P: u32 = 1 << LIGHT_POINT;
     const S: u32 = 1 << LIGHT_SPOT;
     const POISSON: u32 = 1 << FILTER_POISSON;
@@ -134,8 +139,8 @@ mod tests {
     #[test]
     fn masks_of_every_bench_scene() {
         let cases = [
-            ("bench/many-lights.toml", P | S, PCF),
-            ("bench/coloured-shadow.toml", P | S, PCF),
+            ("bench/many-lights.toml", P | S | U, PCF),
+            ("bench/coloured-shadow.toml", P | S | U, PCF),
             ("bench/grazing.toml", D | S, PCF),
             ("bench/large-scale.toml", D | S, PCF),
             ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS),
@@ -175,10 +180,13 @@ mod tests {
         assert_eq!(filters, POISSON | (1 << FILTER_HARD) | PCF, "{filters:#b}");
         // No light casts: no filter and no shadow variant, but the kinds stay.
         s.lights.iter_mut().for_each(|l| l.cast_shadows = false);
-        assert_eq!(of(&s), Specialisation { light_kinds: P | S, shadow_filters: 0, shadow_skips: ALL_SHADOW_SKIPS });
+        assert_eq!(
+            of(&s),
+            Specialisation { light_kinds: P | S | U, shadow_filters: 0, shadow_skips: ALL_SHADOW_SKIPS }
+        );
         assert_eq!(
             format!("{}", of(&s)),
-            "specialised for:     light kinds point+spot (mask 0b0110), shadow filters none (mask 0b0000), \
+            "specialised for:     light kinds point+spot+unshadowed (mask 0b10110), shadow filters none (mask 0b0000), \
              shadow skips shadow-hierarchy+shadowed-transparent+pcf-taps+facing-away"
         );
     }
@@ -194,6 +202,6 @@ mod tests {
         assert_eq!(MAP_ENTRIES[0].constant_id, SPEC_LIGHT_KINDS);
         assert_eq!(MAP_ENTRIES[1].offset as usize, std::mem::size_of::<u32>());
         assert_eq!(MAP_ENTRIES[2].constant_id, SPEC_SHADOW_SKIPS);
-        assert_eq!(Specialisation::ALL.data(), [0b1111, 0b1111, 0b10_1110]);
+        assert_eq!(Specialisation::ALL.data(), [0b1_1111, 0b1111, 0b10_1110]);
     }
 }
