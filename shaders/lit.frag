@@ -85,12 +85,12 @@ void main() {
     vec3 colour = cluster.ambient_rest.rgb * kd;
     vec4 debug = vec4(0.0, 0.0, 0.0, 1.0);
 #ifdef SHADOWS
-    // Where every light has shadow layers no list holds an unshadowed light: the loop below is
-    // compiled out (the constant is the scene's, specialisation.glsl).
-    uint split = cluster.first + (has_unshadowed_lights() ? cluster.unshadowed : 0u);
+    uint split = cluster.first + cluster.unshadowed;
 #else
     uint split = cluster.first + cluster.count;
 #endif
+    // Where every light has shadow layers no list holds an unshadowed light, and this loop is
+    // compiled out (the constant is the scene's, specialisation.glsl).
     for (uint k = cluster.first; has_unshadowed_lights() && k < split; ++k) {
         Light light = lights[cluster_lights[k]];
         if (beyond_range(light, in_world)) {

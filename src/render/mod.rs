@@ -528,8 +528,10 @@ impl Renderer {
                 let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
                 let chunk_tiers = &t.draws[first..end];
                 let boxes = &self.scene_gpu.chunk_boxes[o];
-                let pieces = chunks::pieces(&self.scene_gpu.meshes[scene.objects[o].mesh].regions, chunk_tiers);
-                if !boxes.is_empty() && receivers::chunking_pays(view_proj, extent, boxes, chunk_tiers, &pieces) {
+                let pieces = (!boxes.is_empty())
+                    .then(|| chunks::pieces(&self.scene_gpu.meshes[scene.objects[o].mesh].regions, chunk_tiers))
+                    .filter(|pieces| receivers::chunking_pays(view_proj, extent, boxes, chunk_tiers, pieces));
+                if let Some(pieces) = pieces {
                     chunked.push((o, pieces));
                 } else {
                     tier_of[o] = chunk_tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);

@@ -242,17 +242,19 @@ pub fn chunking_pays(
     pieces: &[crate::render::chunks::Piece<Tier>],
 ) -> bool {
     let top = tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
-    let screen = |b: &Aabb| screen_box(view_proj, extent, b);
-    let whole: f32 = chunks.iter().map(|b| screen(b).0 * TIER_COST[top as usize]).sum();
+    // Each chunk's (area, perimeter) on screen, once.
+    let rects: Vec<(f32, f32)> = chunks.iter().map(|b| screen_box(view_proj, extent, b)).collect();
+    let whole: f32 = rects.iter().map(|r| r.0 * TIER_COST[top as usize]).sum();
     let mut split = 0.0f32;
     for p in pieces {
         let cost = TIER_COST[p.tier as usize];
-        let inside = chunks.get(p.chunks.0..p.chunks.1).unwrap_or(&[]);
-        let area: f32 = inside.iter().map(|b| screen(b).0).sum();
+        let inside = rects.get(p.chunks.0..p.chunks.1).unwrap_or(&[]);
+        let area: f32 = inside.iter().map(|r| r.0).sum();
         let edges: f32 = if p.region.is_some() {
-            screen(&Aabb::union_of(inside)).1
+            let boxes = chunks.get(p.chunks.0..p.chunks.1).unwrap_or(&[]);
+            screen_box(view_proj, extent, &Aabb::union_of(boxes)).1
         } else {
-            inside.iter().map(|b| screen(b).1).sum()
+            inside.iter().map(|r| r.1).sum()
         };
         split += (area + EDGE_FRAGMENTS_PER_PIXEL * edges) * cost;
     }
@@ -263,26 +265,24 @@ pub fn chunking_pays(
 /// screen, clipped to it (a box reaching behind the eye covers the screen).
 fn screen_box(view_proj: glam::Mat4, extent: [u32; 2], b: &Aabb) -> (f32, f32) {
     let (w, h) = (extent[0] as f32, extent[1] as f32);
-    {
-        let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
-        let mut behind = false;
-        for c in b.corners() {
-            let clip = view_proj * c.extend(1.0);
-            behind |= clip.w <= 1e-6;
-            let ndc = Vec2::new(clip.x, clip.y) / clip.w.max(1e-6);
-            lo = lo.min(ndc);
-            hi = hi.max(ndc);
-        }
-        let (lo, hi) = if behind {
-            (Vec2::splat(-1.0), Vec2::splat(1.0))
-        } else {
-            (lo.max(Vec2::splat(-1.0)), hi.min(Vec2::splat(1.0)))
-        };
-        let size = ((hi - lo) * 0.5 * Vec2::new(w, h)).max(Vec2::ZERO);
-        let area = size.x * size.y;
-        let edges = if area > 0.0 { 2.0 * (size.x + size.y) } else { 0.0 };
-        (area, edges)
+    let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
+    let mut behind = false;
+    for c in b.corners() {
+        let clip = view_proj * c.extend(1.0);
+        behind |= clip.w <= 1e-6;
+        let ndc = Vec2::new(clip.x, clip.y) / clip.w.max(1e-6);
+        lo = lo.min(ndc);
+        hi = hi.max(ndc);
     }
+    let (lo, hi) = if behind {
+        (Vec2::splat(-1.0), Vec2::splat(1.0))
+    } else {
+        (lo.max(Vec2::splat(-1.0)), hi.min(Vec2::splat(1.0)))
+    };
+    let size = ((hi - lo) * 0.5 * Vec2::new(w, h)).max(Vec2::ZERO);
+    let area = size.x * size.y;
+    let edges = if area > 0.0 { 2.0 * (size.x + size.y) } else { 0.0 };
+    (area, edges)
 }
 
 /// The receivers per tier (counts), for the profile.
@@ -410,12 +410,13 @@ mod tests {
         assert!(shader.contains(&format!("const float PCSS_WIDEST = {PCSS_WIDEST:?};")));
     }
 
-    // If this fails, a floor far from every shadow is drawn whole with the shadow shader, or
-    // one in shadow everywhere is drawn in chunks whose edges cost more than they save.
+    /// Runs of one tier, chunk by chunk (no cut tree).
     fn runs(tiers: &[Tier]) -> Vec<crate::render::chunks::Piece<Tier>> {
         crate::render::chunks::pieces(&[], tiers)
     }
 
+    // If this fails, a floor far from every shadow is drawn whole with the shadow shader, or
+    // one in shadow everywhere is drawn in chunks whose edges cost more than they save.
     #[test]
     fn chunks_are_drawn_apart_only_where_it_pays() {
         let view_proj = glam::Mat4::perspective_rh(1.0, 16.0 / 9.0, 0.1, 100.0)

@@ -318,7 +318,7 @@ impl SceneGpu {
 }
 
 /// The mesh-space plane n·p = d through `transform`, as a world plane with a unit normal.
-pub(crate) fn world_plane(transform: glam::Mat4, (n, d): (Vec3, f32)) -> Option<(Vec3, f32)> {
+fn world_plane(transform: glam::Mat4, (n, d): (Vec3, f32)) -> Option<(Vec3, f32)> {
     let point = transform.transform_point3(n * d);
     let normal = transform.inverse().transpose().transform_vector3(n).try_normalize()?;
     point.is_finite().then(|| (normal, normal.dot(point)))

@@ -560,7 +560,7 @@ impl Shadows {
             let mut idle = std::collections::HashSet::new();
             for (p, plane) in planes.iter().enumerate().filter_map(|(p, plane)| Some((p, (*plane)?))) {
                 for (l, source) in scene.lights.iter().enumerate() {
-                    if !plane_shadows(&self.bounds, p, plane, source) {
+                    if !plane_shadows((&self.bounds, self.scene_box), p, plane, source) {
                         idle.insert((p, l));
                     }
                 }
@@ -635,12 +635,12 @@ impl Shadows {
 /// Its depth there only ever occluded what it cannot shadow: the receiver plane's extrapolation
 /// across a filter, near the contact of an object standing on it, and the floor's own acne. A
 /// light in the plane (or a directional light along it) keeps it.
-fn plane_shadows(bounds: &[Aabb], p: usize, (n, d): (Vec3, f32), light: &crate::scene::Light) -> bool {
+/// `bounds`: every object's box, and the box around them all.
+fn plane_shadows((bounds, scene): (&[Aabb], Aabb), p: usize, (n, d): (Vec3, f32), light: &crate::scene::Light) -> bool {
     let side = match light.kind {
         LightKind::Directional { direction } => -n.dot(direction),
         LightKind::Point { position } | LightKind::Spot { position, .. } => n.dot(position) - d,
     };
-    let scene = Aabb::union_of(bounds);
     let hair = 1e-5 * (scene.hi - scene.lo).length().max(1e-30) + 1e-6;
     if side.abs() <= hair || !side.is_finite() {
         return true;
