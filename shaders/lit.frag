@@ -129,7 +129,8 @@ void main() {
             if (sc.inside || facing_away) {
                 float s = facing_away ? 1.0 : 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
                 float st = 0.0;
-                vec3 through = vec3(0.0);
+                // s~_t·(B, 1 − A), the transmittance the transparent shadow carries (Taps, shadow.glsl).
+                vec4 share = vec4(0.0);
 #ifdef TRANSMITTANCE
                 // A transparent surface reads its receiver layer, which composes only the
                 // casters before it from the light (so no object tints itself); one without a
@@ -143,13 +144,13 @@ void main() {
                 float layer = max(sv.transparent_layer, 0.0);
                 Taps tt = filter_taps(light, sv, sc, layer, max(t_layer, 0.0), true, none);
                 st = none ? 0.0 : 1.0 - tt.lit;
-                vec4 ab = tt.ab / max(tt.weight, 1e-30);
-                through = terms_through(light, t, ab.a, ab.rgb, kd, ks);
+                share = none ? vec4(0.0) : tt.ab;
 #endif
                 // Past a directional light's last cascade its shadow fades out.
                 float fade = cascade_fade(light, in_world);
                 s *= fade;
                 st *= fade;
+                share *= fade;
                 if (frame.debug_mode == DEBUG_CASCADES && is_kind(light, LIGHT_DIRECTIONAL)
                     && light.shadow_view_count > 1u && debug.a == 1.0) {
                     debug = vec4(cascade_colour(view_index - light.first_shadow_view) * (1.0 - 0.6 * s), 0.5);
@@ -157,9 +158,14 @@ void main() {
                 if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
                     debug = vec4(s, st, 1.0, 1.0);
                 }
-                // S10 with the corrected weights; with st = 0 it is S8's mix.
-                colour += s * frame.shadow_ambient_reduce * t.ambient
-                    + (1.0 - s) * ((1.0 - st) * (t.ambient + t.direct) + st * through);
+                // S10 with the corrected weights, (1 − s~_t)·full + s~_t·light_o written with the
+                // share: (1 − s~_t·(1 − A))·full + s~_t·B·unit; with no transparent shadow it is
+                // S8's mix.
+                vec3 unshadowed = t.ambient + t.direct;
+#ifdef TRANSMITTANCE
+                unshadowed = terms_through(light, t, 1.0 - share.a, share.rgb, kd, ks);
+#endif
+                colour += s * frame.shadow_ambient_reduce * t.ambient + (1.0 - s) * unshadowed;
                 continue;
             }
         }

@@ -808,6 +808,72 @@ fn three_region_mix_matches_s10() {
     assert_eq!(bad, 0, "{bad} of {mixed} mixed pixels off by more than 2/255 (worst {worst}/255)");
 }
 
+// If this fails, a transparent caster tints what lies between it and the light: an opaque cube
+// floating above the low side of a tilted red pane, under the light, must render as it does
+// with the pane casting nothing (within 1/255 at every pixel of the cube), although the pane's
+// high side is nearer the light than the cube (so the cube's lookups read the transparent
+// layer) and the pane's texels lie under the whole of the cube's filter footprint there. Paired
+// PCF taps (the default) and the grid alike. The control shows the pane's shadow is in view: the
+// floor under it is darker by more than 2/255 at 500 or more pixels.
+#[test]
+fn a_receiver_nearer_the_light_than_a_pane_takes_no_tint() {
+    let gpu = gpu();
+    let mut scene = coloured_scene(&[(Vec3::new(1.0, 0.0, 0.0), 0.2, 1.0)], ShadowFilter::Pcf { size: 5 });
+    // Edges at heights 0.28 and 1.72: the light (at 4 m) is 2.8 m from the high one.
+    scene.objects[1].transform = Mat4::from_translation(Vec3::new(-0.6, 1.0, -0.2))
+        * Mat4::from_rotation_z(0.8)
+        * Mat4::from_scale(Vec3::new(2.0, 1.0, 2.0));
+    scene.meshes.push(primitives::build(primitives::Primitive::Cube));
+    scene.materials.push(material("cube", Vec3::splat(0.6), 1.0));
+    let cube = scene.objects.len() as u32;
+    // 2.8 m below the light at its top, 0.3 m above the pane under it.
+    scene.objects.push(Object {
+        name: "cube".into(),
+        mesh: 1,
+        transform: Mat4::from_translation(Vec3::new(-1.1, 1.0, -0.2)) * Mat4::from_scale(Vec3::splat(0.45)),
+        material: 2,
+        casts_shadows: true,
+    });
+    let mut untinted = scene.clone();
+    untinted.objects[1].casts_shadows = false;
+    let options = Options { width: W, height: H, spp: 1, shadows: false, ..Options::default() };
+    let hits = ashlight::reference::render(&scene, &options).hit_object;
+    // Pixels whose 3×3 neighbourhood is the cube, away from its outline.
+    let inner = |x: u32, y: u32| {
+        (x.max(1) - 1..=(x + 1).min(W - 1))
+            .all(|i| (y.max(1) - 1..=(y + 1).min(H - 1)).all(|j| hits[(j * W + i) as usize] == Some(cube)))
+    };
+    for (name, skips) in [("paired", Skips::ALL), ("grid", Skips::ALL.without("pcf-taps").expect("a skip"))] {
+        let render = |scene: &Scene| {
+            let mut h = Headless::new(&gpu.device, scene, W, H, 1).expect("renderer");
+            h.renderer.set_skips(skips).expect("skips");
+            let image = h.render(scene, &scene.camera).expect("render");
+            drop(h);
+            gpu.assert_clean();
+            image
+        };
+        let (tinted, plain) = (render(&scene), render(&untinted));
+        let (mut cube_pixels, mut worst, mut darker) = (0, 0.0f64, 0);
+        for y in 0..H {
+            for x in 0..W {
+                let (a, b) = (rgb(&tinted, x, y), rgb(&plain, x, y));
+                let diff = (0..3).map(|k| (to_srgb8(a[k]) - to_srgb8(b[k])).abs()).fold(0.0, f64::max);
+                if hits[(y * W + x) as usize] == Some(0) && to_srgb8(b[1]) - to_srgb8(a[1]) > 2.0 {
+                    darker += 1;
+                }
+                if inner(x, y) {
+                    cube_pixels += 1;
+                    worst = worst.max(diff);
+                }
+            }
+        }
+        eprintln!("{name}: {cube_pixels} cube pixels, worst {worst}/255; {darker} floor pixels in the pane's shadow");
+        assert!(darker >= 500, "{name}: control: the pane's shadow must be in view ({darker} pixels)");
+        assert!(cube_pixels > 100, "{name}: the cube must be in view ({cube_pixels} pixels)");
+        assert!(worst <= 1.0, "{name}: the cube is tinted by the pane below it ({worst}/255)");
+    }
+}
+
 // If this fails, shadow machinery changes a scene that casts no shadow (S21): with every light's
 // cast_shadows off, or with no object casting, no shadow array exists and the image equals the
 // render with both off. Each route is checked against the other's switch, and the render with

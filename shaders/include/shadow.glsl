@@ -165,14 +165,15 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
 // result is already known (the hierarchy decided it, or the caller needs none), and the options
 // (SHADOW_SKIPS) are specialisation constants, so an option that is off leaves no code behind.
 
-// What a filter accumulates: the lit fraction of its taps and, for the transparent layer, the
-// transmittance (A, B) of S9 averaged over the taps that are behind a transparent surface,
-// weighted by how far behind (so light_o is the colour inside the transparent shadow even at its
-// penumbra, where the centre texel alone may already be outside the object).
+// What a filter returns: the lit fraction of its taps and, for the transparent layer, what S10's
+// mix needs of the transmittance (A, B) of S9: s~_t·(B, 1 − A), the kernel's mean over its taps
+// of each tap's shadowed share times the (B, 1 − A) of the transparent texels under it (add_tap),
+// weighted as the lit fraction is. So at a transparent shadow's penumbra the colour is the
+// object's own, in the share of the kernel behind it, with no identity (the array's clear value)
+// mixed in, and a receiver nearer the light than the object takes none of it.
 struct Taps {
     float lit;
     vec4 ab;
-    float weight;
 };
 
 // The receiver's own depth at `uv` on its plane through the lookup point, kept between the near
@@ -183,16 +184,20 @@ float receiver_depth(ShadowCoord sc, vec2 uv) {
 }
 
 // One bilinear comparison tap of weight `weight`; on the transparent layer (`t_layer`, a
-// transmittance colour layer) also its transmittance, weighted by how far the tap is shadowed.
-// `transparent` is a constant at every call, so the opaque filters carry no transmittance code.
+// transmittance colour layer) also its share of Taps.ab. The transmittance array is cleared to
+// the identity (B, A) = (0, 1), which is 0 as (B, 1 − A), so a bilinear read returns the mean of
+// the transparent texels under the tap times the share of them the objects cover; that share is
+// the comparison with the far plane (empty texels hold depth 0), so dividing by it leaves their
+// mean, counted in the share of the tap behind them. The filters divide both sums by their total
+// weight. `transparent` is a constant at every call, so the opaque filters carry no
+// transmittance code.
 void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, bool transparent, float weight) {
     float lit = texture(shadow_map, vec4(uv, layer, receiver_depth(sc, uv)));
     t.lit += weight * lit;
 #ifdef TRANSMITTANCE
     if (transparent) {
-        float w = weight * (1.0 - lit);
-        t.ab += w * textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
-        t.weight += w;
+        vec4 ba = textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
+        t.ab += (lit < 1.0 ? weight : 0.0) * vec4(ba.rgb, 1.0 - ba.a);
     }
 #endif
 }
@@ -342,7 +347,7 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
     vec2 c = sc.uv * res - 0.5;
     vec2 i0 = floor(c);
     vec2 f = c - i0;
-    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    Taps t = Taps(0.0, vec4(0.0));
     int last = d.decided ? -1 : r;
     for (int py = 0; py <= last; ++py) {
         float ay = py == 0 ? 1.0 - f.y : 1.0;
@@ -357,22 +362,23 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
     }
     float side = float(2 * r + 1);
     t.lit = d.decided ? d.lit : t.lit / (side * side);
+    t.ab /= side * side;
     return t;
 }
 
 // PCF as (2r+1)² bilinear taps one texel apart, the four corners first: when they agree, the
-// kernel is taken to (away from edges) and the rest is not sampled (the `pcf-taps` skip off, and
-// the transparent layer, which is filtered only near its casters, and without the corners: one
-// loop, so one iteration where no fragment of the eight needs it).
+// kernel is taken to (away from edges) and the rest is not sampled (with the `pcf-taps` skip off;
+// on the transparent layer without the corners: it is filtered only near its casters, and one
+// loop is one iteration where no fragment of the eight needs it).
 Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
-    Taps corners = Taps(0.0, vec4(0.0), 0.0);
+    Taps corners = Taps(0.0, vec4(0.0));
     for (int c = 0; c < (d.decided || transparent ? 0 : 4); ++c) {
         vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
         add_tap(corners, sc, sc.uv + o / res, layer, t_layer, transparent, 1.0);
     }
     bool agree = !transparent && r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
     int last = d.decided || agree ? -r - 1 : r;
-    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    Taps t = Taps(0.0, vec4(0.0));
     for (int y = -r; y <= last; ++y) {
         for (int x = -r; x <= last; ++x) {
             add_tap(t, sc, sc.uv + vec2(x, y) / res, layer, t_layer, transparent, 1.0);
@@ -380,6 +386,7 @@ Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer,
     }
     float side = float(2 * r + 1);
     t.lit /= side * side;
+    t.ab /= side * side;
     if (agree) {
         corners.lit /= 4.0;
         t = corners;
@@ -393,7 +400,7 @@ Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer,
 // is far from any edge and the other twelve are skipped (early bail-out).
 Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_layer, bool transparent, Decision d) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
-    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    Taps t = Taps(0.0, vec4(0.0));
     for (int i = 12; i < (d.decided ? 12 : 16); ++i) {
         add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer, transparent, 1.0);
     }
@@ -402,6 +409,7 @@ Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_
         add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer, transparent, 1.0);
     }
     t.lit = d.decided ? d.lit : t.lit / (agree ? 4.0 : 16.0);
+    t.ab /= agree ? 4.0 : 16.0;
     return t;
 }
 
@@ -532,7 +540,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, widest);
 
     int n = clamp(int(ceil(filter_radius)), PCSS_MIN_TAPS, PCSS_MAX_TAPS);
-    Taps taps = Taps(0.0, vec4(0.0), 0.0);
+    Taps taps = Taps(0.0, vec4(0.0));
     for (int i = 0; i < (d.decided || across ? 0 : n); ++i) {
         vec2 uv = sc.uv + disc_tap(i, n, angle) * (filter_radius / res);
         add_tap(taps, sc, uv, layer, t_layer, transparent, in_view(sv, uv) ? 1.0 : 0.0);
@@ -544,6 +552,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
         taps.lit += texture(shadow_map, vec4(t.xy, shadow_views[view].depth_layer, t.z));
     }
     taps.lit = d.decided ? d.lit : taps.lit / float(n);
+    taps.ab /= float(n);
     return taps;
 }
 
@@ -557,7 +566,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     float size = light.filter_size;
     if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
-        Taps t = Taps(0.0, vec4(0.0), 0.0);
+        Taps t = Taps(0.0, vec4(0.0));
         for (int i = 0; i < (skip ? 0 : 1); ++i) {
             add_tap(t, sc, (floor(sc.uv * res) + 0.5) / res, layer, t_layer, transparent, 1.0);
         }
@@ -567,10 +576,9 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     if (is_filter(filter_kind, FILTER_PCF)) {
         int r = int(size) / 2;
         Decision d = decide(sc, layer, float(r), res, transparent, skip);
-        // Not on the transparent layer: its transmittance is averaged over the taps behind the
-        // pane, and a paired tap's bilinear transmittance mixes in the texels beside it, which
-        // tints a coloured shadow's penumbra (up to 3/255 in three_region_mix_matches_s10).
-        if (skip_on(SKIP_PCF_TAPS) && !transparent) {
+        // The transparent layer too: its (B, 1 − A) is 0 outside the objects, so a paired tap
+        // that straddles an outline adds the object's value in the share it covers (Taps).
+        if (skip_on(SKIP_PCF_TAPS)) {
             return pcf_paired_taps(sc, layer, r, res, t_layer, transparent, d);
         }
         return pcf_grid_taps(sc, layer, r, res, t_layer, transparent, d);
@@ -583,5 +591,5 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         return poisson_taps(sc, layer, radius, res, t_layer, transparent, decide(sc, layer, radius, res, transparent, skip));
     }
     // Only reached by a filter the specialisation says no light uses: never.
-    return Taps(1.0, vec4(0.0), 0.0);
+    return Taps(1.0, vec4(0.0));
 }
