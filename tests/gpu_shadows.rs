@@ -743,6 +743,55 @@ fn wide_spot_cones_keep_their_shadows_to_the_edge() {
     assert!(acne <= 0.001, "{:.3} % of the fully lit pixels are shadowed", 100.0 * acne);
 }
 
+/// S10's mix checked pixel by pixel against the GPU's own s~ and s~_t: at every pixel of the
+/// ground (object 0, white) where the GPU has s~_t in (0.02, 0.98) and, with `opaque`, s~ too,
+/// the colour against s~·reduce·amb + (1−s~)(1−s~_t)·full + (1−s~)·s~_t·full|light_o for light 0
+/// through one pane of opacity `alpha` and colour `c_t`. Returns (pixels checked, pixels over
+/// 2/255, the largest difference in 8-bit steps).
+fn s10_mix_errors(gpu: &Gpu, scene: &Scene, (alpha, c_t): (f64, DVec3), opaque: bool) -> (usize, usize, f64) {
+    let image = gpu.render(scene, W, H, 1);
+    let fr = gpu_fractions(gpu, scene, 0);
+    let reference = ashlight::reference::render(
+        scene,
+        &Options { width: W, height: H, spp: 1, shadows: false, ..Options::default() },
+    );
+    let r = Reference::new(scene, Options { width: W, height: H, spp: 1, ..Options::default() });
+    let l = &scene.lights[0];
+    let eye = scene.camera.position.as_dvec3();
+    let (a, b) = ((1.0 - alpha) * (1.0 - alpha), c_t * alpha * (1.0 - alpha));
+    let (mut mixed, mut bad, mut worst) = (0, 0, 0.0f64);
+    for y in 0..H {
+        for x in 0..W {
+            let i = (y * W + x) as usize;
+            if reference.hit_object[i] != Some(0) {
+                continue;
+            }
+            let [s, st, inside] = fr.s[i];
+            let partial = |v: f32| v > 0.02 && v < 0.98;
+            if inside < 0.5 || !partial(st) || (opaque && !partial(s)) {
+                continue;
+            }
+            mixed += 1;
+            let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
+            let Some(hit) = r.tracer.intersect(&ray, f64::INFINITY) else { continue };
+            let p = ray.origin + ray.dir * hit.t;
+            let (kd, ks) = (DVec3::ONE, DVec3::ONE);
+            let full = s1(l, p, eye, kd, ks, 32.0, true);
+            let through = s1_through(l, a, b, p, eye, kd, ks, 32.0, true);
+            let amb = l.ambient.as_dvec3() * l.k_ambient as f64 * kd;
+            let (s, st) = (s as f64, st as f64);
+            let expected = s * 0.5 * amb + (1.0 - s) * (1.0 - st) * full + (1.0 - s) * st * through;
+            let got = rgb(&image, x, y);
+            let diff = (0..3).map(|k| (to_srgb8(got[k]) - to_srgb8(expected[k])).abs()).fold(0.0, f64::max);
+            worst = worst.max(diff);
+            if diff > 2.0 {
+                bad += 1;
+            }
+        }
+    }
+    (mixed, bad, worst)
+}
+
 // If this fails, S10's three-region mix is wrong: where an opaque shadow's penumbra crosses a
 // transparent shadow's penumbra, the colour must be s~·reduce·amb + (1−s~)(1−s~_t)·full +
 // (1−s~)·s~_t·full|light_o, computed on the CPU from the GPU's own s~ and s~_t, within 2/255.
@@ -761,72 +810,53 @@ fn three_region_mix_matches_s10() {
         casts_shadows: true,
     });
     scene.shadows.resolution = 128;
-    let image = gpu.render(&scene, W, H, 1);
-    let fr = gpu_fractions(&gpu, &scene, 0);
-    let reference = ashlight::reference::render(
-        &scene,
-        &Options { width: W, height: H, spp: 1, shadows: false, ..Options::default() },
-    );
-    let r = Reference::new(&scene, Options { width: W, height: H, spp: 1, ..Options::default() });
-    let l = &scene.lights[0];
-    let eye = scene.camera.position.as_dvec3();
-    let (alpha, c_t) = (0.2f64, DVec3::new(1.0, 0.0, 0.0));
-    let (a, b) = ((1.0 - alpha) * (1.0 - alpha), c_t * alpha * (1.0 - alpha));
-    let mut mixed = 0;
-    let mut bad = 0;
-    let mut worst = 0.0f64;
-    for y in 0..H {
-        for x in 0..W {
-            let i = (y * W + x) as usize;
-            if reference.hit_object[i] != Some(0) {
-                continue;
-            }
-            let [s, st, inside] = fr.s[i];
-            if inside < 0.5 || !(s > 0.02 && s < 0.98 && st > 0.02 && st < 0.98) {
-                continue;
-            }
-            mixed += 1;
-            let ray = primary_ray(&scene.camera, W, H, x, y, 0.5, 0.5);
-            let Some(hit) = r.tracer.intersect(&ray, f64::INFINITY) else { continue };
-            let p = ray.origin + ray.dir * hit.t;
-            let kd = DVec3::ONE;
-            let ks = DVec3::ONE;
-            let full = s1(l, p, eye, kd, ks, 32.0, true);
-            let through = s1_through(l, a, b, p, eye, kd, ks, 32.0, true);
-            let amb = l.ambient.as_dvec3() * l.k_ambient as f64 * kd;
-            let (s, st) = (s as f64, st as f64);
-            let expected = s * 0.5 * amb + (1.0 - s) * (1.0 - st) * full + (1.0 - s) * st * through;
-            let got = rgb(&image, x, y);
-            let diff = (0..3).map(|k| (to_srgb8(got[k]) - to_srgb8(expected[k])).abs()).fold(0.0, f64::max);
-            worst = worst.max(diff);
-            if diff > 2.0 {
-                bad += 1;
-            }
-        }
-    }
+    let (mixed, bad, worst) = s10_mix_errors(&gpu, &scene, (0.2, DVec3::new(1.0, 0.0, 0.0)), true);
     assert!(mixed > 20, "the two penumbrae must cross in view ({mixed} pixels)");
     assert_eq!(bad, 0, "{bad} of {mixed} mixed pixels off by more than 2/255 (worst {worst}/255)");
 }
 
+// If this fails, a transparent shadow's penumbra loses S10 where the receiver crosses the
+// caster: a pane tilted through the floor, PCF 7 on a 128² map (so the kernel spans the line
+// where the floor passes from in front of the pane to behind it, and taps there have texels on
+// both sides), must give (1−s~_t)·full + s~_t·full|light_o from the GPU's own s~_t within 2/255 at
+// every floor pixel of its penumbra. A sum that counted a tap's whole transmittance wherever some
+// texel of it compared shadowed was off there by up to 1/s~_t.
+#[test]
+fn transparent_penumbra_follows_s10_where_a_pane_meets_the_floor() {
+    let gpu = gpu();
+    let mut scene = coloured_scene(&[(Vec3::new(1.0, 0.0, 0.0), 0.2, 1.0)], ShadowFilter::Pcf { size: 7 });
+    // Edges at heights -0.38 and 0.98: the floor crosses the pane 0.28 m from its low edge.
+    scene.objects[1].transform = Mat4::from_translation(Vec3::new(-0.6, 0.3, -0.2))
+        * Mat4::from_rotation_z(0.5)
+        * Mat4::from_scale(Vec3::new(1.6, 1.0, 1.6));
+    scene.shadows.resolution = 128;
+    let (mixed, bad, worst) = s10_mix_errors(&gpu, &scene, (0.2, DVec3::new(1.0, 0.0, 0.0)), false);
+    eprintln!("{mixed} penumbra pixels, {bad} over 2/255, worst {worst}/255");
+    assert!(mixed > 20, "the pane's penumbra must be in view ({mixed} pixels)");
+    assert_eq!(bad, 0, "{bad} of {mixed} penumbra pixels off by more than 2/255 (worst {worst}/255)");
+}
+
 // If this fails, a transparent caster tints what lies between it and the light: an opaque cube
 // floating above the low side of a tilted red pane, under the light, must render as it does
-// with the pane casting nothing (within 1/255 at every pixel of the cube), although the pane's
-// high side is nearer the light than the cube (so the cube's lookups read the transparent
-// layer) and the pane's texels lie under the whole of the cube's filter footprint there. Paired
+// with the pane casting nothing (within 1/255 at every inner pixel of the cube: its 3×3
+// neighbourhood all cube), although the pane's high side is nearer the light than the cube's top
+// (so the cube's lookups read the transparent layer) and the pane's texels lie under the whole
+// of the cube's filter footprint there. Paired
 // PCF taps (the default) and the grid alike. The control shows the pane's shadow is in view: the
 // floor under it is darker by more than 2/255 at 500 or more pixels.
 #[test]
 fn a_receiver_nearer_the_light_than_a_pane_takes_no_tint() {
     let gpu = gpu();
     let mut scene = coloured_scene(&[(Vec3::new(1.0, 0.0, 0.0), 0.2, 1.0)], ShadowFilter::Pcf { size: 5 });
-    // Edges at heights 0.28 and 1.72: the light (at 4 m) is 2.8 m from the high one.
+    // Edges at heights 0.28 and 1.72: the light (at 4 m) is 2.3 m above the high one.
     scene.objects[1].transform = Mat4::from_translation(Vec3::new(-0.6, 1.0, -0.2))
         * Mat4::from_rotation_z(0.8)
         * Mat4::from_scale(Vec3::new(2.0, 1.0, 2.0));
     scene.meshes.push(primitives::build(primitives::Primitive::Cube));
     scene.materials.push(material("cube", Vec3::splat(0.6), 1.0));
     let cube = scene.objects.len() as u32;
-    // 2.8 m below the light at its top, 0.3 m above the pane under it.
+    // 2.8 m below the light at its top (the point light's face towards -y measures depth along
+    // y), 0.3 m above the pane under it.
     scene.objects.push(Object {
         name: "cube".into(),
         mesh: 1,
@@ -834,6 +864,18 @@ fn a_receiver_nearer_the_light_than_a_pane_takes_no_tint() {
         material: 2,
         casts_shadows: true,
     });
+    // The premise: the cube's bottom corners all above the pane's plane, and the pane's high
+    // edge above the cube's top.
+    let (pane, box_) = (scene.objects[1].transform, scene.objects[cube as usize].transform);
+    let corners = [(-0.5f32, -0.5f32), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)];
+    let above = corners
+        .iter()
+        .all(|&(x, z)| pane.inverse().transform_point3(box_.transform_point3(Vec3::new(x, -0.5, z))).y > 0.0);
+    let (pane_top, cube_top) = (pane.transform_point3(Vec3::X * 0.5).y, box_.transform_point3(Vec3::Y * 0.5).y);
+    assert!(
+        above && pane_top > cube_top + 0.3,
+        "cube above the pane: {above}; pane top {pane_top}, cube top {cube_top}"
+    );
     let mut untinted = scene.clone();
     untinted.objects[1].casts_shadows = false;
     let options = Options { width: W, height: H, spp: 1, shadows: false, ..Options::default() };

@@ -402,11 +402,12 @@ fn skipping_the_transparent_layer_under_opaque_shadow_changes_nothing() {
 // If this fails, PCF from weighted bilinear pairs is not the kernel the per-texel grid takes, or
 // is less accurate than the grid. The two may differ only where the grid's corner early-out
 // guessed (its four corners agreed while texels inside did not, at the rim of a penumbra): on
-// every layer of 100² or more, few pixels and a small FLIP (measured on lavapipe: at most 0.35 %
-// of pixels over 2/255 and FLIP mean 0.0008; bounds 1 % and 0.003). On the smallest layers the
-// grid's guess fails often (a PCF 7 corner is 3 of 16 texels out) and both are far from the
-// reference (FLIP ≈ 0.11 at 16²), so there the pairs must be as close to the CPU reference as
-// the grid, within 1 % (FLIP mean, 4 samples per pixel).
+// every layer of 100² or more, few pixels and a small FLIP (measured on lavapipe: at most 0.42 %
+// of pixels over 2/255 and FLIP mean 0.0013, the horizon scene; bounds 1 % and 0.003). On the
+// smallest layers the grid's guess fails often (a PCF 7 corner is 3 of 16 texels out) and both
+// are far from the reference (FLIP ≈ 0.10 at 16²), so there the pairs must be as close to the
+// CPU reference as the grid, within 1 % (FLIP mean, 4 samples per pixel). The transparent layer
+// is filtered either way too.
 #[test]
 fn paired_pcf_taps_render_the_grid_kernel() {
     use ashlight::bench::metrics::flip_map;

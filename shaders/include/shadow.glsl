@@ -1,5 +1,5 @@
 // S7-S12: shadow lookups in the one depth-image array, filtered into the shadow fraction s~ (S8),
-// and the transparent-shadow fraction s~_t with the transmittance (A, B) of S9 (TRANSMITTANCE).
+// and the transparent-shadow fraction s~_t with the transmittance (A, B) of S9 it carries (TRANSMITTANCE).
 // Included by lit.frag when SHADOWS is defined. Depth is reversed (1 near the light, 0 at the far
 // plane) and the comparison sampler returns 1 where the fragment is at least as near as the
 // stored depth: 1 = lit.
@@ -197,7 +197,8 @@ void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, 
 #ifdef TRANSMITTANCE
     if (transparent) {
         vec4 ba = textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
-        t.ab += (lit < 1.0 ? weight : 0.0) * vec4(ba.rgb, 1.0 - ba.a);
+        float covered = 1.0 - texture(shadow_map, vec4(uv, layer, 0.0));
+        t.ab += (weight * (1.0 - lit) / max(covered, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
     }
 #endif
 }
@@ -557,8 +558,8 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
 }
 
 // The light's filter over `layer` at sc: the lit fraction 1 - s~ and, with `transparent` (the
-// transparent-depth layer, `t_layer` its transmittance colour layer), the (A, B) accumulated over
-// the transparent-shadow taps. With `skip` no tap is taken and the result reads as lit. Filters
+// transparent-depth layer, `t_layer` its transmittance colour layer), s~_t·(B, 1 − A) (Taps).
+// With `skip` no tap is taken and the result reads as lit. Filters
 // no shadowed light of the scene uses compile out (is_filter, specialisation.glsl).
 Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float t_layer, bool transparent, bool skip) {
     float res = sv.resolution;
