@@ -5,6 +5,7 @@
 # the same round; with a second binary both run interleaved, round by round. On lavapipe compare
 # the ratios; absolute times only on a real GPU.
 #   scripts/ratios.sh SCENE|default WIDTH HEIGHT [OTHER_BINARY] [ROUNDS] [FRAMES]
+# (SCENE and OTHER_BINARY relative to the repository root, or absolute.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scene="$1"; w="$2"; h="$3"; other="${4:-}"; rounds="${5:-2}"; frames="${6:-24}"
@@ -16,7 +17,12 @@ echo "| round | binary | no shadows ms | cached ms (×) | re-rendered ms (×) |"
 echo "|---:|---|---:|---:|---:|"
 for round in $(seq "$rounds"); do
   for bin in "${bins[@]}"; do
-    run() { "$bin" profile "${arg[@]}" --width "$w" --height "$h" --frames "$frames" --warmup 6 "$@" | median; }
+    run() {
+      local ms
+      ms=$("$bin" profile "${arg[@]}" --width "$w" --height "$h" --frames "$frames" --warmup 6 "$@" | median)
+      [ -n "$ms" ] || { echo "$bin $*: no frame time" >&2; exit 1; }
+      echo "$ms"
+    }
     none=$(run --no-shadows)
     cached=$(run)
     rerender=$(run --rerender-shadows)
