@@ -6,7 +6,7 @@ mod common;
 
 use ashlight::reference::visibility::Receiver;
 use ashlight::reference::{Options, Ray, Reference, primary_ray};
-use ashlight::render::headless::Headless;
+use ashlight::render::headless::{Headless, RenderedImage};
 use ashlight::render::plan::Skips;
 use ashlight::render::shadow::ShadowPlan;
 use ashlight::scene::{LightKind, Object, Scene, ShadingModel, ShadowFilter, primitives};
@@ -27,14 +27,23 @@ fn gpu_fractions(gpu: &Gpu, scene: &Scene, light: u32) -> Fractions {
 }
 
 fn gpu_fractions_with(gpu: &Gpu, scene: &Scene, light: u32, skips: Skips) -> Fractions {
+    let fractions = if std::env::var_os("NODEBUG").is_some() { None } else { Some(light) };
+    let (image, plan) = render_with(gpu, scene, skips, fractions);
+    Fractions { s: image.rgba.chunks(4).map(|p| [p[0], p[1], p[2]]).collect(), plan }
+}
+
+/// One frame of `scene` at W×H, one sample, with `skips`: the image or, with `fractions`, that
+/// light's shadow fractions (the debug output), and the shadow plan. Fails the test on any
+/// validation message.
+fn render_with(gpu: &Gpu, scene: &Scene, skips: Skips, fractions: Option<u32>) -> (RenderedImage, Option<ShadowPlan>) {
     let mut headless = Headless::new(&gpu.device, scene, W, H, 1).expect("renderer");
     headless.renderer.set_skips(skips).expect("skips");
-    headless.renderer.debug_shadow_fractions = if std::env::var_os("NODEBUG").is_some() { None } else { Some(light) };
+    headless.renderer.debug_shadow_fractions = fractions;
     let image = headless.render(scene, &scene.camera).expect("render");
     let plan = headless.renderer.shadow_plan().cloned();
     drop(headless);
     gpu.assert_clean();
-    Fractions { s: image.rgba.chunks(4).map(|p| [p[0], p[1], p[2]]).collect(), plan }
+    (image, plan)
 }
 
 /// The reference's hit point and opaque-blocked fraction per pixel centre.
@@ -886,15 +895,7 @@ fn a_receiver_nearer_the_light_than_a_pane_takes_no_tint() {
             .all(|i| (y.max(1) - 1..=(y + 1).min(H - 1)).all(|j| hits[(j * W + i) as usize] == Some(cube)))
     };
     for (name, skips) in [("paired", Skips::ALL), ("grid", Skips::ALL.without("pcf-taps").expect("a skip"))] {
-        let render = |scene: &Scene| {
-            let mut h = Headless::new(&gpu.device, scene, W, H, 1).expect("renderer");
-            h.renderer.set_skips(skips).expect("skips");
-            let image = h.render(scene, &scene.camera).expect("render");
-            drop(h);
-            gpu.assert_clean();
-            image
-        };
-        let (tinted, plain) = (render(&scene), render(&untinted));
+        let (tinted, plain) = (render_with(&gpu, &scene, skips, None).0, render_with(&gpu, &untinted, skips, None).0);
         let (mut cube_pixels, mut worst, mut darker) = (0, 0.0f64, 0);
         for y in 0..H {
             for x in 0..W {
@@ -948,14 +949,8 @@ fn no_shadow_work_changes_nothing() {
 /// Light 0's shadow fractions (rgba per pixel) with every skip on and with `skip` off, and how
 /// many values differ between the two.
 fn fractions_with_and_without(gpu: &Gpu, scene: &Scene, skip: &str) -> ([Vec<f32>; 2], usize) {
-    let render = |skips: Skips| {
-        let mut h = Headless::new(&gpu.device, scene, W, H, 1).expect("renderer");
-        h.renderer.set_skips(skips).expect("skips");
-        h.renderer.debug_shadow_fractions = Some(0);
-        h.render(scene, &scene.camera).expect("render").rgba
-    };
+    let render = |skips: Skips| render_with(gpu, scene, skips, Some(0)).0.rgba;
     let fractions = [render(Skips::ALL), render(Skips::ALL.without(skip).expect("a skip"))];
-    gpu.assert_clean();
     let differ = fractions[0].iter().zip(&fractions[1]).filter(|(a, b)| (*a - *b).abs() > 1e-6).count();
     (fractions, differ)
 }
