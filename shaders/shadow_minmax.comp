@@ -17,6 +17,8 @@ layout(push_constant) uniform HierarchyPush {
     uint first_layer;  // the first array layer of this dispatch (z counts from it)
     uint level;        // the level built
     uint base;         // level 0's side
+    uint offset_x;     // the first texel of this level the dispatch builds (only the texels
+    uint offset_y;     // over what the layer's shadow pass changed are rebuilt)
 } hp;
 
 // (min, max) of one source texel.
@@ -33,7 +35,7 @@ void main() {
     int base = int(hp.base);
     int level = int(hp.level);
     ivec2 size = ivec2(hierarchy_level_side(level, base));
-    ivec2 xy = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 xy = ivec2(gl_GlobalInvocationID.xy + uvec2(hp.offset_x, hp.offset_y));
     if (xy.x >= size.x || xy.y >= size.y) {
         return;
     }
@@ -48,8 +50,21 @@ void main() {
     // a single texel wide.
     ivec2 hi = min(mix(2 * xy + 1, source_size - 1, equal(xy, size - 1)), source_size - 1);
     vec2 r = vec2(1.0, 0.0);
-    for (int y = lo.y; y <= hi.y; ++y) {
-        for (int x = lo.x; x <= hi.x; ++x) {
+#ifdef FROM_DEPTH
+    // The 2×2 block in one gather: the four texels around their shared corner (exactly between
+    // their centres, so no rounding picks another). Only a block of a single texel, or the last
+    // column or row of an odd source, takes more in the loop below.
+    bool full = all(equal(hi - lo, ivec2(1)));
+    if (full) {
+        vec4 g = textureGather(depth_layers, vec3(vec2(lo + 1) / vec2(source_size), float(layer)), 0);
+        r = vec2(min(min(g.x, g.y), min(g.z, g.w)), max(max(g.x, g.y), max(g.z, g.w)));
+    }
+    ivec2 loop_hi = full ? lo - 1 : hi;
+#else
+    ivec2 loop_hi = hi;
+#endif
+    for (int y = lo.y; y <= loop_hi.y; ++y) {
+        for (int x = lo.x; x <= loop_hi.x; ++x) {
             vec2 t = range_at(ivec2(x, y), layer);
             r = vec2(min(r.x, t.x), max(r.y, t.y));
         }

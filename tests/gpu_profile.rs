@@ -43,7 +43,9 @@ fn profiler_reports_every_pass_consistently() {
         }
         let layered = !per_layer_shadows && gpu.device.info.shader_output_layer;
         let opaque_group = if layered { "shadows: layered" } else { "shadows: point" };
-        assert_eq!(shadow_groups(&report), [opaque_group, "shadows: transmittance"], "per layer: {per_layer_shadows}");
+        // Maps re-rendered every frame build their min/max chain every frame too.
+        let groups = [opaque_group, "shadows: transmittance", "shadows: hierarchy"];
+        assert_eq!(shadow_groups(&report), groups, "per layer: {per_layer_shadows}");
         let frames = report.frame_ms.len();
         assert_eq!(frames, 8);
         // Frames in flight: the times of frame i are read when its slot comes round again, so the
@@ -53,7 +55,7 @@ fn profiler_reports_every_pass_consistently() {
         assert!(total_gpu > 0.0, "GPU times are measured");
         assert!(total_gpu <= total_wall * 1.05, "passes {total_gpu:.2} ms exceed wall time {total_wall:.2} ms");
         assert!(report.passes.iter().all(|p| p.1.iter().all(|t| t.is_finite() && *t >= 0.0)));
-        // Every timed frame rendered both groups, so the totals add up to the groups' times.
+        // Every timed frame rendered every group, so the totals add up to the groups' times.
         let groups: f64 = report.passes.iter().filter(|p| is_shadow_pass(p.0)).flat_map(|p| p.1.iter()).sum();
         let totals: f64 = report.shadow_total_ms.iter().sum();
         assert!((groups - totals).abs() <= 1e-9 * groups.max(1.0), "groups {groups} ms, totals {totals} ms");
@@ -91,7 +93,7 @@ fn shadow_layers_are_timed_per_light_kind() {
     };
     let report = profile(&gpu.device, &scene, &options).expect("profile");
     gpu.assert_clean();
-    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot"]);
+    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot", "shadows: hierarchy"]);
     let total_wall: f64 = report.frame_ms.iter().sum();
     let total_gpu: f64 = report.passes.iter().flat_map(|p| p.1.iter()).sum();
     assert!(total_gpu <= total_wall * 1.05, "passes {total_gpu:.2} ms exceed wall time {total_wall:.2} ms");

@@ -1076,6 +1076,33 @@ fn retuned_filter_and_bias_render_what_a_new_renderer_renders() {
     }
 }
 
+/// Compares every level of every opaque layer's min/max chain, read back, with the CPU reduction
+/// of the layer read back (`what` names the case); returns how many layers hold depth.
+fn assert_chains_match_layers(h: &Headless, what: &str) -> usize {
+    use ashlight::render::shadow::hierarchy::reduce;
+    // The opaque layers: the transparent-depth layers have no chain (shadow.glsl decides them by
+    // their casters' box).
+    let layers = h.renderer.shadow_plan().expect("shadows").layers.len() as u32;
+    let mut occupied = 0;
+    for layer in 0..layers {
+        let (side, depth) = h.renderer.read_shadow_layer(layer).expect("read").expect("a layer");
+        let mut below: Vec<[f32; 2]> = depth.iter().map(|&d| [d, d]).collect();
+        let (mut below_side, mut level) = (side, 0);
+        loop {
+            let (expected_side, expected) = reduce(&below, below_side);
+            let (got_side, got) = h.renderer.read_shadow_hierarchy(layer, level).expect("read").expect("a chain");
+            assert_eq!(got_side, expected_side, "{what}, layer {layer}, level {level}");
+            assert!(got == expected, "{what}, layer {layer}, level {level}: texels differ");
+            if expected_side == 1 {
+                occupied += usize::from(expected[0][1] > 0.0);
+                break;
+            }
+            (below, below_side, level) = (expected, expected_side, level + 1);
+        }
+    }
+    occupied
+}
+
 // If this fails, the min/max hierarchy that the filters early-out on does not hold the farthest
 // and nearest stored depth under each of its texels (a lookup would decide a fragment against
 // depths that are not there): every level of every opaque layer, read back and compared with the CPU
@@ -1083,7 +1110,6 @@ fn retuned_filter_and_bias_render_what_a_new_renderer_renders() {
 // (where a level's last texel also takes the remainder).
 #[test]
 fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
-    use ashlight::render::shadow::hierarchy::reduce;
     let gpu = gpu();
     for resolution in [64, 17, 100] {
         let mut scene = ashlight::scene::description::default_scene().expect("default scene");
@@ -1093,30 +1119,46 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
         h.renderer.set_skips(Skips::ALL.without("idle-planes").expect("a skip")).expect("skips");
         h.render(&scene, &scene.camera).expect("render");
         h.finish().expect("finish");
-        // The opaque layers: the transparent-depth layers have no chain (shadow.glsl decides them
-        // by their casters' box).
-        let layers = h.renderer.shadow_plan().expect("shadows").layers.len() as u32;
-        let mut occupied = 0;
-        for layer in 0..layers {
-            let (side, depth) = h.renderer.read_shadow_layer(layer).expect("read").expect("a layer");
-            assert_eq!(side, resolution);
-            let mut below: Vec<[f32; 2]> = depth.iter().map(|&d| [d, d]).collect();
-            let (mut below_side, mut level) = (side, 0);
-            loop {
-                let (expected_side, expected) = reduce(&below, below_side);
-                let (got_side, got) = h.renderer.read_shadow_hierarchy(layer, level).expect("read").expect("a chain");
-                assert_eq!(got_side, expected_side, "resolution {resolution}, layer {layer}, level {level}");
-                assert!(got == expected, "resolution {resolution}, layer {layer}, level {level}: texels differ");
-                if expected_side == 1 {
-                    occupied += usize::from(expected[0][1] > 0.0);
-                    break;
-                }
-                (below, below_side, level) = (expected, expected_side, level + 1);
-            }
-        }
+        let layers = h.renderer.shadow_plan().expect("shadows").layers.len();
+        let occupied = assert_chains_match_layers(&h, &format!("resolution {resolution}"));
         // Something was drawn into the layers, so the comparison was not of empty chains.
-        assert!(occupied > layers as usize / 2, "resolution {resolution}: {occupied} of {layers} layers hold depth");
+        assert!(occupied > layers / 2, "resolution {resolution}: {occupied} of {layers} layers hold depth");
         drop(h);
+        gpu.assert_clean();
+    }
+}
+
+// If this fails, re-rendering the shadow layers every frame leaves them, or their min/max chain,
+// other than a first render makes them: each render clears only what the layer's last render drew
+// (src/render/shadow/dirty.rs) and the chain is rebuilt only over what changed, so on every shipped
+// scene the third of three re-rendered frames must equal the cached frame bit for bit, in the
+// layered pass and one pass per layer, and its chains must hold their layers' depth ranges.
+#[test]
+fn re_rendered_layers_match_a_first_render() {
+    let gpu = gpu();
+    for (name, scene) in scenes_in(&["assets/scenes", "assets/scenes/bench"], &[]) {
+        let (w, h) = (96, 54);
+        let mut cached = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
+        let expected = cached.render(&scene, &scene.camera).expect("render");
+        drop(cached);
+        for layered in [true, false] {
+            let mut again = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
+            again.renderer.cache_shadows = false;
+            again.renderer.set_layered_shadows(layered);
+            let mut image = again.render(&scene, &scene.camera).expect("render");
+            for _ in 0..2 {
+                image = again.render(&scene, &scene.camera).expect("render");
+            }
+            again.finish().expect("finish");
+            if again.renderer.shadow_plan().is_some() {
+                assert!(again.renderer.shadow_layers_rendered > 0, "{name}: the frame rendered no layer");
+                assert_chains_match_layers(&again, &format!("{name}, layered {layered}"));
+            }
+            drop(again);
+            let diff = largest_difference(&image, &expected);
+            println!("{name} (layered {layered}): |re-rendered − cached| = {diff}");
+            assert_eq!(diff, 0.0, "{name}, layered {layered}");
+        }
         gpu.assert_clean();
     }
 }
@@ -1256,6 +1298,9 @@ fn a_shadow_swap_of_like_lights_is_made_in_place() {
         write_pair("budget-walk-in-place", &moved, &expected);
     }
     assert!(diff <= 1e-6, "{diff}");
+    // B's layers held A's casters: their chains must have been rebuilt over both (dirty.rs).
+    walk.finish().expect("finish");
+    assert_chains_match_layers(&walk, "swapped in place");
     let back = walk.render(&scene, &scene.camera).expect("render");
     assert_eq!((walk.renderer.shadow_swap_ms.len(), walk.renderer.shadow_rebuilds), (2, 0));
     assert_eq!(walk.renderer.shadow_layers_rendered, 6);

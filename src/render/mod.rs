@@ -438,10 +438,11 @@ impl Renderer {
     }
 
     /// Whether shadow layers get their min/max hierarchy when rendered, and the lit shader reads
-    /// it: with the skip on and the maps cached. Maps re-rendered every frame would rebuild every
-    /// chain every frame, which costs more than it saves on a CPU driver (docs/PERF.md).
+    /// it: with the skip on, cached or re-rendered every frame. Each build covers only the texels
+    /// the layer's renders changed since the last (`shadow/dirty.rs`); a whole chain per layer
+    /// per frame cost lavapipe more than it saved, the changed texels' chain less (docs/PERF.md).
     fn hierarchy_active(&self) -> bool {
-        self.skips.shadow_hierarchy && self.cache_shadows
+        self.skips.shadow_hierarchy
     }
 
     /// Per object, whether it shows only its outside from `camera` at `aspect`, so its back

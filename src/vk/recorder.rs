@@ -81,6 +81,16 @@ impl<'a> Recorder<'a> {
         unsafe { self.device.raw.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
     }
 
+    /// Clear `rects` of the current subpass's attachment `attachment` (inside a render pass).
+    pub fn clear_attachments(&self, attachment: vk::ClearAttachment, rects: &[vk::ClearRect]) {
+        if rects.is_empty() {
+            return;
+        }
+        // SAFETY: recording inside a render pass whose subpass has the attachment; the callers
+        // keep every rect inside the render area and the framebuffer's layers.
+        unsafe { self.device.raw.cmd_clear_attachments(self.cmd, &[attachment], rects) };
+    }
+
     /// Viewport and scissor covering `extent` from the origin (both dynamic in every pipeline):
     /// the whole attachment, or the corner a smaller shadow layer uses.
     pub fn set_viewport(&self, extent: vk::Extent2D) {

@@ -5,6 +5,7 @@
 //! (the transmittance blend composes in drawing order).
 
 use super::cutout::is_cutout_caster;
+use super::dirty::{TexelRect, caster_rect};
 use super::layers::{is_opaque_caster, light_distance, light_order};
 use super::{Shadows, kind_group};
 use crate::render::instances::{Batch, FrameInstances};
@@ -22,6 +23,24 @@ pub struct ShadowDraws {
     pub transparent: Vec<TransparentDraws>,
     /// Every depth layer rendered, ascending (for the min/max hierarchy and the count).
     pub rendered: Vec<u32>,
+    /// Per depth layer (opaque, then transparent-depth), the texels this frame's casters can
+    /// reach (`dirty::caster_rect`; `None`: nothing drawn there), and the same per transmittance
+    /// layer: what the next render of that layer clears (`dirty.rs`).
+    pub depth_rects: Vec<Option<TexelRect>>,
+    pub colour_rects: Vec<Option<TexelRect>>,
+}
+
+impl ShadowDraws {
+    /// What depth layer `layer` (of side `size`) drew into this frame; the whole layer where
+    /// the plan did not say (so it is never left uncleared).
+    pub fn depth_rect(&self, layer: usize, size: u32) -> Option<TexelRect> {
+        self.depth_rects.get(layer).copied().unwrap_or(Some(TexelRect::full(size)))
+    }
+
+    /// The same for transmittance layer `layer`.
+    pub fn colour_rect(&self, layer: usize, size: u32) -> Option<TexelRect> {
+        self.colour_rects.get(layer).copied().unwrap_or(Some(TexelRect::full(size)))
+    }
 }
 
 /// What the shadow passes' draws are made of: see `Shadows::draws`.
@@ -60,6 +79,13 @@ impl Shadows {
         let mut draws = ShadowDraws::default();
         let wanted = |vi: usize| layers.get(vi).copied().unwrap_or(false);
         let n = self.plan.layers.len();
+        draws.depth_rects = vec![None; n + self.plan.transparent_layers as usize];
+        draws.colour_rects = vec![None; self.plan.transmittance_layers() as usize];
+        // The texels view vi's layer can take from objects `objects`.
+        let rect = |vi: usize, objects: &mut dyn Iterator<Item = usize>| {
+            let layer = &self.plan.layers[vi];
+            caster_rect(layer.view.view_proj, layer.size, objects.map(|i| &self.bounds[i]))
+        };
         let every_layer = layers.len() == n && layers.iter().all(|&m| m);
         let group = |frame: &mut FrameInstances, pairs: &[(usize, u32)], light: usize| {
             let front = |i: usize| self.front_faces_cast(closed, i, light);
@@ -88,6 +114,10 @@ impl Shadows {
                             .map(move |vi| (i, vi as u32))
                     })
                     .collect();
+                for vi in views.clone() {
+                    draws.depth_rects[vi] =
+                        rect(vi, &mut pairs.iter().filter(|&&(_, v)| v as usize == vi).map(|&(i, _)| i));
+                }
                 lights.push((l, group(frame, &pairs, l)));
                 draws.rendered.extend(views.map(|vi| vi as u32));
             }
@@ -103,6 +133,7 @@ impl Shadows {
                     })
                     .map(|i| (i, vi as u32))
                     .collect();
+                draws.depth_rects[vi] = rect(vi, &mut pairs.iter().map(|&(i, _)| i));
                 let batches = group(frame, &pairs, view.light);
                 draws.layers[kind_group(scene, &self.plan.layers[vi])].push((vi, batches));
                 draws.rendered.push(vi as u32);
@@ -115,6 +146,9 @@ impl Shadows {
             let casters = light_order(scene, &self.bounds, v);
             let ordered: Vec<(usize, u32)> = casters.iter().map(|&(_, i)| (i, vi as u32)).collect();
             let batches = frame.each(&ordered);
+            let drawn = rect(vi, &mut casters.iter().map(|&(_, i)| i));
+            draws.depth_rects[n + t as usize] = drawn;
+            draws.colour_rects[t as usize] = drawn;
             // A receiver's layer: the casters before it in the same order (this frame's, which a
             // fitted view may have narrowed; one it no longer sees covers none of its texels).
             let receivers = layer
@@ -123,6 +157,7 @@ impl Shadows {
                 .map(|&(r, t)| {
                     let key = (light_distance(scene, &self.bounds, v, r), r);
                     let before = casters.iter().take_while(|&&(d, i)| (d, i) < key).count();
+                    draws.colour_rects[t as usize] = rect(vi, &mut casters[..before].iter().map(|&(_, i)| i));
                     (t, batches[..before].to_vec())
                 })
                 .collect();

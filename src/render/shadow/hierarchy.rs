@@ -21,6 +21,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::dirty::TexelRect;
 use crate::render::constants::*;
 use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_images, write_storage_image};
 use crate::vk::image::ImageDesc;
@@ -112,6 +113,19 @@ struct HierarchyPush {
     first_layer: u32,
     level: u32,
     base: u32,
+    offset_x: u32,
+    offset_y: u32,
+}
+
+/// The texels of level `level` (of a chain whose level 0 has side `base`) over the depth texels
+/// `rect`: first and last, inclusive. A level-k texel covers 2^(k+1) depth texels per axis, and
+/// the last one also the remainder of an odd side, hence the clamp.
+pub fn level_span(rect: &TexelRect, level: u32, base: u32) -> ([u32; 2], [u32; 2]) {
+    let last = level_side(level, base) - 1;
+    let shift = (level + 1).min(31);
+    let first = [(rect.lo[0] >> shift).min(last), (rect.lo[1] >> shift).min(last)];
+    let end = [((rect.hi[0] - 1) >> shift).min(last), ((rect.hi[1] - 1) >> shift).min(last)];
+    (first, end)
 }
 
 impl Hierarchy {
@@ -206,9 +220,11 @@ impl Hierarchy {
         })
     }
 
-    /// Rebuild the chain of the depth layers in `layers` (sorted, each once), after the shadow
-    /// passes that rendered them. Consecutive layers share one dispatch per level.
-    pub(super) fn record(&self, rec: Recorder<'_>, layers: &[u32]) {
+    /// Rebuild the chain of the depth layers in `layers` over the texels their shadow passes
+    /// changed (what the last render drew and what this one drew: `dirty.rs`), after those
+    /// passes. Everywhere else a layer holds what it held, and so does its chain; a dispatch per
+    /// layer and level covers the texels of that level over the changed ones.
+    pub(super) fn record(&self, rec: Recorder<'_>, layers: &[(u32, TexelRect)]) {
         if layers.is_empty() {
             return;
         }
@@ -225,15 +241,21 @@ impl Hierarchy {
             ),
             (compute, read | write),
         );
-        let runs = runs(layers);
         for k in 0..self.count {
             let pipeline = if k == 0 { &self.from_depth } else { &self.from_level };
             rec.bind_compute(pipeline, self.layout.raw, 0, &[self.set]);
-            let side = level_side(k, self.base);
-            for &(first, count) in &runs {
-                let push = HierarchyPush { first_layer: first, level: k, base: self.base };
+            for (layer, rect) in layers {
+                let (first, end) = level_span(rect, k, self.base);
+                let push = HierarchyPush {
+                    first_layer: *layer,
+                    level: k,
+                    base: self.base,
+                    offset_x: first[0],
+                    offset_y: first[1],
+                };
                 rec.push(self.layout.raw, vk::ShaderStageFlags::COMPUTE, &push);
-                rec.dispatch([side.div_ceil(GROUP), side.div_ceil(GROUP), count]);
+                let (w, h) = (end[0] - first[0] + 1, end[1] - first[1] + 1);
+                rec.dispatch([w.div_ceil(GROUP), h.div_ceil(GROUP), 1]);
             }
             // Level k is the next level's source.
             rec.memory_barrier((compute, write), (compute, read));
@@ -300,18 +322,6 @@ pub fn reduce(source: &[[f32; 2]], side: u32) -> (u32, Vec<[f32; 2]>) {
     (half, out)
 }
 
-/// `layers` (sorted) as runs of consecutive layers: (first, count).
-fn runs(layers: &[u32]) -> Vec<(u32, u32)> {
-    let mut runs: Vec<(u32, u32)> = Vec::new();
-    for &l in layers {
-        match runs.last_mut() {
-            Some((first, count)) if *first + *count == l => *count += 1,
-            _ => runs.push((l, 1)),
-        }
-    }
-    runs
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -332,11 +342,36 @@ mod tests {
         }
     }
 
-    // If this fails, a dispatch skips a layer or rebuilds one twice.
+    // If this fails, a changed depth texel's chain is not rebuilt at some level (a lookup there
+    // would read what the layer held before its last render): every texel of every level over a
+    // changed rectangle, at odd and even sides, lies in that level's span.
     #[test]
-    fn runs_group_consecutive_layers() {
-        assert_eq!(runs(&[0, 1, 2, 5, 6, 9]), vec![(0, 3), (5, 2), (9, 1)]);
-        assert_eq!(runs(&[]), vec![]);
+    fn level_spans_cover_every_changed_texel() {
+        for resolution in [16u32, 17, 100, 257, 1024] {
+            let (base, count) = levels(resolution);
+            for (lo, hi) in [
+                ([0, 0], [1, 1]),
+                ([3, 5], [9, 6]),
+                ([0, 0], [resolution, resolution]),
+                ([resolution - 1, 2], [resolution, 3]),
+            ] {
+                let rect = TexelRect { lo, hi };
+                for k in 0..count {
+                    let (first, end) = level_span(&rect, k, base);
+                    let last = level_side(k, base) - 1;
+                    for axis in 0..2 {
+                        assert!(first[axis] <= end[axis] && end[axis] <= last, "resolution {resolution}, level {k}");
+                        for d in rect.lo[axis]..rect.hi[axis] {
+                            let texel = (d >> (k + 1)).min(last);
+                            assert!(
+                                first[axis] <= texel && texel <= end[axis],
+                                "resolution {resolution}, level {k}, texel {d}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     // If this fails, the budget under-counts the chain: the atlas of 1024² layers is 768 × 512

@@ -11,6 +11,7 @@
 
 pub mod budget;
 mod cutout;
+mod dirty;
 mod draws;
 pub mod hierarchy;
 mod layers;
@@ -18,6 +19,7 @@ mod targets;
 mod transmittance;
 
 use cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders, is_cutout_caster};
+use dirty::{DirtyRects, TexelRect};
 pub use draws::{CasterChoice, ShadowDraws, TransparentDraws};
 use hierarchy::Hierarchy;
 pub use layers::*;
@@ -70,6 +72,11 @@ pub struct Shadows {
     _pass_set_layout: DescriptorSetLayout,
     depth: LayeredTarget,
     depth_pass: RenderPass,
+    /// Per depth layer, the texels its last render drew: what its next render clears.
+    dirty: DirtyRects,
+    /// Per opaque depth layer, the texels its renders changed since its min/max chain was last
+    /// built there: what the next build covers (the chain is not built every frame).
+    unbuilt: DirtyRects,
     views: Buffer,
     /// The box around every object, for refitting directional boxes to the camera.
     scene_box: Aabb,
@@ -215,6 +222,8 @@ impl Shadows {
             main_set,
             _pool: pool,
             _pass_set_layout: pass_set_layout,
+            dirty: DirtyRects::new(plan.depth_layers() as usize),
+            unbuilt: DirtyRects::new(plan.layers.len()),
             depth,
             depth_pass,
             views,
@@ -368,9 +377,25 @@ impl Shadows {
         scene: &Scene,
         layered: &Layered,
         lights: &[(usize, Vec<Batch>)],
+        draws: &ShadowDraws,
     ) {
-        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        self.begin(rec, &self.depth_pass, &layered.framebuffer, self.plan.resolution, depth_clear);
+        // Every layer of these lights is re-rendered: each clears what it last drew (the
+        // framebuffer's layer k is array layer k).
+        let clears: Vec<vk::ClearRect> = lights
+            .iter()
+            .flat_map(|(light, _)| {
+                let info = &self.plan.light_info[*light];
+                info.first_view as usize..(info.first_view + info.view_count) as usize
+            })
+            .filter_map(|vi| {
+                let drawn = draws.depth_rect(vi, self.plan.layers[vi].size);
+                let cleared = self.dirty.replace(vi, drawn);
+                self.unbuilt.add(vi, cleared);
+                self.unbuilt.add(vi, drawn);
+                cleared.map(|r| r.clear_rect(vi as u32))
+            })
+            .collect();
+        self.begin(rec, &self.depth_pass, &layered.framebuffer, self.plan.resolution, (DEPTH_CLEAR, &clears));
         for (light, batches) in lights {
             let info = &self.plan.light_info[*light];
             let first = info.first_view as usize;
@@ -449,10 +474,20 @@ impl Shadows {
         }
     }
 
-    /// Begin `pass` on `framebuffer`, bind the shadow passes' set, and draw into the `size`²
-    /// square the layer uses (a light with resolution scale < 1 uses a corner of the array).
-    fn begin(&self, rec: Recorder<'_>, pass: &RenderPass, framebuffer: &Framebuffer, size: u32, clear: vk::ClearValue) {
-        rec.begin_render_pass(pass, framebuffer, &[clear]);
+    /// Begin `pass` on `framebuffer`, clear `rects` of its attachment with `clear` (what the
+    /// layers' last renders drew: the pass loads the rest), bind the shadow passes' set, and
+    /// draw into the `size`² square the layer uses (a light with resolution scale < 1 uses a
+    /// corner of the array).
+    fn begin(
+        &self,
+        rec: Recorder<'_>,
+        pass: &RenderPass,
+        framebuffer: &Framebuffer,
+        size: u32,
+        (clear, rects): (vk::ClearAttachment, &[vk::ClearRect]),
+    ) {
+        rec.begin_render_pass(pass, framebuffer, &[]);
+        rec.clear_attachments(clear, rects);
         rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW_PASS, &[self.pass_set]);
         rec.bind_sets(self.pipeline_layout.raw, SET_INSTANCES, &[self.instance_set.get()]);
         rec.set_viewport(vk::Extent2D { width: size, height: size });
@@ -485,13 +520,14 @@ impl Shadows {
         };
         if let (Some(layered), Some(lights)) = (&self.layered, &draws.layered) {
             let _label = rec.label(LAYERED_GROUP);
-            self.record_layered(rec, gpu, scene, layered, lights);
+            self.record_layered(rec, gpu, scene, layered, lights, draws);
             mark(LAYERED_GROUP);
         }
         for (group, name) in draws.layers.iter().zip(KIND_GROUPS) {
             let _label = (!group.is_empty()).then(|| rec.label(name));
             for (vi, batches) in group {
-                self.record_opaque_layer(rec, scene, gpu, *vi, batches);
+                let drawn = draws.depth_rect(*vi, self.plan.layers[*vi].size);
+                self.record_opaque_layer(rec, scene, gpu, *vi, batches, drawn);
             }
             if !group.is_empty() {
                 mark(name);
@@ -499,7 +535,7 @@ impl Shadows {
         }
         let label = (!draws.transparent.is_empty()).then(|| rec.label(TRANSMITTANCE_GROUP));
         for t in &draws.transparent {
-            self.record_transparent_layers(rec, scene, gpu, t);
+            self.record_transparent_layers(rec, scene, gpu, t, draws);
         }
         drop(label);
         if !draws.transparent.is_empty() {
@@ -507,20 +543,34 @@ impl Shadows {
         }
         if hierarchy && !draws.rendered.is_empty() {
             // Opaque layers only: the lit shader decides the transparent layer without a chain.
-            let opaque: Vec<u32> =
-                draws.rendered.iter().copied().filter(|&l| (l as usize) < self.plan.layers.len()).collect();
-            self.hierarchy.record(rec, &opaque);
+            // Each over what changed since its last build (nothing where a layer's casters and
+            // the texels they drew stayed empty).
+            let changed: Vec<(u32, TexelRect)> =
+                (0..self.plan.layers.len()).filter_map(|l| self.unbuilt.take(l).map(|r| (l as u32, r))).collect();
+            self.hierarchy.record(rec, &changed);
             mark(HIERARCHY_GROUP);
         }
         draws.rendered.len() as u32
     }
 
-    /// Opaque depth layer `vi`: the opaque casters its view sees, batched by mesh.
-    fn record_opaque_layer(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, vi: usize, batches: &[Batch]) {
+    /// Opaque depth layer `vi`: the opaque casters its view sees, batched by mesh, which draw
+    /// within `drawn` (`ShadowDraws::depth_rect`).
+    fn record_opaque_layer(
+        &self,
+        rec: Recorder<'_>,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        vi: usize,
+        batches: &[Batch],
+        drawn: Option<TexelRect>,
+    ) {
         let layer = &self.plan.layers[vi];
         let _label = rec.label_with(|| self.layer_label(scene, vi, vi));
-        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
-        self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, depth_clear);
+        let cleared = self.dirty.replace(vi, drawn);
+        self.unbuilt.add(vi, cleared);
+        self.unbuilt.add(vi, drawn);
+        let clears: Vec<vk::ClearRect> = cleared.iter().map(|r| r.clear_rect(0)).collect();
+        self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, (DEPTH_CLEAR, &clears));
         self.set_depth_bias(rec, &layer.bias, layer.bias_clamp);
         self.draw_batches(rec, scene, gpu, batches, &self.depth_pipeline);
         rec.end_render_pass();
@@ -604,26 +654,37 @@ impl Shadows {
     /// The transparent layers of one view: the nearest transparent depth, the composed
     /// transmittance of its casters (nearest the light first), and each transparent receiver's
     /// transmittance of the casters before it.
-    fn record_transparent_layers(&self, rec: Recorder<'_>, scene: &Scene, gpu: &SceneGpu, draws: &TransparentDraws) {
+    fn record_transparent_layers(
+        &self,
+        rec: Recorder<'_>,
+        scene: &Scene,
+        gpu: &SceneGpu,
+        draws: &TransparentDraws,
+        all: &ShadowDraws,
+    ) {
         let (vi, casters) = (draws.view, draws.casters.as_slice());
         let layer = &self.plan.layers[vi];
         let (Some(t), Some(transmittance)) = (layer.transparent, &self.transmittance) else {
             return;
         };
-        let depth_clear = vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } };
         let depth_layer = self.plan.layers.len() + t as usize;
         let label = rec.label_with(|| self.layer_label(scene, vi, depth_layer));
-        self.begin(rec, &self.depth_pass, &self.depth.framebuffers[depth_layer], layer.size, depth_clear);
+        let drawn = all.depth_rect(depth_layer, layer.size);
+        let clears: Vec<vk::ClearRect> =
+            self.dirty.replace(depth_layer, drawn).iter().map(|r| r.clear_rect(0)).collect();
+        let framebuffer = &self.depth.framebuffers[depth_layer];
+        self.begin(rec, &self.depth_pass, framebuffer, layer.size, (DEPTH_CLEAR, &clears));
         self.set_depth_bias(rec, &layer.bias, layer.bias_clamp);
         self.draw_batches(rec, scene, gpu, casters, &self.depth_pipeline);
         rec.end_render_pass();
         drop(label);
         let label = rec.label_with(|| format!("transmittance layer {t} (view {vi})"));
-        transmittance.record(self, rec, scene, gpu, (t, layer.size), casters);
+        transmittance.record(self, rec, scene, gpu, (t, layer.size, all.colour_rect(t as usize, layer.size)), casters);
         drop(label);
         for (r, before) in &draws.receivers {
             let _label = rec.label_with(|| format!("transmittance layer {r} (view {vi}, a transparent receiver)"));
-            transmittance.record(self, rec, scene, gpu, (*r, layer.size), before);
+            let drawn = all.colour_rect(*r as usize, layer.size);
+            transmittance.record(self, rec, scene, gpu, (*r, layer.size, drawn), before);
         }
     }
 }
@@ -744,6 +805,13 @@ pub const KIND_GROUPS: [&str; 3] = ["shadows: directional", "shadows: spot", "sh
 /// The scope of every transmittance layer (transparent depth and composed (A, B)): a technique
 /// of its own (S9), timed apart in both paths, since the layered pass renders only opaque layers.
 pub const TRANSMITTANCE_GROUP: &str = "shadows: transmittance";
+/// A depth layer's clear: reversed depth, 0 is the far plane, so a cleared texel never occludes.
+const DEPTH_CLEAR: vk::ClearAttachment = vk::ClearAttachment {
+    aspect_mask: vk::ImageAspectFlags::DEPTH,
+    color_attachment: 0,
+    clear_value: vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
+};
+
 /// The scope of the min/max hierarchy build of the layers rendered (`hierarchy.rs`).
 pub const HIERARCHY_GROUP: &str = "shadows: hierarchy";
 /// Every shadow scope a frame may have, in recording order.

@@ -91,16 +91,18 @@ impl LayeredTarget {
     }
 }
 
-/// A render pass with one attachment that is cleared, rendered and left for fragment-shader reads.
+/// A render pass with one attachment that is loaded, rendered and left for fragment-shader reads.
+/// Loaded, not cleared: the recorder clears what the layer's last render drew (`dirty.rs`), and
+/// every layer is in SHADER_READ_ONLY_OPTIMAL between passes (`LayeredTarget::initialise`).
 pub(super) fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) -> Result<RenderPass> {
     let attachment = [vk::AttachmentDescription::default()
         .format(format)
         .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .load_op(vk::AttachmentLoadOp::LOAD)
         .store_op(vk::AttachmentStoreOp::STORE)
         .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
         .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .initial_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
         .final_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
     let (layout, stages, access) = if depth {
         (
@@ -121,7 +123,8 @@ pub(super) fn layer_pass(device: &Arc<Device>, format: vk::Format, depth: bool) 
         if depth { subpass.depth_stencil_attachment(&reference[0]) } else { subpass.color_attachments(&reference) };
     let dependencies = [
         // Before: the previous frame's main pass sampled this layer, and its hierarchy build
-        // read it (write-after-read).
+        // read it (write-after-read); the load and the clears read and write what the last
+        // render of the layer wrote, which the dependency after that render made available.
         vk::SubpassDependency::default()
             .src_subpass(vk::SUBPASS_EXTERNAL)
             .dst_subpass(0)

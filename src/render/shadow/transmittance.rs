@@ -14,6 +14,7 @@ use ash::vk;
 
 use super::TRANSMITTANCE_FORMAT;
 use super::cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders};
+use super::dirty::{DirtyRects, TexelRect};
 use super::targets::{LayeredTarget, layer_pass};
 use super::{ShadowPlan, Shadows};
 use crate::render::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
@@ -37,6 +38,8 @@ pub(super) struct Transmittance {
     back: CasterPipelines,
     pub(super) target: LayeredTarget,
     pass: RenderPass,
+    /// Per transmittance layer, the texels its last render drew: what its next render clears.
+    dirty: DirtyRects,
 }
 
 impl Transmittance {
@@ -99,7 +102,8 @@ impl Transmittance {
         };
         // The light views flip y like the camera, so front faces face the light.
         let (front, back) = (both(vk::CullModeFlags::BACK)?, both(vk::CullModeFlags::FRONT)?);
-        Ok(Some(Self { front, back, target, pass }))
+        let dirty = DirtyRects::new(plan.transmittance_layers() as usize);
+        Ok(Some(Self { front, back, target, pass, dirty }))
     }
 
     /// Compose transmittance layer `t` from the transparent casters `ordered` (one batch each,
@@ -111,11 +115,18 @@ impl Transmittance {
         rec: Recorder<'_>,
         scene: &Scene,
         gpu: &SceneGpu,
-        (t, size): (u32, u32),
+        (t, size, drawn): (u32, u32, Option<TexelRect>),
         ordered: &[Batch],
     ) {
-        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
-        shadows.begin(rec, &self.pass, &self.target.framebuffers[t as usize], size, clear);
+        // The identity (B, A) = (0, 1) over what this layer's last render drew (`dirty.rs`).
+        let clear = vk::ClearAttachment {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            color_attachment: 0,
+            clear_value: vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } },
+        };
+        let clears: Vec<vk::ClearRect> =
+            self.dirty.replace(t as usize, drawn).iter().map(|r| r.clear_rect(0)).collect();
+        shadows.begin(rec, &self.pass, &self.target.framebuffers[t as usize], size, (clear, &clears));
         for batch in ordered {
             shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch), &self.front);
             shadows.draw_batches(rec, scene, gpu, std::slice::from_ref(batch), &self.back);
