@@ -254,3 +254,63 @@ fn a_wide_sun_s_penumbra_keeps_its_width_across_cascades() {
         "the control (a kernel in texels) does not jump either ({c:?}): the test cannot see a jump"
     );
 }
+
+// If this fails, a shadow layer re-rendered after its view moved keeps texels of what it drew
+// before, or loses some of what it draws now, or its min/max chain is left stale where the old
+// casters were: each render clears only the rectangle the layer's last render drew and rebuilds
+// the chain over what changed (src/render/shadow/dirty.rs). The oracle is the same renderer with
+// the `layer-clears` skip off (every render clears and rebuilds the whole layer), walked along
+// the same cameras: as the camera walks 150 m the sun's cascades refit and re-render, and at
+// every step both must hold the same layers and chains and give the same image, bit for bit. A
+// control shows the walk re-rendered layers with their casters elsewhere.
+#[test]
+fn a_refitted_cascade_keeps_nothing_of_its_last_render() {
+    use ashlight::render::headless::Headless;
+    use ashlight::render::plan::Skips;
+    let gpu = gpu();
+    let scene = horizon();
+    let (w, h) = (96, 54);
+    let new = |skips: Skips| {
+        let mut r = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
+        r.renderer.set_skips(skips).expect("skips");
+        r
+    };
+    let mut partial = new(Skips::ALL);
+    let mut whole = new(Skips::ALL.without("layer-clears").expect("a skip"));
+    let state = |r: &mut Headless| -> (Vec<Vec<f32>>, Vec<Vec<[f32; 2]>>) {
+        r.finish().expect("finish");
+        let n = r.renderer.shadow_plan().expect("shadows").layers.len() as u32;
+        let layers = (0..n).map(|l| r.renderer.read_shadow_layer(l).expect("readback").expect("a layer").1).collect();
+        let chains = (0..n)
+            .flat_map(|l| (0..4).map(move |k| (l, k)))
+            .map(|(l, k)| r.renderer.read_shadow_hierarchy(l, k).expect("readback").expect("a chain").1)
+            .collect();
+        (layers, chains)
+    };
+    let mut previous: Option<Vec<Vec<f32>>> = None;
+    let mut moved = 0;
+    for step in 0..4 {
+        let mut camera = scene.camera;
+        let offset = Vec3::new(12.0, 0.0, -30.0) * step as f32 + Vec3::new(0.0, 0.0, (step % 2) as f32 * 7.0);
+        camera.position += offset;
+        camera.target += offset;
+        let a = partial.render(&scene, &camera).expect("render");
+        let b = whole.render(&scene, &camera).expect("render");
+        let (layers_a, chains_a) = state(&mut partial);
+        let (layers_b, chains_b) = state(&mut whole);
+        for (k, (x, y)) in layers_a.iter().zip(&layers_b).enumerate() {
+            let differ = x.iter().zip(y).filter(|(p, q)| p != q).count();
+            assert_eq!(differ, 0, "step {step}, layer {k}: {differ} texels differ from whole-layer clears");
+        }
+        assert!(chains_a == chains_b, "step {step}: the min/max chains differ from whole-layer rebuilds");
+        assert!(a.rgba == b.rgba, "step {step}: the image differs from whole-layer clears");
+        if let Some(p) = &previous {
+            moved += p.iter().zip(&layers_a).filter(|(x, y)| x != y).count();
+        }
+        previous = Some(layers_a);
+    }
+    drop(partial);
+    drop(whole);
+    gpu.assert_clean();
+    assert!(moved > 0, "the walk re-rendered no layer with other contents: the test shows nothing");
+}

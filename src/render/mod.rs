@@ -853,7 +853,8 @@ impl Renderer {
         }
         let closed: &[bool] = if self.skips.caster_back_faces { &self.scene_gpu.closed } else { &[] };
         let planes: &[Option<(glam::Vec3, f32)>] = if self.skips.idle_planes { &self.scene_gpu.planes } else { &[] };
-        let choice = shadow::CasterChoice { batch: self.skips.batching, closed, planes };
+        let choice =
+            shadow::CasterChoice { batch: self.skips.batching, closed, planes, layer_clears: self.skips.layer_clears };
         Some(shadows.draws(scene, &layers, choice, frame))
     }
 

@@ -53,6 +53,10 @@ pub struct Skips {
     /// fragments can need (`receivers.rs`): none where no caster can reach it, no transparent
     /// layer where no transparent caster can.
     pub receiver_tiers: bool,
+    /// A shadow layer's render clears only the texels its last render drew, and its min/max
+    /// chain is rebuilt only over what changed (`shadow/dirty.rs`); off, every render clears and
+    /// rebuilds the whole layer.
+    pub layer_clears: bool,
 }
 
 impl Skips {
@@ -71,6 +75,7 @@ impl Skips {
         pcf_taps: true,
         facing_away: true,
         receiver_tiers: true,
+        layer_clears: true,
     };
     pub const NONE: Skips = Skips {
         light_culling: false,
@@ -87,10 +92,11 @@ impl Skips {
         pcf_taps: false,
         facing_away: false,
         receiver_tiers: false,
+        layer_clears: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 14] = [
+    pub const NAMES: [&'static str; 15] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -105,6 +111,7 @@ impl Skips {
         "pcf-taps",
         "facing-away",
         "receiver-tiers",
+        "layer-clears",
     ];
 
     /// The shadow skips that are on, as the lit shader's `SHADOW_SKIPS` specialisation constant.
@@ -136,6 +143,7 @@ impl Skips {
             "pcf-taps" => self.pcf_taps = false,
             "facing-away" => self.facing_away = false,
             "receiver-tiers" => self.receiver_tiers = false,
+            "layer-clears" => self.layer_clears = false,
             "all" => self = Skips::NONE,
             _ => return None,
         }

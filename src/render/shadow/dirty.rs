@@ -5,7 +5,8 @@
 //! texel outside what its last render drew still holds the clear value, so clearing that
 //! rectangle (and drawing the new casters, which write only inside theirs) leaves the layer as a
 //! full clear would, texel for texel. On a CPU driver the full clear of every layer each frame
-//! was a third of what re-rendering the peer scene's layers cost (docs/PERF.md).
+//! was two thirds of the peer scene's timed shadow passes (docs/PERF.md). The `layer-clears`
+//! skip off makes every rectangle the whole layer.
 
 use std::cell::RefCell;
 
@@ -47,8 +48,8 @@ impl TexelRect {
 }
 
 /// Texels beyond a box's projected corners that a render may still touch: the rasteriser's
-/// rounding of the CPU's and the GPU's transforms (which may differ in the last bits, and for a
-/// far-origin scene are computed relative to another origin).
+/// rounding, and the GPU's transform of the vertices against the CPU's of the box's corners
+/// (the same matrices, multiplied in another order).
 const MARGIN_TEXELS: f32 = 2.0;
 
 /// The texels of a `size`² layer that view `view_proj` (world to clip, the viewport mapping ndc

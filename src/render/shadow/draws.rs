@@ -21,7 +21,7 @@ pub struct ShadowDraws {
     pub layers: [Vec<(usize, Vec<Batch>)>; 3],
     /// Views whose transparent layers render.
     pub transparent: Vec<TransparentDraws>,
-    /// Every depth layer rendered, ascending (for the min/max hierarchy and the count).
+    /// Every depth layer rendered, ascending (the count; whether a min/max chain build runs).
     pub rendered: Vec<u32>,
     /// Per depth layer (opaque, then transparent-depth), the texels this frame's casters can
     /// reach (`dirty::caster_rect`; `None`: nothing drawn there), and the same per transmittance
@@ -49,6 +49,9 @@ pub struct CasterChoice<'a> {
     pub batch: bool,
     pub closed: &'a [bool],
     pub planes: &'a [Option<(glam::Vec3, f32)>],
+    /// Clear and rebuild only what the casters reach (`dirty.rs`); off, each layer's rectangle
+    /// is the whole layer (the `layer-clears` skip).
+    pub layer_clears: bool,
 }
 
 /// One view's transparent layers: its casters, nearest the light first, and per transparent
@@ -73,7 +76,7 @@ impl Shadows {
         &self,
         scene: &Scene,
         layers: &[bool],
-        CasterChoice { batch, closed, planes }: CasterChoice<'_>,
+        CasterChoice { batch, closed, planes, layer_clears }: CasterChoice<'_>,
         frame: &mut FrameInstances,
     ) -> ShadowDraws {
         let mut draws = ShadowDraws::default();
@@ -84,6 +87,9 @@ impl Shadows {
         // The texels view vi's layer can take from objects `objects`.
         let rect = |vi: usize, objects: &mut dyn Iterator<Item = usize>| {
             let layer = &self.plan.layers[vi];
+            if !layer_clears {
+                return Some(TexelRect::full(layer.size));
+            }
             caster_rect(layer.view.view_proj, layer.size, objects.map(|i| &self.bounds[i]))
         };
         let every_layer = layers.len() == n && layers.iter().all(|&m| m);

@@ -8,8 +8,9 @@
 //! filter. Exact, not an approximation: the class is decided only where every tap the filter
 //! would take agrees.
 //!
-//! Built on the GPU (`shadow_minmax.comp`, one dispatch per level) right after the shadow passes
-//! and only for the layers they rendered this frame, so it is cached with them. The whole chain
+//! Built on the GPU (`shadow_minmax.comp`, one dispatch per layer and level) right after the
+//! shadow passes, over the texels those passes changed since the layer's last build (`dirty.rs`),
+//! so it is cached with the layers and costs little when they re-render every frame. The whole chain
 //! of a layer lives in one image level, an atlas (`level_origin`, shaders/include/
 //! hierarchy_atlas.glsl), not in mip levels: on lavapipe a fragment shader read other values than
 //! the stored ones from every mip level from the fifth on (docs/ARCHITECTURE.md "Hierarchical

@@ -75,7 +75,8 @@ pub struct Shadows {
     /// Per depth layer, the texels its last render drew: what its next render clears.
     dirty: DirtyRects,
     /// Per opaque depth layer, the texels its renders changed since its min/max chain was last
-    /// built there: what the next build covers (the chain is not built every frame).
+    /// built there: what the next build covers (no build runs while the `shadow-hierarchy` skip
+    /// is off, so the changes add up until one does).
     unbuilt: DirtyRects,
     views: Buffer,
     /// The box around every object, for refitting directional boxes to the camera.
