@@ -43,8 +43,9 @@ fn profiler_reports_every_pass_consistently() {
         }
         let layered = !per_layer_shadows && gpu.device.info.shader_output_layer;
         let opaque_group = if layered { "shadows: layered" } else { "shadows: point" };
-        // Maps re-rendered every frame build their min/max chain every frame too.
-        let groups = [opaque_group, "shadows: transmittance", "shadows: hierarchy"];
+        // No min/max chain: at this size its build would cover more changed texels per pixel
+        // than a re-rendered frame's chain may (`CHAIN_TEXELS_PER_PIXEL`, src/render/mod.rs).
+        let groups = [opaque_group, "shadows: transmittance"];
         assert_eq!(shadow_groups(&report), groups, "per layer: {per_layer_shadows}");
         let frames = report.frame_ms.len();
         assert_eq!(frames, 8);
@@ -93,7 +94,7 @@ fn shadow_layers_are_timed_per_light_kind() {
     };
     let report = profile(&gpu.device, &scene, &options).expect("profile");
     gpu.assert_clean();
-    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot", "shadows: hierarchy"]);
+    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot"]);
     let total_wall: f64 = report.frame_ms.iter().sum();
     let total_gpu: f64 = report.passes.iter().flat_map(|p| p.1.iter()).sum();
     assert!(total_gpu <= total_wall * 1.05, "passes {total_gpu:.2} ms exceed wall time {total_wall:.2} ms");

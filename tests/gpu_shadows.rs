@@ -1128,14 +1128,17 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
     }
 }
 
-// If this fails, re-rendering the shadow layers every frame leaves them, or their min/max chain,
-// other than a first render makes them: each render clears only what the layer's last render drew
-// (src/render/shadow/dirty.rs) and the chain is rebuilt only over what changed, so on every shipped
-// scene the third of three re-rendered frames must equal the cached frame bit for bit, in the
-// layered pass and one pass per layer, and its chains must hold their layers' depth ranges.
+// If this fails, re-rendering the shadow layers every frame leaves them other than a first render
+// makes them: each render clears only what the layer's last render drew (src/render/shadow/
+// dirty.rs), so on every shipped scene the third of three re-rendered frames must equal the cached
+// frame bit for bit, in the layered pass and one pass per layer. At this size most re-rendered
+// frames' changes are over the chain's budget (`CHAIN_TEXELS_PER_PIXEL`): the chain is not built,
+// the lit shader must not read it, and the image must still be the cached one's (which read its
+// chain); where it is built it must hold its layers' depth ranges.
 #[test]
 fn re_rendered_layers_match_a_first_render() {
     let gpu = gpu();
+    let mut unbuilt = 0;
     for (name, scene) in scenes_in(&["assets/scenes", "assets/scenes/bench"], &[]) {
         let (w, h) = (96, 54);
         let mut cached = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
@@ -1152,7 +1155,11 @@ fn re_rendered_layers_match_a_first_render() {
             again.finish().expect("finish");
             if again.renderer.shadow_plan().is_some() {
                 assert!(again.renderer.shadow_layers_rendered > 0, "{name}: the frame rendered no layer");
-                assert_chains_match_layers(&again, &format!("{name}, layered {layered}"));
+                if again.renderer.shadow_chain_current() {
+                    assert_chains_match_layers(&again, &format!("{name}, layered {layered}"));
+                } else {
+                    unbuilt += 1;
+                }
             }
             drop(again);
             let diff = largest_difference(&image, &expected);
@@ -1161,6 +1168,7 @@ fn re_rendered_layers_match_a_first_render() {
         }
         gpu.assert_clean();
     }
+    assert!(unbuilt > 0, "every re-rendered frame built its chain: the unbuilt path went untested");
 }
 
 /// The largest |a − b| over every channel of two renders of one size.

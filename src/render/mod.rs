@@ -231,6 +231,13 @@ struct FrameSlot {
     clusters: ClusterBuffers,
 }
 
+/// With maps re-rendered every frame, a frame's min/max chain build may cover up to this many
+/// changed shadow texels per pixel of the frame. Measured on lavapipe (docs/PERF.md, "Layers
+/// cleared where they were drawn"): at 1.4 changed texels per pixel the build saved 7–11 % of
+/// the frame (the peer and default scenes at 1280×720), at 5.6 it cost what it saved (the peer
+/// scene at 640×360), at 19–21 it cost 12 % (cube grids at 640×360).
+const CHAIN_TEXELS_PER_PIXEL: u64 = 4;
+
 pub struct Renderer {
     shadows: Option<shadow::Shadows>,
     markers: markers::Markers,
@@ -443,6 +450,16 @@ impl Renderer {
     /// per frame cost lavapipe more than it saved, the changed texels' chain less (docs/PERF.md).
     fn hierarchy_active(&self) -> bool {
         self.skips.shadow_hierarchy
+    }
+
+    /// The most changed shadow texels a frame's chain build may cover: any number with maps
+    /// cached (built once, read by every later frame); with maps re-rendered every frame,
+    /// `CHAIN_TEXELS_PER_PIXEL` per pixel of the frame, about where a build costs lavapipe what
+    /// its early-outs save (docs/PERF.md). A frame over it leaves the chain for later, and its
+    /// lit shader takes every tap.
+    fn chain_budget(&self, extent: vk::Extent2D) -> Option<u64> {
+        let pixels = u64::from(extent.width) * u64::from(extent.height);
+        self.hierarchy_active().then_some(if self.cache_shadows { u64::MAX } else { CHAIN_TEXELS_PER_PIXEL * pixels })
     }
 
     /// Per object, whether it shows only its outside from `camera` at `aspect`, so its back
@@ -812,6 +829,12 @@ impl Renderer {
     }
 
     /// The shadow passes' plan (`None`: the scene renders no shadow layer).
+    /// Whether the shadow layers' min/max chain holds what every layer holds, so the last frame's
+    /// lit shader decided by it (false without shadows or with the hierarchy off).
+    pub fn shadow_chain_current(&self) -> bool {
+        self.hierarchy_active() && self.shadows.as_ref().is_some_and(|s| s.chain_current())
+    }
+
     pub fn shadow_plan(&self) -> Option<&shadow::ShadowPlan> {
         self.shadows.as_ref().map(|s| &s.plan)
     }
@@ -904,9 +927,6 @@ impl Renderer {
         if plan.per_fragment_range {
             uniforms.skips |= SKIP_LIGHT_RANGE;
         }
-        if self.hierarchy_active() {
-            uniforms.skips |= SKIP_HIERARCHY_BUILT;
-        }
         uniforms.samples = self.pass.samples.as_raw();
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.debug_mode = DEBUG_SHADOW_FRACTIONS;
@@ -922,7 +942,6 @@ impl Renderer {
             uniforms.debug_mode = DEBUG_CASCADES;
         }
         let frame_slot = &mut self.slots[slot];
-        frame_slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
         frame_slot.clusters.write(&self.device, frame_slot.set, &lists)?;
         let frame_set = frame_slot.set;
 
@@ -955,11 +974,16 @@ impl Renderer {
         let instance_set = self.instances.write(&self.device, slot, &frame)?;
         self.shadow_layers_rendered = match (&self.shadows, &shadow_draws) {
             (Some(shadows), Some(draws)) => {
-                let hierarchy = self.hierarchy_active();
-                shadows.record(rec, scene, &self.scene_gpu, draws, instance_set, hierarchy, timestamps.as_deref_mut())
+                let budget = self.chain_budget(extent);
+                shadows.record(rec, scene, &self.scene_gpu, draws, instance_set, budget, timestamps.as_deref_mut())
             }
             _ => 0,
         };
+        // The lit shader decides by the chain only where it holds every layer's contents.
+        if self.shadow_chain_current() {
+            uniforms.skips |= SKIP_HIERARCHY_BUILT;
+        }
+        self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
         let cmd = rec.raw();
         let bg = if debug_opaque_only { glam::Vec3::ZERO } else { scene.background };
         let clear = [

@@ -120,6 +120,11 @@ impl DirtyRects {
         }
     }
 
+    /// Layer `layer`'s region.
+    pub fn get(&self, layer: usize) -> Option<TexelRect> {
+        self.0.borrow().get(layer).copied().flatten()
+    }
+
     /// Layer `layer`'s region, leaving none.
     pub fn take(&self, layer: usize) -> Option<TexelRect> {
         self.0.borrow_mut().get_mut(layer).and_then(Option::take)

@@ -363,6 +363,12 @@ impl Shadows {
         Ok((res, data))
     }
 
+    /// Whether the min/max chain holds what every opaque layer holds (no render changed a layer
+    /// since its chain was last built): only then may the lit shader decide by it.
+    pub fn chain_current(&self) -> bool {
+        (0..self.plan.layers.len()).all(|l| self.unbuilt.get(l).is_none())
+    }
+
     /// Read back level `level` of the min/max hierarchy of depth layer `layer` (after the frame
     /// that built it has completed), as (side, (farthest, nearest) per texel).
     pub fn read_hierarchy(&self, layer: u32, level: u32) -> Result<(u32, Vec<[f32; 2]>)> {
@@ -495,8 +501,10 @@ impl Shadows {
     }
 
     /// Record `draws` (`Shadows::draws`, whose entries are in the frame's instance buffer,
-    /// bound as `instances`), then, with `hierarchy`, the min/max chain of every opaque depth
-    /// layer rendered. Returns the depth layers rendered.
+    /// bound as `instances`), then, with `hierarchy` (the most changed texels a build may cover),
+    /// the min/max chain over what the layers' renders changed since its last build; more than
+    /// that many and the changes wait for a later build (`chain_current` says whether the chain
+    /// holds every layer's contents). Returns the depth layers rendered.
     ///
     /// Timed per group (`SHADOW_GROUPS`), a mark after each group that rendered something, so at
     /// most four marks a frame whatever the layer count: the opaque layers grouped by their
@@ -510,7 +518,7 @@ impl Shadows {
         gpu: &SceneGpu,
         draws: &ShadowDraws,
         instances: vk::DescriptorSet,
-        hierarchy: bool,
+        hierarchy: Option<u64>,
         mut timestamps: Option<&mut Timestamps>,
     ) -> u32 {
         self.instance_set.set(instances);
@@ -542,10 +550,11 @@ impl Shadows {
         if !draws.transparent.is_empty() {
             mark(TRANSMITTANCE_GROUP);
         }
-        if hierarchy && !draws.rendered.is_empty() {
-            // Opaque layers only: the lit shader decides the transparent layer without a chain.
-            // Each over what changed since its last build (nothing where a layer's casters and
-            // the texels they drew stayed empty).
+        let area = |r: &TexelRect| u64::from(r.hi[0] - r.lo[0]) * u64::from(r.hi[1] - r.lo[1]);
+        // Opaque layers only: the lit shader decides the transparent layer without a chain.
+        let pending: u64 = (0..self.plan.layers.len()).filter_map(|l| self.unbuilt.get(l)).map(|r| area(&r)).sum();
+        if hierarchy.is_some_and(|most| pending > 0 && pending <= most) {
+            // Each layer over what changed since its last build.
             let changed: Vec<(u32, TexelRect)> =
                 (0..self.plan.layers.len()).filter_map(|l| self.unbuilt.take(l).map(|r| (l as u32, r))).collect();
             self.hierarchy.record(rec, &changed);
