@@ -75,12 +75,14 @@ fn profiler_reports_every_pass_consistently() {
 }
 
 // If this fails, layers are timed in the wrong group: the grazing bench scene has one
-// directional and one spot light, each casting, and no point light or transparent caster.
+// directional and one spot light, each casting, and no point light or transparent caster. With
+// 16² layers a re-rendered frame's changes are within the min/max chain's budget
+// (`CHAIN_TEXELS_PER_PIXEL`), so its build is timed too, as its own group.
 #[test]
 fn shadow_layers_are_timed_per_light_kind() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/bench/grazing.toml");
     let mut scene = ashlight::scene::description::load_scene_file(&path).expect("bench scene");
-    scene.shadows.resolution = 256;
+    scene.shadows.resolution = 16;
     let gpu = common::gpu();
     let options = ProfileOptions {
         width: 64,
@@ -94,7 +96,7 @@ fn shadow_layers_are_timed_per_light_kind() {
     };
     let report = profile(&gpu.device, &scene, &options).expect("profile");
     gpu.assert_clean();
-    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot"]);
+    assert_eq!(shadow_groups(&report), ["shadows: directional", "shadows: spot", "shadows: hierarchy"]);
     let total_wall: f64 = report.frame_ms.iter().sum();
     let total_gpu: f64 = report.passes.iter().flat_map(|p| p.1.iter()).sum();
     assert!(total_gpu <= total_wall * 1.05, "passes {total_gpu:.2} ms exceed wall time {total_wall:.2} ms");

@@ -1131,15 +1131,26 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
 // If this fails, re-rendering the shadow layers every frame leaves them other than a first render
 // makes them: each render clears only what the layer's last render drew (src/render/shadow/
 // dirty.rs), so on every shipped scene the third of three re-rendered frames must equal the cached
-// frame bit for bit, in the layered pass and one pass per layer. At this size most re-rendered
-// frames' changes are over the chain's budget (`CHAIN_TEXELS_PER_PIXEL`): the chain is not built,
-// the lit shader must not read it, and the image must still be the cached one's (which read its
-// chain); where it is built it must hold its layers' depth ranges.
+// frame bit for bit, in the layered pass and one pass per layer. At this size a re-rendered frame's
+// changes at the scenes' own resolutions are over the chain's budget (`CHAIN_TEXELS_PER_PIXEL`):
+// the chain is not built and the lit shader must not read it, and the image must still be the
+// cached one's (which read its chain). With 32² layers they are within it: then the chain is
+// rebuilt every frame and must hold its layers' depth ranges. Both paths must be taken.
 #[test]
 fn re_rendered_layers_match_a_first_render() {
     let gpu = gpu();
-    let mut unbuilt = 0;
-    for (name, scene) in scenes_in(&["assets/scenes", "assets/scenes/bench"], &[]) {
+    let (mut built, mut unbuilt) = (0, 0);
+    let scenes = scenes_in(&["assets/scenes", "assets/scenes/bench"], &[]);
+    let small: Vec<(String, Scene)> = scenes
+        .iter()
+        .filter(|(name, _)| name.contains("default") || name.contains("coloured"))
+        .map(|(name, scene)| {
+            let mut s = scene.clone();
+            s.shadows.resolution = 32;
+            (format!("{name} at 32²"), s)
+        })
+        .collect();
+    for (name, scene) in scenes.into_iter().chain(small) {
         let (w, h) = (96, 54);
         let mut cached = Headless::new(&gpu.device, &scene, w, h, 1).expect("renderer");
         let expected = cached.render(&scene, &scene.camera).expect("render");
@@ -1157,6 +1168,7 @@ fn re_rendered_layers_match_a_first_render() {
                 assert!(again.renderer.shadow_layers_rendered > 0, "{name}: the frame rendered no layer");
                 if again.renderer.shadow_chain_current() {
                     assert_chains_match_layers(&again, &format!("{name}, layered {layered}"));
+                    built += 1;
                 } else {
                     unbuilt += 1;
                 }
@@ -1168,7 +1180,7 @@ fn re_rendered_layers_match_a_first_render() {
         }
         gpu.assert_clean();
     }
-    assert!(unbuilt > 0, "every re-rendered frame built its chain: the unbuilt path went untested");
+    assert!(built > 0 && unbuilt > 0, "{built} renderers built their chains, {unbuilt} did not: a path went untested");
 }
 
 /// The largest |a − b| over every channel of two renders of one size.

@@ -74,7 +74,8 @@ pub const SKIP_LIGHT_RANGE: u32 = 1;
 /// A shadow filter first reads the min/max hierarchy over its footprint and runs no tap where
 /// the receiver is nearer than every stored depth (lit) or farther than all (shadowed).
 pub const SKIP_SHADOW_HIERARCHY: u32 = 2;
-/// The hierarchy is current (built with the cached layers), so the filters may read it.
+/// The hierarchy is current (rebuilt over every texel the layers' renders changed), so the
+/// filters may read it.
 pub const SKIP_HIERARCHY_BUILT: u32 = 16;
 /// The transparent-depth layer is not filtered where the opaque layer is fully shadowed (S10:
 /// opaque wins, so its result cannot change the colour).

@@ -444,10 +444,9 @@ impl Renderer {
         self.rebuild_lit_pipelines()
     }
 
-    /// Whether shadow layers get their min/max hierarchy when rendered, and the lit shader reads
-    /// it: with the skip on, cached or re-rendered every frame. Each build covers only the texels
-    /// the layer's renders changed since the last (`shadow/dirty.rs`); a whole chain per layer
-    /// per frame cost lavapipe more than it saved, the changed texels' chain less (docs/PERF.md).
+    /// Whether shadow layers get their min/max hierarchy, built over the texels their renders
+    /// changed (`shadow/dirty.rs`) within `chain_budget`, and the lit shader reads it in the
+    /// frames where it is current (`shadow_chain_current`): with the skip on.
     fn hierarchy_active(&self) -> bool {
         self.skips.shadow_hierarchy
     }
@@ -455,8 +454,9 @@ impl Renderer {
     /// The most changed shadow texels a frame's chain build may cover: any number with maps
     /// cached (built once, read by every later frame); with maps re-rendered every frame,
     /// `CHAIN_TEXELS_PER_PIXEL` per pixel of the frame, about where a build costs lavapipe what
-    /// its early-outs save (docs/PERF.md). A frame over it leaves the chain for later, and its
-    /// lit shader takes every tap.
+    /// its early-outs save (docs/PERF.md). A frame whose renders change more leaves the chain
+    /// stale, and its lit shader takes every tap; the first frame within it rebuilds the chain
+    /// over everything changed since its last build.
     fn chain_budget(&self, extent: vk::Extent2D) -> Option<u64> {
         let pixels = u64::from(extent.width) * u64::from(extent.height);
         self.hierarchy_active().then_some(if self.cache_shadows { u64::MAX } else { CHAIN_TEXELS_PER_PIXEL * pixels })
@@ -828,13 +828,13 @@ impl Renderer {
         light.and_then(|l| self.shadow_valid.get(l)).copied().unwrap_or(false)
     }
 
-    /// The shadow passes' plan (`None`: the scene renders no shadow layer).
     /// Whether the shadow layers' min/max chain holds what every layer holds, so the last frame's
     /// lit shader decided by it (false without shadows or with the hierarchy off).
     pub fn shadow_chain_current(&self) -> bool {
         self.hierarchy_active() && self.shadows.as_ref().is_some_and(|s| s.chain_current())
     }
 
+    /// The shadow passes' plan (`None`: the scene renders no shadow layer).
     pub fn shadow_plan(&self) -> Option<&shadow::ShadowPlan> {
         self.shadows.as_ref().map(|s| &s.plan)
     }
@@ -857,7 +857,9 @@ impl Renderer {
     ) -> Option<shadow::ShadowDraws> {
         let hierarchy = self.hierarchy_active();
         let shadows = self.shadows.as_mut()?;
-        if hierarchy && !self.hierarchy_built {
+        // The chain turned on, or left stale by re-rendered frames over its budget now that the
+        // maps are cached: render the layers once more, so that the chain is built with them.
+        if hierarchy && (!self.hierarchy_built || (self.cache_shadows && !shadows.chain_current())) {
             self.shadow_valid.iter_mut().for_each(|v| *v = false);
         }
         self.hierarchy_built = hierarchy;

@@ -57,7 +57,7 @@ pub struct Shadows {
     depth_pipeline: CasterPipelines,
     /// Coloured shadows: `Some` when some light view sees a transparent caster.
     transmittance: Option<Transmittance>,
-    /// The min/max chain of every depth layer, rebuilt for the layers each frame renders.
+    /// The min/max chain of every opaque depth layer, rebuilt over what their renders changed.
     hierarchy: Hierarchy,
     pipeline_layout: PipelineLayout,
     pass_set: vk::DescriptorSet,
@@ -76,8 +76,11 @@ pub struct Shadows {
     dirty: DirtyRects,
     /// Per opaque depth layer, the texels its renders changed since its min/max chain was last
     /// built there: what the next build covers (no build runs while the `shadow-hierarchy` skip
-    /// is off, so the changes add up until one does).
+    /// is off or a frame is over its budget, so the changes add up until one does).
     unbuilt: DirtyRects,
+    /// The texels this frame's renders changed, over every opaque layer: what the chain's
+    /// budget is compared with (a stale chain's catch-up is not counted against it).
+    changed_now: std::cell::Cell<u64>,
     views: Buffer,
     /// The box around every object, for refitting directional boxes to the camera.
     scene_box: Aabb,
@@ -225,6 +228,7 @@ impl Shadows {
             _pass_set_layout: pass_set_layout,
             dirty: DirtyRects::new(plan.depth_layers() as usize),
             unbuilt: DirtyRects::new(plan.layers.len()),
+            changed_now: std::cell::Cell::new(0),
             depth,
             depth_pass,
             views,
@@ -363,6 +367,18 @@ impl Shadows {
         Ok((res, data))
     }
 
+    /// Opaque layer `vi` is rendered: its texels `cleared` and `drawn` change (for its chain).
+    fn changed(&self, vi: usize, cleared: Option<TexelRect>, drawn: Option<TexelRect>) {
+        let area = |r: TexelRect| u64::from(r.hi[0] - r.lo[0]) * u64::from(r.hi[1] - r.lo[1]);
+        let both = match (cleared, drawn) {
+            (Some(a), Some(b)) => Some(a.union(b)),
+            (a, b) => a.or(b),
+        };
+        self.changed_now.set(self.changed_now.get() + both.map_or(0, area));
+        self.unbuilt.add(vi, cleared);
+        self.unbuilt.add(vi, drawn);
+    }
+
     /// Whether the min/max chain holds what every opaque layer holds (no render changed a layer
     /// since its chain was last built): only then may the lit shader decide by it.
     pub fn chain_current(&self) -> bool {
@@ -397,8 +413,7 @@ impl Shadows {
             .filter_map(|vi| {
                 let drawn = draws.depth_rect(vi, self.plan.layers[vi].size);
                 let cleared = self.dirty.replace(vi, drawn);
-                self.unbuilt.add(vi, cleared);
-                self.unbuilt.add(vi, drawn);
+                self.changed(vi, cleared, drawn);
                 cleared.map(|r| r.clear_rect(vi as u32))
             })
             .collect();
@@ -522,6 +537,7 @@ impl Shadows {
         mut timestamps: Option<&mut Timestamps>,
     ) -> u32 {
         self.instance_set.set(instances);
+        self.changed_now.set(0);
         let mut mark = |name: &'static str| {
             if let Some(ts) = timestamps.as_deref_mut() {
                 ts.mark(rec.raw(), name);
@@ -550,10 +566,8 @@ impl Shadows {
         if !draws.transparent.is_empty() {
             mark(TRANSMITTANCE_GROUP);
         }
-        let area = |r: &TexelRect| u64::from(r.hi[0] - r.lo[0]) * u64::from(r.hi[1] - r.lo[1]);
         // Opaque layers only: the lit shader decides the transparent layer without a chain.
-        let pending: u64 = (0..self.plan.layers.len()).filter_map(|l| self.unbuilt.get(l)).map(|r| area(&r)).sum();
-        if hierarchy.is_some_and(|most| pending > 0 && pending <= most) {
+        if hierarchy.is_some_and(|most| !self.chain_current() && self.changed_now.get() <= most) {
             // Each layer over what changed since its last build.
             let changed: Vec<(u32, TexelRect)> =
                 (0..self.plan.layers.len()).filter_map(|l| self.unbuilt.take(l).map(|r| (l as u32, r))).collect();
@@ -577,8 +591,7 @@ impl Shadows {
         let layer = &self.plan.layers[vi];
         let _label = rec.label_with(|| self.layer_label(scene, vi, vi));
         let cleared = self.dirty.replace(vi, drawn);
-        self.unbuilt.add(vi, cleared);
-        self.unbuilt.add(vi, drawn);
+        self.changed(vi, cleared, drawn);
         let clears: Vec<vk::ClearRect> = cleared.iter().map(|r| r.clear_rect(0)).collect();
         self.begin(rec, &self.depth_pass, &self.depth.framebuffers[vi], layer.size, (DEPTH_CLEAR, &clears));
         self.set_depth_bias(rec, &layer.bias, layer.bias_clamp);
