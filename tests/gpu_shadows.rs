@@ -1130,11 +1130,12 @@ fn shadow_hierarchy_holds_the_depth_range_of_every_block() {
 
 // If this fails, re-rendering the shadow layers every frame leaves them other than a first render
 // makes them: each render clears only what the layer's last render drew (src/render/shadow/
-// dirty.rs), so on every shipped scene the third of three re-rendered frames must equal the cached
+// dirty.rs), so on every shipped scene the fifth of five re-rendered frames must equal the cached
 // frame bit for bit, in the layered pass and one pass per layer. At this size a re-rendered frame's
 // changes at the scenes' own resolutions are over the chain's budget (`CHAIN_TEXELS_PER_PIXEL`):
-// the chain is not built and the lit shader must not read it, and the image must still be the
-// cached one's (which read its chain). With 32² layers they are within it: then the chain is
+// the chain is not built, the lit shader must not read it (after three such frames its pipelines
+// drop the reads: the last two of five frames), and the image must still be the cached one's
+// (which read its chain). With 32² layers they are within it: then the chain is
 // rebuilt every frame and must hold its layers' depth ranges. Both paths must be taken.
 #[test]
 fn re_rendered_layers_match_a_first_render() {
@@ -1160,13 +1161,17 @@ fn re_rendered_layers_match_a_first_render() {
             again.renderer.cache_shadows = false;
             again.renderer.set_layered_shadows(layered);
             let mut image = again.render(&scene, &scene.camera).expect("render");
-            for _ in 0..2 {
+            for _ in 0..4 {
                 image = again.render(&scene, &scene.camera).expect("render");
             }
             again.finish().expect("finish");
             if again.renderer.shadow_plan().is_some() {
                 assert!(again.renderer.shadow_layers_rendered > 0, "{name}: the frame rendered no layer");
-                if again.renderer.shadow_chain_current() {
+                // After three stale frames the lit pipelines drop the chain's reads (the last two
+                // frames rendered without them); a current chain keeps them.
+                let current = again.renderer.shadow_chain_current();
+                assert_eq!(again.renderer.lit_reads_chain(), current, "{name}: lit pipelines and chain disagree");
+                if current {
                     assert_chains_match_layers(&again, &format!("{name}, layered {layered}"));
                     built += 1;
                 } else {

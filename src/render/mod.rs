@@ -238,6 +238,10 @@ struct FrameSlot {
 /// scene at 640×360), at 19–21 it cost 12 % (cube grids at 640×360).
 const CHAIN_TEXELS_PER_PIXEL: u64 = 4;
 
+/// Frames running with the chain stale (or current) before the lit pipelines drop (or take back)
+/// its reads (`Renderer::chain_code_wanted`).
+const CHAIN_STREAK: i32 = 3;
+
 pub struct Renderer {
     shadows: Option<shadow::Shadows>,
     markers: markers::Markers,
@@ -285,6 +289,13 @@ pub struct Renderer {
     /// Whether the cached layers' min/max hierarchy was built with them (see `hierarchy_active`;
     /// when it becomes active the layers are re-rendered, so that their chain is built).
     hierarchy_built: bool,
+    /// Whether the lit pipelines hold the filters' reads of the min/max chain (the
+    /// `SKIP_SHADOW_HIERARCHY` specialisation bit, with the skip on): dropped while re-rendered
+    /// frames keep the chain stale, since lavapipe runs those reads even where the frame flag
+    /// says the chain is stale (`chain_code_wanted`).
+    chain_code: bool,
+    /// Consecutive recorded frames whose chain was current (positive) or stale (negative).
+    chain_streak: i32,
     /// Depth layers rendered by the last recorded frame (0 when the cache was used).
     pub shadow_layers_rendered: u32,
     /// CPU time the last recorded frame spent building its plan (culling, sorting), ms.
@@ -403,6 +414,8 @@ impl Renderer {
             skips: Skips::ALL,
             shadow_valid: vec![false; scene.lights.len()],
             hierarchy_built: true,
+            chain_code: true,
+            chain_streak: 0,
             shadow_layers_rendered: 0,
             last_plan_ms: 0.0,
             last_clusters_ms: 0.0,
@@ -618,6 +631,30 @@ impl Renderer {
         Ok(())
     }
 
+    /// The shadow skips the lit pipelines are specialised with: the skips', less the chain's
+    /// reads while `chain_code` is off.
+    fn pipeline_shadow_bits(&self) -> u32 {
+        let bits = self.skips.shadow_bits();
+        if self.chain_code { bits } else { bits & !SKIP_SHADOW_HIERARCHY }
+    }
+
+    /// Whether the lit pipelines should hold the chain's reads: unless maps re-render every frame
+    /// and the chain has been stale for `CHAIN_STREAK` frames running (over its budget); back once
+    /// it has been current as long. On lavapipe the reads cost a re-rendered frame of the peer
+    /// scene 9 % at 640×360 where the chain was not built (docs/PERF.md); the hysteresis keeps a
+    /// frame rate near the budget from rebuilding the pipelines every frame.
+    fn chain_code_wanted(&self) -> bool {
+        if self.cache_shadows || !self.hierarchy_active() {
+            return true;
+        }
+        if self.chain_code { self.chain_streak > -CHAIN_STREAK } else { self.chain_streak >= CHAIN_STREAK }
+    }
+
+    /// Whether the lit pipelines read the min/max chain (see `chain_code_wanted`).
+    pub fn lit_reads_chain(&self) -> bool {
+        self.chain_code && self.hierarchy_active()
+    }
+
     /// New opaque and transparent pipelines for the current specialisation (the GPU is idle).
     /// Unspecialised pipelines keep every light kind and filter, but the shadow skips still come
     /// from `skips`: the hierarchy a pipeline reads must be the one the frames build.
@@ -629,7 +666,7 @@ impl Renderer {
             layout: self.pipeline_layout.raw,
             render_pass: self.pass.raw.raw,
             samples: self.pass.samples,
-            specialisation: Some(Specialisation { shadow_skips: self.skips.shadow_bits(), ..base }),
+            specialisation: Some(Specialisation { shadow_skips: self.pipeline_shadow_bits(), ..base }),
         };
         self.forward = forward::Forward::new(&self.device, &ctx, self.features)?;
         self.transparent = transparent::Transparent::new(&self.device, &ctx)?;
@@ -902,6 +939,14 @@ impl Renderer {
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         // Before anything of this frame uses the shadow resources: a new choice replaces them.
         self.redecide_shadows(rec, scene, camera, aspect)?;
+        // Before any lit pipeline is bound: the chain's reads in or out (`chain_code_wanted`).
+        let wanted = self.chain_code_wanted();
+        if wanted != self.chain_code {
+            self.device.wait_idle()?;
+            self.chain_code = wanted;
+            self.chain_streak = 0;
+            self.rebuild_lit_pipelines()?;
+        }
         let planning = std::time::Instant::now();
         let plan = FramePlan::build(scene, camera, aspect, &self.bounds, self.skips);
         self.last_plan_ms = planning.elapsed().as_secs_f64() * 1e3;
@@ -982,8 +1027,15 @@ impl Renderer {
             _ => 0,
         };
         // The lit shader decides by the chain only where it holds every layer's contents.
-        if self.shadow_chain_current() {
+        let current = self.shadow_chain_current();
+        if current {
             uniforms.skips |= SKIP_HIERARCHY_BUILT;
+        }
+        if self.shadows.is_some() {
+            self.chain_streak = match (current, self.chain_streak) {
+                (true, n) => n.max(0).saturating_add(1),
+                (false, n) => n.min(0).saturating_sub(1),
+            };
         }
         self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
         let cmd = rec.raw();
