@@ -1176,6 +1176,13 @@ fn re_rendered_layers_match_a_first_render() {
                     built += 1;
                 } else {
                     unbuilt += 1;
+                    // Cached again: the layers render once more, their chain is built with them, and
+                    // the lit pipelines take its reads back, with the image unchanged.
+                    again.renderer.cache_shadows = true;
+                    let back = again.render(&scene, &scene.camera).expect("render");
+                    assert!(again.renderer.shadow_chain_current(), "{name}: cached again, the chain stays stale");
+                    assert!(again.renderer.lit_reads_chain(), "{name}: cached again, the reads stay out");
+                    assert_eq!(largest_difference(&back, &expected), 0.0, "{name}: cached again, layered {layered}");
                 }
             }
             drop(again);

@@ -294,7 +294,9 @@ pub struct Renderer {
     /// frames keep the chain stale, since lavapipe runs those reads even where the frame flag
     /// says the chain is stale (`chain_code_wanted`).
     chain_code: bool,
-    /// Consecutive recorded frames whose chain was current (positive) or stale (negative).
+    /// Consecutive re-rendered frames (maps not cached, hierarchy on) whose chain was current
+    /// (positive) or stale (negative); back to 0 at each switch of `chain_code` and each change
+    /// of the skips.
     chain_streak: i32,
     /// Depth layers rendered by the last recorded frame (0 when the cache was used).
     pub shadow_layers_rendered: u32,
@@ -616,11 +618,15 @@ impl Renderer {
     /// waiting for the device to go idle); turning the hierarchy on re-renders the shadow layers,
     /// whose hierarchy was not built while it was off.
     pub fn set_skips(&mut self, skips: Skips) -> Result<()> {
-        let shader_changed = skips.shadow_bits() != self.skips.shadow_bits();
+        let bits_before = self.pipeline_shadow_bits();
         // What the shadow passes draw changed: cached layers are stale.
         let casters_changed =
             (skips.caster_back_faces, skips.idle_planes) != (self.skips.caster_back_faces, self.skips.idle_planes);
+        if skips != self.skips {
+            self.chain_streak = 0;
+        }
         self.skips = skips;
+        let shader_changed = self.pipeline_shadow_bits() != bits_before;
         if casters_changed {
             self.invalidate_shadows();
         }
@@ -657,7 +663,8 @@ impl Renderer {
 
     /// New opaque and transparent pipelines for the current specialisation (the GPU is idle).
     /// Unspecialised pipelines keep every light kind and filter, but the shadow skips still come
-    /// from `skips`: the hierarchy a pipeline reads must be the one the frames build.
+    /// from `pipeline_shadow_bits` (the skips, less the chain's reads while `chain_code` is off):
+    /// the hierarchy a pipeline reads must be the one the frames build.
     fn rebuild_lit_pipelines(&mut self) -> Result<()> {
         let shaders = Shaders::load(&self.device, self.features, self.draws_cutouts)?;
         let base = if self.specialised { self.specialisation } else { Specialisation::ALL };
@@ -926,6 +933,8 @@ impl Renderer {
 
     /// Record the main pass of one frame into `rec`, using the resources of frame slot `slot`
     /// (`Frames::begin` has waited for that slot's previous frame). Timestamps mark each technique.
+    /// Where the lit pipelines are to take or drop the min/max chain's reads
+    /// (`chain_code_wanted`), first waits for the device to go idle and rebuilds them.
     pub fn record(
         &mut self,
         rec: Recorder<'_>,
@@ -942,10 +951,13 @@ impl Renderer {
         // Before any lit pipeline is bound: the chain's reads in or out (`chain_code_wanted`).
         let wanted = self.chain_code_wanted();
         if wanted != self.chain_code {
-            self.device.wait_idle()?;
+            let before = self.pipeline_shadow_bits();
             self.chain_code = wanted;
             self.chain_streak = 0;
-            self.rebuild_lit_pipelines()?;
+            if self.pipeline_shadow_bits() != before {
+                self.device.wait_idle()?;
+                self.rebuild_lit_pipelines()?;
+            }
         }
         let planning = std::time::Instant::now();
         let plan = FramePlan::build(scene, camera, aspect, &self.bounds, self.skips);
@@ -1031,7 +1043,7 @@ impl Renderer {
         if current {
             uniforms.skips |= SKIP_HIERARCHY_BUILT;
         }
-        if self.shadows.is_some() {
+        if self.shadows.is_some() && !self.cache_shadows && self.hierarchy_active() {
             self.chain_streak = match (current, self.chain_streak) {
                 (true, n) => n.max(0).saturating_add(1),
                 (false, n) => n.min(0).saturating_sub(1),
