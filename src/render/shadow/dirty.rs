@@ -27,6 +27,10 @@ impl TexelRect {
         TexelRect { lo: [0, 0], hi: [size.max(1), size.max(1)] }
     }
 
+    pub fn area(&self) -> u64 {
+        u64::from(self.hi[0] - self.lo[0]) * u64::from(self.hi[1] - self.lo[1])
+    }
+
     pub fn union(self, other: TexelRect) -> TexelRect {
         TexelRect {
             lo: [self.lo[0].min(other.lo[0]), self.lo[1].min(other.lo[1])],

@@ -120,9 +120,13 @@ impl Shadows {
                             .map(move |vi| (i, vi as u32))
                     })
                     .collect();
-                for vi in views.clone() {
-                    draws.depth_rects[vi] =
-                        rect(vi, &mut pairs.iter().filter(|&&(_, v)| v as usize == vi).map(|&(i, _)| i));
+                // Each view's casters, in one pass over the pairs (not one per view).
+                let mut per_view: Vec<Vec<usize>> = vec![Vec::new(); views.len()];
+                for &(i, v) in &pairs {
+                    per_view[v as usize - views.start].push(i);
+                }
+                for (vi, objects) in views.clone().zip(&per_view) {
+                    draws.depth_rects[vi] = rect(vi, &mut objects.iter().copied());
                 }
                 lights.push((l, group(frame, &pairs, l)));
                 draws.rendered.extend(views.map(|vi| vi as u32));

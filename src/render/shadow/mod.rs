@@ -369,12 +369,11 @@ impl Shadows {
 
     /// Opaque layer `vi` is rendered: its texels `cleared` and `drawn` change (for its chain).
     fn changed(&self, vi: usize, cleared: Option<TexelRect>, drawn: Option<TexelRect>) {
-        let area = |r: TexelRect| u64::from(r.hi[0] - r.lo[0]) * u64::from(r.hi[1] - r.lo[1]);
         let both = match (cleared, drawn) {
             (Some(a), Some(b)) => Some(a.union(b)),
             (a, b) => a.or(b),
         };
-        self.changed_now.set(self.changed_now.get() + both.map_or(0, area));
+        self.changed_now.set(self.changed_now.get() + both.map_or(0, |r| r.area()));
         self.unbuilt.add(vi, cleared);
         self.unbuilt.add(vi, drawn);
     }
