@@ -45,6 +45,10 @@ vec3 cascade_colour(uint k) {
 const float FACING_AWAY_NDL = -0.06;
 
 void main() {
+    // The pixel's steps on the surface, for shadows finer than a pixel (shadow_footprint); taken
+    // here, in uniform control flow and before any discard.
+    vec3 dpdx = dFdx(in_world);
+    vec3 dpdy = dFdy(in_world);
     vec3 v = safe_normalize(frame.eye.xyz - in_world, vec3(0.0, 0.0, 1.0));
     vec3 n = safe_normalize(in_normal, v);
     // Two-sided surfaces: a back face is lit as seen from the side the camera is on.
@@ -122,12 +126,21 @@ void main() {
             // shadow rays on the smooth surface the normals describe, still finds the facet lit,
             // so there (n.l in (FACING_AWAY_NDL, 0]) the lookup keeps the normal offset of a lit
             // surface, which moves it off the facet as the smooth surface would.
+            // A soft light (PCSS of a radius) is hidden from such a surface only where all of it is
+            // below the surface's horizon; short of that its filter sees the share above (pcss_taps).
             bool closed_front = skip_on(SKIP_FACING_AWAY) && (pc.flags.x & MATERIAL_CLOSED) != 0u && gl_FrontFacing;
             float ndl = clamp(dot(n, l), -1.0, 1.0);
-            bool facing_away = closed_front && ndl <= FACING_AWAY_NDL;
+            bool soft = is_filter(light.shadow_filter, FILTER_PCSS) && sv.light_radius > 0.0;
+            bool facing_away = closed_front && (soft ? horizon_c(light, in_world, n, sv.light_radius) <= -1.0 : ndl <= FACING_AWAY_NDL);
             ShadowCoord sc = shadow_coord(sv, in_world, n, closed_front ? abs(ndl) : ndl);
+            sc.horizon = closed_front;
             if (sc.inside || facing_away) {
+                // The opaque layer through the kernel or, where it would blur over several
+                // pixels, at the pixel's sample positions (shadow_footprint); the transparent
+                // layer through its kernel.
+                shadow_footprint(sc, light, sv, dpdx, dpdy, frame.samples);
                 float s = facing_away ? 1.0 : 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
+                sc.wide = false;
                 float st = 0.0;
                 // s~_t·(B, 1 − A), the transmittance the transparent shadow carries (Taps, shadow.glsl).
                 vec4 share = vec4(0.0);

@@ -50,16 +50,17 @@ fn the_soft_shadow_scene_s_penumbrae_match_the_reference() {
 // If this fails, the softbox's penumbra (a light of radius 1 four metres above a floating cube,
 // about a metre wide) is narrower than the reference's, as it was when the kernel stopped at 6
 // texels (then it had 136 penumbra pixels here, 7 % of the reference's 2,007): the GPU's penumbra
-// must cover at least 60 % of the reference's pixels (measured 76 %), and its mean error stay at
-// what was measured (0.061; PCSS's one average blocker depth is what is left: the cube's top face
-// sets it, so the outer penumbra falls off early and the umbra is smeared, docs/ACCURACY.md).
+// must cover at least 90 % of the reference's pixels (measured 98 %). Or the cube's sides, turned
+// away from the light's centre but facing a fifth of the metre-wide light, read fully shadowed
+// again (the reference's rays reach the light's points above their horizon): the mean error was
+// 0.061 so, 0.0235 with the horizon (pcss_taps); the issue asks ≤ 0.05.
 #[test]
 fn a_softbox_casts_a_penumbra_as_wide_as_the_reference_s() {
     let gpu = gpu();
     let (error, soft, expected) = penumbra(&gpu, &bench("softbox"), 0);
     eprintln!("softbox: penumbra error {error:.4}, {soft} penumbra pixels (reference {expected})");
-    assert!(soft as f64 >= 0.6 * expected as f64, "{soft} penumbra pixels, the reference has {expected}");
-    assert!(error <= 0.07, "penumbra error {error:.4}");
+    assert!(soft as f64 >= 0.9 * expected as f64, "{soft} penumbra pixels, the reference has {expected}");
+    assert!(error <= 0.05, "penumbra error {error:.4}");
 }
 
 // If this fails, an extreme PCSS light breaks the filter: a light whose radius exceeds its distance

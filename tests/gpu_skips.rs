@@ -29,7 +29,8 @@ fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Fea
 }
 
 /// Every skip of the frame plan off, the shadow filters' options on: those change the filter
-/// (`pcf-taps` its kernel's sampling, `facing-away` a closed surface's own shadow) and are
+/// (`pcf-taps` its kernel's sampling, `facing-away` a closed surface's own shadow,
+/// `footprint-samples` where a pixel is looked up) and are
 /// checked apart, each against its own bound below. Back-face culling is checked apart too
 /// (tests/gpu_instances.rs): it may change a sample exactly on a silhouette edge, which the
 /// horizon scene's hundreds of sub-pixel pillars have; so is culling them in the shadow layers
@@ -39,6 +40,7 @@ const PLAN_SKIPS_OFF: Skips = Skips {
     shadowed_transparent: true,
     pcf_taps: true,
     facing_away: true,
+    footprint_samples: true,
     back_faces: true,
     caster_back_faces: true,
     idle_planes: true,
@@ -150,6 +152,45 @@ fn facing_away_brings_the_image_closer_to_the_reference() {
         assert!(on <= off + 5e-4, "{name}: {on} with facing-away, {off} without");
         if name == "horizon" {
             assert!(on < off - 0.001, "{name}: {on} with facing-away, {off} without: no gain");
+        }
+    }
+}
+
+// If this fails, `footprint-samples` (where a pixel covers more of a shadow layer than a quarter
+// of its kernel, the layer is read at the pixel's four sample positions) does not do what it
+// claims: at 128×72, where a pillar 100 m away is a pixel, it takes the horizon scene from FLIP
+// 0.0228 to 0.0143 against the 4-sample reference (the bound is 0.015, checked here),
+// and on the grazing and default scenes it must not be farther from the reference than the
+// kernel everywhere (measured 0.0142 → 0.0092 and 0.0118 → 0.0104).
+#[test]
+fn footprint_samples_bring_the_image_closer_to_the_reference() {
+    use ashlight::bench::metrics::compare;
+    use ashlight::reference::Options;
+    let gpu = common::gpu();
+    let bench = |name: &str| {
+        load_scene_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenes/bench/{name}.toml")))
+            .expect("bench scene")
+    };
+    let default = default_scene().expect("default scene");
+    for (name, mut scene) in [("horizon", bench("horizon")), ("grazing", bench("grazing")), ("default", default)] {
+        scene.markers = false;
+        let (w, h) = (128, 72);
+        let options = Options { width: w, height: h, spp: 4, ..Options::default() };
+        let reference = ashlight::reference::render(&scene, &options).to_rgba_f32();
+        let flip = |skips: Skips| {
+            let mut r = Headless::new(&gpu.device, &scene, w, h, 4).expect("renderer");
+            r.renderer.set_skips(skips).expect("skips");
+            let image = r.render(&scene, &scene.camera).expect("render");
+            drop(r);
+            compare(&image.rgba, &reference, w, h, None).expect("metrics").flip_mean
+        };
+        let on = flip(Skips::ALL);
+        let off = flip(Skips::ALL.without("footprint-samples").expect("a skip"));
+        gpu.assert_clean();
+        println!("{name}: FLIP {on:.5} with footprint-samples, {off:.5} without");
+        assert!(on <= off, "{name}: {on} with footprint-samples, {off} without");
+        if name == "horizon" {
+            assert!(on <= 0.015 && on < off - 0.005, "{name}: {on} with footprint-samples, {off} without");
         }
     }
 }

@@ -79,6 +79,11 @@ uint shadow_view_index(Light light, vec3 p) {
     return light.first_shadow_view;
 }
 
+// Whether the shadow skip `skip` is on (SHADOW_SKIPS, a specialisation constant).
+bool skip_on(uint skip) {
+    return (SHADOW_SKIPS & skip) != 0u;
+}
+
 struct ShadowCoord {
     vec2 uv;
     float depth;
@@ -92,6 +97,18 @@ struct ShadowCoord {
     // taps that leave a point light's face find their own face from them (cube_tap).
     vec3 world;
     vec3 normal;
+    // A closed solid's front face: the light's points below its tangent plane are hidden by the
+    // solid itself (horizon_c); set by the caller, false from shadow_coord.
+    bool horizon;
+    // Looked up at the pixel's four sample positions instead of through the kernel (set by
+    // shadow_footprint, false from shadow_coord): the lookup point's clip coordinates, the
+    // pixel's steps in clip space, and the view's square (uv_scale).
+    bool wide;
+    vec2 uv_x;
+    vec2 uv_y;
+    // The centres of the view's square's first and last texels, which the samples are kept
+    // between (a bilinear tap past them would mix in the border, read as lit).
+    vec2 uv_limits;
 };
 
 float view_distance(ShadowView sv, float depth) {
@@ -154,7 +171,74 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     sc.distance = sv.perspective != 0u ? max(c.w, 0.0) : view_distance(sv, clamp(ndc.z, 0.0, 1.0));
     sc.texel_world = texel;
     sc.dz_duv = receiver_plane(sv, c, ndc, n);
+    sc.horizon = false;
+    sc.wide = false;
+    sc.uv_x = vec2(0.0);
+    sc.uv_y = vec2(0.0);
+    sc.uv_limits = vec2(0.5, sv.uv_scale * sv.resolution - 0.5) / sv.resolution;
     return sc;
+}
+
+// A sphere light of `radius` (a directional light's disc, `radius` = tan of its angular radius)
+// seen from p on a closed solid whose tangent plane has normal n: the light's points below that
+// plane are hidden by the solid itself, as the reference's shadow rays into the solid find. As
+// the light's disc (the lateral plane through its centre, across the direction to it) the visible
+// points are those q of the unit disc with dot(q, n across the disc) > -c, for the c returned:
+// c ≥ 1 sees the whole light, c ≤ -1 none of it (lit.frag's facing-away test for soft lights).
+float horizon_c(Light light, vec3 p, vec3 n, float radius) {
+    vec3 to = is_kind(light, LIGHT_DIRECTIONAL) ? -light.direction.xyz : light.position.xyz - p;
+    float d = length(to);
+    float ndl = d > 0.0 ? clamp(dot(n, to) / d, -1.0, 1.0) : 1.0;
+    float sin_a = is_kind(light, LIGHT_DIRECTIONAL) ? radius : radius / max(d, 1e-30);
+    float across = sqrt(max(1.0 - ndl * ndl, 0.0)) * sin_a;
+    return across > 0.0 ? ndl / across : (ndl >= 0.0 ? 1.0 : -1.0);
+}
+
+// Where the shadow is looked up in a pixel: through the filter's kernel at its centre or, where
+// the pixel's footprint in the layer (its steps to the next pixel on the receiver, dpdx and dpdy,
+// through the view's projection: the longer of the two, in texels) is more than a quarter of the
+// kernel wide, one bilinear tap at each of the main pass's four MSAA sample positions
+// (footprint_uv): a kernel that wide would blur the shadow over four pixels or more, where the
+// samples resolve texels smaller than the pixel and average the shadow over it as its coverage is
+// averaged (far ground, a grazing view, a small image). Hard and PCF filters only: PCSS's kernel
+// is the light's penumbra, not a texel filter, and Poisson keeps its disc. One sample per pixel
+// (the visibility images of `compare --shadow` sample the pixel's centre) keeps the kernel.
+// The samples' clip coordinates are the centre's plus the steps' (clip space is linear in the
+// world), and they are taken in the filter's own loop (lavapipe runs a loop of no trips once).
+// A quarter of the kernel: measured on the bench scenes at 128×72 (docs/ACCURACY.md, "Shadows
+// finer than a pixel").
+const float FOOTPRINT_SHARE = 0.25;
+
+void shadow_footprint(inout ShadowCoord sc, Light light, ShadowView sv, vec3 dpdx, vec3 dpdy, uint samples) {
+    vec4 c = sv.view_proj * vec4(sc.world, 1.0);
+    vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
+    sc.uv_x = shadow_step(sv, c, ndc, dpdx).xy;
+    sc.uv_y = shadow_step(sv, c, ndc, dpdy).xy;
+    float footprint = max(length(sc.uv_x), length(sc.uv_y)) * sv.resolution;
+    uint kind = light.shadow_filter;
+    bool hard = is_filter(kind, FILTER_HARD);
+    float kernel = hard ? 1.0 : float(int(light.filter_size) / 2 * 2 + 2);
+    sc.wide = skip_on(SKIP_FOOTPRINT_SAMPLES) && samples == 4u && (hard || is_filter(kind, FILTER_PCF))
+        && footprint > FOOTPRINT_SHARE * kernel;
+}
+
+// The uv of sample k of the pixel (the standard 4× pattern, Vulkan's standard sample locations,
+// y down: (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875) in the pixel; computed,
+// not read from an array: a dynamically indexed array is scratch memory on lavapipe) on the
+// receiver, kept between the centres of the view's square's edge texels: a sample past them
+// would read another view's texels or, half of its bilinear tap, the border, which reads as lit
+// (light leaked along a point light's face seams in the stress suite's closed cube). Its depth is
+// the receiver plane's there (receiver_depth), as a kernel tap's.
+vec2 footprint_uv(ShadowCoord sc, int k) {
+    vec2 o = vec2(((k & 1) != 0 ? 0.375 : -0.125) - ((k & 2) != 0 ? 0.25 : 0.0), -0.375 + 0.25 * float(k));
+    return clamp(sc.uv + o.x * sc.uv_x + o.y * sc.uv_y, vec2(sc.uv_limits.x), vec2(sc.uv_limits.y));
+}
+
+// The share of the unit disc where dot(q, dir) > -c (dir a unit vector): the light's visible
+// share above a closed receiver's horizon (horizon_c).
+float horizon_share(float c) {
+    float x = clamp(c, -1.0, 1.0);
+    return 1.0 - (acos(x) - x * sqrt(max(1.0 - x * x, 0.0))) / 3.14159265;
 }
 
 // How the filters below are built for a CPU rasteriser as well as a GPU: lavapipe (llvmpipe)
@@ -201,10 +285,6 @@ void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, 
         t.ab += (weight * (1.0 - lit) / max(covered, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
     }
 #endif
-}
-
-bool skip_on(uint skip) {
-    return (SHADOW_SKIPS & skip) != 0u;
 }
 
 // --- The min/max hierarchy (src/render/shadow/hierarchy.rs) ---------------------------------
@@ -349,7 +429,8 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
     vec2 i0 = floor(c);
     vec2 f = c - i0;
     Taps t = Taps(0.0, vec4(0.0));
-    int last = d.decided ? -1 : r;
+    // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2.
+    int last = d.decided ? -1 : (sc.wide ? 1 : r);
     for (int py = 0; py <= last; ++py) {
         float ay = py == 0 ? 1.0 - f.y : 1.0;
         float by = py == r ? f.y : 1.0;
@@ -358,12 +439,14 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
             float ax = px == 0 ? 1.0 - f.x : 1.0;
             float bx = px == r ? f.x : 1.0;
             float x = i0.x + float(2 * px - r) + 0.5 + bx / (ax + bx);
-            add_tap(t, sc, vec2(x, y) / res, layer, t_layer, transparent, (ax + bx) * (ay + by));
+            vec2 uv = sc.wide ? footprint_uv(sc, 2 * py + px) : vec2(x, y) / res;
+            add_tap(t, sc, uv, layer, t_layer, transparent, sc.wide ? 1.0 : (ax + bx) * (ay + by));
         }
     }
     float side = float(2 * r + 1);
-    t.lit = d.decided ? d.lit : t.lit / (side * side);
-    t.ab /= side * side;
+    float total = sc.wide ? 4.0 : side * side;
+    t.lit = d.decided ? d.lit : t.lit / total;
+    t.ab /= total;
     return t;
 }
 
@@ -373,21 +456,24 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
 // loop is one iteration where no fragment of the eight needs it).
 Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
     Taps corners = Taps(0.0, vec4(0.0));
-    for (int c = 0; c < (d.decided || transparent ? 0 : 4); ++c) {
+    for (int c = 0; c < (d.decided || transparent || sc.wide ? 0 : 4); ++c) {
         vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
         add_tap(corners, sc, sc.uv + o / res, layer, t_layer, transparent, 1.0);
     }
-    bool agree = !transparent && r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
-    int last = d.decided || agree ? -r - 1 : r;
+    bool agree = !transparent && !sc.wide && r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
+    // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2.
+    int last = d.decided || agree ? -r - 1 : (sc.wide ? 1 - r : r);
     Taps t = Taps(0.0, vec4(0.0));
     for (int y = -r; y <= last; ++y) {
         for (int x = -r; x <= last; ++x) {
-            add_tap(t, sc, sc.uv + vec2(x, y) / res, layer, t_layer, transparent, 1.0);
+            vec2 uv = sc.wide ? footprint_uv(sc, 2 * (y + r) + x + r) : sc.uv + vec2(x, y) / res;
+            add_tap(t, sc, uv, layer, t_layer, transparent, 1.0);
         }
     }
     float side = float(2 * r + 1);
-    t.lit /= side * side;
-    t.ab /= side * side;
+    float total = sc.wide ? 4.0 : side * side;
+    t.lit /= total;
+    t.ab /= total;
     if (agree) {
         corners.lit /= 4.0;
         t = corners;
@@ -541,18 +627,49 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     float filter_radius = clamp(penumbra_world / max(sc.texel_world, 1e-30), 1.0, widest);
 
     int n = clamp(int(ceil(filter_radius)), PCSS_MIN_TAPS, PCSS_MAX_TAPS);
+    // A closed receiver whose horizon cuts the light sees only the share of it above its tangent
+    // plane (horizon_c): a filter tap at disc position q stands for the light's point at q (a
+    // blocker there, between the receiver and that point, projects onto the receiver's side
+    // towards it), so the taps whose points are below the plane are left out and the lit mean of
+    // the others is scaled by the visible share. The dark side of the floating cube in the
+    // softbox scene read fully shadowed, where a metre-wide light still reaches a fifth of it.
+    float c = sc.horizon && !transparent && radius > 0.0 ? horizon_c(light, sc.world, sc.normal, radius) : 1.0;
+    bool clipped = c < 1.0;
+    // The normal's direction across the disc of the taps: for a point light's rays (cube_tap's
+    // basis), else as the view maps a step along it to uv.
+    vec3 to = light_vector(light, sc.world, sc.normal);
+    vec3 lateral = sc.normal - to * dot(sc.normal, to);
+    vec2 dir;
+    if (across) {
+        vec3 axis = -to;
+        vec3 b1 = normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+        dir = vec2(dot(lateral, b1), dot(lateral, cross(axis, b1)));
+    } else {
+        vec4 q = sv.view_proj * vec4(sc.world + lateral * sc.texel_world, 1.0);
+        dir = (q.xy / max(abs(q.w), 1e-30) * 0.5 + 0.5) * sv.uv_scale - sc.uv;
+    }
+    dir = length(dir) > 0.0 ? normalize(dir) : vec2(0.0);
+    float kept = 0.0;
     Taps taps = Taps(0.0, vec4(0.0));
     for (int i = 0; i < (d.decided || across ? 0 : n); ++i) {
-        vec2 uv = sc.uv + disc_tap(i, n, angle) * (filter_radius / res);
-        add_tap(taps, sc, uv, layer, t_layer, transparent, in_view(sv, uv) ? 1.0 : 0.0);
-        taps.lit += in_view(sv, uv) ? 0.0 : 1.0;
+        vec2 q = disc_tap(i, n, angle);
+        float w = !clipped || dot(q, dir) > -c ? 1.0 : 0.0;
+        vec2 uv = sc.uv + q * (filter_radius / res);
+        add_tap(taps, sc, uv, layer, t_layer, transparent, in_view(sv, uv) ? w : 0.0);
+        taps.lit += in_view(sv, uv) ? 0.0 : w;
+        kept += w;
     }
     for (int i = 0; i < (!d.decided && across ? n : 0); ++i) {
         uint view;
-        vec3 t = cube_tap(light, sc, disc_tap(i, n, angle) * filter_radius, view);
-        taps.lit += texture(shadow_map, vec4(t.xy, shadow_views[view].depth_layer, t.z));
+        vec2 q = disc_tap(i, n, angle);
+        float w = !clipped || dot(q, dir) > -c ? 1.0 : 0.0;
+        vec3 t = cube_tap(light, sc, q * filter_radius, view);
+        taps.lit += w * texture(shadow_map, vec4(t.xy, shadow_views[view].depth_layer, t.z));
+        kept += w;
     }
-    taps.lit = d.decided ? d.lit : taps.lit / float(n);
+    float lit = d.decided ? d.lit : taps.lit / float(n);
+    float kept_lit = d.decided ? d.lit : (kept > 0.0 ? taps.lit / kept : 1.0);
+    taps.lit = clipped ? horizon_share(c) * kept_lit : lit;
     taps.ab /= float(n);
     return taps;
 }
@@ -567,16 +684,22 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     float size = light.filter_size;
     if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
+        // Or a wide footprint's four samples (shadow_footprint).
         Taps t = Taps(0.0, vec4(0.0));
-        for (int i = 0; i < (skip ? 0 : 1); ++i) {
-            add_tap(t, sc, (floor(sc.uv * res) + 0.5) / res, layer, t_layer, transparent, 1.0);
+        for (int i = 0; i < (skip ? 0 : (sc.wide ? 4 : 1)); ++i) {
+            vec2 uv = sc.wide ? footprint_uv(sc, i) : (floor(sc.uv * res) + 0.5) / res;
+            add_tap(t, sc, uv, layer, t_layer, transparent, 1.0);
         }
-        t.lit = skip ? 1.0 : t.lit;
+        t.lit = skip ? 1.0 : t.lit / (sc.wide ? 4.0 : 1.0);
+        t.ab /= sc.wide ? 4.0 : 1.0;
         return t;
     }
     if (is_filter(filter_kind, FILTER_PCF)) {
         int r = int(size) / 2;
-        Decision d = decide(sc, layer, float(r), res, transparent, skip);
+        // Over the kernel's footprint, or the pixel's samples' (shadow_footprint).
+        float reach = sc.wide ? 0.375 * (length(sc.uv_x) + length(sc.uv_y)) * res : float(r);
+        Decision d = decide(sc, layer, reach, res, transparent, skip);
+
         // The transparent layer too: its (B, 1 − A) is 0 outside the objects, so a paired tap
         // that straddles an outline adds the object's value in the share it covers (Taps).
         if (skip_on(SKIP_PCF_TAPS)) {

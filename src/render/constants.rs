@@ -87,6 +87,11 @@ pub const SKIP_PCF_TAPS: u32 = 8;
 /// own shadow, s̃ = 1, as the reference's ray cast (which enters the solid) says, instead of
 /// whatever its map reads through the slope bias.
 pub const SKIP_FACING_AWAY: u32 = 32;
+/// Where a pixel's footprint in a shadow layer is wider than a quarter of a hard or PCF kernel,
+/// the layer is read by one bilinear tap at each of the pixel's four sample positions instead of
+/// through the kernel at its centre (`shadow_footprint` in shadow.glsl): 4 taps instead of
+/// (k+1)²/4, and the shadow averaged over the pixel as its coverage is.
+pub const SKIP_FOOTPRINT_SAMPLES: u32 = 64;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
 pub const POINT_LIGHT_VIEWS: u32 = 6;
@@ -124,7 +129,8 @@ pub const SPEC_SHADOW_FILTERS: u32 = 1;
 pub const SPEC_SHADOW_SKIPS: u32 = 2;
 pub const ALL_LIGHT_KINDS: u32 = LIGHT_KIND_BITS | (1 << LIGHT_SPOT_FACES) | (1 << LIGHT_UNSHADOWED);
 /// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
-pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS | SKIP_FACING_AWAY;
+pub const ALL_SHADOW_SKIPS: u32 =
+    SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS | SKIP_FACING_AWAY | SKIP_FOOTPRINT_SAMPLES;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
 
 /// Bits of `PushConstants::flags.x`.
@@ -179,6 +185,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SKIP_SHADOWED_TRANSPARENT", SKIP_SHADOWED_TRANSPARENT),
     ("SKIP_PCF_TAPS", SKIP_PCF_TAPS),
     ("SKIP_FACING_AWAY", SKIP_FACING_AWAY),
+    ("SKIP_FOOTPRINT_SAMPLES", SKIP_FOOTPRINT_SAMPLES),
     ("MATERIAL_CLOSED", MATERIAL_CLOSED),
     ("SKIP_HIERARCHY_BUILT", SKIP_HIERARCHY_BUILT),
     ("BINDING_SHADOW_HIERARCHY", BINDING_SHADOW_HIERARCHY),

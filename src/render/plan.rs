@@ -49,6 +49,9 @@ pub struct Skips {
     /// A closed opaque surface facing away from a light is fully in its own shadow, with no
     /// regard to its map (`SKIP_FACING_AWAY`).
     pub facing_away: bool,
+    /// Where a pixel covers more of a shadow layer than a quarter of its hard or PCF kernel, the
+    /// layer is read at the pixel's four sample positions instead (`SKIP_FOOTPRINT_SAMPLES`).
+    pub footprint_samples: bool,
     /// Each opaque draw (a planar object's chunks each) is drawn with the least shadow code its
     /// fragments can need (`receivers.rs`): none where no caster can reach it, no transparent
     /// layer where no transparent caster can.
@@ -74,6 +77,7 @@ impl Skips {
         shadowed_transparent: true,
         pcf_taps: true,
         facing_away: true,
+        footprint_samples: true,
         receiver_tiers: true,
         layer_clears: true,
     };
@@ -91,12 +95,13 @@ impl Skips {
         shadowed_transparent: false,
         pcf_taps: false,
         facing_away: false,
+        footprint_samples: false,
         receiver_tiers: false,
         layer_clears: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 15] = [
+    pub const NAMES: [&'static str; 16] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -110,6 +115,7 @@ impl Skips {
         "shadowed-transparent",
         "pcf-taps",
         "facing-away",
+        "footprint-samples",
         "receiver-tiers",
         "layer-clears",
     ];
@@ -122,6 +128,7 @@ impl Skips {
             (self.shadowed_transparent, SKIP_SHADOWED_TRANSPARENT),
             (self.pcf_taps, SKIP_PCF_TAPS),
             (self.facing_away, SKIP_FACING_AWAY),
+            (self.footprint_samples, SKIP_FOOTPRINT_SAMPLES),
         ];
         on.iter().filter(|s| s.0).fold(0, |bits, s| bits | s.1)
     }
@@ -142,6 +149,7 @@ impl Skips {
             "shadowed-transparent" => self.shadowed_transparent = false,
             "pcf-taps" => self.pcf_taps = false,
             "facing-away" => self.facing_away = false,
+            "footprint-samples" => self.footprint_samples = false,
             "receiver-tiers" => self.receiver_tiers = false,
             "layer-clears" => self.layer_clears = false,
             "all" => self = Skips::NONE,
