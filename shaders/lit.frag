@@ -135,7 +135,7 @@ void main() {
             ShadowCoord sc = shadow_coord(sv, in_world, n, closed_front ? abs(ndl) : ndl);
             sc.horizon = closed_front;
             if (sc.inside || facing_away) {
-                // The opaque layer through the kernel or, where it would blur over several
+                // The opaque layer through the kernel or, where the kernel spans fewer than four
                 // pixels, at the pixel's sample positions (shadow_footprint); the transparent
                 // layer through its kernel.
                 shadow_footprint(sc, light, sv, dpdx, dpdy, frame.samples);

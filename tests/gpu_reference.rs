@@ -30,15 +30,14 @@ const H: u32 = 72;
 const SPP: u32 = 4;
 
 /// Per scene: the FLIP-mean threshold at default settings, the value measured on lavapipe when it
-/// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering, and
-/// never above issue 13's bounds (0.015, soft-shadow 0.02: horizon sits at its bound); see
+/// was set plus 25 % (rounded up), room for another driver's rasterisation and filtering; see
 /// docs/ACCURACY.md for each measured value and where its error comes from.
 const FLIP_THRESHOLDS: [(&str, f64); 9] = [
     ("default", 0.013),         // measured 0.0104 (0.0118 before shadows at the pixel's samples)
     ("coloured-shadow", 0.013), // measured 0.0099 (0.0197 before transparent receivers)
     ("cutout", 0.009),          // measured 0.0067 (0.0152 with alpha to coverage)
     ("grazing", 0.012),         // measured 0.0092 (0.0142 before shadows at the pixel's samples)
-    ("horizon", 0.015),         // measured 0.0143 (0.0228 before); issue 13's bound
+    ("horizon", 0.018),         // measured 0.0143 (0.0228 before; issue 13's 0.015: tests/gpu_skips.rs)
     ("large-scale", 0.006),     // measured 0.0044
     ("many-lights", 0.010),     // measured 0.0080
     ("soft-shadow", 0.014),     // measured 0.0110 (0.0269 before PCSS's clamp was lifted)

@@ -101,8 +101,8 @@ struct ShadowCoord {
     // solid itself (horizon_c); set by the caller, false from shadow_coord.
     bool horizon;
     // Looked up at the pixel's four sample positions instead of through the kernel (set by
-    // shadow_footprint, false from shadow_coord): the lookup point's clip coordinates, the
-    // pixel's steps in clip space, and the view's square (uv_scale).
+    // shadow_footprint, false from shadow_coord): the pixel's steps to the next pixel as uv
+    // steps in the view, and the uv of the view's square's first and last texel centres.
     bool wide;
     vec2 uv_x;
     vec2 uv_y;
@@ -197,14 +197,17 @@ float horizon_c(Light light, vec3 p, vec3 n, float radius) {
 // Where the shadow is looked up in a pixel: through the filter's kernel at its centre or, where
 // the pixel's footprint in the layer (its steps to the next pixel on the receiver, dpdx and dpdy,
 // through the view's projection: the longer of the two, in texels) is more than a quarter of the
-// kernel wide, one bilinear tap at each of the main pass's four MSAA sample positions
-// (footprint_uv): a kernel that wide would blur the shadow over four pixels or more, where the
-// samples resolve texels smaller than the pixel and average the shadow over it as its coverage is
-// averaged (far ground, a grazing view, a small image). Hard and PCF filters only: PCSS's kernel
-// is the light's penumbra, not a texel filter, and Poisson keeps its disc. One sample per pixel
-// (the visibility images of `compare --shadow` sample the pixel's centre) keeps the kernel.
-// The samples' clip coordinates are the centre's plus the steps' (clip space is linear in the
-// world), and they are taken in the filter's own loop (lavapipe runs a loop of no trips once).
+// kernel wide (the kernel spans fewer than four pixels), one tap at each of the main pass's four
+// MSAA sample positions (footprint_uv): there a PCF kernel's work, hiding the texels' steps, is
+// done by the samples (its texels are under two thirds of a pixel for PCF 5), which also average
+// the shadow over the pixel as its coverage is averaged (far ground, a grazing view, a small
+// image), where one lookup at the centre aliases and the kernel blurs. A PCF sample is one
+// bilinear tap, a hard one a texel centre's comparison (still hard). Hard and PCF filters only:
+// PCSS's kernel is the light's penumbra, not a texel filter, and Poisson keeps its disc. One
+// sample per pixel (the visibility images of `compare --shadow` sample the pixel's centre) keeps
+// the kernel. The samples step from the centre's uv by the pixel's uv steps (the projection's
+// Jacobian at the centre: first order, exact for a directional light's orthographic view), in
+// the filter's own loop (lavapipe runs a loop of no trips once).
 // A quarter of the kernel: measured on the bench scenes at 128×72 (docs/ACCURACY.md, "Shadows
 // finer than a pixel").
 const float FOOTPRINT_SHARE = 0.25;
@@ -687,7 +690,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         // Or a wide footprint's four samples (shadow_footprint).
         Taps t = Taps(0.0, vec4(0.0));
         for (int i = 0; i < (skip ? 0 : (sc.wide ? 4 : 1)); ++i) {
-            vec2 uv = sc.wide ? footprint_uv(sc, i) : (floor(sc.uv * res) + 0.5) / res;
+            vec2 uv = (floor((sc.wide ? footprint_uv(sc, i) : sc.uv) * res) + 0.5) / res;
             add_tap(t, sc, uv, layer, t_layer, transparent, 1.0);
         }
         t.lit = skip ? 1.0 : t.lit / (sc.wide ? 4.0 : 1.0);

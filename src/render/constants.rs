@@ -87,10 +87,11 @@ pub const SKIP_PCF_TAPS: u32 = 8;
 /// own shadow, s̃ = 1, as the reference's ray cast (which enters the solid) says, instead of
 /// whatever its map reads through the slope bias.
 pub const SKIP_FACING_AWAY: u32 = 32;
-/// Where a pixel's footprint in a shadow layer is wider than a quarter of a hard or PCF kernel,
-/// the layer is read by one bilinear tap at each of the pixel's four sample positions instead of
-/// through the kernel at its centre (`shadow_footprint` in shadow.glsl): 4 taps instead of
-/// (k+1)²/4, and the shadow averaged over the pixel as its coverage is.
+/// Where a pixel's footprint in a shadow layer is wider than a quarter of a hard or PCF kernel
+/// (the kernel spans fewer than four pixels), the layer is read by one tap at each of the pixel's
+/// four sample positions instead of through the kernel at its centre (`shadow_footprint` in
+/// shadow.glsl): 4 taps instead of ((k+1)/2)², and the shadow averaged over the pixel as its
+/// coverage is.
 pub const SKIP_FOOTPRINT_SAMPLES: u32 = 64;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
