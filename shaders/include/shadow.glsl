@@ -106,6 +106,8 @@ struct ShadowCoord {
     bool wide;
     vec2 uv_x;
     vec2 uv_y;
+    // The lookup point's clip coordinates in the view (shadow_footprint's Jacobian is taken there).
+    vec4 clip;
     // The centres of the view's square's first and last texels, which the samples are kept
     // between (a bilinear tap past them would mix in the border, read as lit).
     vec2 uv_limits;
@@ -133,8 +135,14 @@ vec3 shadow_step(ShadowView sv, vec4 c, vec3 ndc, vec3 d) {
 // exact over the whole footprint. Isidoro takes the plane from screen-space derivatives instead;
 // the normal needs no derivatives (so no uniform control flow, no helper lanes, and no trouble
 // where neighbouring pixels pick different cube faces) and follows a smooth surface's tangent.
+// A unit vector across the unit vector `axis` (with cross(axis, it), a basis of the plane across
+// it): the receiver plane's tangents, a point light's tap disc (cube_tap, pcss_taps).
+vec3 across_axis(vec3 axis) {
+    return normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+}
+
 vec2 receiver_plane(ShadowView sv, vec4 c, vec3 ndc, vec3 n) {
-    vec3 t1 = normalize(cross(n, abs(n.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+    vec3 t1 = across_axis(n);
     vec3 t2 = cross(n, t1);
     vec3 a = shadow_step(sv, c, ndc, t1);
     vec3 b = shadow_step(sv, c, ndc, t2);
@@ -175,6 +183,7 @@ ShadowCoord shadow_coord(ShadowView sv, vec3 p, vec3 n, float ndl) {
     sc.wide = false;
     sc.uv_x = vec2(0.0);
     sc.uv_y = vec2(0.0);
+    sc.clip = c;
     sc.uv_limits = vec2(0.5, sv.uv_scale * sv.resolution - 0.5) / sv.resolution;
     return sc;
 }
@@ -213,10 +222,9 @@ float horizon_c(Light light, vec3 p, vec3 n, float radius) {
 const float FOOTPRINT_SHARE = 0.25;
 
 void shadow_footprint(inout ShadowCoord sc, Light light, ShadowView sv, vec3 dpdx, vec3 dpdy, uint samples) {
-    vec4 c = sv.view_proj * vec4(sc.world, 1.0);
-    vec3 ndc = c.xyz / max(abs(c.w), 1e-30);
-    sc.uv_x = shadow_step(sv, c, ndc, dpdx).xy;
-    sc.uv_y = shadow_step(sv, c, ndc, dpdy).xy;
+    vec3 ndc = sc.clip.xyz / max(abs(sc.clip.w), 1e-30);
+    sc.uv_x = shadow_step(sv, sc.clip, ndc, dpdx).xy;
+    sc.uv_y = shadow_step(sv, sc.clip, ndc, dpdy).xy;
     float footprint = max(length(sc.uv_x), length(sc.uv_y)) * sv.resolution;
     uint kind = light.shadow_filter;
     bool hard = is_filter(kind, FILTER_HARD);
@@ -521,7 +529,7 @@ vec3 cube_tap(Light light, ShadowCoord sc, vec2 o, out uint view) {
     vec3 to = sc.world - light.position.xyz;
     // A receiver at the light itself has no direction from it: any axis will do (S20: no NaN).
     vec3 axis = length(to) > 0.0 ? normalize(to) : vec3(0.0, -1.0, 0.0);
-    vec3 b1 = normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+    vec3 b1 = across_axis(axis);
     vec3 b2 = cross(axis, b1);
     vec3 w = sc.world + (o.x * b1 + o.y * b2) * sc.texel_world;
     vec3 dir = w - light.position.xyz;
@@ -645,7 +653,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     vec2 dir;
     if (across) {
         vec3 axis = -to;
-        vec3 b1 = normalize(cross(axis, abs(axis.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));
+        vec3 b1 = across_axis(axis);
         dir = vec2(dot(lateral, b1), dot(lateral, cross(axis, b1)));
     } else {
         vec4 q = sv.view_proj * vec4(sc.world + lateral * sc.texel_world, 1.0);

@@ -650,10 +650,16 @@ impl Renderer {
     /// scene 9 % at 640×360 where the chain was not built (docs/PERF.md); the hysteresis keeps a
     /// frame rate near the budget from rebuilding the pipelines every frame.
     fn chain_code_wanted(&self) -> bool {
-        if self.cache_shadows || !self.hierarchy_active() {
+        if !self.chain_may_drop() {
             return true;
         }
         if self.chain_code { self.chain_streak > -CHAIN_STREAK } else { self.chain_streak >= CHAIN_STREAK }
+    }
+
+    /// Whether the chain's reads may leave the lit pipelines: maps re-render every frame and the
+    /// hierarchy is on (the frames `chain_streak` counts).
+    fn chain_may_drop(&self) -> bool {
+        !self.cache_shadows && self.hierarchy_active()
     }
 
     /// Whether the lit pipelines read the min/max chain (see `chain_code_wanted`).
@@ -1043,7 +1049,7 @@ impl Renderer {
         if current {
             uniforms.skips |= SKIP_HIERARCHY_BUILT;
         }
-        if self.shadows.is_some() && !self.cache_shadows && self.hierarchy_active() {
+        if self.shadows.is_some() && self.chain_may_drop() {
             self.chain_streak = match (current, self.chain_streak) {
                 (true, n) => n.max(0).saturating_add(1),
                 (false, n) => n.min(0).saturating_sub(1),

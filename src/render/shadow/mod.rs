@@ -369,13 +369,9 @@ impl Shadows {
 
     /// Opaque layer `vi` is rendered: its texels `cleared` and `drawn` change (for its chain).
     fn changed(&self, vi: usize, cleared: Option<TexelRect>, drawn: Option<TexelRect>) {
-        let both = match (cleared, drawn) {
-            (Some(a), Some(b)) => Some(a.union(b)),
-            (a, b) => a.or(b),
-        };
+        let both = cleared.into_iter().chain(drawn).reduce(TexelRect::union);
         self.changed_now.set(self.changed_now.get() + both.map_or(0, |r| r.area()));
-        self.unbuilt.add(vi, cleared);
-        self.unbuilt.add(vi, drawn);
+        self.unbuilt.add(vi, both);
     }
 
     /// Whether the min/max chain holds what every opaque layer holds (no render changed a layer
