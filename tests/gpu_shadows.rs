@@ -1076,13 +1076,12 @@ fn retuned_filter_and_bias_render_what_a_new_renderer_renders() {
     }
 }
 
-/// Compares every level of every opaque layer's min/max chain, read back, with the CPU reduction
-/// of the layer read back (`what` names the case); returns how many layers hold depth.
+/// Compares every level of every depth layer's min/max chain (opaque and transparent-depth),
+/// read back, with the CPU reduction of the layer read back (`what` names the case); returns how
+/// many layers hold depth.
 fn assert_chains_match_layers(h: &Headless, what: &str) -> usize {
     use ashlight::render::shadow::hierarchy::reduce;
-    // The opaque layers: the transparent-depth layers have no chain (shadow.glsl decides them by
-    // their casters' box).
-    let layers = h.renderer.shadow_plan().expect("shadows").layers.len() as u32;
+    let layers = h.renderer.shadow_plan().expect("shadows").depth_layers();
     let mut occupied = 0;
     for layer in 0..layers {
         let (side, depth) = h.renderer.read_shadow_layer(layer).expect("read").expect("a layer");

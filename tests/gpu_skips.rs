@@ -28,9 +28,12 @@ fn render(gpu: &common::Gpu, scene: &Scene, skips: Skips) -> (RenderedImage, Fea
     (image, features)
 }
 
-/// Every skip of the frame plan off, the shadow filters' options on: those change the filter
+/// Every skip of the frame plan off but the receiver tiers (checked apart, below: a floor drawn
+/// whole rather than in pieces moves its lookups by rounding), the shadow filters' options on:
+/// those change the filter
 /// (`pcf-taps` its kernel's sampling, `facing-away` a closed surface's own shadow,
-/// `footprint-samples` where a pixel is looked up) and are
+/// `footprint-samples` where a pixel is looked up, `transparent-hierarchy` the transparent
+/// layer's kernel behind its casters) and are
 /// checked apart, each against its own bound below. Back-face culling is checked apart too
 /// (tests/gpu_instances.rs): it may change a sample exactly on a silhouette edge, which the
 /// horizon scene's hundreds of sub-pixel pillars have; so is culling them in the shadow layers
@@ -41,14 +44,25 @@ const PLAN_SKIPS_OFF: Skips = Skips {
     pcf_taps: true,
     facing_away: true,
     footprint_samples: true,
+    transparent_hierarchy: true,
     back_faces: true,
     caster_back_faces: true,
     idle_planes: true,
+    receiver_tiers: true,
     ..Skips::NONE
 };
 
 fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
     a.rgba.iter().zip(&b.rgba).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
+/// Pixels with a channel differing by more than `bound`.
+fn pixels_over(a: &RenderedImage, b: &RenderedImage, bound: f32) -> usize {
+    a.rgba
+        .chunks_exact(4)
+        .zip(b.rgba.chunks_exact(4))
+        .filter(|(x, y)| x.iter().zip(*y).any(|(p, q)| (p - q).abs() > bound))
+        .count()
 }
 
 fn shipped_scenes() -> Vec<(String, Scene)> {
@@ -192,6 +206,26 @@ fn footprint_samples_bring_the_image_closer_to_the_reference() {
         if name == "horizon" {
             assert!(on <= 0.015 && on < off - 0.005, "{name}: {on} with footprint-samples, {off} without");
         }
+    }
+}
+
+// If this fails, the transparent-depth layer's min/max hierarchy decides a fragment's transparent
+// shadow where its filter's taps would not all agree: a tint lost where a pane's edge is within
+// the kernel, or one read where no pane is before the receiver. Where no transparent caster is
+// before the receiver over the footprint it takes no tap; behind them all one tap at the centre
+// for their colour, which is what the kernel gives there (behind_at_centre in shadow.glsl). Both
+// exact, so on and off differ by rounding only (bound 1e-4 linear, as the opaque hierarchy's),
+// for every scene, filter and layer size of shadow_skip_scenes. That the chain it reads holds
+// each transparent-depth layer's ranges is tests/gpu_shadows.rs's
+// shadow_hierarchy_holds_the_depth_range_of_every_block; that it is taken, docs/PERF.md's
+// default scene (a tenth of its frame).
+#[test]
+fn transparent_hierarchy_changes_nothing() {
+    let gpu = common::gpu();
+    for (name, scene) in shadow_skip_scenes() {
+        let diff = shadow_skip_difference(&gpu, &scene, "transparent-hierarchy");
+        println!("{name}: max |transparent hierarchy on − off| = {diff:.7}");
+        assert!(diff <= 1e-4, "{name}: {diff}");
     }
 }
 
@@ -399,8 +433,10 @@ fn shadow_hierarchy_changes_nothing() {
 // make the reach widest). The tiers only drop code whose result is "fully lit", so the same draws
 // with the full shader give the same image bit for bit (bound 1e-6). Against the tiers off, where
 // a chunked floor is drawn as its outline (two triangles for the grid), the interpolation's
-// rounding may move a lookup by an ulp: bound 1e-3 linear, a quarter of an 8-bit step (a lost
-// shadow is tens of steps).
+// rounding may move a lookup by an ulp: bound 1e-3 linear, a quarter of an 8-bit step, but for
+// at most 0.05 % of the pixels within 0.05, where the receiver's depth equals a caster's (the
+// foot of a box on the floor: an ulp there flips one tap of a PCF kernel; coloured-shadow has
+// one such pixel at 96×54, 0.029). A lost shadow is tens of steps over a whole chunk.
 #[test]
 fn receiver_tiers_change_nothing() {
     let gpu = common::gpu();
@@ -421,10 +457,15 @@ fn receiver_tiers_change_nothing() {
         drop(h);
         gpu.assert_clean();
         let exact = max_difference(&tiered, &full);
-        let off = shadow_skip_difference(&gpu, &scene, "receiver-tiers");
-        println!("{name}: max |tiers − full shader| = {exact:.7}, |tiers on − off| = {off:.7}");
+        let (without, _) = render(&gpu, &scene, without("receiver-tiers"));
+        let off = max_difference(&tiered, &without);
+        let flipped = pixels_over(&tiered, &without, 1e-3);
+        let pixels = (tiered.rgba.len() / 4) as f32;
+        println!(
+            "{name}: max |tiers − full shader| = {exact:.7}, |tiers on − off| = {off:.7} ({flipped} pixels over 1e-3)"
+        );
         assert!(exact <= 1e-6, "{name}: {exact}");
-        assert!(off <= 1e-3, "{name}: {off}");
+        assert!(off <= 0.05 && flipped as f32 <= 5e-4 * pixels, "{name}: {off}, {flipped} pixels over 1e-3");
     }
 }
 

@@ -266,9 +266,13 @@ float horizon_share(float c) {
 // weighted as the lit fraction is. So at a transparent shadow's penumbra the colour is the
 // object's own, in the share of the kernel behind it, with no identity (the array's clear value)
 // mixed in, and a receiver nearer the light than the object takes none of it.
+// `open`: on the transparent layer, how far the taps are from wholly behind transparent casters:
+// the sum over them of weight × (the share of their texels empty + the share not nearer the
+// light than the receiver), 0 exactly where every tap is behind them; divided like `lit`.
 struct Taps {
     float lit;
     vec4 ab;
+    float open;
 };
 
 // The receiver's own depth at `uv` on its plane through the lookup point, kept between the near
@@ -294,6 +298,29 @@ void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, 
         vec4 ba = textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
         float covered = 1.0 - texture(shadow_map, vec4(uv, layer, 0.0));
         t.ab += (weight * (1.0 - lit) / max(covered, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
+        t.open += weight * (1.0 - covered + lit);
+    }
+#endif
+}
+
+// Where every tap of a filter that took them (`taken`) is wholly behind the transparent casters,
+// the colour they transmit is the bilinear (B, 1 − A) at the filter's centre rather than the
+// kernel's mean of it: the kernel is there to soften the comparison's edge, which is not in it,
+// and the colour's own edges (panes of two colours) stay as sharp as the layer holds them, as
+// the reference's rays see them. It is also what the transparent layer's hierarchy reads in one
+// tap where it shows the whole footprint behind its casters (decide), so that early-out is
+// exact, and a frame whose chain is stale renders what one with a current chain renders. As the
+// taps open (near the casters' outline, where the kernel's mean carries the penumbra's colour),
+// the centre's colour gives way to the mean, fully once an eighth of the kernel's weight is open
+// (BEHIND_GAIN): continuous, so a lookup moved by rounding moves the colour by as little.
+const float BEHIND_GAIN = 8.0;
+
+void behind_at_centre(inout Taps t, ShadowCoord sc, float t_layer, bool transparent, bool taken, float total) {
+#ifdef TRANSMITTANCE
+    if (transparent && taken) {
+        vec4 ba = textureLod(transmittance_map, vec3(sc.uv, t_layer), 0.0);
+        float centre = clamp(1.0 - BEHIND_GAIN * t.open / total, 0.0, 1.0);
+        t.ab = centre == 1.0 ? vec4(ba.rgb, 1.0 - ba.a) : mix(t.ab, vec4(ba.rgb, 1.0 - ba.a), centre);
     }
 #endif
 }
@@ -357,21 +384,26 @@ int footprint_class(ShadowCoord sc, float layer, float radius, float res) {
 }
 
 // What a filter needs to know before its taps: whether they are needed at all, and if not, the
-// result. `skip` (the caller needs no result) reads as lit. The transparent layer is decided by
-// `sees_transparent` instead, in arithmetic: its hierarchy lookup costs four texture reads on
-// every fragment, and there a fully shadowed footprint would still need its taps for the
-// transmittance they gather.
+// result. `skip` (the caller needs no result) reads as lit. On the transparent-depth layer
+// (SKIP_TRANSPARENT_HIERARCHY, after `sees_transparent`'s box test) a lit footprint, with no
+// transparent caster before the receiver, needs no tap either (exact: every tap would add
+// nothing); a shadowed one, wholly behind transparent casters, needs the colour they transmit
+// but not the comparisons, so it takes one tap at the centre (`one`), which is what the kernel
+// gives there too (behind_at_centre): exact as well.
 struct Decision {
     bool decided;
     float lit;
+    bool one;
 };
 
 Decision decide(ShadowCoord sc, float layer, float radius, float res, bool transparent, bool skip) {
-    Decision d = Decision(skip, 1.0);
-    if (skip_on(SKIP_SHADOW_HIERARCHY) && !transparent && (frame.skips & SKIP_HIERARCHY_BUILT) != 0u && !skip) {
+    Decision d = Decision(skip, 1.0, false);
+    bool on = transparent ? skip_on(SKIP_TRANSPARENT_HIERARCHY) : skip_on(SKIP_SHADOW_HIERARCHY);
+    if (on && (frame.skips & SKIP_HIERARCHY_BUILT) != 0u && !skip) {
         int kind = footprint_class(sc, layer, radius, res);
-        d.decided = kind == FOOTPRINT_LIT || kind == FOOTPRINT_SHADOWED;
+        d.decided = kind == FOOTPRINT_LIT || (!transparent && kind == FOOTPRINT_SHADOWED);
         d.lit = kind == FOOTPRINT_LIT ? 1.0 : 0.0;
+        d.one = transparent && kind == FOOTPRINT_SHADOWED;
     }
     return d;
 }
@@ -439,9 +471,13 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
     vec2 c = sc.uv * res - 0.5;
     vec2 i0 = floor(c);
     vec2 f = c - i0;
-    Taps t = Taps(0.0, vec4(0.0));
-    // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2.
-    int last = d.decided ? -1 : (sc.wide ? 1 : r);
+    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2; a
+    // footprint wholly behind transparent casters its one tap at the centre (decide).
+    int last = d.decided ? -1 : (d.one ? 0 : (sc.wide ? 1 : r));
+    // The weights' own sum divides, not the kernel's area (their sum in exact arithmetic): taps
+    // that all read lit then give exactly 1, as the hierarchy's early-out does, not 1 − ulp.
+    float total = 0.0;
     for (int py = 0; py <= last; ++py) {
         float ay = py == 0 ? 1.0 - f.y : 1.0;
         float by = py == r ? f.y : 1.0;
@@ -450,14 +486,16 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
             float ax = px == 0 ? 1.0 - f.x : 1.0;
             float bx = px == r ? f.x : 1.0;
             float x = i0.x + float(2 * px - r) + 0.5 + bx / (ax + bx);
-            vec2 uv = sc.wide ? footprint_uv(sc, 2 * py + px) : vec2(x, y) / res;
-            add_tap(t, sc, uv, layer, t_layer, transparent, sc.wide ? 1.0 : (ax + bx) * (ay + by));
+            vec2 uv = d.one ? sc.uv : (sc.wide ? footprint_uv(sc, 2 * py + px) : vec2(x, y) / res);
+            float w = d.one || sc.wide ? 1.0 : (ax + bx) * (ay + by);
+            add_tap(t, sc, uv, layer, t_layer, transparent, w);
+            total += w;
         }
     }
-    float side = float(2 * r + 1);
-    float total = sc.wide ? 4.0 : side * side;
+    total = max(total, 1e-30);
     t.lit = d.decided ? d.lit : t.lit / total;
     t.ab /= total;
+    behind_at_centre(t, sc, t_layer, transparent, !d.decided, total);
     return t;
 }
 
@@ -466,25 +504,27 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
 // on the transparent layer without the corners: it is filtered only near its casters, and one
 // loop is one iteration where no fragment of the eight needs it).
 Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
-    Taps corners = Taps(0.0, vec4(0.0));
+    Taps corners = Taps(0.0, vec4(0.0), 0.0);
     for (int c = 0; c < (d.decided || transparent || sc.wide ? 0 : 4); ++c) {
         vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
         add_tap(corners, sc, sc.uv + o / res, layer, t_layer, transparent, 1.0);
     }
     bool agree = !transparent && !sc.wide && r > 0 && (corners.lit == 0.0 || corners.lit == 4.0);
     // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2.
-    int last = d.decided || agree ? -r - 1 : (sc.wide ? 1 - r : r);
-    Taps t = Taps(0.0, vec4(0.0));
+    // A footprint wholly behind transparent casters takes one tap at the centre (decide).
+    int last = d.decided || agree ? -r - 1 : (d.one ? -r : (sc.wide ? 1 - r : r));
+    Taps t = Taps(0.0, vec4(0.0), 0.0);
     for (int y = -r; y <= last; ++y) {
         for (int x = -r; x <= last; ++x) {
-            vec2 uv = sc.wide ? footprint_uv(sc, 2 * (y + r) + x + r) : sc.uv + vec2(x, y) / res;
+            vec2 uv = d.one ? sc.uv : (sc.wide ? footprint_uv(sc, 2 * (y + r) + x + r) : sc.uv + vec2(x, y) / res);
             add_tap(t, sc, uv, layer, t_layer, transparent, 1.0);
         }
     }
     float side = float(2 * r + 1);
-    float total = sc.wide ? 4.0 : side * side;
+    float total = d.one ? 1.0 : (sc.wide ? 4.0 : side * side);
     t.lit /= total;
     t.ab /= total;
+    behind_at_centre(t, sc, t_layer, transparent, !d.decided, total);
     if (agree) {
         corners.lit /= 4.0;
         t = corners;
@@ -498,16 +538,19 @@ Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer,
 // is far from any edge and the other twelve are skipped (early bail-out).
 Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_layer, bool transparent, Decision d) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
-    Taps t = Taps(0.0, vec4(0.0));
-    for (int i = 12; i < (d.decided ? 12 : 16); ++i) {
-        add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer, transparent, 1.0);
+    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    // A footprint wholly behind transparent casters takes one tap at the centre (decide).
+    for (int i = 12; i < (d.decided ? 12 : (d.one ? 13 : 16)); ++i) {
+        add_tap(t, sc, sc.uv + (d.one ? vec2(0.0) : disc_tap(i, 16, angle) * (radius / res)), layer, t_layer, transparent, 1.0);
     }
-    bool agree = t.lit == 0.0 || t.lit == 4.0;
+    bool agree = d.one || t.lit == 0.0 || t.lit == 4.0;
     for (int i = 0; i < (d.decided || agree ? 0 : 12); ++i) {
         add_tap(t, sc, sc.uv + disc_tap(i, 16, angle) * (radius / res), layer, t_layer, transparent, 1.0);
     }
-    t.lit = d.decided ? d.lit : t.lit / (agree ? 4.0 : 16.0);
-    t.ab /= agree ? 4.0 : 16.0;
+    float count = d.one ? 1.0 : (agree ? 4.0 : 16.0);
+    t.lit = d.decided ? d.lit : t.lit / count;
+    t.ab /= count;
+    behind_at_centre(t, sc, t_layer, transparent, !d.decided, count);
     return t;
 }
 
@@ -599,7 +642,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     // corners), so the hierarchy decides over that where it stays in the face.
     bool across = has_face_views(light) && !transparent;
     float stretch = across ? 2.0 : 1.0;
-    Decision d = Decision(skip, 1.0);
+    Decision d = Decision(skip, 1.0, false);
     if (!across || stays_in_view(sv, sc, stretch * search + 1.0, res)) {
         d = decide(sc, layer, stretch * search + 1.0, res, transparent, skip);
         // Behind everything over the search's footprint is not yet shadowed: the kernel may be wider.
@@ -629,7 +672,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     }
     // No blocker in the search region: lit, as the hierarchy would say.
     if (!d.decided && blockers == 0.0) {
-        d = Decision(true, 1.0);
+        d = Decision(true, 1.0, false);
     }
     float d_blocker = d_receiver * nearness / max(blockers, 1.0);
     float penumbra_world = sv.perspective != 0u
@@ -661,7 +704,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     }
     dir = length(dir) > 0.0 ? normalize(dir) : vec2(0.0);
     float kept = 0.0;
-    Taps taps = Taps(0.0, vec4(0.0));
+    Taps taps = Taps(0.0, vec4(0.0), 0.0);
     for (int i = 0; i < (d.decided || across ? 0 : n); ++i) {
         vec2 q = disc_tap(i, n, angle);
         float w = !clipped || dot(q, dir) > -c ? 1.0 : 0.0;
@@ -696,7 +739,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
         // Or a wide footprint's four samples (shadow_footprint).
-        Taps t = Taps(0.0, vec4(0.0));
+        Taps t = Taps(0.0, vec4(0.0), 0.0);
         for (int i = 0; i < (skip ? 0 : (sc.wide ? 4 : 1)); ++i) {
             vec2 uv = (floor((sc.wide ? footprint_uv(sc, i) : sc.uv) * res) + 0.5) / res;
             add_tap(t, sc, uv, layer, t_layer, transparent, 1.0);
@@ -726,5 +769,5 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         return poisson_taps(sc, layer, radius, res, t_layer, transparent, decide(sc, layer, radius, res, transparent, skip));
     }
     // Only reached by a filter the specialisation says no light uses: never.
-    return Taps(1.0, vec4(0.0));
+    return Taps(1.0, vec4(0.0), 0.0);
 }

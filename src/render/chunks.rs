@@ -5,16 +5,16 @@
 //! itself, so a part of it away from every other caster needs no lookup at all, while any other
 //! surface may shadow itself and gains nothing from being split.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::bounds::Aabb;
 use crate::scene::Mesh;
 
-/// Triangles per chunk at least (the plane primitive's 2 × 16² triangles make 256 chunks, one
+/// Triangles per chunk at least (the plane primitive's 2 × 32² triangles make 1024 chunks, one
 /// square each).
 pub const CHUNK_TRIANGLES: usize = 2;
 /// Chunks per mesh at most: larger meshes get larger chunks, so the draws stay few.
-pub const MAX_CHUNKS: usize = 256;
+pub const MAX_CHUNKS: usize = 1024;
 /// Positions within this share of the mesh's box diagonal of its plane count as on it.
 const PLANAR_TOLERANCE: f32 = 1e-5;
 
@@ -221,8 +221,81 @@ pub fn chunk(mesh: &Mesh, plane: Option<(Vec3, f32)>) -> Option<MeshChunks> {
             let end = (b.first_index + b.index_count) as usize;
             r.outline = rectangle(&mesh.positions, &indices[a..end], n);
         }
+        overlap_bounds(&mut chunks, &regions, &mesh.positions);
     }
     Some(MeshChunks { indices, chunks, regions })
+}
+
+/// How far a region's outline reaches past its inner edges, as a share of its shorter side.
+/// An outline's long edges meet its neighbours' finer triangles in T-junctions: a neighbour's
+/// vertex on the outline's edge is on it in the world, but its projection and the rasteriser's
+/// snapping (1/256 of a pixel on lavapipe) may put it a hair off, and a sample in that sliver is
+/// covered by neither draw (the directional scene at 96×54 showed the sky through the floor, once
+/// the plane primitive's grid went from 16² to 32²). Reaching past the edge covers the sliver;
+/// the overlap is the same plane with the same material, and every tier's shader gives the full
+/// shader's colour there (the chunks' boxes grow by as much, `overlap_bounds`), so whichever draw
+/// a sample keeps, its colour is the same. A region 5 pixels wide on screen still overlaps by
+/// 0.02 pixels, five times the snapping.
+pub const OUTLINE_OVERLAP: f32 = 1.0 / 256.0;
+
+/// A region outline's four corners (position, uv) pushed past each of its edges that is inside
+/// the mesh by `OUTLINE_OVERLAP` of its shorter side (`outline`: `[c0, c1, c2, c0, c2, c3]`, as
+/// `rectangle` gives); edges on the mesh's own outline (`whole`, the mesh's rectangle) stay, so
+/// the mesh covers what it covered. `None` where the mesh has no rectangle (no edge is known
+/// to be inside: the outline is drawn as it is) or no edge is inside.
+pub fn overlapped(mesh: &Mesh, outline: [u32; 6], whole: Option<[u32; 6]>) -> Option<[(Vec3, Vec2); 4]> {
+    let whole = whole?;
+    let at = |i: u32| mesh.positions.get(i as usize).copied();
+    let uv = |i: u32| mesh.uvs.get(i as usize).copied().unwrap_or(Vec2::ZERO);
+    let c = [outline[0], outline[1], outline[2], outline[5]];
+    let p = [at(c[0])?, at(c[1])?, at(c[2])?, at(c[3])?];
+    let w = [at(whole[0])?, at(whole[1])?, at(whole[2])?, at(whole[5])?];
+    let size = (w[2] - w[0]).length().max(1e-30);
+    let tolerance = PLANAR_TOLERANCE * size;
+    // On a side of the mesh's rectangle: both ends on the line through one of its sides.
+    let on_line = |q: Vec3, a: Vec3, b: Vec3| {
+        let d = (b - a).normalize_or_zero();
+        let r = q - a;
+        (r - r.dot(d) * d).length() <= tolerance
+    };
+    let outer = |a: Vec3, b: Vec3| (0..4).any(|k| on_line(a, w[k], w[(k + 1) % 4]) && on_line(b, w[k], w[(k + 1) % 4]));
+    let (su, sv) = ((p[1] - p[0]).length(), (p[3] - p[0]).length());
+    let (eu, ev) = ((p[1] - p[0]) / su.max(1e-30), (p[3] - p[0]) / sv.max(1e-30));
+    let delta = OUTLINE_OVERLAP * su.min(sv);
+    // Sides c0c1 (out: −v), c1c2 (+u), c2c3 (+v), c3c0 (−u): how far each moves.
+    let moves = [0, 1, 2, 3].map(|k| if outer(p[k], p[(k + 1) % 4]) { 0.0 } else { delta });
+    if moves.iter().all(|&m| m == 0.0) {
+        return None;
+    }
+    // Each corner moves along u and v by its two sides' moves.
+    let steps = [(-moves[3], -moves[0]), (moves[1], -moves[0]), (moves[1], moves[2]), (-moves[3], moves[2])];
+    let (duv_u, duv_v) = ((uv(c[1]) - uv(c[0])) / su.max(1e-30), (uv(c[3]) - uv(c[0])) / sv.max(1e-30));
+    Some([0, 1, 2, 3].map(|k| {
+        let (a, b) = steps[k];
+        (p[k] + a * eu + b * ev, uv(c[k]) + a * duv_u + b * duv_v)
+    }))
+}
+
+/// Each chunk's box grown by the most any outlined region over it may reach past its edges
+/// (`overlapped`: `OUTLINE_OVERLAP` of the region's shorter side), so the tiers, decided from
+/// the boxes, hold wherever a region's outline reaches.
+fn overlap_bounds(chunks: &mut [Chunk], regions: &[Region], positions: &[Vec3]) {
+    let at = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO);
+    let mut reach = vec![0.0f32; chunks.len()];
+    // The root is the whole mesh: it has no inner edge.
+    for r in regions.iter().skip(1) {
+        if let Some(o) = r.outline {
+            let side = (at(o[1]) - at(o[0])).length().min((at(o[5]) - at(o[0])).length());
+            for x in reach.iter_mut().take(r.chunks.1).skip(r.chunks.0) {
+                *x = x.max(OUTLINE_OVERLAP * side);
+            }
+        }
+    }
+    for (c, d) in chunks.iter_mut().zip(reach) {
+        if d > 0.0 && !c.bounds.is_empty() {
+            c.bounds = Aabb::new(c.bounds.lo - Vec3::splat(d), c.bounds.hi + Vec3::splat(d));
+        }
+    }
 }
 
 /// Cut `order[..]` (triangles, starting at `offset` in the whole order) at the median of its
@@ -273,6 +346,53 @@ mod tests {
     use super::*;
     use crate::scene::primitives::{Primitive, build};
 
+    // If this fails, a region's outline leaves T-junction slivers uncovered (an inner edge that
+    // does not reach past itself), moves the mesh's own outline (the floor would grow), stretches
+    // its texture (a moved corner's uv off the plane's mapping), or reaches past a chunk's grown
+    // box (a tier decided short of where it is drawn).
+    #[test]
+    fn outlines_reach_past_inner_edges_only() {
+        let plane = build(Primitive::Plane);
+        let p = plane_of(&plane);
+        let c = chunk(&plane, p).expect("chunked");
+        let whole = p.and_then(|p| outline(&plane, p));
+        assert!(whole.is_some(), "the plane primitive tiles its square");
+        let (mut inner, mut edge) = (0, 0);
+        for r in c.regions.iter().filter(|r| r.outline.is_some()) {
+            let o = r.outline.expect("outline");
+            let corners = [o[0], o[1], o[2], o[5]].map(|i| plane.positions[i as usize]);
+            let (lo, hi) = corners.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), &q| (a.min(q), b.max(q)));
+            let side = (hi - lo).x.min((hi - lo).z);
+            let Some(moved) = overlapped(&plane, o, whole) else {
+                // Only the whole plane has no inner edge.
+                assert!((hi - lo).x >= 1.0 - 1e-6 && (hi - lo).z >= 1.0 - 1e-6, "{r:?}");
+                continue;
+            };
+            let (mlo, mhi) = moved.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), q| (a.min(q.0), b.max(q.0)));
+            for axis in [0, 2] {
+                for (was, now, out) in [(lo[axis], mlo[axis], -1.0), (hi[axis], mhi[axis], 1.0)] {
+                    let on_border = (was.abs() - 0.5).abs() < 1e-6;
+                    let expected = if on_border { was } else { was + out * OUTLINE_OVERLAP * side };
+                    assert!((now - expected).abs() < 1e-6, "{r:?}: axis {axis}, {was} → {now}, expected {expected}");
+                    if on_border { edge += 1 } else { inner += 1 }
+                }
+            }
+            for (q, uv) in moved {
+                assert!(
+                    q.y.abs() < 1e-6 && (uv - Vec2::new(q.x + 0.5, q.z + 0.5)).abs().max_element() < 1e-6,
+                    "{q} {uv}"
+                );
+                // A corner is within one of the region's chunks' grown boxes.
+                let inside = (r.chunks.0..r.chunks.1).any(|k| {
+                    let b = c.chunks[k].bounds;
+                    (q - q.clamp(b.lo, b.hi)).abs().max_element() < 1e-6
+                });
+                assert!(inside, "{r:?}: corner {q} outside its chunks' boxes");
+            }
+        }
+        assert!(inner > 0 && edge > 0, "inner {inner}, border {edge}");
+    }
+
     // If this fails, a chunked mesh lost, duplicated or re-wound a triangle (the floor would show
     // holes or doubled pixels), or a chunk's box misses one of its vertices (its shadow tier could
     // be decided for the wrong place).
@@ -298,10 +418,12 @@ mod tests {
                 let p = plane.positions[v as usize];
                 assert!(p.cmpge(c.bounds.lo).all() && p.cmple(c.bounds.hi).all());
             }
-            // Compact: one square of the grid.
+            // Compact: one square of the grid, grown by the most a region's outline reaches past
+            // it (the largest regions below the root are half the plane).
             let side = c.bounds.hi - c.bounds.lo;
             let cell = 1.0 / crate::scene::primitives::PLANE_CELLS as f32;
-            assert!(side.x <= cell + 1e-6 && side.z <= cell + 1e-6, "chunk {side:?}");
+            let grown = 2.0 * OUTLINE_OVERLAP * 0.5;
+            assert!(side.x <= cell + grown + 1e-6 && side.z <= cell + grown + 1e-6, "chunk {side:?}");
         }
         assert_eq!(next as usize, plane.indices.len());
     }
@@ -376,7 +498,7 @@ mod tests {
         let cases: Vec<Vec<u8>> = vec![
             vec![0; n],
             (0..n).map(|k| (k % 3) as u8).collect(),
-            (0..n).map(|k| u8::from((100..140).contains(&k))).collect(),
+            (0..n).map(|k| u8::from((n * 100 / 256..n * 140 / 256).contains(&k))).collect(),
             (0..n).map(|k| ((k * 7919) % 5 == 0) as u8 * 2).collect(),
         ];
         for tiers in &cases {
@@ -397,7 +519,8 @@ mod tests {
         }
         let one = pieces(&c.regions, &cases[0]);
         assert_eq!(one, vec![Piece { chunks: (0, n), tier: 0, region: Some(0) }]);
-        // A block of 40 shadowed chunks takes a few outlined regions, not 40 chunks' edges.
+        // A block of shadowed chunks (a sixth of the plane) takes a few outlined regions, not its
+        // chunks' edges.
         let block = pieces(&c.regions, &cases[2]);
         assert!(block.len() <= 12 && block.iter().filter(|p| p.region.is_some()).count() >= 4, "{block:?}");
     }

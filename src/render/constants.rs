@@ -93,6 +93,10 @@ pub const SKIP_FACING_AWAY: u32 = 32;
 /// shadow.glsl): 4 taps instead of ((k+1)/2)², and the shadow averaged over the pixel as its
 /// coverage is.
 pub const SKIP_FOOTPRINT_SAMPLES: u32 = 64;
+/// The transparent-depth layer's filter first reads its min/max hierarchy too: no tap where no
+/// transparent caster is before the receiver over the footprint (exact), one tap at the centre
+/// for the colour where the receiver is behind them all (instead of the kernel's taps).
+pub const SKIP_TRANSPARENT_HIERARCHY: u32 = 128;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
 pub const POINT_LIGHT_VIEWS: u32 = 6;
@@ -130,8 +134,12 @@ pub const SPEC_SHADOW_FILTERS: u32 = 1;
 pub const SPEC_SHADOW_SKIPS: u32 = 2;
 pub const ALL_LIGHT_KINDS: u32 = LIGHT_KIND_BITS | (1 << LIGHT_SPOT_FACES) | (1 << LIGHT_UNSHADOWED);
 /// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
-pub const ALL_SHADOW_SKIPS: u32 =
-    SKIP_SHADOW_HIERARCHY | SKIP_SHADOWED_TRANSPARENT | SKIP_PCF_TAPS | SKIP_FACING_AWAY | SKIP_FOOTPRINT_SAMPLES;
+pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY
+    | SKIP_SHADOWED_TRANSPARENT
+    | SKIP_PCF_TAPS
+    | SKIP_FACING_AWAY
+    | SKIP_FOOTPRINT_SAMPLES
+    | SKIP_TRANSPARENT_HIERARCHY;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
 
 /// Bits of `PushConstants::flags.x`.
@@ -187,6 +195,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SKIP_PCF_TAPS", SKIP_PCF_TAPS),
     ("SKIP_FACING_AWAY", SKIP_FACING_AWAY),
     ("SKIP_FOOTPRINT_SAMPLES", SKIP_FOOTPRINT_SAMPLES),
+    ("SKIP_TRANSPARENT_HIERARCHY", SKIP_TRANSPARENT_HIERARCHY),
     ("MATERIAL_CLOSED", MATERIAL_CLOSED),
     ("SKIP_HIERARCHY_BUILT", SKIP_HIERARCHY_BUILT),
     ("BINDING_SHADOW_HIERARCHY", BINDING_SHADOW_HIERARCHY),

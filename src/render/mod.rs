@@ -461,9 +461,10 @@ impl Renderer {
 
     /// Whether shadow layers get their min/max hierarchy, built over the texels their renders
     /// changed (`shadow/dirty.rs`) within `chain_budget`, and the lit shader reads it in the
-    /// frames where it is current (`shadow_chain_current`): with the skip on.
+    /// frames where it is current (`shadow_chain_current`): with either hierarchy skip on (the
+    /// opaque layers' `shadow-hierarchy`, the transparent-depth layers' `transparent-hierarchy`).
     fn hierarchy_active(&self) -> bool {
-        self.skips.shadow_hierarchy
+        self.skips.shadow_hierarchy || self.skips.transparent_hierarchy
     }
 
     /// The most changed shadow texels a frame's chain build may cover: any number with maps
@@ -856,11 +857,11 @@ impl Renderer {
         }
     }
 
-    /// Level `level` of the min/max hierarchy of opaque depth layer `layer` (`shadow/hierarchy.rs`),
-    /// as (side, (farthest, nearest) per texel); `None` without shadows or past the opaque layers.
+    /// Level `level` of the min/max hierarchy of depth layer `layer` (`shadow/hierarchy.rs`), as
+    /// (side, (farthest, nearest) per texel); `None` without shadows or past the depth layers.
     pub fn read_shadow_hierarchy(&self, layer: u32, level: u32) -> Result<Option<(u32, Vec<[f32; 2]>)>> {
         match &self.shadows {
-            Some(s) if (layer as usize) < s.plan.layers.len() => Ok(Some(s.read_hierarchy(layer, level)?)),
+            Some(s) if layer < s.plan.depth_layers() => Ok(Some(s.read_hierarchy(layer, level)?)),
             _ => Ok(None),
         }
     }

@@ -52,6 +52,10 @@ pub struct Skips {
     /// Where a pixel covers more of a shadow layer than a quarter of its hard or PCF kernel, the
     /// layer is read at the pixel's four sample positions instead (`SKIP_FOOTPRINT_SAMPLES`).
     pub footprint_samples: bool,
+    /// The transparent-depth layer's filter reads the min/max hierarchy first: no tap where no
+    /// transparent caster is before the receiver, one for the colour where it is behind them
+    /// all (`SKIP_TRANSPARENT_HIERARCHY`).
+    pub transparent_hierarchy: bool,
     /// Each opaque draw (a planar object's chunks each) is drawn with the least shadow code its
     /// fragments can need (`receivers.rs`): none where no caster can reach it, no transparent
     /// layer where no transparent caster can.
@@ -78,6 +82,7 @@ impl Skips {
         pcf_taps: true,
         facing_away: true,
         footprint_samples: true,
+        transparent_hierarchy: true,
         receiver_tiers: true,
         layer_clears: true,
     };
@@ -96,12 +101,13 @@ impl Skips {
         pcf_taps: false,
         facing_away: false,
         footprint_samples: false,
+        transparent_hierarchy: false,
         receiver_tiers: false,
         layer_clears: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 16] = [
+    pub const NAMES: [&'static str; 17] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -116,6 +122,7 @@ impl Skips {
         "pcf-taps",
         "facing-away",
         "footprint-samples",
+        "transparent-hierarchy",
         "receiver-tiers",
         "layer-clears",
     ];
@@ -129,6 +136,7 @@ impl Skips {
             (self.pcf_taps, SKIP_PCF_TAPS),
             (self.facing_away, SKIP_FACING_AWAY),
             (self.footprint_samples, SKIP_FOOTPRINT_SAMPLES),
+            (self.transparent_hierarchy, SKIP_TRANSPARENT_HIERARCHY),
         ];
         on.iter().filter(|s| s.0).fold(0, |bits, s| bits | s.1)
     }
@@ -150,6 +158,7 @@ impl Skips {
             "pcf-taps" => self.pcf_taps = false,
             "facing-away" => self.facing_away = false,
             "footprint-samples" => self.footprint_samples = false,
+            "transparent-hierarchy" => self.transparent_hierarchy = false,
             "receiver-tiers" => self.receiver_tiers = false,
             "layer-clears" => self.layer_clears = false,
             "all" => self = Skips::NONE,

@@ -73,12 +73,13 @@ impl Specialisation {
 }
 
 /// The shadow skips by bit, as `--skip-off` names them.
-const SKIP_NAMES: [(u32, &str); 5] = [
+const SKIP_NAMES: [(u32, &str); 6] = [
     (SKIP_SHADOW_HIERARCHY.trailing_zeros(), "shadow-hierarchy"),
     (SKIP_SHADOWED_TRANSPARENT.trailing_zeros(), "shadowed-transparent"),
     (SKIP_PCF_TAPS.trailing_zeros(), "pcf-taps"),
     (SKIP_FACING_AWAY.trailing_zeros(), "facing-away"),
     (SKIP_FOOTPRINT_SAMPLES.trailing_zeros(), "footprint-samples"),
+    (SKIP_TRANSPARENT_HIERARCHY.trailing_zeros(), "transparent-hierarchy"),
 ];
 
 /// Names of the set bits of `mask`, from `names` indexed by bit; "none" when empty.
@@ -188,7 +189,8 @@ mod tests {
         assert_eq!(
             format!("{}", of(&s)),
             "specialised for:     light kinds point+spot+unshadowed (mask 0b10110), shadow filters none (mask 0b0000), \
-             shadow skips shadow-hierarchy+shadowed-transparent+pcf-taps+facing-away+footprint-samples"
+             shadow skips shadow-hierarchy+shadowed-transparent+pcf-taps+facing-away+footprint-samples+\
+             transparent-hierarchy"
         );
     }
 
@@ -203,6 +205,6 @@ mod tests {
         assert_eq!(MAP_ENTRIES[0].constant_id, SPEC_LIGHT_KINDS);
         assert_eq!(MAP_ENTRIES[1].offset as usize, std::mem::size_of::<u32>());
         assert_eq!(MAP_ENTRIES[2].constant_id, SPEC_SHADOW_SKIPS);
-        assert_eq!(Specialisation::ALL.data(), [0b1_1111, 0b1111, 0b110_1110]);
+        assert_eq!(Specialisation::ALL.data(), [0b1_1111, 0b1111, 0b1110_1110]);
     }
 }

@@ -44,6 +44,9 @@ impl GpuMesh {
         let mut split = chunks::chunk(mesh, chunk_plane);
         let outline = split.as_ref().zip(chunk_plane).and_then(|(_, p)| chunks::outline(mesh, p));
         let mut region_outlines = Vec::new();
+        // Region outlines that reach past their inner edges (`chunks::overlapped`): four
+        // vertices each, after the mesh's own.
+        let mut overlap: Vec<(Vec3, glam::Vec2, Vec3)> = Vec::new();
         let drawn = split.as_ref().map_or(mesh.indices.len(), |c| c.indices.len()) as u32;
         let (indices, chunks, regions) = match &mut split {
             Some(c) => {
@@ -51,7 +54,17 @@ impl GpuMesh {
                 for r in &c.regions {
                     region_outlines.push(r.outline.map(|o| {
                         let first = c.indices.len() as u32;
-                        c.indices.extend(o);
+                        match chunks::overlapped(mesh, o, outline) {
+                            Some(corners) => {
+                                let base = (mesh.positions.len() + overlap.len()) as u32;
+                                for (k, (p, uv)) in corners.into_iter().enumerate() {
+                                    let n = mesh.normals.get(o[[0, 1, 2, 5][k]] as usize).copied().unwrap_or(Vec3::Y);
+                                    overlap.push((p, uv, n));
+                                }
+                                c.indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+                            }
+                            None => c.indices.extend(o),
+                        }
                         (first, 6)
                     }));
                 }
@@ -68,6 +81,11 @@ impl GpuMesh {
                 normal: mesh.normals.get(i).copied().unwrap_or(Vec3::Y).to_array(),
                 uv: mesh.uvs.get(i).map_or([0.0; 2], |uv| uv.to_array()),
             })
+            .chain(overlap.iter().map(|(p, uv, n)| Vertex {
+                position: p.to_array(),
+                normal: n.to_array(),
+                uv: uv.to_array(),
+            }))
             .collect();
         // An empty mesh still gets valid (tiny) buffers; it just draws nothing.
         let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 32] } else { bytemuck::cast_slice(&vertices) };

@@ -79,7 +79,7 @@ pub fn build(p: Primitive) -> Mesh {
 
 /// Squares along each side of the plane primitive. A power of two: every vertex position and uv
 /// is exact in f32, so the grid interpolates as the single square it replaces.
-pub const PLANE_CELLS: u32 = 16;
+pub const PLANE_CELLS: u32 = 32;
 
 /// The unit plane as a grid of squares, rows from -Z to +Z, each row from -X to +X.
 fn plane(b: &mut Builder) {

@@ -184,7 +184,7 @@ impl Redecider {
             c.0 += 1 + transparent;
             c.1 += texels * 4 * (1 + transparent)
                 + texels * 8 * (transparent + l.receivers.len() as u64)
-                + super::hierarchy::bytes(resolution, 1);
+                + super::hierarchy::bytes(resolution, (1 + transparent) as u32);
         }
         Self {
             budget,

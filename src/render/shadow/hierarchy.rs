@@ -1,12 +1,13 @@
-//! The min/max depth hierarchy of the shadow layers (hierarchical shadow maps): for every opaque
-//! depth layer (the transparent-depth layers are decided without it, by `sees_transparent`) a mip
-//! chain whose level k texel holds the nearest and the farthest stored depth of the
-//! 2^(k+1) × 2^(k+1) depth texels under it (the last texel of an odd level takes the remainder).
-//! A shadow filter's first lookup reads the 2×2 texels of the level that cover its footprint
-//! (`shadow.glsl`, `footprint_class`): a receiver nearer than every stored depth there is fully
-//! lit and one farther than all of them fully shadowed, with no tap; only the rest run the
-//! filter. Exact, not an approximation: the class is decided only where every tap the filter
-//! would take agrees.
+//! The min/max depth hierarchy of the shadow layers (hierarchical shadow maps): for every depth
+//! layer, opaque and transparent, a mip chain whose level k texel holds the nearest and the
+//! farthest stored depth of the 2^(k+1) × 2^(k+1) depth texels under it (the last texel of an
+//! odd level takes the remainder). A shadow filter's first lookup reads the 2×2 texels of the
+//! level that cover its footprint (`shadow.glsl`, `footprint_class`): a receiver nearer than
+//! every stored depth there is fully lit and one farther than all of them fully shadowed, with no
+//! tap; only the rest run the filter. Exact on the opaque layers: the class is decided only where
+//! every tap the filter would take agrees. On a transparent-depth layer (after the box test of
+//! `sees_transparent`) lit is as exact, and a receiver behind every transparent texel takes one
+//! tap at the centre for the colour they transmit instead of the kernel's.
 //!
 //! Built on the GPU (`shadow_minmax.comp`, one dispatch per layer and level) right after the
 //! shadow passes, over the texels those passes changed since the layer's last build (`dirty.rs`),

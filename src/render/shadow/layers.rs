@@ -121,13 +121,13 @@ impl ShadowPlan {
     }
 
     /// Bytes the shadow images of this plan's layers would take at `resolution`: D32 depth per
-    /// layer, RGBA16F transmittance per transparent layer, and the min/max hierarchy of the
-    /// opaque layers (two floats per texel from half the side down).
+    /// layer, RGBA16F transmittance per transparent layer, and the min/max hierarchy of every
+    /// depth layer (two floats per texel from half the side down).
     pub fn bytes_at(&self, resolution: u32) -> u64 {
         let texels = u64::from(resolution) * u64::from(resolution);
         texels * 4 * u64::from(self.depth_layers())
             + texels * 8 * u64::from(self.transmittance_layers())
-            + super::hierarchy::bytes(resolution, self.layers.len() as u32)
+            + super::hierarchy::bytes(resolution, self.depth_layers())
     }
 
     /// Layers in the transmittance array: one per view that sees a transparent caster, then the

@@ -57,7 +57,8 @@ pub struct Shadows {
     depth_pipeline: CasterPipelines,
     /// Coloured shadows: `Some` when some light view sees a transparent caster.
     transmittance: Option<Transmittance>,
-    /// The min/max chain of every opaque depth layer, rebuilt over what their renders changed.
+    /// The min/max chain of every depth layer (opaque and transparent), rebuilt over what their
+    /// renders changed.
     hierarchy: Hierarchy,
     pipeline_layout: PipelineLayout,
     pass_set: vk::DescriptorSet,
@@ -74,11 +75,11 @@ pub struct Shadows {
     depth_pass: RenderPass,
     /// Per depth layer, the texels its last render drew: what its next render clears.
     dirty: DirtyRects,
-    /// Per opaque depth layer, the texels its renders changed since its min/max chain was last
-    /// built there: what the next build covers (no build runs while the `shadow-hierarchy` skip
-    /// is off or a frame is over its budget, so the changes add up until one does).
+    /// Per depth layer, the texels its renders changed since its min/max chain was last built
+    /// there: what the next build covers (no build runs while both hierarchy skips are off or a
+    /// frame is over its budget, so the changes add up until one does).
     unbuilt: DirtyRects,
-    /// The texels this frame's renders changed, over every opaque layer: what the chain's
+    /// The texels this frame's renders changed, over every depth layer: what the chain's
     /// budget is compared with (a stale chain's catch-up is not counted against it).
     changed_now: std::cell::Cell<u64>,
     views: Buffer,
@@ -188,7 +189,7 @@ impl Shadows {
         let transmittance = Transmittance::new(device, &plan, (&vert, cutout.as_ref()), layout)?;
         let depth_sampler = device.sampler(&DEPTH_SAMPLER)?;
         let hierarchy =
-            Hierarchy::new(device, plan.resolution, plan.layers.len() as u32, depth.array_view.raw, depth_sampler)?;
+            Hierarchy::new(device, plan.resolution, plan.depth_layers(), depth.array_view.raw, depth_sampler)?;
 
         let pool = DescriptorPool::new(
             device,
@@ -227,7 +228,7 @@ impl Shadows {
             _pool: pool,
             _pass_set_layout: pass_set_layout,
             dirty: DirtyRects::new(plan.depth_layers() as usize),
-            unbuilt: DirtyRects::new(plan.layers.len()),
+            unbuilt: DirtyRects::new(plan.depth_layers() as usize),
             changed_now: std::cell::Cell::new(0),
             depth,
             depth_pass,
@@ -367,17 +368,18 @@ impl Shadows {
         Ok((res, data))
     }
 
-    /// Opaque layer `vi` is rendered: its texels `cleared` and `drawn` change (for its chain).
+    /// Depth layer `vi` (opaque or transparent) is rendered: its texels `cleared` and `drawn`
+    /// change (for its chain).
     fn changed(&self, vi: usize, cleared: Option<TexelRect>, drawn: Option<TexelRect>) {
         let both = cleared.into_iter().chain(drawn).reduce(TexelRect::union);
         self.changed_now.set(self.changed_now.get() + both.map_or(0, |r| r.area()));
         self.unbuilt.add(vi, both);
     }
 
-    /// Whether the min/max chain holds what every opaque layer holds (no render changed a layer
+    /// Whether the min/max chain holds what every depth layer holds (no render changed a layer
     /// since its chain was last built): only then may the lit shader decide by it.
     pub fn chain_current(&self) -> bool {
-        (0..self.plan.layers.len()).all(|l| self.unbuilt.get(l).is_none())
+        (0..self.plan.depth_layers() as usize).all(|l| self.unbuilt.get(l).is_none())
     }
 
     /// Read back level `level` of the min/max hierarchy of depth layer `layer` (after the frame
@@ -561,11 +563,10 @@ impl Shadows {
         if !draws.transparent.is_empty() {
             mark(TRANSMITTANCE_GROUP);
         }
-        // Opaque layers only: the lit shader decides the transparent layer without a chain.
         if hierarchy.is_some_and(|most| !self.chain_current() && self.changed_now.get() <= most) {
-            // Each layer over what changed since its last build.
+            // Each depth layer, opaque and transparent, over what changed since its last build.
             let changed: Vec<(u32, TexelRect)> =
-                (0..self.plan.layers.len()).filter_map(|l| self.unbuilt.take(l).map(|r| (l as u32, r))).collect();
+                (0..self.plan.depth_layers()).filter_map(|l| self.unbuilt.take(l as usize).map(|r| (l, r))).collect();
             self.hierarchy.record(rec, &changed);
             mark(HIERARCHY_GROUP);
         }
@@ -688,8 +689,9 @@ impl Shadows {
         let depth_layer = self.plan.layers.len() + t as usize;
         let label = rec.label_with(|| self.layer_label(scene, vi, depth_layer));
         let drawn = all.depth_rect(depth_layer, layer.size);
-        let clears: Vec<vk::ClearRect> =
-            self.dirty.replace(depth_layer, drawn).iter().map(|r| r.clear_rect(0)).collect();
+        let cleared = self.dirty.replace(depth_layer, drawn);
+        self.changed(depth_layer, cleared, drawn);
+        let clears: Vec<vk::ClearRect> = cleared.iter().map(|r| r.clear_rect(0)).collect();
         let framebuffer = &self.depth.framebuffers[depth_layer];
         self.begin(rec, &self.depth_pass, framebuffer, layer.size, (DEPTH_CLEAR, &clears));
         self.set_depth_bias(rec, &layer.bias, layer.bias_clamp);
