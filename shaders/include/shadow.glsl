@@ -319,8 +319,12 @@ void behind_at_centre(inout Taps t, ShadowCoord sc, float t_layer, bool transpar
 #ifdef TRANSMITTANCE
     if (transparent && taken) {
         vec4 ba = textureLod(transmittance_map, vec3(sc.uv, t_layer), 0.0);
-        float centre = clamp(1.0 - BEHIND_GAIN * t.open / total, 0.0, 1.0);
-        t.ab = centre == 1.0 ? vec4(ba.rgb, 1.0 - ba.a) : mix(t.ab, vec4(ba.rgb, 1.0 - ba.a), centre);
+        float open = t.open / total;
+        float centre = clamp(1.0 - BEHIND_GAIN * open, 0.0, 1.0);
+        // The centre's colour in the share of the kernel still behind the casters, as the mean
+        // carries each tap's in its shadowed share.
+        vec4 at_centre = vec4(ba.rgb, 1.0 - ba.a) * (centre == 1.0 ? 1.0 : max(1.0 - open, 0.0));
+        t.ab = centre == 1.0 ? at_centre : mix(t.ab, at_centre, centre);
     }
 #endif
 }

@@ -129,11 +129,11 @@ fn write_hierarchy_level(
     device: &crate::vk::Device,
 ) -> anyhow::Result<()> {
     let Some(plan) = headless.renderer.shadow_plan() else { bail!("--debug-hierarchy: the scene has no shadow layer") };
-    let (opaque, resolution) = (plan.layers.len() as u32, plan.resolution);
-    if layer >= opaque {
+    let (layers, resolution) = (plan.depth_layers(), plan.resolution);
+    if layer >= layers {
         bail!(
-            "--debug-shadow {layer}: the hierarchy covers the scene's {opaque} opaque shadow layer(s) (`ashlight plan` \
-             lists them)"
+            "--debug-shadow {layer}: the hierarchy covers the scene's {layers} depth layer(s), opaque and transparent \
+             (`ashlight plan` lists them)"
         );
     }
     let (_, levels) = crate::render::shadow::hierarchy::levels(resolution);

@@ -292,6 +292,9 @@ fn overlap_bounds(chunks: &mut [Chunk], regions: &[Region], positions: &[Vec3]) 
         }
     }
     for (c, d) in chunks.iter_mut().zip(reach) {
+        // A corner moves by the reach along both of its sides: up to √2 times it along one axis
+        // of the mesh where the grid is turned in its plane.
+        let d = d * std::f32::consts::SQRT_2;
         if d > 0.0 && !c.bounds.is_empty() {
             c.bounds = Aabb::new(c.bounds.lo - Vec3::splat(d), c.bounds.hi + Vec3::splat(d));
         }
@@ -422,7 +425,7 @@ mod tests {
             // it (the largest regions below the root are half the plane).
             let side = c.bounds.hi - c.bounds.lo;
             let cell = 1.0 / crate::scene::primitives::PLANE_CELLS as f32;
-            let grown = 2.0 * OUTLINE_OVERLAP * 0.5;
+            let grown = 2.0 * std::f32::consts::SQRT_2 * OUTLINE_OVERLAP * 0.5;
             assert!(side.x <= cell + grown + 1e-6 && side.z <= cell + grown + 1e-6, "chunk {side:?}");
         }
         assert_eq!(next as usize, plane.indices.len());

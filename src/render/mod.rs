@@ -639,10 +639,10 @@ impl Renderer {
     }
 
     /// The shadow skips the lit pipelines are specialised with: the skips', less the chain's
-    /// reads while `chain_code` is off.
+    /// reads (the opaque layers' and the transparent-depth layers') while `chain_code` is off.
     fn pipeline_shadow_bits(&self) -> u32 {
         let bits = self.skips.shadow_bits();
-        if self.chain_code { bits } else { bits & !SKIP_SHADOW_HIERARCHY }
+        if self.chain_code { bits } else { bits & !(SKIP_SHADOW_HIERARCHY | SKIP_TRANSPARENT_HIERARCHY) }
     }
 
     /// Whether the lit pipelines should hold the chain's reads: unless maps re-render every frame
