@@ -217,16 +217,11 @@ fn footprint_samples_bring_the_image_closer_to_the_reference() {
 // exact, so on and off differ by rounding only (bound 1e-4 linear, as the opaque hierarchy's),
 // for every scene, filter and layer size of shadow_skip_scenes. That the chain it reads holds
 // each transparent-depth layer's ranges is tests/gpu_shadows.rs's
-// shadow_hierarchy_holds_the_depth_range_of_every_block; that it is taken, docs/PERF.md's
-// default scene (a tenth of its frame).
+// shadow_hierarchy_holds_the_depth_range_of_every_block; that it is taken, the default scene's
+// timings with and without it in docs/PERF.md.
 #[test]
 fn transparent_hierarchy_changes_nothing() {
-    let gpu = common::gpu();
-    for (name, scene) in shadow_skip_scenes() {
-        let diff = shadow_skip_difference(&gpu, &scene, "transparent-hierarchy");
-        println!("{name}: max |transparent hierarchy on − off| = {diff:.7}");
-        assert!(diff <= 1e-4, "{name}: {diff}");
-    }
+    assert_exact_skip("transparent-hierarchy");
 }
 
 // If this fails, a light whose range misses the view is still shaded or shadowed (wasted work,
@@ -415,15 +410,21 @@ fn shadow_skip_scenes() -> Vec<(String, Scene)> {
 // If this fails, the min/max hierarchy decides a fragment's shadow where its filter's taps would
 // not all agree (a wrong early-out: a shadow edge moved or lost), for some scene, filter or layer
 // size (non-powers of two, the smallest layers, footprints near the layer's size). The hierarchy
-// is exact: with it the image may differ only by rounding (a fully lit filter sums its bilinear
-// weights to 1 within a few ulps), bound 1e-4 linear.
+// is exact: with it the image may differ only by rounding (bound 1e-4 linear; the grid's and
+// Poisson's kernels divide by their tap count, the pairs by their weights' sum, so a fully lit
+// kernel is 1 as the early-out's is).
 #[test]
 fn shadow_hierarchy_changes_nothing() {
+    assert_exact_skip("shadow-hierarchy");
+}
+
+/// Every scene of `shadow_skip_scenes` with the skip `name` on and off: within 1e-4 linear.
+fn assert_exact_skip(name: &str) {
     let gpu = common::gpu();
-    for (name, scene) in shadow_skip_scenes() {
-        let diff = shadow_skip_difference(&gpu, &scene, "shadow-hierarchy");
-        println!("{name}: max |hierarchy on − off| = {diff:.7}");
-        assert!(diff <= 1e-4, "{name}: {diff}");
+    for (scene_name, scene) in shadow_skip_scenes() {
+        let diff = shadow_skip_difference(&gpu, &scene, name);
+        println!("{scene_name}: max |{name} on − off| = {diff:.7}");
+        assert!(diff <= 1e-4, "{scene_name}: {diff}");
     }
 }
 

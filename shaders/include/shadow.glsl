@@ -323,7 +323,9 @@ void behind_at_centre(inout Taps t, ShadowCoord sc, float t_layer, bool transpar
         float centre = clamp(1.0 - BEHIND_GAIN * open, 0.0, 1.0);
         // The centre's colour in the share of the kernel still behind the casters, as the mean
         // carries each tap's in its shadowed share.
-        vec4 at_centre = vec4(ba.rgb, 1.0 - ba.a) * (centre == 1.0 ? 1.0 : max(1.0 - open, 0.0));
+        vec4 at_centre = vec4(ba.rgb, 1.0 - ba.a) * max(1.0 - open, 0.0);
+        // Selected, not mixed, behind every tap: mix(x, y, 1) may round to other than y, and the
+        // one-tap early-out must give exactly what the kernel gives.
         t.ab = centre == 1.0 ? at_centre : mix(t.ab, at_centre, centre);
     }
 #endif

@@ -238,6 +238,18 @@ pub fn chunk(mesh: &Mesh, plane: Option<(Vec3, f32)>) -> Option<MeshChunks> {
 /// 0.02 pixels, five times the snapping.
 pub const OUTLINE_OVERLAP: f32 = 1.0 / 256.0;
 
+/// A region outline's four corners in order round it (`outline`: `[c0, c1, c2, c0, c2, c3]`, as
+/// `rectangle` gives).
+pub fn corners(outline: [u32; 6]) -> [u32; 4] {
+    [outline[0], outline[1], outline[2], outline[5]]
+}
+
+/// How far a region's outline reaches past an inner edge: `OUTLINE_OVERLAP` of its shorter side
+/// (`p`: its corners' positions, as `corners` orders them).
+fn overlap_reach(p: &[Vec3; 4]) -> f32 {
+    OUTLINE_OVERLAP * (p[1] - p[0]).length().min((p[3] - p[0]).length())
+}
+
 /// A region outline's four corners (position, uv) pushed past each of its edges that is inside
 /// the mesh by `OUTLINE_OVERLAP` of its shorter side (`outline`: `[c0, c1, c2, c0, c2, c3]`, as
 /// `rectangle` gives); edges on the mesh's own outline (`whole`, the mesh's rectangle) stay, so
@@ -247,9 +259,10 @@ pub fn overlapped(mesh: &Mesh, outline: [u32; 6], whole: Option<[u32; 6]>) -> Op
     let whole = whole?;
     let at = |i: u32| mesh.positions.get(i as usize).copied();
     let uv = |i: u32| mesh.uvs.get(i as usize).copied().unwrap_or(Vec2::ZERO);
-    let c = [outline[0], outline[1], outline[2], outline[5]];
+    let c = corners(outline);
     let p = [at(c[0])?, at(c[1])?, at(c[2])?, at(c[3])?];
-    let w = [at(whole[0])?, at(whole[1])?, at(whole[2])?, at(whole[5])?];
+    let [w0, w1, w2, w3] = corners(whole);
+    let w = [at(w0)?, at(w1)?, at(w2)?, at(w3)?];
     let size = (w[2] - w[0]).length().max(1e-30);
     let tolerance = PLANAR_TOLERANCE * size;
     // On a side of the mesh's rectangle: both ends on the line through one of its sides.
@@ -261,7 +274,7 @@ pub fn overlapped(mesh: &Mesh, outline: [u32; 6], whole: Option<[u32; 6]>) -> Op
     let outer = |a: Vec3, b: Vec3| (0..4).any(|k| on_line(a, w[k], w[(k + 1) % 4]) && on_line(b, w[k], w[(k + 1) % 4]));
     let (su, sv) = ((p[1] - p[0]).length(), (p[3] - p[0]).length());
     let (eu, ev) = ((p[1] - p[0]) / su.max(1e-30), (p[3] - p[0]) / sv.max(1e-30));
-    let delta = OUTLINE_OVERLAP * su.min(sv);
+    let delta = overlap_reach(&p);
     // Sides c0c1 (out: −v), c1c2 (+u), c2c3 (+v), c3c0 (−u): how far each moves.
     let moves = [0, 1, 2, 3].map(|k| if outer(p[k], p[(k + 1) % 4]) { 0.0 } else { delta });
     if moves.iter().all(|&m| m == 0.0) {
@@ -285,9 +298,9 @@ fn overlap_bounds(chunks: &mut [Chunk], regions: &[Region], positions: &[Vec3]) 
     // The root is the whole mesh: it has no inner edge.
     for r in regions.iter().skip(1) {
         if let Some(o) = r.outline {
-            let side = (at(o[1]) - at(o[0])).length().min((at(o[5]) - at(o[0])).length());
+            let d = overlap_reach(&corners(o).map(at));
             for x in reach.iter_mut().take(r.chunks.1).skip(r.chunks.0) {
-                *x = x.max(OUTLINE_OVERLAP * side);
+                *x = x.max(d);
             }
         }
     }
@@ -363,8 +376,8 @@ mod tests {
         let (mut inner, mut edge) = (0, 0);
         for r in c.regions.iter().filter(|r| r.outline.is_some()) {
             let o = r.outline.expect("outline");
-            let corners = [o[0], o[1], o[2], o[5]].map(|i| plane.positions[i as usize]);
-            let (lo, hi) = corners.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), &q| (a.min(q), b.max(q)));
+            let at = corners(o).map(|i| plane.positions[i as usize]);
+            let (lo, hi) = at.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), &q| (a.min(q), b.max(q)));
             let side = (hi - lo).x.min((hi - lo).z);
             let Some(moved) = overlapped(&plane, o, whole) else {
                 // Only the whole plane has no inner edge.

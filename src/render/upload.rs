@@ -58,7 +58,8 @@ impl GpuMesh {
                             Some(corners) => {
                                 let base = (mesh.positions.len() + overlap.len()) as u32;
                                 for (k, (p, uv)) in corners.into_iter().enumerate() {
-                                    let n = mesh.normals.get(o[[0, 1, 2, 5][k]] as usize).copied().unwrap_or(Vec3::Y);
+                                    let corner = chunks::corners(o)[k] as usize;
+                                    let n = mesh.normals.get(corner).copied().unwrap_or(Vec3::Y);
                                     overlap.push((p, uv, n));
                                 }
                                 c.indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
