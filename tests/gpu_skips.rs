@@ -470,6 +470,26 @@ fn receiver_tiers_change_nothing() {
     }
 }
 
+// If this fails, a light slot (`light_slots.rs`) shades other lights than its cluster's loop
+// would, or adds them in another order, or with other code: with every draw at its full tier
+// (receiver tiers off) the slots and the loop must render the same image bit for bit (bound
+// 1e-6), for every shipped scene (one to four slots), filter and layer size. That each slot's
+// own tier is exact is receiver_tiers_change_nothing's (tiers against the full shader on the
+// same draws); that slots are taken, the default and peer scenes' timings in docs/PERF.md.
+#[test]
+fn light_slots_change_nothing() {
+    let gpu = common::gpu();
+    let full = without("receiver-tiers");
+    let looped = full.without("light-slots").expect("a skip name");
+    for (name, scene) in shadow_skip_scenes() {
+        let (on, _) = render(&gpu, &scene, full);
+        let (off, _) = render(&gpu, &scene, looped);
+        let diff = max_difference(&on, &off);
+        println!("{name}: max |light slots − cluster loop| = {diff:.7}");
+        assert!(diff <= 1e-6, "{name}: {diff}");
+    }
+}
+
 // If this fails, skipping the transparent layer where the opaque layer is fully shadowed changes
 // the colour, which S10 says it cannot (opaque wins): bound 1e-5, rounding only.
 #[test]

@@ -14,6 +14,7 @@ layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
     uint skips;                   // SKIP_* bits: the per-fragment skips that are on
     float shadow_ambient_reduce;  // S7's reduce factor for the ambient term in shadow
     uint samples;                 // the main pass's samples per pixel (cut-out coverage per sample)
+    uvec4 slot_lights;            // each light slot's light (src/render/light_slots.rs)
 } frame;
 
 struct Light {
@@ -45,7 +46,7 @@ struct Cluster {
     uint first;         // the list: cluster_lights[first .. first + count]
     uint count;
     uint unshadowed;    // the list's first `unshadowed` lights have no shadow layer
-    uint pad;
+    uint slots;         // bit j: the list holds light slot j's light (src/render/light_slots.rs)
 };
 
 layout(std430, set = SET_FRAME, binding = BINDING_CLUSTERS) readonly buffer ClusterData {

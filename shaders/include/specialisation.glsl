@@ -9,6 +9,15 @@ layout(constant_id = SPEC_SHADOW_FILTERS) const uint USED_SHADOW_FILTERS = ALL_S
 // The shadow skips that are on (bits SKIP_*, from `--skip-off`): a constant, so an option that is
 // off leaves no code in the shader (lavapipe runs both sides of every branch).
 layout(constant_id = SPEC_SHADOW_SKIPS) const uint SHADOW_SKIPS = ALL_SHADOW_SKIPS;
+// Light slots (src/render/light_slots.rs): how many shadowed lights have a copy of the per-light
+// code of their own (0: they are shaded in the cluster loop), and each slot's receiver tier for
+// this pipeline's draws, two bits per slot (TIER_*).
+layout(constant_id = SPEC_LIGHT_SLOTS) const uint LIGHT_SLOTS = 0u;
+layout(constant_id = SPEC_SLOT_TIERS) const uint SLOT_TIERS = ALL_SLOT_TIERS;
+
+uint slot_tier(uint j) {
+    return (SLOT_TIERS >> (2u * j)) & 3u;
+}
 
 // Whether `light` is of kind `kind`: a constant true when it is the scene's only kind, a constant
 // false when no light of the scene has it, a run-time test otherwise.

@@ -292,21 +292,30 @@ pub struct ClusterLists {
     pub clusters: Vec<GpuCluster>,
     /// Every cluster's lights, one list after another (indices into the scene's lights).
     pub lights: Vec<u32>,
+    /// The lights with shadow layers in the order every list holds them (lights that reach
+    /// everywhere first, then the others, each in the plan's order): light slot j's light is the
+    /// j-th (`light_slots.rs`), and `GpuCluster::slots` says which a cluster lists.
+    pub slot_lights: Vec<u32>,
     /// Clusters whose list went over `MAX_LIGHTS_PER_CLUSTER`, and the lights dropped from them.
     pub overflowed: usize,
     pub dropped: usize,
 }
 
 impl ClusterLists {
-    /// One cluster listing every light the plan shades, in its order, with the culled lights'
-    /// ambient: the clusters switched off.
-    /// Every light goes through the shader's loop with shadow code, as before clusters.
-    pub fn single(extent: [u32; 2], lights: &[usize], culled_ambient: Vec3) -> Self {
-        let count = lights.len() as u32;
+    /// One cluster listing every light the plan shades, the lights without a shadow layer
+    /// (`shadowed[i]` false) first, each in the plan's order, with the culled lights' ambient:
+    /// the clusters switched off.
+    pub fn single(extent: [u32; 2], lights: &[usize], culled_ambient: Vec3, shadowed: &[bool]) -> Self {
+        let has_layers = |i: usize| shadowed.get(i).copied().unwrap_or(false);
+        let (plain, with_shadow): (Vec<u32>, Vec<u32>) =
+            lights.iter().map(|&i| i as u32).partition(|&i| !has_layers(i as usize));
+        let mut cluster = GpuCluster::new(culled_ambient, 0, lights.len() as u32, plain.len() as u32);
+        cluster.slots = slot_bits(&with_shadow, &with_shadow);
         Self {
             grid: ClusterGrid::single(extent),
-            clusters: vec![GpuCluster::new(culled_ambient, 0, count, 0)],
-            lights: lights.iter().map(|&i| i as u32).collect(),
+            clusters: vec![cluster],
+            lights: plain.into_iter().chain(with_shadow.iter().copied()).collect(),
+            slot_lights: with_shadow,
             overflowed: 0,
             dropped: 0,
         }
@@ -349,6 +358,12 @@ impl ClusterLists {
                 }
             }
         }
+        // Every list holds its shadowed lights in this order (global ones first, as below).
+        let slot_lights: Vec<u32> = global[1]
+            .iter()
+            .copied()
+            .chain(with_shadow.iter().filter(|&&i| centres[i].is_some()).map(|&i| i as u32))
+            .collect();
         let (mut overflowed, mut dropped) = (0, 0);
         let mut clusters = Vec::with_capacity(lists.len());
         let mut flat = Vec::new();
@@ -371,9 +386,11 @@ impl ClusterLists {
             let listed = list.iter().fold(DVec3::ZERO, |sum, &i| sum + ambient(i as usize));
             let rest = (total - listed).max(DVec3::ZERO).as_vec3();
             let unshadowed = list.iter().take_while(|&&i| !has_layers(i as usize)).count() as u32;
-            clusters.push(GpuCluster::new(rest, first as u32, list.len() as u32, unshadowed));
+            let mut cluster = GpuCluster::new(rest, first as u32, list.len() as u32, unshadowed);
+            cluster.slots = slot_bits(&list[unshadowed as usize..], &slot_lights);
+            clusters.push(cluster);
         }
-        Self { grid, clusters, lights: flat, overflowed, dropped }
+        Self { grid, clusters, lights: flat, slot_lights, overflowed, dropped }
     }
 
     /// The lists of a frame that `plan` draws from `camera` over an `extent` view: clustered with
@@ -389,7 +406,7 @@ impl ClusterLists {
         shadowed: &[bool],
     ) -> Self {
         if !(skips.clusters && skips.light_range) {
-            return Self::single(extent, &plan.lights, plan.culled_ambient);
+            return Self::single(extent, &plan.lights, plan.culled_ambient, shadowed);
         }
         let drawn = plan.opaque.iter().chain(&plan.transparent).fold(Aabb::EMPTY, |b, &i| b.union(bounds.objects[i]));
         Self::build(scene, camera, extent, drawn, &plan.lights, plan.culled_ambient, shadowed)
@@ -408,6 +425,17 @@ impl ClusterLists {
         let mean = counts.map(f64::from).sum::<f64>() / self.clusters.len().max(1) as f64;
         (min, mean, max)
     }
+}
+
+/// `GpuCluster::slots` of a list whose shadowed lights are `listed`: bit j where it holds
+/// `slot_lights[j]`, for the slots the shader has.
+fn slot_bits(listed: &[u32], slot_lights: &[u32]) -> u32 {
+    slot_lights
+        .iter()
+        .take(super::light_slots::SLOTS)
+        .enumerate()
+        .filter(|(_, l)| listed.contains(l))
+        .fold(0, |bits, (j, _)| bits | 1 << j)
 }
 
 /// Every cluster a light's reach meets, in index order.

@@ -97,6 +97,20 @@ pub const SKIP_FOOTPRINT_SAMPLES: u32 = 64;
 /// transparent caster is before the receiver over the footprint (exact), one tap at the centre
 /// for the colour where the receiver is behind them all (instead of the kernel's taps).
 pub const SKIP_TRANSPARENT_HIERARCHY: u32 = 128;
+/// The shadowed lights are shaded in light slots (`light_slots.rs`): one copy of the per-light
+/// code each, so that a draw's specialisation can give each light its own receiver tier.
+pub const SKIP_LIGHT_SLOTS: u32 = 256;
+
+/// The most shadowed lights the lit shader gives slots of their own (`light_slots.rs`); a scene
+/// with more shades them in the cluster loop, one receiver tier for all of them.
+pub const MAX_LIGHT_SLOTS: u32 = 4;
+/// A light slot's receiver tier (`receivers::Tier`) in the `SLOT_TIERS` constant, two bits per
+/// slot: no shadow code, the opaque layer only, every shadow feature.
+pub const TIER_UNSHADOWED: u32 = 0;
+pub const TIER_OPAQUE: u32 = 1;
+pub const TIER_TRANSMITTED: u32 = 2;
+/// Every slot with every shadow feature: the `SLOT_TIERS` default.
+pub const ALL_SLOT_TIERS: u32 = 0xAA;
 
 /// Shadow views of a point light: one per cube face (`light_views::CUBE_FACES`).
 pub const POINT_LIGHT_VIEWS: u32 = 6;
@@ -132,6 +146,10 @@ pub const LIGHT_KIND_BITS: u32 = (1 << LIGHT_DIRECTIONAL) | (1 << LIGHT_POINT) |
 pub const SPEC_LIGHT_KINDS: u32 = 0;
 pub const SPEC_SHADOW_FILTERS: u32 = 1;
 pub const SPEC_SHADOW_SKIPS: u32 = 2;
+/// How many light slots the lit shader has (0: the shadowed lights in the cluster loop), and the
+/// receiver tier of each (`ALL_SLOT_TIERS` by default), per pipeline (`light_slots.rs`).
+pub const SPEC_LIGHT_SLOTS: u32 = 3;
+pub const SPEC_SLOT_TIERS: u32 = 4;
 pub const ALL_LIGHT_KINDS: u32 = LIGHT_KIND_BITS | (1 << LIGHT_SPOT_FACES) | (1 << LIGHT_UNSHADOWED);
 /// The shadow skips a specialisation can turn off (the others are per-frame uniform bits).
 pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY
@@ -139,7 +157,8 @@ pub const ALL_SHADOW_SKIPS: u32 = SKIP_SHADOW_HIERARCHY
     | SKIP_PCF_TAPS
     | SKIP_FACING_AWAY
     | SKIP_FOOTPRINT_SAMPLES
-    | SKIP_TRANSPARENT_HIERARCHY;
+    | SKIP_TRANSPARENT_HIERARCHY
+    | SKIP_LIGHT_SLOTS;
 pub const ALL_SHADOW_FILTERS: u32 = (1 << FILTER_HARD) | (1 << FILTER_PCF) | (1 << FILTER_POISSON) | (1 << FILTER_PCSS);
 
 /// Bits of `PushConstants::flags.x`.
@@ -196,6 +215,14 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SKIP_FACING_AWAY", SKIP_FACING_AWAY),
     ("SKIP_FOOTPRINT_SAMPLES", SKIP_FOOTPRINT_SAMPLES),
     ("SKIP_TRANSPARENT_HIERARCHY", SKIP_TRANSPARENT_HIERARCHY),
+    ("SKIP_LIGHT_SLOTS", SKIP_LIGHT_SLOTS),
+    ("MAX_LIGHT_SLOTS", MAX_LIGHT_SLOTS),
+    ("TIER_UNSHADOWED", TIER_UNSHADOWED),
+    ("TIER_OPAQUE", TIER_OPAQUE),
+    ("TIER_TRANSMITTED", TIER_TRANSMITTED),
+    ("ALL_SLOT_TIERS", ALL_SLOT_TIERS),
+    ("SPEC_LIGHT_SLOTS", SPEC_LIGHT_SLOTS),
+    ("SPEC_SLOT_TIERS", SPEC_SLOT_TIERS),
     ("MATERIAL_CLOSED", MATERIAL_CLOSED),
     ("SKIP_HIERARCHY_BUILT", SKIP_HIERARCHY_BUILT),
     ("BINDING_SHADOW_HIERARCHY", BINDING_SHADOW_HIERARCHY),

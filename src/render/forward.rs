@@ -9,6 +9,7 @@ use ash::vk;
 use super::constants::*;
 use super::gpu_types::{PushConstants, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
 use super::instances::Batch;
+use super::light_slots::SlotTiers;
 use super::receivers::Tier;
 use super::specialisation::Specialisation;
 use super::upload::SceneGpu;
@@ -130,45 +131,104 @@ pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
     }
 }
 
-/// An opaque draw and the least shadow code it needs (`receivers.rs`).
-pub type OpaqueDraw = (Batch, Tier);
+/// An opaque draw and the least shadow code it needs for each light slot (`receivers.rs`,
+/// `light_slots.rs`).
+pub type OpaqueDraw = (Batch, SlotTiers);
+
+/// Which pipeline a draw of receiver tiers `tiers` takes, for pipelines of `slots` light slots:
+/// one tier for every light, the one of that tier (`Uniform`; the full pipelines for the top
+/// tier); lights of different tiers, the variant of the highest with each slot's tier as a
+/// constant (`Slotted`, the packed `SLOT_TIERS`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum PipelineKey {
+    Uniform(Tier),
+    Slotted(Tier, u32),
+}
+
+impl PipelineKey {
+    fn of(tiers: SlotTiers, slots: u32) -> Self {
+        let top = tiers.top();
+        if slots == 0 || tiers.0.iter().take(slots as usize).all(|&t| t == top) {
+            Self::Uniform(top)
+        } else {
+            Self::Slotted(top, tiers.packed(slots))
+        }
+    }
+}
 
 /// The lower receiver tiers' pipelines (`Tier::Unshadowed`, and `Tier::Opaque` where the scene
-/// has transmittance: otherwise the full pipelines are that tier), each built the first time a
-/// draw needs it: most scenes use one or two of the eight, and each costs a shader compile on
-/// lavapipe.
+/// has transmittance: otherwise the full pipelines are that tier), and those of draws whose
+/// lights have different tiers (`PipelineKey::Slotted`), each built the first time a draw needs
+/// it: most scenes use a few, and each costs a shader compile on lavapipe.
 struct LowerTiers {
     device: Arc<Device>,
     vertex: ShaderModule,
-    /// [tier][textured]: the unshadowed variant, and the shadow variant without transmittance.
-    fragments: [[Option<ShaderModule>; 2]; 2],
+    /// [tier][textured]: the unshadowed variant, the shadow variant without transmittance (where
+    /// the scene has transmittance), and the full variant.
+    fragments: [[Option<ShaderModule>; 2]; 3],
     target: Target,
     /// [tier][kind]: kind = textured + 2 · closed.
     pipelines: [[Option<Pipeline>; 4]; 2],
+    /// The slotted pipelines, by key and kind.
+    slotted: std::collections::HashMap<(PipelineKey, usize), Pipeline>,
 }
 
 impl LowerTiers {
     fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, transmittance: bool) -> Result<Self> {
-        let module = |textured, shadows| super::lit_module(device, textured, shadows, false).map(Some);
-        let opaque = |textured| if transmittance { module(textured, true) } else { Ok(None) };
+        let module = |textured, shadows, transmit| super::lit_module(device, textured, shadows, transmit).map(Some);
+        let opaque = |textured| if transmittance { module(textured, true, false) } else { Ok(None) };
         Ok(Self {
             device: device.clone(),
             vertex: super::lit_vert_module(device)?,
-            fragments: [[module(false, false)?, module(true, false)?], [opaque(false)?, opaque(true)?]],
+            fragments: [
+                [module(false, false, false)?, module(true, false, false)?],
+                [opaque(false)?, opaque(true)?],
+                [module(false, true, transmittance)?, module(true, true, transmittance)?],
+            ],
             target: Target::of(ctx),
             pipelines: Default::default(),
+            slotted: Default::default(),
         })
     }
 
-    fn ensure(&mut self, tier: usize, kind: usize) -> Result<()> {
-        if self.pipelines[tier][kind].is_none()
-            && let Some(fragment) = &self.fragments[tier][kind & 1]
-        {
-            let cull = if kind >= 2 { vk::CullModeFlags::BACK } else { vk::CullModeFlags::NONE };
-            let p = lit_pipeline_for(&self.device, &self.vertex, &self.target, fragment, cull, Blend::Opaque)?;
-            self.pipelines[tier][kind] = Some(p);
+    fn ensure(&mut self, key: PipelineKey, kind: usize) -> Result<()> {
+        let cull = if kind >= 2 { vk::CullModeFlags::BACK } else { vk::CullModeFlags::NONE };
+        match key {
+            PipelineKey::Uniform(Tier::Transmitted) => {}
+            PipelineKey::Uniform(tier) => {
+                let tier = tier as usize;
+                if self.pipelines[tier][kind].is_none()
+                    && let Some(fragment) = &self.fragments[tier][kind & 1]
+                {
+                    let p = lit_pipeline_for(&self.device, &self.vertex, &self.target, fragment, cull, Blend::Opaque)?;
+                    self.pipelines[tier][kind] = Some(p);
+                }
+            }
+            PipelineKey::Slotted(top, packed) => {
+                let Some(spec) = self.target.specialisation else { return Ok(()) };
+                // The variant of the top tier: without transmittance in the scene, the full one
+                // is the opaque tier's.
+                let variant = if self.fragments[top as usize][0].is_some() { top as usize } else { 2 };
+                if !self.slotted.contains_key(&(key, kind))
+                    && let Some(fragment) = &self.fragments[variant][kind & 1]
+                {
+                    let target =
+                        Target { specialisation: Some(Specialisation { slot_tiers: packed, ..spec }), ..self.target };
+                    let p = lit_pipeline_for(&self.device, &self.vertex, &target, fragment, cull, Blend::Opaque)?;
+                    self.slotted.insert((key, kind), p);
+                }
+            }
         }
         Ok(())
+    }
+
+    /// The pipeline built for `key` and `kind`, if any (else the full one draws).
+    fn get(&self, key: PipelineKey, kind: usize) -> Option<&Pipeline> {
+        match key {
+            PipelineKey::Uniform(Tier::Transmitted) => None,
+            PipelineKey::Uniform(tier) => self.pipelines[tier as usize][kind].as_ref(),
+            PipelineKey::Slotted(..) => self.slotted.get(&(key, kind)),
+        }
     }
 }
 
@@ -181,6 +241,9 @@ pub struct Forward {
     cutout: Option<Pipeline>,
     /// Where the scene has shadows: the pipelines of the lower receiver tiers.
     lower: Option<LowerTiers>,
+    /// The light slots of the lit pipelines (`Specialisation::light_slots`, 0 where the
+    /// `light-slots` skip is off).
+    slots: u32,
 }
 
 impl Forward {
@@ -191,6 +254,7 @@ impl Forward {
         // which are hidden behind their front faces anyway.
         Ok(Self {
             lower: features.shadows.then(|| LowerTiers::new(device, ctx, features.transmittance)).transpose()?,
+            slots: ctx.specialisation.filter(|s| s.shadow_skips & SKIP_LIGHT_SLOTS != 0).map_or(0, |s| s.light_slots),
             plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::NONE, Blend::Opaque)?,
             textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::NONE, Blend::Opaque)?,
             closed_plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::BACK, Blend::Opaque)?,
@@ -213,13 +277,19 @@ impl Forward {
         draws: &[OpaqueDraw],
         closed: &dyn Fn(usize) -> bool,
     ) -> Result<()> {
+        let slots = self.slots;
         let Some(lower) = self.lower.as_mut() else { return Ok(()) };
-        for (b, tier) in draws {
-            if *tier != Tier::Transmitted && !is_cutout(scene, b.object) {
-                lower.ensure(*tier as usize, kind(scene, scene_gpu, b.object, closed))?;
+        for (b, tiers) in draws {
+            if !is_cutout(scene, b.object) {
+                lower.ensure(PipelineKey::of(*tiers, slots), kind(scene, scene_gpu, b.object, closed))?;
             }
         }
         Ok(())
+    }
+
+    /// The light slots the pipelines have (0: the cluster loop shades every shadowed light).
+    pub fn light_slots(&self) -> u32 {
+        self.slots
     }
 
     /// Draw `draws` (opaque, already in order) with the pipeline their material and tier need,
@@ -229,13 +299,13 @@ impl Forward {
     pub fn record(&self, ctx: &DrawContext<'_>, draws: &[OpaqueDraw], closed: &dyn Fn(usize) -> bool) {
         let mut start = 0;
         while start < draws.len() {
-            let tier = draws[start].1;
-            let end = start + draws[start..].iter().take_while(|d| d.1 == tier).count();
+            let tiers = draws[start].1;
+            let end = start + draws[start..].iter().take_while(|d| d.1 == tiers).count();
             let batches: Vec<Batch> = draws[start..end].iter().map(|d| d.0).collect();
-            let lower = self.lower.as_ref().filter(|_| tier != Tier::Transmitted);
+            let key = PipelineKey::of(tiers, self.slots);
             ctx.draw_batches_with(&batches, &|object, textured| {
                 let k = kind_of(textured, closed(object));
-                match lower.and_then(|l| l.pipelines[tier as usize][k].as_ref()) {
+                match self.lower.as_ref().and_then(|l| l.get(key, k)) {
                     Some(p) if !is_cutout(ctx.scene, object) => p,
                     _ => self.full(ctx.scene, object, k),
                 }

@@ -67,6 +67,8 @@ pub struct FrameUniforms {
     /// The main pass's samples per pixel (a cut-out's coverage is tested at each).
     pub samples: u32,
     pub _pad: u32,
+    /// Each light slot's light (`light_slots.rs`; unused slots name light 0).
+    pub slot_lights: [u32; 4],
 }
 
 /// One element of `ClusterData.clusters[]` (std430): a cluster's list of lights in
@@ -81,12 +83,13 @@ pub struct GpuCluster {
     /// The list's first `unshadowed` lights have no shadow layer (the lit shader visits them in
     /// a loop without shadow code).
     pub unshadowed: u32,
-    pub _pad: u32,
+    /// Bit j: the list holds light slot j's light (`light_slots.rs`).
+    pub slots: u32,
 }
 
 impl GpuCluster {
     pub fn new(ambient: Vec3, first: u32, count: u32, unshadowed: u32) -> Self {
-        Self { ambient_rest: v4(ambient, 0.0), first, count, unshadowed, _pad: 0 }
+        Self { ambient_rest: v4(ambient, 0.0), first, count, unshadowed, slots: 0 }
     }
 
     pub fn ambient(&self) -> Vec3 {
@@ -205,6 +208,7 @@ impl FrameUniforms {
             shadow_ambient_reduce: reduce,
             samples: 1,
             _pad: 0,
+            slot_lights: [0; 4],
         }
     }
 }
@@ -392,6 +396,7 @@ mod tests {
                     ("skips", offset_of!(FrameUniforms, skips)),
                     ("shadow_ambient_reduce", offset_of!(FrameUniforms, shadow_ambient_reduce)),
                     ("samples", offset_of!(FrameUniforms, samples)),
+                    ("slot_lights", offset_of!(FrameUniforms, slot_lights)),
                 ],
             ),
             (
@@ -401,7 +406,7 @@ mod tests {
                     ("first", offset_of!(GpuCluster, first)),
                     ("count", offset_of!(GpuCluster, count)),
                     ("unshadowed", offset_of!(GpuCluster, unshadowed)),
-                    ("pad", offset_of!(GpuCluster, _pad)),
+                    ("slots", offset_of!(GpuCluster, slots)),
                 ],
             ),
             (
@@ -481,7 +486,7 @@ mod tests {
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
         assert_eq!(size_of::<GpuShadowView>(), 176);
-        assert_eq!(size_of::<FrameUniforms>(), 144);
+        assert_eq!(size_of::<FrameUniforms>(), 160);
         assert_eq!(size_of::<GpuCluster>(), 32);
     }
 

@@ -11,6 +11,7 @@ pub mod forward;
 pub mod gpu_types;
 pub mod headless;
 pub mod instances;
+pub mod light_slots;
 pub mod light_views;
 pub mod markers;
 pub mod plan;
@@ -38,8 +39,9 @@ use clusters::{ClusterBuffers, ClusterLists};
 use constants::*;
 use gpu_types::{FrameUniforms, PushConstants};
 use instances::{Batch, FrameInstances, Instances};
+use light_slots::SlotTiers;
 use plan::{FramePlan, SceneBounds, Skips};
-use receivers::{Caster, Receiver, Tier, TierView};
+use receivers::{Caster, Receiver, TierView};
 use specialisation::Specialisation;
 use targets::{Consumer, MainPass, Targets};
 use upload::SceneGpu;
@@ -220,7 +222,7 @@ impl DrawContext<'_> {
 /// `draws`, where it has one tier, or one per chunk of a chunked object.
 struct FrameTiers {
     objects: Vec<(usize, usize)>,
-    draws: Vec<Tier>,
+    draws: Vec<SlotTiers>,
 }
 
 /// Per frame in flight: the buffers the CPU writes while the other frame is on the GPU.
@@ -500,7 +502,9 @@ impl Renderer {
 
     /// The receiver tiers of `plan`'s opaque draws (`receivers.rs`), with the `receiver-tiers`
     /// skip on and shadows in the scene; `None` otherwise, or where there are too many to decide.
-    fn receiver_tiers(&self, scene: &Scene, plan: &FramePlan) -> Option<FrameTiers> {
+    /// Each light's views raise its slot's tier, `slot_lights` naming each slot's light (empty
+    /// without light slots: every view raises slot 0).
+    fn receiver_tiers(&self, scene: &Scene, plan: &FramePlan, slot_lights: &[u32]) -> Option<FrameTiers> {
         let shadows = self.shadows.as_ref().filter(|_| self.skips.receiver_tiers)?;
         let sp = &shadows.plan;
         let views: Vec<TierView<'_>> = sp
@@ -514,6 +518,7 @@ impl Renderer {
                     size: layer.size,
                     reach_texels: receivers::reach_texels(info, sp.resolution, layer.bias.normal_offset),
                     transparent: layer.transparent.is_some(),
+                    slot: slot_lights.iter().position(|&l| l as usize == layer.view.light).unwrap_or(0),
                 })
             })
             .collect();
@@ -551,12 +556,13 @@ impl Renderer {
         scene: &Scene,
         plan: &FramePlan,
         tiers: Option<&FrameTiers>,
-        (view_proj, extent): (glam::Mat4, [u32; 2]),
+        screen: (glam::Mat4, [u32; 2]),
         closed: &dyn Fn(usize) -> bool,
         frame: &mut FrameInstances,
     ) -> Vec<forward::OpaqueDraw> {
-        let mut tier_of = vec![Tier::Transmitted; scene.objects.len()];
-        let mut chunked: Vec<(usize, Vec<chunks::Piece<Tier>>)> = Vec::new();
+        let mut tier_of = vec![SlotTiers::FULL; scene.objects.len()];
+        let mut chunked: Vec<(usize, Vec<chunks::Piece<SlotTiers>>)> = Vec::new();
+        let slots = self.forward.light_slots();
         if let Some(t) = tiers {
             for (k, &(o, first)) in t.objects.iter().enumerate() {
                 let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
@@ -564,11 +570,11 @@ impl Renderer {
                 let boxes = &self.scene_gpu.chunk_boxes[o];
                 let pieces = (!boxes.is_empty())
                     .then(|| chunks::pieces(&self.scene_gpu.meshes[scene.objects[o].mesh].regions, chunk_tiers))
-                    .filter(|pieces| receivers::chunking_pays(view_proj, extent, boxes, chunk_tiers, pieces));
+                    .filter(|pieces| receivers::chunking_pays(screen, boxes, chunk_tiers, pieces, slots));
                 if let Some(pieces) = pieces {
                     chunked.push((o, pieces));
                 } else {
-                    tier_of[o] = chunk_tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
+                    tier_of[o] = chunk_tiers.iter().fold(SlotTiers::UNSHADOWED, |a, &b| a.max(b));
                 }
             }
         }
@@ -994,6 +1000,7 @@ impl Renderer {
             uniforms.skips |= SKIP_LIGHT_RANGE;
         }
         uniforms.samples = self.pass.samples.as_raw();
+        uniforms.slot_lights = light_slots::slot_uniform(&lists.slot_lights);
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.debug_mode = DEBUG_SHADOW_FRACTIONS;
             uniforms.debug_light = light;
@@ -1020,13 +1027,14 @@ impl Renderer {
         let tiers = if debug_opaque_only || self.debug_shadow_fractions.is_some() {
             None
         } else {
-            self.receiver_tiers(scene, &plan)
+            let slot_lights = if self.forward.light_slots() > 0 { &lists.slot_lights[..] } else { &[] };
+            self.receiver_tiers(scene, &plan, slot_lights)
         };
         self.last_tiers = tiers.as_ref().map(|t| receivers::counts(&t.draws));
         let screen = (camera.view_projection(aspect), extent_wh);
         let mut opaque = self.opaque_draws(scene, &plan, tiers.as_ref(), screen, &closed, &mut frame);
         if self.full_shader_everywhere {
-            opaque.iter_mut().for_each(|d| d.1 = Tier::Transmitted);
+            opaque.iter_mut().for_each(|d| d.1 = SlotTiers::FULL);
         }
         self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed)?;
         let (transparent, markers) = if debug_opaque_only {

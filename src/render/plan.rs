@@ -56,6 +56,9 @@ pub struct Skips {
     /// transparent caster is before the receiver, one for the colour where it is behind them
     /// all (`SKIP_TRANSPARENT_HIERARCHY`).
     pub transparent_hierarchy: bool,
+    /// The shadowed lights (up to `MAX_LIGHT_SLOTS`) are shaded in slots of their own, each with
+    /// its own receiver tier per draw (`light_slots.rs`), instead of one tier for all of them.
+    pub light_slots: bool,
     /// Each opaque draw (a planar object's chunks each) is drawn with the least shadow code its
     /// fragments can need (`receivers.rs`): none where no caster can reach it, no transparent
     /// layer where no transparent caster can.
@@ -83,6 +86,7 @@ impl Skips {
         facing_away: true,
         footprint_samples: true,
         transparent_hierarchy: true,
+        light_slots: true,
         receiver_tiers: true,
         layer_clears: true,
     };
@@ -102,12 +106,13 @@ impl Skips {
         facing_away: false,
         footprint_samples: false,
         transparent_hierarchy: false,
+        light_slots: false,
         receiver_tiers: false,
         layer_clears: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 17] = [
+    pub const NAMES: [&'static str; 18] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -123,6 +128,7 @@ impl Skips {
         "facing-away",
         "footprint-samples",
         "transparent-hierarchy",
+        "light-slots",
         "receiver-tiers",
         "layer-clears",
     ];
@@ -137,6 +143,7 @@ impl Skips {
             (self.facing_away, SKIP_FACING_AWAY),
             (self.footprint_samples, SKIP_FOOTPRINT_SAMPLES),
             (self.transparent_hierarchy, SKIP_TRANSPARENT_HIERARCHY),
+            (self.light_slots, SKIP_LIGHT_SLOTS),
         ];
         on.iter().filter(|s| s.0).fold(0, |bits, s| bits | s.1)
     }
@@ -159,6 +166,7 @@ impl Skips {
             "facing-away" => self.facing_away = false,
             "footprint-samples" => self.footprint_samples = false,
             "transparent-hierarchy" => self.transparent_hierarchy = false,
+            "light-slots" => self.light_slots = false,
             "receiver-tiers" => self.receiver_tiers = false,
             "layer-clears" => self.layer_clears = false,
             "all" => self = Skips::NONE,

@@ -19,6 +19,7 @@ use glam::{Vec2, Vec3};
 use super::bounds::Aabb;
 use super::constants::{FILTER_HARD, FILTER_PCF, FILTER_PCSS, MAX_FILTER_RADIUS_TEXELS, POINT_LIGHT_VIEWS};
 use super::gpu_types::LightShadowInfo;
+use super::light_slots::{SLOTS, SlotTiers};
 use super::light_views::{LightView, Projection};
 use crate::render::shadow::BIAS_CLAMP_DEGREES;
 
@@ -48,6 +49,9 @@ pub struct TierView<'a> {
     pub reach_texels: f32,
     /// The view has a transparent-depth layer (transparent casters matter in it).
     pub transparent: bool,
+    /// The light slot of the view's light (`light_slots.rs`), 0 for every view without slots:
+    /// the tier its casters raise.
+    pub slot: usize,
 }
 
 /// A shadow caster: its world box, whether it is transparent, and the world plane (unit normal,
@@ -162,8 +166,9 @@ fn light_side(view: &LightView, (n, d): (Vec3, f32)) -> f32 {
     if v.abs() <= 1e-6 * (1.0 + d.abs()) { 0.0 } else { v.signum() }
 }
 
-/// Every receiver's tier, or `None` where there are more than `MAX_TESTS` tests to run.
-pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver]) -> Option<Vec<Tier>> {
+/// Every receiver's tier in each light slot, or `None` where there are more than `MAX_TESTS`
+/// tests to run.
+pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
     if receivers.len().saturating_mul(casters.len()).saturating_mul(views.len()) > MAX_TESTS {
         return None;
     }
@@ -172,15 +177,17 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
     } else {
         Tier::Opaque
     };
-    let mut out = vec![Tier::Unshadowed; receivers.len()];
+    let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
     for tv in views {
         let view = tv.view;
+        let slot = tv.slot.min(SLOTS - 1);
         let cast: Vec<Option<(Seen, f32)>> = casters
             .iter()
             .map(|c| Some((seen(view, &c.bounds)?, c.plane.map_or(0.0, |p| light_side(view, p)))))
             .collect();
         let e = 2.0 * tv.reach_texels / tv.size.max(1) as f32;
-        for (r, tier) in receivers.iter().zip(out.iter_mut()) {
+        for (r, tiers) in receivers.iter().zip(out.iter_mut()) {
+            let tier = &mut tiers.0[slot];
             if *tier == top || r.bounds.is_empty() {
                 continue;
             }
@@ -234,20 +241,21 @@ pub const EDGE_FRAGMENTS_PER_PIXEL: f32 = 2.0;
 /// estimated to cost less than drawing its outline whole with its highest tier, from each
 /// chunk's box (`chunks`, with its tier in `tiers`) on screen (`view_proj`, an `extent` view):
 /// a floor mostly in shadow gains less from its unshadowed chunks than its pieces' edges cost.
+/// `slots`: the pipelines' light slots (`SlotTiers::cost`).
 pub fn chunking_pays(
-    view_proj: glam::Mat4,
-    extent: [u32; 2],
+    (view_proj, extent): (glam::Mat4, [u32; 2]),
     chunks: &[Aabb],
-    tiers: &[Tier],
-    pieces: &[crate::render::chunks::Piece<Tier>],
+    tiers: &[SlotTiers],
+    pieces: &[crate::render::chunks::Piece<SlotTiers>],
+    slots: u32,
 ) -> bool {
-    let top = tiers.iter().copied().max().unwrap_or(Tier::Unshadowed);
+    let whole_tiers = tiers.iter().fold(SlotTiers::UNSHADOWED, |a, &b| a.max(b));
     // Each chunk's (area, perimeter) on screen, once.
     let rects: Vec<(f32, f32)> = chunks.iter().map(|b| screen_box(view_proj, extent, b)).collect();
-    let whole: f32 = rects.iter().map(|r| r.0 * TIER_COST[top as usize]).sum();
+    let whole: f32 = rects.iter().map(|r| r.0 * whole_tiers.cost(slots)).sum();
     let mut split = 0.0f32;
     for p in pieces {
-        let cost = TIER_COST[p.tier as usize];
+        let cost = p.tier.cost(slots);
         let inside = rects.get(p.chunks.0..p.chunks.1).unwrap_or(&[]);
         let area: f32 = inside.iter().map(|r| r.0).sum();
         let edges: f32 = if p.region.is_some() {
@@ -285,11 +293,11 @@ fn screen_box(view_proj: glam::Mat4, extent: [u32; 2], b: &Aabb) -> (f32, f32) {
     (area, edges)
 }
 
-/// The receivers per tier (counts), for the profile.
-pub fn counts(tiers: &[Tier]) -> [usize; 3] {
+/// Receivers per tier (`Tier::ALL`'s order), each counted at its highest slot's.
+pub fn counts(tiers: &[SlotTiers]) -> [usize; 3] {
     let mut n = [0; 3];
     for t in tiers {
-        n[*t as usize] += 1;
+        n[t.top() as usize] += 1;
     }
     n
 }
@@ -300,6 +308,11 @@ mod tests {
 
     use super::*;
     use crate::render::light_views::perspective_reversed;
+
+    /// Each receiver's tier in slot 0, where these tests' views put every light.
+    fn slot0(t: Vec<SlotTiers>) -> Vec<Tier> {
+        t.iter().map(|s| s.0[0]).collect()
+    }
 
     /// A 90° view from `eye` looking down -Y (a point light's floor face).
     fn down_from(eye: Vec3) -> LightView {
@@ -333,7 +346,7 @@ mod tests {
     #[test]
     fn a_light_over_a_floor_and_a_cube() {
         let view = down_from(Vec3::new(0.0, 4.0, 0.0));
-        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false }];
+        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
         let floor_plane = Some((Vec3::Y, 0.0));
         let casters = [
             Caster {
@@ -353,14 +366,15 @@ mod tests {
             Receiver { object: 1, bounds: casters[1].bounds, planar: false },
         ];
         let t = tiers(&views, &casters, &receivers).unwrap();
-        assert_eq!(t, [Tier::Opaque, Tier::Opaque, Tier::Unshadowed, Tier::Opaque]);
+        assert_eq!(slot0(t.clone()), [Tier::Opaque, Tier::Opaque, Tier::Unshadowed, Tier::Opaque]);
+        assert!(t.iter().all(|s| s.0[1..].iter().all(|&o| o == Tier::Unshadowed)), "no view in the other slots");
         // A floor 1 m lower, under the floor caster, is in its shadow.
         let below = [Receiver {
             object: 2,
             bounds: floor_chunk(3.0, 3.0).union(cube_at(Vec3::new(3.0, -1.0, 3.0), 0.1)),
             planar: true,
         }];
-        assert_eq!(tiers(&views, &casters, &below).unwrap(), [Tier::Opaque]);
+        assert_eq!(slot0(tiers(&views, &casters, &below).unwrap()), [Tier::Opaque]);
     }
 
     // If this fails, a transparent caster's coloured shadow is lost (its receivers drawn without
@@ -378,11 +392,11 @@ mod tests {
             Receiver { object: 0, bounds: floor_chunk(0.0, 0.0), planar: true },
             Receiver { object: 0, bounds: floor_chunk(3.0, 3.0), planar: true },
         ];
-        let with = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: true }];
-        assert_eq!(tiers(&with, &[pane], &receivers).unwrap(), [Tier::Transmitted, Tier::Unshadowed]);
+        let with = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: true, slot: 0 }];
+        assert_eq!(slot0(tiers(&with, &[pane], &receivers).unwrap()), [Tier::Transmitted, Tier::Unshadowed]);
         // A view without a transparent layer: the pane is not in any map it reads.
-        let without = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false }];
-        assert_eq!(tiers(&without, &[pane], &receivers).unwrap(), [Tier::Unshadowed, Tier::Unshadowed]);
+        let without = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
+        assert_eq!(slot0(tiers(&without, &[pane], &receivers).unwrap()), [Tier::Unshadowed, Tier::Unshadowed]);
     }
 
     // If this fails, a caster behind the receiver (farther from the light) is taken to shadow it,
@@ -390,7 +404,7 @@ mod tests {
     #[test]
     fn casters_beyond_the_receiver_do_not_shadow_it() {
         let view = down_from(Vec3::new(0.0, 4.0, 0.0));
-        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false }];
+        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
         let shelf = Receiver {
             object: 0,
             bounds: Aabb::new(Vec3::new(-1.0, 3.0, -1.0), Vec3::new(1.0, 3.0, 1.0)),
@@ -398,9 +412,9 @@ mod tests {
         };
         let deep =
             Caster { object: 1, bounds: cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), transparent: false, plane: None };
-        assert_eq!(tiers(&views, &[deep], &[shelf]).unwrap(), [Tier::Unshadowed]);
+        assert_eq!(slot0(tiers(&views, &[deep], &[shelf]).unwrap()), [Tier::Unshadowed]);
         let just_behind = Caster { bounds: cube_at(Vec3::new(0.0, 2.99, 0.0), 0.005), ..deep };
-        assert_eq!(tiers(&views, &[just_behind], &[shelf]).unwrap(), [Tier::Opaque]);
+        assert_eq!(slot0(tiers(&views, &[just_behind], &[shelf]).unwrap()), [Tier::Opaque]);
     }
 
     // If this fails, the CPU's idea of how far a filter reads is not the shader's.
@@ -411,8 +425,34 @@ mod tests {
     }
 
     /// Runs of one tier, chunk by chunk (no cut tree).
-    fn runs(tiers: &[Tier]) -> Vec<crate::render::chunks::Piece<Tier>> {
+    fn runs(tiers: &[SlotTiers]) -> Vec<crate::render::chunks::Piece<SlotTiers>> {
         crate::render::chunks::pieces(&[], tiers)
+    }
+
+    /// Tier `t` for the one light of a scene without slots.
+    fn one(t: Tier) -> SlotTiers {
+        let mut s = SlotTiers::UNSHADOWED;
+        s.0[0] = t;
+        s
+    }
+
+    // If this fails, one light's casters raise another light's tier (a pane in one light's view
+    // costs the transparent filter for both), or a light's own casters are missed: two lights,
+    // each in its slot, over a floor with a cube under the first light only.
+    #[test]
+    fn each_light_raises_its_own_slot() {
+        let over = down_from(Vec3::new(0.0, 4.0, 0.0));
+        let far = down_from(Vec3::new(30.0, 4.0, 0.0));
+        let views = [
+            TierView { view: &over, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 },
+            TierView { view: &far, size: 1024, reach_texels: 6.5, transparent: false, slot: 1 },
+        ];
+        let cube =
+            Caster { object: 1, bounds: cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), transparent: false, plane: None };
+        let floor = [Receiver { object: 0, bounds: floor_chunk(1.0, 0.0), planar: true }];
+        let t = tiers(&views, &[cube], &floor).unwrap();
+        assert_eq!(t[0].0, [Tier::Opaque, Tier::Unshadowed, Tier::Unshadowed, Tier::Unshadowed]);
+        assert_eq!(t[0].top(), Tier::Opaque);
     }
 
     // If this fails, a floor far from every shadow is drawn whole with the shadow shader, or
@@ -422,21 +462,24 @@ mod tests {
         let view_proj = glam::Mat4::perspective_rh(1.0, 16.0 / 9.0, 0.1, 100.0)
             * Mat4::look_at_rh(Vec3::new(0.0, 4.0, 8.0), Vec3::ZERO, Vec3::Y);
         let chunks: Vec<Aabb> = (0..16).map(|k| floor_chunk((k % 4) as f32 - 1.5, (k / 4) as f32 - 1.5)).collect();
-        let mut tiers = vec![Tier::Unshadowed; 16];
-        tiers[5] = Tier::Transmitted;
-        assert!(chunking_pays(view_proj, [1280, 720], &chunks, &tiers, &runs(&tiers)));
-        let mut shadowed = vec![Tier::Transmitted; 16];
-        shadowed[0] = Tier::Opaque;
-        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &shadowed, &runs(&shadowed)));
-        let none = [Tier::Unshadowed; 16];
-        assert!(!chunking_pays(view_proj, [1280, 720], &chunks, &none, &runs(&none)));
+        let screen = (view_proj, [1280, 720]);
+        for slots in [0, 1] {
+            let mut tiers = vec![one(Tier::Unshadowed); 16];
+            tiers[5] = one(Tier::Transmitted);
+            assert!(chunking_pays(screen, &chunks, &tiers, &runs(&tiers), slots));
+            let mut shadowed = vec![one(Tier::Transmitted); 16];
+            shadowed[0] = one(Tier::Opaque);
+            assert!(!chunking_pays(screen, &chunks, &shadowed, &runs(&shadowed), slots));
+            let none = [one(Tier::Unshadowed); 16];
+            assert!(!chunking_pays(screen, &chunks, &none, &runs(&none), slots));
+        }
     }
 
     // If this fails, the planning cost is unbounded on scenes of many objects.
     #[test]
     fn too_many_tests_are_not_run() {
         let view = down_from(Vec3::new(0.0, 4.0, 0.0));
-        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false }];
+        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
         let caster = Caster { object: 1, bounds: cube_at(Vec3::ZERO, 0.5), transparent: false, plane: None };
         let receiver = Receiver { object: 0, bounds: cube_at(Vec3::ONE, 0.5), planar: false };
         let n = (MAX_TESTS as f64).sqrt() as usize + 1;

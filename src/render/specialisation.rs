@@ -22,19 +22,32 @@ pub struct Specialisation {
     pub shadow_filters: u32,
     /// The shadow skips that are on (bits `SKIP_*` of `ALL_SHADOW_SKIPS`; `Skips::shadow_bits`).
     pub shadow_skips: u32,
+    /// Light slots (`light_slots.rs`): how many (the lights with shadow layers, where there are
+    /// at most `MAX_LIGHT_SLOTS`; else 0, the cluster loop), and the receiver tier of each
+    /// (`SlotTiers::packed`), set per draw's pipeline.
+    pub light_slots: u32,
+    pub slot_tiers: u32,
 }
 
 /// The map entries of `Specialisation::data`, in the shader's constant ids.
-const MAP_ENTRIES: [vk::SpecializationMapEntry; 3] = [
+const MAP_ENTRIES: [vk::SpecializationMapEntry; 5] = [
     vk::SpecializationMapEntry { constant_id: SPEC_LIGHT_KINDS, offset: 0, size: 4 },
     vk::SpecializationMapEntry { constant_id: SPEC_SHADOW_FILTERS, offset: 4, size: 4 },
     vk::SpecializationMapEntry { constant_id: SPEC_SHADOW_SKIPS, offset: 8, size: 4 },
+    vk::SpecializationMapEntry { constant_id: SPEC_LIGHT_SLOTS, offset: 12, size: 4 },
+    vk::SpecializationMapEntry { constant_id: SPEC_SLOT_TIERS, offset: 16, size: 4 },
 ];
 
 impl Specialisation {
-    /// Everything enabled: what the shader's default constants mean.
-    pub const ALL: Self =
-        Self { light_kinds: ALL_LIGHT_KINDS, shadow_filters: ALL_SHADOW_FILTERS, shadow_skips: ALL_SHADOW_SKIPS };
+    /// Everything enabled: what the shader's default constants mean (no light slots: the
+    /// cluster loop shades every light).
+    pub const ALL: Self = Self {
+        light_kinds: ALL_LIGHT_KINDS,
+        shadow_filters: ALL_SHADOW_FILTERS,
+        shadow_skips: ALL_SHADOW_SKIPS,
+        light_slots: 0,
+        slot_tiers: ALL_SLOT_TIERS,
+    };
 
     /// The kinds of `scene`'s lights and the filters of the lights that have shadow views
     /// (`ShadowPlan::light_info`, one entry per light).
@@ -58,28 +71,35 @@ impl Specialisation {
             light_kinds | u32::from(spot_faces) << LIGHT_SPOT_FACES | u32::from(unshadowed) << LIGHT_UNSHADOWED;
         let shadow_filters =
             shadow_info.iter().filter(|i| i.view_count > 0).fold(0, |mask, i| mask | 1 << i.filter.min(31));
-        Self { light_kinds, shadow_filters, shadow_skips: ALL_SHADOW_SKIPS }
+        Self {
+            light_kinds,
+            shadow_filters,
+            shadow_skips: ALL_SHADOW_SKIPS,
+            light_slots: super::light_slots::slot_count(shadow_info),
+            slot_tiers: ALL_SLOT_TIERS,
+        }
     }
 
     /// The constants' values, laid out as `MAP_ENTRIES` says.
-    pub fn data(&self) -> [u32; 3] {
-        [self.light_kinds, self.shadow_filters, self.shadow_skips]
+    pub fn data(&self) -> [u32; 5] {
+        [self.light_kinds, self.shadow_filters, self.shadow_skips, self.light_slots, self.slot_tiers]
     }
 
     /// The pipeline's specialisation info over `data` (from `self.data()`, kept alive by the caller).
-    pub fn info(data: &[u32; 3]) -> vk::SpecializationInfo<'_> {
+    pub fn info(data: &[u32; 5]) -> vk::SpecializationInfo<'_> {
         vk::SpecializationInfo::default().map_entries(&MAP_ENTRIES).data(bytemuck::cast_slice(data))
     }
 }
 
 /// The shadow skips by bit, as `--skip-off` names them.
-const SKIP_NAMES: [(u32, &str); 6] = [
+const SKIP_NAMES: [(u32, &str); 7] = [
     (SKIP_SHADOW_HIERARCHY.trailing_zeros(), "shadow-hierarchy"),
     (SKIP_SHADOWED_TRANSPARENT.trailing_zeros(), "shadowed-transparent"),
     (SKIP_PCF_TAPS.trailing_zeros(), "pcf-taps"),
     (SKIP_FACING_AWAY.trailing_zeros(), "facing-away"),
     (SKIP_FOOTPRINT_SAMPLES.trailing_zeros(), "footprint-samples"),
     (SKIP_TRANSPARENT_HIERARCHY.trailing_zeros(), "transparent-hierarchy"),
+    (SKIP_LIGHT_SLOTS.trailing_zeros(), "light-slots"),
 ];
 
 /// Names of the set bits of `mask`, from `names` indexed by bit; "none" when empty.
@@ -100,12 +120,14 @@ impl fmt::Display for Specialisation {
         let filters = [(FILTER_HARD, "hard"), (FILTER_PCF, "pcf"), (FILTER_POISSON, "poisson"), (FILTER_PCSS, "pcss")];
         write!(
             f,
-            "specialised for:     light kinds {} (mask {:#06b}), shadow filters {} (mask {:#06b}), shadow skips {}",
+            "specialised for:     light kinds {} (mask {:#06b}), shadow filters {} (mask {:#06b}), shadow skips {}, \
+             light slots {}",
             names(self.light_kinds, &kinds),
             self.light_kinds,
             names(self.shadow_filters, &filters),
             self.shadow_filters,
-            names(self.shadow_skips, &SKIP_NAMES)
+            names(self.shadow_skips, &SKIP_NAMES),
+            self.light_slots
         )
     }
 }
@@ -140,20 +162,26 @@ mod tests {
     // (its lights would be shaded as another kind: wrong images) or keep code it never runs.
     #[test]
     fn masks_of_every_bench_scene() {
+        // The light slots: as many as the lights with shadow layers, none past MAX_LIGHT_SLOTS.
         let cases = [
-            ("bench/many-lights.toml", P | S | U, PCF),
-            ("bench/coloured-shadow.toml", P | S | U, PCF),
-            ("bench/grazing.toml", D | S, PCF),
-            ("bench/large-scale.toml", D | S, PCF),
-            ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS),
-            ("directional.toml", D, PCF),
-            ("spot.toml", S, PCF),
+            ("bench/many-lights.toml", P | S | U, PCF, 4),
+            ("bench/coloured-shadow.toml", P | S | U, PCF, 1),
+            ("bench/grazing.toml", D | S, PCF, 2),
+            ("bench/large-scale.toml", D | S, PCF, 3),
+            ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS, 2),
+            ("directional.toml", D, PCF, 1),
+            ("spot.toml", S, PCF, 2),
         ];
-        for (path, kinds, filters) in cases {
+        for (path, kinds, filters, slots) in cases {
             let s = of(&scene(path));
             assert_eq!(
                 s,
-                Specialisation { light_kinds: kinds, shadow_filters: filters, shadow_skips: ALL_SHADOW_SKIPS },
+                Specialisation {
+                    light_kinds: kinds,
+                    shadow_filters: filters,
+                    light_slots: slots,
+                    ..Specialisation::ALL
+                },
                 "{path}: {s}"
             );
         }
@@ -164,7 +192,7 @@ mod tests {
         let default = default_scene().expect("default scene");
         assert_eq!(
             of(&default),
-            Specialisation { light_kinds: P, shadow_filters: PCF, shadow_skips: ALL_SHADOW_SKIPS }
+            Specialisation { light_kinds: P, shadow_filters: PCF, light_slots: 2, ..Specialisation::ALL }
         );
     }
 
@@ -182,15 +210,12 @@ mod tests {
         assert_eq!(filters, POISSON | (1 << FILTER_HARD) | PCF, "{filters:#b}");
         // No light casts: no filter and no shadow variant, but the kinds stay.
         s.lights.iter_mut().for_each(|l| l.cast_shadows = false);
-        assert_eq!(
-            of(&s),
-            Specialisation { light_kinds: P | S | U, shadow_filters: 0, shadow_skips: ALL_SHADOW_SKIPS }
-        );
+        assert_eq!(of(&s), Specialisation { light_kinds: P | S | U, shadow_filters: 0, ..Specialisation::ALL });
         assert_eq!(
             format!("{}", of(&s)),
             "specialised for:     light kinds point+spot+unshadowed (mask 0b10110), shadow filters none (mask 0b0000), \
              shadow skips shadow-hierarchy+shadowed-transparent+pcf-taps+facing-away+footprint-samples+\
-             transparent-hierarchy"
+             transparent-hierarchy+light-slots, light slots 0"
         );
     }
 
@@ -198,13 +223,16 @@ mod tests {
     // GLSL declares, and the pipeline is specialised with the wrong masks.
     #[test]
     fn info_matches_the_data_layout() {
-        let data = Specialisation { light_kinds: 5, shadow_filters: 9, shadow_skips: 2 }.data();
+        let data =
+            Specialisation { light_kinds: 5, shadow_filters: 9, shadow_skips: 2, light_slots: 3, slot_tiers: 6 }.data();
         let info = Specialisation::info(&data);
-        assert_eq!(info.map_entry_count, 3);
-        assert_eq!(info.data_size, 12);
+        assert_eq!(info.map_entry_count, 5);
+        assert_eq!(info.data_size, 20);
         assert_eq!(MAP_ENTRIES[0].constant_id, SPEC_LIGHT_KINDS);
         assert_eq!(MAP_ENTRIES[1].offset as usize, std::mem::size_of::<u32>());
         assert_eq!(MAP_ENTRIES[2].constant_id, SPEC_SHADOW_SKIPS);
-        assert_eq!(Specialisation::ALL.data(), [0b1_1111, 0b1111, 0b1110_1110]);
+        assert_eq!((MAP_ENTRIES[3].constant_id, MAP_ENTRIES[3].offset), (SPEC_LIGHT_SLOTS, 12));
+        assert_eq!((MAP_ENTRIES[4].constant_id, MAP_ENTRIES[4].offset), (SPEC_SLOT_TIERS, 16));
+        assert_eq!(Specialisation::ALL.data(), [0b1_1111, 0b1111, 0b1_1110_1110, 0, 0xAA]);
     }
 }

@@ -156,11 +156,19 @@ fn each_cluster_carries_the_ambient_of_the_lights_it_does_not_list() {
 // clusters` against the renderer before clusters).
 #[test]
 fn single_cluster_is_the_plans_light_list() {
-    let lists = ClusterLists::single([640, 360], &[0, 2, 5], Vec3::new(0.1, 0.2, 0.3));
+    let lists = ClusterLists::single([640, 360], &[0, 2, 5], Vec3::new(0.1, 0.2, 0.3), &[]);
     assert_eq!(lists.lights, vec![0, 2, 5]);
-    assert_eq!(lists.clusters, vec![GpuCluster::new(Vec3::new(0.1, 0.2, 0.3), 0, 3, 0)]);
+    assert_eq!(lists.clusters, vec![GpuCluster::new(Vec3::new(0.1, 0.2, 0.3), 0, 3, 3)]);
     assert_eq!(lists.grid.slice_scale_bias(), [0.0, 0.0]);
     assert_eq!(lists.grid.count(), 1);
+    assert!(lists.slot_lights.is_empty());
+    // With shadow layers on lights 0 and 5: the unshadowed light first, and both shadowed ones in
+    // light slots 0 and 1, which the one list holds.
+    let shadowed = [true, false, false, false, false, true];
+    let lists = ClusterLists::single([640, 360], &[0, 2, 5], Vec3::ZERO, &shadowed);
+    assert_eq!(lists.lights, vec![2, 0, 5]);
+    assert_eq!((lists.clusters[0].unshadowed, lists.clusters[0].slots), (1, 0b11));
+    assert_eq!(lists.slot_lights, vec![0, 5]);
 }
 
 // If this fails, a cluster reached by more lights than its budget reads past its list or keeps
@@ -226,4 +234,28 @@ fn extreme_depths_and_view_sizes() {
     // Nothing drawn: one valid grid all the same.
     let lists = ClusterLists::build(&scene, &scene.camera, [640, 360], Aabb::EMPTY, &[0], Vec3::ZERO, &[]);
     assert!(lists.grid.depth[1] > lists.grid.depth[0]);
+}
+
+// If this fails, a light slot adds a light its cluster's loop would not (or misses one), or adds
+// them in another order: every list's shadowed lights must be the slots' lights its bits name,
+// in slot order (`light_slots.rs`), for scenes with local and everywhere-reaching shadowed lights.
+#[test]
+fn slot_bits_name_each_lists_shadowed_lights_in_slot_order() {
+    for name in ["coloured-shadow.toml", "large-scale.toml", "soft-shadow.toml", "many-lights.toml"] {
+        let scene = bench(name);
+        let lists = lists_for(&scene, [640, 360]);
+        let shadowed = crate::render::shadow::plan(&scene).lights_with_layers();
+        assert_eq!(lists.slot_lights.len(), shadowed.iter().filter(|&&s| s).count(), "{name}");
+        for c in &lists.clusters {
+            let listed = &lists.cluster_lights(c)[c.unshadowed as usize..];
+            assert!(listed.iter().all(|&i| shadowed[i as usize]), "{name}: an unshadowed light past the split");
+            if lists.slot_lights.len() <= crate::render::light_slots::SLOTS {
+                let named: Vec<u32> = (0..lists.slot_lights.len())
+                    .filter(|j| c.slots & 1 << j != 0)
+                    .map(|j| lists.slot_lights[j])
+                    .collect();
+                assert_eq!(listed, &named[..], "{name}");
+            }
+        }
+    }
 }
