@@ -447,9 +447,15 @@ fn receiver_tiers_change_nothing() {
     let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
     h.render(&scene, &scene.camera).expect("render");
     let tiers = h.renderer.last_tiers().expect("tiers decided");
+    let mixed = h.renderer.last_mixed_draws();
     drop(h);
-    println!("default: receivers per tier (unshadowed, opaque shadows, every feature) {tiers:?}");
+    println!(
+        "default: receivers per tier (unshadowed, opaque shadows, every feature) {tiers:?}, {mixed} draws of mixed tiers"
+    );
     assert!(tiers.iter().all(|&n| n > 0), "{tiers:?}");
+    // And its lights' tiers differ on some draws (the pane tints the floor in one light's views
+    // only), so the pipelines specialised per light slot are among those compared.
+    assert!(mixed > 0, "no draw with lights of different tiers");
     for (name, scene) in shadow_skip_scenes() {
         let (tiered, _) = render(&gpu, &scene, Skips::ALL);
         let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
@@ -475,7 +481,8 @@ fn receiver_tiers_change_nothing() {
 // (receiver tiers off) the slots and the loop must render the same image bit for bit (bound
 // 1e-6), for every shipped scene (one to four slots), filter and layer size. That each slot's
 // own tier is exact is receiver_tiers_change_nothing's (tiers against the full shader on the
-// same draws); that slots are taken, the default and peer scenes' timings in docs/PERF.md.
+// same draws); what they save, the default and peer scenes' timings in docs/PERF.md ("Light
+// slots").
 #[test]
 fn light_slots_change_nothing() {
     let gpu = common::gpu();

@@ -105,7 +105,8 @@ struct ModelArgs {
 struct SkipArgs {
     /// Turn one skip off (repeatable): light-culling, light-range, clusters, object-culling,
     /// front-to-back, batching, back-faces, caster-back-faces, idle-planes, shadow-hierarchy, shadowed-transparent,
-    /// pcf-taps, facing-away, footprint-samples, transparent-hierarchy, receiver-tiers, layer-clears, all.
+    /// pcf-taps, facing-away, footprint-samples, transparent-hierarchy, light-slots, receiver-tiers,
+    /// layer-clears, all.
     #[arg(long = "skip-off", value_name = "NAME", value_parser = parse_skip)]
     skip_off: Vec<String>,
 }

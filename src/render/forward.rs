@@ -145,6 +145,11 @@ enum PipelineKey {
     Slotted(Tier, u32),
 }
 
+/// Whether a draw of tiers `tiers` takes a pipeline specialised for its lights' different tiers.
+pub fn mixed(tiers: SlotTiers, slots: u32) -> bool {
+    matches!(PipelineKey::of(tiers, slots), PipelineKey::Slotted(..))
+}
+
 impl PipelineKey {
     fn of(tiers: SlotTiers, slots: u32) -> Self {
         let top = tiers.top();

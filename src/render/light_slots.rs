@@ -10,20 +10,40 @@
 //! (`ClusterLists::slot_lights`: the frame's uniforms carry it), and each cluster says which
 //! slots' lights it lists (`GpuCluster::slots`), so a fragment adds exactly the lights its
 //! cluster's loop would, in the same order: with every slot at its full tier the image is the
-//! loop's, bit for bit (`tests/gpu_receivers.rs`).
+//! loop's, bit for bit (`light_slots_change_nothing` in tests/gpu_skips.rs).
 
+use super::bounds::{Aabb, SceneBounds};
 use super::constants::{ALL_SLOT_TIERS, MAX_LIGHT_SLOTS};
 use super::gpu_types::LightShadowInfo;
+use super::light_views::light_range;
 use super::receivers::{TIER_COST, Tier};
+use crate::scene::{LightKind, Scene};
 
 /// Slots per pipeline.
 pub const SLOTS: usize = MAX_LIGHT_SLOTS as usize;
 
-/// How many slots the lit pipelines of a scene whose lights have shadow `info` get: one per
-/// light with shadow layers, or none (the cluster loop) past `MAX_LIGHT_SLOTS` of them.
-pub fn slot_count(info: &[LightShadowInfo]) -> u32 {
-    let shadowed = info.iter().filter(|i| i.view_count > 0).count() as u32;
-    if shadowed <= MAX_LIGHT_SLOTS { shadowed } else { 0 }
+/// How many slots the lit pipelines of `scene`, whose lights have shadow `info`, get: one per
+/// light with shadow layers where there are at most `MAX_LIGHT_SLOTS` of them and each reaches
+/// every object (a directional light, or a point light whose range holds the scene's box), else
+/// none (the cluster loop). lavapipe runs a slot's code whether or not the fragment's cluster
+/// lists its light, where the loop visits only the lights listed: on the many-lights scene, whose
+/// four shadowed lights each reach a part of it, slots made the shadowed frame 15 % slower.
+pub fn slot_count(scene: &Scene, info: &[LightShadowInfo]) -> u32 {
+    let shadowed: Vec<usize> = (0..info.len()).filter(|&i| info[i].view_count > 0).collect();
+    if shadowed.len() > SLOTS {
+        return 0;
+    }
+    let scene_box = Aabb::union_of(&SceneBounds::new(scene).objects);
+    let reaches_all = |i: usize| {
+        scene.lights.get(i).is_some_and(|l| match l.kind {
+            LightKind::Directional { .. } => true,
+            LightKind::Point { position } => {
+                scene_box.is_empty() || scene_box.corners().iter().all(|c| c.distance(position) <= light_range(l))
+            }
+            LightKind::Spot { .. } => false,
+        })
+    };
+    if shadowed.iter().all(|&i| reaches_all(i)) { shadowed.len() as u32 } else { 0 }
 }
 
 /// The least shadow code a draw needs for the light in each slot. Without slots (the scene has
@@ -106,13 +126,22 @@ mod tests {
         assert!(mixed.cost(2) < TIER_COST[Tier::Transmitted as usize]);
     }
 
-    // If this fails, a scene gets slots for lights without layers, or more than the shader has.
+    // If this fails, a scene gets slots for lights without layers, or more than the shader has,
+    // or slots for lights that reach only part of it (whose slot code would run on every
+    // fragment, where the cluster loop visits them only where they reach).
     #[test]
     fn one_slot_per_light_with_layers_up_to_the_limit() {
+        let scene = crate::scene::description::default_scene().expect("default scene");
         let with = |views: u32| LightShadowInfo { view_count: views, ..LightShadowInfo::default() };
-        assert_eq!(slot_count(&[with(6), with(0), with(1)]), 2);
-        assert_eq!(slot_count(&[with(1); SLOTS]), MAX_LIGHT_SLOTS);
-        assert_eq!(slot_count(&[with(1); SLOTS + 1]), 0);
+        assert_eq!(slot_count(&scene, &[with(6), with(6)]), 2, "both lights reach the whole ground");
+        assert_eq!(slot_count(&scene, &[with(6), with(0)]), 1);
+        let mut near = scene.clone();
+        near.lights[1].range = Some(2.0);
+        assert_eq!(slot_count(&near, &[with(6), with(6)]), 0, "a light that reaches part of the scene");
+        let mut many = scene.clone();
+        many.lights = vec![scene.lights[0].clone(); SLOTS + 1];
+        assert_eq!(slot_count(&many, &[with(6); SLOTS]), MAX_LIGHT_SLOTS);
+        assert_eq!(slot_count(&many, &[with(6); SLOTS + 1]), 0);
         assert_eq!(slot_uniform(&[5, 7]), [5, 7, 0, 0]);
     }
 }

@@ -313,6 +313,8 @@ pub struct Renderer {
     warned_overflow: bool,
     /// Receivers per tier in the last recorded frame (`last_tiers`).
     last_tiers: Option<[usize; 3]>,
+    /// The last frame's opaque draws whose lights have different tiers (`last_mixed_draws`).
+    last_mixed_draws: usize,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
     /// Where the shadow budget dropped lights' maps: re-decides which lights keep them as the
@@ -426,6 +428,7 @@ impl Renderer {
             last_clusters: None,
             warned_overflow: false,
             last_tiers: None,
+            last_mixed_draws: 0,
             bounds,
             redecider,
             shadow_swap_ms: Vec::new(),
@@ -608,6 +611,12 @@ impl Renderer {
     /// tiers were not decided (no shadows, the skip off, a debug view, or too many tests).
     pub fn last_tiers(&self) -> Option<[usize; 3]> {
         self.last_tiers
+    }
+
+    /// The last frame's opaque draws whose lights took different tiers (drawn with a pipeline
+    /// specialised for that set of tiers: `light_slots.rs`).
+    pub fn last_mixed_draws(&self) -> usize {
+        self.last_mixed_draws
     }
 
     /// Bytes each frame slot's instance buffer holds now (`instances.rs`; it grows on demand).
@@ -1036,6 +1045,7 @@ impl Renderer {
         if self.full_shader_everywhere {
             opaque.iter_mut().for_each(|d| d.1 = SlotTiers::FULL);
         }
+        self.last_mixed_draws = opaque.iter().filter(|d| forward::mixed(d.1, self.forward.light_slots())).count();
         self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed)?;
         let (transparent, markers) = if debug_opaque_only {
             (Vec::new(), Vec::new())

@@ -1,11 +1,12 @@
 //! Shadow receiver tiers: for each opaque draw (an object, or a chunk of a planar one, from
-//! `chunks.rs`), the least shadow code its fragments can need, decided on the CPU from each light
-//! view and the casters' boxes, so that the opaque pass draws it with that variant of the lit
-//! shader (`forward.rs`). lavapipe runs both sides of every branch, so a filter behind a test that
+//! `chunks.rs`) and each light slot (`light_slots.rs`; every light in slot 0 without slots), the
+//! least shadow code its fragments can need, decided on the CPU from each light view and the
+//! casters' boxes, so that the opaque pass draws it with that variant of the lit shader
+//! (`forward.rs`). lavapipe runs both sides of every branch, so a filter behind a test that
 //! fails for every fragment still costs what running it costs; only a draw whose shader has no
 //! filter is free of it. The tiers are conservative: a draw gets a lower tier only where every
 //! filter tap its fragments could take would read "lit", so the image is the one the full shader
-//! gives (`tests/gpu_receivers.rs` compares the two).
+//! gives (`receiver_tiers_change_nothing` in tests/gpu_skips.rs compares the two).
 //!
 //! In a light view, a caster can shadow a receiver only if (1) the receiver's rectangle in the
 //! view, widened by the filter's reach (its kernel, normal offset and bilinear tap), meets the

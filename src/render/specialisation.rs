@@ -75,7 +75,7 @@ impl Specialisation {
             light_kinds,
             shadow_filters,
             shadow_skips: ALL_SHADOW_SKIPS,
-            light_slots: super::light_slots::slot_count(shadow_info),
+            light_slots: super::light_slots::slot_count(scene, shadow_info),
             slot_tiers: ALL_SLOT_TIERS,
         }
     }
@@ -162,15 +162,16 @@ mod tests {
     // (its lights would be shaded as another kind: wrong images) or keep code it never runs.
     #[test]
     fn masks_of_every_bench_scene() {
-        // The light slots: as many as the lights with shadow layers, none past MAX_LIGHT_SLOTS.
+        // The light slots: as many as the lights with shadow layers where each reaches the whole scene
+        // (a spot never does; many-lights' point lights reach a part each), else none.
         let cases = [
-            ("bench/many-lights.toml", P | S | U, PCF, 4),
-            ("bench/coloured-shadow.toml", P | S | U, PCF, 1),
-            ("bench/grazing.toml", D | S, PCF, 2),
-            ("bench/large-scale.toml", D | S, PCF, 3),
-            ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS, 2),
+            ("bench/many-lights.toml", P | S | U, PCF, 0),
+            ("bench/coloured-shadow.toml", P | S | U, PCF, 0),
+            ("bench/grazing.toml", D | S, PCF, 0),
+            ("bench/large-scale.toml", D | S, PCF, 0),
+            ("bench/soft-shadow.toml", P | S, 1 << FILTER_PCSS, 0),
             ("directional.toml", D, PCF, 1),
-            ("spot.toml", S, PCF, 2),
+            ("spot.toml", S, PCF, 0),
         ];
         for (path, kinds, filters, slots) in cases {
             let s = of(&scene(path));
