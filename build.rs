@@ -17,6 +17,11 @@ const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("lit.frag", "lit_textured_shadow.frag", &["TEXTURED", "SHADOWS"]),
     ("lit.frag", "lit_shadow_transmit.frag", &["SHADOWS", "TRANSMITTANCE"]),
     ("lit.frag", "lit_textured_shadow_transmit.frag", &["TEXTURED", "SHADOWS", "TRANSMITTANCE"]),
+    // Light slots (src/render/light_slots.rs): only the pipelines for draws of mixed light tiers.
+    ("lit.frag", "lit_shadow_slots.frag", &["SHADOWS", "SLOTS"]),
+    ("lit.frag", "lit_textured_shadow_slots.frag", &["TEXTURED", "SHADOWS", "SLOTS"]),
+    ("lit.frag", "lit_shadow_transmit_slots.frag", &["SHADOWS", "TRANSMITTANCE", "SLOTS"]),
+    ("lit.frag", "lit_textured_shadow_transmit_slots.frag", &["TEXTURED", "SHADOWS", "TRANSMITTANCE", "SLOTS"]),
     ("lit.frag", "lit_cutout.frag", &["TEXTURED", "CUTOUT"]),
     ("lit.frag", "lit_cutout_shadow.frag", &["TEXTURED", "CUTOUT", "SHADOWS"]),
     ("lit.frag", "lit_cutout_shadow_transmit.frag", &["TEXTURED", "CUTOUT", "SHADOWS", "TRANSMITTANCE"]),

@@ -50,91 +50,88 @@ const float FACING_AWAY_NDL = -0.06;
 void shade_shadowed(uint i, uint tier, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn, vec3 dpdx,
                     vec3 dpdy, inout vec3 colour, inout vec4 debug) {
     Light light = lights[i];
-    if (beyond_range(light, in_world)) {
-        colour += light.ambient.rgb * light.ambient.w * kd;
-        return;
-    }
-    LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
-    // No caster can shadow this draw in any of the light's views (its receiver tier).
-    if (tier == TIER_UNSHADOWED) {
-        colour += t.ambient + t.direct;
-        return;
-    }
-    // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
-    // its frustum is a little wider than the cone for the filter's margin.
-    vec3 l = light_vector(light, in_world, n);
-    bool in_cone = !is_kind(light, LIGHT_SPOT) || dot(-l, light.direction.xyz) > light.cos_outer;
-    if (light.shadow_view_count != 0u && in_cone) {
-        uint view_index = shadow_view_index(light, in_world);
-        ShadowView sv = shadow_views[view_index];
-        // A closed opaque surface seen from outside and turned away from the light is in its
-        // own shadow: the ray cast towards the light enters the solid. By its shading normal,
-        // past FACING_AWAY_NDL: just beyond the terminator the reference, which starts its
-        // shadow rays on the smooth surface the normals describe, still finds the facet lit,
-        // so there (n.l in (FACING_AWAY_NDL, 0]) the lookup keeps the normal offset of a lit
-        // surface, which moves it off the facet as the smooth surface would.
-        // A soft light (PCSS of a radius) is hidden from such a surface only where all of it is
-        // below the surface's horizon; short of that its filter sees the share above (pcss_taps).
-        bool closed_front = skip_on(SKIP_FACING_AWAY) && (pc.flags.x & MATERIAL_CLOSED) != 0u && gl_FrontFacing;
-        float ndl = clamp(dot(n, l), -1.0, 1.0);
-        bool soft = is_filter(light.shadow_filter, FILTER_PCSS) && sv.light_radius > 0.0;
-        bool facing_away = closed_front && (soft ? horizon_c(light, in_world, n, sv.light_radius) <= -1.0 : ndl <= FACING_AWAY_NDL);
-        ShadowCoord sc = shadow_coord(sv, in_world, n, closed_front ? abs(ndl) : ndl);
-        sc.horizon = closed_front;
-        if (sc.inside || facing_away) {
-            // The opaque layer through the kernel or, where the kernel spans fewer than four
-            // pixels, at the pixel's sample positions (shadow_footprint); the transparent
-            // layer through its kernel.
-            shadow_footprint(sc, light, sv, dpdx, dpdy, frame.samples);
-            float s = facing_away ? 1.0 : 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
-            sc.wide = false;
-            float st = 0.0;
-            // s~_t·(B, 1 − A), the transmittance the transparent shadow carries (Taps, shadow.glsl).
-            vec4 share = vec4(0.0);
+    vec3 add = light.ambient.rgb * light.ambient.w * kd;
+    if (!beyond_range(light, in_world)) {
+        LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
+        add = t.ambient + t.direct;
+        // No caster can shadow this draw in any of the light's views (its receiver tier).
+        if (tier != TIER_UNSHADOWED) {
+            // Outside a spot's outer cone the light sends nothing, so nothing can shadow it (S12);
+            // its frustum is a little wider than the cone for the filter's margin.
+            vec3 l = light_vector(light, in_world, n);
+            bool in_cone = !is_kind(light, LIGHT_SPOT) || dot(-l, light.direction.xyz) > light.cos_outer;
+            if (light.shadow_view_count != 0u && in_cone) {
+                uint view_index = shadow_view_index(light, in_world);
+                ShadowView sv = shadow_views[view_index];
+                // A closed opaque surface seen from outside and turned away from the light is in its
+                // own shadow: the ray cast towards the light enters the solid. By its shading normal,
+                // past FACING_AWAY_NDL: just beyond the terminator the reference, which starts its
+                // shadow rays on the smooth surface the normals describe, still finds the facet lit,
+                // so there (n.l in (FACING_AWAY_NDL, 0]) the lookup keeps the normal offset of a lit
+                // surface, which moves it off the facet as the smooth surface would.
+                // A soft light (PCSS of a radius) is hidden from such a surface only where all of it is
+                // below the surface's horizon; short of that its filter sees the share above (pcss_taps).
+                bool closed_front = skip_on(SKIP_FACING_AWAY) && (pc.flags.x & MATERIAL_CLOSED) != 0u && gl_FrontFacing;
+                float ndl = clamp(dot(n, l), -1.0, 1.0);
+                bool soft = is_filter(light.shadow_filter, FILTER_PCSS) && sv.light_radius > 0.0;
+                bool facing_away = closed_front && (soft ? horizon_c(light, in_world, n, sv.light_radius) <= -1.0 : ndl <= FACING_AWAY_NDL);
+                ShadowCoord sc = shadow_coord(sv, in_world, n, closed_front ? abs(ndl) : ndl);
+                sc.horizon = closed_front;
+                if (sc.inside || facing_away) {
+                    // The opaque layer through the kernel or, where the kernel spans fewer than four
+                    // pixels, at the pixel's sample positions (shadow_footprint); the transparent
+                    // layer through its kernel.
+                    shadow_footprint(sc, light, sv, dpdx, dpdy, frame.samples);
+                    float s = facing_away ? 1.0 : 1.0 - filter_taps(light, sv, sc, sv.depth_layer, -1.0, false, false).lit;
+                    sc.wide = false;
+                    float st = 0.0;
+                    // s~_t·(B, 1 − A), the transmittance the transparent shadow carries (Taps, shadow.glsl).
+                    vec4 share = vec4(0.0);
 #ifdef TRANSMITTANCE
-            // Only where a transparent caster can reach the draw in one of the light's views.
-            if (tier == TIER_TRANSMITTED) {
-                // A transparent surface reads its receiver layer, which composes only the
-                // casters before it from the light (so no object tints itself); one without a
-                // layer (the nearest, or past MAX_RECEIVERS) receives no transparent shadow.
-                // Where the opaque layer shadows fully, opaque wins (S10): the transparent layer
-                // cannot change the colour, so it takes no tap.
-                float t_layer = pc.diffuse.a < 1.0 ? receiver_layer(sv, pc.flags.y) : sv.transmittance_layer;
-                bool opaque_wins = (skip_on(SKIP_SHADOWED_TRANSPARENT) || facing_away) && s >= 1.0;
-                bool none = sv.transparent_layer < 0.0 || t_layer < 0.0 || opaque_wins
-                    || !sees_transparent(sv, sc, filter_reach(light, sv));
-                float layer = max(sv.transparent_layer, 0.0);
-                Taps tt = filter_taps(light, sv, sc, layer, max(t_layer, 0.0), true, none);
-                st = none ? 0.0 : 1.0 - tt.lit;
-                share = none ? vec4(0.0) : tt.ab;
-            }
+                    // Only where a transparent caster can reach the draw in one of the light's views.
+                    if (tier == TIER_TRANSMITTED) {
+                        // A transparent surface reads its receiver layer, which composes only the
+                        // casters before it from the light (so no object tints itself); one without a
+                        // layer (the nearest, or past MAX_RECEIVERS) receives no transparent shadow.
+                        // Where the opaque layer shadows fully, opaque wins (S10): the transparent layer
+                        // cannot change the colour, so it takes no tap.
+                        float t_layer = pc.diffuse.a < 1.0 ? receiver_layer(sv, pc.flags.y) : sv.transmittance_layer;
+                        bool opaque_wins = (skip_on(SKIP_SHADOWED_TRANSPARENT) || facing_away) && s >= 1.0;
+                        bool none = sv.transparent_layer < 0.0 || t_layer < 0.0 || opaque_wins
+                            || !sees_transparent(sv, sc, filter_reach(light, sv));
+                        float layer = max(sv.transparent_layer, 0.0);
+                        Taps tt = filter_taps(light, sv, sc, layer, max(t_layer, 0.0), true, none);
+                        st = none ? 0.0 : 1.0 - tt.lit;
+                        share = none ? vec4(0.0) : tt.ab;
+                    }
 #endif
-            // Past a directional light's last cascade its shadow fades out.
-            float fade = cascade_fade(light, in_world);
-            s *= fade;
-            st *= fade;
-            share *= fade;
-            if (frame.debug_mode == DEBUG_CASCADES && is_kind(light, LIGHT_DIRECTIONAL)
-                && light.shadow_view_count > 1u && debug.a == 1.0) {
-                debug = vec4(cascade_colour(view_index - light.first_shadow_view) * (1.0 - 0.6 * s), 0.5);
-            }
-            if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
-                debug = vec4(s, st, 1.0, 1.0);
-            }
-            // S10 with the corrected weights, (1 − s~_t)·full + s~_t·light_o written with the
-            // share: (1 − s~_t·(1 − A))·full + s~_t·B·unit; with no transparent shadow it is
-            // S8's mix.
-            vec3 unshadowed = t.ambient + t.direct;
+                    // Past a directional light's last cascade its shadow fades out.
+                    float fade = cascade_fade(light, in_world);
+                    s *= fade;
+                    st *= fade;
+                    share *= fade;
+                    if (frame.debug_mode == DEBUG_CASCADES && is_kind(light, LIGHT_DIRECTIONAL)
+                        && light.shadow_view_count > 1u && debug.a == 1.0) {
+                        debug = vec4(cascade_colour(view_index - light.first_shadow_view) * (1.0 - 0.6 * s), 0.5);
+                    }
+                    if (frame.debug_mode == DEBUG_SHADOW_FRACTIONS && i == frame.debug_light) {
+                        debug = vec4(s, st, 1.0, 1.0);
+                    }
+                    // S10 with the corrected weights, (1 − s~_t)·full + s~_t·light_o written with the
+                    // share: (1 − s~_t·(1 − A))·full + s~_t·B·unit; with no transparent shadow it is
+                    // S8's mix.
+                    vec3 unshadowed = t.ambient + t.direct;
 #ifdef TRANSMITTANCE
-            if (tier == TIER_TRANSMITTED) {
-                unshadowed = terms_through(light, t, 1.0 - share.a, share.rgb, kd, ks);
-            }
+                    if (tier == TIER_TRANSMITTED) {
+                        unshadowed = terms_through(light, t, 1.0 - share.a, share.rgb, kd, ks);
+                    }
 #endif
-            colour += s * frame.shadow_ambient_reduce * t.ambient + (1.0 - s) * unshadowed;
-            return;
+                    add = s * frame.shadow_ambient_reduce * t.ambient + (1.0 - s) * unshadowed;
+                }
+            }
         }
     }
-    colour += t.ambient + t.direct;
+    colour += add;
 }
 #endif
 
@@ -199,10 +196,14 @@ void main() {
         colour += t.ambient + t.direct;
     }
 #ifdef SHADOWS
-    // The shadowed lights: in light slots (src/render/light_slots.rs), a copy of their code each
-    // with its own tier, for the lights the cluster lists, in the list's order; else in a loop,
-    // every one with every shadow feature the variant has.
-    if (skip_on(SKIP_LIGHT_SLOTS) && LIGHT_SLOTS > 0u) {
+    // The shadowed lights: in the SLOTS variants (pipelines for draws whose lights take different
+    // tiers), in light slots (src/render/light_slots.rs), a copy of their code each with its own
+    // tier, for the lights the cluster lists, in the list's order; else in the cluster's loop,
+    // every one with every shadow feature the variant has. Only those variants hold the slots'
+    // code: lavapipe took 2.5 times as long to build every lit pipeline with it behind a branch
+    // that the constants make dead.
+#ifdef SLOTS
+    if (skip_on(SKIP_LIGHT_SLOTS) && LIGHT_SLOTS > 0u && SLOT_TIERS != ALL_SLOT_TIERS) {
         if ((cluster.slots & 1u) != 0u) {
             shade_shadowed(frame.slot_lights.x, slot_tier(0u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
         }
@@ -215,7 +216,9 @@ void main() {
         if (LIGHT_SLOTS > 3u && (cluster.slots & 8u) != 0u) {
             shade_shadowed(frame.slot_lights.w, slot_tier(3u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
         }
-    } else {
+    } else
+#endif
+    {
         for (uint k = split; k < cluster.first + cluster.count; ++k) {
             shade_shadowed(cluster_lights[k], TIER_TRANSMITTED, n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
         }

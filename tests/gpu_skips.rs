@@ -447,15 +447,21 @@ fn receiver_tiers_change_nothing() {
     let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
     h.render(&scene, &scene.camera).expect("render");
     let tiers = h.renderer.last_tiers().expect("tiers decided");
-    let mixed = h.renderer.last_mixed_draws();
     drop(h);
-    println!(
-        "default: receivers per tier (unshadowed, opaque shadows, every feature) {tiers:?}, {mixed} draws of mixed tiers"
-    );
+    println!("default: receivers per tier (unshadowed, opaque shadows, every feature) {tiers:?}");
     assert!(tiers.iter().all(|&n| n > 0), "{tiers:?}");
     // And its lights' tiers differ on some draws (the pane tints the floor in one light's views
-    // only), so the pipelines specialised per light slot are among those compared.
+    // only): once their pipelines are built (from the second frame on), each light's own tier
+    // renders what the full shader does too.
+    let (slotted, mixed) = render_frames(&gpu, &scene, Skips::ALL, SLOTTED_FRAMES);
+    let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+    h.renderer.full_shader_everywhere = true;
+    let full = h.render(&scene, &scene.camera).expect("render");
+    drop(h);
+    let exact = max_difference(&slotted, &full);
+    println!("default: {mixed} draws of mixed tiers, max |their pipelines − full shader| = {exact:.7}");
     assert!(mixed > 0, "no draw with lights of different tiers");
+    assert!(exact <= 1e-6, "default: {exact}");
     for (name, scene) in shadow_skip_scenes() {
         let (tiered, _) = render(&gpu, &scene, Skips::ALL);
         let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
@@ -477,24 +483,43 @@ fn receiver_tiers_change_nothing() {
 }
 
 // If this fails, a light slot (`light_slots.rs`) shades other lights than its cluster's loop
-// would, or adds them in another order, or with other code: with every draw at its full tier
-// (receiver tiers off) the slots and the loop must render the same image bit for bit (bound
-// 1e-6), for every shipped scene (one to four slots), filter and layer size. That each slot's
-// own tier is exact is receiver_tiers_change_nothing's (tiers against the full shader on the
-// same draws); what they save, the default and peer scenes' timings in docs/PERF.md ("Light
-// slots").
+// would, or adds them in another order, or with other code, or a light's own tier drops code
+// its fragments need: the draws of mixed light tiers in their slots' pipelines and the same
+// draws in their top tier's pipeline (the skip off) must render the same image bit for bit
+// (bound 1e-6), for every shipped scene, filter and layer size (the default scene's lights take
+// different tiers on parts of its floor). What they save: docs/PERF.md, "Light slots".
 #[test]
 fn light_slots_change_nothing() {
     let gpu = common::gpu();
-    let full = without("receiver-tiers");
-    let looped = full.without("light-slots").expect("a skip name");
+    let mut slotted_somewhere = false;
     for (name, scene) in shadow_skip_scenes() {
-        let (on, _) = render(&gpu, &scene, full);
-        let (off, _) = render(&gpu, &scene, looped);
+        let (on, mixed) = render_frames(&gpu, &scene, Skips::ALL, SLOTTED_FRAMES);
+        let (off, _) = render(&gpu, &scene, without("light-slots"));
         let diff = max_difference(&on, &off);
-        println!("{name}: max |light slots − cluster loop| = {diff:.7}");
+        println!("{name}: {mixed} draws in light slots, max |slots − cluster loop| = {diff:.7}");
         assert!(diff <= 1e-6, "{name}: {diff}");
+        slotted_somewhere |= mixed > 0;
     }
+    assert!(slotted_somewhere, "no scene drew in light slots: the test compares nothing");
+}
+
+/// Frames enough for a renderer to build every pipeline of mixed light tiers the default scene's
+/// draws need (none in the first frame, a few per frame after it).
+const SLOTTED_FRAMES: usize = 8;
+
+/// `scene` rendered `frames` times by one renderer: the last image, and how many of its draws
+/// took a pipeline for mixed light tiers.
+fn render_frames(gpu: &common::Gpu, scene: &Scene, skips: Skips, frames: usize) -> (RenderedImage, usize) {
+    let mut h = Headless::new(&gpu.device, scene, 96, 54, 1).expect("renderer");
+    h.renderer.set_skips(skips).expect("skips");
+    for _ in 1..frames {
+        h.render(scene, &scene.camera).expect("render");
+    }
+    let image = h.render(scene, &scene.camera).expect("render");
+    let mixed = h.renderer.last_mixed_draws();
+    drop(h);
+    gpu.assert_clean();
+    (image, mixed)
 }
 
 // If this fails, skipping the transparent layer where the opaque layer is fully shadowed changes

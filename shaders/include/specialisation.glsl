@@ -10,8 +10,8 @@ layout(constant_id = SPEC_SHADOW_FILTERS) const uint USED_SHADOW_FILTERS = ALL_S
 // off leaves no code in the shader (lavapipe runs both sides of every branch).
 layout(constant_id = SPEC_SHADOW_SKIPS) const uint SHADOW_SKIPS = ALL_SHADOW_SKIPS;
 // Light slots (src/render/light_slots.rs): how many shadowed lights have a copy of the per-light
-// code of their own (0: they are shaded in the cluster loop), and each slot's receiver tier for
-// this pipeline's draws, two bits per slot (TIER_*).
+// code of their own, and each slot's receiver tier for this pipeline's draws, two bits per slot
+// (TIER_*); with every slot full (the default) or no slots, the cluster loop shades them.
 layout(constant_id = SPEC_LIGHT_SLOTS) const uint LIGHT_SLOTS = 0u;
 layout(constant_id = SPEC_SLOT_TIERS) const uint SLOT_TIERS = ALL_SLOT_TIERS;
 

@@ -145,11 +145,6 @@ enum PipelineKey {
     Slotted(Tier, u32),
 }
 
-/// Whether a draw of tiers `tiers` takes a pipeline specialised for its lights' different tiers.
-pub fn mixed(tiers: SlotTiers, slots: u32) -> bool {
-    matches!(PipelineKey::of(tiers, slots), PipelineKey::Slotted(..))
-}
-
 impl PipelineKey {
     fn of(tiers: SlotTiers, slots: u32) -> Self {
         let top = tiers.top();
@@ -168,9 +163,12 @@ impl PipelineKey {
 struct LowerTiers {
     device: Arc<Device>,
     vertex: ShaderModule,
-    /// [tier][textured]: the unshadowed variant, the shadow variant without transmittance (where
-    /// the scene has transmittance), and the full variant.
-    fragments: [[Option<ShaderModule>; 2]; 3],
+    /// [tier][textured]: the unshadowed variant, and the shadow variant without transmittance
+    /// (where the scene has transmittance; else the full pipelines are that tier).
+    fragments: [[Option<ShaderModule>; 2]; 2],
+    /// [transmittance][textured]: the light slots' variants, for draws of mixed tiers whose top
+    /// tier is opaque shadows (or a scene without transmittance) and every shadow feature.
+    slots_fragments: [[ShaderModule; 2]; 2],
     target: Target,
     /// [tier][kind]: kind = textured + 2 · closed.
     pipelines: [[Option<Pipeline>; 4]; 2],
@@ -180,16 +178,14 @@ struct LowerTiers {
 
 impl LowerTiers {
     fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, transmittance: bool) -> Result<Self> {
-        let module = |textured, shadows, transmit| super::lit_module(device, textured, shadows, transmit).map(Some);
-        let opaque = |textured| if transmittance { module(textured, true, false) } else { Ok(None) };
+        let module = |textured, shadows| super::lit_module(device, textured, shadows, false).map(Some);
+        let opaque = |textured| if transmittance { module(textured, true) } else { Ok(None) };
+        let slots = |textured, transmit| super::lit_slots_module(device, textured, transmit && transmittance);
         Ok(Self {
             device: device.clone(),
             vertex: super::lit_vert_module(device)?,
-            fragments: [
-                [module(false, false, false)?, module(true, false, false)?],
-                [opaque(false)?, opaque(true)?],
-                [module(false, true, transmittance)?, module(true, true, transmittance)?],
-            ],
+            fragments: [[module(false, false)?, module(true, false)?], [opaque(false)?, opaque(true)?]],
+            slots_fragments: [[slots(false, false)?, slots(true, false)?], [slots(false, true)?, slots(true, true)?]],
             target: Target::of(ctx),
             pipelines: Default::default(),
             slotted: Default::default(),
@@ -211,12 +207,10 @@ impl LowerTiers {
             }
             PipelineKey::Slotted(top, packed) => {
                 let Some(spec) = self.target.specialisation else { return Ok(()) };
-                // The variant of the top tier: without transmittance in the scene, the full one
-                // is the opaque tier's.
-                let variant = if self.fragments[top as usize][0].is_some() { top as usize } else { 2 };
-                if !self.slotted.contains_key(&(key, kind))
-                    && let Some(fragment) = &self.fragments[variant][kind & 1]
-                {
+                // The variant of the top tier (without transmittance in the scene, both are the
+                // variant without it).
+                if !self.slotted.contains_key(&(key, kind)) {
+                    let fragment = &self.slots_fragments[usize::from(top == Tier::Transmitted)][kind & 1];
                     let target =
                         Target { specialisation: Some(Specialisation { slot_tiers: packed, ..spec }), ..self.target };
                     let p = lit_pipeline_for(&self.device, &self.vertex, &target, fragment, cull, Blend::Opaque)?;
@@ -227,12 +221,15 @@ impl LowerTiers {
         Ok(())
     }
 
-    /// The pipeline built for `key` and `kind`, if any (else the full one draws).
+    /// The pipeline built for `key` and `kind`, if any (else the full one draws). A slotted key
+    /// not built yet takes its top tier's pipeline: the same image (the tiers are exact).
     fn get(&self, key: PipelineKey, kind: usize) -> Option<&Pipeline> {
         match key {
             PipelineKey::Uniform(Tier::Transmitted) => None,
             PipelineKey::Uniform(tier) => self.pipelines[tier as usize][kind].as_ref(),
-            PipelineKey::Slotted(..) => self.slotted.get(&(key, kind)),
+            PipelineKey::Slotted(top, _) => {
+                self.slotted.get(&(key, kind)).or_else(|| self.get(PipelineKey::Uniform(top), kind))
+            }
         }
     }
 }
@@ -274,27 +271,40 @@ impl Forward {
         })
     }
 
-    /// Build the pipelines `draws` need that are not built yet (before recording them).
+    /// Build the pipelines `draws` need that are not built yet (before recording them): every
+    /// tier's, and at most `slotted_budget` of the pipelines for draws of mixed tiers (each a
+    /// compile of several copies of the shadow code, worth it only over many frames: until it is
+    /// built, such a draw takes its top tier's pipeline). Returns how many draws take a slotted
+    /// pipeline.
     pub fn prepare(
         &mut self,
         scene: &Scene,
         scene_gpu: &SceneGpu,
         draws: &[OpaqueDraw],
         closed: &dyn Fn(usize) -> bool,
-    ) -> Result<()> {
+        mut slotted_budget: usize,
+    ) -> Result<usize> {
         let slots = self.slots;
-        let Some(lower) = self.lower.as_mut() else { return Ok(()) };
+        let Some(lower) = self.lower.as_mut() else { return Ok(0) };
+        let mut slotted = 0;
         for (b, tiers) in draws {
-            if !is_cutout(scene, b.object) {
-                lower.ensure(PipelineKey::of(*tiers, slots), kind(scene, scene_gpu, b.object, closed))?;
+            if is_cutout(scene, b.object) {
+                continue;
             }
+            let key = PipelineKey::of(*tiers, slots);
+            let kind = kind(scene, scene_gpu, b.object, closed);
+            match key {
+                PipelineKey::Slotted(..) if !lower.slotted.contains_key(&(key, kind)) => {
+                    if slotted_budget > 0 {
+                        slotted_budget -= 1;
+                        lower.ensure(key, kind)?;
+                    }
+                }
+                _ => lower.ensure(key, kind)?,
+            }
+            slotted += usize::from(matches!(key, PipelineKey::Slotted(..)) && lower.slotted.contains_key(&(key, kind)));
         }
-        Ok(())
-    }
-
-    /// The light slots the pipelines have (0: the cluster loop shades every shadowed light).
-    pub fn light_slots(&self) -> u32 {
-        self.slots
+        Ok(slotted)
     }
 
     /// Draw `draws` (opaque, already in order) with the pipeline their material and tier need,

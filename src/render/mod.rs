@@ -101,6 +101,22 @@ fn lit_variant(textured: bool, shadows: bool, transmittance: bool) -> (&'static 
     }
 }
 
+/// The lit fragment shader variant with light slots (`light_slots.rs`), always with shadows.
+fn lit_slots_variant(textured: bool, transmittance: bool) -> (&'static str, &'static [u8]) {
+    match (textured, transmittance) {
+        (false, false) => ("lit_shadow_slots.frag", spirv!("lit_shadow_slots.frag")),
+        (true, false) => ("lit_textured_shadow_slots.frag", spirv!("lit_textured_shadow_slots.frag")),
+        (false, true) => ("lit_shadow_transmit_slots.frag", spirv!("lit_shadow_transmit_slots.frag")),
+        (true, true) => ("lit_textured_shadow_transmit_slots.frag", spirv!("lit_textured_shadow_transmit_slots.frag")),
+    }
+}
+
+/// The lit fragment shader variant with light slots, as a module.
+fn lit_slots_module(device: &Arc<Device>, textured: bool, transmittance: bool) -> Result<ShaderModule> {
+    let (name, spirv) = lit_slots_variant(textured, transmittance);
+    ShaderModule::new(device, name, spirv)
+}
+
 /// The lit fragment shader variant, as a module.
 fn lit_module(device: &Arc<Device>, textured: bool, shadows: bool, transmittance: bool) -> Result<ShaderModule> {
     let (name, spirv) = lit_variant(textured, shadows, transmittance);
@@ -225,6 +241,10 @@ struct FrameTiers {
     draws: Vec<SlotTiers>,
 }
 
+/// Pipelines for draws of mixed light tiers built per frame at most (`Forward::prepare`): each
+/// takes lavapipe a few hundred milliseconds, so a frame builds a few and the others wait.
+const SLOTTED_BUILDS_PER_FRAME: usize = 4;
+
 /// Per frame in flight: the buffers the CPU writes while the other frame is on the GPU.
 struct FrameSlot {
     set: vk::DescriptorSet,
@@ -313,8 +333,11 @@ pub struct Renderer {
     warned_overflow: bool,
     /// Receivers per tier in the last recorded frame (`last_tiers`).
     last_tiers: Option<[usize; 3]>,
-    /// The last frame's opaque draws whose lights have different tiers (`last_mixed_draws`).
+    /// The last frame's opaque draws drawn with a pipeline for their lights' different tiers
+    /// (`last_mixed_draws`).
     last_mixed_draws: usize,
+    /// Frames recorded so far (slotted pipelines are not built in the first).
+    frames_recorded: u64,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
     /// Where the shadow budget dropped lights' maps: re-decides which lights keep them as the
@@ -429,6 +452,7 @@ impl Renderer {
             warned_overflow: false,
             last_tiers: None,
             last_mixed_draws: 0,
+            frames_recorded: 0,
             bounds,
             redecider,
             shadow_swap_ms: Vec::new(),
@@ -565,7 +589,7 @@ impl Renderer {
     ) -> Vec<forward::OpaqueDraw> {
         let mut tier_of = vec![SlotTiers::FULL; scene.objects.len()];
         let mut chunked: Vec<(usize, Vec<chunks::Piece<SlotTiers>>)> = Vec::new();
-        let slots = self.forward.light_slots();
+        let slots = self.tier_slots();
         if let Some(t) = tiers {
             for (k, &(o, first)) in t.objects.iter().enumerate() {
                 let end = t.objects.get(k + 1).map_or(t.draws.len(), |n| n.1);
@@ -613,8 +637,15 @@ impl Renderer {
         self.last_tiers
     }
 
-    /// The last frame's opaque draws whose lights took different tiers (drawn with a pipeline
-    /// specialised for that set of tiers: `light_slots.rs`).
+    /// The light slots the receiver tiers are decided for, one tier per light (`light_slots.rs`):
+    /// the specialisation's, with the `light-slots` skip on or off (off, draws of mixed tiers take
+    /// their top tier's pipeline, so the two render the same image).
+    fn tier_slots(&self) -> u32 {
+        if self.specialised { self.specialisation.light_slots } else { 0 }
+    }
+
+    /// The last frame's opaque draws whose lights took different tiers drawn with a pipeline
+    /// specialised for that set of tiers (`light_slots.rs`; built from the second frame on).
     pub fn last_mixed_draws(&self) -> usize {
         self.last_mixed_draws
     }
@@ -1036,7 +1067,7 @@ impl Renderer {
         let tiers = if debug_opaque_only || self.debug_shadow_fractions.is_some() {
             None
         } else {
-            let slot_lights = if self.forward.light_slots() > 0 { &lists.slot_lights[..] } else { &[] };
+            let slot_lights = if self.tier_slots() > 0 { &lists.slot_lights[..] } else { &[] };
             self.receiver_tiers(scene, &plan, slot_lights)
         };
         self.last_tiers = tiers.as_ref().map(|t| receivers::counts(&t.draws));
@@ -1045,8 +1076,11 @@ impl Renderer {
         if self.full_shader_everywhere {
             opaque.iter_mut().for_each(|d| d.1 = SlotTiers::FULL);
         }
-        self.last_mixed_draws = opaque.iter().filter(|d| forward::mixed(d.1, self.forward.light_slots())).count();
-        self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed)?;
+        // No slotted pipeline is built in a renderer's first frame (a one-frame render would pay
+        // their compiles for nothing), and a few per frame after it.
+        let budget = if self.frames_recorded == 0 { 0 } else { SLOTTED_BUILDS_PER_FRAME };
+        self.frames_recorded += 1;
+        self.last_mixed_draws = self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed, budget)?;
         let (transparent, markers) = if debug_opaque_only {
             (Vec::new(), Vec::new())
         } else {
