@@ -198,31 +198,29 @@ void main() {
 #ifdef SHADOWS
     // The shadowed lights: in the SLOTS variants (pipelines for draws whose lights take different
     // tiers), in light slots (src/render/light_slots.rs), a copy of their code each with its own
-    // tier, for the lights the cluster lists, in the list's order; else in the cluster's loop,
-    // every one with every shadow feature the variant has. Only those variants hold the slots'
-    // code: lavapipe took 2.5 times as long to build every lit pipeline with it behind a branch
-    // that the constants make dead.
+    // tier, for the lights the cluster lists, in the list's order (their pipelines are built only
+    // where the `light-slots` skip is on and the tiers differ); else in the cluster's loop, every
+    // one with every shadow feature the variant has. Only those variants hold the slots' code:
+    // lavapipe took 2.5 times as long to build every lit pipeline with it behind a branch that
+    // the constants make dead.
 #ifdef SLOTS
-    if (skip_on(SKIP_LIGHT_SLOTS) && LIGHT_SLOTS > 0u && SLOT_TIERS != ALL_SLOT_TIERS) {
-        if ((cluster.slots & 1u) != 0u) {
-            shade_shadowed(frame.slot_lights.x, slot_tier(0u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
-        }
-        if (LIGHT_SLOTS > 1u && (cluster.slots & 2u) != 0u) {
-            shade_shadowed(frame.slot_lights.y, slot_tier(1u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
-        }
-        if (LIGHT_SLOTS > 2u && (cluster.slots & 4u) != 0u) {
-            shade_shadowed(frame.slot_lights.z, slot_tier(2u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
-        }
-        if (LIGHT_SLOTS > 3u && (cluster.slots & 8u) != 0u) {
-            shade_shadowed(frame.slot_lights.w, slot_tier(3u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
-        }
-    } else
-#endif
-    {
-        for (uint k = split; k < cluster.first + cluster.count; ++k) {
-            shade_shadowed(cluster_lights[k], TIER_TRANSMITTED, n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
-        }
+    if ((cluster.slots & 1u) != 0u) {
+        shade_shadowed(frame.slot_lights.x, slot_tier(0u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
     }
+    if (LIGHT_SLOTS > 1u && (cluster.slots & 2u) != 0u) {
+        shade_shadowed(frame.slot_lights.y, slot_tier(1u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+    }
+    if (LIGHT_SLOTS > 2u && (cluster.slots & 4u) != 0u) {
+        shade_shadowed(frame.slot_lights.z, slot_tier(2u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+    }
+    if (LIGHT_SLOTS > 3u && (cluster.slots & 8u) != 0u) {
+        shade_shadowed(frame.slot_lights.w, slot_tier(3u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+    }
+#else
+    for (uint k = split; k < cluster.first + cluster.count; ++k) {
+        shade_shadowed(cluster_lights[k], TIER_TRANSMITTED, n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+    }
+#endif
 #endif
     if (frame.debug_mode == DEBUG_CASCADES) {
         debug.a = 1.0;

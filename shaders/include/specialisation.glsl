@@ -11,7 +11,7 @@ layout(constant_id = SPEC_SHADOW_FILTERS) const uint USED_SHADOW_FILTERS = ALL_S
 layout(constant_id = SPEC_SHADOW_SKIPS) const uint SHADOW_SKIPS = ALL_SHADOW_SKIPS;
 // Light slots (src/render/light_slots.rs): how many shadowed lights have a copy of the per-light
 // code of their own, and each slot's receiver tier for this pipeline's draws, two bits per slot
-// (TIER_*); with every slot full (the default) or no slots, the cluster loop shades them.
+// (TIER_*); read by the SLOTS variants only (lit.frag), the pipelines of draws of mixed tiers.
 layout(constant_id = SPEC_LIGHT_SLOTS) const uint LIGHT_SLOTS = 0u;
 layout(constant_id = SPEC_SLOT_TIERS) const uint SLOT_TIERS = ALL_SLOT_TIERS;
 

@@ -37,7 +37,10 @@ pub(super) fn run(args: &PlanArgs) -> anyhow::Result<()> {
     let shadowed = shadow_plan.lights_with_layers();
     println!("{}", ClusterLists::for_plan(&scene, &scene.camera, extent, &plan, &bounds, skips, &shadowed));
     println!("{}", crate::render::Features::of(&shadow_plan));
-    println!("{}", crate::render::specialisation::Specialisation::of(&scene, &shadow_plan.light_info));
+    println!(
+        "{}",
+        crate::render::specialisation::Specialisation::of(&scene, bounds.scene_box(), &shadow_plan.light_info)
+    );
     print!("{shadow_plan}");
     print_cascades(&scene, &shadow_plan, &bounds, aspect);
     Ok(())

@@ -159,7 +159,8 @@ impl PipelineKey {
 /// The lower receiver tiers' pipelines (`Tier::Unshadowed`, and `Tier::Opaque` where the scene
 /// has transmittance: otherwise the full pipelines are that tier), and those of draws whose
 /// lights have different tiers (`PipelineKey::Slotted`), each built the first time a draw needs
-/// it: most scenes use a few, and each costs a shader compile on lavapipe.
+/// it (a slotted one within the frame's budget: `prepare`): most scenes use a few, and each costs
+/// a shader compile on lavapipe.
 struct LowerTiers {
     device: Arc<Device>,
     vertex: ShaderModule,

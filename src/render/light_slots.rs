@@ -12,7 +12,7 @@
 //! cluster's loop would, in the same order: with every slot at its full tier the image is the
 //! loop's, bit for bit (`light_slots_change_nothing` in tests/gpu_skips.rs).
 
-use super::bounds::{Aabb, SceneBounds};
+use super::bounds::Aabb;
 use super::constants::{ALL_SLOT_TIERS, MAX_LIGHT_SLOTS};
 use super::gpu_types::LightShadowInfo;
 use super::light_views::light_range;
@@ -22,18 +22,18 @@ use crate::scene::{LightKind, Scene};
 /// Slots per pipeline.
 pub const SLOTS: usize = MAX_LIGHT_SLOTS as usize;
 
-/// How many slots the lit pipelines of `scene`, whose lights have shadow `info`, get: one per
+/// How many slots the lit pipelines of `scene` (its objects' box `scene_box`), whose lights have
+/// shadow `info`, get: one per
 /// light with shadow layers where there are at most `MAX_LIGHT_SLOTS` of them and each reaches
 /// every object (a directional light, or a point light whose range holds the scene's box), else
 /// none (the cluster loop). lavapipe runs a slot's code whether or not the fragment's cluster
 /// lists its light, where the loop visits only the lights listed: on the many-lights scene, whose
 /// four shadowed lights each reach a part of it, slots made the shadowed frame 15 % slower.
-pub fn slot_count(scene: &Scene, info: &[LightShadowInfo]) -> u32 {
+pub fn slot_count(scene: &Scene, scene_box: Aabb, info: &[LightShadowInfo]) -> u32 {
     let shadowed: Vec<usize> = (0..info.len()).filter(|&i| info[i].view_count > 0).collect();
     if shadowed.len() > SLOTS {
         return 0;
     }
-    let scene_box = Aabb::union_of(&SceneBounds::new(scene).objects);
     let reaches_all = |i: usize| {
         scene.lights.get(i).is_some_and(|l| match l.kind {
             LightKind::Directional { .. } => true,
@@ -47,7 +47,7 @@ pub fn slot_count(scene: &Scene, info: &[LightShadowInfo]) -> u32 {
 }
 
 /// The least shadow code a draw needs for the light in each slot. Without slots (the scene has
-/// none, or the `light-slots` skip is off) slot 0 carries the draw's one tier for every light.
+/// none, or the pipelines are not specialised) slot 0 carries the draw's one tier for every light.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct SlotTiers(pub [Tier; SLOTS]);
 
@@ -65,6 +65,11 @@ impl SlotTiers {
     /// Each slot's higher tier of the two.
     pub fn max(self, other: Self) -> Self {
         Self(std::array::from_fn(|j| self.0[j].max(other.0[j])))
+    }
+
+    /// Each slot's highest tier over `all` (a chunked object drawn whole).
+    pub fn highest(all: &[Self]) -> Self {
+        all.iter().fold(Self::UNSHADOWED, |a, &b| a.max(b))
     }
 
     /// The `SLOT_TIERS` constant of a pipeline with `slots` slots: two bits per slot
@@ -132,16 +137,17 @@ mod tests {
     #[test]
     fn one_slot_per_light_with_layers_up_to_the_limit() {
         let scene = crate::scene::description::default_scene().expect("default scene");
+        let scene_box = crate::render::bounds::SceneBounds::new(&scene).scene_box();
         let with = |views: u32| LightShadowInfo { view_count: views, ..LightShadowInfo::default() };
-        assert_eq!(slot_count(&scene, &[with(6), with(6)]), 2, "both lights reach the whole ground");
-        assert_eq!(slot_count(&scene, &[with(6), with(0)]), 1);
+        assert_eq!(slot_count(&scene, scene_box, &[with(6), with(6)]), 2, "both lights reach the whole ground");
+        assert_eq!(slot_count(&scene, scene_box, &[with(6), with(0)]), 1);
         let mut near = scene.clone();
         near.lights[1].range = Some(2.0);
-        assert_eq!(slot_count(&near, &[with(6), with(6)]), 0, "a light that reaches part of the scene");
+        assert_eq!(slot_count(&near, scene_box, &[with(6), with(6)]), 0, "a light that reaches part of the scene");
         let mut many = scene.clone();
         many.lights = vec![scene.lights[0].clone(); SLOTS + 1];
-        assert_eq!(slot_count(&many, &[with(6); SLOTS]), MAX_LIGHT_SLOTS);
-        assert_eq!(slot_count(&many, &[with(6); SLOTS + 1]), 0);
+        assert_eq!(slot_count(&many, scene_box, &[with(6); SLOTS]), MAX_LIGHT_SLOTS);
+        assert_eq!(slot_count(&many, scene_box, &[with(6); SLOTS + 1]), 0);
         assert_eq!(slot_uniform(&[5, 7]), [5, 7, 0, 0]);
     }
 }

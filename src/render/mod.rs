@@ -336,8 +336,8 @@ pub struct Renderer {
     /// The last frame's opaque draws drawn with a pipeline for their lights' different tiers
     /// (`last_mixed_draws`).
     last_mixed_draws: usize,
-    /// Frames recorded so far (slotted pipelines are not built in the first).
-    frames_recorded: u64,
+    /// Whether a frame was recorded yet (slotted pipelines are not built in the first).
+    recorded_a_frame: bool,
     /// World-space object boxes, computed once (the plan culls and sorts by them every frame).
     bounds: SceneBounds,
     /// Where the shadow budget dropped lights' maps: re-decides which lights keep them as the
@@ -378,7 +378,7 @@ impl Renderer {
             )));
         }
         let features = Features::of(&shadow_plan);
-        let specialisation = Specialisation::of(scene, &shadow_plan.light_info);
+        let specialisation = Specialisation::of(scene, bounds.scene_box(), &shadow_plan.light_info);
         let (frame_layout, material_layout, shadow_layout) = set_layouts(device, &shadow_plan)?;
         // How far the objects' centres spread, measured from the middle of their box (not from the
         // world's origin: a scene's markers keep their size wherever it lies).
@@ -452,7 +452,7 @@ impl Renderer {
             warned_overflow: false,
             last_tiers: None,
             last_mixed_draws: 0,
-            frames_recorded: 0,
+            recorded_a_frame: false,
             bounds,
             redecider,
             shadow_swap_ms: Vec::new(),
@@ -601,7 +601,7 @@ impl Renderer {
                 if let Some(pieces) = pieces {
                     chunked.push((o, pieces));
                 } else {
-                    tier_of[o] = chunk_tiers.iter().fold(SlotTiers::UNSHADOWED, |a, &b| a.max(b));
+                    tier_of[o] = SlotTiers::highest(chunk_tiers);
                 }
             }
         }
@@ -762,7 +762,7 @@ impl Renderer {
             return Ok(false);
         }
         self.write_lights(scene, &new.light_info)?;
-        let specialisation = Specialisation::of(scene, &new.light_info);
+        let specialisation = Specialisation::of(scene, self.bounds.scene_box(), &new.light_info);
         if specialisation != self.specialisation {
             self.specialisation = specialisation;
             self.rebuild_lit_pipelines()?;
@@ -802,7 +802,7 @@ impl Renderer {
             .shadows
             .as_ref()
             .and_then(|s| shadow::budget::swapped_in_place(&s.plan, &fresh, &gained, &lost))
-            .filter(|(p, _)| Specialisation::of(scene, &p.light_info) == self.specialisation);
+            .filter(|(p, _)| Specialisation::of(scene, self.bounds.scene_box(), &p.light_info) == self.specialisation);
         let how = match (in_place, self.shadows.as_mut()) {
             (Some((plan, changed)), Some(shadows)) => {
                 let info = plan.light_info.clone();
@@ -868,7 +868,7 @@ impl Renderer {
         let info = shadows.as_ref().map(|s| s.plan.light_info.clone()).unwrap_or_default();
         self.shadows = shadows;
         self.write_lights(scene, &info)?;
-        let specialisation = Specialisation::of(scene, &info);
+        let specialisation = Specialisation::of(scene, self.bounds.scene_box(), &info);
         if relayout || specialisation != self.specialisation {
             self.specialisation = specialisation;
             self.rebuild_lit_pipelines()?;
@@ -1078,8 +1078,8 @@ impl Renderer {
         }
         // No slotted pipeline is built in a renderer's first frame (a one-frame render would pay
         // their compiles for nothing), and a few per frame after it.
-        let budget = if self.frames_recorded == 0 { 0 } else { SLOTTED_BUILDS_PER_FRAME };
-        self.frames_recorded += 1;
+        let budget = if self.recorded_a_frame { SLOTTED_BUILDS_PER_FRAME } else { 0 };
+        self.recorded_a_frame = true;
         self.last_mixed_draws = self.forward.prepare(scene, &self.scene_gpu, &opaque, &closed, budget)?;
         let (transparent, markers) = if debug_opaque_only {
             (Vec::new(), Vec::new())

@@ -250,7 +250,7 @@ pub fn chunking_pays(
     pieces: &[crate::render::chunks::Piece<SlotTiers>],
     slots: u32,
 ) -> bool {
-    let whole_tiers = tiers.iter().fold(SlotTiers::UNSHADOWED, |a, &b| a.max(b));
+    let whole_tiers = SlotTiers::highest(tiers);
     // Each chunk's (area, perimeter) on screen, once.
     let rects: Vec<(f32, f32)> = chunks.iter().map(|b| screen_box(view_proj, extent, b)).collect();
     let whole: f32 = rects.iter().map(|r| r.0 * whole_tiers.cost(slots)).sum();

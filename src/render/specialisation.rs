@@ -50,8 +50,9 @@ impl Specialisation {
     };
 
     /// The kinds of `scene`'s lights and the filters of the lights that have shadow views
-    /// (`ShadowPlan::light_info`, one entry per light).
-    pub fn of(scene: &Scene, shadow_info: &[LightShadowInfo]) -> Self {
+    /// (`ShadowPlan::light_info`, one entry per light); `scene_box` its objects' box (the light
+    /// slots' reach).
+    pub fn of(scene: &Scene, scene_box: super::bounds::Aabb, shadow_info: &[LightShadowInfo]) -> Self {
         let light_kinds = scene
             .lights
             .iter()
@@ -75,7 +76,7 @@ impl Specialisation {
             light_kinds,
             shadow_filters,
             shadow_skips: ALL_SHADOW_SKIPS,
-            light_slots: super::light_slots::slot_count(scene, shadow_info),
+            light_slots: super::light_slots::slot_count(scene, scene_box, shadow_info),
             slot_tiers: ALL_SLOT_TIERS,
         }
     }
@@ -146,7 +147,11 @@ mod tests {
     }
 
     fn of(scene: &Scene) -> Specialisation {
-        Specialisation::of(scene, &shadow::plan(scene).light_info)
+        Specialisation::of(
+            scene,
+            crate::render::bounds::SceneBounds::new(scene).scene_box(),
+            &shadow::plan(scene).light_info,
+        )
     }
 
     const D: u32 = 1 << LIGHT_DIRECTIONAL;

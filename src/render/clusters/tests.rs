@@ -151,9 +151,9 @@ fn each_cluster_carries_the_ambient_of_the_lights_it_does_not_list() {
     }
 }
 
-// If this fails, the clusters switched off no longer give the loop over every shaded light in
-// the plan's order, with the culled lights' ambient (bit-identical images with `--skip-off
-// clusters` against the renderer before clusters).
+// If this fails, the clusters switched off no longer give one list of every shaded light, those
+// without shadow layers first and each part in the plan's order, with the culled lights' ambient
+// (the light slots read its shadowed part as they read a cluster's).
 #[test]
 fn single_cluster_is_the_plans_light_list() {
     let lists = ClusterLists::single([640, 360], &[0, 2, 5], Vec3::new(0.1, 0.2, 0.3), &[]);
