@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::Arc;
 
 use ashlight::render::headless::{RenderedImage, render_image};
 use ashlight::scene::{
@@ -13,24 +13,22 @@ use ashlight::scene::{
 use ashlight::vk::{Device, DeviceRequest, Instance, InstanceRequest};
 use glam::{DVec3, Mat4, Vec2, Vec3};
 
-/// GPU tests run one at a time: two lavapipe devices fighting over 2 cores make each slow, and
-/// validation counts are per instance anyway.
-static GPU_LOCK: Mutex<()> = Mutex::new(());
-
+/// A test's own device (so validation counts are the test's). GPU tests run two at a time, as
+/// `--test-threads 2` lets them: on lavapipe most of such a test's time is pipeline compilation,
+/// which runs on one core, so one at a time left the other idle (gpu_shadows took 503 s so, 223 s
+/// two at a time, on CI's 2 cores).
 pub struct Gpu {
     pub device: Arc<Device>,
-    _guard: MutexGuard<'static, ()>,
 }
 
 /// A device with the validation layer and synchronisation validation on.
 pub fn gpu() -> Gpu {
-    let guard = GPU_LOCK.lock().unwrap_or_else(|p| p.into_inner());
     let _ = env_logger::builder().is_test(true).try_init();
     let instance = Instance::new(&InstanceRequest { validation: true, extensions: Vec::new() }).expect(
         "a Vulkan instance with VK_LAYER_KHRONOS_validation (install mesa-vulkan-drivers and vulkan-validationlayers)",
     );
     let device = Device::new(instance, &DeviceRequest::default()).expect("a Vulkan device");
-    Gpu { device, _guard: guard }
+    Gpu { device }
 }
 
 impl Gpu {
