@@ -290,17 +290,29 @@ float receiver_depth(ShadowCoord sc, vec2 uv) {
 // mean, counted in the share of the tap behind them. The filters divide both sums by their total
 // weight. `transparent` is a constant at every call, so the opaque filters carry no
 // transmittance code.
+// On the transparent layer both comparisons (with the receiver, and with the far plane for the
+// share the objects cover) come from one gather of the tap's four stored depths, weighted as the
+// bilinear comparison weighs them: lavapipe renders the same image to the bit with 1 % fewer
+// instructions per frame on the default scene (docs/PERF.md, "Instructions per frame").
 void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, bool transparent, float weight) {
-    float lit = texture(shadow_map, vec4(uv, layer, receiver_depth(sc, uv)));
-    t.lit += weight * lit;
 #ifdef TRANSMITTANCE
     if (transparent) {
+        float ref = receiver_depth(sc, uv);
+        // Texels (i0, j1), (i1, j1), (i1, j0), (i0, j0) of the bilinear footprint, in gather order.
+        vec4 z = textureGather(shadow_depth, vec3(uv, layer), 0);
+        vec2 f = fract(uv * vec2(textureSize(shadow_depth, 0).xy) - 0.5);
+        vec4 w = vec4((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
+        float lit = dot(w, step(z, vec4(ref)));
+        // The share of empty texels (depth 0, the far plane), which read as lit.
+        float empty = dot(w, step(z, vec4(0.0)));
         vec4 ba = textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
-        float covered = 1.0 - texture(shadow_map, vec4(uv, layer, 0.0));
-        t.ab += (weight * (1.0 - lit) / max(covered, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
-        t.open += weight * (1.0 - covered + lit);
+        t.lit += weight * lit;
+        t.ab += (weight * (1.0 - lit) / max(1.0 - empty, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
+        t.open += weight * (empty + lit);
+        return;
     }
 #endif
+    t.lit += weight * texture(shadow_map, vec4(uv, layer, receiver_depth(sc, uv)));
 }
 
 // Where every tap of a filter that took them (`taken`) is wholly behind the transparent casters,
@@ -352,12 +364,19 @@ vec2 stored_range(float layer, ivec2 lo, ivec2 hi, int res) {
     ivec2 origin = hierarchy_level_origin(k, base);
     ivec2 p = origin + min(a >> (k + 1), last);
     ivec2 q = origin + min(b >> (k + 1), last);
-    int l = int(layer);
-    vec2 r00 = texelFetch(shadow_minmax, ivec3(p, l), 0).rg;
-    vec2 r10 = texelFetch(shadow_minmax, ivec3(q.x, p.y, l), 0).rg;
-    vec2 r01 = texelFetch(shadow_minmax, ivec3(p.x, q.y, l), 0).rg;
-    vec2 r11 = texelFetch(shadow_minmax, ivec3(q, l), 0).rg;
-    vec2 r = vec2(min(min(r00.x, r10.x), min(r01.x, r11.x)), max(max(r00.y, r10.y), max(r01.y, r11.y)));
+    // q is p or its neighbour on each axis: two gathers (farthest, nearest) of the 2×2 texels from
+    // p, the neighbours' values kept only where q is the neighbour (past a level's last texel the
+    // gather reads another level's, or the edge, and q is p there).
+    vec3 at = vec3((vec2(p) + 1.0) / vec2(textureSize(shadow_minmax, 0).xy), layer);
+    // Gather order: (p.x, p.y + 1), (p.x + 1, p.y + 1), (p.x + 1, p.y), p.
+    vec4 far4 = textureGather(shadow_minmax, at, 0);
+    vec4 near4 = textureGather(shadow_minmax, at, 1);
+    bvec2 two = greaterThan(q, p);
+    bvec4 keep = bvec4(two.y, two.x && two.y, two.x, true);
+    vec4 far_kept = mix(vec4(far4.w), far4, keep);
+    vec4 near_kept = mix(vec4(near4.w), near4, keep);
+    vec2 r = vec2(min(min(far_kept.x, far_kept.y), min(far_kept.z, far_kept.w)),
+                  max(max(near_kept.x, near_kept.y), max(near_kept.z, near_kept.w)));
     // Taps past the array's edge read the border, depth 0: nothing there occludes.
     if (any(lessThan(lo, ivec2(0))) || any(greaterThan(hi, ivec2(res - 1)))) {
         r.x = 0.0;
