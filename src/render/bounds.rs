@@ -36,6 +36,14 @@ impl Aabb {
     }
 
     /// The box around `boxes` (empty for none).
+    /// The distance from `p` to the nearest point of the box (0 inside; infinite for an empty box).
+    pub fn distance_to(&self, p: Vec3) -> f32 {
+        if self.is_empty() {
+            return f32::INFINITY;
+        }
+        (self.lo - p).max(p - self.hi).max(Vec3::ZERO).length()
+    }
+
     pub fn union_of(boxes: &[Aabb]) -> Aabb {
         boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b))
     }
@@ -104,11 +112,25 @@ pub fn object_aabb(scene: &Scene, i: usize) -> Aabb {
 pub struct SceneBounds {
     /// World-space box of each object, in scene order (empty for an empty mesh).
     pub objects: Vec<Aabb>,
+    /// The corners of each object's mesh-space box in the world (`receivers::oriented`): for a
+    /// rotated object a far tighter solid than its world box.
+    pub oriented: Vec<[Vec3; 8]>,
 }
 
 impl SceneBounds {
     pub fn new(scene: &Scene) -> Self {
-        Self { objects: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect() }
+        let oriented = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let mesh = scene.meshes[o.mesh]
+                    .positions
+                    .iter()
+                    .fold(Aabb::EMPTY, |b, p| Aabb { lo: b.lo.min(*p), hi: b.hi.max(*p) });
+                crate::render::receivers::oriented(&mesh, o.transform)
+            })
+            .collect();
+        Self { objects: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(), oriented }
     }
 
     /// Centre of object `i`'s box (its transform's translation when the mesh is empty).

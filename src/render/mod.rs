@@ -554,6 +554,7 @@ impl Renderer {
             .map(|i| Caster {
                 object: i,
                 bounds: self.bounds.objects[i],
+                corners: self.bounds.oriented[i],
                 transparent: scene.materials.get(scene.objects[i].material).is_some_and(|m| m.is_transparent()),
                 plane: self.scene_gpu.planes[i],
             })
@@ -567,9 +568,17 @@ impl Renderer {
             let chunks = &self.scene_gpu.chunk_boxes[o];
             objects.push((o, receivers.len()));
             if chunks.is_empty() {
-                receivers.push(Receiver { object: o, bounds: self.bounds.objects[o], planar });
+                let (bounds, corners) = (self.bounds.objects[o], self.bounds.oriented[o]);
+                receivers.push(Receiver { object: o, bounds, corners, planar });
             }
-            receivers.extend(chunks.iter().map(|&bounds| Receiver { object: o, bounds, planar }));
+            let object = &scene.objects[o];
+            let mesh_chunks = &self.scene_gpu.meshes[object.mesh].chunks;
+            receivers.extend(chunks.iter().zip(mesh_chunks).map(|(&bounds, c)| Receiver {
+                object: o,
+                bounds,
+                corners: receivers::oriented(&c.bounds, object.transform),
+                planar,
+            }));
         }
         let draws = receivers::tiers(&views, &casters, &receivers)?;
         Some(FrameTiers { objects, draws })

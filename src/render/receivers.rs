@@ -15,7 +15,7 @@
 //! caster, the receiver reaches to within that slack of the plane's far side. A planar receiver
 //! never shadows itself; any other object may.
 
-use glam::{Vec2, Vec3};
+use glam::{DVec2, Vec2, Vec3};
 
 use super::bounds::Aabb;
 use super::constants::{FILTER_HARD, FILTER_PCF, FILTER_PCSS, MAX_FILTER_RADIUS_TEXELS, POINT_LIGHT_VIEWS};
@@ -55,21 +55,25 @@ pub struct TierView<'a> {
     pub slot: usize,
 }
 
-/// A shadow caster: its world box, whether it is transparent, and the world plane (unit normal,
-/// offset) it lies on if its mesh is planar.
+/// A shadow caster: its world box, the corners of its mesh's box in the world (`oriented`),
+/// whether it is transparent, and the world plane (unit normal, offset) it lies on if its mesh is
+/// planar.
 #[derive(Clone, Copy, Debug)]
 pub struct Caster {
     pub object: usize,
     pub bounds: Aabb,
+    pub corners: [Vec3; 8],
     pub transparent: bool,
     pub plane: Option<(Vec3, f32)>,
 }
 
-/// An opaque draw: its object, world box, and whether its object is planar (cannot shadow itself).
+/// An opaque draw: its object, world box, the corners of its mesh (or chunk) box in the world
+/// (`oriented`), and whether its object is planar (cannot shadow itself).
 #[derive(Clone, Copy, Debug)]
 pub struct Receiver {
     pub object: usize,
     pub bounds: Aabb,
+    pub corners: [Vec3; 8],
     pub planar: bool,
 }
 
@@ -104,29 +108,205 @@ fn slack() -> f32 {
     BIAS_CLAMP_DEGREES.to_radians().tan()
 }
 
+/// The corners of `b` in the world through `transform` (a mesh-space box): a parallelepiped,
+/// corner `i` at the `i & 1`, `i & 2`, `i & 4` ends of its three edge directions, as
+/// `Aabb::corners` orders them. It holds the transformed mesh (an affine map keeps it inside
+/// the map of its box) and, for a rotated object, far less else than its world box: a thin pane
+/// turned 37° has a world box 30 times its own volume.
+pub fn oriented(b: &Aabb, transform: glam::Mat4) -> [Vec3; 8] {
+    if b.is_empty() {
+        return b.corners();
+    }
+    b.corners().map(|c| transform.transform_point3(c))
+}
+
+/// Points on a convex hull at most: a box's 8 corners, the 12 points where its edges cross a
+/// perspective view's clipping plane, and 4 more from cutting it to the `SEEN_LIMIT` square.
+const HULL_POINTS: usize = 24;
+
 /// A box seen from a light view: the rectangle in normalised device coordinates of its part in
 /// front of a perspective view's eye (clamped to `SEEN_LIMIT`: a point just in front of the eye
 /// projects arbitrarily far out, and no lookup reads beyond the view's edge by more than its
-/// reach), and that part's range of distances along the view axis.
+/// reach), and that part's range of distances along the view axis. Also, where `hull_of` finds
+/// one, the convex hull of its projection cut to the `SEEN_LIMIT` square (`hull`,
+/// counter-clockwise, `hull_len` points; 0 for none): two hulls apart mean no ray from the light
+/// that a lookup in the view follows meets both.
 #[derive(Clone, Copy, Debug)]
 struct Seen {
     lo: Vec2,
     hi: Vec2,
     near: f32,
     far: f32,
+    hull: [Vec2; HULL_POINTS],
+    hull_len: usize,
+}
+
+/// The convex hull of `points` (Andrew's monotone chain), counter-clockwise, written into `out`;
+/// returns how many points it has (collinear points dropped, so 1 or 2 for a degenerate set).
+fn convex_hull(points: &mut [DVec2], out: &mut [DVec2; HULL_POINTS]) -> usize {
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut chain = [DVec2::ZERO; 2 * HULL_POINTS];
+    let mut k = 0;
+    for &p in points.iter() {
+        while k >= 2 && cross(chain[k - 2], chain[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        chain[k] = p;
+        k += 1;
+    }
+    let lower = k + 1;
+    for &p in points.iter().rev().skip(1) {
+        while k >= lower && cross(chain[k - 2], chain[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        chain[k] = p;
+        k += 1;
+    }
+    // The last point repeats the first (for more than one point).
+    let n = if points.len() > 1 { k - 1 } else { k };
+    let n = n.min(HULL_POINTS);
+    out[..n].copy_from_slice(&chain[..n]);
+    n
+}
+
+/// `polygon` (convex, `n` points) cut to the square of half-side `limit` (Sutherland–Hodgman, one
+/// side at a time); returns the points left.
+fn clip_to_square(polygon: &mut [DVec2; HULL_POINTS], mut n: usize, limit: f64) -> usize {
+    for (axis, sign) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)] {
+        // Inside: sign · coordinate ≤ limit.
+        let inside = |p: DVec2| sign * p[axis] <= limit;
+        let mut out = [DVec2::ZERO; HULL_POINTS];
+        let mut m = 0;
+        for i in 0..n {
+            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+            if inside(a) && m < HULL_POINTS {
+                out[m] = a;
+                m += 1;
+            }
+            if inside(a) != inside(b) && m < HULL_POINTS {
+                let t = (sign * limit - a[axis]) / (b[axis] - a[axis]);
+                out[m] = a + (b - a) * t;
+                m += 1;
+            }
+        }
+        *polygon = out;
+        n = m;
+    }
+    n
+}
+
+/// The convex hull of the projection of the solid with clip-space corners `clip` (as
+/// `Aabb::corners` orders them), cut to the `SEEN_LIMIT` square, or none (0 points): in a
+/// perspective view the solid is cut at w = `cut` (the view's near distance), and a solid within
+/// `cut`·√(1 + 2·SEEN_LIMIT²) of the eye, whose part before the cut may project into the square
+/// (the shadow pass clamps depth, so that part is drawn), has none; so has a corner that is not a
+/// number. `eye_distance`: the solid's box's distance from the view's eye.
+fn hull_of(
+    clip: &[glam::Vec4; 8],
+    perspective: bool,
+    cut: f32,
+    eye_distance: f32,
+    out: &mut [DVec2; HULL_POINTS],
+) -> usize {
+    let cut = f64::from(cut);
+    let limit = f64::from(SEEN_LIMIT);
+    if perspective && f64::from(eye_distance) <= cut * (1.0 + 2.0 * limit * limit).sqrt() * 1.01 {
+        return 0;
+    }
+    let c = clip.map(|c| c.as_dvec4());
+    if c.iter().any(|c| !c.is_finite()) {
+        return 0;
+    }
+    let mut points = [DVec2::ZERO; 2 * HULL_POINTS];
+    let mut count = 0;
+    let mut add = |p: glam::DVec4| {
+        let w = if perspective { p.w } else { 1.0 };
+        points[count] = DVec2::new(p.x, p.y) / w;
+        count += 1;
+    };
+    for (i, &ci) in c.iter().enumerate() {
+        if !perspective || ci.w >= cut {
+            add(ci);
+        }
+        if !perspective {
+            continue;
+        }
+        for bit in [1, 2, 4] {
+            let j = i | bit;
+            let cj = c[j];
+            if j == i || (ci.w >= cut) == (cj.w >= cut) {
+                continue;
+            }
+            add(ci + (cj - ci) * ((cut - ci.w) / (cj.w - ci.w)));
+        }
+    }
+    if count == 0 {
+        return 0;
+    }
+    let mut hull = [DVec2::ZERO; HULL_POINTS];
+    let n = convex_hull(&mut points[..count], &mut hull);
+    if n == 0 {
+        return 0;
+    }
+    let n = clip_to_square(&mut hull, n, limit);
+    *out = hull;
+    n
+}
+
+/// Whether the hulls of `a` and `b`, one widened by a square of half-side `e` (the rectangles'
+/// margin), are apart along one of their edges' normals (the separating-axis test; the square's
+/// own axes are the rectangles' test). Only where both have a hull; otherwise not apart.
+fn hulls_apart(a: &Seen, b: &Seen, e: f32) -> bool {
+    if a.hull_len == 0 || b.hull_len == 0 {
+        return false;
+    }
+    let (ha, hb) = (&a.hull[..a.hull_len], &b.hull[..b.hull_len]);
+    let apart_along = |n: Vec2| {
+        let (mut a_lo, mut a_hi) = (f32::MAX, f32::MIN);
+        for p in ha {
+            let d = n.dot(*p);
+            a_lo = a_lo.min(d);
+            a_hi = a_hi.max(d);
+        }
+        let (mut b_lo, mut b_hi) = (f32::MAX, f32::MIN);
+        for p in hb {
+            let d = n.dot(*p);
+            b_lo = b_lo.min(d);
+            b_hi = b_hi.max(d);
+        }
+        let m = e * (n.x.abs() + n.y.abs());
+        a_hi + m < b_lo || b_hi + m < a_lo
+    };
+    [ha, hb].into_iter().any(|h| {
+        let n = h.len();
+        (0..if n > 1 { n } else { 0 }).any(|i| {
+            let normal = (h[(i + 1) % n] - h[i]).perp();
+            normal != Vec2::ZERO && apart_along(normal)
+        })
+    })
 }
 
 /// Farther out than this in normalised device coordinates is as good as infinitely far: a
 /// filter's reach is a small share of the view.
 const SEEN_LIMIT: f32 = 8.0;
 
-/// `None` where no part of the box is in front of the view's eye.
-fn seen(view: &LightView, b: &Aabb) -> Option<Seen> {
+/// `None` where no part of the box (`corners`, as `Aabb::corners` orders them, or `oriented`'s)
+/// is in front of the view's eye. The hull only `with_hull` (a receiver's is needed only where
+/// its rectangle meets a caster's, and a frame decides every receiver in every view).
+fn seen(view: &LightView, world: &[Vec3; 8], with_hull: bool) -> Option<Seen> {
     let perspective = matches!(view.projection, Projection::Perspective { .. });
-    let corners = b.corners().map(|c| (view.view_proj * c.extend(1.0), -view.view.transform_point3(c).z));
+    let corners = world.map(|c| (view.view_proj * c.extend(1.0), -view.view.transform_point3(c).z));
     // In front of the eye: w above a sliver of the near distance (w is the view-axis distance).
     let w_min = 1e-4 * view.near.max(1e-30);
-    let mut s = Seen { lo: Vec2::splat(f32::MAX), hi: Vec2::splat(f32::MIN), near: f32::MAX, far: f32::MIN };
+    let mut s = Seen {
+        lo: Vec2::splat(f32::MAX),
+        hi: Vec2::splat(f32::MIN),
+        near: f32::MAX,
+        far: f32::MIN,
+        hull: [Vec2::ZERO; HULL_POINTS],
+        hull_len: 0,
+    };
     let mut add = |clip: glam::Vec4, d: f32| {
         let ndc = Vec2::new(clip.x, clip.y) / if perspective { clip.w } else { 1.0 };
         let ndc = ndc.clamp(Vec2::splat(-SEEN_LIMIT), Vec2::splat(SEEN_LIMIT));
@@ -151,6 +331,16 @@ fn seen(view: &LightView, b: &Aabb) -> Option<Seen> {
             }
             let t = (w_min - clip.w) / (cj.w - clip.w);
             add(clip + (cj - clip) * t, d + (dj - d) * t);
+        }
+    }
+    if with_hull && s.near <= s.far {
+        let eye = view.view.inverse().transform_point3(Vec3::ZERO);
+        let around = Aabb::union_of(&world.map(|c| Aabb::new(c, c)));
+        let clip = corners.map(|(c, _)| c);
+        let mut hull = [DVec2::ZERO; HULL_POINTS];
+        s.hull_len = hull_of(&clip, perspective, view.near, around.distance_to(eye), &mut hull);
+        for (h, d) in s.hull.iter_mut().zip(hull) {
+            *h = d.as_vec2();
         }
     }
     (s.near <= s.far).then_some(s)
@@ -184,7 +374,7 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
         let slot = tv.slot.min(SLOTS - 1);
         let cast: Vec<Option<(Seen, f32)>> = casters
             .iter()
-            .map(|c| Some((seen(view, &c.bounds)?, c.plane.map_or(0.0, |p| light_side(view, p)))))
+            .map(|c| Some((seen(view, &c.corners, true)?, c.plane.map_or(0.0, |p| light_side(view, p)))))
             .collect();
         let e = 2.0 * tv.reach_texels / tv.size.max(1) as f32;
         for (r, tiers) in receivers.iter().zip(out.iter_mut()) {
@@ -192,7 +382,8 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
             if *tier == top || r.bounds.is_empty() {
                 continue;
             }
-            let Some(rs) = seen(view, &r.bounds) else { continue };
+            let Some(mut rs) = seen(view, &r.corners, false) else { continue };
+            let mut hulled = false;
             // Beyond the far plane a lookup reads lit (S12); outside the view it takes none here.
             let outside = rs.hi.x + e < -1.0 || rs.lo.x - e > 1.0 || rs.hi.y + e < -1.0 || rs.lo.y - e > 1.0;
             if rs.near > view.far || outside {
@@ -216,9 +407,16 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
                 }
                 if let Some((n, d)) = c.plane
                     && *side != 0.0
-                    && r.bounds.corners().iter().all(|x| side * (n.dot(*x) - d) > margin)
+                    && r.corners.iter().all(|x| side * (n.dot(*x) - d) > margin)
                 {
                     // Wholly on the light's side of a planar caster.
+                    continue;
+                }
+                if !hulled {
+                    rs = seen(view, &r.corners, true).unwrap_or(rs);
+                    hulled = true;
+                }
+                if hulls_apart(cs, &rs, e) {
                     continue;
                 }
                 *tier = needs;
@@ -333,6 +531,15 @@ mod tests {
         }
     }
 
+    /// A receiver or caster whose mesh box is its world box.
+    fn receiver(object: usize, bounds: Aabb, planar: bool) -> Receiver {
+        Receiver { object, bounds, corners: bounds.corners(), planar }
+    }
+
+    fn caster(object: usize, bounds: Aabb, transparent: bool, plane: Option<(Vec3, f32)>) -> Caster {
+        Caster { object, bounds, corners: bounds.corners(), transparent, plane }
+    }
+
     fn cube_at(centre: Vec3, half: f32) -> Aabb {
         Aabb::new(centre - Vec3::splat(half), centre + Vec3::splat(half))
     }
@@ -350,31 +557,22 @@ mod tests {
         let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
         let floor_plane = Some((Vec3::Y, 0.0));
         let casters = [
-            Caster {
-                object: 0,
-                bounds: Aabb::new(Vec3::new(-10.0, 0.0, -10.0), Vec3::new(10.0, 0.0, 10.0)),
-                transparent: false,
-                plane: floor_plane,
-            },
-            Caster { object: 1, bounds: cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), transparent: false, plane: None },
+            caster(0, Aabb::new(Vec3::new(-10.0, 0.0, -10.0), Vec3::new(10.0, 0.0, 10.0)), false, floor_plane),
+            caster(1, cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), false, None),
         ];
         let receivers = [
             // Under the cube, beside it (in its shadow's reach: the light is 4 m above a 1 m cube),
             // far from it, the cube itself.
-            Receiver { object: 0, bounds: floor_chunk(0.0, 0.0), planar: true },
-            Receiver { object: 0, bounds: floor_chunk(1.0, 0.0), planar: true },
-            Receiver { object: 0, bounds: floor_chunk(3.0, 3.0), planar: true },
-            Receiver { object: 1, bounds: casters[1].bounds, planar: false },
+            receiver(0, floor_chunk(0.0, 0.0), true),
+            receiver(0, floor_chunk(1.0, 0.0), true),
+            receiver(0, floor_chunk(3.0, 3.0), true),
+            Receiver { object: 1, bounds: casters[1].bounds, corners: casters[1].corners, planar: false },
         ];
         let t = tiers(&views, &casters, &receivers).unwrap();
         assert_eq!(slot0(t.clone()), [Tier::Opaque, Tier::Opaque, Tier::Unshadowed, Tier::Opaque]);
         assert!(t.iter().all(|s| s.0[1..].iter().all(|&o| o == Tier::Unshadowed)), "no view in the other slots");
         // A floor 1 m lower, under the floor caster, is in its shadow.
-        let below = [Receiver {
-            object: 2,
-            bounds: floor_chunk(3.0, 3.0).union(cube_at(Vec3::new(3.0, -1.0, 3.0), 0.1)),
-            planar: true,
-        }];
+        let below = [receiver(2, floor_chunk(3.0, 3.0).union(cube_at(Vec3::new(3.0, -1.0, 3.0), 0.1)), true)];
         assert_eq!(slot0(tiers(&views, &casters, &below).unwrap()), [Tier::Opaque]);
     }
 
@@ -383,16 +581,8 @@ mod tests {
     #[test]
     fn transparent_casters_need_the_transparent_layer_only_where_they_reach() {
         let view = down_from(Vec3::new(0.0, 4.0, 0.0));
-        let pane = Caster {
-            object: 1,
-            bounds: Aabb::new(Vec3::new(-0.4, 1.0, -0.05), Vec3::new(0.4, 2.0, 0.05)),
-            transparent: true,
-            plane: None,
-        };
-        let receivers = [
-            Receiver { object: 0, bounds: floor_chunk(0.0, 0.0), planar: true },
-            Receiver { object: 0, bounds: floor_chunk(3.0, 3.0), planar: true },
-        ];
+        let pane = caster(1, Aabb::new(Vec3::new(-0.4, 1.0, -0.05), Vec3::new(0.4, 2.0, 0.05)), true, None);
+        let receivers = [receiver(0, floor_chunk(0.0, 0.0), true), receiver(0, floor_chunk(3.0, 3.0), true)];
         let with = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: true, slot: 0 }];
         assert_eq!(slot0(tiers(&with, &[pane], &receivers).unwrap()), [Tier::Transmitted, Tier::Unshadowed]);
         // A view without a transparent layer: the pane is not in any map it reads.
@@ -406,16 +596,89 @@ mod tests {
     fn casters_beyond_the_receiver_do_not_shadow_it() {
         let view = down_from(Vec3::new(0.0, 4.0, 0.0));
         let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
-        let shelf = Receiver {
-            object: 0,
-            bounds: Aabb::new(Vec3::new(-1.0, 3.0, -1.0), Vec3::new(1.0, 3.0, 1.0)),
-            planar: true,
-        };
-        let deep =
-            Caster { object: 1, bounds: cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), transparent: false, plane: None };
+        let shelf = receiver(0, Aabb::new(Vec3::new(-1.0, 3.0, -1.0), Vec3::new(1.0, 3.0, 1.0)), true);
+        let deep = caster(1, cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), false, None);
         assert_eq!(slot0(tiers(&views, &[deep], &[shelf]).unwrap()), [Tier::Unshadowed]);
-        let just_behind = Caster { bounds: cube_at(Vec3::new(0.0, 2.99, 0.0), 0.005), ..deep };
+        let just_behind = Caster {
+            bounds: cube_at(Vec3::new(0.0, 2.99, 0.0), 0.005),
+            corners: cube_at(Vec3::new(0.0, 2.99, 0.0), 0.005).corners(),
+            ..deep
+        };
         assert_eq!(slot0(tiers(&views, &[just_behind], &[shelf]).unwrap()), [Tier::Opaque]);
+    }
+
+    // If this fails, a turned caster is taken to shadow what its world box covers rather than
+    // what it covers (a pane turned 45° over a floor: its box's rectangle holds both diagonals,
+    // the pane one of them), or what it does shadow is missed.
+    #[test]
+    fn a_turned_pane_shadows_only_along_its_own_diagonal() {
+        let view = down_from(Vec3::new(0.0, 4.0, 0.0));
+        let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: true, slot: 0 }];
+        let turn = Mat4::from_rotation_translation(
+            glam::Quat::from_rotation_y(std::f32::consts::FRAC_PI_4),
+            Vec3::new(0.0, 1.5, 0.0),
+        );
+        let corners = oriented(&Aabb::new(Vec3::new(-1.0, -0.5, -0.025), Vec3::new(1.0, 0.5, 0.025)), turn);
+        let bounds = Aabb::union_of(&corners.map(|c| Aabb::new(c, c)));
+        let pane = Caster { object: 1, bounds, corners, transparent: true, plane: None };
+        // The pane's local x runs along (1, 0, -1): under it, and across the other diagonal.
+        let chunk = |x: f32, z: f32| {
+            let b = Aabb::new(Vec3::new(x - 0.125, 0.0, z - 0.125), Vec3::new(x + 0.125, 0.0, z + 0.125));
+            Receiver { object: 0, bounds: b, corners: b.corners(), planar: true }
+        };
+        let receivers = [chunk(1.0, -1.0), chunk(1.0, 1.0), chunk(-1.0, -1.0)];
+        assert_eq!(
+            slot0(tiers(&views, &[pane], &receivers).unwrap()),
+            [Tier::Transmitted, Tier::Unshadowed, Tier::Unshadowed]
+        );
+        // With only its world box, all three are in its reach.
+        let boxed = Caster { corners: bounds.corners(), ..pane };
+        assert_eq!(slot0(tiers(&views, &[boxed], &receivers).unwrap()), [Tier::Transmitted; 3]);
+    }
+
+    proptest::proptest! {
+        // If this fails, a point of a solid projects outside its hull in a light view, so a
+        // receiver its shadow falls on can be drawn without the shadow code: boxes of every size
+        // and turn, in front of the light, behind it, across its eye plane and around it.
+        #[test]
+        fn every_point_of_a_box_projects_inside_its_hull(
+            centre in proptest::array::uniform3(-6.0f32..6.0),
+            half in proptest::array::uniform3(0.01f32..3.0),
+            axis in proptest::array::uniform3(-1.0f32..1.0),
+            angle in 0.0f32..6.3,
+            at in proptest::collection::vec(proptest::array::uniform3(0.0f32..1.0), 64),
+        ) {
+            let eye = Vec3::new(0.0, 4.0, 0.0);
+            let view = down_from(eye);
+            let axis = Vec3::from(axis).try_normalize().unwrap_or(Vec3::Y);
+            let transform = Mat4::from_rotation_translation(glam::Quat::from_axis_angle(axis, angle), eye + Vec3::from(centre));
+            let half = Vec3::from(half);
+            let corners = oriented(&Aabb::new(-half, half), transform);
+            let Some(s) = seen(&view, &corners, true) else { return Ok(()) };
+            let hull = &s.hull[..s.hull_len];
+            for u in at {
+                let q = corners[0] + (corners[1] - corners[0]) * u[0] + (corners[2] - corners[0]) * u[1]
+                    + (corners[4] - corners[0]) * u[2];
+                let clip = view.view_proj * q.extend(1.0);
+                if clip.w <= 0.0 {
+                    continue;
+                }
+                let p = Vec2::new(clip.x, clip.y) / clip.w;
+                // Where a lookup can read: the view and a margin.
+                if p.abs().max_element() > 1.5 {
+                    continue;
+                }
+                proptest::prop_assert!(p.x >= s.lo.x - 1e-4 && p.x <= s.hi.x + 1e-4 && p.y >= s.lo.y - 1e-4 && p.y <= s.hi.y + 1e-4);
+                if hull.len() < 3 {
+                    continue;
+                }
+                for i in 0..hull.len() {
+                    let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+                    let side = (b - a).perp_dot(p - a);
+                    proptest::prop_assert!(side >= -1e-4 * (b - a).length().max(1.0), "{p} outside the hull {hull:?}");
+                }
+            }
+        }
     }
 
     // If this fails, the CPU's idea of how far a filter reads is not the shader's.
@@ -448,9 +711,8 @@ mod tests {
             TierView { view: &over, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 },
             TierView { view: &far, size: 1024, reach_texels: 6.5, transparent: false, slot: 1 },
         ];
-        let cube =
-            Caster { object: 1, bounds: cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), transparent: false, plane: None };
-        let floor = [Receiver { object: 0, bounds: floor_chunk(1.0, 0.0), planar: true }];
+        let cube = caster(1, cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), false, None);
+        let floor = [receiver(0, floor_chunk(1.0, 0.0), true)];
         let t = tiers(&views, &[cube], &floor).unwrap();
         assert_eq!(t[0].0, [Tier::Opaque, Tier::Unshadowed, Tier::Unshadowed, Tier::Unshadowed]);
         assert_eq!(t[0].top(), Tier::Opaque);
@@ -481,8 +743,8 @@ mod tests {
     fn too_many_tests_are_not_run() {
         let view = down_from(Vec3::new(0.0, 4.0, 0.0));
         let views = [TierView { view: &view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 }];
-        let caster = Caster { object: 1, bounds: cube_at(Vec3::ZERO, 0.5), transparent: false, plane: None };
-        let receiver = Receiver { object: 0, bounds: cube_at(Vec3::ONE, 0.5), planar: false };
+        let caster = caster(1, cube_at(Vec3::ZERO, 0.5), false, None);
+        let receiver = receiver(0, cube_at(Vec3::ONE, 0.5), false);
         let n = (MAX_TESTS as f64).sqrt() as usize + 1;
         assert!(tiers(&views, &vec![caster; n], &vec![receiver; n]).is_none());
         assert!(tiers(&views, &vec![caster; 10], &vec![receiver; 10]).is_some());
