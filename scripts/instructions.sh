@@ -12,7 +12,9 @@
 # runs one thread at a time, so two fill the two cores). About 3 minutes for two binaries on the
 # default scene at 640×360. Instructions are not time (a texel read costs more than an add): this
 # ranks changes of the same kind of work beside the frame-time ratios (scripts/ratios.sh).
-#   scripts/instructions.sh BINARY [OTHER_BINARY] -- [profile arguments: SCENE, --width, ...]
+#   [WARMUP=N] scripts/instructions.sh BINARY [OTHER_BINARY] -- [profile arguments: SCENE, --width, ...]
+# (WARMUP: warm-up frames, 6 unless given; more where a scene's light slots need more pipelines
+# than 6 frames build, SLOTTED_BUILDS_PER_FRAME in src/render/mod.rs.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bins=()
@@ -21,7 +23,7 @@ while [ $# -gt 0 ] && [ "$1" != "--" ]; do bins+=("$1"); shift; done
 [ ${#bins[@]} -ge 1 ] || { echo "usage: $0 BINARY [OTHER_BINARY] -- [profile arguments]" >&2; exit 2; }
 command -v valgrind >/dev/null || { echo "$0: valgrind is not installed (apt-get install valgrind)" >&2; exit 1; }
 count() {
-  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$1" profile "${@:3}" --frames "$2" --warmup 6 2>&1 \
+  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$1" profile "${@:3}" --frames "$2" --warmup "${WARMUP:-6}" 2>&1 \
     | sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
 }
 per_frame() {
