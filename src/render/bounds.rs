@@ -115,7 +115,14 @@ pub struct SceneBounds {
     /// The corners of each object's mesh-space box in the world (`receivers::oriented`): for a
     /// rotated object a far tighter solid than its world box.
     pub oriented: Vec<[Vec3; 8]>,
+    /// Each object's mesh's vertices in the world, for meshes of at most `HULL_VERTICES` (empty
+    /// for larger ones): the receiver tiers' outline of a caster (`receivers::seen_points`).
+    pub points: Vec<Vec<Vec3>>,
 }
+
+/// The most vertices a mesh may have for its caster outline to be taken from its vertices: each
+/// light view projects them all every frame.
+pub const HULL_VERTICES: usize = 4096;
 
 impl SceneBounds {
     pub fn new(scene: &Scene) -> Self {
@@ -130,7 +137,18 @@ impl SceneBounds {
                 crate::render::receivers::oriented(&mesh, o.transform)
             })
             .collect();
-        Self { objects: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(), oriented }
+        let points = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let positions = &scene.meshes[o.mesh].positions;
+                if positions.len() > HULL_VERTICES {
+                    return Vec::new();
+                }
+                positions.iter().map(|p| o.transform.transform_point3(*p)).collect()
+            })
+            .collect();
+        Self { objects: (0..scene.objects.len()).map(|i| object_aabb(scene, i)).collect(), oriented, points }
     }
 
     /// Centre of object `i`'s box (its transform's translation when the mesh is empty).

@@ -555,6 +555,7 @@ impl Renderer {
                 object: i,
                 bounds: self.bounds.objects[i],
                 corners: self.bounds.oriented[i],
+                points: &self.bounds.points[i],
                 transparent: scene.materials.get(scene.objects[i].material).is_some_and(|m| m.is_transparent()),
                 plane: self.scene_gpu.planes[i],
             })

@@ -55,14 +55,16 @@ pub struct TierView<'a> {
     pub slot: usize,
 }
 
-/// A shadow caster: its world box, the corners of its mesh's box in the world (`oriented`),
+/// A shadow caster: its world box, the corners of its mesh's box in the world (`oriented`), its
+/// mesh's vertices in the world (`points`; empty for a mesh of more than `bounds::HULL_VERTICES`),
 /// whether it is transparent, and the world plane (unit normal, offset) it lies on if its mesh is
 /// planar.
 #[derive(Clone, Copy, Debug)]
-pub struct Caster {
+pub struct Caster<'a> {
     pub object: usize,
     pub bounds: Aabb,
     pub corners: [Vec3; 8],
+    pub points: &'a [Vec3],
     pub transparent: bool,
     pub plane: Option<(Vec3, f32)>,
 }
@@ -139,6 +141,9 @@ struct Seen {
     far: f32,
     hull: [Vec2; HULL_POINTS],
     hull_len: usize,
+    /// A caster mesh's outline from its vertices (`seen_points`), `outline_len` points (0: none).
+    outline: [Vec2; HULL_POINTS],
+    outline_len: usize,
 }
 
 /// The convex hull of `points` (Andrew's monotone chain), counter-clockwise, written into `out`;
@@ -254,14 +259,21 @@ fn hull_of(
     n
 }
 
-/// Whether the hulls of `a` and `b`, one widened by a square of half-side `e` (the rectangles'
-/// margin), are apart along one of their edges' normals (the separating-axis test; the square's
-/// own axes are the rectangles' test). Only where both have a hull; otherwise not apart.
+/// Whether caster `a`'s hull, or its outline, and receiver `b`'s hull, one widened by a square of
+/// half-side `e` (the rectangles' margin), are apart (`polygons_apart`): each holds the caster's
+/// projection, the box's hull more tightly for a box-like mesh, the outline for a round one.
 fn hulls_apart(a: &Seen, b: &Seen, e: f32) -> bool {
-    if a.hull_len == 0 || b.hull_len == 0 {
+    let hb = &b.hull[..b.hull_len];
+    polygons_apart(&a.hull[..a.hull_len], hb, e) || polygons_apart(&a.outline[..a.outline_len], hb, e)
+}
+
+/// Whether convex polygons `ha` and `hb`, one widened by a square of half-side `e`, are apart
+/// along one of their edges' normals (the separating-axis test; the square's own axes are the
+/// rectangles' test). Only where both have points; otherwise not apart.
+fn polygons_apart(ha: &[Vec2], hb: &[Vec2], e: f32) -> bool {
+    if ha.is_empty() || hb.is_empty() {
         return false;
     }
-    let (ha, hb) = (&a.hull[..a.hull_len], &b.hull[..b.hull_len]);
     let apart_along = |n: Vec2| {
         let (mut a_lo, mut a_hi) = (f32::MAX, f32::MIN);
         for p in ha {
@@ -306,6 +318,8 @@ fn seen(view: &LightView, world: &[Vec3; 8], with_hull: bool) -> Option<Seen> {
         far: f32::MIN,
         hull: [Vec2::ZERO; HULL_POINTS],
         hull_len: 0,
+        outline: [Vec2::ZERO; HULL_POINTS],
+        outline_len: 0,
     };
     let mut add = |clip: glam::Vec4, d: f32| {
         let ndc = Vec2::new(clip.x, clip.y) / if perspective { clip.w } else { 1.0 };
@@ -346,6 +360,62 @@ fn seen(view: &LightView, world: &[Vec3; 8], with_hull: bool) -> Option<Seen> {
     (s.near <= s.far).then_some(s)
 }
 
+/// Directions of the polygon around a mesh's projected vertices (`seen_points`): a regular
+/// 16-gon around a disc has 1.3 % more area than the disc.
+const OUTLINE_SIDES: usize = 16;
+
+/// `boxed` (a solid's `seen` from its box) narrowed to its mesh's vertices `points` where it has
+/// them and every one is at least the view's near distance in front of the eye: the projection of
+/// a mesh wholly in front of the eye is inside the hull of its vertices' projections, and so
+/// inside the polygon of that hull's supporting lines in `OUTLINE_SIDES` directions, which stands
+/// in for it (a round caster is then its own outline rather than its box's: a sphere's box
+/// projects to a hexagon half as large again as the sphere's disc). Otherwise `boxed` as it is.
+fn seen_points(view: &LightView, points: &[Vec3], boxed: Seen) -> Seen {
+    if points.is_empty() {
+        return boxed;
+    }
+    let perspective = matches!(view.projection, Projection::Perspective { .. });
+    let normals: [DVec2; OUTLINE_SIDES] =
+        std::array::from_fn(|k| DVec2::from_angle(std::f64::consts::TAU * k as f64 / OUTLINE_SIDES as f64));
+    let mut support = [f64::MIN; OUTLINE_SIDES];
+    let mut s = Seen { lo: Vec2::splat(f32::MAX), hi: Vec2::splat(f32::MIN), near: f32::MAX, far: f32::MIN, ..boxed };
+    for p in points {
+        let clip = view.view_proj * p.extend(1.0);
+        // Also a w that is not a number.
+        if perspective && clip.w.partial_cmp(&view.near).is_none_or(|o| o == std::cmp::Ordering::Less) {
+            return boxed;
+        }
+        let w = if perspective { f64::from(clip.w) } else { 1.0 };
+        let ndc = DVec2::new(f64::from(clip.x), f64::from(clip.y)) / w;
+        if !ndc.is_finite() {
+            return boxed;
+        }
+        for (h, n) in support.iter_mut().zip(&normals) {
+            *h = h.max(n.dot(ndc));
+        }
+        let kept = ndc.as_vec2().clamp(Vec2::splat(-SEEN_LIMIT), Vec2::splat(SEEN_LIMIT));
+        s.lo = s.lo.min(kept);
+        s.hi = s.hi.max(kept);
+        let d = -view.view.transform_point3(*p).z;
+        s.near = s.near.min(d);
+        s.far = s.far.max(d);
+    }
+    // Corner k: where the supporting lines of directions k and k + 1 meet.
+    let mut outline = [DVec2::ZERO; HULL_POINTS];
+    for k in 0..OUTLINE_SIDES {
+        let (a, b) = (normals[k], normals[(k + 1) % OUTLINE_SIDES]);
+        let (h1, h2) = (support[k], support[(k + 1) % OUTLINE_SIDES]);
+        let det = a.perp_dot(b);
+        outline[k] = DVec2::new(h1 * b.y - h2 * a.y, a.x * h2 - b.x * h1) / det;
+    }
+    let n = clip_to_square(&mut outline, OUTLINE_SIDES, f64::from(SEEN_LIMIT));
+    s.outline_len = n;
+    for (h, d) in s.outline.iter_mut().zip(outline) {
+        *h = d.as_vec2();
+    }
+    s
+}
+
 /// Which side of a world plane the view's light is on: +1, -1, or 0 (in the plane: no side).
 fn light_side(view: &LightView, (n, d): (Vec3, f32)) -> f32 {
     let inverse = view.view.inverse();
@@ -359,7 +429,7 @@ fn light_side(view: &LightView, (n, d): (Vec3, f32)) -> f32 {
 
 /// Every receiver's tier in each light slot, or `None` where there are more than `MAX_TESTS`
 /// tests to run.
-pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
+pub fn tiers(views: &[TierView<'_>], casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
     if receivers.len().saturating_mul(casters.len()).saturating_mul(views.len()) > MAX_TESTS {
         return None;
     }
@@ -374,7 +444,12 @@ pub fn tiers(views: &[TierView<'_>], casters: &[Caster], receivers: &[Receiver])
         let slot = tv.slot.min(SLOTS - 1);
         let cast: Vec<Option<(Seen, f32)>> = casters
             .iter()
-            .map(|c| Some((seen(view, &c.corners, true)?, c.plane.map_or(0.0, |p| light_side(view, p)))))
+            .map(|c| {
+                Some((
+                    seen(view, &c.corners, true).map(|s| seen_points(view, c.points, s))?,
+                    c.plane.map_or(0.0, |p| light_side(view, p)),
+                ))
+            })
             .collect();
         let e = 2.0 * tv.reach_texels / tv.size.max(1) as f32;
         for (r, tiers) in receivers.iter().zip(out.iter_mut()) {
@@ -536,8 +611,8 @@ mod tests {
         Receiver { object, bounds, corners: bounds.corners(), planar }
     }
 
-    fn caster(object: usize, bounds: Aabb, transparent: bool, plane: Option<(Vec3, f32)>) -> Caster {
-        Caster { object, bounds, corners: bounds.corners(), transparent, plane }
+    fn caster(object: usize, bounds: Aabb, transparent: bool, plane: Option<(Vec3, f32)>) -> Caster<'static> {
+        Caster { object, bounds, corners: bounds.corners(), points: &[], transparent, plane }
     }
 
     fn cube_at(centre: Vec3, half: f32) -> Aabb {
@@ -620,7 +695,7 @@ mod tests {
         );
         let corners = oriented(&Aabb::new(Vec3::new(-1.0, -0.5, -0.025), Vec3::new(1.0, 0.5, 0.025)), turn);
         let bounds = Aabb::union_of(&corners.map(|c| Aabb::new(c, c)));
-        let pane = Caster { object: 1, bounds, corners, transparent: true, plane: None };
+        let pane = Caster { object: 1, bounds, corners, points: &[], transparent: true, plane: None };
         // The pane's local x runs along (1, 0, -1): under it, and across the other diagonal.
         let chunk = |x: f32, z: f32| {
             let b = Aabb::new(Vec3::new(x - 0.125, 0.0, z - 0.125), Vec3::new(x + 0.125, 0.0, z + 0.125));
@@ -634,6 +709,37 @@ mod tests {
         // With only its world box, all three are in its reach.
         let boxed = Caster { corners: bounds.corners(), ..pane };
         assert_eq!(slot0(tiers(&views, &[boxed], &receivers).unwrap()), [Tier::Transmitted; 3]);
+    }
+
+    // If this fails, a round caster's outline in a light view is its box's (no gain) or misses
+    // part of it (a shadow lost): a sphere of vertices 2 m below a light.
+    #[test]
+    fn a_sphere_of_vertices_is_outlined_by_its_own_disc() {
+        let view = down_from(Vec3::new(0.0, 4.0, 0.0));
+        let centre = Vec3::new(0.5, 2.0, 0.0);
+        let points: Vec<Vec3> = (0..400)
+            .map(|i| {
+                let (t, p) = (i as f32 * 2.399_963, (i as f32 + 0.5) / 400.0);
+                let z = 1.0 - 2.0 * p;
+                let r = (1.0 - z * z).sqrt();
+                centre + 0.5 * Vec3::new(r * t.cos(), z, r * t.sin())
+            })
+            .collect();
+        let b = cube_at(centre, 0.5);
+        let boxed = seen(&view, &b.corners(), true).unwrap();
+        let s = seen_points(&view, &points, boxed);
+        let area = |h: &[Vec2]| (0..h.len()).map(|i| h[i].perp_dot(h[(i + 1) % h.len()])).sum::<f32>() / 2.0;
+        let (disc, square) = (area(&s.outline[..s.outline_len]), area(&boxed.hull[..boxed.hull_len]));
+        assert!(disc < 0.85 * square, "outline {disc} against the box's {square}");
+        for p in &points {
+            let clip = view.view_proj * p.extend(1.0);
+            let q = Vec2::new(clip.x, clip.y) / clip.w;
+            let h = &s.outline[..s.outline_len];
+            for i in 0..h.len() {
+                let (a, b) = (h[i], h[(i + 1) % h.len()]);
+                assert!((b - a).perp_dot(q - a) >= -1e-5, "{q} outside the outline");
+            }
+        }
     }
 
     proptest::proptest! {
