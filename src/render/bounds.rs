@@ -35,7 +35,6 @@ impl Aabb {
         Aabb { lo: self.lo.min(other.lo), hi: self.hi.max(other.hi) }
     }
 
-    /// The box around `boxes` (empty for none).
     /// The distance from `p` to the nearest point of the box (0 inside; infinite for an empty box).
     pub fn distance_to(&self, p: Vec3) -> f32 {
         if self.is_empty() {
@@ -44,6 +43,7 @@ impl Aabb {
         (self.lo - p).max(p - self.hi).max(Vec3::ZERO).length()
     }
 
+    /// The box around `boxes` (empty for none).
     pub fn union_of(boxes: &[Aabb]) -> Aabb {
         boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b))
     }

@@ -572,12 +572,11 @@ impl Renderer {
                 let (bounds, corners) = (self.bounds.objects[o], self.bounds.oriented[o]);
                 receivers.push(Receiver { object: o, bounds, corners, planar });
             }
-            let object = &scene.objects[o];
-            let mesh_chunks = &self.scene_gpu.meshes[object.mesh].chunks;
-            receivers.extend(chunks.iter().zip(mesh_chunks).map(|(&bounds, c)| Receiver {
+            let corners = &self.scene_gpu.chunk_corners[o];
+            receivers.extend(chunks.iter().zip(corners).map(|(&bounds, &corners)| Receiver {
                 object: o,
                 bounds,
-                corners: receivers::oriented(&c.bounds, object.transform),
+                corners,
                 planar,
             }));
         }

@@ -348,11 +348,11 @@ fn seen(view: &LightView, world: &[Vec3; 8], with_hull: bool) -> Option<Seen> {
         }
     }
     if with_hull && s.near <= s.far {
-        let eye = view.view.inverse().transform_point3(Vec3::ZERO);
+        // A perspective view's origin is its eye (the light); the distance matters only there.
         let around = Aabb::union_of(&world.map(|c| Aabb::new(c, c)));
         let clip = corners.map(|(c, _)| c);
         let mut hull = [DVec2::ZERO; HULL_POINTS];
-        s.hull_len = hull_of(&clip, perspective, view.near, around.distance_to(eye), &mut hull);
+        s.hull_len = hull_of(&clip, perspective, view.near, around.distance_to(view.origin), &mut hull);
         for (h, d) in s.hull.iter_mut().zip(hull) {
             *h = d.as_vec2();
         }

@@ -173,6 +173,9 @@ pub struct SceneGpu {
     /// Per object: the world boxes of its mesh's chunks (empty for a mesh drawn whole), computed
     /// once: objects do not move.
     pub chunk_boxes: Vec<Vec<Aabb>>,
+    /// The corners of each chunk's mesh-space box in the world (`receivers::oriented`), as
+    /// `chunk_boxes`: the receiver tiers' solids.
+    pub chunk_corners: Vec<Vec<[Vec3; 8]>>,
     /// Per object: a closed, outward-facing mesh (`Mesh::is_closed`) not mirrored by its
     /// transform (a negative determinant turns its winding inside out), so seen from outside its
     /// back faces may be culled. Decided once: meshes and transforms do not change.
@@ -320,10 +323,16 @@ impl SceneGpu {
             .iter()
             .map(|o| meshes[o.mesh].chunks.iter().map(|c| c.bounds.transformed(o.transform)).collect())
             .collect();
+        let chunk_corners = scene
+            .objects
+            .iter()
+            .map(|o| meshes[o.mesh].chunks.iter().map(|c| super::receivers::oriented(&c.bounds, o.transform)).collect())
+            .collect();
         Ok(Self {
             meshes,
             planes,
             chunk_boxes,
+            chunk_corners,
             closed,
             marker_mesh,
             material_sets,
