@@ -4,7 +4,10 @@
 # ±25 % between minutes (docs/PERF.md, "Instructions per frame"), wall and CPU time alike, while
 # the instruction count of the same work, on an otherwise idle machine, is the same to under a
 # thousandth. A thread that waits by polling counts its polls, so measure with nothing else
-# running; one run in about ten reads a start-up twice as long (a negative "per frame"): rerun it.
+# running. Mesa keeps compiled shaders in its disk cache (~/.cache/mesa_shader_cache), so a
+# binary whose shaders are new compiles them in its first run, which then reads as a start-up
+# twice as long (a negative "per frame"); under valgrind the JIT sees other CPU features than
+# natively, so its entries are its own: each binary first runs once, uncounted, under valgrind.
 # Each binary runs `ashlight profile` twice under valgrind's callgrind, with 5 and with 1 timed
 # frames after the same warm-up (every pipeline, the light slots' included, is built in the
 # warm-up), and the difference over 4 is what one frame executes: the driver's rasteriser, the
@@ -28,6 +31,8 @@ count() {
 }
 per_frame() {
   local one five
+  # Fills the shader cache (above); not counted.
+  valgrind --tool=none "$1" profile "${@:2}" --frames 1 --warmup "${WARMUP:-6}" >/dev/null 2>&1 || true
   one=$(count "$1" 1 "${@:2}")
   five=$(count "$1" 5 "${@:2}")
   [ -n "$one" ] && [ -n "$five" ] || { echo "$1: no instruction count (did the profile run?)" >&2; return 1; }

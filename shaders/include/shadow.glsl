@@ -269,11 +269,22 @@ float horizon_share(float c) {
 // `open`: on the transparent layer, how far the taps are from wholly behind transparent casters:
 // the sum over them of weight × (the share of their texels empty + the share not nearer the
 // light than the receiver), 0 exactly where every tap is behind them; divided like `lit`.
+// `shadowed`, `peak`, `peak_cover` and `peak_uv`: on the transparent layer, the sum of weight ×
+// the tap's shadowed share, and the tap where that product is largest, with the share of its
+// texels the objects cover: the colour is read there once, after the taps (transmitted_colour).
 struct Taps {
     float lit;
     vec4 ab;
     float open;
+    float shadowed;
+    float peak;
+    float peak_cover;
+    vec2 peak_uv;
 };
+
+Taps no_taps() {
+    return Taps(0.0, vec4(0.0), 0.0, 0.0, 0.0, 1.0, vec2(0.0));
+}
 
 // The receiver's own depth at `uv` on its plane through the lookup point, kept between the near
 // plane (nearer, nothing can occlude) and the far plane (a tap whose plane runs past the far
@@ -283,13 +294,8 @@ float receiver_depth(ShadowCoord sc, vec2 uv) {
 }
 
 // One bilinear comparison tap of weight `weight`; on the transparent layer (`t_layer`, a
-// transmittance colour layer) also its share of Taps.ab. The transmittance array is cleared to
-// the identity (B, A) = (0, 1), which is 0 as (B, 1 − A), so a bilinear read returns the mean of
-// the transparent texels under the tap times the share of them the objects cover; that share is
-// the comparison with the far plane (empty texels hold depth 0), so dividing by it leaves their
-// mean, counted in the share of the tap behind them. The filters divide both sums by their total
-// weight. `transparent` is a constant at every call, so the opaque filters carry no
-// transmittance code.
+// transmittance colour layer) also its shadowed share, for Taps.ab (transmitted_colour).
+// `transparent` is a constant at every call, so the opaque filters carry no transmittance code.
 // On the transparent layer both comparisons (with the receiver, and with the far plane for the
 // share the objects cover) come from one gather of the tap's four stored depths, weighted as the
 // bilinear comparison weighs them: lavapipe renders the same image to the bit with 1 % fewer
@@ -305,14 +311,37 @@ void add_tap(inout Taps t, ShadowCoord sc, vec2 uv, float layer, float t_layer, 
         float lit = dot(w, step(z, vec4(ref)));
         // The share of empty texels (depth 0, the far plane), which read as lit.
         float empty = dot(w, step(z, vec4(0.0)));
-        vec4 ba = textureLod(transmittance_map, vec3(uv, t_layer), 0.0);
+        float shadowed = weight * (1.0 - lit);
         t.lit += weight * lit;
-        t.ab += (weight * (1.0 - lit) / max(1.0 - empty, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
+        t.shadowed += shadowed;
+        bool peak = shadowed > t.peak;
+        t.peak = peak ? shadowed : t.peak;
+        t.peak_cover = peak ? 1.0 - empty : t.peak_cover;
+        t.peak_uv = peak ? uv : t.peak_uv;
         t.open += weight * (empty + lit);
         return;
     }
 #endif
     t.lit += weight * texture(shadow_map, vec4(uv, layer, receiver_depth(sc, uv)));
+}
+
+// The colour the transparent taps transmit, Taps.ab before the filter divides it by its total
+// weight: their summed shadowed share times the (B, 1 − A) of the transparent texels under the
+// tap that is most shadowed, read once there. The transmittance array is cleared to the identity
+// (B, A) = (0, 1), which is 0 as (B, 1 − A), so a bilinear read returns the mean of the
+// transparent texels under the tap times the share of them the objects cover; dividing by that
+// share leaves their mean. Every object's colour is one constant (transmit.frag), so wherever
+// the taps see one composition of casters this is the kernel's mean of each tap's colour in its
+// shadowed share, which a read per tap gave, with one read instead of one per tap (nine for PCF
+// 5: docs/PERF.md, "One colour read per transparent filter"); where two compositions meet inside
+// the kernel the most shadowed tap's is taken rather than their mean.
+void transmitted_colour(inout Taps t, float t_layer, bool transparent) {
+#ifdef TRANSMITTANCE
+    if (transparent) {
+        vec4 ba = textureLod(transmittance_map, vec3(t.peak_uv, t_layer), 0.0);
+        t.ab = (t.shadowed / max(t.peak_cover, 1e-6)) * vec4(ba.rgb, 1.0 - ba.a);
+    }
+#endif
 }
 
 // Where every tap of a filter that took them (`taken`) is wholly behind the transparent casters,
@@ -496,7 +525,7 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
     vec2 c = sc.uv * res - 0.5;
     vec2 i0 = floor(c);
     vec2 f = c - i0;
-    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    Taps t = no_taps();
     // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2; a
     // footprint wholly behind transparent casters its one tap at the centre (decide).
     int last = d.decided ? -1 : (d.one ? 0 : (sc.wide ? 1 : r));
@@ -519,6 +548,7 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
     }
     total = max(total, 1e-30);
     t.lit = d.decided ? d.lit : t.lit / total;
+    transmitted_colour(t, t_layer, transparent);
     t.ab /= total;
     behind_at_centre(t, sc, t_layer, transparent, !d.decided, total);
     return t;
@@ -529,7 +559,7 @@ Taps pcf_paired_taps(ShadowCoord sc, float layer, int r, float res, float t_laye
 // on the transparent layer without the corners: it is filtered only near its casters, and one
 // loop is one iteration where no fragment of the eight needs it).
 Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer, bool transparent, Decision d) {
-    Taps corners = Taps(0.0, vec4(0.0), 0.0);
+    Taps corners = no_taps();
     for (int c = 0; c < (d.decided || transparent || sc.wide ? 0 : 4); ++c) {
         vec2 o = vec2((c & 1) == 0 ? -r : r, (c & 2) == 0 ? -r : r);
         add_tap(corners, sc, sc.uv + o / res, layer, t_layer, transparent, 1.0);
@@ -538,7 +568,7 @@ Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer,
     // A wide footprint (shadow_footprint) takes its four samples in the same loop, 2 × 2.
     // A footprint wholly behind transparent casters takes one tap at the centre (decide).
     int last = d.decided || agree ? -r - 1 : (d.one ? -r : (sc.wide ? 1 - r : r));
-    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    Taps t = no_taps();
     for (int y = -r; y <= last; ++y) {
         for (int x = -r; x <= last; ++x) {
             vec2 uv = d.one ? sc.uv : (sc.wide ? footprint_uv(sc, 2 * (y + r) + x + r) : sc.uv + vec2(x, y) / res);
@@ -548,6 +578,7 @@ Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer,
     float side = float(2 * r + 1);
     float total = d.one ? 1.0 : (sc.wide ? 4.0 : side * side);
     t.lit /= total;
+    transmitted_colour(t, t_layer, transparent);
     t.ab /= total;
     behind_at_centre(t, sc, t_layer, transparent, !d.decided, total);
     if (agree) {
@@ -563,7 +594,7 @@ Taps pcf_grid_taps(ShadowCoord sc, float layer, int r, float res, float t_layer,
 // is far from any edge and the other twelve are skipped (early bail-out).
 Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_layer, bool transparent, Decision d) {
     float angle = 6.2831853 * interleaved_gradient_noise(gl_FragCoord.xy);
-    Taps t = Taps(0.0, vec4(0.0), 0.0);
+    Taps t = no_taps();
     // A footprint wholly behind transparent casters takes one tap at the centre (decide).
     for (int i = 12; i < (d.decided ? 12 : (d.one ? 13 : 16)); ++i) {
         add_tap(t, sc, sc.uv + (d.one ? vec2(0.0) : disc_tap(i, 16, angle) * (radius / res)), layer, t_layer, transparent, 1.0);
@@ -574,6 +605,7 @@ Taps poisson_taps(ShadowCoord sc, float layer, float radius, float res, float t_
     }
     float count = d.one ? 1.0 : (agree ? 4.0 : 16.0);
     t.lit = d.decided ? d.lit : t.lit / count;
+    transmitted_colour(t, t_layer, transparent);
     t.ab /= count;
     behind_at_centre(t, sc, t_layer, transparent, !d.decided, count);
     return t;
@@ -729,7 +761,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     }
     dir = length(dir) > 0.0 ? normalize(dir) : vec2(0.0);
     float kept = 0.0;
-    Taps taps = Taps(0.0, vec4(0.0), 0.0);
+    Taps taps = no_taps();
     for (int i = 0; i < (d.decided || across ? 0 : n); ++i) {
         vec2 q = disc_tap(i, n, angle);
         float w = !clipped || dot(q, dir) > -c ? 1.0 : 0.0;
@@ -749,6 +781,7 @@ Taps pcss_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float re
     float lit = d.decided ? d.lit : taps.lit / float(n);
     float kept_lit = d.decided ? d.lit : (kept > 0.0 ? taps.lit / kept : 1.0);
     taps.lit = clipped ? horizon_share(c) * kept_lit : lit;
+    transmitted_colour(taps, t_layer, transparent);
     taps.ab /= float(n);
     return taps;
 }
@@ -764,12 +797,13 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
     if (is_filter(filter_kind, FILTER_HARD)) {
         // A texel centre: the bilinear comparison there is exactly one texel's.
         // Or a wide footprint's four samples (shadow_footprint).
-        Taps t = Taps(0.0, vec4(0.0), 0.0);
+        Taps t = no_taps();
         for (int i = 0; i < (skip ? 0 : (sc.wide ? 4 : 1)); ++i) {
             vec2 uv = (floor((sc.wide ? footprint_uv(sc, i) : sc.uv) * res) + 0.5) / res;
             add_tap(t, sc, uv, layer, t_layer, transparent, 1.0);
         }
         t.lit = skip ? 1.0 : t.lit / (sc.wide ? 4.0 : 1.0);
+        transmitted_colour(t, t_layer, transparent);
         t.ab /= sc.wide ? 4.0 : 1.0;
         return t;
     }
@@ -794,5 +828,7 @@ Taps filter_taps(Light light, ShadowView sv, ShadowCoord sc, float layer, float 
         return poisson_taps(sc, layer, radius, res, t_layer, transparent, decide(sc, layer, radius, res, transparent, skip));
     }
     // Only reached by a filter the specialisation says no light uses: never.
-    return Taps(1.0, vec4(0.0), 0.0);
+    Taps lit = no_taps();
+    lit.lit = 1.0;
+    return lit;
 }
