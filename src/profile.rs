@@ -101,8 +101,9 @@ pub struct ProfileReport {
     pub cpu_phases: Vec<(&'static str, Vec<f64>)>,
     pub gpu_scopes: Vec<Scope>,
     /// The last measured frame's opaque receivers per tier (`render/receivers.rs`, `Tier::ALL`'s
-    /// order); `None` where the tiers were not decided.
-    pub tiers: Option<[usize; 3]>,
+    /// order) and whether they were tested (not each at its lights' highest tier, there being
+    /// too many tests); `None` where the tiers were not decided.
+    pub tiers: Option<([usize; 3], bool)>,
 }
 
 /// Append `value` to the series called `name`, creating it in order of first appearance (a cached
@@ -177,7 +178,8 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
     }
     headless.finish()?;
     let gpu_scopes = gpu_timeline(&gpu_frames, &submitted_us);
-    let tiers = headless.renderer.last_tiers();
+    let r = &headless.renderer;
+    let tiers = r.last_tiers().map(|t| (t, true)).or_else(|| r.last_tiers_untested().map(|t| (t, false)));
 
     // One frame that writes coverage instead of colour: the area the opaque pass must shade once.
     headless.renderer.debug_coverage = true;
@@ -292,9 +294,13 @@ impl fmt::Display for ProfileReport {
             }
         }
         match self.tiers {
-            Some([u, o, t]) => writeln!(
+            Some(([u, o, t], true)) => writeln!(
                 f,
                 "receiver tiers (opaque receivers): {u} unshadowed, {o} opaque shadows only, {t} every shadow feature"
+            )?,
+            Some(([u, o, t], false)) => writeln!(
+                f,
+                "receiver tiers: not tested (too many tests), each at its lights' highest: {u} unshadowed, {o} opaque shadows only, {t} every shadow feature"
             )?,
             None => writeln!(f, "receiver tiers: not decided (every opaque draw has every shadow feature)")?,
         }

@@ -239,6 +239,44 @@ impl DrawContext<'_> {
 struct FrameTiers {
     objects: Vec<(usize, usize)>,
     draws: Vec<SlotTiers>,
+    /// Decided by the tests, not `receivers::untested` (too many to run).
+    tested: bool,
+}
+
+/// Every opaque draw the receiver tiers could decide (`receivers.rs`), built once per renderer
+/// (objects do not move): each opaque object's, or each of a chunked object's chunks (cut-outs
+/// keep the full shader: their variant has no lower tiers), and per object its range of them.
+struct TierReceivers {
+    receivers: Vec<Receiver>,
+    ranges: Vec<Option<(usize, usize)>>,
+}
+
+impl TierReceivers {
+    fn of(scene: &Scene, bounds: &SceneBounds, scene_gpu: &SceneGpu) -> Self {
+        let mut receivers = Vec::new();
+        let mut ranges = vec![None; scene.objects.len()];
+        for (o, range) in ranges.iter_mut().enumerate() {
+            let transparent = scene.materials.get(scene.objects[o].material).is_none_or(|m| m.is_transparent());
+            if transparent || forward::is_cutout(scene, o) {
+                continue;
+            }
+            let first = receivers.len();
+            let planar = scene_gpu.planes[o].is_some();
+            let chunks = &scene_gpu.chunk_boxes[o];
+            if chunks.is_empty() {
+                receivers.push(Receiver { object: o, bounds: bounds.objects[o], corners: bounds.oriented[o], planar });
+            }
+            let corners = &scene_gpu.chunk_corners[o];
+            receivers.extend(chunks.iter().zip(corners).map(|(&bounds, &corners)| Receiver {
+                object: o,
+                bounds,
+                corners,
+                planar,
+            }));
+            *range = Some((first, receivers.len()));
+        }
+        Self { receivers, ranges }
+    }
 }
 
 /// Pipelines for draws of mixed light tiers built per frame at most (`Forward::prepare`): each
@@ -331,8 +369,11 @@ pub struct Renderer {
     pub last_clusters: Option<ClusterSummary>,
     /// Whether a cluster list has overflowed its budget yet (warned once).
     warned_overflow: bool,
-    /// Receivers per tier in the last recorded frame (`last_tiers`).
-    last_tiers: Option<[usize; 3]>,
+    /// Receivers per tier in the last recorded frame, and whether they were tested (`last_tiers`).
+    last_tiers: Option<([usize; 3], bool)>,
+    /// The receivers the tiers decide, built on first use, and each light view's tiers.
+    tier_receivers: Option<TierReceivers>,
+    tier_cache: receivers::TierCache,
     /// The last frame's opaque draws drawn with a pipeline for their lights' different tiers
     /// (`last_mixed_draws`).
     last_mixed_draws: usize,
@@ -451,6 +492,8 @@ impl Renderer {
             last_clusters: None,
             warned_overflow: false,
             last_tiers: None,
+            tier_receivers: None,
+            tier_cache: receivers::TierCache::default(),
             last_mixed_draws: 0,
             recorded_a_frame: false,
             bounds,
@@ -531,7 +574,7 @@ impl Renderer {
     /// skip on and shadows in the scene; `None` otherwise, or where there are too many to decide.
     /// Each light's views raise its slot's tier, `slot_lights` naming each slot's light (empty
     /// without light slots: every view raises slot 0).
-    fn receiver_tiers(&self, scene: &Scene, plan: &FramePlan, slot_lights: &[u32]) -> Option<FrameTiers> {
+    fn receiver_tiers(&mut self, scene: &Scene, plan: &FramePlan, slot_lights: &[u32]) -> Option<FrameTiers> {
         let shadows = self.shadows.as_ref().filter(|_| self.skips.receiver_tiers)?;
         let sp = &shadows.plan;
         let views: Vec<TierView<'_>> = sp
@@ -560,28 +603,20 @@ impl Renderer {
                 plane: self.scene_gpu.planes[i],
             })
             .collect();
+        let (bounds, scene_gpu) = (&self.bounds, &self.scene_gpu);
+        let all = self.tier_receivers.get_or_insert_with(|| TierReceivers::of(scene, bounds, scene_gpu));
+        let (every, tested) = self.tier_cache.tiers(&views, &casters, &all.receivers);
         // Cut-outs keep the full shader (their variant has no lower tiers); the others are
         // receivers, a chunked object's chunks each.
-        let mut receivers = Vec::new();
         let mut objects = Vec::new();
-        for &o in plan.opaque.iter().filter(|&&o| !forward::is_cutout(scene, o)) {
-            let planar = self.scene_gpu.planes[o].is_some();
-            let chunks = &self.scene_gpu.chunk_boxes[o];
-            objects.push((o, receivers.len()));
-            if chunks.is_empty() {
-                let (bounds, corners) = (self.bounds.objects[o], self.bounds.oriented[o]);
-                receivers.push(Receiver { object: o, bounds, corners, planar });
+        let mut draws = Vec::new();
+        for &o in &plan.opaque {
+            if let Some((first, end)) = all.ranges[o] {
+                objects.push((o, draws.len()));
+                draws.extend_from_slice(&every[first..end]);
             }
-            let corners = &self.scene_gpu.chunk_corners[o];
-            receivers.extend(chunks.iter().zip(corners).map(|(&bounds, &corners)| Receiver {
-                object: o,
-                bounds,
-                corners,
-                planar,
-            }));
         }
-        let draws = receivers::tiers(&views, &casters, &receivers)?;
-        Some(FrameTiers { objects, draws })
+        Some(FrameTiers { objects, draws, tested })
     }
 
     /// The opaque pass's draws in order, each with its receiver tier: objects sharing a mesh, a
@@ -641,9 +676,16 @@ impl Renderer {
     }
 
     /// Receivers per tier in the last recorded frame (`Tier::ALL`'s order); `None` when the
-    /// tiers were not decided (no shadows, the skip off, a debug view, or too many tests).
+    /// tiers were not decided (no shadows, the skip off, a debug view) or not tested (too many
+    /// tests: `last_tiers_untested`).
     pub fn last_tiers(&self) -> Option<[usize; 3]> {
-        self.last_tiers
+        self.last_tiers.filter(|t| t.1).map(|t| t.0)
+    }
+
+    /// Receivers per tier in the last recorded frame where there were too many tests to run and
+    /// each took its lights' highest tier (`receivers::untested`).
+    pub fn last_tiers_untested(&self) -> Option<[usize; 3]> {
+        self.last_tiers.filter(|t| !t.1).map(|t| t.0)
     }
 
     /// The light slots the receiver tiers are decided for, one tier per light (`light_slots.rs`):
@@ -902,6 +944,7 @@ impl Renderer {
     /// needs a new renderer.
     pub fn invalidate_shadows(&mut self) {
         self.shadow_valid.iter_mut().for_each(|v| *v = false);
+        self.tier_cache.clear();
     }
 
     /// Depth layer `layer` of the shadow array as (side, values), for `--debug-shadow`.
@@ -1079,7 +1122,7 @@ impl Renderer {
             let slot_lights = if self.tier_slots() > 0 { &lists.slot_lights[..] } else { &[] };
             self.receiver_tiers(scene, &plan, slot_lights)
         };
-        self.last_tiers = tiers.as_ref().map(|t| receivers::counts(&t.draws));
+        self.last_tiers = tiers.as_ref().map(|t| (receivers::counts(&t.draws), t.tested));
         let screen = (camera.view_projection(aspect), extent_wh);
         let mut opaque = self.opaque_draws(scene, &plan, tiers.as_ref(), screen, &closed, &mut frame);
         if self.full_shader_everywhere {

@@ -99,9 +99,10 @@ pub fn reach_texels(info: &LightShadowInfo, resolution: u32, normal_offset: f32)
     stretch * filter + normal_offset.max(0.0) + 1.0
 }
 
-/// Above this many (receiver, caster, view) triples the tiers are not decided (every draw gets
-/// the full shader, as with the skip off), so the planning work per frame stays bounded
-/// (not timed: the shipped scenes stay far below it).
+/// Above this many (receiver, caster, view) tests, or a quarter as many receivers and casters
+/// seen in views, the tiers are not tested (every draw gets its lights' highest tier,
+/// `untested`), so the planning work per frame stays bounded (not timed: the shipped scenes and
+/// the scale series stay below it).
 pub const MAX_TESTS: usize = 4_000_000;
 
 /// The slack of test (2), in filter reaches: a receiver plane at `BIAS_CLAMP_DEGREES` to the light
@@ -427,81 +428,220 @@ fn light_side(view: &LightView, (n, d): (Vec3, f32)) -> f32 {
     if v.abs() <= 1e-6 * (1.0 + d.abs()) { 0.0 } else { v.signum() }
 }
 
-/// Every receiver's tier in each light slot, or `None` where there are more than `MAX_TESTS`
-/// tests to run.
-pub fn tiers(views: &[TierView<'_>], casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
-    if receivers.len().saturating_mul(casters.len()).saturating_mul(views.len()) > MAX_TESTS {
-        return None;
+/// Cells per side of a view's caster grid (`CasterGrid`) at most: 4096 cells.
+const GRID_CELLS: usize = 64;
+
+/// The casters seen in one light view, binned by their rectangles on a square grid over the
+/// view's [-1, 1]² (a rectangle past an edge goes in the edge's cells): a receiver tests only the
+/// casters in the cells its widened rectangle meets. The cell of a coordinate is monotone in it,
+/// so two rectangles that meet share a cell, and a caster left out could not pass test (1).
+struct CasterGrid {
+    side: usize,
+    cells: Vec<Vec<u32>>,
+}
+
+impl CasterGrid {
+    fn new(seen: &[Option<(Seen, f32)>]) -> Self {
+        let count = seen.iter().flatten().count();
+        let side = ((count as f64).sqrt() as usize).clamp(1, GRID_CELLS);
+        let mut grid = Self { side, cells: vec![Vec::new(); side * side] };
+        for (i, s) in seen.iter().enumerate() {
+            if let Some((s, _)) = s {
+                let ((x0, x1), (y0, y1)) = grid.span(s.lo, s.hi);
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        grid.cells[y * side + x].push(i as u32);
+                    }
+                }
+            }
+        }
+        grid
     }
-    let top = if views.iter().any(|v| v.transparent) && casters.iter().any(|c| c.transparent) {
-        Tier::Transmitted
-    } else {
-        Tier::Opaque
-    };
+
+    /// The cells from `lo` to `hi` on each axis (a coordinate that is not a number: cell 0).
+    fn span(&self, lo: Vec2, hi: Vec2) -> ((usize, usize), (usize, usize)) {
+        let cell = |v: f32| (((v + 1.0) * 0.5 * self.side as f32).floor().max(0.0) as usize).min(self.side - 1);
+        ((cell(lo.x), cell(hi.x).max(cell(lo.x))), (cell(lo.y), cell(hi.y).max(cell(lo.y))))
+    }
+
+    /// The casters in the cells from `lo` to `hi`, each once, in their order.
+    fn near(&self, lo: Vec2, hi: Vec2, out: &mut Vec<u32>) {
+        out.clear();
+        let ((x0, x1), (y0, y1)) = self.span(lo, hi);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                out.extend_from_slice(&self.cells[y * self.side + x]);
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+}
+
+/// Every receiver's tier in each light slot, or `None` where some view has more than
+/// `MAX_TESTS` tests to run (`view_tiers`).
+pub fn tiers(views: &[TierView<'_>], casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
     let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
     for tv in views {
-        let view = tv.view;
-        let slot = tv.slot.min(SLOTS - 1);
-        let cast: Vec<Option<(Seen, f32)>> = casters
-            .iter()
-            .map(|c| {
-                Some((
-                    seen(view, &c.corners, true).map(|s| seen_points(view, c.points, s))?,
-                    c.plane.map_or(0.0, |p| light_side(view, p)),
-                ))
-            })
-            .collect();
-        let e = 2.0 * tv.reach_texels / tv.size.max(1) as f32;
-        for (r, tiers) in receivers.iter().zip(out.iter_mut()) {
-            let tier = &mut tiers.0[slot];
-            if *tier == top || r.bounds.is_empty() {
+        raise(&mut out, tv.slot, &view_tiers(tv, casters, receivers)?);
+    }
+    Some(out)
+}
+
+/// Raise each receiver's tier in `slot` to its tier in one view (`view_tiers`' order).
+pub fn raise(out: &mut [SlotTiers], slot: usize, view: &[Tier]) {
+    let slot = slot.min(SLOTS - 1);
+    for (o, &t) in out.iter_mut().zip(view) {
+        o.0[slot] = o.0[slot].max(t);
+    }
+}
+
+/// The highest tier a receiver can take in one view: `Transmitted` only where the view has a
+/// transparent-depth layer and a caster is transparent.
+pub fn view_top(tv: &TierView<'_>, casters: &[Caster<'_>]) -> Tier {
+    if tv.transparent && casters.iter().any(|c| c.transparent) { Tier::Transmitted } else { Tier::Opaque }
+}
+
+/// Each receiver's tier from one light view (the least code its lookups in that view need), or
+/// `None` where there are more than `MAX_TESTS` tests to run (receiver and caster pairs whose
+/// grid cells meet), or more than a quarter as many receivers and casters.
+pub fn view_tiers(tv: &TierView<'_>, casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<Tier>> {
+    if receivers.len().saturating_add(casters.len()) > MAX_TESTS / 4 {
+        return None;
+    }
+    let top = view_top(tv, casters);
+    let mut out = vec![Tier::Unshadowed; receivers.len()];
+    let mut tests = 0usize;
+    let mut near = Vec::new();
+    let view = tv.view;
+    let cast: Vec<Option<(Seen, f32)>> = casters
+        .iter()
+        .map(|c| {
+            Some((
+                seen(view, &c.corners, true).map(|s| seen_points(view, c.points, s))?,
+                c.plane.map_or(0.0, |p| light_side(view, p)),
+            ))
+        })
+        .collect();
+    let grid = CasterGrid::new(&cast);
+    let e = 2.0 * tv.reach_texels / tv.size.max(1) as f32;
+    for (r, tier) in receivers.iter().zip(out.iter_mut()) {
+        if r.bounds.is_empty() {
+            continue;
+        }
+        let Some(mut rs) = seen(view, &r.corners, false) else { continue };
+        let mut hulled = false;
+        // Beyond the far plane a lookup reads lit (S12); outside the view it takes none here.
+        let outside = rs.hi.x + e < -1.0 || rs.lo.x - e > 1.0 || rs.hi.y + e < -1.0 || rs.lo.y - e > 1.0;
+        if rs.near > view.far || outside {
+            continue;
+        }
+        let margin = slack() * tv.reach_texels * view.texel_world(rs.far.max(view.near), tv.size.max(1));
+        grid.near(rs.lo - e, rs.hi + e, &mut near);
+        tests += near.len();
+        if tests > MAX_TESTS {
+            return None;
+        }
+        for (c, (cs, side)) in near.iter().filter_map(|&i| Some((&casters[i as usize], cast[i as usize].as_ref()?))) {
+            let needs = if c.transparent { Tier::Transmitted } else { Tier::Opaque };
+            if needs <= *tier || c.bounds.is_empty() || (c.transparent && !tv.transparent) {
                 continue;
             }
-            let Some(mut rs) = seen(view, &r.corners, false) else { continue };
-            let mut hulled = false;
-            // Beyond the far plane a lookup reads lit (S12); outside the view it takes none here.
-            let outside = rs.hi.x + e < -1.0 || rs.lo.x - e > 1.0 || rs.hi.y + e < -1.0 || rs.lo.y - e > 1.0;
-            if rs.near > view.far || outside {
+            if c.object == r.object && r.planar {
                 continue;
             }
-            let margin = slack() * tv.reach_texels * view.texel_world(rs.far.max(view.near), tv.size.max(1));
-            for (c, (cs, side)) in casters.iter().zip(&cast).filter_map(|(c, s)| Some((c, s.as_ref()?))) {
-                let needs = if c.transparent { Tier::Transmitted } else { Tier::Opaque };
-                if needs <= *tier || c.bounds.is_empty() || (c.transparent && !tv.transparent) {
-                    continue;
-                }
-                if c.object == r.object && r.planar {
-                    continue;
-                }
-                let overlaps = cs.lo.x <= rs.hi.x + e
-                    && cs.hi.x >= rs.lo.x - e
-                    && cs.lo.y <= rs.hi.y + e
-                    && cs.hi.y >= rs.lo.y - e;
-                if !overlaps || cs.near >= rs.far + margin {
-                    continue;
-                }
-                if let Some((n, d)) = c.plane
-                    && *side != 0.0
-                    && r.corners.iter().all(|x| side * (n.dot(*x) - d) > margin)
-                {
-                    // Wholly on the light's side of a planar caster.
-                    continue;
-                }
-                if !hulled {
-                    rs = seen(view, &r.corners, true).unwrap_or(rs);
-                    hulled = true;
-                }
-                if hulls_apart(cs, &rs, e) {
-                    continue;
-                }
-                *tier = needs;
-                if *tier == top {
-                    break;
-                }
+            let overlaps =
+                cs.lo.x <= rs.hi.x + e && cs.hi.x >= rs.lo.x - e && cs.lo.y <= rs.hi.y + e && cs.hi.y >= rs.lo.y - e;
+            if !overlaps || cs.near >= rs.far + margin {
+                continue;
+            }
+            if let Some((n, d)) = c.plane
+                && *side != 0.0
+                && r.corners.iter().all(|x| side * (n.dot(*x) - d) > margin)
+            {
+                // Wholly on the light's side of a planar caster.
+                continue;
+            }
+            if !hulled {
+                rs = seen(view, &r.corners, true).unwrap_or(rs);
+                hulled = true;
+            }
+            if hulls_apart(cs, &rs, e) {
+                continue;
+            }
+            *tier = needs;
+            if *tier == top {
+                break;
             }
         }
     }
     Some(out)
+}
+
+/// What a view's tiers depend on besides the scene's casters and receivers, which do not change
+/// for a renderer (objects do not move): the view, its layer's side, the filter's reach and
+/// whether it has a transparent-depth layer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ViewKey {
+    view: LightView,
+    size: u32,
+    reach_texels: f32,
+    transparent: bool,
+}
+
+impl ViewKey {
+    fn of(tv: &TierView<'_>) -> Self {
+        Self { view: *tv.view, size: tv.size, reach_texels: tv.reach_texels, transparent: tv.transparent }
+    }
+}
+
+/// The receiver tiers of every light view a frame shaded, kept while the view is unchanged: a
+/// static scene's point and spot views, and a directional view between its whole-step refits,
+/// decide their tiers once, not every frame. They are kept for every possible receiver (each
+/// opaque draw's object or chunk, seen or not), so a moving camera changes no view's tiers; a
+/// frame only gathers its drawn receivers' tiers from its views. A view with too many tests to
+/// run keeps `None`: each receiver takes that view's highest tier.
+#[derive(Default)]
+pub struct TierCache {
+    views: Vec<(ViewKey, Option<Vec<Tier>>)>,
+}
+
+impl TierCache {
+    /// Forget every view's tiers (the shadow settings or the skips changed).
+    pub fn clear(&mut self) {
+        self.views.clear();
+    }
+
+    /// Each of `receivers`' tiers in each slot from `views` (testing the views not kept, and
+    /// dropping those the frame does not have), and whether every view was tested.
+    /// `receivers` must be the same list on every call.
+    pub fn tiers(
+        &mut self,
+        views: &[TierView<'_>],
+        casters: &[Caster<'_>],
+        receivers: &[Receiver],
+    ) -> (Vec<SlotTiers>, bool) {
+        let mut kept = std::mem::take(&mut self.views);
+        let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
+        let mut tested = true;
+        for tv in views {
+            let key = ViewKey::of(tv);
+            let entry = match kept.iter().position(|(k, _)| *k == key) {
+                Some(i) => kept.swap_remove(i),
+                None => (key, view_tiers(tv, casters, receivers)),
+            };
+            match &entry.1 {
+                Some(t) => raise(&mut out, tv.slot, t),
+                None => {
+                    tested = false;
+                    let (top, slot) = (view_top(tv, casters), tv.slot.min(SLOTS - 1));
+                    out.iter_mut().for_each(|o| o.0[slot] = o.0[slot].max(top));
+                }
+            }
+            self.views.push(entry);
+        }
+        (out, tested)
+    }
 }
 
 /// Relative cost per fragment of each tier's shader on lavapipe, and the fragments a triangle
@@ -842,6 +982,96 @@ mod tests {
             let none = [one(Tier::Unshadowed); 16];
             assert!(!chunking_pays(screen, &chunks, &none, &runs(&none), slots));
         }
+    }
+
+    /// A `Seen` with no hull or outline, its rectangle to be set.
+    fn seen_rect() -> Seen {
+        Seen {
+            lo: Vec2::ZERO,
+            hi: Vec2::ZERO,
+            near: 0.0,
+            far: 1.0,
+            hull: [Vec2::ZERO; HULL_POINTS],
+            hull_len: 0,
+            outline: [Vec2::ZERO; HULL_POINTS],
+            outline_len: 0,
+        }
+    }
+
+    // If this fails, the caster grid leaves out a caster whose rectangle meets a receiver's
+    // (a shadow it casts is lost: its receiver drawn without shadow code), or it tests each
+    // caster more than once.
+    #[test]
+    fn the_caster_grid_finds_every_caster_that_can_meet_a_rectangle() {
+        // A small linear congruential generator: the test needs spread, not quality.
+        let mut state = 12345u64;
+        let mut next = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) as f32 / (1u64 << 31) as f32) * 2.5 - 1.25
+        };
+        // Small rectangles, some past the view's edges, and a few wider than the view, as a
+        // floor is.
+        let mut rect = || {
+            let (centre, a, b) = (Vec2::new(next(), next()), next(), next());
+            let half = if a > 1.1 { Vec2::splat(3.0) } else { Vec2::new(a.abs(), b.abs()) * 0.05 };
+            (centre - half, centre + half)
+        };
+        let mut seen: Vec<Option<(Seen, f32)>> = Vec::new();
+        for i in 0..2000 {
+            let (lo, hi) = rect();
+            let mut s = seen_rect();
+            (s.lo, s.hi) = (lo, hi);
+            seen.push((i % 7 != 0).then_some((s, 0.0)));
+        }
+        let grid = CasterGrid::new(&seen);
+        assert_eq!(grid.side, 41, "about one caster per cell: 1714 seen");
+        let mut near = Vec::new();
+        for _ in 0..500 {
+            let (lo, hi) = rect();
+            grid.near(lo, hi, &mut near);
+            let meets = |s: &Seen| s.lo.x <= hi.x && s.hi.x >= lo.x && s.lo.y <= hi.y && s.hi.y >= lo.y;
+            let expected: Vec<u32> =
+                (0..seen.len() as u32).filter(|&i| seen[i as usize].as_ref().is_some_and(|(s, _)| meets(s))).collect();
+            let found: Vec<u32> =
+                near.iter().copied().filter(|&i| meets(&seen[i as usize].as_ref().unwrap().0)).collect();
+            assert_eq!(found, expected, "{lo} {hi}");
+            assert!(near.windows(2).all(|w| w[0] < w[1]), "once each, in order");
+            if hi.x - lo.x < 1.0 {
+                assert!(near.len() < seen.len() / 10, "the grid prunes: {} of {}", near.len(), seen.len());
+            }
+        }
+    }
+
+    // If this fails, a frame re-tests views whose tiers it kept (the planning cost of a static
+    // scene is paid every frame), keeps a view's tiers after the view changed (a moved light's
+    // shadows drawn with the old receivers' tiers), or a view with too many tests gives a
+    // receiver less than its highest tier.
+    #[test]
+    fn kept_tiers_follow_their_views() {
+        let high = down_from(Vec3::new(0.0, 4.0, 0.0));
+        let aside = down_from(Vec3::new(30.0, 4.0, 0.0));
+        let casters = [caster(1, cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), false, None)];
+        let receivers = [receiver(0, floor_chunk(0.0, 0.0), true), receiver(0, floor_chunk(6.0, 6.0), true)];
+        let tv = |view| TierView { view, size: 1024, reach_texels: 6.5, transparent: false, slot: 1 };
+        let mut cache = TierCache::default();
+        let (t, tested) = cache.tiers(&[tv(&high)], &casters, &receivers);
+        assert!(tested);
+        assert_eq!(t.iter().map(|s| s.0[1]).collect::<Vec<_>>(), [Tier::Opaque, Tier::Unshadowed]);
+        assert_eq!(cache.views.len(), 1);
+        // Kept: the same answer, the entry not rebuilt (a marker written into it survives).
+        cache.views[0].1.as_mut().unwrap()[1] = Tier::Transmitted;
+        let (t, _) = cache.tiers(&[tv(&high)], &casters, &receivers);
+        assert_eq!(t[1].0[1], Tier::Transmitted);
+        // The light moved: tested again, and the old view dropped.
+        let (t, _) = cache.tiers(&[tv(&aside)], &casters, &receivers);
+        assert_eq!(t.iter().map(|s| s.0[1]).collect::<Vec<_>>(), [Tier::Unshadowed, Tier::Unshadowed]);
+        assert_eq!(cache.views.len(), 1);
+        // Too many tests: every receiver at the view's highest tier, and said so.
+        let n = (MAX_TESTS as f64).sqrt() as usize + 1;
+        let (many_casters, many) = (vec![casters[0]; n], vec![receivers[0]; n]);
+        let (t, tested) = TierCache::default().tiers(&[tv(&high)], &many_casters, &many);
+        assert!(!tested);
+        assert!(t.iter().all(|s| s.0 == [Tier::Unshadowed, Tier::Opaque, Tier::Unshadowed, Tier::Unshadowed]));
     }
 
     // If this fails, the planning cost is unbounded on scenes of many objects.
