@@ -55,10 +55,21 @@ fn write_failure(name: &str, actual: &RenderedImage, expected: &RenderedImage) {
 // scene at the origin: a position rounded to f32 in world coordinates somewhere between the file
 // and the shaders (acne speckles on curved objects, shifted shadow edges, wobbling geometry).
 #[test]
-fn every_shipped_scene_renders_far_from_the_origin_as_at_it() {
+fn every_shipped_scene_renders_far_from_the_origin_as_at_it_1_of_2() {
+    far_from_the_origin_as_at_it(0);
+}
+
+#[test]
+fn every_shipped_scene_renders_far_from_the_origin_as_at_it_2_of_2() {
+    far_from_the_origin_as_at_it(1);
+}
+
+/// The scene files of one half (`half` 0: the even places in `scene_files`' order, 1: the odd),
+/// so that the two tests run on two test threads.
+fn far_from_the_origin_as_at_it(half: usize) {
     let gpu = common::gpu();
     let mut worst = 0.0f64;
-    for path in scene_files() {
+    for path in scene_files().into_iter().skip(half).step_by(2) {
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let here = moved(&path, DVec3::ZERO);
         assert_eq!(here.origin, DVec3::ZERO, "{name}: a shipped scene keeps the world's origin");

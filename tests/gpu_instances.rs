@@ -33,21 +33,29 @@ fn max_difference(a: &RenderedImage, b: &RenderedImage) -> f32 {
 // If this fails, batching draws something other than what one draw per object draws: an object
 // lost, repeated or drawn with another's transform or material, a caster missing from a view
 // that sees it, or a blend order broken. Same instance path with batches of one, so the images
-// must be bit-identical, in the layered shadow pass and one pass per layer.
+// must be bit-identical, in the layered shadow pass and one pass per layer (two tests, so that
+// they run on two test threads).
 #[test]
-fn batching_changes_no_pixel() {
+fn batching_changes_no_pixel_in_the_layered_pass() {
+    batching_changes_no_pixel(true);
+}
+
+#[test]
+fn batching_changes_no_pixel_in_a_pass_per_layer() {
+    batching_changes_no_pixel(false);
+}
+
+fn batching_changes_no_pixel(layered: bool) {
     let gpu = common::gpu();
     let unbatched = Skips::ALL.without("batching").expect("a skip");
     let mut scenes = shipped_scenes();
     scenes.push(("default × 40".into(), crowd(40)));
     for (name, scene) in scenes {
-        for layered in [true, false] {
-            let on = render(&gpu, &scene, Skips::ALL, layered);
-            let off = render(&gpu, &scene, unbatched, layered);
-            let diff = max_difference(&on, &off);
-            println!("{name} (layered {layered}): max |batched − unbatched| = {diff}");
-            assert_eq!(diff, 0.0, "{name}, layered {layered}");
-        }
+        let on = render(&gpu, &scene, Skips::ALL, layered);
+        let off = render(&gpu, &scene, unbatched, layered);
+        let diff = max_difference(&on, &off);
+        println!("{name} (layered {layered}): max |batched − unbatched| = {diff}");
+        assert_eq!(diff, 0.0, "{name}, layered {layered}");
     }
 }
 

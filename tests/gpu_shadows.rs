@@ -302,22 +302,30 @@ fn cube_shadow_matches_ray_cast_for_every_light_type() {
     }
 }
 
-// If this fails, the default bias leaves acne: a lone plane that shadows nothing but itself
+// If these fail, the default bias leaves acne: a lone plane that shadows nothing but itself
 // (drawn into its layer although it can shadow nothing: the `idle-planes` skip off),
 // lit from 0° to 85° incidence in 5° steps, must have no pixel with any shadow (s~ > 0.02), with
 // every filter, for a spot light and a directional light with one box and with four cascades
-// (each cascade's bias is in its own texels).
+// (each cascade's bias is in its own texels). Three tests of two filters each, so that the
+// sweep's 324 renders run on more than one test thread.
 #[test]
-fn no_acne_from_0_to_85_degrees_at_default_bias() {
+fn no_acne_from_0_to_85_degrees_at_default_bias_hard_and_pcf3() {
+    no_acne_with(&[ShadowFilter::Hard, ShadowFilter::Pcf { size: 3 }]);
+}
+
+#[test]
+fn no_acne_from_0_to_85_degrees_at_default_bias_pcf5_and_pcf7() {
+    no_acne_with(&[ShadowFilter::Pcf { size: 5 }, ShadowFilter::Pcf { size: 7 }]);
+}
+
+#[test]
+fn no_acne_from_0_to_85_degrees_at_default_bias_poisson_and_pcss() {
+    no_acne_with(&[ShadowFilter::Poisson, ShadowFilter::Pcss]);
+}
+
+fn no_acne_with(filters: &[ShadowFilter]) {
     let gpu = gpu();
-    for filter in [
-        ShadowFilter::Hard,
-        ShadowFilter::Pcf { size: 3 },
-        ShadowFilter::Pcf { size: 5 },
-        ShadowFilter::Pcf { size: 7 },
-        ShadowFilter::Poisson,
-        ShadowFilter::Pcss,
-    ] {
+    for &filter in filters {
         let worst = acne_sweep(&gpu, filter);
         let acne: usize = worst.iter().map(|w| w.1).sum();
         let max = worst.iter().map(|w| w.2).fold(0.0f32, f32::max);
