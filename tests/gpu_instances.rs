@@ -59,6 +59,35 @@ fn batching_changes_no_pixel(layered: bool) {
     }
 }
 
+// If this fails, the welded triangles the shadow passes draw (`GpuMesh::welded`) are not the
+// mesh's: a corner moved, a triangle lost or turned (a culled back face), or a cut-out caster
+// drawn without its coordinates. Same positions bit for bit, so every layer, and so every image,
+// must be bit-identical with the `welded-casters` skip off: every shipped scene in the layered
+// shadow pass, and the default scene and a crowd of its objects in a pass per layer too (both
+// draw through `draw_batches`).
+#[test]
+fn welded_casters_change_no_pixel() {
+    let gpu = common::gpu();
+    let unwelded = Skips::ALL.without("welded-casters").expect("a skip");
+    // Positive control: the default scene's cubes are welded, so the comparison compares.
+    let scene = default_scene().expect("default scene");
+    let h = Headless::new(&gpu.device, &scene, 16, 16, 1).expect("renderer");
+    assert!(h.renderer.scene_gpu.meshes.iter().any(|m| m.welded.is_some()), "no mesh is welded");
+    drop(h);
+    let mut scenes = shipped_scenes();
+    scenes.push(("default × 8".into(), crowd(8)));
+    for (name, scene) in scenes {
+        let both = name.contains("default");
+        for layered in [true, false].into_iter().filter(|&l| l || both) {
+            let on = render(&gpu, &scene, Skips::ALL, layered);
+            let off = render(&gpu, &scene, unwelded, layered);
+            let diff = max_difference(&on, &off);
+            println!("{name} (layered {layered}): max |welded − unwelded| = {diff}");
+            assert_eq!(diff, 0.0, "{name}, layered {layered}");
+        }
+    }
+}
+
 /// The default scene's objects (but its ground) repeated `copies` times on a grid: objects
 /// sharing meshes and materials.
 fn crowd(copies: usize) -> Scene {

@@ -106,7 +106,7 @@ struct SkipArgs {
     /// Turn one skip off (repeatable): light-culling, light-range, clusters, object-culling,
     /// front-to-back, batching, back-faces, caster-back-faces, idle-planes, shadow-hierarchy, shadowed-transparent,
     /// pcf-taps, facing-away, footprint-samples, transparent-hierarchy, light-slots, receiver-tiers,
-    /// layer-clears, all.
+    /// layer-clears, welded-casters, all.
     #[arg(long = "skip-off", value_name = "NAME", value_parser = parse_skip)]
     skip_off: Vec<String>,
 }

@@ -718,8 +718,8 @@ impl Renderer {
     pub fn set_skips(&mut self, skips: Skips) -> Result<()> {
         let bits_before = self.pipeline_shadow_bits();
         // What the shadow passes draw changed: cached layers are stale.
-        let casters_changed =
-            (skips.caster_back_faces, skips.idle_planes) != (self.skips.caster_back_faces, self.skips.idle_planes);
+        let casters = |s: &Skips| (s.caster_back_faces, s.idle_planes, s.welded_casters);
+        let casters_changed = casters(&skips) != casters(&self.skips);
         if skips != self.skips {
             self.chain_streak = 0;
         }
@@ -1006,6 +1006,7 @@ impl Renderer {
     ) -> Option<shadow::ShadowDraws> {
         let hierarchy = self.hierarchy_active();
         let shadows = self.shadows.as_mut()?;
+        shadows.welded_casters = self.skips.welded_casters;
         // The chain turned on, or left stale by re-rendered frames over its budget now that the
         // maps are cached: render the layers once more, so that the chain is built with them.
         if hierarchy && (!self.hierarchy_built || (self.cache_shadows && !shadows.chain_current())) {

@@ -67,6 +67,9 @@ pub struct Skips {
     /// chain is rebuilt only over what changed (`shadow/dirty.rs`); off, every render clears and
     /// rebuilds the whole layer.
     pub layer_clears: bool,
+    /// Non-cut-out casters are drawn into the shadow layers from their welded triangles (each
+    /// vertex the first at its position: a cube's 8 vertices, not its 24; `upload::welded`).
+    pub welded_casters: bool,
 }
 
 impl Skips {
@@ -89,6 +92,7 @@ impl Skips {
         light_slots: true,
         receiver_tiers: true,
         layer_clears: true,
+        welded_casters: true,
     };
     pub const NONE: Skips = Skips {
         light_culling: false,
@@ -109,10 +113,11 @@ impl Skips {
         light_slots: false,
         receiver_tiers: false,
         layer_clears: false,
+        welded_casters: false,
     };
 
     /// The names accepted by `--skip-off`.
-    pub const NAMES: [&'static str; 18] = [
+    pub const NAMES: [&'static str; 19] = [
         "light-culling",
         "light-range",
         "clusters",
@@ -131,6 +136,7 @@ impl Skips {
         "light-slots",
         "receiver-tiers",
         "layer-clears",
+        "welded-casters",
     ];
 
     /// The shadow skips that are on, as the lit shader's `SHADOW_SKIPS` specialisation constant.
@@ -169,6 +175,7 @@ impl Skips {
             "light-slots" => self.light_slots = false,
             "receiver-tiers" => self.receiver_tiers = false,
             "layer-clears" => self.layer_clears = false,
+            "welded-casters" => self.welded_casters = false,
             "all" => self = Skips::NONE,
             _ => return None,
         }

@@ -33,8 +33,36 @@ pub struct GpuMesh {
     /// outline (after the mesh's outline) where it has one.
     pub regions: Vec<chunks::Region>,
     pub region_outlines: Vec<Option<(u32, u32)>>,
-    /// Indices in the buffer: `index_count`, and the outline's after them.
+    /// The mesh's triangles with each vertex replaced by the first of its position (`welded`),
+    /// after the outlines, where that leaves fewer vertices to shade: a shadow pass reads only
+    /// positions, so a cube's 24 vertices (four per face, for the faces' normals) are 8 there.
+    pub welded: Option<(u32, u32)>,
+    /// Indices in the buffer: `index_count`, the outlines' and the welded triangles' after them.
     buffer_indices: u32,
+}
+
+/// Meshes of at most this many vertices are welded for the shadow passes (`welded`): the map of
+/// positions it builds grows with the mesh, and a big mesh is loaded within a memory bound
+/// (docs/PERF.md, "A 10-million-triangle OBJ"); the meshes it pays for are small and repeated.
+const WELD_VERTICES: usize = 1 << 16;
+
+/// `indices` with each vertex replaced by the first vertex of `positions` at the same position
+/// (bit for bit, so the shadow passes rasterise the same triangles), where that leaves at most
+/// three quarters of the vertices `indices` reach; `None` otherwise.
+fn welded(positions: &[Vec3], indices: &[u32]) -> Option<Vec<u32>> {
+    if positions.len() > WELD_VERTICES {
+        return None;
+    }
+    let mut first: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
+    let mut reached = vec![false; positions.len()];
+    let mut out = Vec::with_capacity(indices.len());
+    for &i in indices {
+        let p = positions.get(i as usize)?;
+        reached[i as usize] = true;
+        out.push(*first.entry(p.to_array().map(f32::to_bits)).or_insert(i));
+    }
+    let reached = reached.iter().filter(|&&r| r).count();
+    (first.len() * 4 <= reached * 3).then_some(out)
 }
 
 impl GpuMesh {
@@ -73,6 +101,14 @@ impl GpuMesh {
             }
             None => (&mesh.indices, Vec::new(), Vec::new()),
         };
+        // A chunked mesh with an outline is drawn into shadow layers as its outline (four vertices).
+        let welded = if outline.is_some() { None } else { welded(&mesh.positions, &indices[..drawn as usize]) };
+        let mut indices = std::borrow::Cow::Borrowed(indices);
+        let welded = welded.map(|w| {
+            let first = indices.len() as u32;
+            indices.to_mut().extend_from_slice(&w);
+            (first, w.len() as u32)
+        });
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -90,7 +126,7 @@ impl GpuMesh {
             .collect();
         // An empty mesh still gets valid (tiny) buffers; it just draws nothing.
         let vertex_bytes: &[u8] = if vertices.is_empty() { &[0; 32] } else { bytemuck::cast_slice(&vertices) };
-        let index_bytes: &[u8] = if indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(indices) };
+        let index_bytes: &[u8] = if indices.is_empty() { &[0; 4] } else { bytemuck::cast_slice(&indices) };
         Ok(Self {
             vertices: upload_buffer(
                 device,
@@ -109,6 +145,7 @@ impl GpuMesh {
             outline: outline.map(|_| (drawn, 6)),
             regions,
             region_outlines,
+            welded,
             buffer_indices: indices.len() as u32,
         })
     }
@@ -124,11 +161,15 @@ impl GpuMesh {
         }
     }
 
-    /// `count` instances from `first` into a shadow layer: the mesh, or its outline where it has one.
-    pub fn draw_caster(&self, rec: &Recorder<'_>, count: u32, first: u32) {
-        match self.outline {
-            Some(range) => rec.draw_indexed(&self.vertices, &self.indices, range, count, first),
-            None => self.draw_instanced(rec, count, first),
+    /// `count` instances from `first` into a shadow layer: the mesh, its outline where it has
+    /// one, or, with `weld`, its welded triangles where it has them (not for a cut-out caster,
+    /// whose mask reads each vertex's coordinate).
+    pub fn draw_caster(&self, rec: &Recorder<'_>, count: u32, first: u32, weld: bool) {
+        match (self.outline, self.welded.filter(|_| weld)) {
+            (Some(range), _) | (None, Some(range)) => {
+                rec.draw_indexed(&self.vertices, &self.indices, range, count, first)
+            }
+            (None, None) => self.draw_instanced(rec, count, first),
         }
     }
 
@@ -399,5 +440,37 @@ impl GpuLight {
             shadow_view_count: shadow.view_count,
             shadow_filter: shadow.filter,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::{WELD_VERTICES, welded};
+    use crate::scene::primitives::{Primitive, build};
+
+    // If this fails, the shadow passes shade a flat-faced mesh's vertices once per face (a
+    // cube's 24, not its 8), or draw other triangles than the mesh's (a vertex moved to another
+    // position, a triangle lost), or weld a mesh where it saves nothing.
+    #[test]
+    fn welding_keeps_the_triangles_and_leaves_a_vertex_per_position() {
+        let cube = build(Primitive::Cube);
+        let w = welded(&cube.positions, &cube.indices).expect("a cube welds");
+        assert_eq!(w.len(), cube.indices.len());
+        for (a, b) in w.iter().zip(&cube.indices) {
+            assert_eq!(cube.positions[*a as usize], cube.positions[*b as usize], "the same corner");
+        }
+        let mut used: Vec<u32> = w.clone();
+        used.sort_unstable();
+        used.dedup();
+        assert_eq!(used.len(), 8, "a cube has 8 corners");
+        // A smooth sphere shares its vertices already but for its seam and poles: too few to weld.
+        let sphere = build(Primitive::Sphere { segments: 32, rings: 16 });
+        assert!(welded(&sphere.positions, &sphere.indices).is_none());
+        // Bad input: an index past the vertices, and a mesh over the bound.
+        assert!(welded(&cube.positions, &[0, 1, 99]).is_none());
+        let big = vec![Vec3::ZERO; WELD_VERTICES + 1];
+        assert!(welded(&big, &[0, 1, 2]).is_none());
     }
 }

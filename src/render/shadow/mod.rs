@@ -54,6 +54,9 @@ pub struct Shadows {
     /// is re-rendered (on by default where supported: measured faster, docs/PERF.md). A subset
     /// (a light coming into view, a refitted directional box) always renders layer by layer.
     pub use_layered: bool,
+    /// Draw non-cut-out casters from their meshes' welded triangles (`GpuMesh::welded`; the
+    /// `welded-casters` skip), set by the renderer before each frame's shadow passes.
+    pub welded_casters: bool,
     depth_pipeline: CasterPipelines,
     /// Coloured shadows: `Some` when some light view sees a transparent caster.
     transmittance: Option<Transmittance>,
@@ -216,6 +219,7 @@ impl Shadows {
 
         Ok(Some(Self {
             use_layered: layered.is_some(),
+            welded_casters: true,
             layered,
             depth_pipeline,
             transmittance,
@@ -489,7 +493,7 @@ impl Shadows {
                 ColourSource::Texture(_) => Vec3::ONE,
             };
             self.push(rec, &ShadowPush { colour: [c.x, c.y, c.z, m.alpha] });
-            gpu.meshes[o.mesh].draw_caster(&rec, b.count, b.first);
+            gpu.meshes[o.mesh].draw_caster(&rec, b.count, b.first, self.welded_casters && !cutout);
         }
     }
 
