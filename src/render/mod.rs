@@ -239,7 +239,7 @@ impl DrawContext<'_> {
 struct FrameTiers {
     objects: Vec<(usize, usize)>,
     draws: Vec<SlotTiers>,
-    /// Decided by the tests, not `receivers::untested` (too many to run).
+    /// Every view decided by the tests (none past the planning bound, `receivers::TierCache`).
     tested: bool,
 }
 
@@ -571,7 +571,8 @@ impl Renderer {
     }
 
     /// The receiver tiers of `plan`'s opaque draws (`receivers.rs`), with the `receiver-tiers`
-    /// skip on and shadows in the scene; `None` otherwise, or where there are too many to decide.
+    /// skip on and shadows in the scene (a view past the planning bound giving each receiver its
+    /// highest tier, `FrameTiers::tested` false); `None` otherwise.
     /// Each light's views raise its slot's tier, `slot_lights` naming each slot's light (empty
     /// without light slots: every view raises slot 0).
     fn receiver_tiers(&mut self, scene: &Scene, plan: &FramePlan, slot_lights: &[u32]) -> Option<FrameTiers> {
@@ -683,7 +684,7 @@ impl Renderer {
     }
 
     /// Receivers per tier in the last recorded frame where there were too many tests to run and
-    /// each took its lights' highest tier (`receivers::untested`).
+    /// each took its lights' highest tier in some view (`receivers::TierCache::tiers`).
     pub fn last_tiers_untested(&self) -> Option<[usize; 3]> {
         self.last_tiers.filter(|t| !t.1).map(|t| t.0)
     }

@@ -99,10 +99,12 @@ pub fn reach_texels(info: &LightShadowInfo, resolution: u32, normal_offset: f32)
     stretch * filter + normal_offset.max(0.0) + 1.0
 }
 
-/// Above this many (receiver, caster, view) tests, or a quarter as many receivers and casters
-/// seen in views, the tiers are not tested (every draw gets its lights' highest tier,
-/// `untested`), so the planning work per frame stays bounded (not timed: the shipped scenes and
-/// the scale series stay below it).
+/// The planning work one frame may spend on receiver tiers, in steps: a receiver or caster seen
+/// in a view, a caster's entry in a view's grid, a caster gathered for a receiver (before the
+/// tests that follow). A view that does not fit what is left of it is not tested this frame
+/// (every receiver takes its highest tier there, `TierCache::tiers`) and is tried again the next;
+/// one that does not fit a whole frame's is never tested. So the planning work per frame stays
+/// bounded (not timed: the shipped scenes and the scale series stay below it).
 pub const MAX_TESTS: usize = 4_000_000;
 
 /// The slack of test (2), in filter reaches: a receiver plane at `BIAS_CLAMP_DEGREES` to the light
@@ -435,22 +437,36 @@ const GRID_CELLS: usize = 64;
 /// view's [-1, 1]² (a rectangle past an edge goes in the edge's cells): a receiver tests only the
 /// casters in the cells its widened rectangle meets. The cell of a coordinate is monotone in it,
 /// so two rectangles that meet share a cell, and a caster left out could not pass test (1).
+/// A caster whose rectangle spans more cells than this is kept in one list every receiver
+/// gathers (`CasterGrid::wide`): a floor, or stacked panes, in every cell would make each
+/// gather, and the grid, as large as the cells times the casters.
+const WIDE_CELLS: usize = 16;
+
 struct CasterGrid {
     side: usize,
     cells: Vec<Vec<u32>>,
+    wide: Vec<u32>,
+    /// Entries in `cells` and `wide`: the work of building it.
+    entries: usize,
 }
 
 impl CasterGrid {
     fn new(seen: &[Option<(Seen, f32)>]) -> Self {
         let count = seen.iter().flatten().count();
         let side = ((count as f64).sqrt() as usize).clamp(1, GRID_CELLS);
-        let mut grid = Self { side, cells: vec![Vec::new(); side * side] };
+        let mut grid = Self { side, cells: vec![Vec::new(); side * side], wide: Vec::new(), entries: 0 };
         for (i, s) in seen.iter().enumerate() {
             if let Some((s, _)) = s {
                 let ((x0, x1), (y0, y1)) = grid.span(s.lo, s.hi);
+                if (x1 - x0 + 1) * (y1 - y0 + 1) > WIDE_CELLS {
+                    grid.wide.push(i as u32);
+                    grid.entries += 1;
+                    continue;
+                }
                 for y in y0..=y1 {
                     for x in x0..=x1 {
                         grid.cells[y * side + x].push(i as u32);
+                        grid.entries += 1;
                     }
                 }
             }
@@ -464,17 +480,21 @@ impl CasterGrid {
         ((cell(lo.x), cell(hi.x).max(cell(lo.x))), (cell(lo.y), cell(hi.y).max(cell(lo.y))))
     }
 
-    /// The casters in the cells from `lo` to `hi`, each once, in their order.
-    fn near(&self, lo: Vec2, hi: Vec2, out: &mut Vec<u32>) {
+    /// The casters in the cells from `lo` to `hi` and the wide ones, each once, in their order;
+    /// returns how many entries it gathered (its work, before the duplicates went).
+    fn near(&self, lo: Vec2, hi: Vec2, out: &mut Vec<u32>) -> usize {
         out.clear();
+        out.extend_from_slice(&self.wide);
         let ((x0, x1), (y0, y1)) = self.span(lo, hi);
         for y in y0..=y1 {
             for x in x0..=x1 {
                 out.extend_from_slice(&self.cells[y * self.side + x]);
             }
         }
+        let gathered = out.len();
         out.sort_unstable();
         out.dedup();
+        gathered
     }
 }
 
@@ -483,7 +503,7 @@ impl CasterGrid {
 pub fn tiers(views: &[TierView<'_>], casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
     let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
     for tv in views {
-        raise(&mut out, tv.slot, &view_tiers(tv, casters, receivers)?);
+        raise(&mut out, tv.slot, &view_tiers(tv, casters, receivers, MAX_TESTS)?.0);
     }
     Some(out)
 }
@@ -502,16 +522,20 @@ pub fn view_top(tv: &TierView<'_>, casters: &[Caster<'_>]) -> Tier {
     if tv.transparent && casters.iter().any(|c| c.transparent) { Tier::Transmitted } else { Tier::Opaque }
 }
 
-/// Each receiver's tier from one light view (the least code its lookups in that view need), or
-/// `None` where there are more than `MAX_TESTS` tests to run (receiver and caster pairs whose
-/// grid cells meet), or more than a quarter as many receivers and casters.
-pub fn view_tiers(tv: &TierView<'_>, casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<Tier>> {
-    if receivers.len().saturating_add(casters.len()) > MAX_TESTS / 4 {
+/// Each receiver's tier from one light view (the least code its lookups in that view need) and
+/// the steps that took (`MAX_TESTS`), or `None` where it would take more than `budget` steps.
+pub fn view_tiers(
+    tv: &TierView<'_>,
+    casters: &[Caster<'_>],
+    receivers: &[Receiver],
+    budget: usize,
+) -> Option<(Vec<Tier>, usize)> {
+    let mut tests = receivers.len().saturating_add(casters.len());
+    if tests > budget {
         return None;
     }
     let top = view_top(tv, casters);
     let mut out = vec![Tier::Unshadowed; receivers.len()];
-    let mut tests = 0usize;
     let mut near = Vec::new();
     let view = tv.view;
     let cast: Vec<Option<(Seen, f32)>> = casters
@@ -524,6 +548,10 @@ pub fn view_tiers(tv: &TierView<'_>, casters: &[Caster<'_>], receivers: &[Receiv
         })
         .collect();
     let grid = CasterGrid::new(&cast);
+    tests += grid.entries;
+    if tests > budget {
+        return None;
+    }
     let e = 2.0 * tv.reach_texels / tv.size.max(1) as f32;
     for (r, tier) in receivers.iter().zip(out.iter_mut()) {
         if r.bounds.is_empty() {
@@ -537,9 +565,8 @@ pub fn view_tiers(tv: &TierView<'_>, casters: &[Caster<'_>], receivers: &[Receiv
             continue;
         }
         let margin = slack() * tv.reach_texels * view.texel_world(rs.far.max(view.near), tv.size.max(1));
-        grid.near(rs.lo - e, rs.hi + e, &mut near);
-        tests += near.len();
-        if tests > MAX_TESTS {
+        tests += grid.near(rs.lo - e, rs.hi + e, &mut near);
+        if tests > budget {
             return None;
         }
         for (c, (cs, side)) in near.iter().filter_map(|&i| Some((&casters[i as usize], cast[i as usize].as_ref()?))) {
@@ -575,7 +602,7 @@ pub fn view_tiers(tv: &TierView<'_>, casters: &[Caster<'_>], receivers: &[Receiv
             }
         }
     }
-    Some(out)
+    Some((out, tests))
 }
 
 /// What a view's tiers depend on besides the scene's casters and receivers, which do not change
@@ -612,8 +639,10 @@ impl TierCache {
         self.views.clear();
     }
 
-    /// Each of `receivers`' tiers in each slot from `views` (testing the views not kept, and
-    /// dropping those the frame does not have), and whether every view was tested.
+    /// Each of `receivers`' tiers in each slot from `views` (testing the views not kept, within
+    /// one frame's `MAX_TESTS` steps, and dropping those the frame does not have), and whether
+    /// every view was tested. A view past what is left of the frame's steps takes its highest
+    /// tier and is tried again next frame; one past a whole frame's keeps that (`None`).
     /// `receivers` must be the same list on every call.
     pub fn tiers(
         &mut self,
@@ -624,13 +653,22 @@ impl TierCache {
         let mut kept = std::mem::take(&mut self.views);
         let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
         let mut tested = true;
+        let mut left = MAX_TESTS;
         for tv in views {
             let key = ViewKey::of(tv);
             let entry = match kept.iter().position(|(k, _)| *k == key) {
-                Some(i) => kept.swap_remove(i),
-                None => (key, view_tiers(tv, casters, receivers)),
+                Some(i) => Some(kept.swap_remove(i)),
+                None => match view_tiers(tv, casters, receivers, left) {
+                    Some((t, steps)) => {
+                        left -= steps;
+                        Some((key, Some(t)))
+                    }
+                    // Too many for any frame: kept as such. Else left for a later frame.
+                    None if left == MAX_TESTS => Some((key, None)),
+                    None => None,
+                },
             };
-            match &entry.1 {
+            match entry.as_ref().and_then(|e| e.1.as_ref()) {
                 Some(t) => raise(&mut out, tv.slot, t),
                 None => {
                     tested = false;
@@ -638,7 +676,7 @@ impl TierCache {
                     out.iter_mut().for_each(|o| o.0[slot] = o.0[slot].max(top));
                 }
             }
-            self.views.push(entry);
+            self.views.extend(entry);
         }
         (out, tested)
     }
@@ -1025,10 +1063,13 @@ mod tests {
         }
         let grid = CasterGrid::new(&seen);
         assert_eq!(grid.side, 41, "about one caster per cell: 1714 seen");
+        // The rectangles wider than the view are listed once, not in every cell.
+        assert!(!grid.wide.is_empty() && grid.entries <= WIDE_CELLS * 1714, "{} entries", grid.entries);
         let mut near = Vec::new();
         for _ in 0..500 {
             let (lo, hi) = rect();
-            grid.near(lo, hi, &mut near);
+            let gathered = grid.near(lo, hi, &mut near);
+            assert!(gathered >= near.len());
             let meets = |s: &Seen| s.lo.x <= hi.x && s.hi.x >= lo.x && s.lo.y <= hi.y && s.hi.y >= lo.y;
             let expected: Vec<u32> =
                 (0..seen.len() as u32).filter(|&i| seen[i as usize].as_ref().is_some_and(|(s, _)| meets(s))).collect();
@@ -1072,6 +1113,28 @@ mod tests {
         let (t, tested) = TierCache::default().tiers(&[tv(&high)], &many_casters, &many);
         assert!(!tested);
         assert!(t.iter().all(|s| s.0 == [Tier::Unshadowed, Tier::Opaque, Tier::Unshadowed, Tier::Unshadowed]));
+    }
+
+    // If this fails, one frame's planning is not bounded (two new views each take most of a
+    // frame's steps, and both run in one frame), or a view left for a later frame is never
+    // tested, or is kept untested.
+    #[test]
+    fn one_frame_tests_what_fits_and_the_next_the_rest() {
+        let (a, b) = (down_from(Vec3::new(0.0, 4.0, 0.0)), down_from(Vec3::new(0.0, 5.0, 0.0)));
+        let tv = |view| TierView { view, size: 1024, reach_texels: 6.5, transparent: false, slot: 0 };
+        // n casters over n receivers, all meeting: n² gathered per view, most of a frame's steps.
+        let n = ((MAX_TESTS as f64 * 0.6).sqrt()) as usize;
+        let casters = vec![caster(1, cube_at(Vec3::new(0.0, 0.5, 0.0), 0.5), false, None); n];
+        let receivers = vec![receiver(0, floor_chunk(0.0, 0.0), true); n];
+        let mut cache = TierCache::default();
+        let (t, tested) = cache.tiers(&[tv(&a), tv(&b)], &casters, &receivers);
+        assert!(!tested, "the second view is past the first frame's steps");
+        assert!(t.iter().all(|s| s.0[0] == Tier::Opaque), "untested: the highest tier");
+        assert_eq!(cache.views.len(), 1, "only the first view is kept");
+        let (t, tested) = cache.tiers(&[tv(&a), tv(&b)], &casters, &receivers);
+        assert!(tested, "the next frame tests the second view");
+        assert!(t.iter().all(|s| s.0[0] == Tier::Opaque));
+        assert_eq!(cache.views.len(), 2);
     }
 
     // If this fails, the planning cost is unbounded on scenes of many objects.

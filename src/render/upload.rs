@@ -62,7 +62,7 @@ fn welded(positions: &[Vec3], indices: &[u32]) -> Option<Vec<u32>> {
         out.push(*first.entry(p.to_array().map(f32::to_bits)).or_insert(i));
     }
     let reached = reached.iter().filter(|&&r| r).count();
-    (first.len() * 4 <= reached * 3).then_some(out)
+    (reached > 0 && first.len() * 4 <= reached * 3).then_some(out)
 }
 
 impl GpuMesh {
@@ -173,9 +173,11 @@ impl GpuMesh {
         }
     }
 
-    /// Indices `range` (first, count: a run of chunks) of `count` instances from `first`.
+    /// Indices `range` (first, count: a run of chunks or an outline, never the welded triangles,
+    /// which have no normals or coordinates) of `count` instances from `first`.
     pub fn draw_range(&self, rec: &Recorder<'_>, range: (u32, u32), count: u32, first: u32) {
-        if range.1 > 0 && range.0.saturating_add(range.1) <= self.buffer_indices {
+        let end = self.welded.map_or(self.buffer_indices, |w| w.0);
+        if range.1 > 0 && range.0.saturating_add(range.1) <= end {
             rec.draw_indexed(&self.vertices, &self.indices, range, count, first);
         }
     }
@@ -470,6 +472,7 @@ mod tests {
         assert!(welded(&sphere.positions, &sphere.indices).is_none());
         // Bad input: an index past the vertices, and a mesh over the bound.
         assert!(welded(&cube.positions, &[0, 1, 99]).is_none());
+        assert!(welded(&cube.positions, &[]).is_none(), "nothing to draw");
         let big = vec![Vec3::ZERO; WELD_VERTICES + 1];
         assert!(welded(&big, &[0, 1, 2]).is_none());
     }
