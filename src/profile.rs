@@ -178,8 +178,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
     }
     headless.finish()?;
     let gpu_scopes = gpu_timeline(&gpu_frames, &submitted_us);
-    let r = &headless.renderer;
-    let tiers = r.last_tiers().map(|t| (t, true)).or_else(|| r.last_tiers_untested().map(|t| (t, false)));
+    let tiers = headless.renderer.last_tier_counts();
 
     // One frame that writes coverage instead of colour: the area the opaque pass must shade once.
     headless.renderer.debug_coverage = true;

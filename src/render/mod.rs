@@ -678,15 +678,15 @@ impl Renderer {
 
     /// Receivers per tier in the last recorded frame (`Tier::ALL`'s order); `None` when the
     /// tiers were not decided (no shadows, the skip off, a debug view) or not tested (too many
-    /// tests: `last_tiers_untested`).
+    /// tests: `last_tier_counts`).
     pub fn last_tiers(&self) -> Option<[usize; 3]> {
         self.last_tiers.filter(|t| t.1).map(|t| t.0)
     }
 
-    /// Receivers per tier in the last recorded frame where there were too many tests to run and
-    /// each took its lights' highest tier in some view (`receivers::TierCache::tiers`).
-    pub fn last_tiers_untested(&self) -> Option<[usize; 3]> {
-        self.last_tiers.filter(|t| !t.1).map(|t| t.0)
+    /// Receivers per tier in the last recorded frame, and whether every view was tested (false:
+    /// some took its highest tier in a view past the planning bound, `receivers::TierCache`).
+    pub fn last_tier_counts(&self) -> Option<([usize; 3], bool)> {
+        self.last_tiers
     }
 
     /// The light slots the receiver tiers are decided for, one tier per light (`light_slots.rs`):

@@ -498,18 +498,8 @@ impl CasterGrid {
     }
 }
 
-/// Every receiver's tier in each light slot, or `None` where some view has more than
-/// `MAX_TESTS` tests to run (`view_tiers`).
-pub fn tiers(views: &[TierView<'_>], casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
-    let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
-    for tv in views {
-        raise(&mut out, tv.slot, &view_tiers(tv, casters, receivers, MAX_TESTS)?.0);
-    }
-    Some(out)
-}
-
 /// Raise each receiver's tier in `slot` to its tier in one view (`view_tiers`' order).
-pub fn raise(out: &mut [SlotTiers], slot: usize, view: &[Tier]) {
+fn raise(out: &mut [SlotTiers], slot: usize, view: &[Tier]) {
     let slot = slot.min(SLOTS - 1);
     for (o, &t) in out.iter_mut().zip(view) {
         o.0[slot] = o.0[slot].max(t);
@@ -518,13 +508,13 @@ pub fn raise(out: &mut [SlotTiers], slot: usize, view: &[Tier]) {
 
 /// The highest tier a receiver can take in one view: `Transmitted` only where the view has a
 /// transparent-depth layer and a caster is transparent.
-pub fn view_top(tv: &TierView<'_>, casters: &[Caster<'_>]) -> Tier {
+fn view_top(tv: &TierView<'_>, casters: &[Caster<'_>]) -> Tier {
     if tv.transparent && casters.iter().any(|c| c.transparent) { Tier::Transmitted } else { Tier::Opaque }
 }
 
 /// Each receiver's tier from one light view (the least code its lookups in that view need) and
 /// the steps that took (`MAX_TESTS`), or `None` where it would take more than `budget` steps.
-pub fn view_tiers(
+fn view_tiers(
     tv: &TierView<'_>,
     casters: &[Caster<'_>],
     receivers: &[Receiver],
@@ -760,6 +750,17 @@ mod tests {
 
     use super::*;
     use crate::render::light_views::perspective_reversed;
+
+    /// Every receiver's tier in each light slot from every view, or `None` where some view has
+    /// more than `MAX_TESTS` steps (`view_tiers`): what `TierCache::tiers` gives in one frame
+    /// from an empty cache.
+    fn tiers(views: &[TierView<'_>], casters: &[Caster<'_>], receivers: &[Receiver]) -> Option<Vec<SlotTiers>> {
+        let mut out = vec![SlotTiers::UNSHADOWED; receivers.len()];
+        for tv in views {
+            raise(&mut out, tv.slot, &view_tiers(tv, casters, receivers, MAX_TESTS)?.0);
+        }
+        Some(out)
+    }
 
     /// Each receiver's tier in slot 0, where these tests' views put every light.
     fn slot0(t: Vec<SlotTiers>) -> Vec<Tier> {

@@ -46,23 +46,19 @@ pub struct GpuMesh {
 /// (docs/PERF.md, "A 10-million-triangle OBJ"); the meshes it pays for are small and repeated.
 const WELD_VERTICES: usize = 1 << 16;
 
-/// `indices` with each vertex replaced by the first vertex of `positions` at the same position
-/// (bit for bit, so the shadow passes rasterise the same triangles), where that leaves at most
-/// three quarters of the vertices `indices` reach; `None` otherwise.
-fn welded(positions: &[Vec3], indices: &[u32]) -> Option<Vec<u32>> {
-    if positions.len() > WELD_VERTICES {
+/// `indices` with each vertex of `mesh` replaced by the first at its position
+/// (`Mesh::first_at_position`: bit for bit, so the shadow passes rasterise the same triangles),
+/// where that leaves at most three quarters of its vertices; `None` otherwise, or for an index
+/// past them.
+fn welded(mesh: &Mesh, indices: &[u32]) -> Option<Vec<u32>> {
+    if mesh.positions.len() > WELD_VERTICES || indices.is_empty() {
         return None;
     }
-    let mut first: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
-    let mut reached = vec![false; positions.len()];
-    let mut out = Vec::with_capacity(indices.len());
-    for &i in indices {
-        let p = positions.get(i as usize)?;
-        reached[i as usize] = true;
-        out.push(*first.entry(p.to_array().map(f32::to_bits)).or_insert(i));
+    let (first, positions) = mesh.first_at_position();
+    if positions * 4 > mesh.positions.len() * 3 {
+        return None;
     }
-    let reached = reached.iter().filter(|&&r| r).count();
-    (reached > 0 && first.len() * 4 <= reached * 3).then_some(out)
+    indices.iter().map(|&i| first.get(i as usize).copied()).collect()
 }
 
 impl GpuMesh {
@@ -102,7 +98,7 @@ impl GpuMesh {
             None => (&mesh.indices, Vec::new(), Vec::new()),
         };
         // A chunked mesh with an outline is drawn into shadow layers as its outline (four vertices).
-        let welded = if outline.is_some() { None } else { welded(&mesh.positions, &indices[..drawn as usize]) };
+        let welded = if outline.is_some() { None } else { welded(mesh, &indices[..drawn as usize]) };
         let mut indices = std::borrow::Cow::Borrowed(indices);
         let welded = welded.map(|w| {
             let first = indices.len() as u32;
@@ -458,7 +454,7 @@ mod tests {
     #[test]
     fn welding_keeps_the_triangles_and_leaves_a_vertex_per_position() {
         let cube = build(Primitive::Cube);
-        let w = welded(&cube.positions, &cube.indices).expect("a cube welds");
+        let w = welded(&cube, &cube.indices).expect("a cube welds");
         assert_eq!(w.len(), cube.indices.len());
         for (a, b) in w.iter().zip(&cube.indices) {
             assert_eq!(cube.positions[*a as usize], cube.positions[*b as usize], "the same corner");
@@ -469,11 +465,12 @@ mod tests {
         assert_eq!(used.len(), 8, "a cube has 8 corners");
         // A smooth sphere shares its vertices already but for its seam and poles: too few to weld.
         let sphere = build(Primitive::Sphere { segments: 32, rings: 16 });
-        assert!(welded(&sphere.positions, &sphere.indices).is_none());
+        assert!(welded(&sphere, &sphere.indices).is_none());
         // Bad input: an index past the vertices, and a mesh over the bound.
-        assert!(welded(&cube.positions, &[0, 1, 99]).is_none());
-        assert!(welded(&cube.positions, &[]).is_none(), "nothing to draw");
-        let big = vec![Vec3::ZERO; WELD_VERTICES + 1];
+        assert!(welded(&cube, &[0, 1, 99]).is_none());
+        assert!(welded(&cube, &[]).is_none(), "nothing to draw");
+        let mut big = cube.clone();
+        big.positions = vec![Vec3::ZERO; WELD_VERTICES + 1];
         assert!(welded(&big, &[0, 1, 2]).is_none());
     }
 }

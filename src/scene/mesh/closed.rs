@@ -14,15 +14,7 @@ pub fn is_closed(mesh: &Mesh) -> bool {
     if mesh.indices.is_empty() || !mesh.indices.len().is_multiple_of(3) {
         return false;
     }
-    let mut ids: HashMap<[u32; 3], u32> = HashMap::with_capacity(mesh.positions.len());
-    let welded: Vec<u32> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let next = ids.len() as u32;
-            *ids.entry(p.to_array().map(f32::to_bits)).or_insert(next)
-        })
-        .collect();
+    let (welded, _) = mesh.first_at_position();
     let mut edges: Vec<(u32, u32)> = Vec::with_capacity(mesh.indices.len());
     let mut triangles: Vec<([u32; 3], f64)> = Vec::with_capacity(mesh.indices.len() / 3);
     for t in mesh.indices.chunks_exact(3) {
@@ -42,7 +34,7 @@ pub fn is_closed(mesh: &Mesh) -> bool {
         edges.windows(2).all(|w| w[0] != w[1]) && edges.iter().all(|&(a, b)| edges.binary_search(&(b, a)).is_ok());
     // Each connected shell must enclose positive volume: one shell inside out among others would
     // otherwise pass on the total.
-    manifold && shell_volumes(ids.len(), &triangles).iter().all(|&v| v > 0.0)
+    manifold && shell_volumes(mesh.positions.len(), &triangles).iter().all(|&v| v > 0.0)
 }
 
 /// The signed volume (×6) of each connected piece of a mesh of `vertices` welded vertices, from

@@ -67,6 +67,16 @@ impl Mesh {
     pub fn is_closed(&self) -> bool {
         closed::is_closed(self)
     }
+
+    /// Per vertex, the first vertex at its position, bit for bit (a flat-faced mesh repeats each
+    /// corner once per face, for the faces' normals), and how many positions there are.
+    pub fn first_at_position(&self) -> (Vec<u32>, usize) {
+        let mut first: HashMap<[u32; 3], u32> = HashMap::with_capacity(self.positions.len());
+        let of = (0..self.positions.len() as u32)
+            .map(|i| *first.entry(self.positions[i as usize].to_array().map(f32::to_bits)).or_insert(i))
+            .collect();
+        (of, first.len())
+    }
 }
 
 /// Crease angle used where an OBJ file has neither normals nor smoothing groups (S5).
