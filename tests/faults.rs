@@ -137,16 +137,17 @@ fn one_light_over_the_budget_is_refused() {
     assert_clean_failure(dir.path(), &out, &["exceed the shadow budget", "1 MiB", "max_memory_mib"]);
 }
 
-// If this fails, more shadow layers than the device's maxImageArrayLayers (400 point lights:
-// 2400 layers; 2048 is the common limit) reach vkCreateImage (invalid usage) or are refused,
-// instead of the least important lights losing their shadows with a warning naming them.
+// If this fails, more shadow layers than the device allows (400 point lights: 2400 layers, over
+// the 2048 of maxImageArrayLayers and the 372 light views the shaders' uniform block holds)
+// reach vkCreateImage (invalid usage) or overflow the block, or are refused, instead of the
+// least important lights losing their shadows with a warning naming them (62 lights keep theirs).
 #[test]
 fn shadow_layers_over_the_device_limit_drop_the_least_important() {
     let dir = ring_of_lights(400, 64);
     let out = ashlight(dir.path(), &["render", "scene.toml", "-o", "out.png", "--width", "32", "--height", "32"], &[]);
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("59 light(s) lost their shadow"), "{stderr}");
+    assert!(stderr.contains("338 light(s) lost their shadow"), "{stderr}");
 }
 
 // If this fails, a lost device (injected at queue submission) panics, hangs waiting on a fence

@@ -7,8 +7,10 @@
 #include "shadow_view.glsl"
 #include "hierarchy_atlas.glsl"
 
-layout(std430, set = SET_SHADOW, binding = BINDING_SHADOW_VIEWS) readonly buffer ShadowViewData {
-    ShadowView shadow_views[];
+// A uniform block, not a storage buffer: lavapipe reads a storage buffer lane by lane behind a
+// branch each, a uniform block with one gather (constants.rs BINDING_SHADOW_VIEWS).
+layout(std140, set = SET_SHADOW, binding = BINDING_SHADOW_VIEWS) uniform ShadowViewData {
+    ShadowView shadow_views[MAX_SHADOW_VIEWS];
 };
 layout(set = SET_SHADOW, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadow_map;
 layout(set = SET_SHADOW, binding = BINDING_SHADOW_DEPTH) uniform sampler2DArray shadow_depth;

@@ -15,7 +15,16 @@ pub const BINDING_CLUSTERS: u32 = 2;
 pub const BINDING_CLUSTER_LIGHTS: u32 = 3;
 /// Descriptor set 2: shadow maps (bound only when some light casts shadows).
 pub const SET_SHADOW: u32 = 2;
+/// The light views, a uniform block (`GpuShadowView`) in the lit and shadow-pass shaders: on
+/// lavapipe (Mesa 22.3) every storage-buffer read is a loop over the lanes with a branch per lane,
+/// a uniform block's a gather, and a cube face's view is chosen per fragment (docs/PERF.md,
+/// "The light views in a uniform block"). The block holds `MAX_SHADOW_VIEWS` of them.
 pub const BINDING_SHADOW_VIEWS: u32 = 0;
+/// The most light views (opaque depth layers) a shadow plan may have: as many `GpuShadowView`s
+/// (176 bytes) as 64 KiB, the `maxUniformBufferRange` of lavapipe and NVIDIA's drivers, holds.
+/// The shadow budget keeps the layers under it (`ShadowBudget::of_device`).
+pub const MAX_SHADOW_VIEWS: u32 = 372;
+const _: () = assert!(MAX_SHADOW_VIEWS as usize * 176 <= 65536);
 pub const BINDING_SHADOW_MAP: u32 = 1;
 pub const BINDING_SHADOW_DEPTH: u32 = 2;
 pub const BINDING_TRANSMITTANCE: u32 = 3;
@@ -32,7 +41,8 @@ pub const BINDING_INSTANCES: u32 = 1;
 pub const HIERARCHY_SOURCE: u32 = 0;
 pub const HIERARCHY_TARGET: u32 = 1;
 
-/// The shadow passes' own descriptor set: the light views, read by the vertex stage.
+/// The shadow passes' own descriptor set: the light views (a uniform block, as
+/// `BINDING_SHADOW_VIEWS`), read by the vertex stage.
 pub const SET_SHADOW_PASS: u32 = 0;
 pub const BINDING_SHADOW_PASS_VIEWS: u32 = 0;
 
@@ -190,6 +200,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
     ("SET_SHADOW", SET_SHADOW),
     ("BINDING_SHADOW_VIEWS", BINDING_SHADOW_VIEWS),
+    ("MAX_SHADOW_VIEWS", MAX_SHADOW_VIEWS),
     ("BINDING_SHADOW_MAP", BINDING_SHADOW_MAP),
     ("BINDING_SHADOW_DEPTH", BINDING_SHADOW_DEPTH),
     ("BINDING_TRANSMITTANCE", BINDING_TRANSMITTANCE),

@@ -1264,7 +1264,7 @@ fn lit_pipeline_layout(device: &Arc<Device>, sets: [&DescriptorSetLayout; 4]) ->
 fn shadow_set_layout(device: &Arc<Device>, shadow_plan: &shadow::ShadowPlan) -> Result<DescriptorSetLayout> {
     let fragment = vk::ShaderStageFlags::FRAGMENT;
     let mut shadow_bindings = vec![
-        binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, fragment),
+        binding(BINDING_SHADOW_VIEWS, vk::DescriptorType::UNIFORM_BUFFER, fragment),
         binding(BINDING_SHADOW_MAP, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
         binding(BINDING_SHADOW_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),
         binding(BINDING_SHADOW_HIERARCHY, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment),

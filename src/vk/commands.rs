@@ -283,12 +283,10 @@ pub fn record_buffer_updates(device: &Device, cmd: vk::CommandBuffer, buffer: &B
     }
     let d = &device.raw;
     let shaders = vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER;
-    let before = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::SHADER_READ)
-        .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
-    let after = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-        .dst_access_mask(vk::AccessFlags::SHADER_READ);
+    // Shader reads of storage and uniform buffers alike (the light views are a uniform block).
+    let reads = vk::AccessFlags::SHADER_READ | vk::AccessFlags::UNIFORM_READ;
+    let before = vk::MemoryBarrier::default().src_access_mask(reads).dst_access_mask(vk::AccessFlags::TRANSFER_WRITE);
+    let after = vk::MemoryBarrier::default().src_access_mask(vk::AccessFlags::TRANSFER_WRITE).dst_access_mask(reads);
     // SAFETY: the caller hands over a recording command buffer outside a render pass and a
     // buffer that outlives its execution; the updates lie inside it with the alignment
     // vkCmdUpdateBuffer needs, and the barriers order them against every shader read around.

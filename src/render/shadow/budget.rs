@@ -21,6 +21,7 @@ use glam::Mat4;
 
 use super::layers::{ShadowPlan, plan_filtered};
 use crate::render::bounds::Aabb;
+use crate::render::constants::MAX_SHADOW_VIEWS;
 use crate::render::light_views::light_range;
 use crate::scene::{Camera, LightKind, Scene, ShadowSettings};
 use crate::vk::Device;
@@ -46,14 +47,17 @@ pub struct ShadowBudget {
 }
 
 impl ShadowBudget {
-    /// Without a device (`ashlight plan`): the layers lavapipe and most desktop GPUs allow, and
+    /// Without a device (`ashlight plan`): the layers the shaders' block of light views holds
+    /// (`MAX_SHADOW_VIEWS`, under the 2048 array layers of lavapipe and most desktop GPUs), and
     /// 4 GiB.
-    pub const DEFAULT: ShadowBudget = ShadowBudget { layers: 2048, bytes: 4 << 30 };
+    pub const DEFAULT: ShadowBudget = ShadowBudget { layers: MAX_SHADOW_VIEWS, bytes: 4 << 30 };
 
-    /// The device's array-layer limit and its largest device-local heap: the limits the old
-    /// refusal used, so every scene accepted before renders as before.
+    /// The device's array-layer limit, no more than the shaders' block of light views holds
+    /// (`MAX_SHADOW_VIEWS`: each opaque layer is one view, so bounding every layer bounds the
+    /// views), and its largest device-local heap.
     pub fn of_device(device: &Device) -> Self {
-        Self { layers: device.info.max_image_array_layers, bytes: super::targets::largest_device_local_heap(device) }
+        let layers = device.info.max_image_array_layers.min(MAX_SHADOW_VIEWS);
+        Self { layers, bytes: super::targets::largest_device_local_heap(device) }
     }
 
     /// This budget lowered by the scene's `max_layers` and `max_memory_mib`.
@@ -447,8 +451,9 @@ mod tests {
 
     // If this fails, a scene over its shadow budget is refused or rendered with more than the
     // budget, or the wrong lights lose their maps: 400 shadowed point lights at 2048² (2,400
-    // layers, 38 GiB) within 2,048 layers and 4 GiB get a lower resolution first, then lose the
-    // dimmest lights, the fewest that make the rest fit, and the plan says so.
+    // layers, 38 GiB) within the default budget (372 layers, the shaders' block of light views,
+    // and 4 GiB) get a lower resolution first, then lose the dimmest lights, the fewest that make
+    // the rest fit, and the plan says so.
     #[test]
     fn over_budget_lowers_resolution_then_drops_the_least_important() {
         let scene = many_shadowed(400);
@@ -457,14 +462,14 @@ mod tests {
         assert_eq!(full.depth_layers(), 2400);
         let plan = plan_within(&scene, &boxes, ShadowBudget::DEFAULT);
         assert!(
-            plan.depth_layers() <= 2048 && plan.bytes() <= 4 << 30,
+            plan.depth_layers() <= MAX_SHADOW_VIEWS && plan.bytes() <= 4 << 30,
             "{} layers, {} bytes",
             plan.depth_layers(),
             plan.bytes()
         );
         assert!(plan.resolution < 2048 && plan.budget.lowered_from == Some(2048), "{}", plan.resolution);
         let dropped = &plan.budget.dropped;
-        assert_eq!(dropped.len(), 400 - 2048 / 6, "{dropped:?}");
+        assert_eq!(dropped.len(), 400 - MAX_SHADOW_VIEWS as usize / 6, "{dropped:?}");
         // Equal coverage, so the dimmest go: the last lights.
         assert!(dropped.iter().all(|&l| l >= 400 - dropped.len()), "{dropped:?}");
         assert!(dropped.iter().all(|&l| plan.light_info[l].view_count == 0));

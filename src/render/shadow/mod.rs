@@ -134,6 +134,13 @@ impl Shadows {
         if plan.is_empty() {
             return Ok(None);
         }
+        // The budget keeps the plan inside the uniform block (`ShadowBudget::of_device`).
+        if plan.layers.len() > MAX_SHADOW_VIEWS as usize {
+            let n = plan.layers.len();
+            return Err(crate::vk::Error::OutOfMemory(format!(
+                "{n} shadow views, more than the {MAX_SHADOW_VIEWS} the shaders hold; lower scene.shadows.max_layers"
+            )));
+        }
         let depth_pass = layer_pass(device, SHADOW_FORMAT, true)?;
         let depth = LayeredTarget::new(
             device,
@@ -152,14 +159,14 @@ impl Shadows {
         let views = Buffer::with_data(
             device,
             "shadow views",
-            bytemuck::cast_slice(&gpu_views(scene, &plan, &bounds)),
+            bytemuck::cast_slice(&block_of(gpu_views(scene, &plan, &bounds))),
             // Transfer destination: directional views are refitted inside the command buffer.
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            vk::BufferUsageFlags::UNIFORM_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::CpuToGpu,
         )?;
         let pass_set_layout = DescriptorSetLayout::new(
             device,
-            &[binding(BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, vk::ShaderStageFlags::VERTEX)],
+            &[binding(BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::UNIFORM_BUFFER, vk::ShaderStageFlags::VERTEX)],
         )?;
         let push = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
@@ -198,14 +205,14 @@ impl Shadows {
             device,
             2,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 4 },
             ],
         )?;
         let sets = pool.allocate(&[pass_set_layout.raw, main_layout.raw])?;
         let (pass_set, main_set) = (sets[0], sets[1]);
-        write_buffer(device, pass_set, BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views.raw);
-        write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER, views.raw);
+        write_buffer(device, pass_set, BINDING_SHADOW_PASS_VIEWS, vk::DescriptorType::UNIFORM_BUFFER, views.raw);
+        write_buffer(device, main_set, BINDING_SHADOW_VIEWS, vk::DescriptorType::UNIFORM_BUFFER, views.raw);
         let array = depth.array_view.raw;
         write_image(device, main_set, BINDING_SHADOW_MAP, array, device.sampler(&COMPARE_SAMPLER)?);
         write_image(device, main_set, BINDING_SHADOW_DEPTH, array, depth_sampler);
@@ -273,7 +280,7 @@ impl Shadows {
             };
         }
         self.plan.light_info = new.light_info.clone();
-        self.views.write(0, bytemuck::cast_slice(&gpu_views(scene, &self.plan, &self.bounds)))?;
+        self.views.write(0, bytemuck::cast_slice(&block_of(gpu_views(scene, &self.plan, &self.bounds))))?;
         Ok(true)
     }
 
@@ -711,6 +718,13 @@ impl Shadows {
             transmittance.record(self, rec, scene, gpu, (*r, layer.size, drawn), before);
         }
     }
+}
+
+/// The views buffer's contents: `views`, then empty views up to the uniform block's
+/// `MAX_SHADOW_VIEWS` (the shaders declare that many, so the buffer holds that many).
+fn block_of(mut views: Vec<GpuShadowView>) -> Vec<GpuShadowView> {
+    views.resize(views.len().max(MAX_SHADOW_VIEWS as usize), bytemuck::Zeroable::zeroed());
+    views
 }
 
 /// Whether planar object `p` (its world plane `(n, d)`) can shadow anything from `light`: only a
