@@ -45,11 +45,11 @@ vec3 cascade_colour(uint k) {
 const float FACING_AWAY_NDL = -0.06;
 
 #ifdef SHADOWS
-// Light i's terms with its shadow, added to `colour`, with the shadow code its receiver tier
-// `tier` (TIER_*) needs: a constant at every call, so the code of a tier above it is removed.
-void shade_shadowed(uint i, uint tier, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn, vec3 dpdx,
-                    vec3 dpdy, inout vec3 colour, inout vec4 debug) {
-    Light light = lights[i];
+// Light i's (`light`'s) terms with its shadow, added to `colour`, with the shadow code its
+// receiver tier `tier` (TIER_*) needs: a constant at every call, so the code of a tier above it
+// is removed.
+void shade_shadowed(Light light, uint i, uint tier, vec3 n, vec3 v, vec3 kd, vec3 ks, float shininess, bool blinn,
+                    vec3 dpdx, vec3 dpdy, inout vec3 colour, inout vec4 debug) {
     vec3 add = light.ambient.rgb * light.ambient.w * kd;
     if (!beyond_range(light, in_world)) {
         LightTerms t = shade_light(light, light_colours(light, 1.0, vec3(0.0)), in_world, n, v, kd, ks, shininess, blinn);
@@ -205,20 +205,21 @@ void main() {
     // the constants make dead.
 #ifdef SLOTS
     if ((cluster.slots & 1u) != 0u) {
-        shade_shadowed(frame.slot_lights.x, slot_tier(0u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+        shade_shadowed(frame.slot_light_data[0], frame.slot_lights.x, slot_tier(0u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
     }
     if (LIGHT_SLOTS > 1u && (cluster.slots & 2u) != 0u) {
-        shade_shadowed(frame.slot_lights.y, slot_tier(1u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+        shade_shadowed(frame.slot_light_data[1], frame.slot_lights.y, slot_tier(1u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
     }
     if (LIGHT_SLOTS > 2u && (cluster.slots & 4u) != 0u) {
-        shade_shadowed(frame.slot_lights.z, slot_tier(2u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+        shade_shadowed(frame.slot_light_data[2], frame.slot_lights.z, slot_tier(2u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
     }
     if (LIGHT_SLOTS > 3u && (cluster.slots & 8u) != 0u) {
-        shade_shadowed(frame.slot_lights.w, slot_tier(3u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+        shade_shadowed(frame.slot_light_data[3], frame.slot_lights.w, slot_tier(3u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
     }
 #else
     for (uint k = split; k < cluster.first + cluster.count; ++k) {
-        shade_shadowed(cluster_lights[k], TIER_TRANSMITTED, n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
+        uint i = cluster_lights[k];
+        shade_shadowed(lights[i], i, TIER_TRANSMITTED, n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);
     }
 #endif
 #endif

@@ -2,21 +2,6 @@
 // constants. Their Rust twins are in src/render/gpu_types.rs; a unit test checks sizes and offsets.
 // Binding numbers and light kinds are #defines injected by build.rs from src/render/constants.rs.
 
-layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
-    mat4 view_proj;
-    vec4 eye;                     // xyz: camera position in world space
-    vec4 view_forward;            // xyz: the camera's unit forward vector (view depth is along it)
-    uvec4 cluster_grid;           // tiles along x and y, depth slices, tile side in pixels
-    float slice_scale;            // a fragment's depth slice is floor(log2(depth) * scale + bias)
-    float slice_bias;
-    uint debug_mode;              // DEBUG_*
-    uint debug_light;             // the light DEBUG_SHADOW_FRACTIONS shows
-    uint skips;                   // SKIP_* bits: the per-fragment skips that are on
-    float shadow_ambient_reduce;  // S7's reduce factor for the ambient term in shadow
-    uint samples;                 // the main pass's samples per pixel (cut-out coverage per sample)
-    uvec4 slot_lights;            // each light slot's light (src/render/light_slots.rs)
-} frame;
-
 struct Light {
     vec4 position;     // xyz: world position (point, spot)
     vec4 direction;    // xyz: unit direction the light travels (directional, spot)
@@ -34,6 +19,22 @@ struct Light {
     uint shadow_view_count;  // 0: unshadowed, 1: spot or directional, POINT_LIGHT_VIEWS: point or wide spot, more: cascades
     uint shadow_filter;      // FILTER_*
 };
+
+layout(std140, set = SET_FRAME, binding = BINDING_FRAME_UBO) uniform FrameData {
+    mat4 view_proj;
+    vec4 eye;                     // xyz: camera position in world space
+    vec4 view_forward;            // xyz: the camera's unit forward vector (view depth is along it)
+    uvec4 cluster_grid;           // tiles along x and y, depth slices, tile side in pixels
+    float slice_scale;            // a fragment's depth slice is floor(log2(depth) * scale + bias)
+    float slice_bias;
+    uint debug_mode;              // DEBUG_*
+    uint debug_light;             // the light DEBUG_SHADOW_FRACTIONS shows
+    uint skips;                   // SKIP_* bits: the per-fragment skips that are on
+    float shadow_ambient_reduce;  // S7's reduce factor for the ambient term in shadow
+    uint samples;                 // the main pass's samples per pixel (cut-out coverage per sample)
+    uvec4 slot_lights;            // each light slot's light (src/render/light_slots.rs)
+    Light slot_light_data[MAX_LIGHT_SLOTS];  // a copy of each slot's light: read here, every lane the same
+} frame;
 
 layout(std430, set = SET_FRAME, binding = BINDING_LIGHTS) readonly buffer LightData {
     Light lights[];

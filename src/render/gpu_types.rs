@@ -69,6 +69,10 @@ pub struct FrameUniforms {
     pub _pad: u32,
     /// Each light slot's light (`light_slots.rs`; unused slots name light 0).
     pub slot_lights: [u32; 4],
+    /// A copy of each slot's light from the lights buffer: the shadowed lights' code reads its
+    /// light from this block, where every lane reads the same values, not from the storage
+    /// buffer (on lavapipe a loop over the lanes: `BINDING_SHADOW_VIEWS`).
+    pub slot_light_data: [GpuLight; MAX_LIGHT_SLOTS as usize],
 }
 
 /// One element of `ClusterData.clusters[]` (std430): a cluster's list of lights in
@@ -209,6 +213,7 @@ impl FrameUniforms {
             samples: 1,
             _pad: 0,
             slot_lights: [0; 4],
+            slot_light_data: [bytemuck::Zeroable::zeroed(); MAX_LIGHT_SLOTS as usize],
         }
     }
 }
@@ -397,6 +402,7 @@ mod tests {
                     ("shadow_ambient_reduce", offset_of!(FrameUniforms, shadow_ambient_reduce)),
                     ("samples", offset_of!(FrameUniforms, samples)),
                     ("slot_lights", offset_of!(FrameUniforms, slot_lights)),
+                    ("slot_light_data", offset_of!(FrameUniforms, slot_light_data)),
                 ],
             ),
             (
@@ -486,7 +492,7 @@ mod tests {
         assert!(size_of::<PushConstants>() <= PUSH_CONSTANT_LIMIT);
         assert_eq!(size_of::<GpuLight>(), 128);
         assert_eq!(size_of::<GpuShadowView>(), 176);
-        assert_eq!(size_of::<FrameUniforms>(), 160);
+        assert_eq!(size_of::<FrameUniforms>(), 160 + 4 * 128);
         assert_eq!(size_of::<GpuCluster>(), 32);
     }
 

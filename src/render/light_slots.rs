@@ -14,7 +14,7 @@
 
 use super::bounds::Aabb;
 use super::constants::{ALL_SLOT_TIERS, MAX_LIGHT_SLOTS};
-use super::gpu_types::LightShadowInfo;
+use super::gpu_types::{GpuLight, LightShadowInfo};
 use super::light_views::light_range;
 use super::receivers::{TIER_COST, Tier};
 use crate::scene::{LightKind, Scene};
@@ -98,6 +98,13 @@ impl SlotTiers {
 /// which no cluster lists in that slot (its code runs masked, adding nothing).
 pub fn slot_uniform(order: &[u32]) -> [u32; SLOTS] {
     std::array::from_fn(|j| order.get(j).copied().unwrap_or(0))
+}
+
+/// The frame's `slot_light_data` uniform: a copy of each slot's light (`slots`, the
+/// `slot_uniform`) from `lights`, the lights buffer's contents; zeros where there is none (an
+/// empty scene).
+pub fn slot_light_data(slots: &[u32; SLOTS], lights: &[GpuLight]) -> [GpuLight; SLOTS] {
+    std::array::from_fn(|j| lights.get(slots[j] as usize).copied().unwrap_or_else(bytemuck::Zeroable::zeroed))
 }
 
 #[cfg(test)]

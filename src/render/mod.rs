@@ -826,7 +826,7 @@ impl Renderer {
     /// A new lights buffer with each light's shadow layers `info`, in every frame slot's set (the
     /// GPU is idle).
     fn write_lights(&mut self, scene: &Scene, info: &[gpu_types::LightShadowInfo]) -> Result<()> {
-        self.scene_gpu.lights = upload::lights_buffer(&self.device, scene, info)?;
+        (self.scene_gpu.lights, self.scene_gpu.light_data) = upload::lights_buffer(&self.device, scene, info)?;
         for slot in self.slots.iter() {
             let lights = self.scene_gpu.lights.raw;
             write_buffer(&self.device, slot.set, BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER, lights);
@@ -868,6 +868,9 @@ impl Renderer {
                 let updates: Vec<(u64, &[u8])> =
                     lights.iter().map(|(l, g)| ((l * size) as u64, bytemuck::bytes_of(g))).collect();
                 crate::vk::commands::record_buffer_updates(&self.device, rec.raw(), &self.scene_gpu.lights, &updates);
+                for (l, g) in &lights {
+                    self.scene_gpu.light_data[*l] = *g;
+                }
                 gained.iter().for_each(|&l| self.shadow_valid[l] = false);
                 "in place"
             }
@@ -1095,6 +1098,7 @@ impl Renderer {
         }
         uniforms.samples = self.pass.samples.as_raw();
         uniforms.slot_lights = light_slots::slot_uniform(&lists.slot_lights);
+        uniforms.slot_light_data = light_slots::slot_light_data(&uniforms.slot_lights, &self.scene_gpu.light_data);
         if let Some(light) = self.debug_shadow_fractions {
             uniforms.debug_mode = DEBUG_SHADOW_FRACTIONS;
             uniforms.debug_light = light;

@@ -224,6 +224,8 @@ pub struct SceneGpu {
     /// `Some` for materials with at least one texture or a cut-out mask.
     pub material_sets: Vec<Option<vk::DescriptorSet>>,
     pub lights: Buffer,
+    /// What `lights` holds, kept on the CPU: the frame's uniforms copy the slots' lights from it.
+    pub light_data: Vec<GpuLight>,
     _pool: Option<DescriptorPool>,
     _textures: Vec<GpuTexture>,
     /// Cut-out masks (`R8_UNORM`), per texture index that some material uses as its mask.
@@ -351,7 +353,7 @@ impl SceneGpu {
             (Some(pool), Some(white))
         };
 
-        let lights = lights_buffer(device, scene, shadow_info)?;
+        let (lights, light_data) = lights_buffer(device, scene, shadow_info)?;
         let closed_mesh: Vec<bool> = scene.meshes.iter().map(|m| m.is_closed()).collect();
         // A cut-out opens its surface: its back faces can show.
         let cut = |o: &crate::scene::Object| scene.materials.get(o.material).is_some_and(|m| m.is_cutout());
@@ -376,6 +378,7 @@ impl SceneGpu {
             marker_mesh,
             material_sets,
             lights,
+            light_data,
             _pool: pool,
             _textures: textures,
             _masks: masks,
@@ -391,8 +394,13 @@ fn world_plane(transform: glam::Mat4, (n, d): (Vec3, f32)) -> Option<(Vec3, f32)
     point.is_finite().then(|| (normal, normal.dot(point)))
 }
 
-/// The lights storage buffer: every light as the shaders read it, with its shadow info.
-pub fn lights_buffer(device: &Arc<Device>, scene: &Scene, shadow_info: &[LightShadowInfo]) -> Result<Buffer> {
+/// The lights storage buffer: every light as the shaders read it, with its shadow info; and its
+/// contents (`SceneGpu::light_data`).
+pub fn lights_buffer(
+    device: &Arc<Device>,
+    scene: &Scene,
+    shadow_info: &[LightShadowInfo],
+) -> Result<(Buffer, Vec<GpuLight>)> {
     let mut gpu_lights: Vec<GpuLight> = scene
         .lights
         .iter()
@@ -403,7 +411,9 @@ pub fn lights_buffer(device: &Arc<Device>, scene: &Scene, shadow_info: &[LightSh
         // A storage buffer cannot be empty; the shader reads none of it (count 0).
         gpu_lights.push(bytemuck::Zeroable::zeroed());
     }
-    upload_buffer(device, "lights", bytemuck::cast_slice(&gpu_lights), vk::BufferUsageFlags::STORAGE_BUFFER)
+    let buffer =
+        upload_buffer(device, "lights", bytemuck::cast_slice(&gpu_lights), vk::BufferUsageFlags::STORAGE_BUFFER)?;
+    Ok((buffer, gpu_lights))
 }
 
 /// A light as the shaders read it (`Light` in interface.glsl): here rather than beside the layout
