@@ -8,6 +8,19 @@ use glam::Vec3;
 
 use super::scan::Scan;
 
+/// `v` scaled to unit length, or `None` for a zero or non-finite vector. Scaled first so that its
+/// largest component is 1: `Vec3::try_normalize` squares the components, and for a vector under
+/// about 1e-19 (the cross product of a tiny triangle's edges: an OBJ vertex divided by a huge
+/// weight `w`) the squares are subnormal, so it returned a vector 6 % off unit length (found by
+/// `fuzz_obj_line_soup`).
+pub(super) fn unit(v: Vec3) -> Option<Vec3> {
+    let largest = v.abs().max_element();
+    if !(largest > 0.0 && largest.is_finite()) {
+        return None;
+    }
+    (v / largest).try_normalize()
+}
+
 /// Union-find over triangle corners, for crease-angle smoothing.
 struct DisjointSets {
     parent: Vec<u32>,
@@ -61,7 +74,8 @@ fn triangle_normals(tris: &[[Vec3; 3]]) -> TriangleNormals {
         let longest = (b - a).length_squared().max((c - b).length_squared()).max((a - c).length_squared());
         // Relative threshold: a sliver whose height is ~1e-6 of its length has a normal made of
         // rounding noise.
-        let degenerate = !(len.is_finite() && len > 1e-6 * longest);
+        let direction = unit(cross);
+        let degenerate = !(len.is_finite() && len > 1e-6 * longest) || direction.is_none();
         let corner = |p: Vec3, q: Vec3, r: Vec3| {
             let (e1, e2) = (q - p, r - p);
             let angle = e1.cross(e2).length().atan2(e1.dot(e2));
@@ -72,7 +86,7 @@ fn triangle_normals(tris: &[[Vec3; 3]]) -> TriangleNormals {
             t.angle.push([0.0; 3]);
             t.area.push(Vec3::ZERO);
         } else {
-            t.unit.push(Some(cross / len));
+            t.unit.push(direction);
             t.angle.push([corner(a, b, c), corner(b, c, a), corner(c, a, b)]);
             t.area.push(cross);
         }
@@ -92,7 +106,7 @@ pub(super) fn compute_corner_normals(
     let tn = triangle_normals(tris_pos);
     let at_position = position_sums(tri_welds, &tn, weld_count);
     // Fallback for corners whose cluster sums to nothing: everything at that position, then +Y.
-    let position_normal = |w: u32| at_position[w as usize].try_normalize().unwrap_or(Vec3::Y);
+    let position_normal = |w: u32| unit(at_position[w as usize]).unwrap_or(Vec3::Y);
     if scan.has_groups {
         return group_normals(scan, tri_welds, tri_face, &tn, position_normal);
     }
@@ -148,13 +162,13 @@ fn group_normals(
     let mut out = vec![Vec3::Y; tri_welds.len() * 3];
     for (t, &f) in tri_face.iter().enumerate() {
         let group = scan.faces[f as usize].group;
-        let face_normal = face_sum[f as usize].try_normalize();
+        let face_normal = unit(face_sum[f as usize]);
         for j in 0..3 {
             let w = tri_welds[t][j];
             let n = if group == 0 {
                 face_normal
             } else {
-                group_sum.get(&(w, group)).and_then(|s| s.try_normalize()).or(face_normal)
+                group_sum.get(&(w, group)).and_then(|&s| unit(s)).or(face_normal)
             };
             out[t * 3 + j] = n.unwrap_or_else(|| position_normal(w));
         }
@@ -275,7 +289,7 @@ fn joined_normals(
         for j in 0..3 {
             let root = sets.find((t * 3 + j) as u32);
             out[t * 3 + j] =
-                sums[root as usize].try_normalize().or(tn.unit[t]).unwrap_or_else(|| position_normal(tri_welds[t][j]));
+                unit(sums[root as usize]).or(tn.unit[t]).unwrap_or_else(|| position_normal(tri_welds[t][j]));
         }
     }
     out

@@ -133,6 +133,27 @@ fn bunny_loads_fast() {
 
 // --- Computed normals ----------------------------------------------------------------------
 
+// If this fails, a tiny triangle (here an OBJ vertex divided by a huge weight w, so its edges'
+// cross product is about 1e-22 and its square subnormal) gets a computed normal that is not unit
+// length (0.75, 0.75 was returned: 6 % long), which shading would read as a brighter light. The
+// input is the one fuzz_obj_line_soup found.
+#[test]
+fn a_tiny_triangle_gets_unit_normals() {
+    let prelude = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
+    let mesh = parse(&format!("{prelude}v -9.482879 0 0 -132359500000000000000000\nf 4 -1 5 1\nv 0 0 0\n"))
+        .expect("a mesh: the face's corners are in range");
+    assert!(!mesh.normals.is_empty());
+    for n in &mesh.normals {
+        assert!((n.length() - 1.0).abs() < 1e-5, "{n} is not unit length");
+    }
+    assert_eq!(
+        super::normals::unit(glam::Vec3::new(0.0, -3e-22, -3e-22)).map(|v| (v.length() - 1.0).abs() < 1e-6),
+        Some(true)
+    );
+    assert_eq!(super::normals::unit(glam::Vec3::ZERO), None);
+    assert_eq!(super::normals::unit(glam::Vec3::new(f32::INFINITY, 0.0, 0.0)), None);
+}
+
 fn geometric_normal(mesh: &Mesh, t: usize) -> Vec3 {
     let [a, b, c] = tri(mesh, t).map(|i| mesh.positions[i]);
     (b - a).cross(c - a).normalize_or_zero()
