@@ -18,13 +18,12 @@ pub const SET_SHADOW: u32 = 2;
 /// The light views, a uniform block (`GpuShadowView`) in the lit and shadow-pass shaders: on
 /// lavapipe (Mesa 22.3) every storage-buffer read is a loop over the lanes with a branch per lane,
 /// a uniform block's a gather, and a cube face's view is chosen per fragment (docs/PERF.md,
-/// "The light views in a uniform block"). The block holds `MAX_SHADOW_VIEWS` of them.
+/// "Uniform blocks for what every fragment reads"). The block holds `MAX_SHADOW_VIEWS` of them.
 pub const BINDING_SHADOW_VIEWS: u32 = 0;
 /// The most light views (opaque depth layers) a shadow plan may have: as many `GpuShadowView`s
-/// (176 bytes) as 64 KiB, the `maxUniformBufferRange` of lavapipe and NVIDIA's drivers, holds.
-/// The shadow budget keeps the layers under it (`ShadowBudget::of_device`).
+/// as 64 KiB, the `maxUniformBufferRange` of lavapipe and NVIDIA's drivers, holds (checked beside
+/// the struct). The shadow budget keeps the layers under it (`ShadowBudget::of_device`).
 pub const MAX_SHADOW_VIEWS: u32 = 372;
-const _: () = assert!(MAX_SHADOW_VIEWS as usize * 176 <= 65536);
 pub const BINDING_SHADOW_MAP: u32 = 1;
 pub const BINDING_SHADOW_DEPTH: u32 = 2;
 pub const BINDING_TRANSMITTANCE: u32 = 3;

@@ -101,7 +101,11 @@ impl GpuCluster {
     }
 }
 
-/// One element of `ShadowViewData.shadow_views[]` (std430): a light view of one layer.
+/// The uniform block of `MAX_SHADOW_VIEWS` views fits 64 KiB (`BINDING_SHADOW_VIEWS`).
+const _: () = assert!(MAX_SHADOW_VIEWS as usize * std::mem::size_of::<GpuShadowView>() <= 65536);
+
+/// One element of `ShadowViewData.shadow_views[]` (std140, a uniform block): a light view of one
+/// layer.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct GpuShadowView {
