@@ -196,11 +196,11 @@ void main() {
         colour += t.ambient + t.direct;
     }
 #ifdef SHADOWS
-    // The shadowed lights: in the SLOTS variants (pipelines for draws whose lights take different
-    // tiers), in light slots (src/render/light_slots.rs), a copy of their code each with its own
-    // tier, for the lights the cluster lists, in the list's order (their pipelines are built only
-    // where the `light-slots` skip is on and the tiers differ); else in the cluster's loop, every
-    // one with every shadow feature the variant has. Only those variants hold the slots' code:
+    // The shadowed lights: in the SLOTS variants (the pipelines of shadowed draws where the scene
+    // has slots and the `light-slots` skip is on, from a renderer's second frame), in light slots
+    // (src/render/light_slots.rs), a copy of their code each with its own tier, for the lights
+    // the cluster lists, in the list's order, each read from the frame's uniform block; else in
+    // the cluster's loop, every one with every shadow feature the variant has. Only those variants hold the slots' code:
     // lavapipe took 2.5 times as long to build every lit pipeline with it behind a branch that
     // the constants make dead.
 #ifdef SLOTS

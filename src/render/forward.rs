@@ -136,9 +136,13 @@ pub fn push_constants(scene: &Scene, object: usize) -> PushConstants {
 pub type OpaqueDraw = (Batch, SlotTiers);
 
 /// Which pipeline a draw of receiver tiers `tiers` takes, for pipelines of `slots` light slots:
-/// one tier for every light, the one of that tier (`Uniform`; the full pipelines for the top
-/// tier); lights of different tiers, the variant of the highest with each slot's tier as a
-/// constant (`Slotted`, the packed `SLOT_TIERS`).
+/// without slots, the one of its tier (`Uniform`; the full pipelines for the top tier); with
+/// them, no shadowed light's code at all where every light's tier is unshadowed (`Uniform`), else
+/// the slots' variant of the highest tier with each slot's tier as a constant (`Slotted`, the
+/// packed `SLOT_TIERS`), also where the tiers are all the same: the slots read their lights from
+/// the frame's uniform block (`FrameData.slot_light_data`), which lavapipe reads with one load
+/// where the cluster loop's storage-buffer read costs a loop over the lanes (docs/PERF.md,
+/// "Light slots for every shadowed draw").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum PipelineKey {
     Uniform(Tier),
@@ -148,27 +152,22 @@ enum PipelineKey {
 impl PipelineKey {
     fn of(tiers: SlotTiers, slots: u32) -> Self {
         let top = tiers.top();
-        if slots == 0 || tiers.0.iter().take(slots as usize).all(|&t| t == top) {
-            Self::Uniform(top)
-        } else {
-            Self::Slotted(top, tiers.packed(slots))
-        }
+        if slots == 0 || top == Tier::Unshadowed { Self::Uniform(top) } else { Self::Slotted(top, tiers.packed(slots)) }
     }
 }
 
 /// The lower receiver tiers' pipelines (`Tier::Unshadowed`, and `Tier::Opaque` where the scene
-/// has transmittance: otherwise the full pipelines are that tier), and those of draws whose
-/// lights have different tiers (`PipelineKey::Slotted`), each built the first time a draw needs
-/// it (a slotted one within the frame's budget: `prepare`): most scenes use a few, and each costs
-/// a shader compile on lavapipe.
+/// has transmittance: otherwise the full pipelines are that tier), and the light slots' ones
+/// (`PipelineKey::Slotted`), each built the first time a draw needs it (a slotted one within the
+/// frame's budget: `prepare`): most scenes use a few, and each costs a shader compile on lavapipe.
 struct LowerTiers {
     device: Arc<Device>,
     vertex: ShaderModule,
     /// [tier][textured]: the unshadowed variant, and the shadow variant without transmittance
     /// (where the scene has transmittance; else the full pipelines are that tier).
     fragments: [[Option<ShaderModule>; 2]; 2],
-    /// [transmittance][textured]: the light slots' variants, for draws of mixed tiers whose top
-    /// tier is opaque shadows (or a scene without transmittance) and every shadow feature.
+    /// [transmittance][textured]: the light slots' variants, for shadowed draws whose top tier is
+    /// opaque shadows (or a scene without transmittance) and every shadow feature.
     slots_fragments: [[ShaderModule; 2]; 2],
     target: Target,
     /// [tier][kind]: kind = textured + 2 · closed.
@@ -273,10 +272,9 @@ impl Forward {
     }
 
     /// Build the pipelines `draws` need that are not built yet (before recording them): every
-    /// tier's, and at most `slotted_budget` of the pipelines for draws of mixed tiers (each a
-    /// compile of several copies of the shadow code, worth it only over many frames: until it is
-    /// built, such a draw takes its top tier's pipeline). Returns how many draws take a slotted
-    /// pipeline.
+    /// tier's, and at most `slotted_budget` of the light slots' pipelines (each a compile of
+    /// several copies of the shadow code, worth it only over many frames: until it is built, such
+    /// a draw takes its top tier's pipeline). Returns how many draws take a slotted pipeline.
     pub fn prepare(
         &mut self,
         scene: &Scene,

@@ -4,7 +4,10 @@
 //! tints the floor in one light's view only, the other light's code there has no transparent
 //! layer; where a light's views see no caster over a chunk, its code there has no shadow at all.
 //! lavapipe runs both sides of every branch, so only code a constant removes is saved; one loop
-//! over the cluster's shadowed lights has one body, and so one tier for all of them.
+//! over the cluster's shadowed lights has one body, and so one tier for all of them. Every
+//! shadowed draw takes a slots pipeline (`forward::PipelineKey`), its lights' tiers the same or
+//! not: a slot reads its light from the frame's uniform block, where the loop reads it from the
+//! lights' storage buffer, which lavapipe reads lane by lane.
 //!
 //! Slot `j` holds the `j`-th shadowed light in the order every cluster list holds them
 //! (`ClusterLists::slot_lights`: the frame's uniforms carry it), and each cluster says which

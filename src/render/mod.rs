@@ -279,8 +279,8 @@ impl TierReceivers {
     }
 }
 
-/// Pipelines for draws of mixed light tiers built per frame at most (`Forward::prepare`): each
-/// takes lavapipe a few hundred milliseconds, so a frame builds a few and the others wait.
+/// Light slots' pipelines built per frame at most (`Forward::prepare`): each takes lavapipe a few
+/// hundred milliseconds, so a frame builds a few and the others wait.
 const SLOTTED_BUILDS_PER_FRAME: usize = 4;
 
 /// Per frame in flight: the buffers the CPU writes while the other frame is on the GPU.
@@ -374,8 +374,7 @@ pub struct Renderer {
     /// The receivers the tiers decide, built on first use, and each light view's tiers.
     tier_receivers: Option<TierReceivers>,
     tier_cache: receivers::TierCache,
-    /// The last frame's opaque draws drawn with a pipeline for their lights' different tiers
-    /// (`last_mixed_draws`).
+    /// The last frame's opaque draws drawn with a light slots' pipeline (`last_mixed_draws`).
     last_mixed_draws: usize,
     /// Whether a frame was recorded yet (slotted pipelines are not built in the first).
     recorded_a_frame: bool,
@@ -690,14 +689,14 @@ impl Renderer {
     }
 
     /// The light slots the receiver tiers are decided for, one tier per light (`light_slots.rs`):
-    /// the specialisation's, with the `light-slots` skip on or off (off, draws of mixed tiers take
-    /// their top tier's pipeline, so the two render the same image).
+    /// the specialisation's, with the `light-slots` skip on or off (off, every draw takes its top
+    /// tier's pipeline, so the two render the same image).
     fn tier_slots(&self) -> u32 {
         if self.specialised { self.specialisation.light_slots } else { 0 }
     }
 
-    /// The last frame's opaque draws whose lights took different tiers drawn with a pipeline
-    /// specialised for that set of tiers (`light_slots.rs`; built from the second frame on).
+    /// The last frame's opaque draws drawn with a light slots' pipeline, specialised for their
+    /// lights' tiers (`light_slots.rs`; built from the second frame on).
     pub fn last_mixed_draws(&self) -> usize {
         self.last_mixed_draws
     }
