@@ -200,9 +200,9 @@ void main() {
     // has slots and the `light-slots` skip is on, from a renderer's second frame), in light slots
     // (src/render/light_slots.rs), a copy of their code each with its own tier, for the lights
     // the cluster lists, in the list's order, each read from the frame's uniform block; else in
-    // the cluster's loop, every one with every shadow feature the variant has. Only those variants hold the slots' code:
-    // lavapipe took 2.5 times as long to build every lit pipeline with it behind a branch that
-    // the constants make dead.
+    // the cluster's loop, every one with every shadow feature the variant has. Only those
+    // variants hold the slots' code: lavapipe took 2.5 times as long to build every lit pipeline
+    // with it behind a branch that the constants make dead.
 #ifdef SLOTS
     if ((cluster.slots & 1u) != 0u) {
         shade_shadowed(frame.slot_light_data[0], frame.slot_lights.x, slot_tier(0u), n, v, kd, ks, shininess, blinn, dpdx, dpdy, colour, debug);

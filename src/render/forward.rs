@@ -274,7 +274,8 @@ impl Forward {
     /// Build the pipelines `draws` need that are not built yet (before recording them): every
     /// tier's, and at most `slotted_budget` of the light slots' pipelines (each a compile of
     /// several copies of the shadow code, worth it only over many frames: until it is built, such
-    /// a draw takes its top tier's pipeline). Returns how many draws take a slotted pipeline.
+    /// a draw takes its top tier's pipeline). Returns how many draws whose lights' tiers differ
+    /// take a slotted pipeline.
     pub fn prepare(
         &mut self,
         scene: &Scene,
@@ -301,7 +302,9 @@ impl Forward {
                 }
                 _ => lower.ensure(key, kind)?,
             }
-            slotted += usize::from(matches!(key, PipelineKey::Slotted(..)) && lower.slotted.contains_key(&(key, kind)));
+            // Counted where the lights' tiers differ: the draws only slots can give each its own.
+            let mixed = tiers.0.iter().take(slots as usize).any(|&t| t != tiers.top());
+            slotted += usize::from(mixed && lower.slotted.contains_key(&(key, kind)));
         }
         Ok(slotted)
     }

@@ -374,7 +374,8 @@ pub struct Renderer {
     /// The receivers the tiers decide, built on first use, and each light view's tiers.
     tier_receivers: Option<TierReceivers>,
     tier_cache: receivers::TierCache,
-    /// The last frame's opaque draws drawn with a light slots' pipeline (`last_mixed_draws`).
+    /// The last frame's opaque draws whose lights' tiers differ drawn with a light slots'
+    /// pipeline (`last_mixed_draws`).
     last_mixed_draws: usize,
     /// Whether a frame was recorded yet (slotted pipelines are not built in the first).
     recorded_a_frame: bool,
@@ -695,8 +696,8 @@ impl Renderer {
         if self.specialised { self.specialisation.light_slots } else { 0 }
     }
 
-    /// The last frame's opaque draws drawn with a light slots' pipeline, specialised for their
-    /// lights' tiers (`light_slots.rs`; built from the second frame on).
+    /// The last frame's opaque draws whose lights' tiers differ drawn with a light slots'
+    /// pipeline specialised for those tiers (`light_slots.rs`; built from the second frame on).
     pub fn last_mixed_draws(&self) -> usize {
         self.last_mixed_draws
     }
