@@ -485,9 +485,9 @@ fn receiver_tiers_change_nothing() {
 // If this fails, a light slot (`light_slots.rs`) shades other lights than its cluster's loop
 // would, or adds them in another order, or with other code, or a light's own tier drops code
 // its fragments need: every shadowed draw in its slots' pipeline (its lights' tiers the same or
-// not) and the same draws in their top tier's pipeline (the skip off) must render the same image bit for bit
-// (bound 1e-6), for every shipped scene, filter and layer size (the default scene's lights take
-// different tiers on parts of its floor). What they save: docs/PERF.md, "Light slots".
+// not) and the same draws in their top tier's pipeline (the skip off) must render the same image
+// bit for bit (bound 1e-6), for every shipped scene, filter and layer size (the default scene's
+// lights take different tiers on parts of its floor). What they save: docs/PERF.md, "Light slots".
 #[test]
 fn light_slots_change_nothing() {
     let gpu = common::gpu();
