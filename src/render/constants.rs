@@ -30,12 +30,6 @@ pub const BINDING_TRANSMITTANCE: u32 = 3;
 /// The min/max depth hierarchy of every depth layer (`shadow/hierarchy.rs`).
 pub const BINDING_SHADOW_HIERARCHY: u32 = 4;
 
-/// Descriptor set 3 of the lit and shadow pipelines: the object transforms and the frame's
-/// instance entries (`render/instances.rs`), read by the vertex stage.
-pub const SET_INSTANCES: u32 = 3;
-pub const BINDING_OBJECTS: u32 = 0;
-pub const BINDING_INSTANCES: u32 = 1;
-
 /// The hierarchy build's own set: the level below (or the depth array) and the level written.
 pub const HIERARCHY_SOURCE: u32 = 0;
 pub const HIERARCHY_TARGET: u32 = 1;
@@ -185,6 +179,10 @@ pub const MATERIAL_CLOSED: u32 = 16;
 pub const LOCATION_POSITION: u32 = 0;
 pub const LOCATION_NORMAL: u32 = 1;
 pub const LOCATION_UV: u32 = 2;
+/// Per-instance vertex input (`render/instances.rs`): the object's transform, a `mat4` over four
+/// locations from this one, and the light view the instance is drawn into (shadow passes).
+pub const LOCATION_INSTANCE_MODEL: u32 = 3;
+pub const LOCATION_INSTANCE_VIEW: u32 = 7;
 
 pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SET_FRAME", SET_FRAME),
@@ -192,9 +190,6 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_FRAME_UBO", BINDING_FRAME_UBO),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
     ("BINDING_CLUSTERS", BINDING_CLUSTERS),
-    ("SET_INSTANCES", SET_INSTANCES),
-    ("BINDING_OBJECTS", BINDING_OBJECTS),
-    ("BINDING_INSTANCES", BINDING_INSTANCES),
     ("BINDING_CLUSTER_LIGHTS", BINDING_CLUSTER_LIGHTS),
     ("BINDING_DIFFUSE_TEXTURE", BINDING_DIFFUSE_TEXTURE),
     ("SET_SHADOW", SET_SHADOW),
@@ -260,4 +255,6 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LOCATION_POSITION", LOCATION_POSITION),
     ("LOCATION_NORMAL", LOCATION_NORMAL),
     ("LOCATION_UV", LOCATION_UV),
+    ("LOCATION_INSTANCE_MODEL", LOCATION_INSTANCE_MODEL),
+    ("LOCATION_INSTANCE_VIEW", LOCATION_INSTANCE_VIEW),
 ];

@@ -17,34 +17,76 @@ pub struct Vertex {
     pub uv: [f32; 2],
 }
 
-/// How `Vertex` is read: one interleaved buffer at binding 0, attributes at the `LOCATION_*`
-/// of `constants.rs`.
-pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 1] = [vk::VertexInputBindingDescription {
-    binding: 0,
-    stride: std::mem::size_of::<Vertex>() as u32,
-    input_rate: vk::VertexInputRate::VERTEX,
-}];
+/// One instance entry of a frame's instance buffer (`instances.rs`), read as per-instance vertex
+/// attributes: the object's transform (columns) and the light view it is drawn into.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct InstanceEntry {
+    pub model: [[f32; 4]; 4],
+    pub view: u32,
+}
 
-pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 3] = [
-    vk::VertexInputAttributeDescription {
-        location: LOCATION_POSITION,
+/// How `Vertex` is read (one interleaved buffer at binding 0) and `InstanceEntry` (the frame's
+/// instance buffer at binding 1, one per instance), attributes at the `LOCATION_*` of
+/// `constants.rs`.
+pub const VERTEX_BINDINGS: [vk::VertexInputBindingDescription; 2] = [
+    vk::VertexInputBindingDescription {
         binding: 0,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: std::mem::offset_of!(Vertex, position) as u32,
+        stride: std::mem::size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
     },
-    vk::VertexInputAttributeDescription {
-        location: LOCATION_NORMAL,
-        binding: 0,
-        format: vk::Format::R32G32B32_SFLOAT,
-        offset: std::mem::offset_of!(Vertex, normal) as u32,
-    },
-    vk::VertexInputAttributeDescription {
-        location: LOCATION_UV,
-        binding: 0,
-        format: vk::Format::R32G32_SFLOAT,
-        offset: std::mem::offset_of!(Vertex, uv) as u32,
+    vk::VertexInputBindingDescription {
+        binding: INSTANCE_BINDING,
+        stride: std::mem::size_of::<InstanceEntry>() as u32,
+        input_rate: vk::VertexInputRate::INSTANCE,
     },
 ];
+
+/// The vertex binding of the instance buffer.
+pub const INSTANCE_BINDING: u32 = 1;
+
+const fn attribute(
+    location: u32,
+    binding: u32,
+    format: vk::Format,
+    offset: usize,
+) -> vk::VertexInputAttributeDescription {
+    vk::VertexInputAttributeDescription { location, binding, format, offset: offset as u32 }
+}
+
+const POSITION: vk::VertexInputAttributeDescription =
+    attribute(LOCATION_POSITION, 0, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(Vertex, position));
+const NORMAL: vk::VertexInputAttributeDescription =
+    attribute(LOCATION_NORMAL, 0, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(Vertex, normal));
+const UV: vk::VertexInputAttributeDescription =
+    attribute(LOCATION_UV, 0, vk::Format::R32G32_SFLOAT, std::mem::offset_of!(Vertex, uv));
+/// The transform's column `c`, at location `LOCATION_INSTANCE_MODEL + c`.
+const fn model_column(c: u32) -> vk::VertexInputAttributeDescription {
+    attribute(
+        LOCATION_INSTANCE_MODEL + c,
+        INSTANCE_BINDING,
+        vk::Format::R32G32B32A32_SFLOAT,
+        std::mem::offset_of!(InstanceEntry, model) + 16 * c as usize,
+    )
+}
+const VIEW: vk::VertexInputAttributeDescription = attribute(
+    LOCATION_INSTANCE_VIEW,
+    INSTANCE_BINDING,
+    vk::Format::R32_UINT,
+    std::mem::offset_of!(InstanceEntry, view),
+);
+
+/// What `lit.vert` reads: every vertex attribute and the instance's transform.
+pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 7] =
+    [POSITION, NORMAL, UV, model_column(0), model_column(1), model_column(2), model_column(3)];
+
+/// What the shadow passes' vertex shaders read: the position, the instance's transform and view.
+pub const SHADOW_ATTRIBUTES: [vk::VertexInputAttributeDescription; 6] =
+    [POSITION, model_column(0), model_column(1), model_column(2), model_column(3), VIEW];
+
+/// What their cut-out variants read: the texture coordinate too (for the mask).
+pub const CUTOUT_ATTRIBUTES: [vk::VertexInputAttributeDescription; 7] =
+    [POSITION, UV, model_column(0), model_column(1), model_column(2), model_column(3), VIEW];
 
 /// `FrameData` (std140, set 0 binding 0).
 #[repr(C)]
@@ -345,8 +387,6 @@ mod tests {
             ("FrameData", (SET_FRAME, BINDING_FRAME_UBO, "uniform")),
             ("LightData", (SET_FRAME, BINDING_LIGHTS, "storage")),
             ("ClusterData", (SET_FRAME, BINDING_CLUSTERS, "storage")),
-            ("ObjectData", (SET_INSTANCES, BINDING_OBJECTS, "storage")),
-            ("InstanceData", (SET_INSTANCES, BINDING_INSTANCES, "storage")),
             ("ClusterLightData", (SET_FRAME, BINDING_CLUSTER_LIGHTS, "storage")),
             ("diffuse_texture", (SET_MATERIAL, BINDING_DIFFUSE_TEXTURE, "image")),
             ("specular_texture", (SET_MATERIAL, BINDING_SPECULAR_TEXTURE, "image")),

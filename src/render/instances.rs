@@ -1,14 +1,15 @@
-//! Instanced drawing: every object's transform (and every light marker's) in one storage buffer,
-//! uploaded once, and per frame the instance entries each draw reads, so objects that share a
+//! Instanced drawing: per frame, the instance entries each draw reads, so objects that share a
 //! mesh (and, in the lit passes, a material) are one instanced draw. An entry is (object, light
-//! view): the vertex shaders read `instances[gl_InstanceIndex]` (`shaders/include/instances.glsl`),
-//! the lit passes use the object, the shadow passes the view too (a layered draw covers every
-//! view of a light, each entry one caster in one view that sees it).
+//! view); it is written with the object's transform (a light marker's transform is numbered
+//! after the scene's objects) to the frame slot's instance buffer, which the vertex shaders read
+//! as per-instance attributes (`shaders/include/instances.glsl`): the lit passes use the
+//! transform, the shadow passes the view too (a layered draw covers every view of a light, each
+//! entry one caster in one view that sees it).
 //!
 //! A frame's entries are all planned before recording (`FrameInstances`), then written to the
 //! frame slot's buffer, which grows (to the next power of two) when they do not fit: safe
 //! without deferring the old one, since `Frames::begin` waited for the slot's previous frame, and
-//! the slot's set is rewritten before this frame's commands bind it.
+//! the buffer is bound by this frame's commands after it is written.
 
 use std::collections::HashMap;
 use std::hash::Hash;
@@ -18,10 +19,9 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 use gpu_allocator::MemoryLocation;
 
-use super::constants::{BINDING_INSTANCES, BINDING_OBJECTS};
+use super::gpu_types::InstanceEntry;
 use crate::scene::Scene;
-use crate::vk::descriptors::{DescriptorPool, DescriptorSetLayout, binding, write_buffer};
-use crate::vk::frame::{FRAMES_IN_FLIGHT, PerFrame, Slot};
+use crate::vk::frame::{PerFrame, Slot};
 use crate::vk::{Buffer, Device, Result};
 
 /// Entries an instance buffer starts with; it grows to what frames need.
@@ -88,82 +88,62 @@ pub fn marker_object(scene: &Scene, light: usize) -> usize {
     scene.objects.len() + light
 }
 
-/// The transforms buffer, the set layout, and one instance buffer and set per frame in flight.
+/// Every object's transform (then every light marker's), and one instance buffer per frame in
+/// flight: each entry holds its object's transform and its light view, read by the vertex
+/// shaders as per-instance attributes (`gpu_types::InstanceEntry`). On lavapipe a storage
+/// buffer is read lane by lane, so the vertex shaders' reads of the transform and the entry
+/// cost a loop per vertex batch; an instanced attribute is fetched once per instance
+/// (docs/PERF.md, "Instance entries as vertex attributes").
 pub struct Instances {
-    slots: PerFrame<(vk::DescriptorSet, Buffer)>,
-    _objects: Buffer,
-    _pool: DescriptorPool,
-    pub layout: DescriptorSetLayout,
+    transforms: Vec<[[f32; 4]; 4]>,
+    slots: PerFrame<Buffer>,
+    /// The entries being written, kept between frames so a frame allocates nothing.
+    scratch: Vec<InstanceEntry>,
 }
 
 impl Instances {
-    /// Upload every object's transform, then one per light marker (a sphere of the marker size
-    /// at the light; the identity for a directional light, which has none), and make the sets.
+    /// Every object's transform, then one per light marker (a sphere of the marker size at the
+    /// light; the identity for a directional light, which has none), and the instance buffers.
     pub fn new(device: &Arc<Device>, scene: &Scene, scene_radius: f32) -> Result<Self> {
         let size = (scene_radius * MARKER_RADIUS_FRACTION * 2.0).max(1e-6);
         let marker = |p: Vec3| Mat4::from_translation(p) * Mat4::from_scale(Vec3::splat(size));
-        let mut transforms: Vec<[[f32; 4]; 4]> = scene
+        let transforms: Vec<[[f32; 4]; 4]> = scene
             .objects
             .iter()
             .map(|o| o.transform)
             .chain(scene.lights.iter().map(|l| l.position().map_or(Mat4::IDENTITY, marker)))
             .map(|m| m.to_cols_array_2d())
             .collect();
-        // A buffer cannot be empty (nor a copy of zero bytes): an empty scene gets one unused entry.
-        if transforms.is_empty() {
-            transforms.push(Mat4::IDENTITY.to_cols_array_2d());
-        }
-        let objects = crate::vk::commands::upload_buffer(
-            device,
-            "object transforms",
-            bytemuck::cast_slice(&transforms),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?;
-        let vertex = vk::ShaderStageFlags::VERTEX;
-        let layout = DescriptorSetLayout::new(
-            device,
-            &[
-                binding(BINDING_OBJECTS, vk::DescriptorType::STORAGE_BUFFER, vertex),
-                binding(BINDING_INSTANCES, vk::DescriptorType::STORAGE_BUFFER, vertex),
-            ],
-        )?;
-        let n = FRAMES_IN_FLIGHT as u32;
-        let pool = DescriptorPool::new(
-            device,
-            n,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n }],
-        )?;
-        let sets = pool.allocate(&[layout.raw; FRAMES_IN_FLIGHT])?;
-        let slots = PerFrame::new(|slot| {
-            let set = sets[slot.index()];
-            let buffer = entries_buffer(device, slot.index(), 8 * INITIAL_ENTRIES)?;
-            write_buffer(device, set, BINDING_OBJECTS, vk::DescriptorType::STORAGE_BUFFER, objects.raw);
-            write_buffer(device, set, BINDING_INSTANCES, vk::DescriptorType::STORAGE_BUFFER, buffer.raw);
-            Ok::<_, crate::vk::Error>((set, buffer))
-        })?;
-        Ok(Self { slots, _objects: objects, _pool: pool, layout })
+        let entry = std::mem::size_of::<InstanceEntry>();
+        let slots = PerFrame::new(|slot| entries_buffer(device, slot.index(), entry * INITIAL_ENTRIES))?;
+        Ok(Self { transforms, slots, scratch: Vec::new() })
     }
 
     /// Write `frame`'s entries into slot `slot`'s buffer (growing it where they do not fit) and
-    /// return the slot's set, to bind at `SET_INSTANCES`.
-    pub fn write(&mut self, device: &Arc<Device>, slot: Slot, frame: &FrameInstances) -> Result<vk::DescriptorSet> {
-        let (set, buffer) = &mut self.slots[slot];
-        let bytes: &[u8] = bytemuck::cast_slice(&frame.entries);
+    /// return the buffer, to bind at `gpu_types::INSTANCE_BINDING`.
+    pub fn write(&mut self, device: &Arc<Device>, slot: Slot, frame: &FrameInstances) -> Result<vk::Buffer> {
+        self.scratch.clear();
+        let transforms = &self.transforms;
+        // Every entry's object is a scene object or a marker (`marker_object`); an index past
+        // the transforms would be a planning bug, drawn at the identity rather than a panic.
+        self.scratch.extend(frame.entries.iter().map(|&[object, view]| InstanceEntry {
+            model: transforms.get(object as usize).copied().unwrap_or(Mat4::IDENTITY.to_cols_array_2d()),
+            view,
+        }));
+        let buffer = &mut self.slots[slot];
+        let bytes: &[u8] = bytemuck::cast_slice(&self.scratch);
         if bytes.len() as u64 > buffer.size {
             *buffer = entries_buffer(device, slot.index(), bytes.len().next_power_of_two())?;
-            write_buffer(device, *set, BINDING_INSTANCES, vk::DescriptorType::STORAGE_BUFFER, buffer.raw);
         }
         if !bytes.is_empty() {
             buffer.write(0, bytes)?;
         }
-        Ok(*set)
+        Ok(buffer.raw)
     }
-}
 
-impl Instances {
     /// Bytes each frame slot's instance buffer holds now (tests watch it grow).
     pub fn capacity(&self) -> Vec<u64> {
-        self.slots.iter().map(|(_, b)| b.size).collect()
+        self.slots.iter().map(|b| b.size).collect()
     }
 }
 
@@ -172,7 +152,7 @@ fn entries_buffer(device: &Arc<Device>, slot: usize, bytes: usize) -> Result<Buf
         device,
         &format!("instances {slot}"),
         bytes as u64,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
         MemoryLocation::CpuToGpu,
     )
 }

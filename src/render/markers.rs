@@ -1,5 +1,5 @@
 //! Light markers (S14): a small unlit sphere in each point or spot light's colour (its transform
-//! is in the object transforms after the scene's objects: `instances.rs`).
+//! is numbered after the scene's objects' in the instance entries: `instances.rs`).
 
 use std::sync::Arc;
 

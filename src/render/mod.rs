@@ -315,8 +315,8 @@ pub struct Renderer {
     _frame_layout: DescriptorSetLayout,
     _material_layout: DescriptorSetLayout,
     _shadow_layout: DescriptorSetLayout,
-    /// Object transforms and per-frame instance entries (set `SET_INSTANCES` of the lit and
-    /// shadow pipelines): after the shadows and the pipeline layout, which use its set layout.
+    /// Object transforms and each frame slot's instance buffer (per-instance vertex input of the
+    /// lit and shadow pipelines).
     instances: Instances,
     pub features: Features,
     /// Some object has a cut-out material: the cut-out variants are built (S21).
@@ -427,20 +427,13 @@ impl Renderer {
         let middle = centres.iter().fold(bounds::Aabb::EMPTY, |b, &c| b.union(bounds::Aabb::new(c, c))).centre();
         let scene_radius = centres.iter().map(|c| c.distance(middle)).fold(1.0f32, f32::max);
         let instances = Instances::new(device, scene, scene_radius)?;
-        let pipeline_layout =
-            lit_pipeline_layout(device, [&frame_layout, &material_layout, &shadow_layout, &instances.layout])?;
+        let pipeline_layout = lit_pipeline_layout(device, [&frame_layout, &material_layout, &shadow_layout])?;
         let pass = MainPass::new(device, samples, consumer)?;
         let scene_gpu = SceneGpu::new(device, scene, &material_layout, &shadow_plan.light_info)?;
         let budget = shadow::check_shadow_budget(device, &shadow_plan)?;
-        let shadows = shadow::Shadows::new(
-            device,
-            scene,
-            shadow_plan,
-            bounds.objects.clone(),
-            &shadow_layout,
-            (&material_layout, &instances.layout),
-        )
-        .map_err(|e| shadow_alloc_error(&budget, e))?;
+        let shadows =
+            shadow::Shadows::new(device, scene, shadow_plan, bounds.objects.clone(), &shadow_layout, &material_layout)
+                .map_err(|e| shadow_alloc_error(&budget, e))?;
 
         let (frame_pool, slots) = frame_slots(device, scene, &frame_layout, &scene_gpu)?;
 
@@ -908,15 +901,15 @@ impl Renderer {
         if relayout {
             // The shadow set has a transmittance binding only where there are transmittance layers.
             self._shadow_layout = shadow_set_layout(&self.device, &plan)?;
-            let layouts = [&self._frame_layout, &self._material_layout, &self._shadow_layout, &self.instances.layout];
+            let layouts = [&self._frame_layout, &self._material_layout, &self._shadow_layout];
             self.pipeline_layout = lit_pipeline_layout(&self.device, layouts)?;
             self.features = features;
         }
         let bounds = self.bounds.objects.clone();
-        let layouts = (&self._material_layout, &self.instances.layout);
         let budget = shadow::check_shadow_budget(&self.device, &plan)?;
-        let mut shadows = shadow::Shadows::new(&self.device, scene, plan, bounds, &self._shadow_layout, layouts)
-            .map_err(|e| shadow_alloc_error(&budget, e))?;
+        let mut shadows =
+            shadow::Shadows::new(&self.device, scene, plan, bounds, &self._shadow_layout, &self._material_layout)
+                .map_err(|e| shadow_alloc_error(&budget, e))?;
         if let (Some(s), Some(on)) = (shadows.as_mut(), layered) {
             s.use_layered = on && s.supports_layered();
         }
@@ -1147,11 +1140,11 @@ impl Renderer {
                 plan.markers.iter().copied().zip(frame.each(&instances::lit(&marked))).collect();
             (frame.each(&instances::lit(&plan.transparent)), markers)
         };
-        let instance_set = self.instances.write(&self.device, slot, &frame)?;
+        let instance_buffer = self.instances.write(&self.device, slot, &frame)?;
         self.shadow_layers_rendered = match (&self.shadows, &shadow_draws) {
             (Some(shadows), Some(draws)) => {
                 let budget = self.chain_budget(extent);
-                shadows.record(rec, scene, &self.scene_gpu, draws, instance_set, budget, timestamps.as_deref_mut())
+                shadows.record(rec, scene, &self.scene_gpu, draws, instance_buffer, budget, timestamps.as_deref_mut())
             }
             _ => 0,
         };
@@ -1181,7 +1174,7 @@ impl Renderer {
         if let Some(shadows) = &self.shadows {
             rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW, &[shadows.main_set]);
         }
-        rec.bind_sets(self.pipeline_layout.raw, SET_INSTANCES, &[instance_set]);
+        rec.bind_instance_buffer(instance_buffer);
         let multisampled = self.pass.samples != vk::SampleCountFlags::TYPE_1;
         let ctx =
             DrawContext { rec, layout: self.pipeline_layout.raw, scene, scene_gpu: &self.scene_gpu, multisampled };
@@ -1253,8 +1246,8 @@ fn shadow_alloc_error(budget: &str, e: Error) -> Error {
     }
 }
 
-/// The lit pipelines' layout over the frame, material, shadow and instance sets, with the push constants.
-fn lit_pipeline_layout(device: &Arc<Device>, sets: [&DescriptorSetLayout; 4]) -> Result<PipelineLayout> {
+/// The lit pipelines' layout over the frame, material and shadow sets, with the push constants.
+fn lit_pipeline_layout(device: &Arc<Device>, sets: [&DescriptorSetLayout; 3]) -> Result<PipelineLayout> {
     let push_range = [vk::PushConstantRange {
         stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
         offset: 0,

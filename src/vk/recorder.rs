@@ -81,6 +81,21 @@ impl<'a> Recorder<'a> {
         unsafe { self.device.raw.cmd_begin_render_pass(self.cmd, &begin, vk::SubpassContents::INLINE) };
     }
 
+    /// Bind `buffer` as the per-instance vertex buffer (`gpu_types::INSTANCE_BINDING`) that the
+    /// following draws read; `draw_indexed` binds only the vertex buffer at binding 0.
+    pub fn bind_instance_buffer(&self, buffer: vk::Buffer) {
+        // SAFETY: recording; the buffer is alive until the command buffer completes (the frame
+        // slot's instance buffer is replaced only after its fence).
+        unsafe {
+            self.device.raw.cmd_bind_vertex_buffers(
+                self.cmd,
+                crate::render::gpu_types::INSTANCE_BINDING,
+                &[buffer],
+                &[0],
+            )
+        };
+    }
+
     /// Clear `rects` of the current subpass's attachment `attachment` (inside a render pass).
     pub fn clear_attachments(&self, attachment: vk::ClearAttachment, rects: &[vk::ClearRect]) {
         if rects.is_empty() {

@@ -8,7 +8,7 @@
 
 use std::sync::Arc;
 
-use crate::render::gpu_types::VERTEX_ATTRIBUTES;
+pub(super) use crate::render::gpu_types::CUTOUT_ATTRIBUTES;
 use crate::scene::Scene;
 use crate::vk::pipeline::Pipeline;
 use crate::vk::shader::ShaderModule;
@@ -32,10 +32,6 @@ impl CasterPipelines {
         }
     }
 }
-
-/// The vertex inputs of a cut-out caster: position and texture coordinate.
-pub(super) const CUTOUT_ATTRIBUTES: [ash::vk::VertexInputAttributeDescription; 2] =
-    [VERTEX_ATTRIBUTES[0], VERTEX_ATTRIBUTES[2]];
 
 /// The cut-out variants' shaders, loaded only for a scene with a cut-out caster.
 pub(super) struct CutoutShaders {

@@ -35,7 +35,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::bounds::Aabb;
 use super::constants::*;
-use super::gpu_types::{GpuShadowView, ShadowPush, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::gpu_types::{GpuShadowView, SHADOW_ATTRIBUTES, ShadowPush, VERTEX_BINDINGS};
 use super::instances::Batch;
 use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;
@@ -65,11 +65,8 @@ pub struct Shadows {
     hierarchy: Hierarchy,
     pipeline_layout: PipelineLayout,
     pass_set: vk::DescriptorSet,
-    /// The frame's instance set (`instances.rs`), bound with the pass set by `begin`.
-    instance_set: std::cell::Cell<vk::DescriptorSet>,
-    /// Set 2 of the shadow pipelines' layout, unused (set 1 is the material set, for cut-out
-    /// masks; the instance set is set 3, as in the lit pipelines, so the shaders share includes).
-    _empty_layout: DescriptorSetLayout,
+    /// The frame's instance buffer (`instances.rs`), bound as a vertex buffer by `begin`.
+    instance_buffer: std::cell::Cell<vk::Buffer>,
     /// Set `SET_SHADOW` of the main pass.
     pub main_set: vk::DescriptorSet,
     _pool: DescriptorPool,
@@ -128,9 +125,8 @@ impl Shadows {
         plan: ShadowPlan,
         bounds: Vec<Aabb>,
         main_layout: &DescriptorSetLayout,
-        layouts: (&DescriptorSetLayout, &DescriptorSetLayout),
+        material_layout: &DescriptorSetLayout,
     ) -> Result<Option<Self>> {
-        let (material_layout, instance_layout) = layouts;
         if plan.is_empty() {
             return Ok(None);
         }
@@ -173,8 +169,7 @@ impl Shadows {
             offset: 0,
             size: std::mem::size_of::<ShadowPush>() as u32,
         }];
-        let empty_layout = DescriptorSetLayout::new(device, &[])?;
-        let set_layouts = [pass_set_layout.raw, material_layout.raw, empty_layout.raw, instance_layout.raw];
+        let set_layouts = [pass_set_layout.raw, material_layout.raw];
         let pipeline_layout = PipelineLayout::new(device, &set_layouts, &push)?;
         let vert =
             ShaderModule::new(device, "shadow.vert", include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv")))?;
@@ -233,8 +228,7 @@ impl Shadows {
             hierarchy,
             pipeline_layout,
             pass_set,
-            instance_set: std::cell::Cell::new(vk::DescriptorSet::null()),
-            _empty_layout: empty_layout,
+            instance_buffer: std::cell::Cell::new(vk::Buffer::null()),
             main_set,
             _pool: pool,
             _pass_set_layout: pass_set_layout,
@@ -519,7 +513,7 @@ impl Shadows {
         rec.begin_render_pass(pass, framebuffer, &[]);
         rec.clear_attachments(clear, rects);
         rec.bind_sets(self.pipeline_layout.raw, SET_SHADOW_PASS, &[self.pass_set]);
-        rec.bind_sets(self.pipeline_layout.raw, SET_INSTANCES, &[self.instance_set.get()]);
+        rec.bind_instance_buffer(self.instance_buffer.get());
         rec.set_viewport(vk::Extent2D { width: size, height: size });
     }
 
@@ -540,11 +534,11 @@ impl Shadows {
         scene: &Scene,
         gpu: &SceneGpu,
         draws: &ShadowDraws,
-        instances: vk::DescriptorSet,
+        instances: vk::Buffer,
         hierarchy: Option<u64>,
         mut timestamps: Option<&mut Timestamps>,
     ) -> u32 {
-        self.instance_set.set(instances);
+        self.instance_buffer.set(instances);
         self.changed_now.set(0);
         let mut mark = |name: &'static str| {
             if let Some(ts) = timestamps.as_deref_mut() {
@@ -764,13 +758,12 @@ fn depth_only_pipeline(
     pass: &RenderPass,
     cull: vk::CullModeFlags,
 ) -> Result<Pipeline> {
-    let position_only = [VERTEX_ATTRIBUTES[0]];
     Pipeline::graphics(
         device,
         &GraphicsDesc {
             fragment,
             vertex_bindings: &VERTEX_BINDINGS,
-            vertex_attributes: if fragment.is_some() { &CUTOUT_ATTRIBUTES } else { &position_only },
+            vertex_attributes: if fragment.is_some() { &CUTOUT_ATTRIBUTES } else { &SHADOW_ATTRIBUTES },
             depth_test: true,
             depth_write: true,
             depth_compare: vk::CompareOp::GREATER_OR_EQUAL,

@@ -17,7 +17,7 @@ use super::cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders};
 use super::dirty::{DirtyRects, TexelRect};
 use super::targets::{LayeredTarget, layer_pass};
 use super::{ShadowPlan, Shadows};
-use crate::render::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use crate::render::gpu_types::{SHADOW_ATTRIBUTES, VERTEX_BINDINGS};
 use crate::render::instances::Batch;
 use crate::render::upload::SceneGpu;
 use crate::scene::Scene;
@@ -78,7 +78,6 @@ impl Transmittance {
             .dst_alpha_blend_factor(vk::BlendFactor::SRC_ALPHA)
             .alpha_blend_op(vk::BlendOp::ADD)
             .color_write_mask(vk::ColorComponentFlags::RGBA);
-        let position_only = [VERTEX_ATTRIBUTES[0]];
         let make =
             |cull, vert: &ShaderModule, frag: &ShaderModule, attributes: &[vk::VertexInputAttributeDescription]| {
                 Pipeline::graphics(
@@ -95,7 +94,7 @@ impl Transmittance {
             };
         let both = |cull| -> Result<CasterPipelines> {
             Ok(CasterPipelines {
-                solid: make(cull, vert, &frag, &position_only)?,
+                solid: make(cull, vert, &frag, &SHADOW_ATTRIBUTES)?,
                 cutout: cutout.map(|c| make(cull, &c.vert, &c.transmit_frag, &CUTOUT_ATTRIBUTES)).transpose()?,
                 front_faces: None,
             })
