@@ -97,8 +97,6 @@ pub fn marker_object(scene: &Scene, light: usize) -> usize {
 pub struct Instances {
     transforms: Vec<[[f32; 4]; 4]>,
     slots: PerFrame<Buffer>,
-    /// The entries being written, kept between frames so a frame allocates nothing.
-    scratch: Vec<InstanceEntry>,
 }
 
 impl Instances {
@@ -116,27 +114,25 @@ impl Instances {
             .collect();
         let entry = std::mem::size_of::<InstanceEntry>();
         let slots = PerFrame::new(|slot| entries_buffer(device, slot.index(), entry * INITIAL_ENTRIES))?;
-        Ok(Self { transforms, slots, scratch: Vec::new() })
+        Ok(Self { transforms, slots })
     }
 
     /// Write `frame`'s entries into slot `slot`'s buffer (growing it where they do not fit) and
     /// return the buffer, to bind at `gpu_types::INSTANCE_BINDING`.
     pub fn write(&mut self, device: &Arc<Device>, slot: Slot, frame: &FrameInstances) -> Result<vk::Buffer> {
-        self.scratch.clear();
-        let transforms = &self.transforms;
-        // Every entry's object is a scene object or a marker (`marker_object`); an index past
-        // the transforms would be a planning bug, drawn at the identity rather than a panic.
-        self.scratch.extend(frame.entries.iter().map(|&[object, view]| InstanceEntry {
-            model: transforms.get(object as usize).copied().unwrap_or(Mat4::IDENTITY.to_cols_array_2d()),
-            view,
-        }));
+        let entry = std::mem::size_of::<InstanceEntry>();
+        let bytes = frame.entries.len() * entry;
         let buffer = &mut self.slots[slot];
-        let bytes: &[u8] = bytemuck::cast_slice(&self.scratch);
-        if bytes.len() as u64 > buffer.size {
-            *buffer = entries_buffer(device, slot.index(), bytes.len().next_power_of_two())?;
+        if bytes as u64 > buffer.size {
+            *buffer = entries_buffer(device, slot.index(), bytes.next_power_of_two())?;
         }
-        if !bytes.is_empty() {
-            buffer.write(0, bytes)?;
+        // Written in place (a frame of the 16383-cube grid has tens of thousands of entries).
+        let mapped = &mut buffer.mapped_mut()?[..bytes];
+        for (out, &[object, view]) in mapped.chunks_exact_mut(entry).zip(&frame.entries) {
+            // Every entry's object is a scene object or a marker (`marker_object`); an index past
+            // the transforms would be a planning bug, drawn at the identity rather than a panic.
+            let model = self.transforms.get(object as usize).copied().unwrap_or(Mat4::IDENTITY.to_cols_array_2d());
+            out.copy_from_slice(bytemuck::bytes_of(&InstanceEntry { model, view }));
         }
         Ok(buffer.raw)
     }

@@ -74,6 +74,16 @@ impl Buffer {
         self.allocation.as_ref().and_then(|a| a.mapped_slice()).map(|s| &s[..self.size as usize])
     }
 
+    /// The mapped memory, to write in place (`Error::Unsupported` where it is not host-visible).
+    pub fn mapped_mut(&mut self) -> Result<&mut [u8]> {
+        let size = self.size as usize;
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .map(|s| &mut s[..size])
+            .ok_or_else(|| Error::Unsupported("write to a buffer that is not host-visible".into()))
+    }
+
     /// Copy `data` into the mapped memory at `offset`.
     pub fn write(&mut self, offset: usize, data: &[u8]) -> Result<()> {
         let size = self.size as usize;
