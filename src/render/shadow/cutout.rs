@@ -8,7 +8,6 @@
 
 use std::sync::Arc;
 
-pub(super) use crate::render::gpu_types::CUTOUT_ATTRIBUTES;
 use crate::scene::Scene;
 use crate::vk::pipeline::Pipeline;
 use crate::vk::shader::ShaderModule;

@@ -18,7 +18,7 @@ mod layers;
 mod targets;
 mod transmittance;
 
-use cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders, is_cutout_caster};
+use cutout::{CasterPipelines, CutoutShaders, is_cutout_caster};
 use dirty::{DirtyRects, TexelRect};
 pub use draws::{CasterChoice, ShadowDraws, TransparentDraws};
 use hierarchy::Hierarchy;
@@ -35,7 +35,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::bounds::Aabb;
 use super::constants::*;
-use super::gpu_types::{GpuShadowView, SHADOW_ATTRIBUTES, ShadowPush, VERTEX_BINDINGS};
+use super::gpu_types::{CUTOUT_ATTRIBUTES, GpuShadowView, SHADOW_ATTRIBUTES, ShadowPush, VERTEX_BINDINGS};
 use super::instances::Batch;
 use super::light_views::{LightView, Projection, views_for_camera};
 use super::upload::SceneGpu;

@@ -13,11 +13,11 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::TRANSMITTANCE_FORMAT;
-use super::cutout::{CUTOUT_ATTRIBUTES, CasterPipelines, CutoutShaders};
+use super::cutout::{CasterPipelines, CutoutShaders};
 use super::dirty::{DirtyRects, TexelRect};
 use super::targets::{LayeredTarget, layer_pass};
 use super::{ShadowPlan, Shadows};
-use crate::render::gpu_types::{SHADOW_ATTRIBUTES, VERTEX_BINDINGS};
+use crate::render::gpu_types::{CUTOUT_ATTRIBUTES, SHADOW_ATTRIBUTES, VERTEX_BINDINGS};
 use crate::render::instances::Batch;
 use crate::render::upload::SceneGpu;
 use crate::scene::Scene;
