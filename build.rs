@@ -12,6 +12,7 @@ mod constants;
 /// Extra outputs: (source, output stem, defines).
 const VARIANTS: &[(&str, &str, &[&str])] = &[
     ("lit.frag", "lit_textured.frag", &["TEXTURED"]),
+    ("lit.vert", "lit_textured.vert", &["TEXTURED"]),
     ("shadow_minmax.comp", "shadow_minmax_depth.comp", &["FROM_DEPTH"]),
     ("lit.frag", "lit_shadow.frag", &["SHADOWS"]),
     ("lit.frag", "lit_textured_shadow.frag", &["TEXTURED", "SHADOWS"]),
@@ -69,8 +70,13 @@ fn main() {
         let source = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
         let mut options = shaderc::CompileOptions::new().expect("shaderc options initialise");
         options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
-        // No spirv-opt pass: drivers optimise SPIR-V themselves, and the names the layout test reads survive.
-        options.set_optimization_level(shaderc::OptimizationLevel::Zero);
+        // spirv-opt before the driver: lavapipe runs its own passes on the SPIR-V at every
+        // vkCreateGraphicsPipelines, and on the unoptimised lit shaders they took most of a
+        // renderer's start-up (docs/PERF.md, "Shaders optimised at build time"). Debug info keeps
+        // the names the interface tests read (src/render/gpu_types.rs). The optimiser drops inputs
+        // a shader never reads, so each vertex shader writes only what its fragment shaders read.
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_generate_debug_info();
         options.set_warnings_as_errors();
         for (name, value) in constants::SHADER_DEFINES {
             options.add_macro_definition(name, Some(&value.to_string()));

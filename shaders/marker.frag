@@ -2,10 +2,6 @@
 // Light markers (S14): unlit, in the light's colour (given as the push constants' diffuse).
 #include "interface.glsl"
 
-layout(location = 0) in vec3 in_world;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
-
 layout(location = 0) out vec4 out_colour;
 
 void main() {

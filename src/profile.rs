@@ -104,6 +104,17 @@ pub struct ProfileReport {
     /// order) and whether they were tested (not each at its lights' highest tier, there being
     /// too many tests); `None` where the tiers were not decided.
     pub tiers: Option<([usize; 3], bool)>,
+    pub start_up: StartUp,
+}
+
+/// What the renderer cost before and between the measured frames: its creation's wall time and
+/// the pipelines built in it and over the frames (the lit shader's lower tiers and light slots
+/// are built as draws first need them), with their `vkCreate*Pipelines` time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StartUp {
+    pub renderer_ms: f64,
+    pub pipelines_at_creation: (u64, f64),
+    pub pipelines_in_frames: (u64, f64),
 }
 
 /// Append `value` to the series called `name`, creating it in order of first appearance (a cached
@@ -128,7 +139,12 @@ pub fn add_pass_times(passes: &mut Vec<(&'static str, Vec<f64>)>, shadow_total_m
 }
 
 pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) -> Result<ProfileReport> {
+    let builds = || device.pipeline_builds.total();
+    let before = builds();
+    let created = Instant::now();
     let mut headless = Headless::new(device, scene, options.width, options.height, options.samples)?;
+    let renderer_ms = created.elapsed().as_secs_f64() * 1e3;
+    let at_creation = builds();
     headless.renderer.cache_shadows = !options.rerender_shadows;
     headless.renderer.set_skips(options.skips)?;
     if options.per_layer_shadows {
@@ -177,6 +193,12 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         }
     }
     headless.finish()?;
+    let after_frames = builds();
+    let start_up = StartUp {
+        renderer_ms,
+        pipelines_at_creation: (at_creation.0 - before.0, at_creation.1 - before.1),
+        pipelines_in_frames: (after_frames.0 - at_creation.0, after_frames.1 - at_creation.1),
+    };
     let gpu_scopes = gpu_timeline(&gpu_frames, &submitted_us);
     let tiers = headless.renderer.last_tier_counts();
 
@@ -201,6 +223,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, options: &ProfileOptions) ->
         cpu_phases,
         gpu_scopes,
         tiers,
+        start_up,
     })
 }
 
@@ -284,6 +307,12 @@ impl fmt::Display for ProfileReport {
         writeln!(f, "device: {}", self.device)?;
         writeln!(f, "{}×{}, {} samples, {} frames", self.width, self.height, self.samples, self.frame_ms.len())?;
         write_timing_table(f, &self.frame_ms, &self.passes, &self.shadow_total_ms)?;
+        let StartUp { renderer_ms, pipelines_at_creation: (n, n_ms), pipelines_in_frames: (m, m_ms) } = self.start_up;
+        writeln!(
+            f,
+            "start-up: renderer created in {renderer_ms:.1} ms, {n} pipelines built in it ({n_ms:.1} ms); \
+             {m} built over the warm-up and measured frames ({m_ms:.1} ms)"
+        )?;
         if !self.cpu_phases.is_empty() {
             writeln!(f, "| CPU | median ms | p95 ms |")?;
             writeln!(f, "|---|---:|---:|")?;
@@ -396,6 +425,7 @@ mod tests {
             cpu_phases: Vec::new(),
             gpu_scopes: Vec::new(),
             tiers: None,
+            start_up: StartUp::default(),
         };
         let text = report.to_string();
         let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| pass")).collect();

@@ -4,7 +4,7 @@
 
 mod common;
 
-use ashlight::profile::{ProfileOptions, profile};
+use ashlight::profile::{ProfileOptions, StartUp, profile};
 use ashlight::render::headless::Headless;
 use ashlight::render::light_views::Projection;
 use ashlight::render::shadow::is_shadow_pass;
@@ -71,6 +71,15 @@ fn profiler_reports_every_pass_consistently() {
         assert_eq!(report.cpu_scopes.len(), 8 * 5);
         assert!(report.cpu_scopes.iter().any(|s| s.name == "frame 0: plan"), "{:?}", report.cpu_scopes.first());
         assert!(format!("{report}").contains("| CPU | median ms | p95 ms |"), "{report}");
+        // Start-up: the renderer's own pipelines are counted in its creation (not the earlier
+        // renderers' on the same device), the lit shader's lower tiers over the frames (the
+        // default scene's floor is partly out of every shadow), and their build time is inside
+        // the creation's wall time.
+        let StartUp { renderer_ms, pipelines_at_creation: (n, n_ms), pipelines_in_frames: (m, m_ms) } = report.start_up;
+        assert!((8..100).contains(&n), "{n} pipelines at creation");
+        assert!(m > 0 && m_ms > 0.0, "{m} pipelines over the frames, {m_ms} ms");
+        assert!(n_ms > 0.0 && n_ms <= renderer_ms, "pipelines {n_ms} ms of a {renderer_ms} ms creation");
+        assert!(format!("{report}").contains(&format!("{n} pipelines built in it")), "{report}");
     }
 }
 

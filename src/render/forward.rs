@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::constants::*;
-use super::gpu_types::{PushConstants, VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::gpu_types::{PushConstants, VERTEX_BINDINGS};
 use super::instances::Batch;
 use super::light_slots::SlotTiers;
 use super::receivers::Tier;
@@ -19,7 +19,7 @@ use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::vk::shader::ShaderModule;
 use crate::vk::{Device, Result};
 
-/// A lit pipeline: `lit.vert` with the plain or textured fragment shader.
+/// A lit pipeline: the plain or textured fragment shader with its vertex shader.
 pub fn lit_pipeline(
     device: &Arc<Device>,
     ctx: &super::PipelineContext<'_>,
@@ -29,10 +29,11 @@ pub fn lit_pipeline(
 ) -> Result<Pipeline> {
     let shaders: &Shaders = ctx.shaders;
     let fragment = if textured { &shaders.lit_textured_frag } else { &shaders.lit_frag };
-    lit_pipeline_with(device, ctx, fragment, cull, blend)
+    lit_pipeline_with(device, ctx, fragment, textured, cull, blend)
 }
 
-/// A lit pipeline with a given fragment shader variant, specialised for the light kinds and
+/// A lit pipeline with a given fragment shader variant (`textured`: one that reads the texture
+/// coordinate, which picks the vertex shader), specialised for the light kinds and
 /// shadow filters the scene uses when `ctx.specialisation` says so. (Opaque cut-outs in a
 /// multisampled pass need no alpha to coverage: `lit_cutout*` writes each sample's coverage
 /// from the mask at that sample, `cutout_sample_mask` in cutout.glsl.)
@@ -40,11 +41,12 @@ pub fn lit_pipeline_with(
     device: &Arc<Device>,
     ctx: &super::PipelineContext<'_>,
     fragment: &ShaderModule,
+    textured: bool,
     cull: vk::CullModeFlags,
     blend: Blend,
 ) -> Result<Pipeline> {
     let target = Target::of(ctx);
-    lit_pipeline_for(device, &ctx.shaders.lit_vert, &target, fragment, cull, blend)
+    lit_pipeline_for(device, ctx.shaders.lit_vert.for_fragment(textured), &target, fragment, cull, blend)
 }
 
 /// What a lit pipeline is built for: the layout, render pass, samples and specialisation.
@@ -69,7 +71,7 @@ impl Target {
 
 fn lit_pipeline_for(
     device: &Arc<Device>,
-    vertex: &ShaderModule,
+    (vertex, attributes): (&ShaderModule, &[vk::VertexInputAttributeDescription]),
     ctx: &Target,
     fragment: &ShaderModule,
     cull: vk::CullModeFlags,
@@ -83,7 +85,7 @@ fn lit_pipeline_for(
             fragment: Some(fragment),
             specialization: info.as_ref(),
             vertex_bindings: &VERTEX_BINDINGS,
-            vertex_attributes: &VERTEX_ATTRIBUTES,
+            vertex_attributes: attributes,
             cull,
             depth_test: true,
             // Transparent surfaces are tested against opaque depth but do not occlude each other.
@@ -162,7 +164,7 @@ impl PipelineKey {
 /// frame's budget: `prepare`): most scenes use a few, and each costs a shader compile on lavapipe.
 struct LowerTiers {
     device: Arc<Device>,
-    vertex: ShaderModule,
+    vertex: super::LitVertex,
     /// [tier][textured]: the unshadowed variant, and the shadow variant without transmittance
     /// (where the scene has transmittance; else the full pipelines are that tier).
     fragments: [[Option<ShaderModule>; 2]; 2],
@@ -183,7 +185,7 @@ impl LowerTiers {
         let slots = |textured, transmit| super::lit_slots_module(device, textured, transmit && transmittance);
         Ok(Self {
             device: device.clone(),
-            vertex: super::lit_vert_module(device)?,
+            vertex: super::LitVertex::load(device)?,
             fragments: [[module(false, false)?, module(true, false)?], [opaque(false)?, opaque(true)?]],
             slots_fragments: [[slots(false, false)?, slots(true, false)?], [slots(false, true)?, slots(true, true)?]],
             target: Target::of(ctx),
@@ -201,7 +203,8 @@ impl LowerTiers {
                 if self.pipelines[tier][kind].is_none()
                     && let Some(fragment) = &self.fragments[tier][kind & 1]
                 {
-                    let p = lit_pipeline_for(&self.device, &self.vertex, &self.target, fragment, cull, Blend::Opaque)?;
+                    let vertex = self.vertex.for_fragment(kind & 1 == 1);
+                    let p = lit_pipeline_for(&self.device, vertex, &self.target, fragment, cull, Blend::Opaque)?;
                     self.pipelines[tier][kind] = Some(p);
                 }
             }
@@ -213,7 +216,8 @@ impl LowerTiers {
                     let fragment = &self.slots_fragments[usize::from(top == Tier::Transmitted)][kind & 1];
                     let target =
                         Target { specialisation: Some(Specialisation { slot_tiers: packed, ..spec }), ..self.target };
-                    let p = lit_pipeline_for(&self.device, &self.vertex, &target, fragment, cull, Blend::Opaque)?;
+                    let vertex = self.vertex.for_fragment(kind & 1 == 1);
+                    let p = lit_pipeline_for(&self.device, vertex, &target, fragment, cull, Blend::Opaque)?;
                     self.slotted.insert((key, kind), p);
                 }
             }
@@ -266,7 +270,7 @@ impl Forward {
                 .shaders
                 .lit_cutout_frag
                 .as_ref()
-                .map(|f| lit_pipeline_with(device, ctx, f, vk::CullModeFlags::NONE, Blend::Opaque))
+                .map(|f| lit_pipeline_with(device, ctx, f, true, vk::CullModeFlags::NONE, Blend::Opaque))
                 .transpose()?,
         })
     }

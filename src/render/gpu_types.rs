@@ -76,9 +76,17 @@ const VIEW: vk::VertexInputAttributeDescription = attribute(
     std::mem::offset_of!(InstanceEntry, view),
 );
 
-/// What `lit.vert` reads: every vertex attribute and the instance's transform.
-pub const VERTEX_ATTRIBUTES: [vk::VertexInputAttributeDescription; 7] =
+/// What `lit.vert` reads: the position, the normal and the instance's transform.
+pub const LIT_ATTRIBUTES: [vk::VertexInputAttributeDescription; 6] =
+    [POSITION, NORMAL, model_column(0), model_column(1), model_column(2), model_column(3)];
+
+/// What `lit_textured.vert` reads: the texture coordinate too.
+pub const LIT_TEXTURED_ATTRIBUTES: [vk::VertexInputAttributeDescription; 7] =
     [POSITION, NORMAL, UV, model_column(0), model_column(1), model_column(2), model_column(3)];
+
+/// What `marker.vert` reads: the position and the instance's transform.
+pub const MARKER_ATTRIBUTES: [vk::VertexInputAttributeDescription; 5] =
+    [POSITION, model_column(0), model_column(1), model_column(2), model_column(3)];
 
 /// What the shadow passes' vertex shaders read: the position, the instance's transform and view.
 pub const SHADOW_ATTRIBUTES: [vk::VertexInputAttributeDescription; 6] =
@@ -521,9 +529,8 @@ mod tests {
         for file in ["lit_shadow.frag.spv", "shadow.vert.spv", "shadow_layered.vert.spv"] {
             assert!(has("ShadowView", file), "{file}: ShadowView not found");
         }
-        for file in ["shadow.vert.spv", "shadow_layered.vert.spv", "transmit.frag.spv"] {
-            assert!(has("ShadowPush", file), "{file}: ShadowPush not found");
-        }
+        // The shadow vertex shaders declare the push block (one include) but read nothing of it.
+        assert!(has("ShadowPush", "transmit.frag.spv"), "transmit.frag.spv: ShadowPush not found");
         assert!(has("FrameData", "lit.vert.spv"));
     }
 

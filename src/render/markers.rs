@@ -7,7 +7,7 @@ use ash::vk;
 
 use super::DrawContext;
 use super::gpu_types::PushConstants;
-use super::gpu_types::{VERTEX_ATTRIBUTES, VERTEX_BINDINGS};
+use super::gpu_types::{MARKER_ATTRIBUTES, VERTEX_BINDINGS};
 use super::instances::Batch;
 use crate::scene::Scene;
 use crate::vk::pipeline::{GraphicsDesc, Pipeline};
@@ -24,13 +24,13 @@ impl Markers {
             &GraphicsDesc {
                 fragment: Some(&ctx.shaders.marker_frag),
                 vertex_bindings: &VERTEX_BINDINGS,
-                vertex_attributes: &VERTEX_ATTRIBUTES,
+                vertex_attributes: &MARKER_ATTRIBUTES,
                 cull: vk::CullModeFlags::BACK,
                 depth_test: true,
                 depth_write: true,
                 depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
                 samples: ctx.samples,
-                ..GraphicsDesc::new(&ctx.shaders.lit_vert, ctx.layout, ctx.render_pass)
+                ..GraphicsDesc::new(&ctx.shaders.marker_vert, ctx.layout, ctx.render_pass)
             },
         )?;
         Ok(Self { pipeline })

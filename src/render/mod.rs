@@ -123,9 +123,29 @@ fn lit_module(device: &Arc<Device>, textured: bool, shadows: bool, transmittance
     ShaderModule::new(device, name, spirv)
 }
 
-/// The lit vertex shader, as a module.
-fn lit_vert_module(device: &Arc<Device>) -> Result<ShaderModule> {
-    ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))
+/// The lit vertex shaders: for fragment shaders that read no texture coordinate and for those
+/// that do (a vertex shader writes only what its fragment shader reads).
+pub struct LitVertex {
+    plain: ShaderModule,
+    textured: ShaderModule,
+}
+
+impl LitVertex {
+    fn load(device: &Arc<Device>) -> Result<Self> {
+        Ok(Self {
+            plain: ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))?,
+            textured: ShaderModule::new(device, "lit_textured.vert", spirv!("lit_textured.vert"))?,
+        })
+    }
+
+    /// The vertex shader for a textured or plain fragment shader, and the attributes it reads.
+    fn for_fragment(&self, textured: bool) -> (&ShaderModule, &'static [vk::VertexInputAttributeDescription]) {
+        if textured {
+            (&self.textured, &gpu_types::LIT_TEXTURED_ATTRIBUTES)
+        } else {
+            (&self.plain, &gpu_types::LIT_ATTRIBUTES)
+        }
+    }
 }
 
 /// The cut-out fragment shader variant (always textured: the mask is in the material set).
@@ -139,7 +159,8 @@ fn cutout_variant(shadows: bool, transmittance: bool) -> (&'static str, &'static
 
 /// Every shader module, loaded while pipelines are built.
 pub struct Shaders {
-    pub lit_vert: ShaderModule,
+    pub lit_vert: LitVertex,
+    pub marker_vert: ShaderModule,
     /// Opaque surfaces: every feature the scene uses.
     pub lit_frag: ShaderModule,
     pub lit_textured_frag: ShaderModule,
@@ -158,7 +179,8 @@ impl Shaders {
         let load = |(name, spirv): (&str, &[u8])| ShaderModule::new(device, name, spirv);
         let cutout = |transmittance| cutouts.then(|| load(cutout_variant(features.shadows, transmittance))).transpose();
         Ok(Self {
-            lit_vert: ShaderModule::new(device, "lit.vert", spirv!("lit.vert"))?,
+            lit_vert: LitVertex::load(device)?,
+            marker_vert: ShaderModule::new(device, "marker.vert", spirv!("marker.vert"))?,
             lit_frag: load(lit_variant(false, features.shadows, features.transmittance))?,
             lit_textured_frag: load(lit_variant(true, features.shadows, features.transmittance))?,
             transparent_frag: load(lit_variant(false, features.shadows, features.receivers))?,
@@ -168,6 +190,12 @@ impl Shaders {
             marker_frag: ShaderModule::new(device, "marker.frag", spirv!("marker.frag"))?,
         })
     }
+}
+
+/// Whether `scene` has an object of a transparent material: the transparent pipelines are
+/// built only then (the frame plan draws no transparent object otherwise).
+fn draws_transparent(scene: &Scene) -> bool {
+    scene.objects.iter().any(|o| scene.materials.get(o.material).is_some_and(|m| m.is_transparent()))
 }
 
 /// What every pipeline of the main pass shares.
@@ -305,7 +333,8 @@ const CHAIN_STREAK: i32 = 3;
 pub struct Renderer {
     shadows: Option<shadow::Shadows>,
     markers: markers::Markers,
-    transparent: transparent::Transparent,
+    /// Where the scene has a transparent object (S21: its pipelines are built only then).
+    transparent: Option<transparent::Transparent>,
     forward: forward::Forward,
     slots: PerFrame<FrameSlot>,
     _frame_pool: DescriptorPool,
@@ -447,7 +476,7 @@ impl Renderer {
             specialisation: Some(specialisation),
         };
         let forward = forward::Forward::new(device, &ctx, features)?;
-        let transparent = transparent::Transparent::new(device, &ctx)?;
+        let transparent = draws_transparent(scene).then(|| transparent::Transparent::new(device, &ctx)).transpose()?;
         let markers = markers::Markers::new(device, &ctx)?;
 
         Ok(Self {
@@ -774,7 +803,8 @@ impl Renderer {
             specialisation: Some(Specialisation { shadow_skips: self.pipeline_shadow_bits(), ..base }),
         };
         self.forward = forward::Forward::new(&self.device, &ctx, self.features)?;
-        self.transparent = transparent::Transparent::new(&self.device, &ctx)?;
+        self.transparent =
+            self.transparent.is_some().then(|| transparent::Transparent::new(&self.device, &ctx)).transpose()?;
         Ok(())
     }
 
@@ -1195,7 +1225,11 @@ impl Renderer {
         rec.bind_pipeline(&self.forward.plain);
         pass("opaque", &|| self.forward.record(&ctx, &opaque, &closed));
         pass("markers", &|| self.markers.record(&ctx, scene, &markers));
-        pass("transparent", &|| self.transparent.record(&ctx, &transparent));
+        pass("transparent", &|| {
+            if let Some(t) = &self.transparent {
+                t.record(&ctx, &transparent);
+            }
+        });
         rec.end_render_pass();
         drop(main_pass);
         if let Some(ts) = timestamps {

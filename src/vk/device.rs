@@ -9,6 +9,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::pipeline::PipelineBuilds;
 use super::sampler::{SamplerCache, SamplerDesc};
 use super::{Error, Instance, Result, VkResultExt};
 
@@ -77,6 +78,8 @@ pub struct Device {
     pub queue_family: u32,
     pub info: DeviceInfo,
     samplers: SamplerCache,
+    /// Every pipeline built on this device, counted and timed (`PipelineBuilds`).
+    pub pipeline_builds: PipelineBuilds,
     /// Object names and command-buffer labels (`Instance::debug_utils`), else `None`.
     debug_utils: Option<ash::ext::debug_utils::Device>,
     pub instance: Arc<Instance>,
@@ -242,6 +245,7 @@ impl Device {
             queue_family,
             info,
             samplers: SamplerCache::default(),
+            pipeline_builds: PipelineBuilds::default(),
             debug_utils,
             instance,
         }))

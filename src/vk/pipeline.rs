@@ -2,6 +2,8 @@
 //! the renderer's pipelines; the rest (dynamic viewport/scissor, triangle lists) is fixed here.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use ash::vk;
 
@@ -183,9 +185,11 @@ impl Pipeline {
             .subpass(0)];
         // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
         // `Drop`, before the device.
+        let started = Instant::now();
         let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) }
             .map_err(|(_, e)| e)
             .vk("vkCreateGraphicsPipelines")?[0];
+        device.pipeline_builds.add(started.elapsed());
         // Named after its shaders and the state that tells same-shader pipelines apart.
         let fragment = desc.fragment.map_or_else(|| "depth only".to_owned(), |f| f.name.clone());
         let blend = match desc.blend {
@@ -209,9 +213,11 @@ impl Pipeline {
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
         // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
         // `Drop`, before the device.
+        let started = Instant::now();
         let raw = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &info, None) }
             .map_err(|(_, e)| e)
             .vk("vkCreateComputePipelines")?[0];
+        device.pipeline_builds.add(started.elapsed());
         device.set_name(raw, &shader.name);
         Ok(Self { raw, device: device.clone() })
     }
@@ -222,5 +228,26 @@ impl Drop for Pipeline {
         // SAFETY: made by this device, which outlives it (every resource holds an `Arc<Device>`); its owner
         // drops it only once the GPU is done with it (`Frames::defer`, or after waiting for idle).
         unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
+    }
+}
+
+/// How many pipelines a device has built and the time its `vkCreate*Pipelines` calls took: what
+/// a renderer's start-up mostly is on lavapipe, whose compiler runs in those calls (`ashlight
+/// profile` prints it; docs/PERF.md, "Shaders optimised at build time").
+#[derive(Debug, Default)]
+pub struct PipelineBuilds {
+    count: AtomicU64,
+    nanos: AtomicU64,
+}
+
+impl PipelineBuilds {
+    fn add(&self, took: Duration) {
+        self.count.fetch_add(1, Ordering::Relaxed);
+        self.nanos.fetch_add(u64::try_from(took.as_nanos()).unwrap_or(u64::MAX), Ordering::Relaxed);
+    }
+
+    /// Pipelines built so far and their build time in ms.
+    pub fn total(&self) -> (u64, f64) {
+        (self.count.load(Ordering::Relaxed), self.nanos.load(Ordering::Relaxed) as f64 * 1e-6)
     }
 }
