@@ -183,9 +183,9 @@ impl Pipeline {
             .layout(desc.layout)
             .render_pass(desc.render_pass)
             .subpass(0)];
+        let started = Instant::now();
         // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
         // `Drop`, before the device.
-        let started = Instant::now();
         let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) }
             .map_err(|(_, e)| e)
             .vk("vkCreateGraphicsPipelines")?[0];
@@ -211,9 +211,9 @@ impl Pipeline {
             .module(shader.raw)
             .name(c"main");
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
+        let started = Instant::now();
         // SAFETY: the create info is complete and valid (built above); the handle is destroyed by this type's
         // `Drop`, before the device.
-        let started = Instant::now();
         let raw = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &info, None) }
             .map_err(|(_, e)| e)
             .vk("vkCreateComputePipelines")?[0];
