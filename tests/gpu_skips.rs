@@ -503,6 +503,27 @@ fn light_slots_change_nothing() {
     assert!(slotted_somewhere, "no scene drew in light slots: the test compares nothing");
 }
 
+// If this fails, the opaque pass builds a full lit pipeline (every shadow feature) for a kind of
+// draw the scene does not have, a shader compile wasted at start-up (S21), or builds none for one
+// it draws. The many-lights bench scene has no textured material, the default scene has.
+#[test]
+fn full_pipelines_only_for_the_kinds_drawn() {
+    let gpu = common::gpu();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    for (file, textured) in [("bench/many-lights.toml", false), ("default.toml", true)] {
+        let scene = load_scene_file(&dir.join(file)).expect("shipped scene");
+        let mut h = Headless::new(&gpu.device, &scene, 96, 54, 1).expect("renderer");
+        let before = h.renderer.full_pipelines_built();
+        h.render(&scene, &scene.camera).expect("render");
+        let after = h.renderer.full_pipelines_built();
+        drop(h);
+        gpu.assert_clean();
+        println!("{file}: full pipelines (plain, textured, closed plain, closed textured) {before:?} -> {after:?}");
+        assert_eq!(before, [true, false, false, false], "{file}: built before any draw needed them");
+        assert_eq!(after[1] || after[3], textured, "{file}: textured full pipelines {after:?}");
+    }
+}
+
 /// Frames enough for a renderer to build every pipeline of mixed light tiers the default scene's
 /// draws need (none in the first frame, a few per frame after it).
 const SLOTTED_FRAMES: usize = 8;

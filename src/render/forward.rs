@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::DrawContext;
 use super::constants::*;
 use super::gpu_types::{PushConstants, VERTEX_BINDINGS};
 use super::instances::Batch;
@@ -13,24 +14,10 @@ use super::light_slots::SlotTiers;
 use super::receivers::Tier;
 use super::specialisation::Specialisation;
 use super::upload::SceneGpu;
-use super::{DrawContext, Shaders};
 use crate::scene::{ColourSource, Scene, ShadingModel};
 use crate::vk::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::vk::shader::ShaderModule;
 use crate::vk::{Device, Result};
-
-/// A lit pipeline: the plain or textured fragment shader with its vertex shader.
-pub fn lit_pipeline(
-    device: &Arc<Device>,
-    ctx: &super::PipelineContext<'_>,
-    textured: bool,
-    cull: vk::CullModeFlags,
-    blend: Blend,
-) -> Result<Pipeline> {
-    let shaders: &Shaders = ctx.shaders;
-    let fragment = if textured { &shaders.lit_textured_frag } else { &shaders.lit_frag };
-    lit_pipeline_with(device, ctx, fragment, textured, cull, blend)
-}
 
 /// A lit pipeline with a given fragment shader variant (`textured`: one that reads the texture
 /// coordinate, which picks the vertex shader), specialised for the light kinds and
@@ -238,11 +225,55 @@ impl LowerTiers {
     }
 }
 
+/// The pipelines with every shadow feature the scene has, one per kind (`kind_of`), each built
+/// the first time a draw needs it (`Forward::prepare`), but the plain one, built at creation: a
+/// frame binds it before its first query (`Forward::plain`). A scene of closed untextured
+/// objects, say, never builds the textured or two-sided ones.
+struct Full {
+    device: Arc<Device>,
+    vertex: super::LitVertex,
+    /// [textured]
+    fragments: [ShaderModule; 2],
+    target: Target,
+    plain: Pipeline,
+    /// [kind − 1]: textured, closed plain, closed textured.
+    others: [Option<Pipeline>; 3],
+}
+
+impl Full {
+    fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, features: super::Features) -> Result<Self> {
+        let module = |textured| super::lit_module(device, textured, features.shadows, features.transmittance);
+        let (vertex, fragments, target) =
+            (super::LitVertex::load(device)?, [module(false)?, module(true)?], Target::of(ctx));
+        let none = vk::CullModeFlags::NONE;
+        let plain = lit_pipeline_for(device, vertex.for_fragment(false), &target, &fragments[0], none, Blend::Opaque)?;
+        Ok(Self { device: device.clone(), vertex, fragments, target, plain, others: Default::default() })
+    }
+
+    fn ensure(&mut self, kind: usize) -> Result<()> {
+        let Some(slot) = kind.checked_sub(1).and_then(|i| self.others.get_mut(i)) else { return Ok(()) };
+        if slot.is_none() {
+            // Not culled: planes and open meshes are two-sided; the fragment shader flips
+            // back-face normals towards the viewer. Closed meshes seen from outside cull their
+            // back faces, which are hidden behind their front faces anyway.
+            let cull = if kind >= 2 { vk::CullModeFlags::BACK } else { vk::CullModeFlags::NONE };
+            let textured = kind & 1 == 1;
+            let fragment = &self.fragments[usize::from(textured)];
+            let vertex = self.vertex.for_fragment(textured);
+            *slot = Some(lit_pipeline_for(&self.device, vertex, &self.target, fragment, cull, Blend::Opaque)?);
+        }
+        Ok(())
+    }
+
+    /// The pipeline of `kind`, the plain one if `prepare` has not built it (never, as `prepare`
+    /// runs over the draws `record` draws).
+    fn get(&self, kind: usize) -> &Pipeline {
+        kind.checked_sub(1).and_then(|i| self.others.get(i)).and_then(Option::as_ref).unwrap_or(&self.plain)
+    }
+}
+
 pub struct Forward {
-    pub plain: Pipeline,
-    textured: Pipeline,
-    closed_plain: Pipeline,
-    closed_textured: Pipeline,
+    full: Full,
     /// Where the scene draws an opaque cut-out material (S21: no variant otherwise).
     cutout: Option<Pipeline>,
     /// Where the scene has shadows: the pipelines of the lower receiver tiers.
@@ -255,16 +286,10 @@ pub struct Forward {
 impl Forward {
     /// `features`: with shadow layers, the scene's draws may take the lower tiers.
     pub fn new(device: &Arc<Device>, ctx: &super::PipelineContext<'_>, features: super::Features) -> Result<Self> {
-        // Not culled: planes and open meshes are two-sided; the fragment shader flips back-face
-        // normals towards the viewer. Closed meshes seen from outside cull their back faces,
-        // which are hidden behind their front faces anyway.
         Ok(Self {
             lower: features.shadows.then(|| LowerTiers::new(device, ctx, features.transmittance)).transpose()?,
             slots: ctx.specialisation.filter(|s| s.shadow_skips & SKIP_LIGHT_SLOTS != 0).map_or(0, |s| s.light_slots),
-            plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::NONE, Blend::Opaque)?,
-            textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::NONE, Blend::Opaque)?,
-            closed_plain: lit_pipeline(device, ctx, false, vk::CullModeFlags::BACK, Blend::Opaque)?,
-            closed_textured: lit_pipeline(device, ctx, true, vk::CullModeFlags::BACK, Blend::Opaque)?,
+            full: Full::new(device, ctx, features)?,
             // Never culled: the mask opens the surface, and its back faces show through.
             cutout: ctx
                 .shaders
@@ -276,7 +301,7 @@ impl Forward {
     }
 
     /// Build the pipelines `draws` need that are not built yet (before recording them): every
-    /// tier's, and at most `slotted_budget` of the light slots' pipelines (each a compile of
+    /// tier's, the full ones of the kinds drawn with them, and at most `slotted_budget` of the light slots' pipelines (each a compile of
     /// several copies of the shadow code, worth it only over many frames: until it is built, such
     /// a draw takes its top tier's pipeline). Returns how many draws whose lights' tiers differ
     /// take a slotted pipeline.
@@ -289,14 +314,20 @@ impl Forward {
         mut slotted_budget: usize,
     ) -> Result<usize> {
         let slots = self.slots;
-        let Some(lower) = self.lower.as_mut() else { return Ok(0) };
         let mut slotted = 0;
         for (b, tiers) in draws {
+            let kind = kind(scene, scene_gpu, b.object, closed);
             if is_cutout(scene, b.object) {
+                if self.cutout.is_none() {
+                    self.full.ensure(kind_of(true, false))?;
+                }
                 continue;
             }
             let key = PipelineKey::of(*tiers, slots);
-            let kind = kind(scene, scene_gpu, b.object, closed);
+            let Some(lower) = self.lower.as_mut() else {
+                self.full.ensure(kind)?;
+                continue;
+            };
             match key {
                 PipelineKey::Slotted(..) if !lower.slotted.contains_key(&(key, kind)) => {
                     if slotted_budget > 0 {
@@ -309,6 +340,9 @@ impl Forward {
             // Counted where the lights' tiers differ: the draws only slots can give each its own.
             let mixed = tiers.0.iter().take(slots as usize).any(|&t| t != tiers.top());
             slotted += usize::from(mixed && lower.slotted.contains_key(&(key, kind)));
+            if lower.get(key, kind).is_none() {
+                self.full.ensure(kind)?;
+            }
         }
         Ok(slotted)
     }
@@ -338,9 +372,22 @@ impl Forward {
     /// The pipeline with every shadow feature the scene has, for an object of `kind`.
     fn full(&self, scene: &Scene, object: usize, kind: usize) -> &Pipeline {
         if is_cutout(scene, object) {
-            return self.cutout.as_ref().unwrap_or(&self.textured);
+            return self.cutout.as_ref().unwrap_or_else(|| self.full.get(kind_of(true, false)));
         }
-        [&self.plain, &self.textured, &self.closed_plain, &self.closed_textured][kind]
+        self.full.get(kind)
+    }
+
+    /// Which full pipelines are built, by kind (plain, textured, closed plain, closed textured):
+    /// the plain one always, the others once a draw of their kind has needed one.
+    pub fn full_kinds_built(&self) -> [bool; 4] {
+        let [t, cp, ct] = self.full.others.each_ref().map(Option::is_some);
+        [true, t, cp, ct]
+    }
+
+    /// The plain full pipeline, always built: Mesa 22.3's lavapipe crashes when a
+    /// pipeline-statistics query begins in a command buffer that has bound no graphics pipeline.
+    pub fn plain(&self) -> &Pipeline {
+        &self.full.plain
     }
 }
 

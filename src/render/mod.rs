@@ -161,9 +161,6 @@ fn cutout_variant(shadows: bool, transmittance: bool) -> (&'static str, &'static
 pub struct Shaders {
     pub lit_vert: LitVertex,
     pub marker_vert: ShaderModule,
-    /// Opaque surfaces: every feature the scene uses.
-    pub lit_frag: ShaderModule,
-    pub lit_textured_frag: ShaderModule,
     /// Transparent surfaces: shadows, and transmittance where a view has transparent receivers
     /// (each reads the layer that stops before it, so no object tints itself).
     pub transparent_frag: ShaderModule,
@@ -181,8 +178,6 @@ impl Shaders {
         Ok(Self {
             lit_vert: LitVertex::load(device)?,
             marker_vert: ShaderModule::new(device, "marker.vert", spirv!("marker.vert"))?,
-            lit_frag: load(lit_variant(false, features.shadows, features.transmittance))?,
-            lit_textured_frag: load(lit_variant(true, features.shadows, features.transmittance))?,
             transparent_frag: load(lit_variant(false, features.shadows, features.receivers))?,
             transparent_textured_frag: load(lit_variant(true, features.shadows, features.receivers))?,
             lit_cutout_frag: cutout(features.transmittance)?,
@@ -724,6 +719,12 @@ impl Renderer {
         self.last_mixed_draws
     }
 
+    /// The opaque pass's full lit pipelines built so far, by kind (plain, textured, closed
+    /// plain, closed textured; `forward.rs`): each only once a draw has needed it.
+    pub fn full_pipelines_built(&self) -> [bool; 4] {
+        self.forward.full_kinds_built()
+    }
+
     /// Bytes each frame slot's instance buffer holds now (`instances.rs`; it grows on demand).
     pub fn instance_capacity(&self) -> Vec<u64> {
         self.instances.capacity()
@@ -1222,7 +1223,7 @@ impl Renderer {
         // Mesa 22.3's lavapipe crashes when a pipeline-statistics query begins in a command buffer
         // that has bound no graphics pipeline yet (a frame whose shadow maps are cached), so one
         // is bound before the first query; the opaque pass binds its own again.
-        rec.bind_pipeline(&self.forward.plain);
+        rec.bind_pipeline(self.forward.plain());
         pass("opaque", &|| self.forward.record(&ctx, &opaque, &closed));
         pass("markers", &|| self.markers.record(&ctx, scene, &markers));
         pass("transparent", &|| {
