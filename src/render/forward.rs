@@ -227,8 +227,8 @@ impl LowerTiers {
 
 /// The pipelines with every shadow feature the scene has, one per kind (`kind_of`), each built
 /// the first time a draw needs it (`Forward::prepare`), but the plain one, built at creation: a
-/// frame binds it before its first query (`Forward::plain`). A scene of closed untextured
-/// objects, say, never builds the textured or two-sided ones.
+/// frame binds it before its first query (`Forward::plain`). A scene without a textured
+/// material, say, never builds a textured one.
 struct Full {
     device: Arc<Device>,
     vertex: super::LitVertex,
@@ -301,10 +301,10 @@ impl Forward {
     }
 
     /// Build the pipelines `draws` need that are not built yet (before recording them): every
-    /// tier's, the full ones of the kinds drawn with them, and at most `slotted_budget` of the light slots' pipelines (each a compile of
-    /// several copies of the shadow code, worth it only over many frames: until it is built, such
-    /// a draw takes its top tier's pipeline). Returns how many draws whose lights' tiers differ
-    /// take a slotted pipeline.
+    /// tier's, the full ones of the kinds drawn with them, and at most `slotted_budget` of the
+    /// light slots' pipelines (each a compile of several copies of the shadow code, worth it only
+    /// over many frames: until it is built, such a draw takes its top tier's pipeline). Returns
+    /// how many draws whose lights' tiers differ take a slotted pipeline.
     pub fn prepare(
         &mut self,
         scene: &Scene,
