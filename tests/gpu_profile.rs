@@ -72,8 +72,9 @@ fn profiler_reports_every_pass_consistently() {
         assert!(report.cpu_scopes.iter().any(|s| s.name == "frame 0: plan"), "{:?}", report.cpu_scopes.first());
         assert!(format!("{report}").contains("| CPU | median ms | p95 ms |"), "{report}");
         // Start-up: the renderer's own pipelines are counted in its creation (not the earlier
-        // renderers' on the same device), the lit shader's lower tiers over the frames (the
-        // default scene's floor is partly out of every shadow), and their build time is inside
+        // renderers' on the same device), the lit shader's lower tiers (the default scene's
+        // floor is partly out of every shadow) and the full pipelines of the kinds it draws
+        // (built on first use) over the frames, and their build time is inside
         // the creation's wall time.
         let StartUp { renderer_ms, pipelines_at_creation: (n, n_ms), pipelines_in_frames: (m, m_ms) } = report.start_up;
         assert!((8..100).contains(&n), "{n} pipelines at creation");
